@@ -1,0 +1,135 @@
+//! The kinematic-tree model: bodies with one 1-DoF joint each, in
+//! topological order (a parent always precedes its children).
+//!
+//! This is what the URDF loader produces and every algorithm reads. It holds
+//! no urdf-rs types: the emitter and the algorithms never see the URDF.
+
+use crate::spatial::{Inertia, Placement};
+use rbdgen_runtime::{Contact, RootKind};
+
+/// The kind and axis of a body's joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum JointKind {
+    /// Rotation about the unit `axis` (joint frame = body frame).
+    Revolute {
+        /// Unit axis.
+        axis: [f64; 3],
+    },
+    /// Translation along the unit `axis`.
+    Prismatic {
+        /// Unit axis.
+        axis: [f64; 3],
+    },
+}
+
+impl JointKind {
+    /// The unit axis.
+    pub fn axis(&self) -> [f64; 3] {
+        match *self {
+            JointKind::Revolute { axis } | JointKind::Prismatic { axis } => axis,
+        }
+    }
+}
+
+/// One moving body: a coordinate, its joint, and the links merged into it.
+#[derive(Clone, Debug)]
+pub struct Body {
+    /// Name of the coordinate (URDF joint name or `root_*`).
+    pub joint_name: String,
+    /// Name of the body (its URDF link, or `root_*_body` for root-chain bodies).
+    pub name: String,
+    /// Parent body index; `None` is the world (or a fixed root link).
+    pub parent: Option<usize>,
+    /// Joint frame in the parent body's frame, at zero joint angle.
+    pub x_tree: Placement<f64>,
+    /// The joint.
+    pub joint: JointKind,
+    /// Spatial inertia of the body and all links merged into it, body frame.
+    pub inertia: Inertia<f64>,
+    /// Whether the coordinate is actuated (`S` selects it).
+    pub actuated: bool,
+    /// Joint position limits `[lower, upper]`, if the URDF gives finite ones.
+    pub limits: Option<[f64; 2]>,
+    /// Effort limit, if the URDF gives a positive one.
+    pub effort: Option<f64>,
+}
+
+/// A URDF link's frame: the body it was merged into and where it sits there.
+#[derive(Clone, Debug)]
+pub struct LinkFrame {
+    /// Link name.
+    pub name: String,
+    /// The body carrying it; `None` = the world (links fixed to a fixed root).
+    pub body: Option<usize>,
+    /// The link frame in that body's frame.
+    pub placement: Placement<f64>,
+    /// The link's own mass (before merging).
+    pub mass: f64,
+}
+
+/// A contact resolved against the model: the body and the point in its frame.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactSite {
+    /// The body carrying the point; `None` = the world.
+    pub body: Option<usize>,
+    /// The point in the body frame.
+    pub point: [f64; 3],
+}
+
+/// A loaded robot: the tree, its link frames, the sidecar's contacts.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// Robot name (URDF `<robot name>`, or the file stem).
+    pub name: String,
+    /// How the root is attached.
+    pub root: RootKind,
+    /// Bodies, one per coordinate, parents before children.
+    pub bodies: Vec<Body>,
+    /// Every URDF link's frame, in URDF order.
+    pub links: Vec<LinkFrame>,
+    /// Contacts declared by the sidecar (may be empty).
+    pub contacts: Vec<Contact>,
+}
+
+impl Model {
+    /// Number of coordinates.
+    pub fn nv(&self) -> usize {
+        self.bodies.len()
+    }
+
+    /// Index of the coordinate named `name`.
+    pub fn coordinate_index(&self, name: &str) -> Option<usize> {
+        self.bodies.iter().position(|b| b.joint_name == name)
+    }
+
+    /// The frame of link `name`.
+    pub fn link(&self, name: &str) -> Option<&LinkFrame> {
+        self.links.iter().find(|l| l.name == name)
+    }
+
+    /// Total mass of the robot.
+    pub fn total_mass(&self) -> f64 {
+        self.links.iter().map(|l| l.mass).sum()
+    }
+
+    /// Resolves a contact's link and point to a body and a point in its frame.
+    pub fn contact_site(&self, c: &Contact) -> Option<ContactSite> {
+        let link = self.link(&c.link)?;
+        Some(ContactSite {
+            body: link.body,
+            point: link.placement.act_point(c.point),
+        })
+    }
+
+    /// Whether body `anc` is `b` or one of its ancestors.
+    pub fn is_ancestor(&self, anc: usize, b: usize) -> bool {
+        let mut cur = Some(b);
+        while let Some(i) = cur {
+            if i == anc {
+                return true;
+            }
+            cur = self.bodies[i].parent;
+        }
+        false
+    }
+}

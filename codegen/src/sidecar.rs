@@ -1,0 +1,143 @@
+//! The sidecar `NAME.toml` beside a URDF: what URDF cannot say.
+//!
+//! ```toml
+//! root = "planar"                      # "fixed" | "planar" | "floating" (default "fixed")
+//! actuated = ["front_hip", "front_knee"] # optional; default: every non-root joint
+//! [[contacts]]
+//! name = "front_foot"                   # optional; default: the link name
+//! link = "front_shank"                  # any URDF link, merged ones included
+//! point = [0.0, 0.0, -0.195]            # in the link frame; default [0, 0, 0]
+//! axes = "xz"                           # world axes constrained; default "xz" for a planar root, else "xyz"
+//! ```
+
+use crate::error::{Problem, ProblemKind};
+use rbdgen_runtime::{Axes, Contact, RootKind};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSidecar {
+    root: Option<String>,
+    actuated: Option<Vec<String>>,
+    #[serde(default)]
+    contacts: Vec<RawContact>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawContact {
+    name: Option<String>,
+    link: String,
+    point: Option<[f64; 3]>,
+    axes: Option<String>,
+}
+
+/// A parsed sidecar. Link and joint names are checked later, against the URDF.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sidecar {
+    /// The file it came from.
+    pub file: PathBuf,
+    /// Root kind (`fixed` when absent).
+    pub root: RootKind,
+    /// Actuated joint names; `None` = every non-root joint.
+    pub actuated: Option<Vec<String>>,
+    /// Declared contacts, in order.
+    pub contacts: Vec<Contact>,
+    /// 1-based line of each contact's table (for later error messages).
+    pub contact_lines: Vec<Option<u32>>,
+}
+
+impl Default for Sidecar {
+    fn default() -> Self {
+        Sidecar {
+            file: PathBuf::new(),
+            root: RootKind::Fixed,
+            actuated: None,
+            contacts: Vec::new(),
+            contact_lines: Vec::new(),
+        }
+    }
+}
+
+/// 1-based line of byte offset `pos` in `text`.
+pub(crate) fn line_of(text: &str, pos: usize) -> u32 {
+    text[..pos.min(text.len())].matches('\n').count() as u32 + 1
+}
+
+/// The sidecar path beside `urdf`: same stem, `.toml`.
+pub fn sidecar_path(urdf: &Path) -> PathBuf {
+    urdf.with_extension("toml")
+}
+
+/// Reads and checks a sidecar file.
+pub fn read_sidecar(path: &Path) -> Result<Sidecar, Vec<Problem>> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        vec![Problem {
+            file: path.to_path_buf(),
+            line: None,
+            kind: ProblemKind::Io { message: e.to_string() },
+        }]
+    })?;
+    parse_sidecar(&text, path)
+}
+
+/// Parses sidecar text (`file` is used in error messages).
+pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Problem>> {
+    let problem = |line, kind| Problem { file: file.to_path_buf(), line, kind };
+    let raw: RawSidecar = toml::from_str(text).map_err(|e| {
+        let line = e.span().map(|s| line_of(text, s.start));
+        vec![problem(line, ProblemKind::Sidecar { message: e.message().trim().to_string() })]
+    })?;
+    let mut problems = Vec::new();
+    let root = match raw.root.as_deref() {
+        None => RootKind::Fixed,
+        Some(r) => RootKind::parse(r).unwrap_or_else(|| {
+            problems.push(problem(find_line(text, "root"), ProblemKind::SidecarRoot { given: r.into() }));
+            RootKind::Fixed
+        }),
+    };
+    let table_lines: Vec<u32> = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| l.trim_start().starts_with("[[contacts]]"))
+        .map(|(i, _)| i as u32 + 1)
+        .collect();
+    let mut contacts: Vec<Contact> = Vec::new();
+    let mut contact_lines = Vec::new();
+    for (k, c) in raw.contacts.into_iter().enumerate() {
+        let line = table_lines.get(k).copied();
+        let name = c.name.unwrap_or_else(|| c.link.clone());
+        let default_axes = if root == RootKind::Planar { "xz" } else { "xyz" };
+        let axes_str = c.axes.unwrap_or_else(|| default_axes.into());
+        let axes = match Axes::parse(&axes_str) {
+            Ok(a) => a,
+            Err(_) => {
+                problems.push(problem(line, ProblemKind::ContactAxes { contact: name.clone(), given: axes_str }));
+                Axes::XYZ
+            }
+        };
+        let point = c.point.unwrap_or([0.0; 3]);
+        if point.iter().any(|x| !x.is_finite()) {
+            problems.push(problem(line, ProblemKind::ContactPoint { contact: name.clone() }));
+        }
+        if contacts.iter().any(|o| o.name == name) {
+            problems.push(problem(line, ProblemKind::DuplicateContact { contact: name.clone() }));
+        }
+        contacts.push(Contact { name, link: c.link, point, axes });
+        contact_lines.push(line);
+    }
+    if !problems.is_empty() {
+        return Err(problems);
+    }
+    Ok(Sidecar { file: file.to_path_buf(), root, actuated: raw.actuated, contacts, contact_lines })
+}
+
+/// Line of the first `key =` assignment in `text`.
+fn find_line(text: &str, key: &str) -> Option<u32> {
+    text.lines().position(|l| {
+        let t = l.trim_start();
+        t.strip_prefix(key).is_some_and(|rest| rest.trim_start().starts_with('='))
+    })
+    .map(|i| i as u32 + 1)
+}

@@ -1,0 +1,198 @@
+//! Contact-constrained forward dynamics and the touchdown impact map, from
+//! the KKT system of the fixed conventions:
+//!
+//! ```text
+//! [ H   -Jcᵀ ] [ qdd    ]   [ tau - C ]          [ H   -Jcᵀ ] [ v⁺ ]   [ H v⁻ ]
+//! [ -Jc   0  ] [ lambda ] = [ drift   ]          [ -Jc   0  ] [ Λ  ] = [ 0    ]
+//! ```
+//!
+//! Solved by factoring `H = L Lᵀ` once and a Schur complement for the
+//! contact forces: `(Jc H⁻¹ Jcᵀ) lambda = -(drift + Jc H⁻¹ (tau - C))`.
+
+use crate::linalg::{cholesky_in_place, cholesky_solve_columns_in_place, cholesky_solve_in_place};
+use crate::robot::Robot;
+use nalgebra::{DMatrix, DVector};
+
+/// Relative pivot tolerance below which `H` counts as singular.
+const MASS_MATRIX_TOL: f64 = 1e-13;
+/// Relative pivot tolerance below which the contact set counts as rank deficient.
+const CONTACT_TOL: f64 = 1e-10;
+
+/// Why the contact dynamics could not be solved.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum DynamicsError {
+    /// `H(q)` is not positive definite at this configuration.
+    #[error(
+        "the mass matrix is singular at this configuration (pivot {pivot:e} at coordinate '{coordinate}'): check that every coordinate moves some mass, and that a floating root is not at its Euler-angle singularity (root_ry = ±π/2)"
+    )]
+    SingularMassMatrix {
+        /// The coordinate whose pivot failed.
+        coordinate: String,
+        /// The pivot value found.
+        pivot: f64,
+    },
+    /// `Jc H⁻¹ Jcᵀ` is singular: the active contact rows are redundant or
+    /// constrain nothing.
+    #[error(
+        "the contact set is redundant or rank deficient at this configuration (contact '{contact}', axis {axis}, depends on the rows before it): remove that contact row, or constrain fewer axes"
+    )]
+    RankDeficientContacts {
+        /// The contact whose row is dependent.
+        contact: String,
+        /// Its world axis (`x`, `y` or `z`).
+        axis: char,
+    },
+}
+
+/// Preallocated workspace and results for contact dynamics of one robot and
+/// contact set. After [`ContactDynamics::new`] nothing allocates.
+#[derive(Clone, Debug)]
+pub struct ContactDynamics {
+    nv: usize,
+    nc: usize,
+    /// Cholesky factor of `H` (lower triangle).
+    chol_h: DMatrix<f64>,
+    /// Contact Jacobian, `nc × nv`.
+    jc: DMatrix<f64>,
+    /// `H⁻¹ Jcᵀ`, `nv × nc`.
+    hinv_jct: DMatrix<f64>,
+    /// Schur complement `Jc H⁻¹ Jcᵀ` (then its Cholesky factor), `nc × nc`.
+    schur: DMatrix<f64>,
+    rhs: DVector<f64>,
+    drift: DVector<f64>,
+    /// Joint accelerations from the last [`ContactDynamics::forward`].
+    pub qdd: DVector<f64>,
+    /// Contact forces from the last [`ContactDynamics::forward`] (world axes,
+    /// contact-then-axis order).
+    pub lambda: DVector<f64>,
+    /// Post-impact velocities from the last [`ContactDynamics::impact`].
+    pub v_plus: DVector<f64>,
+    /// Contact impulses from the last [`ContactDynamics::impact`].
+    pub impulse: DVector<f64>,
+}
+
+impl ContactDynamics {
+    /// A workspace for a robot with `nv` coordinates and `nc` contact rows.
+    pub fn new(nv: usize, nc: usize) -> Self {
+        ContactDynamics {
+            nv,
+            nc,
+            chol_h: DMatrix::zeros(nv, nv),
+            jc: DMatrix::zeros(nc, nv),
+            hinv_jct: DMatrix::zeros(nv, nc),
+            schur: DMatrix::zeros(nc, nc),
+            rhs: DVector::zeros(nv),
+            drift: DVector::zeros(nc),
+            qdd: DVector::zeros(nv),
+            lambda: DVector::zeros(nc),
+            v_plus: DVector::zeros(nv),
+            impulse: DVector::zeros(nc),
+        }
+    }
+
+    /// A workspace sized for `robot` and its active contacts.
+    pub fn for_robot<R: Robot + ?Sized>(robot: &R) -> Self {
+        Self::new(robot.nv(), robot.contact_rows())
+    }
+
+    fn check_sizes<R: Robot + ?Sized>(&self, robot: &R) {
+        assert_eq!(robot.nv(), self.nv, "workspace built for another robot");
+        assert_eq!(robot.contact_rows(), self.nc, "workspace built for another contact set");
+    }
+
+    /// Factors `H(q)`, builds `Jc(q)`, `H⁻¹Jcᵀ` and the factored Schur complement.
+    fn factor<R: Robot + ?Sized>(&mut self, robot: &mut R, q: &[f64]) -> Result<(), DynamicsError> {
+        robot.mass_matrix(q, self.chol_h.as_view_mut());
+        if let Err(e) = cholesky_in_place(self.chol_h.as_view_mut(), MASS_MATRIX_TOL) {
+            return Err(DynamicsError::SingularMassMatrix {
+                coordinate: robot.coordinate_name(e.index).to_string(),
+                pivot: e.pivot,
+            });
+        }
+        if self.nc == 0 {
+            return Ok(());
+        }
+        robot.contact_jacobian(q, self.jc.as_view_mut());
+        self.hinv_jct.tr_copy_from(&self.jc);
+        cholesky_solve_columns_in_place(&self.chol_h, &mut self.hinv_jct);
+        self.jc.mul_to(&self.hinv_jct, &mut self.schur);
+        if let Err(e) = cholesky_in_place(self.schur.as_view_mut(), CONTACT_TOL) {
+            let (contact, axis) = locate_row(robot, e.index);
+            return Err(DynamicsError::RankDeficientContacts { contact, axis });
+        }
+        Ok(())
+    }
+
+    /// Forward contact dynamics: solves the KKT system for `qdd` and `lambda`
+    /// given generalized forces `tau` on every coordinate. Results are in
+    /// [`ContactDynamics::qdd`] and [`ContactDynamics::lambda`].
+    pub fn forward<R: Robot + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+    ) -> Result<(), DynamicsError> {
+        self.check_sizes(robot);
+        self.factor(robot, q)?;
+        // rhs = tau - C
+        robot.bias(q, v, self.rhs.as_mut_slice());
+        for (r, t) in self.rhs.iter_mut().zip(tau) {
+            *r = t - *r;
+        }
+        // unconstrained acceleration H⁻¹ (tau - C)
+        self.qdd.copy_from(&self.rhs);
+        cholesky_solve_in_place(&self.chol_h, self.qdd.as_mut_slice());
+        if self.nc == 0 {
+            return Ok(());
+        }
+        robot.contact_drift(q, v, self.drift.as_mut_slice());
+        // lambda = -(Jc H⁻¹ Jcᵀ)⁻¹ (drift + Jc qdd_free)
+        self.jc.mul_to(&self.qdd, &mut self.lambda);
+        for (l, d) in self.lambda.iter_mut().zip(self.drift.iter()) {
+            *l = -(*l + d);
+        }
+        cholesky_solve_in_place(&self.schur, self.lambda.as_mut_slice());
+        // qdd = qdd_free + H⁻¹ Jcᵀ lambda
+        self.qdd.gemv(1.0, &self.hinv_jct, &self.lambda, 1.0);
+        Ok(())
+    }
+
+    /// Perfectly inelastic impact of the active contacts at touchdown:
+    /// `v⁺` and the impulse `Λ` (world axes) for pre-impact velocity `v_minus`;
+    /// `q` is unchanged. Results in [`ContactDynamics::v_plus`] and
+    /// [`ContactDynamics::impulse`].
+    pub fn impact<R: Robot + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        q: &[f64],
+        v_minus: &[f64],
+    ) -> Result<(), DynamicsError> {
+        self.check_sizes(robot);
+        self.factor(robot, q)?;
+        self.v_plus.copy_from_slice(v_minus);
+        if self.nc == 0 {
+            return Ok(());
+        }
+        // (Jc H⁻¹ Jcᵀ) Λ = -Jc v⁻ ; v⁺ = v⁻ + H⁻¹ Jcᵀ Λ
+        self.jc.mul_to(&self.v_plus, &mut self.impulse);
+        self.impulse.neg_mut();
+        cholesky_solve_in_place(&self.schur, self.impulse.as_mut_slice());
+        self.v_plus.gemv(1.0, &self.hinv_jct, &self.impulse, 1.0);
+        Ok(())
+    }
+}
+
+/// The contact name and axis letter of contact row `row`.
+fn locate_row<R: Robot + ?Sized>(robot: &R, row: usize) -> (String, char) {
+    let mut k = 0;
+    for c in robot.contacts() {
+        for ax in c.axes.indices() {
+            if k == row {
+                return (c.name.clone(), ['x', 'y', 'z'][ax]);
+            }
+            k += 1;
+        }
+    }
+    (String::from("?"), '?')
+}

@@ -1,0 +1,2 @@
+//! rbdgen: a compiler for rigid-body dynamics derivatives.
+pub mod eval;
