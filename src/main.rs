@@ -1,1 +1,182 @@
-fn main() {}
+//! The `rbdgen` command line: inspect and evaluate robots.
+
+use clap::{Parser, Subcommand};
+use rbdgen::eval::{evaluate, parse_state};
+use rbdgen_codegen::model::JointKind;
+use rbdgen_codegen::{LoadOptions, Model, SidecarSource, load_with};
+use rbdgen_runtime::RootKind;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "rbdgen", version, about = "Rigid-body dynamics derivatives compiler: inspect and evaluate robots")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args)]
+struct ModelArgs {
+    /// The URDF file (its sidecar NAME.toml beside it is used if present).
+    urdf: PathBuf,
+    /// Root joint kind, overriding the sidecar's.
+    #[arg(long, value_parser = parse_root)]
+    root: Option<RootKind>,
+    /// Sidecar file to use instead of the one beside the URDF.
+    #[arg(long)]
+    sidecar: Option<PathBuf>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// What a user checks first: bodies, coordinates, masses, contacts.
+    Info {
+        #[command(flatten)]
+        model: ModelArgs,
+    },
+    /// Evaluates RNEA, the mass matrix, contact Jacobian/drift, mRNEAc and
+    /// forward contact dynamics at a state; prints one JSON object.
+    Eval {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// The state: JSON with "q", "v", "a", "tau", "mu" (name -> number),
+        /// optional "contacts", "lambda", "pi". `-` reads standard input.
+        #[arg(long, short)]
+        input: PathBuf,
+        /// Pretty-print the JSON.
+        #[arg(long)]
+        pretty: bool,
+    },
+    /// Writes the n-link pinned pendubot (URDF + sidecar) into a directory.
+    Pendubot {
+        /// Number of links (at least 2).
+        #[arg(value_parser = clap::value_parser!(u16).range(2..=1000))]
+        n: u16,
+        /// Directory to write pendubot_N.urdf and pendubot_N.toml into.
+        #[arg(long, short, default_value = "models")]
+        out_dir: PathBuf,
+    },
+}
+
+fn parse_root(s: &str) -> Result<RootKind, String> {
+    RootKind::parse(s).ok_or_else(|| format!("unknown root kind '{s}': use fixed, planar or floating"))
+}
+
+fn load(args: &ModelArgs) -> Result<Model, String> {
+    let opts = LoadOptions {
+        sidecar: match &args.sidecar {
+            Some(f) => SidecarSource::File(f.clone()),
+            None => SidecarSource::Beside,
+        },
+        root: args.root,
+    };
+    load_with(&args.urdf, &opts).map_err(|e| e.to_string())
+}
+
+fn read_input(path: &Path) -> Result<String, String> {
+    if path == Path::new("-") {
+        let mut s = String::new();
+        std::io::stdin().read_to_string(&mut s).map_err(|e| format!("error: standard input: {e}"))?;
+        Ok(s)
+    } else {
+        std::fs::read_to_string(path).map_err(|e| format!("error: {}: {e}", path.display()))
+    }
+}
+
+fn fmt_v3(v: [f64; 3]) -> String {
+    format!("[{:.6}, {:.6}, {:.6}]", v[0], v[1], v[2])
+}
+
+fn info(model: &Model) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(s, "robot      {}", model.name);
+    let _ = writeln!(s, "root       {}", model.root);
+    let _ = writeln!(s, "coords     {}", model.nv());
+    let _ = writeln!(s, "total mass {:.6} kg", model.total_mass());
+    let _ = writeln!(s, "\ncoordinates (index, name, joint, axis, parent body, actuated, limits):");
+    for (i, b) in model.bodies.iter().enumerate() {
+        let (kind, axis) = match b.joint {
+            JointKind::Revolute { axis } => ("revolute", axis),
+            JointKind::Prismatic { axis } => ("prismatic", axis),
+        };
+        let parent = b.parent.map_or("world".to_string(), |p| model.bodies[p].name.clone());
+        let limits = b.limits.map_or("-".to_string(), |[lo, hi]| format!("[{lo}, {hi}]"));
+        let _ = writeln!(
+            s,
+            "  {i:>3}  {:<28} {kind:<9} {} parent {:<20} {} {limits}",
+            b.joint_name,
+            fmt_v3(axis),
+            parent,
+            if b.actuated { "actuated" } else { "passive " },
+        );
+    }
+    let _ = writeln!(s, "\nbodies (name, mass incl. merged links, centre of mass in body frame):");
+    for b in &model.bodies {
+        let m = b.inertia.m;
+        let com = if m > 0.0 { b.inertia.h.map(|x| x / m) } else { [0.0; 3] };
+        let _ = writeln!(s, "  {:<28} {:>10.6} kg  com {}", b.name, m, fmt_v3(com));
+    }
+    let _ = writeln!(s, "\nlinks (name, carried by body, own mass):");
+    for l in &model.links {
+        let body = l.body.map_or("world".to_string(), |b| model.bodies[b].name.clone());
+        let _ = writeln!(s, "  {:<28} on {:<28} {:>10.6} kg", l.name, body, l.mass);
+    }
+    let _ = writeln!(s, "\ncontacts (name, link, point in link frame, axes):");
+    if model.contacts.is_empty() {
+        let _ = writeln!(s, "  (none declared)");
+    }
+    for c in &model.contacts {
+        let _ = writeln!(s, "  {:<20} {:<24} {} {}", c.name, c.link, fmt_v3(c.point), c.axes);
+    }
+    s
+}
+
+/// Writes to standard output; a closed pipe (`| head`) is not an error.
+fn emit(s: &str) -> Result<(), String> {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(s.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("error: standard output: {e}")),
+        _ => Ok(()),
+    }
+}
+
+fn run(cli: Cli) -> Result<(), String> {
+    match cli.command {
+        Command::Info { model } => {
+            emit(&info(&load(&model)?))?;
+        }
+        Command::Eval { model, input, pretty } => {
+            let m = load(&model)?;
+            let text = read_input(&input)?;
+            let state = parse_state(&text).map_err(|e| format!("error: {}: {e}", input.display()))?;
+            let out = evaluate(&m, &state).map_err(|e| format!("error: {}: {e}", input.display()))?;
+            let json = if pretty { serde_json::to_string_pretty(&out) } else { serde_json::to_string(&out) };
+            emit(&(json.map_err(|e| format!("error: {e}"))? + "\n"))?;
+        }
+        Command::Pendubot { n, out_dir } => {
+            let n = n as usize;
+            std::fs::create_dir_all(&out_dir).map_err(|e| format!("error: {}: {e}", out_dir.display()))?;
+            for (ext, text) in [
+                ("urdf", rbdgen_codegen::models::pendubot_urdf(n)),
+                ("toml", rbdgen_codegen::models::pendubot_sidecar(n)),
+            ] {
+                let path = out_dir.join(format!("pendubot_{n}.{ext}"));
+                std::fs::write(&path, text).map_err(|e| format!("error: {}: {e}", path.display()))?;
+                emit(&format!("wrote {}\n", path.display()))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{e}");
+            ExitCode::FAILURE
+        }
+    }
+}

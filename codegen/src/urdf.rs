@@ -320,6 +320,10 @@ fn build(
         });
     }
     let root_body = bodies.len().checked_sub(1);
+    if let Some(b) = root_body {
+        // the last root-chain body carries the URDF root link: name it so
+        bodies[b].name = root_name.to_string();
+    }
 
     // depth-first over the joints (preorder, children in URDF order), so
     // coordinates follow the tree branch by branch
