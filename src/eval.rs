@@ -8,7 +8,7 @@
 
 use nalgebra::DMatrix;
 use rbdgen_codegen::{ContactError, GenericRobot, Model};
-use rbdgen_runtime::{Axes, Contact, ContactDynamics, DynamicsError, Robot};
+use rbdgen_runtime::{Axes, Contact, ContactDynamics, DynamicsError, Robot, RootKind};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -24,7 +24,7 @@ pub struct ContactSpec {
     /// The point in the link frame (default origin).
     #[serde(default)]
     pub point: Option<[f64; 3]>,
-    /// Constrained world axes (default `"xyz"`).
+    /// Constrained world axes (default `"xz"` on a planar root, else `"xyz"`).
     #[serde(default)]
     pub axes: Option<String>,
 }
@@ -93,10 +93,14 @@ pub struct Evaluation {
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
     /// The input is not valid JSON of the expected shape.
-    #[error("input is not a valid state: {0}; expected an object with \"q\", \"v\", \"a\", \"tau\", \"mu\" (name -> number), \"contacts\", \"lambda\", \"pi\"")]
+    #[error(
+        "input is not a valid state: {0}; expected an object with \"q\", \"v\", \"a\", \"tau\", \"mu\" (name -> number), \"contacts\", \"lambda\", \"pi\""
+    )]
     Json(#[from] serde_json::Error),
     /// A name that is not a coordinate.
-    #[error("\"{field}\" names coordinate '{name}', which the model does not have; coordinates are: {known}")]
+    #[error(
+        "\"{field}\" names coordinate '{name}', which the model does not have; coordinates are: {known}"
+    )]
     UnknownCoordinate {
         /// The field.
         field: &'static str,
@@ -106,7 +110,9 @@ pub enum EvalError {
         known: String,
     },
     /// A per-row array of the wrong length.
-    #[error("\"{field}\" has {got} entries but the contacts have {expected} rows (contact-then-axis order); give one number per row")]
+    #[error(
+        "\"{field}\" has {got} entries but the contacts have {expected} rows (contact-then-axis order); give one number per row"
+    )]
     WrongLength {
         /// The field.
         field: &'static str,
@@ -144,23 +150,27 @@ fn vector(
 ) -> Result<Vec<f64>, EvalError> {
     let mut out = vec![0.0; model.nv()];
     for (name, &val) in map {
-        let i = model.coordinate_index(name).ok_or_else(|| EvalError::UnknownCoordinate {
-            field,
-            name: name.clone(),
-            known: model
-                .bodies
-                .iter()
-                .map(|b| b.joint_name.as_str())
-                .collect::<Vec<_>>()
-                .join(", "),
-        })?;
+        let i = model
+            .coordinate_index(name)
+            .ok_or_else(|| EvalError::UnknownCoordinate {
+                field,
+                name: name.clone(),
+                known: model
+                    .bodies
+                    .iter()
+                    .map(|b| b.joint_name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })?;
         out[i] = val;
     }
     Ok(out)
 }
 
 fn rows_of(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
+    (0..m.nrows())
+        .map(|i| m.row(i).iter().copied().collect())
+        .collect()
 }
 
 /// The contacts of `state` (or the model's sidecar contacts).
@@ -171,11 +181,23 @@ pub fn contacts_of(model: &Model, state: &State) -> Result<Vec<Contact>, EvalErr
     specs
         .iter()
         .map(|c| {
-            let axes = Axes::parse(c.axes.as_deref().unwrap_or("xyz"))
-                .map_err(|source| EvalError::Axes { link: c.link.clone(), source })?;
+            let default_axes = if model.root == RootKind::Planar {
+                "xz"
+            } else {
+                "xyz"
+            };
+            let axes =
+                Axes::parse(c.axes.as_deref().unwrap_or(default_axes)).map_err(|source| {
+                    EvalError::Axes {
+                        link: c.link.clone(),
+                        source,
+                    }
+                })?;
             let point = c.point.unwrap_or([0.0; 3]);
             if point.iter().any(|x| !x.is_finite()) {
-                return Err(EvalError::Point { link: c.link.clone() });
+                return Err(EvalError::Point {
+                    link: c.link.clone(),
+                });
             }
             Ok(Contact {
                 name: c.name.clone().unwrap_or_else(|| c.link.clone()),
@@ -202,7 +224,11 @@ pub fn evaluate(model: &Model, state: &State) -> Result<Evaluation, EvalError> {
     let per_row = |field: &'static str, x: &Option<Vec<f64>>| match x {
         None => Ok(vec![0.0; rows]),
         Some(x) if x.len() == rows => Ok(x.clone()),
-        Some(x) => Err(EvalError::WrongLength { field, expected: rows, got: x.len() }),
+        Some(x) => Err(EvalError::WrongLength {
+            field,
+            expected: rows,
+            got: x.len(),
+        }),
     };
     let lambda = per_row("lambda", &state.lambda)?;
     let pi = per_row("pi", &state.pi)?;
@@ -220,7 +246,9 @@ pub fn evaluate(model: &Model, state: &State) -> Result<Evaluation, EvalError> {
     dynamics.forward(&mut robot, &q, &v, &tau)?;
 
     Ok(Evaluation {
-        coords: (0..n).map(|i| robot.coordinate_name(i).to_string()).collect(),
+        coords: (0..n)
+            .map(|i| robot.coordinate_name(i).to_string())
+            .collect(),
         rnea,
         mass_matrix: rows_of(&h),
         contact_jacobian: has_contacts.then(|| rows_of(&jc)),

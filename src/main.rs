@@ -10,7 +10,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "rbdgen", version, about = "Rigid-body dynamics derivatives compiler: inspect and evaluate robots")]
+#[command(
+    name = "rbdgen",
+    version,
+    about = "Rigid-body dynamics derivatives compiler: inspect and evaluate robots"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -60,7 +64,8 @@ enum Command {
 }
 
 fn parse_root(s: &str) -> Result<RootKind, String> {
-    RootKind::parse(s).ok_or_else(|| format!("unknown root kind '{s}': use fixed, planar or floating"))
+    RootKind::parse(s)
+        .ok_or_else(|| format!("unknown root kind '{s}': use fixed, planar or floating"))
 }
 
 fn load(args: &ModelArgs) -> Result<Model, String> {
@@ -77,7 +82,9 @@ fn load(args: &ModelArgs) -> Result<Model, String> {
 fn read_input(path: &Path) -> Result<String, String> {
     if path == Path::new("-") {
         let mut s = String::new();
-        std::io::stdin().read_to_string(&mut s).map_err(|e| format!("error: standard input: {e}"))?;
+        std::io::stdin()
+            .read_to_string(&mut s)
+            .map_err(|e| format!("error: standard input: {e}"))?;
         Ok(s)
     } else {
         std::fs::read_to_string(path).map_err(|e| format!("error: {}: {e}", path.display()))
@@ -95,14 +102,21 @@ fn info(model: &Model) -> String {
     let _ = writeln!(s, "root       {}", model.root);
     let _ = writeln!(s, "coords     {}", model.nv());
     let _ = writeln!(s, "total mass {:.6} kg", model.total_mass());
-    let _ = writeln!(s, "\ncoordinates (index, name, joint, axis, parent body, actuated, limits):");
+    let _ = writeln!(
+        s,
+        "\ncoordinates (index, name, joint, axis, parent body, actuated, limits):"
+    );
     for (i, b) in model.bodies.iter().enumerate() {
         let (kind, axis) = match b.joint {
             JointKind::Revolute { axis } => ("revolute", axis),
             JointKind::Prismatic { axis } => ("prismatic", axis),
         };
-        let parent = b.parent.map_or("world".to_string(), |p| model.bodies[p].name.clone());
-        let limits = b.limits.map_or("-".to_string(), |[lo, hi]| format!("[{lo}, {hi}]"));
+        let parent = b
+            .parent
+            .map_or("world".to_string(), |p| model.bodies[p].name.clone());
+        let limits = b
+            .limits
+            .map_or("-".to_string(), |[lo, hi]| format!("[{lo}, {hi}]"));
         let _ = writeln!(
             s,
             "  {i:>3}  {:<28} {kind:<9} {} parent {:<20} {} {limits}",
@@ -112,15 +126,24 @@ fn info(model: &Model) -> String {
             if b.actuated { "actuated" } else { "passive " },
         );
     }
-    let _ = writeln!(s, "\nbodies (name, mass incl. merged links, centre of mass in body frame):");
+    let _ = writeln!(
+        s,
+        "\nbodies (name, mass incl. merged links, centre of mass in body frame):"
+    );
     for b in &model.bodies {
         let m = b.inertia.m;
-        let com = if m > 0.0 { b.inertia.h.map(|x| x / m) } else { [0.0; 3] };
+        let com = if m > 0.0 {
+            b.inertia.h.map(|x| x / m)
+        } else {
+            [0.0; 3]
+        };
         let _ = writeln!(s, "  {:<28} {:>10.6} kg  com {}", b.name, m, fmt_v3(com));
     }
     let _ = writeln!(s, "\nlinks (name, carried by body, own mass):");
     for l in &model.links {
-        let body = l.body.map_or("world".to_string(), |b| model.bodies[b].name.clone());
+        let body = l
+            .body
+            .map_or("world".to_string(), |b| model.bodies[b].name.clone());
         let _ = writeln!(s, "  {:<28} on {:<28} {:>10.6} kg", l.name, body, l.mass);
     }
     let _ = writeln!(s, "\ncontacts (name, link, point in link frame, axes):");
@@ -128,7 +151,14 @@ fn info(model: &Model) -> String {
         let _ = writeln!(s, "  (none declared)");
     }
     for c in &model.contacts {
-        let _ = writeln!(s, "  {:<20} {:<24} {} {}", c.name, c.link, fmt_v3(c.point), c.axes);
+        let _ = writeln!(
+            s,
+            "  {:<20} {:<24} {} {}",
+            c.name,
+            c.link,
+            fmt_v3(c.point),
+            c.axes
+        );
     }
     s
 }
@@ -137,7 +167,9 @@ fn info(model: &Model) -> String {
 fn emit(s: &str) -> Result<(), String> {
     use std::io::Write;
     match std::io::stdout().lock().write_all(s.as_bytes()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("error: standard output: {e}")),
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(format!("error: standard output: {e}"))
+        }
         _ => Ok(()),
     }
 }
@@ -147,23 +179,35 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Info { model } => {
             emit(&info(&load(&model)?))?;
         }
-        Command::Eval { model, input, pretty } => {
+        Command::Eval {
+            model,
+            input,
+            pretty,
+        } => {
             let m = load(&model)?;
             let text = read_input(&input)?;
-            let state = parse_state(&text).map_err(|e| format!("error: {}: {e}", input.display()))?;
-            let out = evaluate(&m, &state).map_err(|e| format!("error: {}: {e}", input.display()))?;
-            let json = if pretty { serde_json::to_string_pretty(&out) } else { serde_json::to_string(&out) };
+            let state =
+                parse_state(&text).map_err(|e| format!("error: {}: {e}", input.display()))?;
+            let out =
+                evaluate(&m, &state).map_err(|e| format!("error: {}: {e}", input.display()))?;
+            let json = if pretty {
+                serde_json::to_string_pretty(&out)
+            } else {
+                serde_json::to_string(&out)
+            };
             emit(&(json.map_err(|e| format!("error: {e}"))? + "\n"))?;
         }
         Command::Pendubot { n, out_dir } => {
             let n = n as usize;
-            std::fs::create_dir_all(&out_dir).map_err(|e| format!("error: {}: {e}", out_dir.display()))?;
+            std::fs::create_dir_all(&out_dir)
+                .map_err(|e| format!("error: {}: {e}", out_dir.display()))?;
             for (ext, text) in [
                 ("urdf", rbdgen_codegen::models::pendubot_urdf(n)),
                 ("toml", rbdgen_codegen::models::pendubot_sidecar(n)),
             ] {
                 let path = out_dir.join(format!("pendubot_{n}.{ext}"));
-                std::fs::write(&path, text).map_err(|e| format!("error: {}: {e}", path.display()))?;
+                std::fs::write(&path, text)
+                    .map_err(|e| format!("error: {}: {e}", path.display()))?;
                 emit(&format!("wrote {}\n", path.display()))?;
             }
         }

@@ -47,34 +47,61 @@ struct ExpectedForward {
 
 fn check_fixture(path: &std::path::Path) -> Vec<String> {
     let text = std::fs::read_to_string(path).unwrap();
-    let fx: Fixture = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let fx: Fixture =
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let opts = LoadOptions {
         sidecar: SidecarSource::None,
         root: Some(RootKind::parse(&fx.root).expect("root kind")),
     };
-    let model = load_with(common::repo(&fx.urdf), &opts).unwrap_or_else(|e| panic!("{}: {e}", fx.name));
+    let model =
+        load_with(common::repo(&fx.urdf), &opts).unwrap_or_else(|e| panic!("{}: {e}", fx.name));
     let mut failures = Vec::new();
     let mut check = |case: usize, field: &str, got: &[f64], want: &[f64]| {
         let e = common::rel_err(got, want);
-        if std::env::var("FIXTURE_VERBOSE").is_ok() { eprintln!("{} {case} {field} {e:e}", fx.name); }
-        if !(e <= TOL) {
-            failures.push(format!("{} case {case}: {field} relative error {e:e}", fx.name));
+        if std::env::var("FIXTURE_VERBOSE").is_ok() {
+            eprintln!("{} {case} {field} {e:e}", fx.name);
+        }
+        if e.is_nan() || e > TOL {
+            failures.push(format!(
+                "{} case {case}: {field} relative error {e:e}",
+                fx.name
+            ));
         }
     };
     for (k, case) in fx.cases.iter().enumerate() {
-        let out = evaluate(&model, &case.input).unwrap_or_else(|e| panic!("{} case {k}: {e}", fx.name));
+        let out =
+            evaluate(&model, &case.input).unwrap_or_else(|e| panic!("{} case {k}: {e}", fx.name));
         // permutation: ours index -> Pinocchio's index
-        let theirs: HashMap<&str, usize> =
-            case.expected.coords.iter().enumerate().map(|(i, n)| (n.as_str(), i)).collect();
-        assert_eq!(out.coords.len(), theirs.len(), "{}: coordinate count", fx.name);
+        let theirs: HashMap<&str, usize> = case
+            .expected
+            .coords
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.as_str(), i))
+            .collect();
+        assert_eq!(
+            out.coords.len(),
+            theirs.len(),
+            "{}: coordinate count",
+            fx.name
+        );
         let perm: Vec<usize> = out
             .coords
             .iter()
-            .map(|c| *theirs.get(c.as_str()).unwrap_or_else(|| panic!("{}: no coordinate {c} in fixture", fx.name)))
+            .map(|c| {
+                *theirs
+                    .get(c.as_str())
+                    .unwrap_or_else(|| panic!("{}: no coordinate {c} in fixture", fx.name))
+            })
             .collect();
         let n = perm.len();
         let pv = |v: &[f64]| -> Vec<f64> { perm.iter().map(|&j| v[j]).collect() };
-        check(k, "total_mass", &[model.total_mass()], &[case.expected.total_mass]);
+        check(
+            k,
+            "total_mass",
+            &[model.total_mass()],
+            &[case.expected.total_mass],
+        );
         check(k, "rnea", &out.rnea, &pv(&case.expected.rnea));
         let h_got: Vec<f64> = out.mass_matrix.concat();
         let h_want: Vec<f64> = (0..n)
@@ -83,15 +110,33 @@ fn check_fixture(path: &std::path::Path) -> Vec<String> {
             .collect();
         check(k, "mass_matrix", &h_got, &h_want);
         if let Some(jw) = &case.expected.contact_jacobian {
-            let jg = out.contact_jacobian.as_ref().expect("contact_jacobian present");
+            let jg = out
+                .contact_jacobian
+                .as_ref()
+                .expect("contact_jacobian present");
             let got: Vec<f64> = jg.concat();
             let want: Vec<f64> = jw.iter().flat_map(|row| pv(row)).collect();
             check(k, "contact_jacobian", &got, &want);
-            check(k, "contact_drift", out.contact_drift.as_ref().unwrap(), case.expected.contact_drift.as_ref().unwrap());
+            check(
+                k,
+                "contact_drift",
+                out.contact_drift.as_ref().unwrap(),
+                case.expected.contact_drift.as_ref().unwrap(),
+            );
         }
         check(k, "mrneac", &[out.mrneac], &[case.expected.mrneac]);
-        check(k, "forward.qdd", &out.forward.qdd, &pv(&case.expected.forward.qdd));
-        check(k, "forward.lambda", &out.forward.lambda, &case.expected.forward.lambda);
+        check(
+            k,
+            "forward.qdd",
+            &out.forward.qdd,
+            &pv(&case.expected.forward.qdd),
+        );
+        check(
+            k,
+            "forward.lambda",
+            &out.forward.lambda,
+            &case.expected.forward.lambda,
+        );
     }
     failures
 }
@@ -105,7 +150,16 @@ fn every_fixture_matches_pinocchio() {
         .filter(|p| p.extension().is_some_and(|e| e == "json"))
         .collect();
     paths.sort();
-    assert!(paths.len() >= 12, "expected the committed fixtures, found {}", paths.len());
+    assert!(
+        paths.len() >= 12,
+        "expected the committed fixtures, found {}",
+        paths.len()
+    );
     let failures: Vec<String> = paths.iter().flat_map(|p| check_fixture(p)).collect();
-    assert!(failures.is_empty(), "{} mismatches:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} mismatches:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
 }

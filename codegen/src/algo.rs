@@ -75,8 +75,14 @@ impl<S: Scalar> Workspace<S> {
 /// The joint's motion subspace as a spatial motion.
 fn subspace<S: Scalar>(j: &JointKind) -> Motion<S> {
     match *j {
-        JointKind::Revolute { axis } => Motion { w: v3_const(axis), v: v3_zero() },
-        JointKind::Prismatic { axis } => Motion { w: v3_zero(), v: v3_const(axis) },
+        JointKind::Revolute { axis } => Motion {
+            w: v3_const(axis),
+            v: v3_zero(),
+        },
+        JointKind::Prismatic { axis } => Motion {
+            w: v3_zero(),
+            v: v3_const(axis),
+        },
     }
 }
 
@@ -91,7 +97,10 @@ fn project<S: Scalar>(j: &JointKind, f: &Force<S>) -> S {
 /// The joint placement at coordinate value `q`.
 fn joint_placement<S: Scalar>(j: &JointKind, q: S) -> Placement<S> {
     match *j {
-        JointKind::Revolute { axis } => Placement { r: axis_angle(axis, q), p: v3_zero() },
+        JointKind::Revolute { axis } => Placement {
+            r: axis_angle(axis, q),
+            p: v3_zero(),
+        },
         JointKind::Prismatic { axis } => Placement {
             r: crate::spatial::m3_const(&crate::spatial::IDENTITY3),
             p: scale(q, v3_const(axis)),
@@ -101,7 +110,10 @@ fn joint_placement<S: Scalar>(j: &JointKind, q: S) -> Placement<S> {
 
 /// Gravity as a fictitious base acceleration: `a_0 = -a_g = +9.81 ẑ`.
 fn gravity_offset<S: Scalar>() -> Motion<S> {
-    Motion { w: v3_zero(), v: v3_const([0.0, 0.0, GRAVITY]) }
+    Motion {
+        w: v3_zero(),
+        v: v3_const([0.0, 0.0, GRAVITY]),
+    }
 }
 
 /// Forward kinematics: body placements in their parents and in the world.
@@ -131,17 +143,24 @@ fn forward_pass<S: Scalar>(
     for (i, b) in model.bodies.iter().enumerate() {
         let s = subspace::<S>(&b.joint);
         let (vp, ap) = match b.parent {
-            Some(p) => (ws.x_up[i].motion_to_child(ws.v[p]), ws.x_up[i].motion_to_child(ws.a[p])),
+            Some(p) => (
+                ws.x_up[i].motion_to_child(ws.v[p]),
+                ws.x_up[i].motion_to_child(ws.a[p]),
+            ),
             None => {
-                let a0 = if gravity { gravity_offset() } else { Motion::zero() };
+                let a0 = if gravity {
+                    gravity_offset()
+                } else {
+                    Motion::zero()
+                };
                 (Motion::zero(), ws.x_up[i].motion_to_child(a0))
             }
         };
         let vj = s.scale(qd[i]);
-        let v = vp.add(vj);
-        let mut a = ap.add(v.cross_motion(vj));
+        let v = vp + vj;
+        let mut a = ap + v.cross_motion(vj);
         if let Some(qdd) = qdd {
-            a = a.add(s.scale(qdd[i]));
+            a = a + s.scale(qdd[i]);
         }
         ws.v[i] = v;
         ws.a[i] = a;
@@ -163,14 +182,14 @@ pub fn rnea<S: Scalar>(
     for (i, b) in model.bodies.iter().enumerate() {
         let inertia = Inertia::constant(&b.inertia);
         let iv = inertia.apply(ws.v[i]);
-        ws.f[i] = inertia.apply(ws.a[i]).add(ws.v[i].cross_force(iv));
+        ws.f[i] = inertia.apply(ws.a[i]) + ws.v[i].cross_force(iv);
     }
     for i in (0..model.nv()).rev() {
         let b = &model.bodies[i];
         tau[i] = project(&b.joint, &ws.f[i]);
         if let Some(p) = b.parent {
             let fp = ws.x_up[i].force_to_parent(ws.f[i]);
-            ws.f[p] = ws.f[p].add(fp);
+            ws.f[p] = ws.f[p] + fp;
         }
     }
 }
@@ -312,12 +331,12 @@ pub fn mrneac<S: Scalar>(
     for (i, b) in model.bodies.iter().enumerate() {
         let sw = subspace::<S>(&b.joint).scale(mu[i]);
         ws.w[i] = match b.parent {
-            Some(p) => ws.x_up[i].motion_to_child(ws.w[p]).add(sw),
+            Some(p) => ws.x_up[i].motion_to_child(ws.w[p]) + sw,
             None => sw,
         };
         let inertia = Inertia::constant(&b.inertia);
         let iv = inertia.apply(ws.v[i]);
-        ws.f[i] = inertia.apply(ws.a[i]).add(ws.v[i].cross_force(iv));
+        ws.f[i] = inertia.apply(ws.a[i]) + ws.v[i].cross_force(iv);
     }
     let mut row0 = 0;
     for c in contacts {
@@ -332,8 +351,11 @@ pub fn mrneac<S: Scalar>(
                 piw[ax] = pi[row0 + k];
             }
             let fb = mat_t_vec(&r, lw);
-            let fext = Force { n: cross(p, fb), f: fb };
-            ws.f[b] = ws.f[b].sub(fext);
+            let fext = Force {
+                n: cross(p, fb),
+                f: fb,
+            };
+            ws.f[b] = ws.f[b] - fext;
             // contact acceleration (world), gravity offset removed
             let ab = point_acceleration(&ws.v[b], &ws.a[b], p);
             let mut aw = mat_vec(&r, ab);

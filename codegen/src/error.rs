@@ -15,7 +15,9 @@ pub struct ModelError {
 impl ModelError {
     /// A single-problem error.
     pub fn single(problem: Problem) -> Self {
-        ModelError { problems: vec![problem] }
+        ModelError {
+            problems: vec![problem],
+        }
     }
 
     /// Whether any problem matches `pred` (handy in tests).
@@ -75,7 +77,9 @@ pub enum ProblemKind {
         message: String,
     },
     /// Well-formed XML that is not a URDF urdf-rs can read.
-    #[error("not a valid URDF: {message}; check that element against the URDF specification (numbers as space-separated lists, required attributes present)")]
+    #[error(
+        "not a valid URDF: {message}; check that element against the URDF specification (numbers as space-separated lists, required attributes present)"
+    )]
     Urdf {
         /// The parser's message.
         message: String,
@@ -99,7 +103,9 @@ pub enum ProblemKind {
         joint: String,
     },
     /// A URDF joint type rbdgen does not model.
-    #[error("joint '{joint}' has type '{joint_type}', which rbdgen does not support; use revolute, continuous, prismatic or fixed joints (a free or planar base is set by the sidecar's root = \"floating\" | \"planar\", not by a URDF joint)")]
+    #[error(
+        "joint '{joint}' has type '{joint_type}', which rbdgen does not support; use revolute, continuous, prismatic or fixed joints (a free or planar base is set by the sidecar's root = \"floating\" | \"planar\", not by a URDF joint)"
+    )]
     UnsupportedJointType {
         /// The joint.
         joint: String,
@@ -107,7 +113,9 @@ pub enum ProblemKind {
         joint_type: String,
     },
     /// A `<mimic>` joint.
-    #[error("joint '{joint}' mimics joint '{mimicked}'; rbdgen does not support <mimic> (coupled coordinates): remove the <mimic> element to make it an independent coordinate, or make the joint fixed")]
+    #[error(
+        "joint '{joint}' mimics joint '{mimicked}'; rbdgen does not support <mimic> (coupled coordinates): remove the <mimic> element to make it an independent coordinate, or make the joint fixed"
+    )]
     Mimic {
         /// The mimicking joint.
         joint: String,
@@ -115,7 +123,9 @@ pub enum ProblemKind {
         mimicked: String,
     },
     /// A joint names a link that does not exist.
-    #[error("joint '{joint}' names {role} link '{link}', but no <link name=\"{link}\"> exists; add the link or correct the name")]
+    #[error(
+        "joint '{joint}' names {role} link '{link}', but no <link name=\"{link}\"> exists; add the link or correct the name"
+    )]
     MissingLink {
         /// The joint.
         joint: String,
@@ -125,7 +135,9 @@ pub enum ProblemKind {
         role: &'static str,
     },
     /// A link is the child of several joints.
-    #[error("link '{link}' is the child of several joints ({joints}); a URDF is a tree, so each link has at most one parent joint")]
+    #[error(
+        "link '{link}' is the child of several joints ({joints}); a URDF is a tree, so each link has at most one parent joint"
+    )]
     MultipleParents {
         /// The link.
         link: String,
@@ -133,13 +145,17 @@ pub enum ProblemKind {
         joints: String,
     },
     /// More than one link has no parent.
-    #[error("the URDF has several root links ({roots}); connect every link to one root by joints, or remove the unconnected links")]
+    #[error(
+        "the URDF has several root links ({roots}); connect every link to one root by joints, or remove the unconnected links"
+    )]
     MultipleRoots {
         /// The roots, comma-separated.
         roots: String,
     },
     /// The joints form a cycle.
-    #[error("the joints form a cycle through links {links}; a URDF must be a tree: remove one joint of the loop")]
+    #[error(
+        "the joints form a cycle through links {links}; a URDF must be a tree: remove one joint of the loop"
+    )]
     Cycle {
         /// The links in or below the cycle, comma-separated.
         links: String,
@@ -148,7 +164,9 @@ pub enum ProblemKind {
     #[error("the URDF has no <link>; a robot needs at least a root link")]
     NoLinks,
     /// A moving joint's axis is zero.
-    #[error("joint '{joint}' has a zero <axis>; give a nonzero direction, e.g. <axis xyz=\"0 0 1\"/>")]
+    #[error(
+        "joint '{joint}' has a zero <axis>; give a nonzero direction, e.g. <axis xyz=\"0 0 1\"/>"
+    )]
     ZeroAxis {
         /// The joint.
         joint: String,
@@ -170,7 +188,9 @@ pub enum ProblemKind {
         mass: f64,
     },
     /// A rotational inertia that is not positive semi-definite.
-    #[error("link '{link}' has an <inertia> that is not positive semi-definite (smallest eigenvalue {min_eigenvalue:e}); give a physical inertia tensor (ixx, iyy, izz >= 0 and products small enough)")]
+    #[error(
+        "link '{link}' has an <inertia> that is not positive semi-definite (smallest eigenvalue {min_eigenvalue:e}); give a physical inertia tensor (ixx, iyy, izz >= 0 and products small enough)"
+    )]
     BadInertia {
         /// The link.
         link: String,
@@ -178,13 +198,17 @@ pub enum ProblemKind {
         min_eigenvalue: f64,
     },
     /// A coordinate moves no mass: the mass matrix would be singular.
-    #[error("joint '{joint}' moves no mass (the links below it carry no mass, or no inertia about its axis), so the mass matrix is singular; give the child links an <inertial>, or make the joint fixed")]
+    #[error(
+        "joint '{joint}' moves no mass (the links below it carry no mass, or no inertia about its axis), so the mass matrix is singular; give the child links an <inertial>, or make the joint fixed"
+    )]
     SingularMass {
         /// The coordinate.
         joint: String,
     },
     /// The sidecar is not valid TOML or has unknown keys.
-    #[error("invalid sidecar: {message}; the sidecar holds root = \"fixed\"|\"planar\"|\"floating\", optional actuated = [joint names], and [[contacts]] tables with name, link, point, axes")]
+    #[error(
+        "invalid sidecar: {message}; the sidecar holds root = \"fixed\"|\"planar\"|\"floating\", optional actuated = [joint names], and [[contacts]] tables with name, link, point, axes"
+    )]
     Sidecar {
         /// The parser's message.
         message: String,
@@ -196,7 +220,9 @@ pub enum ProblemKind {
         given: String,
     },
     /// A contact names a link the URDF does not have.
-    #[error("contact '{contact}' names link '{link}', which the URDF does not have; use one of the URDF's link names")]
+    #[error(
+        "contact '{contact}' names link '{link}', which the URDF does not have; use one of the URDF's link names"
+    )]
     UnknownContactLink {
         /// The contact.
         contact: String,
@@ -204,7 +230,9 @@ pub enum ProblemKind {
         link: String,
     },
     /// Invalid contact axes.
-    #[error("contact '{contact}': axes \"{given}\" is not valid; write letters from x, y, z in order, e.g. \"xyz\" or \"xz\"")]
+    #[error(
+        "contact '{contact}': axes \"{given}\" is not valid; write letters from x, y, z in order, e.g. \"xyz\" or \"xz\""
+    )]
     ContactAxes {
         /// The contact.
         contact: String,
@@ -224,7 +252,9 @@ pub enum ProblemKind {
         contact: String,
     },
     /// `actuated` names a joint that is not a coordinate.
-    #[error("actuated joint '{joint}' is not a moving joint of this model (coordinates: {known}); list URDF revolute/continuous/prismatic joint names")]
+    #[error(
+        "actuated joint '{joint}' is not a moving joint of this model (coordinates: {known}); list URDF revolute/continuous/prismatic joint names"
+    )]
     UnknownActuatedJoint {
         /// The name.
         joint: String,

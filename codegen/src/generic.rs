@@ -8,7 +8,9 @@ use rbdgen_runtime::{Contact, Robot};
 
 /// A contact that names a link the model does not have.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("contact '{contact}' names link '{link}', which robot '{robot}' does not have; use one of its link names (see `rbdgen info`)")]
+#[error(
+    "contact '{contact}' names link '{link}', which robot '{robot}' does not have; use one of its link names (see `rbdgen info`)"
+)]
 pub struct ContactError {
     /// The robot.
     pub robot: String,
@@ -34,7 +36,8 @@ impl GenericRobot {
     /// The robot with the sidecar's contacts active.
     pub fn new(model: Model) -> Self {
         let contacts = model.contacts.clone();
-        Self::with_contacts(model, contacts).expect("the loader checked the sidecar's contact links")
+        Self::with_contacts(model, contacts)
+            .expect("the loader checked the sidecar's contact links")
     }
 
     /// The robot with `contacts` active instead of the sidecar's.
@@ -52,11 +55,16 @@ impl GenericRobot {
 
     /// Replaces the active contact set.
     pub fn set_contacts(&mut self, contacts: Vec<Contact>) -> Result<(), ContactError> {
-        self.rows = algo::resolve_contacts(&self.model, &contacts).map_err(|link| ContactError {
-            robot: self.model.name.clone(),
-            contact: contacts.iter().find(|c| c.link == link).map(|c| c.name.clone()).unwrap_or_default(),
-            link,
-        })?;
+        self.rows =
+            algo::resolve_contacts(&self.model, &contacts).map_err(|link| ContactError {
+                robot: self.model.name.clone(),
+                contact: contacts
+                    .iter()
+                    .find(|c| c.link == link)
+                    .map(|c| c.name.clone())
+                    .unwrap_or_default(),
+                link,
+            })?;
         self.contacts = contacts;
         let n = self.model.nv();
         let rows = self.contact_rows();
@@ -111,7 +119,25 @@ impl Robot for GenericRobot {
     fn contact_drift(&mut self, q: &[f64], v: &[f64], drift: &mut [f64]) {
         algo::contact_drift(&self.model, &mut self.ws, q, v, &self.rows, drift);
     }
-    fn mrneac(&mut self, q: &[f64], v: &[f64], a: &[f64], lambda: &[f64], mu: &[f64], pi: &[f64]) -> f64 {
-        algo::mrneac(&self.model, &mut self.ws, q, v, a, &self.rows, lambda, mu, pi)
+    fn mrneac(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        lambda: &[f64],
+        mu: &[f64],
+        pi: &[f64],
+    ) -> f64 {
+        algo::mrneac(
+            &self.model,
+            &mut self.ws,
+            q,
+            v,
+            a,
+            &self.rows,
+            lambda,
+            mu,
+            pi,
+        )
     }
 }

@@ -10,11 +10,18 @@ use std::fmt::Write;
 pub fn pendubot_urdf(n: usize) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "<?xml version=\"1.0\"?>");
-    let _ = writeln!(s, "<!-- {n}-link pinned pendubot, written by `rbdgen pendubot {n}` -->");
+    let _ = writeln!(
+        s,
+        "<!-- {n}-link pinned pendubot, written by `rbdgen pendubot {n}` -->"
+    );
     let _ = writeln!(s, "<robot name=\"pendubot_{n}\">");
     let _ = writeln!(s, "  <link name=\"base\"/>");
     for k in 1..=n {
-        let parent = if k == 1 { "base".to_string() } else { format!("link_{}", k - 1) };
+        let parent = if k == 1 {
+            "base".to_string()
+        } else {
+            format!("link_{}", k - 1)
+        };
         let z = if k == 1 { 0.0 } else { 1.0 };
         let _ = writeln!(
             s,

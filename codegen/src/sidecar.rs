@@ -76,7 +76,9 @@ pub fn read_sidecar(path: &Path) -> Result<Sidecar, Vec<Problem>> {
         vec![Problem {
             file: path.to_path_buf(),
             line: None,
-            kind: ProblemKind::Io { message: e.to_string() },
+            kind: ProblemKind::Io {
+                message: e.to_string(),
+            },
         }]
     })?;
     parse_sidecar(&text, path)
@@ -84,16 +86,28 @@ pub fn read_sidecar(path: &Path) -> Result<Sidecar, Vec<Problem>> {
 
 /// Parses sidecar text (`file` is used in error messages).
 pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Problem>> {
-    let problem = |line, kind| Problem { file: file.to_path_buf(), line, kind };
+    let problem = |line, kind| Problem {
+        file: file.to_path_buf(),
+        line,
+        kind,
+    };
     let raw: RawSidecar = toml::from_str(text).map_err(|e| {
         let line = e.span().map(|s| line_of(text, s.start));
-        vec![problem(line, ProblemKind::Sidecar { message: e.message().trim().to_string() })]
+        vec![problem(
+            line,
+            ProblemKind::Sidecar {
+                message: e.message().trim().to_string(),
+            },
+        )]
     })?;
     let mut problems = Vec::new();
     let root = match raw.root.as_deref() {
         None => RootKind::Fixed,
         Some(r) => RootKind::parse(r).unwrap_or_else(|| {
-            problems.push(problem(find_line(text, "root"), ProblemKind::SidecarRoot { given: r.into() }));
+            problems.push(problem(
+                find_line(text, "root"),
+                ProblemKind::SidecarRoot { given: r.into() },
+            ));
             RootKind::Fixed
         }),
     };
@@ -108,36 +122,69 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Problem>> {
     for (k, c) in raw.contacts.into_iter().enumerate() {
         let line = table_lines.get(k).copied();
         let name = c.name.unwrap_or_else(|| c.link.clone());
-        let default_axes = if root == RootKind::Planar { "xz" } else { "xyz" };
+        let default_axes = if root == RootKind::Planar {
+            "xz"
+        } else {
+            "xyz"
+        };
         let axes_str = c.axes.unwrap_or_else(|| default_axes.into());
         let axes = match Axes::parse(&axes_str) {
             Ok(a) => a,
             Err(_) => {
-                problems.push(problem(line, ProblemKind::ContactAxes { contact: name.clone(), given: axes_str }));
+                problems.push(problem(
+                    line,
+                    ProblemKind::ContactAxes {
+                        contact: name.clone(),
+                        given: axes_str,
+                    },
+                ));
                 Axes::XYZ
             }
         };
         let point = c.point.unwrap_or([0.0; 3]);
         if point.iter().any(|x| !x.is_finite()) {
-            problems.push(problem(line, ProblemKind::ContactPoint { contact: name.clone() }));
+            problems.push(problem(
+                line,
+                ProblemKind::ContactPoint {
+                    contact: name.clone(),
+                },
+            ));
         }
         if contacts.iter().any(|o| o.name == name) {
-            problems.push(problem(line, ProblemKind::DuplicateContact { contact: name.clone() }));
+            problems.push(problem(
+                line,
+                ProblemKind::DuplicateContact {
+                    contact: name.clone(),
+                },
+            ));
         }
-        contacts.push(Contact { name, link: c.link, point, axes });
+        contacts.push(Contact {
+            name,
+            link: c.link,
+            point,
+            axes,
+        });
         contact_lines.push(line);
     }
     if !problems.is_empty() {
         return Err(problems);
     }
-    Ok(Sidecar { file: file.to_path_buf(), root, actuated: raw.actuated, contacts, contact_lines })
+    Ok(Sidecar {
+        file: file.to_path_buf(),
+        root,
+        actuated: raw.actuated,
+        contacts,
+        contact_lines,
+    })
 }
 
 /// Line of the first `key =` assignment in `text`.
 fn find_line(text: &str, key: &str) -> Option<u32> {
-    text.lines().position(|l| {
-        let t = l.trim_start();
-        t.strip_prefix(key).is_some_and(|rest| rest.trim_start().starts_with('='))
-    })
-    .map(|i| i as u32 + 1)
+    text.lines()
+        .position(|l| {
+            let t = l.trim_start();
+            t.strip_prefix(key)
+                .is_some_and(|rest| rest.trim_start().starts_with('='))
+        })
+        .map(|i| i as u32 + 1)
 }

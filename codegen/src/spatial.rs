@@ -118,15 +118,17 @@ pub struct Force<S> {
 impl<S: Scalar> Motion<S> {
     /// The zero motion.
     pub fn zero() -> Self {
-        Motion { w: v3_zero(), v: v3_zero() }
-    }
-    /// `self + o`.
-    pub fn add(self, o: Self) -> Self {
-        Motion { w: add(self.w, o.w), v: add(self.v, o.v) }
+        Motion {
+            w: v3_zero(),
+            v: v3_zero(),
+        }
     }
     /// `s self`.
     pub fn scale(self, s: S) -> Self {
-        Motion { w: scale(s, self.w), v: scale(s, self.v) }
+        Motion {
+            w: scale(s, self.w),
+            v: scale(s, self.v),
+        }
     }
     /// Motion cross product `self × m`.
     pub fn cross_motion(self, m: Motion<S>) -> Motion<S> {
@@ -151,15 +153,40 @@ impl<S: Scalar> Motion<S> {
 impl<S: Scalar> Force<S> {
     /// The zero force.
     pub fn zero() -> Self {
-        Force { n: v3_zero(), f: v3_zero() }
+        Force {
+            n: v3_zero(),
+            f: v3_zero(),
+        }
     }
-    /// `self + o`.
-    pub fn add(self, o: Self) -> Self {
-        Force { n: add(self.n, o.n), f: add(self.f, o.f) }
+}
+
+impl<S: Scalar> std::ops::Add for Motion<S> {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Motion {
+            w: add(self.w, o.w),
+            v: add(self.v, o.v),
+        }
     }
-    /// `self - o`.
-    pub fn sub(self, o: Self) -> Self {
-        Force { n: sub(self.n, o.n), f: sub(self.f, o.f) }
+}
+
+impl<S: Scalar> std::ops::Add for Force<S> {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Force {
+            n: add(self.n, o.n),
+            f: add(self.f, o.f),
+        }
+    }
+}
+
+impl<S: Scalar> std::ops::Sub for Force<S> {
+    type Output = Self;
+    fn sub(self, o: Self) -> Self {
+        Force {
+            n: sub(self.n, o.n),
+            f: sub(self.f, o.f),
+        }
     }
 }
 
@@ -182,7 +209,10 @@ impl<S: Scalar> Placement<S> {
     }
     /// A constant placement.
     pub fn constant(c: &Placement<f64>) -> Self {
-        Placement { r: m3_const(&c.r), p: v3_const(c.p) }
+        Placement {
+            r: m3_const(&c.r),
+            p: v3_const(c.p),
+        }
     }
     /// Composition `self ∘ child`: the child's placement in `self`'s parent.
     pub fn compose(&self, child: &Placement<S>) -> Placement<S> {
@@ -259,7 +289,11 @@ impl<S: Scalar> Inertia<S> {
                 *e += *oe;
             }
         }
-        Inertia { m: self.m + o.m, h: add(self.h, o.h), i }
+        Inertia {
+            m: self.m + o.m,
+            h: add(self.h, o.h),
+            i,
+        }
     }
     /// This inertia (given in a child frame placed at `x` in the parent)
     /// expressed in the parent frame.
@@ -303,9 +337,21 @@ pub fn axis_angle<S: Scalar>(axis: [f64; 3], angle: S) -> M3<S> {
     let one_c = S::constant(1.0) - c;
     let [x, y, z] = v3_const::<S>(axis);
     [
-        [c + x * x * one_c, x * y * one_c - z * s, x * z * one_c + y * s],
-        [y * x * one_c + z * s, c + y * y * one_c, y * z * one_c - x * s],
-        [z * x * one_c - y * s, z * y * one_c + x * s, c + z * z * one_c],
+        [
+            c + x * x * one_c,
+            x * y * one_c - z * s,
+            x * z * one_c + y * s,
+        ],
+        [
+            y * x * one_c + z * s,
+            c + y * y * one_c,
+            y * z * one_c - x * s,
+        ],
+        [
+            z * x * one_c - y * s,
+            z * y * one_c + x * s,
+            c + z * z * one_c,
+        ],
     ]
 }
 

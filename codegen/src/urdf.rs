@@ -53,7 +53,9 @@ pub fn load_with(urdf: impl AsRef<Path>, opts: &LoadOptions) -> Result<Model, Mo
         ModelError::single(Problem {
             file: path.to_path_buf(),
             line: None,
-            kind: ProblemKind::Io { message: e.to_string() },
+            kind: ProblemKind::Io {
+                message: e.to_string(),
+            },
         })
     })?;
     let sidecar = match &opts.sidecar {
@@ -79,17 +81,28 @@ pub fn load_str(
     sidecar: &Sidecar,
     root_override: Option<RootKind>,
 ) -> Result<Model, ModelError> {
-    let err = |line, kind| Problem { file: file.to_path_buf(), line, kind };
+    let err = |line, kind| Problem {
+        file: file.to_path_buf(),
+        line,
+        kind,
+    };
     // 1. well-formed XML, with positions
     let doc = roxmltree::Document::parse(text).map_err(|e| {
         let pos = e.pos();
-        ModelError::single(err(Some(pos.row), ProblemKind::Xml { message: e.to_string() }))
+        ModelError::single(err(
+            Some(pos.row),
+            ProblemKind::Xml {
+                message: e.to_string(),
+            },
+        ))
     })?;
     let root_el = doc.root_element();
     if root_el.tag_name().name() != "robot" {
         return Err(ModelError::single(err(
             Some(doc.text_pos_at(root_el.range().start).row),
-            ProblemKind::NotRobot { found: root_el.tag_name().name().to_string() },
+            ProblemKind::NotRobot {
+                found: root_el.tag_name().name().to_string(),
+            },
         )));
     }
     let lines = ElementLines::new(&doc, text);
@@ -106,7 +119,12 @@ pub fn load_str(
     }
     let stripped = String::from_utf8(stripped).unwrap_or_else(|_| text.to_string());
     let robot = urdf_rs::read_from_string(&stripped).map_err(|e| {
-        ModelError::single(err(None, ProblemKind::Urdf { message: e.to_string() }))
+        ModelError::single(err(
+            None,
+            ProblemKind::Urdf {
+                message: e.to_string(),
+            },
+        ))
     })?;
     build(&robot, file, &lines, sidecar, root_override)
 }
@@ -122,7 +140,9 @@ impl ElementLines {
         let mut links = HashMap::new();
         let mut joints = HashMap::new();
         for n in doc.root_element().children().filter(|n| n.is_element()) {
-            let Some(name) = n.attribute("name") else { continue };
+            let Some(name) = n.attribute("name") else {
+                continue;
+            };
             let line = line_of(text, n.range().start);
             match n.tag_name().name() {
                 "link" => {
@@ -149,7 +169,10 @@ fn finite3(v: &[f64; 3]) -> bool {
 }
 
 fn pose(p: &urdf_rs::Pose) -> Placement<f64> {
-    Placement { r: rpy(*p.rpy), p: *p.xyz }
+    Placement {
+        r: rpy(*p.rpy),
+        p: *p.xyz,
+    }
 }
 
 /// The link's inertia in its own frame.
@@ -158,7 +181,11 @@ fn link_inertia(l: &urdf_rs::Link) -> Inertia<f64> {
     let at_com = Inertia {
         m: l.inertial.mass.value,
         h: [0.0; 3],
-        i: [[it.ixx, it.ixy, it.ixz], [it.ixy, it.iyy, it.iyz], [it.ixz, it.iyz, it.izz]],
+        i: [
+            [it.ixx, it.ixy, it.ixz],
+            [it.ixy, it.iyy, it.iyz],
+            [it.ixz, it.iyz, it.izz],
+        ],
     };
     at_com.to_parent(&pose(&l.inertial.origin))
 }
@@ -183,7 +210,11 @@ fn build(
     root_override: Option<RootKind>,
 ) -> Result<Model, ModelError> {
     let mut problems: Vec<Problem> = Vec::new();
-    let problem = |line: Option<u32>, kind| Problem { file: file.to_path_buf(), line, kind };
+    let problem = |line: Option<u32>, kind| Problem {
+        file: file.to_path_buf(),
+        line,
+        kind,
+    };
     macro_rules! push {
         ($line:expr, $kind:expr) => {
             problems.push(problem($line, $kind))
@@ -198,13 +229,23 @@ fn build(
     let mut link_index: HashMap<&str, usize> = HashMap::new();
     for (i, l) in robot.links.iter().enumerate() {
         if link_index.insert(&l.name, i).is_some() {
-            push!(lines.link(&l.name), ProblemKind::DuplicateLink { link: l.name.clone() });
+            push!(
+                lines.link(&l.name),
+                ProblemKind::DuplicateLink {
+                    link: l.name.clone()
+                }
+            );
         }
     }
     let mut seen_joints: HashMap<&str, ()> = HashMap::new();
     for j in &robot.joints {
         if seen_joints.insert(&j.name, ()).is_some() {
-            push!(lines.joint(&j.name), ProblemKind::DuplicateJoint { joint: j.name.clone() });
+            push!(
+                lines.joint(&j.name),
+                ProblemKind::DuplicateJoint {
+                    joint: j.name.clone()
+                }
+            );
         }
     }
     // numbers in links
@@ -213,23 +254,55 @@ fn build(
         let line = lines.link(&l.name);
         let inl = &l.inertial;
         if !finite3(&inl.origin.xyz) || !finite3(&inl.origin.rpy) {
-            push!(line, ProblemKind::NonFinite { element: el.clone(), what: "<origin> xyz/rpy".into() });
+            push!(
+                line,
+                ProblemKind::NonFinite {
+                    element: el.clone(),
+                    what: "<origin> xyz/rpy".into()
+                }
+            );
         }
         if !inl.mass.value.is_finite() {
-            push!(line, ProblemKind::NonFinite { element: el.clone(), what: "<mass> value".into() });
+            push!(
+                line,
+                ProblemKind::NonFinite {
+                    element: el.clone(),
+                    what: "<mass> value".into()
+                }
+            );
         } else if inl.mass.value < 0.0 {
-            push!(line, ProblemKind::NegativeMass { link: l.name.clone(), mass: inl.mass.value });
+            push!(
+                line,
+                ProblemKind::NegativeMass {
+                    link: l.name.clone(),
+                    mass: inl.mass.value
+                }
+            );
         }
         let it = &inl.inertia;
         let vals = [it.ixx, it.ixy, it.ixz, it.iyy, it.iyz, it.izz];
         if vals.iter().any(|x| !x.is_finite()) {
-            push!(line, ProblemKind::NonFinite { element: el, what: "<inertia>".into() });
+            push!(
+                line,
+                ProblemKind::NonFinite {
+                    element: el,
+                    what: "<inertia>".into()
+                }
+            );
         } else {
-            let m = nalgebra::Matrix3::new(it.ixx, it.ixy, it.ixz, it.ixy, it.iyy, it.iyz, it.ixz, it.iyz, it.izz);
+            let m = nalgebra::Matrix3::new(
+                it.ixx, it.ixy, it.ixz, it.ixy, it.iyy, it.iyz, it.ixz, it.iyz, it.izz,
+            );
             let min = m.symmetric_eigenvalues().min();
             let scale = vals.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             if min < -1e-9 * scale.max(1e-300) {
-                push!(line, ProblemKind::BadInertia { link: l.name.clone(), min_eigenvalue: min });
+                push!(
+                    line,
+                    ProblemKind::BadInertia {
+                        link: l.name.clone(),
+                        min_eigenvalue: min
+                    }
+                );
             }
         }
     }
@@ -239,34 +312,71 @@ fn build(
         let line = lines.joint(&j.name);
         let el = format!("joint '{}'", j.name);
         match j.joint_type {
-            urdf_rs::JointType::Floating | urdf_rs::JointType::Planar | urdf_rs::JointType::Spherical => {
-                push!(line, ProblemKind::UnsupportedJointType {
-                    joint: j.name.clone(),
-                    joint_type: joint_type_name(&j.joint_type).into(),
-                });
+            urdf_rs::JointType::Floating
+            | urdf_rs::JointType::Planar
+            | urdf_rs::JointType::Spherical => {
+                push!(
+                    line,
+                    ProblemKind::UnsupportedJointType {
+                        joint: j.name.clone(),
+                        joint_type: joint_type_name(&j.joint_type).into(),
+                    }
+                );
             }
             _ => {}
         }
         if let Some(m) = &j.mimic {
-            push!(line, ProblemKind::Mimic { joint: j.name.clone(), mimicked: m.joint.clone() });
+            push!(
+                line,
+                ProblemKind::Mimic {
+                    joint: j.name.clone(),
+                    mimicked: m.joint.clone()
+                }
+            );
         }
         for (role, link) in [("parent", &j.parent.link), ("child", &j.child.link)] {
             if !link_index.contains_key(link.as_str()) {
-                push!(line, ProblemKind::MissingLink { joint: j.name.clone(), link: link.clone(), role });
+                push!(
+                    line,
+                    ProblemKind::MissingLink {
+                        joint: j.name.clone(),
+                        link: link.clone(),
+                        role
+                    }
+                );
             }
         }
         if !finite3(&j.origin.xyz) || !finite3(&j.origin.rpy) {
-            push!(line, ProblemKind::NonFinite { element: format!("{el} <origin>"), what: "xyz/rpy".into() });
+            push!(
+                line,
+                ProblemKind::NonFinite {
+                    element: format!("{el} <origin>"),
+                    what: "xyz/rpy".into()
+                }
+            );
         }
         let moving = matches!(
             j.joint_type,
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous | urdf_rs::JointType::Prismatic
+            urdf_rs::JointType::Revolute
+                | urdf_rs::JointType::Continuous
+                | urdf_rs::JointType::Prismatic
         );
         if moving {
             if !finite3(&j.axis.xyz) {
-                push!(line, ProblemKind::NonFinite { element: format!("{el} <axis>"), what: "xyz".into() });
+                push!(
+                    line,
+                    ProblemKind::NonFinite {
+                        element: format!("{el} <axis>"),
+                        what: "xyz".into()
+                    }
+                );
             } else if j.axis.xyz.iter().map(|x| x * x).sum::<f64>().sqrt() < 1e-12 {
-                push!(line, ProblemKind::ZeroAxis { joint: j.name.clone() });
+                push!(
+                    line,
+                    ProblemKind::ZeroAxis {
+                        joint: j.name.clone()
+                    }
+                );
             }
         }
         parent_of.entry(j.child.link.as_str()).or_default().push(ji);
@@ -274,7 +384,13 @@ fn build(
     for l in &robot.links {
         if let Some(js) = parent_of.get(l.name.as_str()).filter(|js| js.len() > 1) {
             let names: Vec<&str> = js.iter().map(|&k| robot.joints[k].name.as_str()).collect();
-            push!(lines.link(&l.name), ProblemKind::MultipleParents { link: l.name.clone(), joints: names.join(", ") });
+            push!(
+                lines.link(&l.name),
+                ProblemKind::MultipleParents {
+                    link: l.name.clone(),
+                    joints: names.join(", ")
+                }
+            );
         }
     }
     let roots: Vec<&str> = robot
@@ -284,11 +400,21 @@ fn build(
         .filter(|n| !parent_of.contains_key(n))
         .collect();
     if roots.len() > 1 {
-        push!(lines.link(roots[1]), ProblemKind::MultipleRoots { roots: roots.join(", ") });
+        push!(
+            lines.link(roots[1]),
+            ProblemKind::MultipleRoots {
+                roots: roots.join(", ")
+            }
+        );
     }
     if roots.is_empty() {
         let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
-        push!(lines.link(names[0]), ProblemKind::Cycle { links: names.join(", ") });
+        push!(
+            lines.link(names[0]),
+            ProblemKind::Cycle {
+                links: names.join(", ")
+            }
+        );
     }
     if !problems.is_empty() {
         return Err(ModelError { problems });
@@ -312,7 +438,11 @@ fn build(
             name: format!("{name}_body"),
             parent: n.checked_sub(1),
             x_tree: Placement::identity(),
-            joint: if prismatic { JointKind::Prismatic { axis } } else { JointKind::Revolute { axis } },
+            joint: if prismatic {
+                JointKind::Prismatic { axis }
+            } else {
+                JointKind::Revolute { axis }
+            },
             inertia: Inertia::zero(),
             actuated: false,
             limits: None,
@@ -343,7 +473,11 @@ fn build(
             frames.insert(child, (body, x));
         } else {
             let norm = j.axis.xyz.iter().map(|a| a * a).sum::<f64>().sqrt();
-            let axis = [j.axis.xyz[0] / norm, j.axis.xyz[1] / norm, j.axis.xyz[2] / norm];
+            let axis = [
+                j.axis.xyz[0] / norm,
+                j.axis.xyz[1] / norm,
+                j.axis.xyz[2] / norm,
+            ];
             let kind = if j.joint_type == urdf_rs::JointType::Prismatic {
                 JointKind::Prismatic { axis }
             } else {
@@ -377,7 +511,12 @@ fn build(
         .filter(|n| !frames.contains_key(n))
         .collect();
     if !unreached.is_empty() {
-        push!(lines.link(unreached[0]), ProblemKind::Cycle { links: unreached.join(", ") });
+        push!(
+            lines.link(unreached[0]),
+            ProblemKind::Cycle {
+                links: unreached.join(", ")
+            }
+        );
         return Err(ModelError { problems });
     }
 
@@ -389,7 +528,12 @@ fn build(
             let li = link_inertia(l).to_parent(&placement);
             bodies[b].inertia = bodies[b].inertia.add(&li);
         }
-        links.push(LinkFrame { name: l.name.clone(), body, placement, mass: l.inertial.mass.value });
+        links.push(LinkFrame {
+            name: l.name.clone(),
+            body,
+            placement,
+            mass: l.inertial.mass.value,
+        });
     }
 
     // sidecar: actuation and contacts
@@ -398,14 +542,20 @@ fn build(
         for b in &mut bodies[n_root..] {
             b.actuated = false;
         }
-        let known: Vec<String> = bodies[n_root..].iter().map(|b| b.joint_name.clone()).collect();
+        let known: Vec<String> = bodies[n_root..]
+            .iter()
+            .map(|b| b.joint_name.clone())
+            .collect();
         for name in act {
             match bodies[n_root..].iter_mut().find(|b| &b.joint_name == name) {
                 Some(b) => b.actuated = true,
                 None => problems.push(Problem {
                     file: sidecar.file.clone(),
                     line: None,
-                    kind: ProblemKind::UnknownActuatedJoint { joint: name.clone(), known: known.join(", ") },
+                    kind: ProblemKind::UnknownActuatedJoint {
+                        joint: name.clone(),
+                        known: known.join(", "),
+                    },
                 }),
             }
         }
@@ -415,7 +565,10 @@ fn build(
             problems.push(Problem {
                 file: sidecar.file.clone(),
                 line: sidecar.contact_lines.get(k).copied().flatten(),
-                kind: ProblemKind::UnknownContactLink { contact: c.name.clone(), link: c.link.clone() },
+                kind: ProblemKind::UnknownContactLink {
+                    contact: c.name.clone(),
+                    link: c.link.clone(),
+                },
             });
         }
     }
@@ -429,7 +582,11 @@ fn build(
     // a coordinate that moves no mass makes H singular
     for joint in massless_coordinates(&model) {
         let line = lines.joint(&joint);
-        problems.push(Problem { file: file.to_path_buf(), line, kind: ProblemKind::SingularMass { joint } });
+        problems.push(Problem {
+            file: file.to_path_buf(),
+            line,
+            kind: ProblemKind::SingularMass { joint },
+        });
     }
     if !problems.is_empty() {
         return Err(ModelError { problems });
@@ -444,7 +601,12 @@ fn massless_coordinates(model: &Model) -> Vec<String> {
     let mut ws = Workspace::<f64>::new(model);
     let mut h = vec![0.0; n * n];
     let mut zero_everywhere = vec![true; n];
-    for q in [vec![0.0; n], (0..n).map(|i| 0.3 + 0.7 * ((i * 7919) % 13) as f64 / 13.0).collect()] {
+    for q in [
+        vec![0.0; n],
+        (0..n)
+            .map(|i| 0.3 + 0.7 * ((i * 7919) % 13) as f64 / 13.0)
+            .collect(),
+    ] {
         crba(model, &mut ws, &q, &mut h);
         let max = (0..n).map(|i| h[i + n * i]).fold(0.0, f64::max);
         for (i, z) in zero_everywhere.iter_mut().enumerate() {
@@ -453,5 +615,8 @@ fn massless_coordinates(model: &Model) -> Vec<String> {
             }
         }
     }
-    (0..n).filter(|&i| zero_everywhere[i]).map(|i| model.bodies[i].joint_name.clone()).collect()
+    (0..n)
+        .filter(|&i| zero_everywhere[i])
+        .map(|i| model.bodies[i].joint_name.clone())
+        .collect()
 }

@@ -97,7 +97,11 @@ impl ContactDynamics {
 
     fn check_sizes<R: Robot + ?Sized>(&self, robot: &R) {
         assert_eq!(robot.nv(), self.nv, "workspace built for another robot");
-        assert_eq!(robot.contact_rows(), self.nc, "workspace built for another contact set");
+        assert_eq!(
+            robot.contact_rows(),
+            self.nc,
+            "workspace built for another contact set"
+        );
     }
 
     /// Factors `H(q)`, builds `Jc(q)`, `H⁻¹Jcᵀ` and the factored Schur complement.

@@ -71,7 +71,11 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
 
 /// Solves `L Lᵀ X = B` in place for every column of `b`.
 pub fn cholesky_solve_columns_in_place(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
-    assert_eq!(b.nrows(), l.nrows(), "right-hand side has the wrong row count");
+    assert_eq!(
+        b.nrows(),
+        l.nrows(),
+        "right-hand side has the wrong row count"
+    );
     let n = b.nrows();
     for col in b.as_mut_slice().chunks_exact_mut(n.max(1)) {
         cholesky_solve_in_place(l, col);

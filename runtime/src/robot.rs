@@ -41,7 +41,11 @@ impl RootKind {
     pub fn chain(self) -> &'static [(&'static str, bool, usize)] {
         match self {
             RootKind::Fixed => &[],
-            RootKind::Planar => &[("root_x", true, 0), ("root_z", true, 2), ("root_ry", false, 1)],
+            RootKind::Planar => &[
+                ("root_x", true, 0),
+                ("root_z", true, 2),
+                ("root_ry", false, 1),
+            ],
             RootKind::Floating => &[
                 ("root_x", true, 0),
                 ("root_y", true, 1),
@@ -66,7 +70,9 @@ pub struct Axes(u8);
 
 /// Why a string is not a valid [`Axes`] spelling.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("axes {given:?} is not valid: write one or more of the letters x, y, z, in that order, each at most once (e.g. \"xyz\" or \"xz\")")]
+#[error(
+    "axes {given:?} is not valid: write one or more of the letters x, y, z, in that order, each at most once (e.g. \"xyz\" or \"xz\")"
+)]
 pub struct AxesError {
     /// The rejected spelling.
     pub given: String,
@@ -87,16 +93,24 @@ impl Axes {
                 'x' => 0,
                 'y' => 1,
                 'z' => 2,
-                _ => return Err(AxesError { given: s.to_string() }),
+                _ => {
+                    return Err(AxesError {
+                        given: s.to_string(),
+                    });
+                }
             };
             if last.is_some_and(|l| l >= i) {
-                return Err(AxesError { given: s.to_string() });
+                return Err(AxesError {
+                    given: s.to_string(),
+                });
             }
             last = Some(i);
             bits |= 1 << i;
         }
         if bits == 0 {
-            return Err(AxesError { given: s.to_string() });
+            return Err(AxesError {
+                given: s.to_string(),
+            });
         }
         Ok(Axes(bits))
     }
