@@ -3,7 +3,7 @@
 use clap::{Parser, Subcommand};
 use rbdgen::eval::{evaluate, parse_state};
 use rbdgen_codegen::model::JointKind;
-use rbdgen_codegen::{LoadOptions, Model, SidecarSource, load_with};
+use rbdgen_codegen::{LoadOptions, MimicPolicy, Model, SidecarSource, load_with};
 use rbdgen_runtime::RootKind;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -30,6 +30,10 @@ struct ModelArgs {
     /// Sidecar file to use instead of the one beside the URDF.
     #[arg(long)]
     sidecar: Option<PathBuf>,
+    /// `<mimic>` joints: `reject` (default) or `independent` (load them as
+    /// free coordinates, as Pinocchio does), overriding the sidecar.
+    #[arg(long, value_parser = parse_mimic)]
+    mimic: Option<MimicPolicy>,
 }
 
 #[derive(Subcommand)]
@@ -68,6 +72,11 @@ fn parse_root(s: &str) -> Result<RootKind, String> {
         .ok_or_else(|| format!("unknown root kind '{s}': use fixed, planar or floating"))
 }
 
+fn parse_mimic(s: &str) -> Result<MimicPolicy, String> {
+    MimicPolicy::parse(s)
+        .ok_or_else(|| format!("unknown mimic policy '{s}': use reject or independent"))
+}
+
 fn load(args: &ModelArgs) -> Result<Model, String> {
     let opts = LoadOptions {
         sidecar: match &args.sidecar {
@@ -75,6 +84,7 @@ fn load(args: &ModelArgs) -> Result<Model, String> {
             None => SidecarSource::Beside,
         },
         root: args.root,
+        mimic: args.mimic,
     };
     load_with(&args.urdf, &opts).map_err(|e| e.to_string())
 }

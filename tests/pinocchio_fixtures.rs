@@ -5,7 +5,7 @@
 mod common;
 
 use rbdgen::eval::{State, evaluate};
-use rbdgen_codegen::{LoadOptions, SidecarSource, load_with};
+use rbdgen_codegen::{LoadOptions, MimicPolicy, SidecarSource, load_with};
 use rbdgen_runtime::RootKind;
 use serde::Deserialize;
 use std::collections::HashMap;
@@ -17,6 +17,9 @@ struct Fixture {
     name: String,
     urdf: String,
     root: String,
+    /// `"independent"` when the URDF has `<mimic>` joints loaded as free coordinates.
+    #[serde(default)]
+    mimic: Option<String>,
     cases: Vec<Case>,
 }
 
@@ -52,6 +55,10 @@ fn check_fixture(path: &std::path::Path) -> Vec<String> {
     let opts = LoadOptions {
         sidecar: SidecarSource::None,
         root: Some(RootKind::parse(&fx.root).expect("root kind")),
+        mimic: fx
+            .mimic
+            .as_deref()
+            .map(|m| MimicPolicy::parse(m).expect("mimic policy")),
     };
     let model =
         load_with(common::repo(&fx.urdf), &opts).unwrap_or_else(|e| panic!("{}: {e}", fx.name));

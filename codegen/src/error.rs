@@ -219,6 +219,12 @@ pub enum ProblemKind {
         /// The value given.
         given: String,
     },
+    /// The sidecar's mimic policy is unknown.
+    #[error("mimic = \"{given}\" is not a mimic policy; use \"reject\" or \"independent\"")]
+    SidecarMimic {
+        /// The value given.
+        given: String,
+    },
     /// A contact names a link the URDF does not have.
     #[error(
         "contact '{contact}' names link '{link}', which the URDF does not have; use one of the URDF's link names"

@@ -26,5 +26,5 @@ pub use error::{ModelError, Problem, ProblemKind};
 pub use generic::{ContactError, GenericRobot};
 pub use model::Model;
 pub use scalar::Scalar;
-pub use sidecar::{Sidecar, parse_sidecar, read_sidecar, sidecar_path};
+pub use sidecar::{MimicPolicy, Sidecar, parse_sidecar, read_sidecar, sidecar_path};
 pub use urdf::{LoadOptions, SidecarSource, load, load_str, load_with};

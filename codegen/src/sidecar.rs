@@ -9,6 +9,9 @@
 //! point = [0.0, 0.0, -0.195]            # in the link frame; default [0, 0, 0]
 //! axes = "xz"                           # world axes constrained; default "xz" for a planar root, else "xyz"
 //! ```
+//!
+//! An optional `mimic = "independent"` loads `<mimic>` joints as independent
+//! coordinates (Pinocchio's default); the default `"reject"` refuses them.
 
 use crate::error::{Problem, ProblemKind};
 use rbdgen_runtime::{Axes, Contact, RootKind};
@@ -19,6 +22,7 @@ use std::path::{Path, PathBuf};
 #[serde(deny_unknown_fields)]
 struct RawSidecar {
     root: Option<String>,
+    mimic: Option<String>,
     actuated: Option<Vec<String>>,
     #[serde(default)]
     contacts: Vec<RawContact>,
@@ -33,6 +37,28 @@ struct RawContact {
     axes: Option<String>,
 }
 
+/// What to do with URDF `<mimic>` joints.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MimicPolicy {
+    /// Refuse them with [`ProblemKind::Mimic`] (the default).
+    #[default]
+    Reject,
+    /// Load them as independent coordinates, ignoring the coupling
+    /// (what Pinocchio's URDF parser does by default).
+    Independent,
+}
+
+impl MimicPolicy {
+    /// Parses `"reject"` / `"independent"`.
+    pub fn parse(s: &str) -> Option<MimicPolicy> {
+        match s {
+            "reject" => Some(MimicPolicy::Reject),
+            "independent" => Some(MimicPolicy::Independent),
+            _ => None,
+        }
+    }
+}
+
 /// A parsed sidecar. Link and joint names are checked later, against the URDF.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sidecar {
@@ -40,6 +66,8 @@ pub struct Sidecar {
     pub file: PathBuf,
     /// Root kind (`fixed` when absent).
     pub root: RootKind,
+    /// What to do with `<mimic>` joints.
+    pub mimic: MimicPolicy,
     /// Actuated joint names; `None` = every non-root joint.
     pub actuated: Option<Vec<String>>,
     /// Declared contacts, in order.
@@ -53,6 +81,7 @@ impl Default for Sidecar {
         Sidecar {
             file: PathBuf::new(),
             root: RootKind::Fixed,
+            mimic: MimicPolicy::Reject,
             actuated: None,
             contacts: Vec::new(),
             contact_lines: Vec::new(),
@@ -109,6 +138,16 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Problem>> {
                 ProblemKind::SidecarRoot { given: r.into() },
             ));
             RootKind::Fixed
+        }),
+    };
+    let mimic = match raw.mimic.as_deref() {
+        None => MimicPolicy::Reject,
+        Some(m) => MimicPolicy::parse(m).unwrap_or_else(|| {
+            problems.push(problem(
+                find_line(text, "mimic"),
+                ProblemKind::SidecarMimic { given: m.into() },
+            ));
+            MimicPolicy::Reject
         }),
     };
     let table_lines: Vec<u32> = text
@@ -172,6 +211,7 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Problem>> {
     Ok(Sidecar {
         file: file.to_path_buf(),
         root,
+        mimic,
         actuated: raw.actuated,
         contacts,
         contact_lines,

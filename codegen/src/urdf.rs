@@ -9,7 +9,7 @@
 use crate::algo::{Workspace, crba};
 use crate::error::{ModelError, Problem, ProblemKind};
 use crate::model::{Body, JointKind, LinkFrame, Model};
-use crate::sidecar::{Sidecar, line_of, read_sidecar, sidecar_path};
+use crate::sidecar::{MimicPolicy, Sidecar, line_of, read_sidecar, sidecar_path};
 use crate::spatial::{Inertia, Placement, rpy};
 use rbdgen_runtime::RootKind;
 use std::collections::HashMap;
@@ -39,6 +39,8 @@ pub struct LoadOptions {
     pub sidecar: SidecarSource,
     /// Overrides the sidecar's root kind.
     pub root: Option<RootKind>,
+    /// Overrides the sidecar's mimic policy.
+    pub mimic: Option<MimicPolicy>,
 }
 
 /// Loads `urdf` with the sidecar beside it (if any).
@@ -71,6 +73,10 @@ pub fn load_with(urdf: impl AsRef<Path>, opts: &LoadOptions) -> Result<Model, Mo
         SidecarSource::Parsed(s) => s.clone(),
         SidecarSource::None => Sidecar::default(),
     };
+    let mut sidecar = sidecar;
+    if let Some(m) = opts.mimic {
+        sidecar.mimic = m;
+    }
     load_str(&text, path, &sidecar, opts.root)
 }
 
@@ -325,7 +331,11 @@ fn build(
             }
             _ => {}
         }
-        if let Some(m) = &j.mimic {
+        if let Some(m) = j
+            .mimic
+            .as_ref()
+            .filter(|_| sidecar.mimic == MimicPolicy::Reject)
+        {
             push!(
                 line,
                 ProblemKind::Mimic {

@@ -119,7 +119,17 @@ impl ContactDynamics {
         robot.contact_jacobian(q, self.jc.as_view_mut());
         self.hinv_jct.tr_copy_from(&self.jc);
         cholesky_solve_columns_in_place(&self.chol_h, &mut self.hinv_jct);
-        self.jc.mul_to(&self.hinv_jct, &mut self.schur);
+        // Jc H⁻¹Jcᵀ by hand: nalgebra's matrix-matrix product hands dynamic
+        // matrices larger than 5×5 to matrixmultiply, which allocates.
+        for j in 0..self.nc {
+            for i in 0..self.nc {
+                let mut s = 0.0;
+                for k in 0..self.nv {
+                    s += self.jc[(i, k)] * self.hinv_jct[(k, j)];
+                }
+                self.schur[(i, j)] = s;
+            }
+        }
         if let Err(e) = cholesky_in_place(self.schur.as_view_mut(), CONTACT_TOL) {
             let (contact, axis) = locate_row(robot, e.index);
             return Err(DynamicsError::RankDeficientContacts { contact, axis });

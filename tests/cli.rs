@@ -1,0 +1,257 @@
+//! The `rbdgen` binary end to end: `info`, `eval` (against the library and
+//! a Pinocchio fixture), `pendubot`, and its errors.
+
+mod common;
+
+use serde_json::Value;
+use std::process::Command;
+
+fn rbdgen(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rbdgen"))
+        .args(args)
+        .current_dir(common::root())
+        .output()
+        .expect("run rbdgen")
+}
+
+fn stdout(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn info_lists_coordinates_masses_and_contacts() {
+    let o = rbdgen(&["info", "models/planar_quadruped.urdf"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = stdout(&o);
+    for needle in [
+        "root       planar",
+        "coords     7",
+        "total mass 8.252000",
+        "root_ry",
+        "front_knee",
+        "front_foot",
+        "xz",
+    ] {
+        assert!(s.contains(needle), "info output lacks {needle:?}:\n{s}");
+    }
+}
+
+#[test]
+fn eval_cli_matches_a_pinocchio_fixture() {
+    // the first case of the Mini Cheetah fixture, fed through the binary
+    let fx: Value = serde_json::from_str(
+        &std::fs::read_to_string(common::repo(
+            "tests/fixtures/pinocchio/model_mini_cheetah.json",
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let case = &fx["cases"][0];
+    let input = std::env::temp_dir().join(format!("rbdgen-cli-{}.json", std::process::id()));
+    std::fs::write(&input, case["input"].to_string()).unwrap();
+    let o = rbdgen(&[
+        "eval",
+        "models/mini_cheetah.urdf",
+        "--input",
+        input.to_str().unwrap(),
+    ]);
+    std::fs::remove_file(&input).ok();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out: Value = serde_json::from_str(&stdout(&o)).expect("eval prints one JSON object");
+    let ours: Vec<&str> = out["coords"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_str().unwrap())
+        .collect();
+    let theirs: Vec<&str> = case["expected"]["coords"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_str().unwrap())
+        .collect();
+    let perm: Vec<usize> = ours
+        .iter()
+        .map(|c| theirs.iter().position(|t| t == c).unwrap())
+        .collect();
+    let num = |v: &Value| v.as_f64().unwrap();
+    let got: Vec<f64> = out["rnea"].as_array().unwrap().iter().map(num).collect();
+    let want: Vec<f64> = perm
+        .iter()
+        .map(|&j| num(&case["expected"]["rnea"][j]))
+        .collect();
+    assert!(
+        common::rel_err(&got, &want) < 1e-9,
+        "rnea {got:?} vs {want:?}"
+    );
+    let m = num(&out["mrneac"]);
+    let mw = num(&case["expected"]["mrneac"]);
+    assert!(
+        (m - mw).abs() <= 1e-9 * mw.abs().max(1.0),
+        "mrneac {m} vs {mw}"
+    );
+    for key in [
+        "mass_matrix",
+        "contact_jacobian",
+        "contact_drift",
+        "forward",
+    ] {
+        assert!(out.get(key).is_some(), "eval output lacks {key}");
+    }
+}
+
+#[test]
+fn eval_reads_standard_input_and_defaults_to_sidecar_contacts() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rbdgen"))
+        .args(["eval", "models/planar_quadruped.urdf", "--input", "-"])
+        .current_dir(common::root())
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write;
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(
+            br#"{"q": {"front_hip": 0.8, "front_knee": -1.4, "back_hip": 0.7, "back_knee": -1.3}}"#,
+        )
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    // sidecar: two feet, axes xz -> 4 rows
+    assert_eq!(out["contact_jacobian"].as_array().unwrap().len(), 4);
+    assert_eq!(out["forward"]["lambda"].as_array().unwrap().len(), 4);
+}
+
+#[test]
+fn eval_rejects_unknown_coordinates_and_wrong_lengths() {
+    let dir = std::env::temp_dir();
+    let bad = dir.join(format!("rbdgen-cli-bad-{}.json", std::process::id()));
+    std::fs::write(&bad, r#"{"q": {"front_hipp": 1.0}}"#).unwrap();
+    let o = rbdgen(&[
+        "eval",
+        "models/planar_quadruped.urdf",
+        "--input",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("front_hipp") && e.contains("front_hip,") && e.contains(bad.to_str().unwrap()),
+        "{e}"
+    );
+
+    std::fs::write(&bad, r#"{"lambda": [1.0, 2.0]}"#).unwrap();
+    let o = rbdgen(&[
+        "eval",
+        "models/planar_quadruped.urdf",
+        "--input",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("\"lambda\" has 2 entries but the contacts have 4 rows"),
+        "{}",
+        stderr(&o)
+    );
+
+    std::fs::write(&bad, r#"{"contacts": [{"link": "no_such_link"}]}"#).unwrap();
+    let o = rbdgen(&[
+        "eval",
+        "models/planar_quadruped.urdf",
+        "--input",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("no_such_link"), "{}", stderr(&o));
+
+    std::fs::write(&bad, r#"{"q": {"front_hip": "one"}}"#).unwrap();
+    let o = rbdgen(&[
+        "eval",
+        "models/planar_quadruped.urdf",
+        "--input",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("not a valid state"), "{}", stderr(&o));
+    std::fs::remove_file(&bad).ok();
+
+    let o = rbdgen(&[
+        "eval",
+        "models/planar_quadruped.urdf",
+        "--input",
+        "/nonexistent/state.json",
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("/nonexistent/state.json"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn root_override_changes_the_coordinates() {
+    let o = rbdgen(&["info", "models/planar_quadruped.urdf", "--root", "floating"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("coords     10"), "{}", stdout(&o));
+    let o = rbdgen(&[
+        "info",
+        "models/planar_quadruped.urdf",
+        "--root",
+        "spherical",
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("fixed, planar or floating"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn pendubot_command_writes_loadable_models() {
+    let dir = std::env::temp_dir().join(format!("rbdgen-pendubot-{}", std::process::id()));
+    let o = rbdgen(&["pendubot", "7", "--out-dir", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let model =
+        rbdgen_codegen::load(dir.join("pendubot_7.urdf")).expect("the written pendubot loads");
+    assert_eq!(model.nv(), 7);
+    assert_eq!(model.root, rbdgen_runtime::RootKind::Fixed);
+    assert_eq!(
+        model.bodies.iter().filter(|b| b.actuated).count(),
+        1,
+        "only joint_1 is actuated"
+    );
+    assert_eq!(model.contacts.len(), 1);
+    assert_eq!(model.contacts[0].axes.count(), 2);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn broken_urdf_reports_file_and_element() {
+    let dir = std::env::temp_dir().join(format!("rbdgen-broken-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("r.urdf");
+    std::fs::write(
+        &f,
+        "<robot name=\"r\">\n<link name=\"a\"/>\n<joint name=\"j\" type=\"revolute\">\n<parent link=\"a\"/><child link=\"b\"/>\n</joint>\n</robot>\n",
+    )
+    .unwrap();
+    let o = rbdgen(&["info", f.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains(&format!("{}:3", f.display())) && e.contains("joint 'j'") && e.contains("'b'"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
