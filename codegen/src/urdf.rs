@@ -112,6 +112,10 @@ pub fn load_str(
         )));
     }
     let lines = ElementLines::new(&doc, text);
+    let pre = precheck(&doc, text, file);
+    if !pre.is_empty() {
+        return Err(ModelError { problems: pre });
+    }
     // 2. blank what dynamics never reads, keeping line numbers
     let mut stripped = text.as_bytes().to_vec();
     for node in doc.descendants().filter(|n| n.is_element()) {
@@ -137,8 +141,8 @@ pub fn load_str(
 
 /// Line numbers of `<link>` and `<joint>` elements by name.
 struct ElementLines {
-    links: HashMap<String, u32>,
-    joints: HashMap<String, u32>,
+    links: HashMap<String, Vec<u32>>,
+    joints: HashMap<String, Vec<u32>>,
 }
 
 impl ElementLines {
@@ -151,23 +155,48 @@ impl ElementLines {
             };
             let line = line_of(text, n.range().start);
             match n.tag_name().name() {
-                "link" => {
-                    links.entry(name.to_string()).or_insert(line);
-                }
-                "joint" => {
-                    joints.entry(name.to_string()).or_insert(line);
-                }
+                "link" => links
+                    .entry(name.to_string())
+                    .or_insert_with(Vec::new)
+                    .push(line),
+                "joint" => joints
+                    .entry(name.to_string())
+                    .or_insert_with(Vec::new)
+                    .push(line),
                 _ => {}
             }
         }
         ElementLines { links, joints }
     }
     fn link(&self, n: &str) -> Option<u32> {
-        self.links.get(n).copied()
+        self.nth_link(n, 0)
     }
     fn joint(&self, n: &str) -> Option<u32> {
-        self.joints.get(n).copied()
+        self.nth_joint(n, 0)
     }
+    /// Line of the `k`-th (0-based) `<link>` named `n`.
+    fn nth_link(&self, n: &str, k: usize) -> Option<u32> {
+        self.links
+            .get(n)
+            .and_then(|v| v.get(k).or(v.first()))
+            .copied()
+    }
+    /// Line of the `k`-th (0-based) `<joint>` named `n`.
+    fn nth_joint(&self, n: &str, k: usize) -> Option<u32> {
+        self.joints
+            .get(n)
+            .and_then(|v| v.get(k).or(v.first()))
+            .copied()
+    }
+}
+
+/// Euclidean norm of a finite 3-vector, without overflow or underflow.
+fn axis_norm(v: &[f64; 3]) -> f64 {
+    let big = v.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+    if big == 0.0 {
+        return 0.0;
+    }
+    big * v.iter().map(|a| (a / big) * (a / big)).sum::<f64>().sqrt()
 }
 
 fn finite3(v: &[f64; 3]) -> bool {
@@ -233,21 +262,26 @@ fn build(
     }
     // names
     let mut link_index: HashMap<&str, usize> = HashMap::new();
+    let mut seen_links: HashMap<&str, usize> = HashMap::new();
     for (i, l) in robot.links.iter().enumerate() {
+        let k = seen_links.entry(&l.name).or_insert(0);
+        *k += 1;
         if link_index.insert(&l.name, i).is_some() {
             push!(
-                lines.link(&l.name),
+                lines.nth_link(&l.name, *k - 1),
                 ProblemKind::DuplicateLink {
                     link: l.name.clone()
                 }
             );
         }
     }
-    let mut seen_joints: HashMap<&str, ()> = HashMap::new();
+    let mut seen_joints: HashMap<&str, usize> = HashMap::new();
     for j in &robot.joints {
-        if seen_joints.insert(&j.name, ()).is_some() {
+        let k = seen_joints.entry(&j.name).or_insert(0);
+        *k += 1;
+        if *k > 1 {
             push!(
-                lines.joint(&j.name),
+                lines.nth_joint(&j.name, *k - 1),
                 ProblemKind::DuplicateJoint {
                     joint: j.name.clone()
                 }
@@ -380,7 +414,7 @@ fn build(
                         what: "xyz".into()
                     }
                 );
-            } else if j.axis.xyz.iter().map(|x| x * x).sum::<f64>().sqrt() < 1e-12 {
+            } else if axis_norm(&j.axis.xyz) < 1e-12 {
                 push!(
                     line,
                     ProblemKind::ZeroAxis {
@@ -482,11 +516,13 @@ fn build(
         if j.joint_type == urdf_rs::JointType::Fixed {
             frames.insert(child, (body, x));
         } else {
-            let norm = j.axis.xyz.iter().map(|a| a * a).sum::<f64>().sqrt();
+            // scaled by the largest component first, so huge axes don't overflow
+            let big = j.axis.xyz.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+            let norm = axis_norm(&j.axis.xyz) / big;
             let axis = [
-                j.axis.xyz[0] / norm,
-                j.axis.xyz[1] / norm,
-                j.axis.xyz[2] / norm,
+                j.axis.xyz[0] / big / norm,
+                j.axis.xyz[1] / big / norm,
+                j.axis.xyz[2] / big / norm,
             ];
             let kind = if j.joint_type == urdf_rs::JointType::Prismatic {
                 JointKind::Prismatic { axis }
@@ -532,11 +568,29 @@ fn build(
 
     // inertias into bodies; link frames
     let mut links = Vec::new();
+    let mut overflow = false;
     for l in &robot.links {
         let (body, placement) = frames[l.name.as_str()];
         if let Some(b) = body {
             let li = link_inertia(l).to_parent(&placement);
             bodies[b].inertia = bodies[b].inertia.add(&li);
+            // finite inputs can still overflow here (lengths or masses ~1e300)
+            let i = &bodies[b].inertia;
+            let finite = std::iter::once(i.m)
+                .chain(i.h)
+                .chain(i.i.into_iter().flatten())
+                .chain(placement.p)
+                .all(f64::is_finite);
+            if !finite {
+                overflow = true;
+                push!(
+                    lines.link(&l.name),
+                    ProblemKind::NonFinite {
+                        element: format!("link '{}' <inertial>", l.name),
+                        what: "its inertia in the frame of the body carrying it (a length or mass is too large)".into(),
+                    }
+                );
+            }
         }
         links.push(LinkFrame {
             name: l.name.clone(),
@@ -590,13 +644,26 @@ fn build(
         contacts: sidecar.contacts.clone(),
     };
     // a coordinate that moves no mass makes H singular
-    for joint in massless_coordinates(&model) {
-        let line = lines.joint(&joint);
-        problems.push(Problem {
+    match massless_coordinates(&model) {
+        _ if overflow => {}
+        Ok(joints) => {
+            for joint in joints {
+                let line = lines.joint(&joint);
+                problems.push(Problem {
+                    file: file.to_path_buf(),
+                    line,
+                    kind: ProblemKind::SingularMass { joint },
+                });
+            }
+        }
+        Err(()) => problems.push(Problem {
             file: file.to_path_buf(),
-            line,
-            kind: ProblemKind::SingularMass { joint },
-        });
+            line: None,
+            kind: ProblemKind::NonFinite {
+                element: "the mass matrix".into(),
+                what: "an entry (the lengths or masses are so large that it overflows)".into(),
+            },
+        }),
     }
     if !problems.is_empty() {
         return Err(ModelError { problems });
@@ -605,8 +672,9 @@ fn build(
 }
 
 /// Coordinates whose diagonal mass-matrix entry vanishes at two different
-/// configurations (zero and a fixed generic one).
-fn massless_coordinates(model: &Model) -> Vec<String> {
+/// configurations (zero and a fixed generic one); `Err` if the mass matrix
+/// overflows there.
+fn massless_coordinates(model: &Model) -> Result<Vec<String>, ()> {
     let n = model.nv();
     let mut ws = Workspace::<f64>::new(model);
     let mut h = vec![0.0; n * n];
@@ -618,6 +686,9 @@ fn massless_coordinates(model: &Model) -> Vec<String> {
             .collect(),
     ] {
         crba(model, &mut ws, &q, &mut h);
+        if !h.iter().all(|x| x.is_finite()) {
+            return Err(());
+        }
         let max = (0..n).map(|i| h[i + n * i]).fold(0.0, f64::max);
         for (i, z) in zero_everywhere.iter_mut().enumerate() {
             if h[i + n * i] > 1e-12 * max && h[i + n * i] > 0.0 {
@@ -625,8 +696,242 @@ fn massless_coordinates(model: &Model) -> Vec<String> {
             }
         }
     }
-    (0..n)
+    Ok((0..n)
         .filter(|&i| zero_everywhere[i])
         .map(|i| model.bodies[i].joint_name.clone())
-        .collect()
+        .collect())
+}
+
+/// Problems found by [`precheck`], with the line of each element.
+struct Precheck<'t> {
+    file: &'t Path,
+    text: &'t str,
+    problems: Vec<Problem>,
+}
+
+type XmlNode<'a, 'i> = roxmltree::Node<'a, 'i>;
+
+impl Precheck<'_> {
+    fn push(&mut self, n: XmlNode, kind: ProblemKind) {
+        self.problems.push(Problem {
+            file: self.file.to_path_buf(),
+            line: Some(line_of(self.text, n.range().start)),
+            kind,
+        });
+    }
+    fn bad(&mut self, n: XmlNode, message: String) {
+        self.push(n, ProblemKind::Urdf { message });
+    }
+    /// The single `<tag>` child of `n`, if any (a repeated one is reported).
+    fn once<'a, 'i>(
+        &mut self,
+        n: XmlNode<'a, 'i>,
+        who: &str,
+        tag: &str,
+    ) -> Option<XmlNode<'a, 'i>> {
+        let mut v = n
+            .children()
+            .filter(|c| c.is_element() && c.tag_name().name() == tag);
+        let first = v.next();
+        if let Some(extra) = v.next() {
+            self.bad(extra, format!("{who} has more than one <{tag}>; keep one"));
+        }
+        first
+    }
+    /// Attribute `attr` of `n` as `count` numbers (`count == 1`: a scalar).
+    fn number(
+        &mut self,
+        n: XmlNode,
+        who: &str,
+        attr: &str,
+        count: usize,
+        required: bool,
+    ) -> Option<Vec<f64>> {
+        let tag = n.tag_name().name();
+        let Some(v) = n.attribute(attr) else {
+            if required {
+                self.bad(
+                    n,
+                    format!("{who} <{tag}> has no {attr} attribute; add {attr}=\"...\""),
+                );
+            }
+            return None;
+        };
+        let parsed: Result<Vec<f64>, _> = if count == 1 {
+            v.trim().parse::<f64>().map(|x| vec![x])
+        } else {
+            v.split_whitespace().map(str::parse::<f64>).collect()
+        };
+        match parsed {
+            Ok(x) if x.len() == count => Some(x),
+            _ => {
+                let want = if count == 1 {
+                    "a number".to_string()
+                } else {
+                    format!("{count} space-separated numbers")
+                };
+                self.bad(n, format!("{who} <{tag}> {attr}=\"{v}\" is not {want}"));
+                None
+            }
+        }
+    }
+}
+
+/// Checks the `<link>` and `<joint>` elements for what urdf-rs would refuse
+/// without naming the element or its line, or would silently misread (it
+/// drops the words of a vector that are not numbers, so `xyz="0 abc 0 1"`
+/// reads as `0 0 1`): missing names, required elements and attributes,
+/// unknown joint types, numbers that do not parse, vectors that are not
+/// exactly three numbers, repeated elements, NaN joint limits.
+fn precheck(doc: &roxmltree::Document<'_>, text: &str, file: &Path) -> Vec<Problem> {
+    const JOINT_TYPES: [&str; 7] = [
+        "revolute",
+        "continuous",
+        "prismatic",
+        "fixed",
+        "floating",
+        "planar",
+        "spherical",
+    ];
+    let mut pc = Precheck {
+        file,
+        text,
+        problems: Vec::new(),
+    };
+    let robot = doc.root_element();
+    // urdf-rs: `velocity` has a default (infinity) only from URDF 1.2 on
+    let version_1_2 = robot
+        .attribute("version")
+        .and_then(|v| {
+            let (major, minor) = v.trim().split_once('.')?;
+            Some((major.parse::<u32>().ok()?, minor.parse::<u32>().ok()?))
+        })
+        .is_some_and(|v| v >= (1, 2));
+    for el in robot.children().filter(|n| n.is_element()) {
+        let tag = el.tag_name().name();
+        if tag != "link" && tag != "joint" {
+            continue;
+        }
+        let Some(name) = el.attribute("name") else {
+            pc.bad(
+                el,
+                format!("a <{tag}> has no name attribute; add name=\"...\""),
+            );
+            continue;
+        };
+        let who = format!("{tag} '{name}'");
+        if tag == "link" {
+            let Some(inertial) = pc.once(el, &who, "inertial") else {
+                continue;
+            };
+            let who = format!("{who} <inertial>");
+            if let Some(o) = pc.once(inertial, &who, "origin") {
+                pc.number(o, &who, "xyz", 3, false);
+                pc.number(o, &who, "rpy", 3, false);
+            }
+            match pc.once(inertial, &who, "mass") {
+                Some(m) => {
+                    pc.number(m, &who, "value", 1, true);
+                }
+                None => pc.bad(
+                    inertial,
+                    format!("{who} has no <mass>; add <mass value=\"...\"/>"),
+                ),
+            }
+            match pc.once(inertial, &who, "inertia") {
+                Some(i) => {
+                    for a in ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"] {
+                        pc.number(i, &who, a, 1, true);
+                    }
+                }
+                None => pc.bad(
+                    inertial,
+                    format!("{who} has no <inertia>; add <inertia ixx=\"..\" ixy=\"..\" ixz=\"..\" iyy=\"..\" iyz=\"..\" izz=\"..\"/>"),
+                ),
+            }
+            continue;
+        }
+        match el.attribute("type") {
+            None => pc.bad(
+                el,
+                format!("{who} has no type attribute; add type=\"revolute\" (or continuous, prismatic, fixed)"),
+            ),
+            Some(t) if !JOINT_TYPES.contains(&t) => pc.push(
+                el,
+                ProblemKind::UnsupportedJointType {
+                    joint: name.to_string(),
+                    joint_type: t.to_string(),
+                },
+            ),
+            Some(_) => {}
+        }
+        for link in ["parent", "child"] {
+            match pc.once(el, &who, link) {
+                Some(n) if n.attribute("link").is_none() => pc.bad(
+                    n,
+                    format!("{who} <{link}> has no link attribute; add link=\"...\""),
+                ),
+                Some(_) => {}
+                None => pc.bad(
+                    el,
+                    format!("{who} has no <{link}>; add <{link} link=\"...\"/>"),
+                ),
+            }
+        }
+        if let Some(o) = pc.once(el, &who, "origin") {
+            pc.number(o, &who, "xyz", 3, false);
+            pc.number(o, &who, "rpy", 3, false);
+        }
+        if let Some(a) = pc.once(el, &who, "axis") {
+            pc.number(a, &who, "xyz", 3, true);
+        }
+        if let Some(l) = pc.once(el, &who, "limit") {
+            for (a, required) in [
+                ("lower", false),
+                ("upper", false),
+                ("effort", false),
+                ("velocity", !version_1_2),
+            ] {
+                if pc
+                    .number(l, &who, a, 1, required)
+                    .is_some_and(|x| x[0].is_nan())
+                {
+                    pc.push(
+                        l,
+                        ProblemKind::NonFinite {
+                            element: format!("{who} <limit>"),
+                            what: a.to_string(),
+                        },
+                    );
+                }
+            }
+        }
+        for (tag, attrs) in [
+            ("dynamics", &[("damping", false), ("friction", false)][..]),
+            ("calibration", &[("rising", false), ("falling", false)][..]),
+            ("mimic", &[("multiplier", false), ("offset", false)][..]),
+            (
+                "safety_controller",
+                &[
+                    ("soft_lower_limit", false),
+                    ("soft_upper_limit", false),
+                    ("k_position", false),
+                    ("k_velocity", true),
+                ][..],
+            ),
+        ] {
+            if let Some(n) = pc.once(el, &who, tag) {
+                for &(a, required) in attrs {
+                    pc.number(n, &who, a, 1, required);
+                }
+                if tag == "mimic" && n.attribute("joint").is_none() {
+                    pc.bad(
+                        n,
+                        format!("{who} <mimic> has no joint attribute; add joint=\"...\""),
+                    );
+                }
+            }
+        }
+    }
+    pc.problems
 }
