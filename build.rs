@@ -1,63 +1,69 @@
-//! Runs the generator over `models/*.urdf` (+ sidecars) into `OUT_DIR`.
+//! Compiles every `models/*.urdf` (+ sidecar) into a robot module in
+//! `OUT_DIR/rbdgen/`, and lists them in `OUT_DIR/models.rs`.
 //!
-//! Every model is loaded and validated; a URDF or sidecar the generator
-//! cannot take fails the build with the typed error naming file, element and
-//! fix. The shipped models are listed in `OUT_DIR/models.rs`.
+//! A URDF or sidecar the generator cannot take fails the build with the typed
+//! error naming file, element and fix.
 
 use std::fmt::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 fn main() {
-    let dir = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap()).join("models");
-    println!("cargo:rerun-if-changed={}", dir.display());
-    let mut urdfs: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect())
-        .unwrap_or_default();
-    urdfs.retain(|p| p.extension().is_some_and(|e| e == "urdf"));
-    urdfs.sort();
-
-    let mut failed = false;
-    let mut registry = String::from(
-        "/// Models shipped in `models/`, validated at build time.\npub const MODELS: &[ShippedModel] = &[\n",
-    );
-    for urdf in &urdfs {
-        println!("cargo:rerun-if-changed={}", urdf.display());
-        let sidecar = rbdgen_codegen::sidecar_path(urdf);
-        println!("cargo:rerun-if-changed={}", sidecar.display());
-        match rbdgen_codegen::load(urdf) {
-            Ok(model) => {
-                let name = stem(urdf);
-                let _ = writeln!(
-                    registry,
-                    "    ShippedModel {{ name: {name:?}, urdf: include_str!({:?}), sidecar: {}, nv: {}, contact_rows: {} }},",
-                    urdf.display().to_string(),
-                    if sidecar.is_file() {
-                        format!("Some(include_str!({:?}))", sidecar.display().to_string())
-                    } else {
-                        "None".into()
-                    },
-                    model.nv(),
-                    model.contacts.iter().map(|c| c.axes.count()).sum::<usize>(),
-                );
+    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
+    let built = match rbdgen_codegen::Builder::new()
+        .models_dir(root.join("models"))
+        .compile()
+    {
+        Ok(b) => b,
+        Err(e) => {
+            for line in e.to_string().lines() {
+                println!("cargo:warning={line}");
             }
-            Err(e) => {
-                failed = true;
-                for line in e.to_string().lines() {
-                    println!("cargo:warning={line}");
-                }
-                eprintln!("{e}");
-            }
+            eprintln!("{e}");
+            eprintln!(
+                "rbdgen: fix the model files above (or remove them from models/) and rebuild"
+            );
+            std::process::exit(1);
         }
+    };
+    let mut registry = String::from(
+        "/// Models shipped in `models/`, validated and compiled at build time.\npub const MODELS: &[ShippedModel] = &[\n",
+    );
+    let mut modules = String::new();
+    for b in &built {
+        let sidecar = rbdgen_codegen::sidecar_path(&b.urdf);
+        let _ = writeln!(
+            registry,
+            "    ShippedModel {{ name: {:?}, urdf: include_str!({:?}), sidecar: {} }},",
+            b.name,
+            b.urdf.display().to_string(),
+            if sidecar.is_file() {
+                format!("Some(include_str!({:?}))", sidecar.display().to_string())
+            } else {
+                "None".into()
+            },
+        );
+        let _ = writeln!(
+            modules,
+            "rbdgen_runtime::include_robot!(\n    /// Robot `{0}`, generated from `models/{0}.urdf`.\n    {0}\n);",
+            b.name
+        );
     }
     registry.push_str("];\n");
-    if failed {
-        eprintln!("rbdgen: fix the model files above (or remove them from models/) and rebuild");
-        std::process::exit(1);
+    let mut dispatch = String::from(
+        "/// Runs `$body` with `$r` bound to a new generated robot named `$name` (a `&str`);\n/// evaluates to `None` if there is no such robot.\n#[macro_export]\nmacro_rules! with_robot {\n    ($name:expr, |$r:ident| $body:expr) => {\n        match $name {\n",
+    );
+    for b in &built {
+        let t = rbdgen_codegen::emit::camel(&b.name);
+        let _ = t;
+        let _ = writeln!(
+            dispatch,
+            "            {0:?} => {{ let mut $r = $crate::robots::{0}::Generated::new(); Some($body) }}",
+            b.name
+        );
     }
-    let out = PathBuf::from(std::env::var("OUT_DIR").unwrap()).join("models.rs");
-    std::fs::write(out, registry).expect("write OUT_DIR/models.rs");
-}
-
-fn stem(p: &Path) -> String {
-    p.file_stem().unwrap().to_string_lossy().into_owned()
+    dispatch.push_str("            _ => None,\n        }\n    };\n}\n");
+    let out = PathBuf::from(std::env::var("OUT_DIR").unwrap());
+    std::fs::write(out.join("models.rs"), registry).expect("write OUT_DIR/models.rs");
+    std::fs::write(out.join("robots.rs"), modules).expect("write OUT_DIR/robots.rs");
+    std::fs::write(out.join("dispatch.rs"), dispatch).expect("write OUT_DIR/dispatch.rs");
 }

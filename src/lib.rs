@@ -1,9 +1,13 @@
 //! rbdgen: a compiler for rigid-body dynamics derivatives, and its CLI.
 //!
 //! * [`eval`]: every dynamics quantity at one state, as `rbdgen eval` prints it.
-//! * [`robots`]: the models shipped in `models/`, validated at build time.
+//! * [`robots`]: the models shipped in `models/`, each compiled by build.rs
+//!   into a module (`robots::mini_cheetah`, ...) implementing the runtime's
+//!   `Robot` and `Derivatives` traits with generated straight-line code.
 
 pub mod eval;
+
+include!(concat!(env!("OUT_DIR"), "/dispatch.rs"));
 
 /// The models shipped in `models/` (URDF + sidecar), validated by build.rs.
 pub mod robots {
@@ -16,13 +20,10 @@ pub mod robots {
         pub urdf: &'static str,
         /// The sidecar text, if any.
         pub sidecar: Option<&'static str>,
-        /// Number of coordinates.
-        pub nv: usize,
-        /// Rows of the sidecar's contacts.
-        pub contact_rows: usize,
     }
 
     include!(concat!(env!("OUT_DIR"), "/models.rs"));
+    include!(concat!(env!("OUT_DIR"), "/robots.rs"));
 
     /// The shipped model named `name`.
     pub fn find(name: &str) -> Option<&'static ShippedModel> {

@@ -20,6 +20,7 @@
 
 mod common;
 
+use common::alloc::allocations_in;
 use common::{Rng, rel_err};
 use nalgebra::{DMatrix, DVector};
 use rbdgen_codegen::algo::{self, Workspace, kinematics};
@@ -28,10 +29,7 @@ use rbdgen_codegen::{
     GenericRobot, LoadOptions, Model, SidecarSource, load, load_str, load_with, parse_sidecar,
 };
 use rbdgen_runtime::{Axes, Contact, ContactDynamics, DynamicsError, GRAVITY, Robot, RootKind};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 const EXACT: f64 = 1e-12;
 const FD: f64 = 1e-7;
@@ -42,53 +40,6 @@ const H: f64 = 1e-6;
 const H_LINEAR: f64 = 1e-3;
 /// Random states per model.
 const STATES: usize = 3;
-
-// ---------------------------------------------------------------------------
-// counting allocator (test 11): counts only on a thread that switched it on
-
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    static MEASURING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn note_alloc() {
-    if MEASURING.try_with(|m| m.get()).unwrap_or(false) {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note_alloc();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        note_alloc();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note_alloc();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-/// Allocations made by this thread while running `f`.
-fn allocations_in(f: impl FnOnce()) -> usize {
-    let before = ALLOCS.load(Ordering::SeqCst);
-    MEASURING.with(|m| m.set(true));
-    f();
-    MEASURING.with(|m| m.set(false));
-    ALLOCS.load(Ordering::SeqCst) - before
-}
 
 // ---------------------------------------------------------------------------
 // models and states

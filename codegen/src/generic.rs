@@ -2,9 +2,13 @@
 //! model loaded at run time, behind the runtime's [`Robot`] trait.
 
 use crate::algo::{self, ContactRow, Workspace};
+use crate::functions::{self, Function};
 use crate::model::Model;
+use crate::program::Interpreter;
 use nalgebra::DMatrixViewMut;
-use rbdgen_runtime::{Contact, Robot};
+use rbdgen_runtime::{
+    Contact, Derivatives, MrneacArgs, MrneacGrad, MrneacHess, Robot, contact_rows,
+};
 
 /// A contact that names a link the model does not have.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -30,6 +34,17 @@ pub struct GenericRobot {
     contacts: Vec<Contact>,
     rows: Vec<ContactRow>,
     scratch: Vec<f64>,
+    programs: Programs,
+}
+
+/// Interpreted derivative programs, traced on first use for the current
+/// contact set.
+#[derive(Clone, Debug, Default)]
+struct Programs {
+    rnea_derivatives: Option<Interpreter>,
+    mrneac_grad: Option<Interpreter>,
+    mrneac_hess: Option<Interpreter>,
+    input: Vec<f64>,
 }
 
 impl GenericRobot {
@@ -48,6 +63,7 @@ impl GenericRobot {
             contacts: Vec::new(),
             rows: Vec::new(),
             scratch: Vec::new(),
+            programs: Programs::default(),
         };
         r.set_contacts(contacts)?;
         Ok(r)
@@ -66,6 +82,7 @@ impl GenericRobot {
                 link,
             })?;
         self.contacts = contacts;
+        self.programs = Programs::default();
         let n = self.model.nv();
         let rows = self.contact_rows();
         self.scratch = vec![0.0; (n * n).max(rows * n)];
@@ -75,6 +92,149 @@ impl GenericRobot {
     /// The model.
     pub fn model(&self) -> &Model {
         &self.model
+    }
+
+    /// Traces the derivative programs now (they are otherwise traced on
+    /// first use), so later derivative calls do not allocate.
+    pub fn prepare_derivatives(&mut self) {
+        for f in [
+            Function::RneaDerivatives,
+            Function::MrneacGrad,
+            Function::MrneacHess,
+        ] {
+            self.program(f);
+        }
+    }
+
+    /// The interpreted program of `f` for the current contacts.
+    pub fn program(&mut self, f: Function) -> &mut Interpreter {
+        let slot = match f {
+            Function::RneaDerivatives => &mut self.programs.rnea_derivatives,
+            Function::MrneacGrad => &mut self.programs.mrneac_grad,
+            Function::MrneacHess => &mut self.programs.mrneac_hess,
+            _ => panic!("GenericRobot interprets only derivative programs"),
+        };
+        if slot.is_none() {
+            *slot = Some(functions::build(&self.model, &self.rows, f).compile());
+            let n = self
+                .programs
+                .input
+                .len()
+                .max(4 * self.model.nv() + 2 * contact_rows(&self.contacts));
+            self.programs.input.resize(n, 0.0);
+        }
+        slot.as_mut().expect("just traced")
+    }
+
+    fn run_mrneac_program(&mut self, f: Function, args: &MrneacArgs<'_>) -> &Interpreter {
+        let n = self.model.nv();
+        let r = self.contact_rows();
+        assert!(
+            args.q.len() == n && args.v.len() == n && args.a.len() == n && args.mu.len() == n,
+            "q, v, a, mu must have nv entries"
+        );
+        assert!(
+            args.lambda.len() == r && args.pi.len() == r,
+            "lambda and pi must have one entry per contact row"
+        );
+        self.program(f);
+        let x = &mut self.programs.input;
+        x[..n].copy_from_slice(args.q);
+        x[n..2 * n].copy_from_slice(args.v);
+        x[2 * n..3 * n].copy_from_slice(args.a);
+        x[3 * n..3 * n + r].copy_from_slice(args.lambda);
+        x[3 * n + r..4 * n + r].copy_from_slice(args.mu);
+        x[4 * n + r..4 * n + 2 * r].copy_from_slice(args.pi);
+        let p = match f {
+            Function::MrneacGrad => self.programs.mrneac_grad.as_mut(),
+            _ => self.programs.mrneac_hess.as_mut(),
+        }
+        .expect("traced");
+        p.run(&x[..4 * n + 2 * r]);
+        p
+    }
+}
+
+fn output_into(p: &Interpreter, offset: usize, mut dst: DMatrixViewMut<'_, f64>) {
+    let (r, c) = dst.shape();
+    for j in 0..c {
+        for i in 0..r {
+            dst[(i, j)] = p.output(offset + i + r * j);
+        }
+    }
+}
+
+impl Derivatives for GenericRobot {
+    fn rnea_derivatives(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        dq: DMatrixViewMut<'_, f64>,
+        dv: DMatrixViewMut<'_, f64>,
+    ) {
+        let n = self.model.nv();
+        assert!(
+            q.len() == n && v.len() == n && a.len() == n,
+            "q, v, a must have nv entries"
+        );
+        assert!(
+            dq.shape() == (n, n) && dv.shape() == (n, n),
+            "dq, dv must be nv x nv"
+        );
+        self.program(Function::RneaDerivatives);
+        let x = &mut self.programs.input;
+        x[..n].copy_from_slice(q);
+        x[n..2 * n].copy_from_slice(v);
+        x[2 * n..3 * n].copy_from_slice(a);
+        let p = self.programs.rnea_derivatives.as_mut().expect("traced");
+        p.run(&x[..3 * n]);
+        output_into(p, 0, dq);
+        output_into(p, n * n, dv);
+    }
+
+    fn mrneac_grad(&mut self, args: MrneacArgs<'_>, grad: MrneacGrad<'_>) -> f64 {
+        let n = self.model.nv();
+        let r = self.contact_rows();
+        assert!(
+            grad.q.len() == n && grad.v.len() == n && grad.a.len() == n,
+            "gradient vectors must have nv entries"
+        );
+        assert!(
+            grad.lambda.len() == r,
+            "grad.lambda must have one entry per contact row"
+        );
+        let p = self.run_mrneac_program(Function::MrneacGrad, &args);
+        for i in 0..n {
+            grad.q[i] = p.output(1 + i);
+            grad.v[i] = p.output(1 + n + i);
+            grad.a[i] = p.output(1 + 2 * n + i);
+        }
+        for k in 0..r {
+            grad.lambda[k] = p.output(1 + 3 * n + k);
+        }
+        p.output(0)
+    }
+
+    fn mrneac_hess(&mut self, args: MrneacArgs<'_>, hess: MrneacHess<'_>) {
+        let n = self.model.nv();
+        let r = self.contact_rows();
+        for (m, rows, cols) in [
+            (&hess.qq, n, n),
+            (&hess.qv, n, n),
+            (&hess.vv, n, n),
+            (&hess.qa, n, n),
+        ] {
+            assert_eq!(m.shape(), (rows, cols), "Hessian blocks must be nv x nv");
+        }
+        assert_eq!(hess.qlambda.shape(), (n, r), "qlambda must be nv x rows");
+        let p = self.run_mrneac_program(Function::MrneacHess, &args);
+        let nn = n * n;
+        output_into(p, 0, hess.qq);
+        output_into(p, nn, hess.qv);
+        output_into(p, 2 * nn, hess.vv);
+        output_into(p, 3 * nn, hess.qa);
+        output_into(p, 4 * nn, hess.qlambda);
     }
 }
 

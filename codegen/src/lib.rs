@@ -12,16 +12,23 @@
 //! robot.rnea(&vec![0.0; n], &vec![0.0; n], &vec![0.0; n], &mut tau);
 //! ```
 
+pub mod ad;
 pub mod algo;
+mod builder;
+pub mod emit;
 mod error;
+pub mod functions;
 mod generic;
+pub mod ir;
 pub mod model;
 pub mod models;
+pub mod program;
 pub mod scalar;
 mod sidecar;
 pub mod spatial;
 mod urdf;
 
+pub use builder::{BuildError, Builder, BuiltRobot, module_name};
 pub use error::{ModelError, Problem, ProblemKind};
 pub use generic::{ContactError, GenericRobot};
 pub use model::Model;

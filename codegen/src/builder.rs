@@ -1,0 +1,210 @@
+//! [`Builder`]: generate robots from a crate's `build.rs` (prost-build style).
+//!
+//! ```no_run
+//! // build.rs
+//! fn main() {
+//!     if let Err(e) = rbdgen_codegen::Builder::new().models_dir("models").compile() {
+//!         eprintln!("{e}");
+//!         std::process::exit(1);
+//!     }
+//! }
+//! ```
+//! and in the crate: `rbdgen_runtime::include_robot!(my_robot);` (the URDF's
+//! file stem), which defines `pub mod my_robot`.
+
+use crate::emit::{self, Generated};
+use crate::error::ModelError;
+use crate::urdf::{LoadOptions, load_with};
+use std::path::{Path, PathBuf};
+
+/// A robot the builder wrote.
+#[derive(Clone, Debug)]
+pub struct BuiltRobot {
+    /// Module name (sanitized file stem).
+    pub name: String,
+    /// The URDF it came from.
+    pub urdf: PathBuf,
+    /// The generated file.
+    pub path: PathBuf,
+    /// Generated module and its operation counts.
+    pub generated: Generated,
+}
+
+/// Why a build failed: every model that could not be generated, and any I/O
+/// error writing the output.
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    /// Some models are invalid (each error names file, element and fix).
+    #[error("{}", .0.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n"))]
+    Models(Vec<ModelError>),
+    /// The models directory could not be read.
+    #[error("cannot read models directory {}: {source}; create it or pass the right path to Builder::models_dir", .dir.display())]
+    ModelsDir {
+        /// The directory.
+        dir: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// The output could not be written.
+    #[error("cannot write {}: {source}", .path.display())]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// No output directory: not run from a build script and none given.
+    #[error(
+        "no output directory: OUT_DIR is not set (not in a build script?); call Builder::out_dir"
+    )]
+    NoOutDir,
+}
+
+/// Generates robot modules from URDFs (+ sidecars) into `OUT_DIR/rbdgen/`.
+#[derive(Clone, Debug)]
+pub struct Builder {
+    urdfs: Vec<PathBuf>,
+    dirs: Vec<PathBuf>,
+    out_dir: Option<PathBuf>,
+    rerun: bool,
+    options: LoadOptions,
+}
+
+impl Default for Builder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Builder {
+    /// A builder with no models, writing to `$OUT_DIR/rbdgen`, printing
+    /// `cargo:rerun-if-changed` for every input.
+    pub fn new() -> Self {
+        Builder {
+            urdfs: Vec::new(),
+            dirs: Vec::new(),
+            out_dir: None,
+            rerun: true,
+            options: LoadOptions::default(),
+        }
+    }
+
+    /// Adds one URDF (its sidecar `NAME.toml` beside it is used if present).
+    pub fn model(mut self, urdf: impl AsRef<Path>) -> Self {
+        self.urdfs.push(urdf.as_ref().to_path_buf());
+        self
+    }
+
+    /// Adds every `*.urdf` in `dir`.
+    pub fn models_dir(mut self, dir: impl AsRef<Path>) -> Self {
+        self.dirs.push(dir.as_ref().to_path_buf());
+        self
+    }
+
+    /// Writes to `dir` instead of `$OUT_DIR/rbdgen`.
+    pub fn out_dir(mut self, dir: impl AsRef<Path>) -> Self {
+        self.out_dir = Some(dir.as_ref().to_path_buf());
+        self
+    }
+
+    /// Whether to print `cargo:rerun-if-changed` lines (default: yes).
+    pub fn emit_rerun_if_changed(mut self, yes: bool) -> Self {
+        self.rerun = yes;
+        self
+    }
+
+    /// Load options (root override, mimic policy) applied to every model.
+    pub fn load_options(mut self, options: LoadOptions) -> Self {
+        self.options = options;
+        self
+    }
+
+    /// The URDFs this builder would compile, sorted.
+    pub fn urdfs(&self) -> Result<Vec<PathBuf>, BuildError> {
+        let mut all = self.urdfs.clone();
+        for dir in &self.dirs {
+            if self.rerun {
+                println!("cargo:rerun-if-changed={}", dir.display());
+            }
+            let rd = std::fs::read_dir(dir).map_err(|source| BuildError::ModelsDir {
+                dir: dir.clone(),
+                source,
+            })?;
+            let mut found: Vec<PathBuf> = rd
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|e| e == "urdf"))
+                .collect();
+            found.sort();
+            all.extend(found);
+        }
+        Ok(all)
+    }
+
+    /// Loads, validates and generates every model. All invalid models are
+    /// reported together; nothing is written for them.
+    pub fn compile(self) -> Result<Vec<BuiltRobot>, BuildError> {
+        let out = match &self.out_dir {
+            Some(d) => d.clone(),
+            None => PathBuf::from(std::env::var_os("OUT_DIR").ok_or(BuildError::NoOutDir)?)
+                .join("rbdgen"),
+        };
+        std::fs::create_dir_all(&out).map_err(|source| BuildError::Write {
+            path: out.clone(),
+            source,
+        })?;
+        let mut errors = Vec::new();
+        let mut built = Vec::new();
+        for urdf in self.urdfs()? {
+            if self.rerun {
+                println!("cargo:rerun-if-changed={}", urdf.display());
+                println!(
+                    "cargo:rerun-if-changed={}",
+                    crate::sidecar_path(&urdf).display()
+                );
+            }
+            let model = match load_with(&urdf, &self.options) {
+                Ok(m) => m,
+                Err(e) => {
+                    errors.push(e);
+                    continue;
+                }
+            };
+            let name = module_name(&urdf);
+            let generated = emit::generate(&model);
+            let path = out.join(format!("{name}.rs"));
+            write_if_changed(&path, &generated.source)?;
+            built.push(BuiltRobot {
+                name,
+                urdf,
+                path,
+                generated,
+            });
+        }
+        if errors.is_empty() {
+            Ok(built)
+        } else {
+            Err(BuildError::Models(errors))
+        }
+    }
+}
+
+/// The module name of a URDF: its sanitized file stem.
+pub fn module_name(urdf: &Path) -> String {
+    let stem = urdf
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    emit::sanitize(&stem).to_lowercase()
+}
+
+/// Writes only when the content differs, so an unchanged model does not
+/// make cargo recompile the crate that includes it.
+fn write_if_changed(path: &Path, text: &str) -> Result<(), BuildError> {
+    if std::fs::read_to_string(path).is_ok_and(|old| old == text) {
+        return Ok(());
+    }
+    std::fs::write(path, text).map_err(|source| BuildError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
+}

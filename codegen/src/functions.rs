@@ -1,0 +1,319 @@
+//! The functions rbdgen compiles, traced from the generic algorithms into
+//! [`Program`]s: primal dynamics, and their first and second derivatives by
+//! AD on the IR.
+//!
+//! Layouts (shared by the generated code and the interpreted generic
+//! backend): inputs are the concatenation of the listed vectors; outputs are
+//! the concatenation of the listed blocks, matrices column-major.
+
+use crate::ad;
+use crate::algo::{self, ContactRow, Workspace};
+use crate::ir::{NodeId, Sym, trace};
+use crate::model::Model;
+use crate::program::Program;
+
+/// A compiled function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Function {
+    /// `tau = RNEA(q, v, a)`.
+    Rnea,
+    /// `C(q, v) = RNEA(q, v, 0)`.
+    Bias,
+    /// `H(q)`.
+    Crba,
+    /// `Jc(q)`, rows × nv.
+    ContactJacobian,
+    /// `Jċ v`.
+    ContactDrift,
+    /// The scalar mRNEAc.
+    Mrneac,
+    /// `∂tau/∂q`, `∂tau/∂v`.
+    RneaDerivatives,
+    /// mRNEAc and its gradient in q, v, a, lambda.
+    MrneacGrad,
+    /// mRNEAc's Hessian blocks qq, qv, vv, qa, qlambda.
+    MrneacHess,
+}
+
+impl Function {
+    /// Every function, in emission order.
+    pub const ALL: [Function; 9] = [
+        Function::Rnea,
+        Function::Bias,
+        Function::Crba,
+        Function::ContactJacobian,
+        Function::ContactDrift,
+        Function::Mrneac,
+        Function::RneaDerivatives,
+        Function::MrneacGrad,
+        Function::MrneacHess,
+    ];
+
+    /// The snake-case name (also the generated function's name).
+    pub fn name(self) -> &'static str {
+        match self {
+            Function::Rnea => "rnea",
+            Function::Bias => "bias",
+            Function::Crba => "crba",
+            Function::ContactJacobian => "contact_jacobian",
+            Function::ContactDrift => "contact_drift",
+            Function::Mrneac => "mrneac",
+            Function::RneaDerivatives => "rnea_derivatives",
+            Function::MrneacGrad => "mrneac_grad",
+            Function::MrneacHess => "mrneac_hess",
+        }
+    }
+
+    /// Parses a name of [`Function::name`].
+    pub fn parse(s: &str) -> Option<Function> {
+        Function::ALL.into_iter().find(|f| f.name() == s)
+    }
+
+    /// Input vectors `(name, length)` for a robot with `n` coordinates and
+    /// `r` contact rows.
+    pub fn inputs(self, n: usize, r: usize) -> Vec<(&'static str, usize)> {
+        match self {
+            Function::Rnea | Function::RneaDerivatives => vec![("q", n), ("v", n), ("a", n)],
+            Function::Bias | Function::ContactDrift => vec![("q", n), ("v", n)],
+            Function::Crba | Function::ContactJacobian => vec![("q", n)],
+            Function::Mrneac | Function::MrneacGrad | Function::MrneacHess => vec![
+                ("q", n),
+                ("v", n),
+                ("a", n),
+                ("lambda", r),
+                ("mu", n),
+                ("pi", r),
+            ],
+        }
+    }
+
+    /// Output blocks `(name, rows, cols)`.
+    pub fn outputs(self, n: usize, r: usize) -> Vec<(&'static str, usize, usize)> {
+        match self {
+            Function::Rnea => vec![("tau", n, 1)],
+            Function::Bias => vec![("c", n, 1)],
+            Function::Crba => vec![("h", n, n)],
+            Function::ContactJacobian => vec![("jc", r, n)],
+            Function::ContactDrift => vec![("drift", r, 1)],
+            Function::Mrneac => vec![("s", 1, 1)],
+            Function::RneaDerivatives => vec![("dq", n, n), ("dv", n, n)],
+            Function::MrneacGrad => vec![
+                ("s", 1, 1),
+                ("q", n, 1),
+                ("v", n, 1),
+                ("a", n, 1),
+                ("lambda", r, 1),
+            ],
+            Function::MrneacHess => vec![
+                ("qq", n, n),
+                ("qv", n, n),
+                ("vv", n, n),
+                ("qa", n, n),
+                ("qlambda", n, r),
+            ],
+        }
+    }
+}
+
+/// Traces `f` for `model` with `contacts` active into a program.
+pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
+    let n = model.nv();
+    let r: usize = contacts.iter().map(|c| c.axes.count()).sum();
+    let ni: usize = f.inputs(n, r).iter().map(|x| x.1).sum();
+    let ((outs, ins), mut g) = trace(|| {
+        let x: Vec<Sym> = (0..ni).map(Sym::input).collect();
+        let mut ws = Workspace::<Sym>::new(model);
+        let zero = <Sym as crate::Scalar>::zero();
+        let (q, rest) = x.split_at(n.min(ni));
+        let outs: Vec<Sym> = match f {
+            Function::Rnea | Function::RneaDerivatives => {
+                let mut tau = vec![zero; n];
+                algo::rnea(
+                    model,
+                    &mut ws,
+                    q,
+                    &rest[..n],
+                    Some(&rest[n..2 * n]),
+                    &mut tau,
+                );
+                tau
+            }
+            Function::Bias => {
+                let mut tau = vec![zero; n];
+                algo::rnea(model, &mut ws, q, &rest[..n], None, &mut tau);
+                tau
+            }
+            Function::Crba => {
+                let mut h = vec![zero; n * n];
+                algo::crba(model, &mut ws, q, &mut h);
+                h
+            }
+            Function::ContactJacobian => {
+                let mut j = vec![zero; n * r];
+                algo::contact_jacobian(model, &mut ws, q, contacts, &mut j);
+                j
+            }
+            Function::ContactDrift => {
+                let mut d = vec![zero; r];
+                algo::contact_drift(model, &mut ws, q, &rest[..n], contacts, &mut d);
+                d
+            }
+            Function::Mrneac | Function::MrneacGrad | Function::MrneacHess => {
+                let v = &rest[..n];
+                let a = &rest[n..2 * n];
+                let lambda = &rest[2 * n..2 * n + r];
+                let mu = &rest[2 * n + r..3 * n + r];
+                let pi = &rest[3 * n + r..];
+                vec![algo::mrneac(
+                    model, &mut ws, q, v, a, contacts, lambda, mu, pi,
+                )]
+            }
+        };
+        (
+            outs.into_iter().map(|s| s.0).collect::<Vec<NodeId>>(),
+            x.into_iter().map(|s| s.0).collect::<Vec<NodeId>>(),
+        )
+    });
+    let outputs: Vec<NodeId> = match f {
+        Function::RneaDerivatives => {
+            // forward mode: lanes 0..n are q, n..2n are v
+            let seeds: Vec<(NodeId, u16)> = (0..2 * n).map(|k| (ins[k], k as u16)).collect();
+            let tans = ad::forward(&mut g, &seeds, &outs);
+            let zero = g.constant(0.0);
+            let mut o = vec![zero; 2 * n * n];
+            for (i, t) in tans.iter().enumerate() {
+                for &(lane, node) in t {
+                    let lane = lane as usize;
+                    // column-major: dq[(i, j)] at i + n j; dv after n*n
+                    let (block, j) = if lane < n { (0, lane) } else { (1, lane - n) };
+                    o[block * n * n + i + n * j] = node;
+                }
+            }
+            o
+        }
+        Function::MrneacGrad | Function::MrneacHess => {
+            let s = outs[0];
+            let wrt: Vec<NodeId> = ins[..3 * n + r].to_vec();
+            let grad = ad::reverse(&mut g, s, &wrt);
+            if f == Function::MrneacGrad {
+                let mut o = vec![s];
+                o.extend_from_slice(&grad);
+                o
+            } else {
+                hessian_blocks(&mut g, n, r, &ins, &grad)
+            }
+        }
+        _ => outs,
+    };
+    Program::extract(&g, ni, &outputs)
+}
+
+fn hessian_blocks(
+    g: &mut crate::ir::Graph,
+    n: usize,
+    r: usize,
+    ins: &[NodeId],
+    grad: &[NodeId],
+) -> Vec<NodeId> {
+    let zero = g.constant(0.0);
+    let gq = &grad[..n];
+    let gv = &grad[n..2 * n];
+    let ga = &grad[2 * n..3 * n];
+    let gl = &grad[3 * n..3 * n + r];
+    // q lanes over the whole gradient (rows of qq, and qv, qa, qlambda by
+    // symmetry); qq's lower triangle is taken from the upper one
+    let q_seeds: Vec<(NodeId, u16)> = (0..n).map(|k| (ins[k], k as u16)).collect();
+    let mut targets: Vec<NodeId> = Vec::new();
+    targets.extend_from_slice(gq);
+    targets.extend_from_slice(gv);
+    targets.extend_from_slice(ga);
+    targets.extend_from_slice(gl);
+    let tq = ad::forward(g, &q_seeds, &targets);
+    let v_seeds: Vec<(NodeId, u16)> = (0..n).map(|k| (ins[n + k], k as u16)).collect();
+    let tv = ad::forward(g, &v_seeds, gv);
+    let dense = |t: &ad::Tangent, lane: usize| {
+        t.iter()
+            .find(|e| e.0 as usize == lane)
+            .map_or(zero, |e| e.1)
+    };
+    let mut out = vec![zero; 4 * n * n + n * r];
+    // qq[(i, j)] = d(gq_i)/dq_j, upper triangle computed, mirrored
+    for j in 0..n {
+        for i in 0..n {
+            let (a, b) = if i <= j { (i, j) } else { (j, i) };
+            out[i + n * j] = dense(&tq[a], b);
+        }
+    }
+    // qv[(i, j)] = d²s/dq_i dv_j = d(gv_j)/dq_i
+    for j in 0..n {
+        for i in 0..n {
+            out[n * n + i + n * j] = dense(&tq[n + j], i);
+        }
+    }
+    // vv[(i, j)] = d(gv_i)/dv_j
+    for j in 0..n {
+        for i in 0..n {
+            let (a, b) = if i <= j { (i, j) } else { (j, i) };
+            out[2 * n * n + i + n * j] = dense(&tv[a], b);
+        }
+    }
+    // qa[(i, j)] = d(ga_j)/dq_i
+    for j in 0..n {
+        for i in 0..n {
+            out[3 * n * n + i + n * j] = dense(&tq[2 * n + j], i);
+        }
+    }
+    // qlambda[(i, k)] = d(gl_k)/dq_i
+    for k in 0..r {
+        for i in 0..n {
+            out[4 * n * n + i + n * k] = dense(&tq[3 * n + k], i);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::{pendubot_sidecar, pendubot_urdf};
+
+    #[test]
+    fn rnea_program_matches_generic_rnea() {
+        let file = std::path::Path::new("p3.urdf");
+        let sc = crate::parse_sidecar(&pendubot_sidecar(3), file).unwrap();
+        let model = crate::load_str(&pendubot_urdf(3), file, &sc, None).unwrap();
+        let rows = algo::resolve_contacts(&model, &model.contacts).unwrap();
+        let p = build(&model, &rows, Function::Rnea);
+        let mut it = p.compile();
+        let x = [0.3, -0.2, 0.9, 0.1, 0.5, -0.7, 1.1, 0.2, -0.4];
+        it.run(&x);
+        let mut ws = Workspace::<f64>::new(&model);
+        let mut tau = [0.0; 3];
+        algo::rnea(&model, &mut ws, &x[..3], &x[3..6], Some(&x[6..]), &mut tau);
+        for (i, t) in tau.iter().enumerate() {
+            assert!(
+                (it.output(i) - t).abs() < 1e-13,
+                "{} vs {}",
+                it.output(i),
+                t
+            );
+        }
+    }
+}
+
+#[cfg(test)]
+mod size_probe {
+    use super::*;
+    #[test]
+    #[ignore]
+    fn print_counts() {
+        let path = std::env::var("PROBE_URDF").unwrap_or("../models/mini_cheetah.urdf".into());
+        let model = crate::load(&path).unwrap();
+        let rows = algo::resolve_contacts(&model, &model.contacts).unwrap();
+        for f in Function::ALL {
+            let t = std::time::Instant::now();
+            let p = build(&model, &rows, f);
+            eprintln!("{:18} {} ({:?})", f.name(), p.counts(), t.elapsed());
+        }
+    }
+}
