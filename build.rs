@@ -57,7 +57,7 @@ fn main() {
         let _ = t;
         let _ = writeln!(
             dispatch,
-            "            {0:?} => {{ let mut $r = $crate::robots::{0}::Generated::new(); Some($body) }}",
+            "            {0:?} => {{ #[allow(unused_mut)] let mut $r = $crate::robots::{0}::Generated::new(); Some($body) }}",
             b.name
         );
     }

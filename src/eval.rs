@@ -8,7 +8,10 @@
 
 use nalgebra::DMatrix;
 use rbdgen_codegen::{ContactError, GenericRobot, Model};
-use rbdgen_runtime::{Axes, Contact, ContactDynamics, DynamicsError, Robot, RootKind};
+use rbdgen_runtime::{
+    Axes, Contact, ContactDynamics, ContactSubset, Derivatives, DynamicsError, MrneacArgs,
+    MrneacGrad, MrneacHess, RootKind,
+};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -68,6 +71,34 @@ pub struct Forward {
     pub lambda: Vec<f64>,
 }
 
+/// The gradient of mRNEAc.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct GradOut {
+    /// `∂s/∂q`.
+    pub q: Vec<f64>,
+    /// `∂s/∂v`.
+    pub v: Vec<f64>,
+    /// `∂s/∂a`.
+    pub a: Vec<f64>,
+    /// `∂s/∂lambda`, one per contact row.
+    pub lambda: Vec<f64>,
+}
+
+/// Hessian blocks of mRNEAc, as rows.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct HessOut {
+    /// `∂²s/∂q²`.
+    pub qq: Vec<Vec<f64>>,
+    /// `∂²s/∂q∂v`: rows q, columns v.
+    pub qv: Vec<Vec<f64>>,
+    /// `∂²s/∂v²`.
+    pub vv: Vec<Vec<f64>>,
+    /// `∂²s/∂q∂a`: rows q, columns a.
+    pub qa: Vec<Vec<f64>>,
+    /// `∂²s/∂q∂lambda`: rows q, columns contact rows.
+    pub qlambda: Vec<Vec<f64>>,
+}
+
 /// What `rbdgen eval` prints.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Evaluation {
@@ -87,6 +118,14 @@ pub struct Evaluation {
     pub mrneac: f64,
     /// KKT solution for the given `tau`.
     pub forward: Forward,
+    /// `∂tau/∂q` (rows tau, columns coords).
+    pub rnea_dq: Vec<Vec<f64>>,
+    /// `∂tau/∂v` (rows tau, columns coords).
+    pub rnea_dv: Vec<Vec<f64>>,
+    /// The gradient of mRNEAc.
+    pub mrneac_grad: GradOut,
+    /// The Hessian blocks of mRNEAc.
+    pub mrneac_hess: HessOut,
 }
 
 /// Why a state could not be evaluated.
@@ -138,30 +177,38 @@ pub enum EvalError {
     /// An input contact names an unknown link.
     #[error(transparent)]
     Contact(#[from] ContactError),
+    /// An input contact is not among a generated robot's contacts.
+    #[error(transparent)]
+    Subset(#[from] rbdgen_runtime::SubsetError),
+    /// `--robot` names no generated robot.
+    #[error("no generated robot named '{name}'; the robots compiled from models/ are: {known}")]
+    UnknownRobot {
+        /// The name given.
+        name: String,
+        /// The generated robots.
+        known: String,
+    },
     /// The KKT system could not be solved.
     #[error("forward dynamics: {0}")]
     Dynamics(#[from] DynamicsError),
 }
 
 fn vector(
-    model: &Model,
+    coords: &[String],
     field: &'static str,
     map: &BTreeMap<String, f64>,
 ) -> Result<Vec<f64>, EvalError> {
-    let mut out = vec![0.0; model.nv()];
+    let mut out = vec![0.0; coords.len()];
     for (name, &val) in map {
-        let i = model
-            .coordinate_index(name)
-            .ok_or_else(|| EvalError::UnknownCoordinate {
-                field,
-                name: name.clone(),
-                known: model
-                    .bodies
-                    .iter()
-                    .map(|b| b.joint_name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })?;
+        let i =
+            coords
+                .iter()
+                .position(|c| c == name)
+                .ok_or_else(|| EvalError::UnknownCoordinate {
+                    field,
+                    name: name.clone(),
+                    known: coords.join(", "),
+                })?;
         out[i] = val;
     }
     Ok(out)
@@ -212,15 +259,48 @@ pub fn contacts_of(model: &Model, state: &State) -> Result<Vec<Contact>, EvalErr
 /// Evaluates every quantity at `state` with the generic backend.
 pub fn evaluate(model: &Model, state: &State) -> Result<Evaluation, EvalError> {
     let contacts = contacts_of(model, state)?;
-    let has_contacts = !contacts.is_empty();
     let mut robot = GenericRobot::with_contacts(model.clone(), contacts)?;
+    evaluate_with(&mut robot, state)
+}
+
+/// Evaluates every quantity at `state` with the generated robot `name`
+/// (compiled from `models/`); the state's contacts (default: all of the
+/// sidecar's) must be among the robot's compiled contacts.
+pub fn evaluate_generated(name: &str, state: &State) -> Result<Evaluation, EvalError> {
+    let shipped = crate::robots::find(name).ok_or_else(|| EvalError::UnknownRobot {
+        name: name.to_string(),
+        known: crate::robots::MODELS
+            .iter()
+            .map(|m| m.name)
+            .collect::<Vec<_>>()
+            .join(", "),
+    })?;
+    let model = crate::robots::model(shipped);
+    let contacts = contacts_of(&model, state)?;
+    with_robot!(name, |robot| {
+        let mut sub = ContactSubset::new(robot, &contacts)?;
+        evaluate_with(&mut sub, state)
+    })
+    .expect("every shipped model is generated")
+}
+
+/// Evaluates every quantity at `state` with any robot (its active contacts
+/// are the ones evaluated).
+pub fn evaluate_with<R: Derivatives>(
+    robot: &mut R,
+    state: &State,
+) -> Result<Evaluation, EvalError> {
+    let has_contacts = !robot.contacts().is_empty();
     let n = robot.nv();
     let rows = robot.contact_rows();
-    let q = vector(model, "q", &state.q)?;
-    let v = vector(model, "v", &state.v)?;
-    let a = vector(model, "a", &state.a)?;
-    let tau = vector(model, "tau", &state.tau)?;
-    let mu = vector(model, "mu", &state.mu)?;
+    let coords: Vec<String> = (0..n)
+        .map(|i| robot.coordinate_name(i).to_string())
+        .collect();
+    let q = vector(&coords, "q", &state.q)?;
+    let v = vector(&coords, "v", &state.v)?;
+    let a = vector(&coords, "a", &state.a)?;
+    let tau = vector(&coords, "tau", &state.tau)?;
+    let mu = vector(&coords, "mu", &state.mu)?;
     let per_row = |field: &'static str, x: &Option<Vec<f64>>| match x {
         None => Ok(vec![0.0; rows]),
         Some(x) if x.len() == rows => Ok(x.clone()),
@@ -242,13 +322,54 @@ pub fn evaluate(model: &Model, state: &State) -> Result<Evaluation, EvalError> {
     let mut drift = vec![0.0; rows];
     robot.contact_drift(&q, &v, &mut drift);
     let mrneac = robot.mrneac(&q, &v, &a, &lambda, &mu, &pi);
-    let mut dynamics = ContactDynamics::for_robot(&robot);
-    dynamics.forward(&mut robot, &q, &v, &tau)?;
+    let mut dq = DMatrix::zeros(n, n);
+    let mut dv = DMatrix::zeros(n, n);
+    robot.rnea_derivatives(&q, &v, &a, dq.as_view_mut(), dv.as_view_mut());
+    let args = MrneacArgs {
+        q: &q,
+        v: &v,
+        a: &a,
+        lambda: &lambda,
+        mu: &mu,
+        pi: &pi,
+    };
+    let mut grad = GradOut {
+        q: vec![0.0; n],
+        v: vec![0.0; n],
+        a: vec![0.0; n],
+        lambda: vec![0.0; rows],
+    };
+    robot.mrneac_grad(
+        args,
+        MrneacGrad {
+            q: &mut grad.q,
+            v: &mut grad.v,
+            a: &mut grad.a,
+            lambda: &mut grad.lambda,
+        },
+    );
+    let mut blocks: Vec<DMatrix<f64>> = (0..4).map(|_| DMatrix::zeros(n, n)).collect();
+    let mut ql = DMatrix::zeros(n, rows);
+    {
+        let [qq, qv, vv, qa] = &mut blocks[..] else {
+            unreachable!()
+        };
+        robot.mrneac_hess(
+            args,
+            MrneacHess {
+                qq: qq.as_view_mut(),
+                qv: qv.as_view_mut(),
+                vv: vv.as_view_mut(),
+                qa: qa.as_view_mut(),
+                qlambda: ql.as_view_mut(),
+            },
+        );
+    }
+    let mut dynamics = ContactDynamics::for_robot(robot);
+    dynamics.forward(robot, &q, &v, &tau)?;
 
     Ok(Evaluation {
-        coords: (0..n)
-            .map(|i| robot.coordinate_name(i).to_string())
-            .collect(),
+        coords,
         rnea,
         mass_matrix: rows_of(&h),
         contact_jacobian: has_contacts.then(|| rows_of(&jc)),
@@ -257,6 +378,16 @@ pub fn evaluate(model: &Model, state: &State) -> Result<Evaluation, EvalError> {
         forward: Forward {
             qdd: dynamics.qdd.iter().copied().collect(),
             lambda: dynamics.lambda.iter().copied().collect(),
+        },
+        rnea_dq: rows_of(&dq),
+        rnea_dv: rows_of(&dv),
+        mrneac_grad: grad,
+        mrneac_hess: HessOut {
+            qq: rows_of(&blocks[0]),
+            qv: rows_of(&blocks[1]),
+            vv: rows_of(&blocks[2]),
+            qa: rows_of(&blocks[3]),
+            qlambda: rows_of(&ql),
         },
     })
 }

@@ -5,9 +5,10 @@
 //!   into a module (`robots::mini_cheetah`, ...) implementing the runtime's
 //!   `Robot` and `Derivatives` traits with generated straight-line code.
 
-pub mod eval;
-
 include!(concat!(env!("OUT_DIR"), "/dispatch.rs"));
+
+pub mod bench;
+pub mod eval;
 
 /// The models shipped in `models/` (URDF + sidecar), validated by build.rs.
 pub mod robots {
@@ -24,6 +25,18 @@ pub mod robots {
 
     include!(concat!(env!("OUT_DIR"), "/models.rs"));
     include!(concat!(env!("OUT_DIR"), "/robots.rs"));
+
+    /// The kinematic model of a shipped robot (validated at build time).
+    pub fn model(m: &ShippedModel) -> rbdgen_codegen::Model {
+        let file = std::path::Path::new("models").join(format!("{}.urdf", m.name));
+        let sidecar = match m.sidecar {
+            Some(text) => rbdgen_codegen::parse_sidecar(text, &rbdgen_codegen::sidecar_path(&file))
+                .expect("sidecar validated at build time"),
+            None => rbdgen_codegen::Sidecar::default(),
+        };
+        rbdgen_codegen::load_str(m.urdf, &file, &sidecar, None)
+            .expect("model validated at build time")
+    }
 
     /// The shipped model named `name`.
     pub fn find(name: &str) -> Option<&'static ShippedModel> {

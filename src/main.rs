@@ -1,7 +1,7 @@
 //! The `rbdgen` command line: inspect and evaluate robots.
 
 use clap::{Parser, Subcommand};
-use rbdgen::eval::{evaluate, parse_state};
+use rbdgen::eval::{evaluate, evaluate_generated, parse_state};
 use rbdgen_codegen::model::JointKind;
 use rbdgen_codegen::{LoadOptions, MimicPolicy, Model, SidecarSource, load_with};
 use rbdgen_runtime::RootKind;
@@ -46,8 +46,23 @@ enum Command {
     /// Evaluates RNEA, the mass matrix, contact Jacobian/drift, mRNEAc and
     /// forward contact dynamics at a state; prints one JSON object.
     Eval {
-        #[command(flatten)]
-        model: ModelArgs,
+        /// The URDF file (its sidecar NAME.toml beside it is used if present).
+        #[arg(required_unless_present = "robot", conflicts_with = "robot")]
+        urdf: Option<PathBuf>,
+        /// Root joint kind, overriding the sidecar's.
+        #[arg(long, value_parser = parse_root, conflicts_with = "robot")]
+        root: Option<RootKind>,
+        /// Sidecar file to use instead of the one beside the URDF.
+        #[arg(long, conflicts_with = "robot")]
+        sidecar: Option<PathBuf>,
+        /// `<mimic>` joints: `reject` (default) or `independent`.
+        #[arg(long, value_parser = parse_mimic, conflicts_with = "robot")]
+        mimic: Option<MimicPolicy>,
+        /// Evaluate with the generated robot NAME compiled from models/
+        /// instead of the generic backend (its contacts are the sidecar's;
+        /// the input's contacts must name a subset).
+        #[arg(long)]
+        robot: Option<String>,
         /// The state: JSON with "q", "v", "a", "tau", "mu" (name -> number),
         /// optional "contacts", "lambda", "pi". `-` reads standard input.
         #[arg(long, short)]
@@ -55,6 +70,34 @@ enum Command {
         /// Pretty-print the JSON.
         #[arg(long)]
         pretty: bool,
+    },
+    /// Prints the generated Rust module of a URDF, with per-function
+    /// operation counts.
+    Gen {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// Write the module to this file instead of standard output.
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+    },
+    /// Times every function of a generated robot and of the generic backend
+    /// on the same model (median ns per call, side by side).
+    Bench {
+        /// A robot compiled from models/ (e.g. mini_cheetah).
+        #[arg(long)]
+        robot: String,
+        /// Print JSON: {"robot", "results": [{"function", "backend", "ns"}]}.
+        #[arg(long)]
+        json: bool,
+        /// Only these functions (comma-separated).
+        #[arg(long, value_delimiter = ',')]
+        function: Vec<String>,
+        /// Samples per function (the median is reported).
+        #[arg(long, default_value_t = 21)]
+        samples: usize,
+        /// Milliseconds per sample.
+        #[arg(long, default_value_t = 20)]
+        sample_ms: u64,
     },
     /// Writes the n-link pinned pendubot (URDF + sidecar) into a directory.
     Pendubot {
@@ -190,22 +233,86 @@ fn run(cli: Cli) -> Result<(), String> {
             emit(&info(&load(&model)?))?;
         }
         Command::Eval {
-            model,
+            urdf,
+            root,
+            sidecar,
+            mimic,
+            robot,
             input,
             pretty,
         } => {
-            let m = load(&model)?;
             let text = read_input(&input)?;
             let state =
                 parse_state(&text).map_err(|e| format!("error: {}: {e}", input.display()))?;
-            let out =
-                evaluate(&m, &state).map_err(|e| format!("error: {}: {e}", input.display()))?;
+            let out = match (&robot, urdf) {
+                (Some(name), _) => evaluate_generated(name, &state),
+                (None, Some(urdf)) => {
+                    let m = load(&ModelArgs {
+                        urdf,
+                        root,
+                        sidecar,
+                        mimic,
+                    })?;
+                    evaluate(&m, &state)
+                }
+                (None, None) => unreachable!("clap requires a URDF or --robot"),
+            }
+            .map_err(|e| format!("error: {}: {e}", input.display()))?;
             let json = if pretty {
                 serde_json::to_string_pretty(&out)
             } else {
                 serde_json::to_string(&out)
             };
             emit(&(json.map_err(|e| format!("error: {e}"))? + "\n"))?;
+        }
+        Command::Gen { model, out } => {
+            let m = load(&model)?;
+            let g = rbdgen_codegen::emit::generate(&m);
+            let mut summary = format!(
+                "{}: {} bytes of Rust\n",
+                model.urdf.display(),
+                g.source.len()
+            );
+            for ((f, c), (_, stmts)) in g.counts.iter().zip(&g.statements) {
+                summary.push_str(&format!("  {:<18} {c}, {stmts} statements\n", f.name()));
+            }
+            match out {
+                Some(path) => {
+                    std::fs::write(&path, &g.source)
+                        .map_err(|e| format!("error: {}: {e}", path.display()))?;
+                    emit(&format!("{summary}wrote {}\n", path.display()))?;
+                }
+                None => {
+                    eprint!("{summary}");
+                    emit(&g.source)?;
+                }
+            }
+        }
+        Command::Bench {
+            robot,
+            json,
+            function,
+            samples,
+            sample_ms,
+        } => {
+            let funcs: Vec<&str> = if function.is_empty() {
+                rbdgen::bench::FUNCTIONS.to_vec()
+            } else {
+                function.iter().map(String::as_str).collect()
+            };
+            let report = rbdgen::bench::bench(
+                &robot,
+                &funcs,
+                samples,
+                std::time::Duration::from_millis(sample_ms.max(1)),
+            )
+            .map_err(|e| format!("error: {e}"))?;
+            if json {
+                let text = serde_json::to_string(&report).map_err(|e| format!("error: {e}"))?;
+                emit(&(text + "\n"))?;
+            } else {
+                emit(&rbdgen::bench::table(&report))?;
+            }
         }
         Command::Pendubot { n, out_dir } => {
             let n = n as usize;

@@ -1,0 +1,251 @@
+//! [`ContactSubset`]: a robot restricted to some of its contact rows.
+//!
+//! A generated robot is compiled for its sidecar's contacts; a contact mode
+//! (a stance phase, a `rbdgen eval` input) activates only some of them. The
+//! wrapper selects rows of the Jacobian and drift and scatters `lambda`/`pi`
+//! into the full row space with zeros elsewhere, which is exact: an inactive
+//! row with zero force and zero multiplier contributes nothing to mRNEAc.
+
+use crate::derivatives::{Derivatives, MrneacArgs, MrneacGrad, MrneacHess};
+use crate::robot::{Contact, Robot};
+use nalgebra::{DMatrix, DMatrixViewMut};
+
+/// A requested contact that is not among the robot's compiled contacts.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error(
+    "contact on link '{link}' at point {point:?} with axes '{axes}' is not among this robot's compiled contacts ({known}); a generated robot can only activate (axes of) its sidecar's contacts: add it to the sidecar and rebuild, or evaluate with the generic backend"
+)]
+pub struct SubsetError {
+    /// The requested link.
+    pub link: String,
+    /// The requested point.
+    pub point: [f64; 3],
+    /// The requested axes.
+    pub axes: String,
+    /// The compiled contacts, described.
+    pub known: String,
+}
+
+/// `inner` with only some contact rows active. Allocation-free after
+/// [`ContactSubset::new`].
+#[derive(Clone, Debug)]
+pub struct ContactSubset<R> {
+    inner: R,
+    active: Vec<Contact>,
+    /// Full row index of each active row.
+    rows: Vec<usize>,
+    full_rows: usize,
+    lambda: Vec<f64>,
+    pi: Vec<f64>,
+    grad_lambda: Vec<f64>,
+    jac: DMatrix<f64>,
+    drift: Vec<f64>,
+    qlambda: DMatrix<f64>,
+}
+
+impl<R: Robot> ContactSubset<R> {
+    /// Activates `contacts`: each must match a compiled contact's link and
+    /// point (to 1e-12), with axes a subset of the compiled ones. Rows follow
+    /// the order of `contacts`.
+    pub fn new(inner: R, contacts: &[Contact]) -> Result<Self, SubsetError> {
+        let compiled = inner.contacts();
+        let mut offsets = Vec::with_capacity(compiled.len());
+        let mut acc = 0;
+        for c in compiled {
+            offsets.push(acc);
+            acc += c.axes.count();
+        }
+        let mut rows = Vec::new();
+        for want in contacts {
+            let found = compiled.iter().enumerate().find(|(_, c)| {
+                c.link == want.link
+                    && c.point
+                        .iter()
+                        .zip(want.point)
+                        .all(|(a, b)| (a - b).abs() <= 1e-12)
+                    && want.axes.indices().all(|ax| c.axes.contains(ax))
+            });
+            let Some((k, c)) = found else {
+                return Err(SubsetError {
+                    link: want.link.clone(),
+                    point: want.point,
+                    axes: want.axes.as_str().to_string(),
+                    known: compiled
+                        .iter()
+                        .map(|c| format!("'{}' on '{}' {:?} {}", c.name, c.link, c.point, c.axes))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                });
+            };
+            for ax in want.axes.indices() {
+                let within = c.axes.indices().position(|a| a == ax).expect("checked");
+                rows.push(offsets[k] + within);
+            }
+        }
+        let n = inner.nv();
+        Ok(ContactSubset {
+            active: contacts.to_vec(),
+            rows,
+            full_rows: acc,
+            lambda: vec![0.0; acc],
+            pi: vec![0.0; acc],
+            grad_lambda: vec![0.0; acc],
+            jac: DMatrix::zeros(acc, n),
+            drift: vec![0.0; acc],
+            qlambda: DMatrix::zeros(n, acc),
+            inner,
+        })
+    }
+
+    /// The wrapped robot.
+    pub fn inner(&self) -> &R {
+        &self.inner
+    }
+
+    /// The wrapped robot, mutably.
+    pub fn inner_mut(&mut self) -> &mut R {
+        &mut self.inner
+    }
+
+    fn scatter(&mut self, lambda: &[f64], pi: &[f64]) {
+        assert_eq!(lambda.len(), self.rows.len(), "lambda has the wrong length");
+        assert_eq!(pi.len(), self.rows.len(), "pi has the wrong length");
+        self.lambda.iter_mut().for_each(|x| *x = 0.0);
+        self.pi.iter_mut().for_each(|x| *x = 0.0);
+        for (k, &r) in self.rows.iter().enumerate() {
+            self.lambda[r] = lambda[k];
+            self.pi[r] = pi[k];
+        }
+    }
+}
+
+impl<R: Robot> Robot for ContactSubset<R> {
+    fn nv(&self) -> usize {
+        self.inner.nv()
+    }
+    fn coordinate_name(&self, i: usize) -> &str {
+        self.inner.coordinate_name(i)
+    }
+    fn contacts(&self) -> &[Contact] {
+        &self.active
+    }
+    fn rnea(&mut self, q: &[f64], v: &[f64], a: &[f64], tau: &mut [f64]) {
+        self.inner.rnea(q, v, a, tau)
+    }
+    fn bias(&mut self, q: &[f64], v: &[f64], c: &mut [f64]) {
+        self.inner.bias(q, v, c)
+    }
+    fn mass_matrix(&mut self, q: &[f64], h: DMatrixViewMut<'_, f64>) {
+        self.inner.mass_matrix(q, h)
+    }
+    fn contact_jacobian(&mut self, q: &[f64], mut jc: DMatrixViewMut<'_, f64>) {
+        self.inner.contact_jacobian(q, self.jac.as_view_mut());
+        assert_eq!(
+            jc.shape(),
+            (self.rows.len(), self.inner.nv()),
+            "Jc has the wrong shape"
+        );
+        for (k, &r) in self.rows.iter().enumerate() {
+            jc.row_mut(k).copy_from(&self.jac.row(r));
+        }
+    }
+    fn contact_drift(&mut self, q: &[f64], v: &[f64], drift: &mut [f64]) {
+        self.inner.contact_drift(q, v, &mut self.drift);
+        for (k, &r) in self.rows.iter().enumerate() {
+            drift[k] = self.drift[r];
+        }
+    }
+    fn mrneac(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        lambda: &[f64],
+        mu: &[f64],
+        pi: &[f64],
+    ) -> f64 {
+        self.scatter(lambda, pi);
+        self.inner.mrneac(q, v, a, &self.lambda, mu, &self.pi)
+    }
+}
+
+impl<R: Derivatives> Derivatives for ContactSubset<R> {
+    fn rnea_derivatives(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        dq: DMatrixViewMut<'_, f64>,
+        dv: DMatrixViewMut<'_, f64>,
+    ) {
+        self.inner.rnea_derivatives(q, v, a, dq, dv)
+    }
+
+    fn mrneac_grad(&mut self, args: MrneacArgs<'_>, grad: MrneacGrad<'_>) -> f64 {
+        self.scatter(args.lambda, args.pi);
+        let full = MrneacArgs {
+            lambda: &self.lambda,
+            pi: &self.pi,
+            ..args
+        };
+        assert_eq!(
+            grad.lambda.len(),
+            self.rows.len(),
+            "grad.lambda has the wrong length"
+        );
+        let s = self.inner.mrneac_grad(
+            full,
+            MrneacGrad {
+                q: grad.q,
+                v: grad.v,
+                a: grad.a,
+                lambda: &mut self.grad_lambda,
+            },
+        );
+        for (k, &r) in self.rows.iter().enumerate() {
+            grad.lambda[k] = self.grad_lambda[r];
+        }
+        s
+    }
+
+    fn mrneac_hess(&mut self, args: MrneacArgs<'_>, hess: MrneacHess<'_>) {
+        self.scatter(args.lambda, args.pi);
+        let full = MrneacArgs {
+            lambda: &self.lambda,
+            pi: &self.pi,
+            ..args
+        };
+        let MrneacHess {
+            qq,
+            qv,
+            vv,
+            qa,
+            mut qlambda,
+        } = hess;
+        assert_eq!(
+            qlambda.ncols(),
+            self.rows.len(),
+            "qlambda has the wrong shape"
+        );
+        self.inner.mrneac_hess(
+            full,
+            MrneacHess {
+                qq,
+                qv,
+                vv,
+                qa,
+                qlambda: self.qlambda.as_view_mut(),
+            },
+        );
+        for (k, &r) in self.rows.iter().enumerate() {
+            qlambda.column_mut(k).copy_from(&self.qlambda.column(r));
+        }
+    }
+}
+
+impl<R> ContactSubset<R> {
+    /// Rows of the wrapped robot's full contact set.
+    pub fn full_rows(&self) -> usize {
+        self.full_rows
+    }
+}
