@@ -14,8 +14,10 @@
 //! robot, in world axes.
 
 mod contact;
+mod derivatives;
 pub mod linalg;
 mod robot;
 
 pub use contact::{ContactDynamics, DynamicsError};
+pub use derivatives::{Derivatives, MrneacArgs, MrneacGrad, MrneacHess};
 pub use robot::{Axes, AxesError, Contact, GRAVITY, Robot, RootKind};
