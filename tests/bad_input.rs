@@ -475,6 +475,41 @@ fn inertia_with_a_huge_product() {
     );
 }
 
+/// A one-link URDF whose link 'arm' has the given six inertia numbers (and a
+/// point mass off the axis, so the joint moves inertia either way).
+fn arm_with_inertia(ixx: f64, ixy: f64, ixz: f64, iyy: f64, iyz: f64, izz: f64) -> String {
+    format!(
+        r#"<robot name="r"><link name="base"/>
+<joint name="j1" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+<limit lower="-1" upper="1" effort="10" velocity="1"/></joint>
+<link name="arm"><inertial><origin xyz="0.5 0 0"/><mass value="1"/>
+<inertia ixx="{ixx:e}" ixy="{ixy:e}" ixz="{ixz:e}" iyy="{iyy:e}" iyz="{iyz:e}" izz="{izz:e}"/>
+</inertial></link></robot>"#
+    )
+}
+
+#[test]
+fn inertia_psd_tolerance_has_an_absolute_floor() {
+    let f = Path::new("inline.urdf");
+    let ok = |t: &str| load_str(t, f, &Sidecar::default(), None);
+    // iCub's noise on all-but-zero tensors: eigenvalues -5.4e-20, -2.4e-35.
+    ok(&arm_with_inertia(-5.42101e-20, 0.0, 0.0, -5.42101e-20, 0.0, 0.0)).expect("noise accepted");
+    ok(&arm_with_inertia(0.0, 0.0, 2.40741e-35, 0.0, 0.0, 0.0)).expect("noise accepted");
+    // Just inside / outside -(1e-9 * scale + 1e-12): scale 0.1 gives a floor of -1.001e-10.
+    ok(&arm_with_inertia(-1.0e-10, 0.0, 0.0, 0.1, 0.0, 0.1)).expect("inside the tolerance");
+    let e = ok(&arm_with_inertia(-1.1e-10, 0.0, 0.0, 0.1, 0.0, 0.1)).unwrap_err();
+    assert!(
+        e.has(|k| matches!(k, ProblemKind::BadInertia { link, .. } if link == "arm")),
+        "{e}"
+    );
+    // Below the absolute floor on a tiny tensor: still rejected.
+    let e = ok(&arm_with_inertia(-2e-12, 0.0, 0.0, 0.0, 0.0, 0.0)).unwrap_err();
+    assert!(
+        e.has(|k| matches!(k, ProblemKind::BadInertia { link, .. } if link == "arm")),
+        "{e}"
+    );
+}
+
 fn non_finite(name: &str, line: Option<u32>, element: &str) {
     let f = bad(name);
     let e = load_err(name);

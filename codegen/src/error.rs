@@ -188,8 +188,14 @@ pub enum ProblemKind {
         mass: f64,
     },
     /// A rotational inertia that is not positive semi-definite.
+    ///
+    /// The rule: the tensor is rejected when its smallest eigenvalue is below
+    /// `-(1e-9 × scale + 1e-12)` kg·m², where `scale` is the largest |entry|
+    /// of the six URDF numbers. The relative part absorbs round-off on a real
+    /// tensor; the absolute floor accepts rounding noise on negligible
+    /// tensors (e.g. iCub's all-but-zero inertias with eigenvalues of -1e-20).
     #[error(
-        "link '{link}' has an <inertia> that is not positive semi-definite (smallest eigenvalue {min_eigenvalue:e}); give a physical inertia tensor (ixx, iyy, izz >= 0 and products small enough)"
+        "link '{link}' has an <inertia> that is not positive semi-definite (smallest eigenvalue {min_eigenvalue:e} < -(1e-9 x largest |entry| + 1e-12) kg m^2); give a physical inertia tensor (ixx, iyy, izz >= 0 and products small enough)"
     )]
     BadInertia {
         /// The link.

@@ -15,6 +15,11 @@ use rbdgen_runtime::RootKind;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+/// Relative part of the PSD tolerance on `<inertia>` (times the largest |entry|).
+const INERTIA_PSD_REL_TOL: f64 = 1e-9;
+/// Absolute floor of the PSD tolerance on `<inertia>`, in kg·m².
+const INERTIA_PSD_ABS_TOL: f64 = 1e-12;
+
 /// Elements that carry no dynamics and are removed before urdf-rs parses.
 const IGNORED_ELEMENTS: [&str; 5] = ["visual", "collision", "material", "gazebo", "transmission"];
 
@@ -335,7 +340,10 @@ fn build(
             );
             let min = m.symmetric_eigenvalues().min();
             let scale = vals.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-            if min < -1e-9 * scale.max(1e-300) {
+            // Relative tolerance for round-off on a real tensor, plus an absolute
+            // floor (kg·m²) so noise on a negligible tensor (iCub: -2.4e-35 on an
+            // all-but-zero inertia) is accepted. See `ProblemKind::BadInertia`.
+            if min < -(INERTIA_PSD_REL_TOL * scale + INERTIA_PSD_ABS_TOL) {
                 push!(
                     line,
                     ProblemKind::BadInertia {
