@@ -493,7 +493,15 @@ fn inertia_psd_tolerance_has_an_absolute_floor() {
     let f = Path::new("inline.urdf");
     let ok = |t: &str| load_str(t, f, &Sidecar::default(), None);
     // iCub's noise on all-but-zero tensors: eigenvalues -5.4e-20, -2.4e-35.
-    ok(&arm_with_inertia(-5.42101e-20, 0.0, 0.0, -5.42101e-20, 0.0, 0.0)).expect("noise accepted");
+    ok(&arm_with_inertia(
+        -5.42101e-20,
+        0.0,
+        0.0,
+        -5.42101e-20,
+        0.0,
+        0.0,
+    ))
+    .expect("noise accepted");
     ok(&arm_with_inertia(0.0, 0.0, 2.40741e-35, 0.0, 0.0, 0.0)).expect("noise accepted");
     // Just inside / outside -(1e-9 * scale + 1e-12): scale 0.1 gives a floor of -1.001e-10.
     ok(&arm_with_inertia(-1.0e-10, 0.0, 0.0, 0.1, 0.0, 0.1)).expect("inside the tolerance");
