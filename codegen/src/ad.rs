@@ -163,8 +163,7 @@ pub fn forward(g: &mut Graph, seeds: &[(NodeId, u16)], targets: &[NodeId]) -> Ve
             }
             Node::Neg(a) => {
                 buf.clear();
-                for k in 0..tan[a.index()].len() {
-                    let (l, x) = tan[a.index()][k];
+                for &(l, x) in &tan[a.index()].clone() {
                     let v = g.neg(x);
                     buf.push((l, v));
                 }
@@ -172,8 +171,7 @@ pub fn forward(g: &mut Graph, seeds: &[(NodeId, u16)], targets: &[NodeId]) -> Ve
             Node::Sin(a) => {
                 buf.clear();
                 let c = g.cos(a);
-                for k in 0..tan[a.index()].len() {
-                    let (l, x) = tan[a.index()][k];
+                for &(l, x) in &tan[a.index()].clone() {
                     let v = g.mul(c, x);
                     buf.push((l, v));
                 }
@@ -182,8 +180,7 @@ pub fn forward(g: &mut Graph, seeds: &[(NodeId, u16)], targets: &[NodeId]) -> Ve
                 buf.clear();
                 let s = g.sin(a);
                 let ms = g.neg(s);
-                for k in 0..tan[a.index()].len() {
-                    let (l, x) = tan[a.index()][k];
+                for &(l, x) in &tan[a.index()].clone() {
                     let v = g.mul(ms, x);
                     buf.push((l, v));
                 }

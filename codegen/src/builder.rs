@@ -1,12 +1,10 @@
 //! [`Builder`]: generate robots from a crate's `build.rs` (prost-build style).
 //!
 //! ```no_run
-//! // build.rs
-//! fn main() {
-//!     if let Err(e) = rbdgen_codegen::Builder::new().models_dir("models").compile() {
-//!         eprintln!("{e}");
-//!         std::process::exit(1);
-//!     }
+//! // in build.rs's main:
+//! if let Err(e) = rbdgen_codegen::Builder::new().models_dir("models").compile() {
+//!     eprintln!("{e}");
+//!     std::process::exit(1);
 //! }
 //! ```
 //! and in the crate: `rbdgen_runtime::include_robot!(my_robot);` (the URDF's

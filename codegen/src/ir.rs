@@ -126,8 +126,8 @@ impl Graph {
     pub fn add(&mut self, a: NodeId, b: NodeId) -> NodeId {
         match (self.as_const(a), self.as_const(b)) {
             (Some(x), Some(y)) => return self.constant(x + y),
-            (Some(x), None) if x == 0.0 => return b,
-            (None, Some(y)) if y == 0.0 => return a,
+            (Some(0.0), None) => return b,
+            (None, Some(0.0)) => return a,
             _ => {}
         }
         if let Node::Neg(x) = self.node(b) {
@@ -147,8 +147,8 @@ impl Graph {
         }
         match (self.as_const(a), self.as_const(b)) {
             (Some(x), Some(y)) => return self.constant(x - y),
-            (None, Some(y)) if y == 0.0 => return a,
-            (Some(x), None) if x == 0.0 => return self.neg(b),
+            (None, Some(0.0)) => return a,
+            (Some(0.0), None) => return self.neg(b),
             _ => {}
         }
         if let Node::Neg(x) = self.node(b) {

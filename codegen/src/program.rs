@@ -107,10 +107,7 @@ impl Program {
         }
         let mut map: HashMap<u32, Operand> = HashMap::new();
         let mut instrs = Vec::new();
-        for i in 0..top {
-            if !need[i] {
-                continue;
-            }
+        for (i, _) in need.iter().enumerate().filter(|(_, n)| **n) {
             let opd = |id: NodeId| map[&id.0];
             let operand = match g.nodes[i] {
                 Node::Const(b) => Operand::Const(f64::from_bits(b)),
