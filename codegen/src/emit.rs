@@ -119,8 +119,10 @@ fn emit_program(name: &str, p: &Program) -> (String, usize, usize) {
     }
     let order: Vec<usize> = (0..m).filter(|&k| mat[k]).collect();
     let mut chunk_of = vec![usize::MAX; m];
+    let mut local = vec![0u32; m];
     for (s, &k) in order.iter().enumerate() {
         chunk_of[k] = s / CHUNK;
+        local[k] = (s % CHUNK) as u32;
     }
     // which materialized values are used in another chunk
     let mut slot = vec![u32::MAX; m];
@@ -130,7 +132,11 @@ fn emit_program(name: &str, p: &Program) -> (String, usize, usize) {
         for o in [i.a, i.b].iter().take(arity(i.op)) {
             if let Operand::Reg(r) = o {
                 let r = *r as usize;
-                if mat[r] { f(r) } else { leaves(p, mat, r, f) }
+                if mat[r] {
+                    f(r)
+                } else {
+                    leaves(p, mat, r, f)
+                }
             }
         }
     }
@@ -143,57 +149,61 @@ fn emit_program(name: &str, p: &Program) -> (String, usize, usize) {
             }
         });
     }
+    let ctx = Ctx {
+        p,
+        mat: &mat,
+        chunk_of: &chunk_of,
+        local: &local,
+        slot: &slot,
+    };
     let nchunks = order.len().div_ceil(CHUNK);
     let mut text = String::new();
     let _ = writeln!(
         text,
-        "\n#[allow(clippy::all, unused_parens, unused_variables)]"
+        "\n#[allow(clippy::all, unused_parens, unused_variables)]\n#[rustfmt::skip]\nmod {name}_impl {{\nuse super::fma as m;"
     );
-    let _ = writeln!(text, "mod {name}_impl {{");
-    let _ = writeln!(text, "    pub(super) const NI: usize = {};", p.n_inputs);
-    let _ = writeln!(
-        text,
-        "    pub(super) const NO: usize = {};",
-        p.outputs.len()
-    );
+    let _ = writeln!(text, "pub(super) const NI: usize = {};", p.n_inputs);
+    let _ = writeln!(text, "pub(super) const NO: usize = {};", p.outputs.len());
     let mut buf = String::new();
     for c in 0..nchunks {
         let _ = writeln!(
             text,
-            "    #[inline(never)]\n    fn c{c}(x: &[f64; NI], y: &mut [f64; NO], w: &mut [f64; super::NW]) {{"
+            "#[inline(never)]\nfn c{c}(x: &[f64; NI], y: &mut [f64; NO], w: &mut [f64; super::NW]) {{"
         );
         for &k in &order[c * CHUNK..((c + 1) * CHUNK).min(order.len())] {
             buf.clear();
-            expr(p, &mat, &chunk_of, &slot, c, k, true, &mut buf);
-            let _ = writeln!(text, "        let t{k} = {buf};");
+            ctx.expr(c, k, true, &mut buf);
+            let t = local[k];
+            let _ = write!(text, "let t{t}={buf};");
             if slot[k] != u32::MAX {
-                let _ = writeln!(text, "        w[{}] = t{k};", slot[k]);
+                let _ = write!(text, "w[{}]=t{t};", slot[k]);
             }
             for &o in &out_of[k] {
-                let _ = writeln!(text, "        y[{o}] = t{k};");
+                let _ = write!(text, "y[{o}]=t{t};");
             }
+            text.push('\n');
         }
-        text.push_str("    }\n");
+        text.push_str("}\n");
     }
     let _ = writeln!(
         text,
-        "    #[inline]\n    pub(super) fn run(x: &[f64; NI], y: &mut [f64; NO], w: &mut [f64; super::NW]) {{"
+        "#[inline]\npub(super) fn run(x: &[f64; NI], y: &mut [f64; NO], w: &mut [f64; super::NW]) {{"
     );
     for c in 0..nchunks {
-        let _ = writeln!(text, "        c{c}(x, y, w);");
+        let _ = writeln!(text, "c{c}(x, y, w);");
     }
     for (k, o) in p.outputs.iter().enumerate() {
         match o {
             Operand::Const(v) => {
-                let _ = writeln!(text, "        y[{k}] = {};", lit(*v));
+                let _ = writeln!(text, "y[{k}]={};", lit(*v));
             }
             Operand::Input(i) => {
-                let _ = writeln!(text, "        y[{k}] = x[{i}];");
+                let _ = writeln!(text, "y[{k}]=x[{i}];");
             }
             Operand::Reg(_) => {}
         }
     }
-    text.push_str("    }\n}\n");
+    text.push_str("}\n}\n");
     (text, order.len(), nslots as usize)
 }
 
@@ -204,66 +214,113 @@ fn arity(op: Op) -> usize {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn expr(
-    p: &Program,
-    mat: &[bool],
-    chunk_of: &[usize],
-    slot: &[u32],
-    chunk: usize,
-    k: usize,
-    top: bool,
-    out: &mut String,
-) {
-    let operand = |o: Operand, out: &mut String| match o {
-        Operand::Const(v) => out.push_str(&lit(v)),
-        Operand::Input(i) => {
-            let _ = write!(out, "x[{i}]");
+/// What expression emission needs to know about every instruction.
+struct Ctx<'a> {
+    p: &'a Program,
+    mat: &'a [bool],
+    chunk_of: &'a [usize],
+    local: &'a [u32],
+    slot: &'a [u32],
+}
+
+impl Ctx<'_> {
+    /// The inlined multiplication `(a, b)` behind operand `o`, if any.
+    fn inlined_mul(&self, o: Operand) -> Option<(Operand, Operand)> {
+        match o {
+            Operand::Reg(r) if !self.mat[r as usize] => {
+                let i = self.p.instrs[r as usize];
+                (i.op == Op::Mul).then_some((i.a, i.b))
+            }
+            _ => None,
         }
-        Operand::Reg(r) => {
-            let r = r as usize;
-            if mat[r] {
-                if chunk_of[r] == chunk {
-                    let _ = write!(out, "t{r}");
+    }
+
+    fn operand(&self, chunk: usize, o: Operand, out: &mut String) {
+        match o {
+            Operand::Const(v) => out.push_str(&lit(v)),
+            Operand::Input(i) => {
+                let _ = write!(out, "x[{i}]");
+            }
+            Operand::Reg(r) => {
+                let r = r as usize;
+                if self.mat[r] {
+                    if self.chunk_of[r] == chunk {
+                        let _ = write!(out, "t{}", self.local[r]);
+                    } else {
+                        let _ = write!(out, "w[{}]", self.slot[r]);
+                    }
                 } else {
-                    let _ = write!(out, "w[{}]", slot[r]);
+                    self.expr(chunk, r, false, out);
                 }
-            } else {
-                expr(p, mat, chunk_of, slot, chunk, r, false, out);
             }
         }
-    };
-    let i = p.instrs[k];
-    if !top {
-        out.push('(');
     }
-    match i.op {
-        Op::Add | Op::Sub | Op::Mul => {
-            operand(i.a, out);
-            out.push_str(match i.op {
-                Op::Add => " + ",
-                Op::Sub => " - ",
-                _ => " * ",
-            });
-            operand(i.b, out);
+
+    /// `a * b + c` as a fused multiply-add call `m(a, b, c)`.
+    fn fma(&self, chunk: usize, (a, b): (Operand, Operand), neg: bool, c: Operand, neg_c: bool, out: &mut String) {
+        out.push_str("m(");
+        if neg {
+            out.push_str("-");
         }
-        Op::Neg => {
+        self.operand(chunk, a, out);
+        out.push(',');
+        self.operand(chunk, b, out);
+        out.push(',');
+        if neg_c {
             out.push('-');
-            operand(i.a, out);
         }
-        Op::Sin | Op::Cos => {
-            // a method call needs a place or parenthesized operand
-            let mut inner = String::new();
-            operand(i.a, &mut inner);
-            let _ = write!(
-                out,
-                "f64::{}({inner})",
-                if i.op == Op::Sin { "sin" } else { "cos" }
-            );
-        }
-    }
-    if !top {
+        self.operand(chunk, c, out);
         out.push(')');
+    }
+
+    fn expr(&self, chunk: usize, k: usize, top: bool, out: &mut String) {
+        let i = self.p.instrs[k];
+        match i.op {
+            Op::Add => {
+                if let Some(ab) = self.inlined_mul(i.a) {
+                    return self.fma(chunk, ab, false, i.b, false, out);
+                }
+                if let Some(ab) = self.inlined_mul(i.b) {
+                    return self.fma(chunk, ab, false, i.a, false, out);
+                }
+            }
+            Op::Sub => {
+                // c - a b = fma(-a, b, c); a b - c = fma(a, b, -c)
+                if let Some(ab) = self.inlined_mul(i.b) {
+                    return self.fma(chunk, ab, true, i.a, false, out);
+                }
+                if let Some(ab) = self.inlined_mul(i.a) {
+                    return self.fma(chunk, ab, false, i.b, true, out);
+                }
+            }
+            _ => {}
+        }
+        if !top {
+            out.push('(');
+        }
+        match i.op {
+            Op::Add | Op::Sub | Op::Mul => {
+                self.operand(chunk, i.a, out);
+                out.push(match i.op {
+                    Op::Add => '+',
+                    Op::Sub => '-',
+                    _ => '*',
+                });
+                self.operand(chunk, i.b, out);
+            }
+            Op::Neg => {
+                out.push('-');
+                self.operand(chunk, i.a, out);
+            }
+            Op::Sin | Op::Cos => {
+                out.push_str(if i.op == Op::Sin { "f64::sin(" } else { "f64::cos(" });
+                self.operand(chunk, i.a, out);
+                out.push(')');
+            }
+        }
+        if !top {
+            out.push(')');
+        }
     }
 }
 
@@ -463,6 +520,20 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
             x[3 * NV..3 * NV + NC].copy_from_slice(lambda);
             x[3 * NV + NC..4 * NV + NC].copy_from_slice(mu);
             x[4 * NV + NC..].copy_from_slice(pi);
+        }
+
+        /// `a * b + c`: fused (one rounding) where the target has FMA
+        /// (e.g. `-C target-cpu=native` on x86-64), two operations otherwise.
+        #[inline(always)]
+        fn fma(a: f64, b: f64, c: f64) -> f64 {
+            #[cfg(target_feature = "fma")]
+            {
+                a.mul_add(b, c)
+            }
+            #[cfg(not(target_feature = "fma"))]
+            {
+                a * b + c
+            }
         }
 
         fn to_view(src: &[f64], mut dst: DMatrixViewMut<'_, f64>) {
