@@ -69,42 +69,99 @@ pub fn median_ns(mut f: impl FnMut(), samples: usize, target: Duration) -> f64 {
     v[v.len() / 2]
 }
 
-/// Inputs of every function at one (deterministic, non-trivial) state.
-struct Inputs {
+/// Inputs and outputs of every function at one (deterministic,
+/// non-trivial) state, preallocated so a call does not allocate.
+pub struct Buffers {
     q: Vec<f64>,
     v: Vec<f64>,
     a: Vec<f64>,
     lambda: Vec<f64>,
     mu: Vec<f64>,
     pi: Vec<f64>,
+    out: Vec<f64>,
+    m: [DMatrix<f64>; 4],
+    ql: DMatrix<f64>,
+    g: [Vec<f64>; 4],
 }
 
-impl Inputs {
-    fn new(n: usize, r: usize) -> Inputs {
-        let f = |k: usize, s: f64| {
-            (0..k)
-                .map(|i| s * ((i as f64 + 1.0) * 0.37).sin())
-                .collect()
-        };
-        Inputs {
+impl Buffers {
+    /// Buffers for a robot with `n` coordinates and `r` contact rows.
+    pub fn new(n: usize, r: usize) -> Buffers {
+        let f = |k: usize, s: f64| (0..k).map(|i| s * ((i as f64 + 1.0) * 0.37).sin()).collect();
+        Buffers {
             q: f(n, 0.8),
             v: f(n, 1.3),
             a: f(n, 2.1),
             lambda: f(r, 15.0),
             mu: f(n, 0.7),
             pi: f(r, 0.4),
+            out: vec![0.0; n],
+            m: std::array::from_fn(|_| DMatrix::zeros(n, n)),
+            ql: DMatrix::zeros(n, r),
+            g: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; r]],
         }
     }
-    fn args(&self) -> MrneacArgs<'_> {
-        MrneacArgs {
-            q: &self.q,
-            v: &self.v,
-            a: &self.a,
-            lambda: &self.lambda,
-            mu: &self.mu,
-            pi: &self.pi,
+}
+
+/// Calls `function` once on `robot`; `None` if the name is unknown.
+#[inline]
+pub fn call<R: Derivatives>(robot: &mut R, x: &mut Buffers, function: &str) -> Option<()> {
+    let Buffers {
+        q,
+        v,
+        a,
+        lambda,
+        mu,
+        pi,
+        out,
+        m,
+        ql,
+        g,
+    } = x;
+    let args = MrneacArgs {
+        q: black_box(q),
+        v,
+        a,
+        lambda,
+        mu,
+        pi,
+    };
+    let [m0, m1, m2, m3] = m;
+    let [gq, gv, ga, gl] = g;
+    match function {
+        "rnea" => robot.rnea(args.q, v, a, out),
+        "crba" => robot.mass_matrix(args.q, m0.as_view_mut()),
+        "rnea_derivatives" => {
+            robot.rnea_derivatives(args.q, v, a, m0.as_view_mut(), m1.as_view_mut())
         }
+        "mrneac" => {
+            black_box(robot.mrneac(args.q, v, a, lambda, mu, pi));
+        }
+        "mrneac_grad" => {
+            black_box(robot.mrneac_grad(
+                args,
+                MrneacGrad {
+                    q: gq,
+                    v: gv,
+                    a: ga,
+                    lambda: gl,
+                },
+            ));
+        }
+        "mrneac_hess" => robot.mrneac_hess(
+            args,
+            MrneacHess {
+                qq: m0.as_view_mut(),
+                qv: m1.as_view_mut(),
+                vv: m2.as_view_mut(),
+                qa: m3.as_view_mut(),
+                qlambda: ql.as_view_mut(),
+            },
+        ),
+        _ => return None,
     }
+    black_box(&*x);
+    Some(())
 }
 
 /// Times `function` on `robot` (median ns per call).
@@ -114,94 +171,15 @@ pub fn time_function<R: Derivatives>(
     samples: usize,
     target: Duration,
 ) -> Option<f64> {
-    let n = robot.nv();
-    let r = robot.contact_rows();
-    let x = Inputs::new(n, r);
-    let mut out = vec![0.0; n];
-    let mut m: Vec<DMatrix<f64>> = (0..4).map(|_| DMatrix::zeros(n, n)).collect();
-    let mut ql = DMatrix::zeros(n, r);
-    let (mut gq, mut gv, mut ga, mut gl) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; r]);
-    let ns = match function {
-        "rnea" => median_ns(
-            || {
-                robot.rnea(black_box(&x.q), &x.v, &x.a, &mut out);
-                black_box(&out);
-            },
-            samples,
-            target,
-        ),
-        "crba" => median_ns(
-            || {
-                robot.mass_matrix(black_box(&x.q), m[0].as_view_mut());
-                black_box(&m[0]);
-            },
-            samples,
-            target,
-        ),
-        "rnea_derivatives" => {
-            let (a, b) = m.split_at_mut(1);
-            median_ns(
-                || {
-                    robot.rnea_derivatives(
-                        black_box(&x.q),
-                        &x.v,
-                        &x.a,
-                        a[0].as_view_mut(),
-                        b[0].as_view_mut(),
-                    );
-                    black_box(&a[0]);
-                },
-                samples,
-                target,
-            )
-        }
-        "mrneac" => median_ns(
-            || {
-                black_box(robot.mrneac(black_box(&x.q), &x.v, &x.a, &x.lambda, &x.mu, &x.pi));
-            },
-            samples,
-            target,
-        ),
-        "mrneac_grad" => median_ns(
-            || {
-                black_box(robot.mrneac_grad(
-                    black_box(x.args()),
-                    MrneacGrad {
-                        q: &mut gq,
-                        v: &mut gv,
-                        a: &mut ga,
-                        lambda: &mut gl,
-                    },
-                ));
-            },
-            samples,
-            target,
-        ),
-        "mrneac_hess" => {
-            let [m0, m1, m2, m3] = &mut m[..] else {
-                unreachable!()
-            };
-            median_ns(
-                || {
-                    robot.mrneac_hess(
-                        black_box(x.args()),
-                        MrneacHess {
-                            qq: m0.as_view_mut(),
-                            qv: m1.as_view_mut(),
-                            vv: m2.as_view_mut(),
-                            qa: m3.as_view_mut(),
-                            qlambda: ql.as_view_mut(),
-                        },
-                    );
-                    black_box(&m0);
-                },
-                samples,
-                target,
-            )
-        }
-        _ => return None,
-    };
-    Some(ns)
+    let mut x = Buffers::new(robot.nv(), robot.contact_rows());
+    call(robot, &mut x, function)?;
+    Some(median_ns(
+        || {
+            call(robot, &mut x, function);
+        },
+        samples,
+        target,
+    ))
 }
 
 /// Benchmarks the generated robot `name` and the generic backend on the same
