@@ -87,7 +87,11 @@ pub struct Buffers {
 impl Buffers {
     /// Buffers for a robot with `n` coordinates and `r` contact rows.
     pub fn new(n: usize, r: usize) -> Buffers {
-        let f = |k: usize, s: f64| (0..k).map(|i| s * ((i as f64 + 1.0) * 0.37).sin()).collect();
+        let f = |k: usize, s: f64| {
+            (0..k)
+                .map(|i| s * ((i as f64 + 1.0) * 0.37).sin())
+                .collect()
+        };
         Buffers {
             q: f(n, 0.8),
             v: f(n, 1.3),

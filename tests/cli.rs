@@ -255,3 +255,128 @@ fn broken_urdf_reports_file_and_element() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Every number in `a` and `b`, flattened in document order.
+fn numbers(v: &Value, out: &mut Vec<f64>) {
+    match v {
+        Value::Number(n) => out.push(n.as_f64().unwrap()),
+        Value::Array(a) => a.iter().for_each(|x| numbers(x, out)),
+        Value::Object(o) => o.values().for_each(|x| numbers(x, out)),
+        _ => {}
+    }
+}
+
+#[test]
+fn eval_with_a_generated_robot_matches_the_generic_backend() {
+    let input = "examples/states/mini_cheetah.json";
+    let generic = rbdgen(&["eval", "models/mini_cheetah.urdf", "--input", input]);
+    let generated = rbdgen(&["eval", "--robot", "mini_cheetah", "--input", input]);
+    assert!(generic.status.success(), "{}", stderr(&generic));
+    assert!(generated.status.success(), "{}", stderr(&generated));
+    let (a, b): (Value, Value) = (
+        serde_json::from_str(&stdout(&generic)).unwrap(),
+        serde_json::from_str(&stdout(&generated)).unwrap(),
+    );
+    for key in [
+        "rnea_dq",
+        "rnea_dv",
+        "mrneac_grad",
+        "mrneac_hess",
+        "contact_jacobian",
+        "forward",
+    ] {
+        assert!(a.get(key).is_some(), "eval output lacks {key}");
+    }
+    let (mut x, mut y) = (Vec::new(), Vec::new());
+    numbers(&a, &mut x);
+    numbers(&b, &mut y);
+    assert_eq!(x.len(), y.len());
+    let err = common::rel_err(&y, &x);
+    assert!(err < 1e-11, "generated vs generic eval differ by {err:e}");
+}
+
+#[test]
+fn eval_with_a_generated_robot_rejects_contacts_it_was_not_compiled_for() {
+    let input = std::env::temp_dir().join(format!("rbdgen-cli-sub-{}.json", std::process::id()));
+    // a subset of the sidecar's contacts is fine; another point is not
+    std::fs::write(
+        &input,
+        r#"{"q": {}, "contacts": [{"link": "front_shank", "point": [0, 0, -0.195], "axes": "z"}]}"#,
+    )
+    .unwrap();
+    let o = rbdgen(&[
+        "eval",
+        "--robot",
+        "planar_quadruped",
+        "--input",
+        input.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["contact_jacobian"].as_array().unwrap().len(), 1);
+    std::fs::write(
+        &input,
+        r#"{"q": {}, "contacts": [{"link": "front_shank", "point": [0, 0, 0], "axes": "xz"}]}"#,
+    )
+    .unwrap();
+    let o = rbdgen(&[
+        "eval",
+        "--robot",
+        "planar_quadruped",
+        "--input",
+        input.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("front_shank") && e.contains("compiled contacts"),
+        "{e}"
+    );
+    let o = rbdgen(&[
+        "eval",
+        "--robot",
+        "no_such_robot",
+        "--input",
+        input.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("mini_cheetah"), "{}", stderr(&o));
+    let _ = std::fs::remove_file(&input);
+}
+
+#[test]
+fn gen_prints_the_module_with_operation_counts() {
+    let o = rbdgen(&["gen", "models/pendubot_4.urdf"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let src = stdout(&o);
+    assert!(src.contains("pub struct Pendubot4") && src.contains("impl Derivatives for"));
+    assert!(src.contains("pub const JOINT_1: usize = 0;"));
+    let summary = stderr(&o);
+    assert!(
+        summary.contains("mrneac_hess") && summary.contains("ops"),
+        "{summary}"
+    );
+}
+
+#[test]
+fn bench_json_has_every_function_for_both_backends() {
+    let o = rbdgen(&[
+        "bench",
+        "--robot",
+        "pendubot_4",
+        "--json",
+        "--samples",
+        "3",
+        "--sample-ms",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["robot"], "pendubot_4");
+    let results = v["results"].as_array().unwrap();
+    assert_eq!(results.len(), 12);
+    for r in results {
+        assert!(r["ns"].as_f64().unwrap() > 0.0);
+        assert!(["generated", "generic"].contains(&r["backend"].as_str().unwrap()));
+    }
+}

@@ -4,7 +4,7 @@
 //!
 //! Tolerances: generated vs generic run the same operations (the generated
 //! code is the folded IR of the generic algorithms), so they agree to
-//! rounding: 1e-11 max-norm relative. Derivatives vs central differences with
+//! rounding (fused multiply-adds aside): 1e-12 max-norm relative. Derivatives vs central differences with
 //! step 1e-6: truncation O(h²) ≈ 1e-12 and cancellation ≈ 1e-16/1e-6 =
 //! 1e-10 relative to the function's scale, so 1e-6 relative is a loose,
 //! meaningful bound (a wrong entry is off by O(1)).
@@ -19,7 +19,7 @@ use rbdgen::with_robot;
 use rbdgen_codegen::{GenericRobot, load};
 use rbdgen_runtime::{Derivatives, MrneacArgs, MrneacGrad, MrneacHess, Robot};
 
-const SAME: f64 = 1e-11;
+const SAME: f64 = 1e-12;
 const FD_TOL: f64 = 1e-6;
 const H: f64 = 1e-6;
 

@@ -132,11 +132,7 @@ fn emit_program(name: &str, p: &Program) -> (String, usize, usize) {
         for o in [i.a, i.b].iter().take(arity(i.op)) {
             if let Operand::Reg(r) = o {
                 let r = *r as usize;
-                if mat[r] {
-                    f(r)
-                } else {
-                    leaves(p, mat, r, f)
-                }
+                if mat[r] { f(r) } else { leaves(p, mat, r, f) }
             }
         }
     }
@@ -257,7 +253,15 @@ impl Ctx<'_> {
     }
 
     /// `a * b + c` as a fused multiply-add call `m(a, b, c)`.
-    fn fma(&self, chunk: usize, (a, b): (Operand, Operand), neg: bool, c: Operand, neg_c: bool, out: &mut String) {
+    fn fma(
+        &self,
+        chunk: usize,
+        (a, b): (Operand, Operand),
+        neg: bool,
+        c: Operand,
+        neg_c: bool,
+        out: &mut String,
+    ) {
         out.push_str("m(");
         if neg {
             out.push_str("-");
@@ -313,7 +317,11 @@ impl Ctx<'_> {
                 self.operand(chunk, i.a, out);
             }
             Op::Sin | Op::Cos => {
-                out.push_str(if i.op == Op::Sin { "f64::sin(" } else { "f64::cos(" });
+                out.push_str(if i.op == Op::Sin {
+                    "f64::sin("
+                } else {
+                    "f64::cos("
+                });
                 self.operand(chunk, i.a, out);
                 out.push(')');
             }
