@@ -264,7 +264,7 @@ impl Ctx<'_> {
     ) {
         out.push_str("m(");
         if neg {
-            out.push_str("-");
+            out.push('-');
         }
         self.operand(chunk, a, out);
         out.push(',');
