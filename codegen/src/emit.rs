@@ -169,13 +169,16 @@ fn emit_program(name: &str, p: &Program) -> (String, usize, usize) {
         for &k in &order[c * CHUNK..((c + 1) * CHUNK).min(order.len())] {
             buf.clear();
             ctx.expr(c, k, true, &mut buf);
-            let t = local[k];
-            let _ = write!(text, "let t{t}={buf};");
-            if slot[k] != u32::MAX {
-                let _ = write!(text, "w[{}]=t{t};", slot[k]);
-            }
+            // a value other chunks read lives in the scratch array only
+            let name = if slot[k] != u32::MAX {
+                let _ = write!(text, "w[{}]={buf};", slot[k]);
+                format!("w[{}]", slot[k])
+            } else {
+                let _ = write!(text, "let t{}={buf};", local[k]);
+                format!("t{}", local[k])
+            };
             for &o in &out_of[k] {
-                let _ = write!(text, "y[{o}]=t{t};");
+                let _ = write!(text, "y[{o}]={name};");
             }
             text.push('\n');
         }
@@ -183,13 +186,14 @@ fn emit_program(name: &str, p: &Program) -> (String, usize, usize) {
     }
     let _ = writeln!(
         text,
-        "#[inline]\npub(super) fn run(x: &[f64; NI], y: &mut [f64; NO], w: &mut [f64; super::NW]) {{"
+        "/// Runs the function: the outputs, zero where not written.\n#[inline]\npub(super) fn run(x: &[f64; NI], w: &mut [f64; super::NW]) -> [f64; NO] {{\nlet mut y = [0.0; NO];"
     );
     for c in 0..nchunks {
-        let _ = writeln!(text, "c{c}(x, y, w);");
+        let _ = writeln!(text, "c{c}(x, &mut y, w);");
     }
     for (k, o) in p.outputs.iter().enumerate() {
         match o {
+            Operand::Const(v) if *v == 0.0 => {}
             Operand::Const(v) => {
                 let _ = writeln!(text, "y[{k}]={};", lit(*v));
             }
@@ -199,7 +203,7 @@ fn emit_program(name: &str, p: &Program) -> (String, usize, usize) {
             Operand::Reg(_) => {}
         }
     }
-    text.push_str("}\n}\n");
+    text.push_str("y\n}\n}\n");
     (text, order.len(), nslots as usize)
 }
 
@@ -240,7 +244,8 @@ impl Ctx<'_> {
             Operand::Reg(r) => {
                 let r = r as usize;
                 if self.mat[r] {
-                    if self.chunk_of[r] == chunk {
+                    if self.slot[r] == u32::MAX {
+                        debug_assert_eq!(self.chunk_of[r], chunk);
                         let _ = write!(out, "t{}", self.local[r]);
                     } else {
                         let _ = write!(out, "w[{}]", self.slot[r]);
@@ -575,8 +580,7 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
                 x[..NV].copy_from_slice(q.as_slice());
                 x[NV..2 * NV].copy_from_slice(v.as_slice());
                 x[2 * NV..].copy_from_slice(a.as_slice());
-                let mut y = [0.0; rnea_impl::NO];
-                rnea_impl::run(&x, &mut y, &mut self.w);
+                let y = rnea_impl::run(&x, &mut self.w);
                 Vector::from_column_slice(&y)
             }
 
@@ -584,8 +588,7 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
             pub fn crba_fixed(&mut self, q: &Vector) -> Matrix {
                 let mut x = [0.0; crba_impl::NI];
                 x.copy_from_slice(q.as_slice());
-                let mut y = [0.0; crba_impl::NO];
-                crba_impl::run(&x, &mut y, &mut self.w);
+                let y = crba_impl::run(&x, &mut self.w);
                 Matrix::from_column_slice(&y)
             }
 
@@ -593,8 +596,7 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
             pub fn contact_jacobian_fixed(&mut self, q: &Vector) -> ContactMatrix {
                 let mut x = [0.0; contact_jacobian_impl::NI];
                 x.copy_from_slice(q.as_slice());
-                let mut y = [0.0; contact_jacobian_impl::NO];
-                contact_jacobian_impl::run(&x, &mut y, &mut self.w);
+                let y = contact_jacobian_impl::run(&x, &mut self.w);
                 ContactMatrix::from_column_slice(&y)
             }
 
@@ -604,8 +606,7 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
                 x[..NV].copy_from_slice(q.as_slice());
                 x[NV..2 * NV].copy_from_slice(v.as_slice());
                 x[2 * NV..].copy_from_slice(a.as_slice());
-                let mut y = [0.0; rnea_derivatives_impl::NO];
-                rnea_derivatives_impl::run(&x, &mut y, &mut self.w);
+                let y = rnea_derivatives_impl::run(&x, &mut self.w);
                 RneaDerivatives {
                     dq: Matrix::from_column_slice(&y[..NV * NV]),
                     dv: Matrix::from_column_slice(&y[NV * NV..]),
@@ -616,8 +617,7 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
             pub fn mrneac_grad_fixed(&mut self, q: &Vector, v: &Vector, a: &Vector, lambda: &ContactVector, mu: &Vector, pi: &ContactVector) -> MrneacGradient {
                 let mut x = [0.0; mrneac_grad_impl::NI];
                 mrneac_inputs(&mut x, q.as_slice(), v.as_slice(), a.as_slice(), lambda.as_slice(), mu.as_slice(), pi.as_slice());
-                let mut y = [0.0; mrneac_grad_impl::NO];
-                mrneac_grad_impl::run(&x, &mut y, &mut self.w);
+                let y = mrneac_grad_impl::run(&x, &mut self.w);
                 MrneacGradient {
                     s: y[0],
                     q: Vector::from_column_slice(&y[1..1 + NV]),
@@ -631,8 +631,7 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
             pub fn mrneac_hess_fixed(&mut self, q: &Vector, v: &Vector, a: &Vector, lambda: &ContactVector, mu: &Vector, pi: &ContactVector) -> MrneacHessian {
                 let mut x = [0.0; mrneac_hess_impl::NI];
                 mrneac_inputs(&mut x, q.as_slice(), v.as_slice(), a.as_slice(), lambda.as_slice(), mu.as_slice(), pi.as_slice());
-                let mut y = [0.0; mrneac_hess_impl::NO];
-                mrneac_hess_impl::run(&x, &mut y, &mut self.w);
+                let y = mrneac_hess_impl::run(&x, &mut self.w);
                 let nn = NV * NV;
                 MrneacHessian {
                     qq: Matrix::from_column_slice(&y[..nn]),
@@ -659,45 +658,39 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
                 x[..NV].copy_from_slice(q);
                 x[NV..2 * NV].copy_from_slice(v);
                 x[2 * NV..].copy_from_slice(a);
-                let mut y = [0.0; rnea_impl::NO];
-                rnea_impl::run(&x, &mut y, &mut self.w);
+                let y = rnea_impl::run(&x, &mut self.w);
                 tau.copy_from_slice(&y);
             }
             fn bias(&mut self, q: &[f64], v: &[f64], c: &mut [f64]) {
                 let mut x = [0.0; bias_impl::NI];
                 x[..NV].copy_from_slice(q);
                 x[NV..].copy_from_slice(v);
-                let mut y = [0.0; bias_impl::NO];
-                bias_impl::run(&x, &mut y, &mut self.w);
+                let y = bias_impl::run(&x, &mut self.w);
                 c.copy_from_slice(&y);
             }
             fn mass_matrix(&mut self, q: &[f64], h: DMatrixViewMut<'_, f64>) {
                 let mut x = [0.0; crba_impl::NI];
                 x.copy_from_slice(q);
-                let mut y = [0.0; crba_impl::NO];
-                crba_impl::run(&x, &mut y, &mut self.w);
+                let y = crba_impl::run(&x, &mut self.w);
                 to_view(&y, h);
             }
             fn contact_jacobian(&mut self, q: &[f64], jc: DMatrixViewMut<'_, f64>) {
                 let mut x = [0.0; contact_jacobian_impl::NI];
                 x.copy_from_slice(q);
-                let mut y = [0.0; contact_jacobian_impl::NO];
-                contact_jacobian_impl::run(&x, &mut y, &mut self.w);
+                let y = contact_jacobian_impl::run(&x, &mut self.w);
                 to_view(&y, jc);
             }
             fn contact_drift(&mut self, q: &[f64], v: &[f64], drift: &mut [f64]) {
                 let mut x = [0.0; contact_drift_impl::NI];
                 x[..NV].copy_from_slice(q);
                 x[NV..].copy_from_slice(v);
-                let mut y = [0.0; contact_drift_impl::NO];
-                contact_drift_impl::run(&x, &mut y, &mut self.w);
+                let y = contact_drift_impl::run(&x, &mut self.w);
                 drift.copy_from_slice(&y);
             }
             fn mrneac(&mut self, q: &[f64], v: &[f64], a: &[f64], lambda: &[f64], mu: &[f64], pi: &[f64]) -> f64 {
                 let mut x = [0.0; mrneac_impl::NI];
                 mrneac_inputs(&mut x, q, v, a, lambda, mu, pi);
-                let mut y = [0.0; mrneac_impl::NO];
-                mrneac_impl::run(&x, &mut y, &mut self.w);
+                let y = mrneac_impl::run(&x, &mut self.w);
                 y[0]
             }
         }
@@ -708,16 +701,14 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
                 x[..NV].copy_from_slice(q);
                 x[NV..2 * NV].copy_from_slice(v);
                 x[2 * NV..].copy_from_slice(a);
-                let mut y = [0.0; rnea_derivatives_impl::NO];
-                rnea_derivatives_impl::run(&x, &mut y, &mut self.w);
+                let y = rnea_derivatives_impl::run(&x, &mut self.w);
                 to_view(&y[..NV * NV], dq);
                 to_view(&y[NV * NV..], dv);
             }
             fn mrneac_grad(&mut self, args: MrneacArgs<'_>, grad: MrneacGrad<'_>) -> f64 {
                 let mut x = [0.0; mrneac_grad_impl::NI];
                 mrneac_inputs(&mut x, args.q, args.v, args.a, args.lambda, args.mu, args.pi);
-                let mut y = [0.0; mrneac_grad_impl::NO];
-                mrneac_grad_impl::run(&x, &mut y, &mut self.w);
+                let y = mrneac_grad_impl::run(&x, &mut self.w);
                 grad.q.copy_from_slice(&y[1..1 + NV]);
                 grad.v.copy_from_slice(&y[1 + NV..1 + 2 * NV]);
                 grad.a.copy_from_slice(&y[1 + 2 * NV..1 + 3 * NV]);
@@ -727,8 +718,7 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
             fn mrneac_hess(&mut self, args: MrneacArgs<'_>, hess: MrneacHess<'_>) {
                 let mut x = [0.0; mrneac_hess_impl::NI];
                 mrneac_inputs(&mut x, args.q, args.v, args.a, args.lambda, args.mu, args.pi);
-                let mut y = [0.0; mrneac_hess_impl::NO];
-                mrneac_hess_impl::run(&x, &mut y, &mut self.w);
+                let y = mrneac_hess_impl::run(&x, &mut self.w);
                 let nn = NV * NV;
                 to_view(&y[..nn], hess.qq);
                 to_view(&y[nn..2 * nn], hess.qv);
