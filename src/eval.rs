@@ -9,8 +9,8 @@
 use nalgebra::DMatrix;
 use rbdgen_codegen::{ContactError, GenericRobot, Model};
 use rbdgen_runtime::{
-    Axes, Contact, ContactDynamics, ContactSubset, Derivatives, DynamicsError, MrneacArgs,
-    MrneacGrad, MrneacHess, RootKind,
+    Axes, Contact, ContactPartials, ContactSubset, DynamicsError, MrneacArgs, MrneacGrad,
+    MrneacHess, ResidualDerivatives, RootKind,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -30,6 +30,20 @@ pub struct ContactSpec {
     /// Constrained world axes (default `"xz"` on a planar root, else `"xyz"`).
     #[serde(default)]
     pub axes: Option<String>,
+}
+
+/// `γ = [γ_qdd; γ_lambda]`, contracting the second-order partials of the
+/// forward dynamics (and, with `qdd` weighting `v⁺` and `lambda` weighting
+/// `Λ`, of the impact map).
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Gamma {
+    /// Weights of `qdd`, by coordinate name.
+    #[serde(default)]
+    pub qdd: BTreeMap<String, f64>,
+    /// Weights of `lambda`, one per contact row.
+    #[serde(default)]
+    pub lambda: Option<Vec<f64>>,
 }
 
 /// The input state.
@@ -60,6 +74,9 @@ pub struct State {
     /// mRNEAc's multiplier on the contact accelerations, one per contact row.
     #[serde(default)]
     pub pi: Option<Vec<f64>>,
+    /// The contraction vector of the second-order partials (default 0).
+    #[serde(default)]
+    pub gamma: Option<Gamma>,
 }
 
 /// The forward contact dynamics solution.
@@ -99,6 +116,61 @@ pub struct HessOut {
     pub qlambda: Vec<Vec<f64>>,
 }
 
+/// Partials of `qdd` and `lambda` with respect to one variable, as rows.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct NuPartial {
+    /// `∂qdd/∂z` (nv × nv).
+    pub qdd: Vec<Vec<f64>>,
+    /// `∂lambda/∂z` (rows × nv).
+    pub lambda: Vec<Vec<f64>>,
+}
+
+/// `γᵀ ∂²[qdd; lambda]/∂z∂y`, as rows.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ForwardHess {
+    /// q–q block.
+    pub qq: Vec<Vec<f64>>,
+    /// q–v block (rows q).
+    pub qv: Vec<Vec<f64>>,
+    /// v–v block.
+    pub vv: Vec<Vec<f64>>,
+    /// q–tau block (rows q); v–tau and tau–tau are zero.
+    pub qtau: Vec<Vec<f64>>,
+}
+
+/// The impact map at the state (`v` is the pre-impact velocity).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Impact {
+    /// Post-impact velocity.
+    pub v_plus: Vec<f64>,
+    /// Contact impulse (world axes, contact-then-axis order).
+    pub impulse: Vec<f64>,
+    /// `∂v⁺/∂q` (rows v⁺), `∂Λ/∂q`.
+    pub dq: ImpactPartial,
+    /// `∂v⁺/∂v⁻`, `∂Λ/∂v⁻`.
+    pub dv: ImpactPartial,
+    /// `γᵀ ∂²[v⁺; Λ]`: `qq` and `qv` (rows q, columns v⁻); `vv` is zero.
+    pub hess: ImpactHessOut,
+}
+
+/// Partials of the impact map with respect to one variable.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ImpactPartial {
+    /// Of `v⁺` (nv × nv).
+    pub v_plus: Vec<Vec<f64>>,
+    /// Of `Λ` (rows × nv).
+    pub impulse: Vec<Vec<f64>>,
+}
+
+/// Contracted second-order partials of the impact map.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ImpactHessOut {
+    /// q–q block.
+    pub qq: Vec<Vec<f64>>,
+    /// q–v⁻ block (rows q).
+    pub qv: Vec<Vec<f64>>,
+}
+
 /// What `rbdgen eval` prints.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Evaluation {
@@ -126,6 +198,21 @@ pub struct Evaluation {
     pub mrneac_grad: GradOut,
     /// The Hessian blocks of mRNEAc.
     pub mrneac_hess: HessOut,
+    /// `∂[qdd; lambda]/∂q` of the forward dynamics.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forward_dq: Option<NuPartial>,
+    /// `∂[qdd; lambda]/∂v`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forward_dv: Option<NuPartial>,
+    /// `∂[qdd; lambda]/∂tau`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forward_dtau: Option<NuPartial>,
+    /// `γᵀ ∂²[qdd; lambda]` (the paper's way) for the input's `gamma`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forward_hess: Option<ForwardHess>,
+    /// The impact map and its partials; present with contacts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub impact: Option<Impact>,
 }
 
 /// Why a state could not be evaluated.
@@ -188,6 +275,9 @@ pub enum EvalError {
         /// The generated robots.
         known: String,
     },
+    /// `gamma` of the wrong length.
+    #[error(transparent)]
+    Gamma(#[from] rbdgen_runtime::GammaError),
     /// The KKT system could not be solved.
     #[error("forward dynamics: {0}")]
     Dynamics(#[from] DynamicsError),
@@ -286,7 +376,7 @@ pub fn evaluate_generated(name: &str, state: &State) -> Result<Evaluation, EvalE
 
 /// Evaluates every quantity at `state` with any robot (its active contacts
 /// are the ones evaluated).
-pub fn evaluate_with<R: Derivatives>(
+pub fn evaluate_with<R: ResidualDerivatives>(
     robot: &mut R,
     state: &State,
 ) -> Result<Evaluation, EvalError> {
@@ -365,8 +455,49 @@ pub fn evaluate_with<R: Derivatives>(
             },
         );
     }
-    let mut dynamics = ContactDynamics::for_robot(robot);
-    dynamics.forward(robot, &q, &v, &tau)?;
+    let gamma = state.gamma.clone().unwrap_or_default();
+    let gamma_qdd = vector(&coords, "gamma.qdd", &gamma.qdd)?;
+    let gamma_lambda = match &gamma.lambda {
+        None => vec![0.0; rows],
+        Some(x) => x.clone(),
+    };
+    let mut partials = ContactPartials::for_robot(robot);
+    partials.forward(robot, &q, &v, &tau)?;
+    partials.forward_hess(robot, &gamma_qdd, &gamma_lambda)?;
+    let nu = |a: &DMatrix<f64>, b: &DMatrix<f64>| NuPartial {
+        qdd: rows_of(a),
+        lambda: rows_of(b),
+    };
+    let forward_dq = Some(nu(&partials.dqdd_dq, &partials.dlambda_dq));
+    let forward_dv = Some(nu(&partials.dqdd_dv, &partials.dlambda_dv));
+    let forward_dtau = Some(nu(&partials.dqdd_dtau, &partials.dlambda_dtau));
+    let forward_hess = Some(ForwardHess {
+        qq: rows_of(&partials.hess_qq),
+        qv: rows_of(&partials.hess_qv),
+        vv: rows_of(&partials.hess_vv),
+        qtau: rows_of(&partials.hess_qtau),
+    });
+    let dynamics = partials.dynamics.clone();
+    let impact = if has_contacts {
+        partials.impact(robot, &q, &v)?;
+        partials.impact_hess(robot, &gamma_qdd, &gamma_lambda)?;
+        let ip = |a: &DMatrix<f64>, b: &DMatrix<f64>| ImpactPartial {
+            v_plus: rows_of(a),
+            impulse: rows_of(b),
+        };
+        Some(Impact {
+            v_plus: partials.dynamics.v_plus.iter().copied().collect(),
+            impulse: partials.dynamics.impulse.iter().copied().collect(),
+            dq: ip(&partials.dvplus_dq, &partials.dimpulse_dq),
+            dv: ip(&partials.dvplus_dvminus, &partials.dimpulse_dvminus),
+            hess: ImpactHessOut {
+                qq: rows_of(&partials.impact_hess_qq),
+                qv: rows_of(&partials.impact_hess_qv),
+            },
+        })
+    } else {
+        None
+    };
 
     Ok(Evaluation {
         coords,
@@ -389,6 +520,11 @@ pub fn evaluate_with<R: Derivatives>(
             qa: rows_of(&blocks[3]),
             qlambda: rows_of(&ql),
         },
+        forward_dq,
+        forward_dv,
+        forward_dtau,
+        forward_hess,
+        impact,
     })
 }
 

@@ -321,12 +321,31 @@ pub fn mrneac<S: Scalar>(
     mu: &[S],
     pi: &[S],
 ) -> S {
+    mrneac_with_gravity(model, ws, q, qd, qdd, contacts, lambda, mu, pi, true)
+}
+
+/// [`mrneac`] with gravity switched on or off. Without gravity (and with
+/// `qd = 0`) it is the impact map's residual: `muᵀ (H qdd - Jcᵀ lambda) +
+/// piᵀ Jc qdd`.
+#[allow(clippy::too_many_arguments)]
+pub fn mrneac_with_gravity<S: Scalar>(
+    model: &Model,
+    ws: &mut Workspace<S>,
+    q: &[S],
+    qd: &[S],
+    qdd: &[S],
+    contacts: &[ContactRow],
+    lambda: &[S],
+    mu: &[S],
+    pi: &[S],
+    gravity: bool,
+) -> S {
     let rows: usize = contacts.iter().map(|c| c.axes.count()).sum();
     assert_eq!(lambda.len(), rows, "lambda has the wrong length");
     assert_eq!(pi.len(), rows, "pi has the wrong length");
     assert_eq!(mu.len(), model.nv(), "mu has the wrong length");
     kinematics(model, ws, q);
-    forward_pass(model, ws, qd, Some(qdd), true);
+    forward_pass(model, ws, qd, Some(qdd), gravity);
     let mut s = S::zero();
     for (i, b) in model.bodies.iter().enumerate() {
         let sw = subspace::<S>(&b.joint).scale(mu[i]);
@@ -359,7 +378,9 @@ pub fn mrneac<S: Scalar>(
             // contact acceleration (world), gravity offset removed
             let ab = point_acceleration(&ws.v[b], &ws.a[b], p);
             let mut aw = mat_vec(&r, ab);
-            aw[2] -= S::constant(GRAVITY);
+            if gravity {
+                aw[2] -= S::constant(GRAVITY);
+            }
             s += dot(piw, aw);
         }
         row0 += c.axes.count();

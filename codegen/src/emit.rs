@@ -436,7 +436,7 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
     );
     quote! {
         use rbdgen_runtime::nalgebra::{DMatrixViewMut, SMatrix, SVector};
-        use rbdgen_runtime::{Axes, Contact, Derivatives, MrneacArgs, MrneacGrad, MrneacHess, Robot};
+        use rbdgen_runtime::{Axes, Contact, ContactIdJacobians, Derivatives, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs, MrneacGrad, MrneacHess, ResidualDerivatives, Robot};
 
         /// The robot's name (URDF `<robot name>`).
         pub const ROBOT_NAME: &str = #name_lit;
@@ -725,6 +725,45 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
                 to_view(&y[2 * nn..3 * nn], hess.vv);
                 to_view(&y[3 * nn..4 * nn], hess.qa);
                 to_view(&y[4 * nn..], hess.qlambda);
+            }
+        }
+
+        impl ResidualDerivatives for #ty {
+            fn contact_id_derivatives(&mut self, q: &[f64], v: &[f64], a: &[f64], lambda: &[f64], out: ContactIdJacobians<'_>) {
+                assert!(q.len() == NV && v.len() == NV && a.len() == NV && lambda.len() == NC, "wrong input lengths");
+                let mut x = [0.0; contact_id_derivatives_impl::NI];
+                x[..NV].copy_from_slice(q);
+                x[NV..2 * NV].copy_from_slice(v);
+                x[2 * NV..3 * NV].copy_from_slice(a);
+                x[3 * NV..].copy_from_slice(lambda);
+                let y = contact_id_derivatives_impl::run(&x, &mut self.w);
+                let nn = NV * NV;
+                let rn = NC * NV;
+                to_view(&y[..nn], out.dtau_dq);
+                to_view(&y[nn..2 * nn], out.dtau_dv);
+                to_view(&y[2 * nn..2 * nn + rn], out.dacc_dq);
+                to_view(&y[2 * nn + rn..], out.dacc_dv);
+            }
+            fn impact_derivatives(&mut self, q: &[f64], d: &[f64], u: &[f64], impulse: &[f64], out: ImpactJacobians<'_>) {
+                assert!(q.len() == NV && d.len() == NV && u.len() == NV && impulse.len() == NC, "wrong input lengths");
+                let mut x = [0.0; impact_derivatives_impl::NI];
+                x[..NV].copy_from_slice(q);
+                x[NV..2 * NV].copy_from_slice(d);
+                x[2 * NV..3 * NV].copy_from_slice(u);
+                x[3 * NV..].copy_from_slice(impulse);
+                let y = impact_derivatives_impl::run(&x, &mut self.w);
+                to_view(&y[..NV * NV], out.dtau_dq);
+                to_view(&y[NV * NV..], out.dvel_dq);
+            }
+            fn impact_hess(&mut self, args: ImpactArgs<'_>, hess: ImpactHess<'_>) {
+                let mut x = [0.0; impact_hess_impl::NI];
+                mrneac_inputs(&mut x, args.q, args.d, args.u, args.impulse, args.mu, args.pi);
+                let y = impact_hess_impl::run(&x, &mut self.w);
+                let nn = NV * NV;
+                to_view(&y[..nn], hess.qq);
+                to_view(&y[nn..2 * nn], hess.qd);
+                to_view(&y[2 * nn..3 * nn], hess.qu);
+                to_view(&y[3 * nn..], hess.qimpulse);
             }
         }
     }

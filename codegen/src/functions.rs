@@ -33,11 +33,19 @@ pub enum Function {
     MrneacGrad,
     /// mRNEAc's Hessian blocks qq, qv, vv, qa, qlambda.
     MrneacHess,
+    /// Jacobians of the contact inverse-dynamics residual: `∂tau_c/∂q`,
+    /// `∂tau_c/∂v`, `∂a_c/∂q`, `∂a_c/∂v` with `tau_c = RNEA - Jcᵀ lambda`,
+    /// `a_c = Jc a + drift`.
+    ContactIdDerivatives,
+    /// Jacobians in q of the impact residual: `∂(H d - Jcᵀ Λ)/∂q`, `∂(Jc u)/∂q`.
+    ImpactDerivatives,
+    /// Hessian blocks qq, qd, qu, qΛ of `s_imp = muᵀ (H d - Jcᵀ Λ) + piᵀ Jc u`.
+    ImpactHess,
 }
 
 impl Function {
     /// Every function, in emission order.
-    pub const ALL: [Function; 9] = [
+    pub const ALL: [Function; 12] = [
         Function::Rnea,
         Function::Bias,
         Function::Crba,
@@ -47,6 +55,9 @@ impl Function {
         Function::RneaDerivatives,
         Function::MrneacGrad,
         Function::MrneacHess,
+        Function::ContactIdDerivatives,
+        Function::ImpactDerivatives,
+        Function::ImpactHess,
     ];
 
     /// The snake-case name (also the generated function's name).
@@ -61,6 +72,9 @@ impl Function {
             Function::RneaDerivatives => "rnea_derivatives",
             Function::MrneacGrad => "mrneac_grad",
             Function::MrneacHess => "mrneac_hess",
+            Function::ContactIdDerivatives => "contact_id_derivatives",
+            Function::ImpactDerivatives => "impact_derivatives",
+            Function::ImpactHess => "impact_hess",
         }
     }
 
@@ -81,6 +95,16 @@ impl Function {
                 ("v", n),
                 ("a", n),
                 ("lambda", r),
+                ("mu", n),
+                ("pi", r),
+            ],
+            Function::ContactIdDerivatives => vec![("q", n), ("v", n), ("a", n), ("lambda", r)],
+            Function::ImpactDerivatives => vec![("q", n), ("d", n), ("u", n), ("impulse", r)],
+            Function::ImpactHess => vec![
+                ("q", n),
+                ("d", n),
+                ("u", n),
+                ("impulse", r),
                 ("mu", n),
                 ("pi", r),
             ],
@@ -111,6 +135,16 @@ impl Function {
                 ("qa", n, n),
                 ("qlambda", n, r),
             ],
+            Function::ContactIdDerivatives => vec![
+                ("dtau_dq", n, n),
+                ("dtau_dv", n, n),
+                ("dacc_dq", r, n),
+                ("dacc_dv", r, n),
+            ],
+            Function::ImpactDerivatives => vec![("dtau_dq", n, n), ("dvel_dq", r, n)],
+            Function::ImpactHess => {
+                vec![("qq", n, n), ("qd", n, n), ("qu", n, n), ("qimpulse", n, r)]
+            }
         }
     }
 }
@@ -120,6 +154,12 @@ pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
     let n = model.nv();
     let r: usize = contacts.iter().map(|c| c.axes.count()).sum();
     let ni: usize = f.inputs(n, r).iter().map(|x| x.1).sum();
+    match f {
+        Function::ContactIdDerivatives | Function::ImpactDerivatives | Function::ImpactHess => {
+            return residual_function(model, contacts, f, n, r);
+        }
+        _ => {}
+    }
     let ((outs, ins), mut g) = trace(|| {
         let x: Vec<Sym> = (0..ni).map(Sym::input).collect();
         let mut ws = Workspace::<Sym>::new(model);
@@ -157,6 +197,9 @@ pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
                 let mut d = vec![zero; r];
                 algo::contact_drift(model, &mut ws, q, &rest[..n], contacts, &mut d);
                 d
+            }
+            Function::ContactIdDerivatives | Function::ImpactDerivatives | Function::ImpactHess => {
+                unreachable!("traced by residual_function")
             }
             Function::Mrneac | Function::MrneacGrad | Function::MrneacHess => {
                 let v = &rest[..n];
@@ -206,6 +249,110 @@ pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
         _ => outs,
     };
     Program::extract(&g, ni, &outputs)
+}
+
+/// The contact and impact residual functions. Both residuals are the
+/// gradient in the multipliers of an mRNEAc-shaped scalar
+/// (`s = muᵀ r1 + piᵀ r2`), so they are traced as that scalar with symbolic
+/// multipliers, differentiated once in reverse (giving `r1`, `r2`, linear in
+/// nothing else) and then in forward q (and v) lanes.
+fn residual_function(
+    model: &Model,
+    contacts: &[ContactRow],
+    f: Function,
+    n: usize,
+    r: usize,
+) -> Program {
+    // trace inputs: [q, v|d, a|u, lambda|impulse, mu, pi]
+    let nt = 4 * n + 2 * r;
+    let (ins_s, mut g) = trace(|| {
+        let x: Vec<Sym> = (0..nt).map(Sym::input).collect();
+        let mut ws = Workspace::<Sym>::new(model);
+        let zero = <Sym as crate::Scalar>::zero();
+        let (q, second, third) = (&x[..n], &x[n..2 * n], &x[2 * n..3 * n]);
+        let lam = &x[3 * n..3 * n + r];
+        let mu = &x[3 * n + r..4 * n + r];
+        let pi = &x[4 * n + r..];
+        let s = if f == Function::ContactIdDerivatives {
+            algo::mrneac(model, &mut ws, q, second, third, contacts, lam, mu, pi)
+        } else {
+            // impact: muᵀ (H d - Jcᵀ Λ) + piᵀ Jc u, at zero velocity, no gravity
+            let zv = vec![zero; n];
+            let zr = vec![zero; r];
+            let s1 = algo::mrneac_with_gravity(
+                model, &mut ws, q, &zv, second, contacts, lam, mu, &zr, false,
+            );
+            let s2 = algo::mrneac_with_gravity(
+                model, &mut ws, q, &zv, third, contacts, &zr, &zv, pi, false,
+            );
+            s1 + s2
+        };
+        (s.0, x.into_iter().map(|s| s.0).collect::<Vec<NodeId>>())
+    });
+    let (s, ins) = ins_s;
+    let zero = g.constant(0.0);
+    let q_seeds: Vec<(NodeId, u16)> = (0..n).map(|k| (ins[k], k as u16)).collect();
+    let (outputs, n_inputs) = match f {
+        Function::ContactIdDerivatives | Function::ImpactDerivatives => {
+            let res = ad::reverse(&mut g, s, &ins[3 * n + r..]);
+            let lanes = if f == Function::ContactIdDerivatives {
+                2 * n
+            } else {
+                n
+            };
+            let seeds: Vec<(NodeId, u16)> = (0..lanes).map(|k| (ins[k], k as u16)).collect();
+            let tans = ad::forward(&mut g, &seeds, &res);
+            let blocks = lanes / n;
+            // [d r1/dq, (d r1/dv,) d r2/dq, (d r2/dv)], column-major
+            let mut o = vec![zero; blocks * (n * n + r * n)];
+            for (i, t) in tans.iter().enumerate() {
+                for &(lane, node) in t {
+                    let (lb, j) = ((lane as usize) / n, (lane as usize) % n);
+                    let idx = if i < n {
+                        lb * n * n + i + n * j
+                    } else {
+                        blocks * n * n + lb * r * n + (i - n) + r * j
+                    };
+                    o[idx] = node;
+                }
+            }
+            (o, 3 * n + r)
+        }
+        _ => {
+            let grad = ad::reverse(&mut g, s, &ins[..3 * n + r]);
+            let tq = ad::forward(&mut g, &q_seeds, &grad);
+            let dense = |t: &ad::Tangent, lane: usize| {
+                t.iter()
+                    .find(|e| e.0 as usize == lane)
+                    .map_or(zero, |e| e.1)
+            };
+            let mut o = vec![zero; 3 * n * n + n * r];
+            for j in 0..n {
+                for i in 0..n {
+                    let (a, b) = if i <= j { (i, j) } else { (j, i) };
+                    o[i + n * j] = dense(&tq[a], b);
+                    o[n * n + i + n * j] = dense(&tq[n + j], i);
+                    o[2 * n * n + i + n * j] = dense(&tq[2 * n + j], i);
+                }
+            }
+            for k in 0..r {
+                for i in 0..n {
+                    o[3 * n * n + i + n * k] = dense(&tq[3 * n + k], i);
+                }
+            }
+            (o, nt)
+        }
+    };
+    let p = Program::extract(&g, n_inputs, &outputs);
+    assert!(
+        p.instrs
+            .iter()
+            .flat_map(|i| [i.a, i.b])
+            .chain(p.outputs.iter().copied())
+            .all(|o| !matches!(o, crate::program::Operand::Input(k) if k as usize >= n_inputs)),
+        "residual Jacobian depends on the multipliers"
+    );
+    p
 }
 
 fn hessian_blocks(

@@ -7,7 +7,8 @@ use crate::model::Model;
 use crate::program::Interpreter;
 use nalgebra::DMatrixViewMut;
 use rbdgen_runtime::{
-    Contact, Derivatives, MrneacArgs, MrneacGrad, MrneacHess, Robot, contact_rows,
+    Contact, ContactIdJacobians, Derivatives, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs,
+    MrneacGrad, MrneacHess, ResidualDerivatives, Robot, contact_rows,
 };
 
 /// A contact that names a link the model does not have.
@@ -44,6 +45,9 @@ struct Programs {
     rnea_derivatives: Option<Interpreter>,
     mrneac_grad: Option<Interpreter>,
     mrneac_hess: Option<Interpreter>,
+    contact_id_derivatives: Option<Interpreter>,
+    impact_derivatives: Option<Interpreter>,
+    impact_hess: Option<Interpreter>,
     input: Vec<f64>,
 }
 
@@ -101,6 +105,9 @@ impl GenericRobot {
             Function::RneaDerivatives,
             Function::MrneacGrad,
             Function::MrneacHess,
+            Function::ContactIdDerivatives,
+            Function::ImpactDerivatives,
+            Function::ImpactHess,
         ] {
             self.program(f);
         }
@@ -112,6 +119,9 @@ impl GenericRobot {
             Function::RneaDerivatives => &mut self.programs.rnea_derivatives,
             Function::MrneacGrad => &mut self.programs.mrneac_grad,
             Function::MrneacHess => &mut self.programs.mrneac_hess,
+            Function::ContactIdDerivatives => &mut self.programs.contact_id_derivatives,
+            Function::ImpactDerivatives => &mut self.programs.impact_derivatives,
+            Function::ImpactHess => &mut self.programs.impact_hess,
             _ => panic!("GenericRobot interprets only derivative programs"),
         };
         if slot.is_none() {
@@ -152,6 +162,88 @@ impl GenericRobot {
         .expect("traced");
         p.run(&x[..4 * n + 2 * r]);
         p
+    }
+}
+
+impl GenericRobot {
+    /// Runs the program of `f` on the concatenation of `parts`.
+    fn run_parts(&mut self, f: Function, parts: &[&[f64]]) -> &Interpreter {
+        self.program(f);
+        let mut k = 0;
+        for part in parts {
+            self.programs.input[k..k + part.len()].copy_from_slice(part);
+            k += part.len();
+        }
+        let programs = &mut self.programs;
+        let p = match f {
+            Function::ContactIdDerivatives => programs.contact_id_derivatives.as_mut(),
+            Function::ImpactDerivatives => programs.impact_derivatives.as_mut(),
+            Function::ImpactHess => programs.impact_hess.as_mut(),
+            _ => None,
+        }
+        .expect("traced");
+        p.run(&programs.input[..k]);
+        p
+    }
+
+    fn check_lengths(&self, vectors: &[&[f64]], rows: &[&[f64]]) {
+        let (n, r) = (self.model.nv(), self.contact_rows());
+        assert!(
+            vectors.iter().all(|x| x.len() == n),
+            "vectors must have nv entries"
+        );
+        assert!(
+            rows.iter().all(|x| x.len() == r),
+            "per-row vectors must have one entry per contact row"
+        );
+    }
+}
+
+impl ResidualDerivatives for GenericRobot {
+    fn contact_id_derivatives(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        lambda: &[f64],
+        out: ContactIdJacobians<'_>,
+    ) {
+        self.check_lengths(&[q, v, a], &[lambda]);
+        let (n, r) = (self.model.nv(), self.contact_rows());
+        let p = self.run_parts(Function::ContactIdDerivatives, &[q, v, a, lambda]);
+        output_into(p, 0, out.dtau_dq);
+        output_into(p, n * n, out.dtau_dv);
+        output_into(p, 2 * n * n, out.dacc_dq);
+        output_into(p, 2 * n * n + r * n, out.dacc_dv);
+    }
+
+    fn impact_derivatives(
+        &mut self,
+        q: &[f64],
+        d: &[f64],
+        u: &[f64],
+        impulse: &[f64],
+        out: ImpactJacobians<'_>,
+    ) {
+        self.check_lengths(&[q, d, u], &[impulse]);
+        let n = self.model.nv();
+        let p = self.run_parts(Function::ImpactDerivatives, &[q, d, u, impulse]);
+        output_into(p, 0, out.dtau_dq);
+        output_into(p, n * n, out.dvel_dq);
+    }
+
+    fn impact_hess(&mut self, args: ImpactArgs<'_>, hess: ImpactHess<'_>) {
+        self.check_lengths(&[args.q, args.d, args.u, args.mu], &[args.impulse, args.pi]);
+        let n = self.model.nv();
+        let p = self.run_parts(
+            Function::ImpactHess,
+            &[args.q, args.d, args.u, args.impulse, args.mu, args.pi],
+        );
+        let nn = n * n;
+        output_into(p, 0, hess.qq);
+        output_into(p, nn, hess.qd);
+        output_into(p, 2 * nn, hess.qu);
+        output_into(p, 3 * nn, hess.qimpulse);
     }
 }
 

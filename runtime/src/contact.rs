@@ -172,6 +172,43 @@ impl ContactDynamics {
         Ok(())
     }
 
+    /// Solves `K [x; y] = [b; c]` in place (`b` becomes `x`, `c` becomes
+    /// `y`) with the KKT matrix `K = [H -Jcᵀ; -Jc 0]` factored by the last
+    /// successful [`ContactDynamics::forward`] or [`ContactDynamics::impact`].
+    /// `K` is symmetric, so this also applies `K⁻ᵀ`.
+    pub fn solve_kkt_in_place(&self, b: &mut [f64], c: &mut [f64]) {
+        assert_eq!(b.len(), self.nv, "b must have nv entries");
+        assert_eq!(c.len(), self.nc, "c must have one entry per contact row");
+        // H x - Jᵀ y = b, -J x = c:  y = -S⁻¹ (c + J H⁻¹ b), x = H⁻¹ b + H⁻¹Jᵀ y
+        cholesky_solve_in_place(&self.chol_h, b);
+        if self.nc == 0 {
+            return;
+        }
+        for (i, ci) in c.iter_mut().enumerate() {
+            let mut s = *ci;
+            for (k, bk) in b.iter().enumerate() {
+                s += self.jc[(i, k)] * bk;
+            }
+            *ci = -s;
+        }
+        cholesky_solve_in_place(&self.schur, c);
+        for (k, bk) in b.iter_mut().enumerate() {
+            for (i, ci) in c.iter().enumerate() {
+                *bk += self.hinv_jct[(k, i)] * ci;
+            }
+        }
+    }
+
+    /// Number of coordinates.
+    pub fn nv(&self) -> usize {
+        self.nv
+    }
+
+    /// Number of contact rows.
+    pub fn nc(&self) -> usize {
+        self.nc
+    }
+
     /// Perfectly inelastic impact of the active contacts at touchdown:
     /// `v⁺` and the impulse `Λ` (world axes) for pre-impact velocity `v_minus`;
     /// `q` is unchanged. Results in [`ContactDynamics::v_plus`] and

@@ -80,3 +80,85 @@ pub trait Derivatives: Robot {
     /// The Hessian blocks of mRNEAc (forward-over-reverse), O(n²).
     fn mrneac_hess(&mut self, args: MrneacArgs<'_>, hess: MrneacHess<'_>);
 }
+
+/// Jacobians of the contact inverse-dynamics residual, the pieces of the
+/// forward-dynamics partials: `tau_c = RNEA(q, v, a) - Jcᵀ lambda` and the
+/// contact acceleration `a_c = Jc a + drift`.
+#[derive(Debug)]
+pub struct ContactIdJacobians<'a> {
+    /// `∂tau_c/∂q`, nv × nv.
+    pub dtau_dq: DMatrixViewMut<'a, f64>,
+    /// `∂tau_c/∂v`, nv × nv.
+    pub dtau_dv: DMatrixViewMut<'a, f64>,
+    /// `∂a_c/∂q`, rows × nv.
+    pub dacc_dq: DMatrixViewMut<'a, f64>,
+    /// `∂a_c/∂v`, rows × nv.
+    pub dacc_dv: DMatrixViewMut<'a, f64>,
+}
+
+/// Arguments of the impact residual scalar
+/// `s_imp = muᵀ (H(q) d - Jc(q)ᵀ impulse) + piᵀ Jc(q) u`.
+#[derive(Clone, Copy, Debug)]
+pub struct ImpactArgs<'a> {
+    /// Coordinates.
+    pub q: &'a [f64],
+    /// The velocity jump `v⁺ - v⁻` (multiplies `H`).
+    pub d: &'a [f64],
+    /// The post-impact velocity `v⁺` (multiplies `Jc`).
+    pub u: &'a [f64],
+    /// The contact impulse.
+    pub impulse: &'a [f64],
+    /// Multiplier of the momentum residual.
+    pub mu: &'a [f64],
+    /// Multiplier of the contact-velocity residual.
+    pub pi: &'a [f64],
+}
+
+/// q-Jacobians of the impact residual.
+#[derive(Debug)]
+pub struct ImpactJacobians<'a> {
+    /// `∂(H d - Jcᵀ impulse)/∂q`, nv × nv.
+    pub dtau_dq: DMatrixViewMut<'a, f64>,
+    /// `∂(Jc u)/∂q`, rows × nv.
+    pub dvel_dq: DMatrixViewMut<'a, f64>,
+}
+
+/// Hessian blocks of `s_imp` (rows q).
+#[derive(Debug)]
+pub struct ImpactHess<'a> {
+    /// `∂²s/∂q²`.
+    pub qq: DMatrixViewMut<'a, f64>,
+    /// `∂²s/∂q∂d`.
+    pub qd: DMatrixViewMut<'a, f64>,
+    /// `∂²s/∂q∂u`.
+    pub qu: DMatrixViewMut<'a, f64>,
+    /// `∂²s/∂q∂impulse`, nv × rows.
+    pub qimpulse: DMatrixViewMut<'a, f64>,
+}
+
+/// The residual derivatives behind the contact-dynamics and impact-map
+/// partials ([`crate::ContactPartials`]).
+pub trait ResidualDerivatives: Derivatives {
+    /// Jacobians of `tau_c` and `a_c` at `(q, v, a, lambda)`.
+    fn contact_id_derivatives(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        lambda: &[f64],
+        out: ContactIdJacobians<'_>,
+    );
+
+    /// q-Jacobians of the impact residual.
+    fn impact_derivatives(
+        &mut self,
+        q: &[f64],
+        d: &[f64],
+        u: &[f64],
+        impulse: &[f64],
+        out: ImpactJacobians<'_>,
+    );
+
+    /// Hessian blocks of the impact residual scalar.
+    fn impact_hess(&mut self, args: ImpactArgs<'_>, hess: ImpactHess<'_>);
+}

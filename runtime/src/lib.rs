@@ -18,11 +18,16 @@ pub use nalgebra;
 mod contact;
 mod derivatives;
 pub mod linalg;
+mod partials;
 mod robot;
 mod subset;
 
 pub use contact::{ContactDynamics, DynamicsError};
-pub use derivatives::{Derivatives, MrneacArgs, MrneacGrad, MrneacHess};
+pub use derivatives::{
+    ContactIdJacobians, Derivatives, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs,
+    MrneacGrad, MrneacHess, ResidualDerivatives,
+};
+pub use partials::{ContactPartials, GammaError};
 pub use robot::{Axes, AxesError, Contact, GRAVITY, Robot, RootKind, contact_rows};
 pub use subset::{ContactSubset, SubsetError};
 

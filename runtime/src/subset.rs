@@ -6,7 +6,10 @@
 //! into the full row space with zeros elsewhere, which is exact: an inactive
 //! row with zero force and zero multiplier contributes nothing to mRNEAc.
 
-use crate::derivatives::{Derivatives, MrneacArgs, MrneacGrad, MrneacHess};
+use crate::derivatives::{
+    ContactIdJacobians, Derivatives, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs,
+    MrneacGrad, MrneacHess, ResidualDerivatives,
+};
 use crate::robot::{Contact, Robot};
 use nalgebra::{DMatrix, DMatrixViewMut};
 
@@ -41,6 +44,7 @@ pub struct ContactSubset<R> {
     jac: DMatrix<f64>,
     drift: Vec<f64>,
     qlambda: DMatrix<f64>,
+    acc_v: DMatrix<f64>,
 }
 
 impl<R: Robot> ContactSubset<R> {
@@ -93,6 +97,7 @@ impl<R: Robot> ContactSubset<R> {
             jac: DMatrix::zeros(acc, n),
             drift: vec![0.0; acc],
             qlambda: DMatrix::zeros(n, acc),
+            acc_v: DMatrix::zeros(acc, n),
             inner,
         })
     }
@@ -247,5 +252,112 @@ impl<R> ContactSubset<R> {
     /// Rows of the wrapped robot's full contact set.
     pub fn full_rows(&self) -> usize {
         self.full_rows
+    }
+}
+
+impl<R> ContactSubset<R> {
+    /// Scatters active-row values into the full row space (zeros elsewhere).
+    fn scatter_into(rows: &[usize], src: &[f64], dst: &mut [f64]) {
+        assert_eq!(src.len(), rows.len(), "per-row vector has the wrong length");
+        dst.iter_mut().for_each(|x| *x = 0.0);
+        for (k, &r) in rows.iter().enumerate() {
+            dst[r] = src[k];
+        }
+    }
+}
+
+impl<R: ResidualDerivatives> ResidualDerivatives for ContactSubset<R> {
+    fn contact_id_derivatives(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        lambda: &[f64],
+        out: ContactIdJacobians<'_>,
+    ) {
+        Self::scatter_into(&self.rows, lambda, &mut self.lambda);
+        let ContactIdJacobians {
+            dtau_dq,
+            dtau_dv,
+            mut dacc_dq,
+            mut dacc_dv,
+        } = out;
+        let n = self.inner.nv();
+        // full-row Jacobians of a_c into jac (q) and a second buffer (v)
+        let mut acc_v = std::mem::take(&mut self.acc_v);
+        self.inner.contact_id_derivatives(
+            q,
+            v,
+            a,
+            &self.lambda,
+            ContactIdJacobians {
+                dtau_dq,
+                dtau_dv,
+                dacc_dq: self.jac.as_view_mut(),
+                dacc_dv: acc_v.as_view_mut(),
+            },
+        );
+        for (k, &r) in self.rows.iter().enumerate() {
+            for j in 0..n {
+                dacc_dq[(k, j)] = self.jac[(r, j)];
+                dacc_dv[(k, j)] = acc_v[(r, j)];
+            }
+        }
+        self.acc_v = acc_v;
+    }
+
+    fn impact_derivatives(
+        &mut self,
+        q: &[f64],
+        d: &[f64],
+        u: &[f64],
+        impulse: &[f64],
+        out: ImpactJacobians<'_>,
+    ) {
+        Self::scatter_into(&self.rows, impulse, &mut self.lambda);
+        let ImpactJacobians {
+            dtau_dq,
+            mut dvel_dq,
+        } = out;
+        self.inner.impact_derivatives(
+            q,
+            d,
+            u,
+            &self.lambda,
+            ImpactJacobians {
+                dtau_dq,
+                dvel_dq: self.jac.as_view_mut(),
+            },
+        );
+        for (k, &r) in self.rows.iter().enumerate() {
+            dvel_dq.row_mut(k).copy_from(&self.jac.row(r));
+        }
+    }
+
+    fn impact_hess(&mut self, args: ImpactArgs<'_>, hess: ImpactHess<'_>) {
+        Self::scatter_into(&self.rows, args.impulse, &mut self.lambda);
+        Self::scatter_into(&self.rows, args.pi, &mut self.pi);
+        let ImpactHess {
+            qq,
+            qd,
+            qu,
+            mut qimpulse,
+        } = hess;
+        self.inner.impact_hess(
+            ImpactArgs {
+                impulse: &self.lambda,
+                pi: &self.pi,
+                ..args
+            },
+            ImpactHess {
+                qq,
+                qd,
+                qu,
+                qimpulse: self.qlambda.as_view_mut(),
+            },
+        );
+        for (k, &r) in self.rows.iter().enumerate() {
+            qimpulse.column_mut(k).copy_from(&self.qlambda.column(r));
+        }
     }
 }

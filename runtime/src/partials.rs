@@ -1,0 +1,608 @@
+//! Partials of the forward contact dynamics and of the impact map: first
+//! order, and the contracted second order the seed paper's way (no tensor),
+//! with the conventional tensor route as a baseline.
+//!
+//! # Derivation
+//!
+//! Forward dynamics solve `r(z, ν) = 0` for `ν = [q̈; λ]`, `z = (q, v, τ)`:
+//!
+//! ```text
+//! r(z, ν) = [ RNEA(q, v, q̈) - Jcᵀ(q) λ - τ ]      r_ν = K = [ H  -Jcᵀ ]
+//!           [ -(Jc(q) q̈ + drift(q, v))      ]                [ -Jc  0  ]
+//! ```
+//!
+//! *First order*: `ν_z = -K⁻¹ r_z`, with `r_q = [∂τ_c/∂q; -∂a_c/∂q]`,
+//! `r_v = [∂τ_c/∂v; -∂a_c/∂v]`, `r_τ = [-I; 0]` (`τ_c = RNEA - Jcᵀλ`,
+//! `a_c = Jc q̈ + drift`, from [`ResidualDerivatives::contact_id_derivatives`]).
+//!
+//! *Second order, contracted with γ = [γ_q̈; γ_λ]*: let `ξ = K⁻ᵀ γ` (K is
+//! symmetric) and `φ(z) = ξᵀ r(z, ν(z)) ≡ 0`. Differentiating twice,
+//! `0 = φ_zz = r_zz + r_zν ν_z + ν_zᵀ r_νz + ν_zᵀ r_νν ν_z + r_ν ν_zz`
+//! (each contracted with ξ). `r` is affine in ν, so `r_νν = 0`, and
+//! `ξᵀ r_ν ν_zz = γᵀ ν_zz`. Hence
+//!
+//! ```text
+//! γᵀ ν_zz = -(T1 + T2 + T2ᵀ),   T1 = ∂²(ξᵀr)/∂z²,   T2 = ∂²(ξᵀr)/∂z∂ν · ν_z.
+//! ```
+//!
+//! And `ξᵀ r = mRNEAc(q, v, q̈, λ; μ = ξ_q̈, π = -ξ_λ) - ξ_q̈ᵀ τ`: T1 is
+//! mRNEAc's Hessian at those multipliers (τ enters linearly: no τ block), and
+//! `∂²(ξᵀr)/∂z∂ν` is non-zero only in its q rows, the mixed blocks
+//! `M = [H_qa  H_qλ]` (`v` meets neither `q̈` nor `λ` in a product). So
+//!
+//! ```text
+//! qq = -(H_qq + M ν_q + (M ν_q)ᵀ)     qv = -(H_qv + M ν_v)     vv = -H_vv
+//! qτ = -M ν_τ                          vτ = ττ = 0.
+//! ```
+//!
+//! *Impact map*: `ν = [v⁺; Λ]`, `z = (q, v⁻)`,
+//! `r = [H(q)(v⁺ - v⁻) - Jcᵀ Λ; -Jc v⁺]`, the same `K`. With
+//! `s_imp(q, d, u, Λ; μ, π) = μᵀ(H d - JcᵀΛ) + πᵀ Jc u`, `ξᵀ r = s_imp(q,
+//! v⁺ - v⁻, v⁺, Λ; ξ_v, -ξ_Λ)`, so `T1 = [[H_qq, -H_qd], [-H_qdᵀ, 0]]` and
+//! `M = [H_qd + H_qu, H_qΛ]` in the q rows:
+//!
+//! ```text
+//! qq = -(H_qq + M ν_q + (M ν_q)ᵀ)     qv⁻ = H_qd - M ν_v⁻     v⁻v⁻ = 0.
+//! ```
+
+use crate::contact::{ContactDynamics, DynamicsError};
+use crate::derivatives::{
+    ContactIdJacobians, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs, MrneacHess,
+    ResidualDerivatives,
+};
+use nalgebra::{DMatrix, DVector};
+
+/// `γ` has the wrong length.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("gamma.{field} has {got} entries but needs {expected} ({what}); give one number per entry")]
+pub struct GammaError {
+    /// `qdd`, `lambda`, `v_plus` or `impulse`.
+    pub field: &'static str,
+    /// Entries needed.
+    pub expected: usize,
+    /// Entries given.
+    pub got: usize,
+    /// What the entries are.
+    pub what: &'static str,
+}
+
+/// First- and second-order partials of the forward contact dynamics and the
+/// impact map, for one robot and contact set. Allocation-free after
+/// [`ContactPartials::new`].
+#[derive(Clone, Debug)]
+pub struct ContactPartials {
+    nv: usize,
+    nc: usize,
+    /// The factored KKT system, `qdd`, `lambda`, `v_plus`, `impulse`.
+    pub dynamics: ContactDynamics,
+    /// `∂q̈/∂q`, `∂q̈/∂v`, `∂q̈/∂τ` (nv × nv each).
+    pub dqdd_dq: DMatrix<f64>,
+    /// See [`ContactPartials::dqdd_dq`].
+    pub dqdd_dv: DMatrix<f64>,
+    /// See [`ContactPartials::dqdd_dq`].
+    pub dqdd_dtau: DMatrix<f64>,
+    /// `∂λ/∂q`, `∂λ/∂v`, `∂λ/∂τ` (rows × nv each).
+    pub dlambda_dq: DMatrix<f64>,
+    /// See [`ContactPartials::dlambda_dq`].
+    pub dlambda_dv: DMatrix<f64>,
+    /// See [`ContactPartials::dlambda_dq`].
+    pub dlambda_dtau: DMatrix<f64>,
+    /// `γᵀ ∂²ν/∂q²` from the last second-order call.
+    pub hess_qq: DMatrix<f64>,
+    /// `γᵀ ∂²ν/∂q∂v` (rows q).
+    pub hess_qv: DMatrix<f64>,
+    /// `γᵀ ∂²ν/∂v²`.
+    pub hess_vv: DMatrix<f64>,
+    /// `γᵀ ∂²ν/∂q∂τ` (rows q); `vτ` and `ττ` are structurally zero.
+    pub hess_qtau: DMatrix<f64>,
+    /// `∂v⁺/∂q`, `∂v⁺/∂v⁻` (nv × nv).
+    pub dvplus_dq: DMatrix<f64>,
+    /// See [`ContactPartials::dvplus_dq`].
+    pub dvplus_dvminus: DMatrix<f64>,
+    /// `∂Λ/∂q`, `∂Λ/∂v⁻` (rows × nv).
+    pub dimpulse_dq: DMatrix<f64>,
+    /// See [`ContactPartials::dimpulse_dq`].
+    pub dimpulse_dvminus: DMatrix<f64>,
+    /// `γᵀ ∂²(v⁺, Λ)/∂q²` from the last [`ContactPartials::impact_hess`].
+    pub impact_hess_qq: DMatrix<f64>,
+    /// `γᵀ ∂²(v⁺, Λ)/∂q∂v⁻` (rows q); `v⁻v⁻` is zero (the map is linear in v⁻).
+    pub impact_hess_qv: DMatrix<f64>,
+    // state of the last forward / impact call
+    q: DVector<f64>,
+    v: DVector<f64>,
+    v_minus: DVector<f64>,
+    // scratch
+    a_nn: [DMatrix<f64>; 5],
+    a_rn: [DMatrix<f64>; 2],
+    a_nr: DMatrix<f64>,
+    b: DVector<f64>,
+    c: DVector<f64>,
+    xi_q: DVector<f64>,
+    xi_l: DVector<f64>,
+    pi: DVector<f64>,
+    d: DVector<f64>,
+    tensor: Vec<DMatrix<f64>>,
+}
+
+fn gamma_check(
+    field: &'static str,
+    got: usize,
+    expected: usize,
+    what: &'static str,
+) -> Result<(), GammaError> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(GammaError {
+            field,
+            expected,
+            got,
+            what,
+        })
+    }
+}
+
+impl ContactPartials {
+    /// Workspace for `nv` coordinates and `nc` contact rows.
+    pub fn new(nv: usize, nc: usize) -> Self {
+        let nn = || DMatrix::zeros(nv, nv);
+        let rn = || DMatrix::zeros(nc, nv);
+        ContactPartials {
+            nv,
+            nc,
+            dynamics: ContactDynamics::new(nv, nc),
+            dqdd_dq: nn(),
+            dqdd_dv: nn(),
+            dqdd_dtau: nn(),
+            dlambda_dq: rn(),
+            dlambda_dv: rn(),
+            dlambda_dtau: rn(),
+            hess_qq: nn(),
+            hess_qv: nn(),
+            hess_vv: nn(),
+            hess_qtau: nn(),
+            dvplus_dq: nn(),
+            dvplus_dvminus: nn(),
+            dimpulse_dq: rn(),
+            dimpulse_dvminus: rn(),
+            impact_hess_qq: nn(),
+            impact_hess_qv: nn(),
+            q: DVector::zeros(nv),
+            v: DVector::zeros(nv),
+            v_minus: DVector::zeros(nv),
+            a_nn: std::array::from_fn(|_| nn()),
+            a_rn: std::array::from_fn(|_| rn()),
+            a_nr: DMatrix::zeros(nv, nc),
+            b: DVector::zeros(nv),
+            c: DVector::zeros(nc),
+            xi_q: DVector::zeros(nv),
+            xi_l: DVector::zeros(nc),
+            pi: DVector::zeros(nc),
+            d: DVector::zeros(nv),
+            tensor: Vec::new(),
+        }
+    }
+
+    /// A workspace sized for `robot` and its active contacts.
+    pub fn for_robot<R: ResidualDerivatives + ?Sized>(robot: &R) -> Self {
+        Self::new(robot.nv(), robot.contact_rows())
+    }
+
+    /// `[X; Y] = K⁻¹ [B; C]` column by column (`B` nv × m, `C` nc × m).
+    fn solve_columns(
+        dyn_: &ContactDynamics,
+        b: &mut DVector<f64>,
+        c: &mut DVector<f64>,
+        mut fill: impl FnMut(usize, &mut DVector<f64>, &mut DVector<f64>),
+        mut store: impl FnMut(usize, &DVector<f64>, &DVector<f64>),
+        m: usize,
+    ) {
+        for j in 0..m {
+            fill(j, b, c);
+            dyn_.solve_kkt_in_place(b.as_mut_slice(), c.as_mut_slice());
+            store(j, b, c);
+        }
+    }
+
+    /// Forward dynamics and their first-order partials at `(q, v, tau)`.
+    pub fn forward<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+    ) -> Result<(), DynamicsError> {
+        self.dynamics.forward(robot, q, v, tau)?;
+        self.q.copy_from_slice(q);
+        self.v.copy_from_slice(v);
+        let [tq, tv, ..] = &mut self.a_nn;
+        let [aq, av] = &mut self.a_rn;
+        robot.contact_id_derivatives(
+            q,
+            v,
+            self.dynamics.qdd.as_slice(),
+            self.dynamics.lambda.as_slice(),
+            ContactIdJacobians {
+                dtau_dq: tq.as_view_mut(),
+                dtau_dv: tv.as_view_mut(),
+                dacc_dq: aq.as_view_mut(),
+                dacc_dv: av.as_view_mut(),
+            },
+        );
+        let n = self.nv;
+        // ν_z = -K⁻¹ [∂τ_c/∂z; -∂a_c/∂z] = K⁻¹ [-∂τ_c/∂z; ∂a_c/∂z]
+        for (dt, da, outq, outl) in [
+            (&*tq, &*aq, &mut self.dqdd_dq, &mut self.dlambda_dq),
+            (&*tv, &*av, &mut self.dqdd_dv, &mut self.dlambda_dv),
+        ] {
+            Self::solve_columns(
+                &self.dynamics,
+                &mut self.b,
+                &mut self.c,
+                |j, b, c| {
+                    for i in 0..b.len() {
+                        b[i] = -dt[(i, j)];
+                    }
+                    for i in 0..c.len() {
+                        c[i] = da[(i, j)];
+                    }
+                },
+                |j, b, c| {
+                    outq.column_mut(j).copy_from(b);
+                    outl.column_mut(j).copy_from(c);
+                },
+                n,
+            );
+        }
+        // ν_τ = K⁻¹ [I; 0]
+        let (oq, ol) = (&mut self.dqdd_dtau, &mut self.dlambda_dtau);
+        Self::solve_columns(
+            &self.dynamics,
+            &mut self.b,
+            &mut self.c,
+            |j, b, c| {
+                b.fill(0.0);
+                b[j] = 1.0;
+                c.fill(0.0);
+            },
+            |j, b, c| {
+                oq.column_mut(j).copy_from(b);
+                ol.column_mut(j).copy_from(c);
+            },
+            n,
+        );
+        Ok(())
+    }
+
+    /// `ξ = K⁻ᵀ γ` into `xi_q`, `xi_l`, and `pi = -ξ_λ`.
+    fn xi(&mut self, gq: &[f64], gl: &[f64]) {
+        self.xi_q.copy_from_slice(gq);
+        self.xi_l.copy_from_slice(gl);
+        self.dynamics
+            .solve_kkt_in_place(self.xi_q.as_mut_slice(), self.xi_l.as_mut_slice());
+        self.pi.copy_from(&self.xi_l);
+        self.pi.neg_mut();
+    }
+
+    /// The paper's contracted second order `γᵀ ∂²ν/∂z∂y` (after
+    /// [`ContactPartials::forward`] at the same state), into `hess_*`.
+    pub fn forward_hess<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        gamma_qdd: &[f64],
+        gamma_lambda: &[f64],
+    ) -> Result<(), GammaError> {
+        gamma_check("qdd", gamma_qdd.len(), self.nv, "one per coordinate")?;
+        gamma_check("lambda", gamma_lambda.len(), self.nc, "one per contact row")?;
+        self.xi(gamma_qdd, gamma_lambda);
+        let [hqq, hqv, hvv, hqa, _] = &mut self.a_nn;
+        robot.mrneac_hess(
+            MrneacArgs {
+                q: self.q.as_slice(),
+                v: self.v.as_slice(),
+                a: self.dynamics.qdd.as_slice(),
+                lambda: self.dynamics.lambda.as_slice(),
+                mu: self.xi_q.as_slice(),
+                pi: self.pi.as_slice(),
+            },
+            MrneacHess {
+                qq: hqq.as_view_mut(),
+                qv: hqv.as_view_mut(),
+                vv: hvv.as_view_mut(),
+                qa: hqa.as_view_mut(),
+                qlambda: self.a_nr.as_view_mut(),
+            },
+        );
+        let m = (&*hqa, &self.a_nr);
+        // T2 blocks: M ν_z
+        mul_m(m, (&self.dqdd_dq, &self.dlambda_dq), &mut self.hess_qq);
+        mul_m(m, (&self.dqdd_dv, &self.dlambda_dv), &mut self.hess_qv);
+        mul_m(
+            m,
+            (&self.dqdd_dtau, &self.dlambda_dtau),
+            &mut self.hess_qtau,
+        );
+        let n = self.nv;
+        for j in 0..n {
+            for i in 0..=j {
+                let t = hqq[(i, j)] + self.hess_qq[(i, j)] + self.hess_qq[(j, i)];
+                self.hess_qq[(i, j)] = -t;
+            }
+        }
+        for j in 0..n {
+            for i in j + 1..n {
+                self.hess_qq[(i, j)] = self.hess_qq[(j, i)];
+            }
+        }
+        for j in 0..n {
+            for i in 0..n {
+                self.hess_qv[(i, j)] = -(hqv[(i, j)] + self.hess_qv[(i, j)]);
+                self.hess_vv[(i, j)] = -hvv[(i, j)];
+                self.hess_qtau[(i, j)] = -self.hess_qtau[(i, j)];
+            }
+        }
+        Ok(())
+    }
+
+    /// The same contraction the conventional way: the rank-3 tensor
+    /// `∂²ν/∂z∂y` is formed in full (each residual component's Hessian from
+    /// the generated mRNEAc Hessian at unit multipliers, then `K⁻¹` applied
+    /// entry by entry), then contracted with γ. A baseline, O(n⁴); allocates
+    /// its tensor on first use.
+    pub fn forward_hess_tensor<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        gamma_qdd: &[f64],
+        gamma_lambda: &[f64],
+    ) -> Result<(), GammaError> {
+        gamma_check("qdd", gamma_qdd.len(), self.nv, "one per coordinate")?;
+        gamma_check("lambda", gamma_lambda.len(), self.nc, "one per contact row")?;
+        let (n, r) = (self.nv, self.nc);
+        let nz = 3 * n; // z = (q, v, τ)
+        let k = n + r;
+        if self.tensor.len() != k {
+            self.tensor = (0..k).map(|_| DMatrix::zeros(nz, nz)).collect();
+        }
+        // P[c] = R_zz[c] + R_zν[c] ν_z + (R_zν[c] ν_z)ᵀ for every residual component c
+        for c in 0..k {
+            self.xi_q.fill(0.0);
+            self.pi.fill(0.0);
+            if c < n {
+                self.xi_q[c] = 1.0;
+            } else {
+                // r's second block is -a_c: π = -e
+                self.pi[c - n] = -1.0;
+            }
+            let [hqq, hqv, hvv, hqa, t2] = &mut self.a_nn;
+            robot.mrneac_hess(
+                MrneacArgs {
+                    q: self.q.as_slice(),
+                    v: self.v.as_slice(),
+                    a: self.dynamics.qdd.as_slice(),
+                    lambda: self.dynamics.lambda.as_slice(),
+                    mu: self.xi_q.as_slice(),
+                    pi: self.pi.as_slice(),
+                },
+                MrneacHess {
+                    qq: hqq.as_view_mut(),
+                    qv: hqv.as_view_mut(),
+                    vv: hvv.as_view_mut(),
+                    qa: hqa.as_view_mut(),
+                    qlambda: self.a_nr.as_view_mut(),
+                },
+            );
+            let p = &mut self.tensor[c];
+            p.fill(0.0);
+            let m = (&*hqa, &self.a_nr);
+            for (zb, (dq, dl)) in [
+                (&self.dqdd_dq, &self.dlambda_dq),
+                (&self.dqdd_dv, &self.dlambda_dv),
+                (&self.dqdd_dtau, &self.dlambda_dtau),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                mul_m(m, (dq, dl), t2);
+                for j in 0..n {
+                    for i in 0..n {
+                        p[(i, zb * n + j)] += t2[(i, j)];
+                        p[(zb * n + j, i)] += t2[(i, j)];
+                    }
+                }
+            }
+            for j in 0..n {
+                for i in 0..n {
+                    p[(i, j)] += hqq[(i, j)];
+                    p[(i, n + j)] += hqv[(i, j)];
+                    p[(n + j, i)] += hqv[(i, j)];
+                    p[(n + i, n + j)] += hvv[(i, j)];
+                }
+            }
+        }
+        // ν_zz[m] = -Σ_c K⁻¹[m, c] P[c], entry by entry; then Σ_m γ_m ν_zz[m]
+        let mut acc = DMatrix::zeros(nz, nz);
+        for j in 0..nz {
+            for i in 0..nz {
+                for c in 0..n {
+                    self.b[c] = self.tensor[c][(i, j)];
+                }
+                for c in 0..r {
+                    self.c[c] = self.tensor[n + c][(i, j)];
+                }
+                self.dynamics
+                    .solve_kkt_in_place(self.b.as_mut_slice(), self.c.as_mut_slice());
+                let s: f64 = gamma_qdd
+                    .iter()
+                    .zip(self.b.iter())
+                    .map(|(g, x)| g * x)
+                    .sum::<f64>()
+                    + gamma_lambda
+                        .iter()
+                        .zip(self.c.iter())
+                        .map(|(g, x)| g * x)
+                        .sum::<f64>();
+                acc[(i, j)] = -s;
+            }
+        }
+        for j in 0..n {
+            for i in 0..n {
+                self.hess_qq[(i, j)] = acc[(i, j)];
+                self.hess_qv[(i, j)] = acc[(i, n + j)];
+                self.hess_vv[(i, j)] = acc[(n + i, n + j)];
+                self.hess_qtau[(i, j)] = acc[(i, 2 * n + j)];
+            }
+        }
+        Ok(())
+    }
+
+    /// The impact map at `(q, v⁻)` and its first-order partials.
+    pub fn impact<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        q: &[f64],
+        v_minus: &[f64],
+    ) -> Result<(), DynamicsError> {
+        self.dynamics.impact(robot, q, v_minus)?;
+        self.q.copy_from_slice(q);
+        self.v_minus.copy_from_slice(v_minus);
+        for ((d, vp), vm) in self
+            .d
+            .iter_mut()
+            .zip(self.dynamics.v_plus.iter())
+            .zip(v_minus)
+        {
+            *d = vp - vm;
+        }
+        let [tq, h, ..] = &mut self.a_nn;
+        let [vq, _] = &mut self.a_rn;
+        robot.impact_derivatives(
+            q,
+            self.d.as_slice(),
+            self.dynamics.v_plus.as_slice(),
+            self.dynamics.impulse.as_slice(),
+            ImpactJacobians {
+                dtau_dq: tq.as_view_mut(),
+                dvel_dq: vq.as_view_mut(),
+            },
+        );
+        robot.mass_matrix(q, h.as_view_mut());
+        let n = self.nv;
+        // r_q = [∂(H d - JᵀΛ)/∂q; -∂(J v⁺)/∂q]: ν_q = K⁻¹ [-∂τ/∂q; ∂(Jv⁺)/∂q]
+        let (oq, ol) = (&mut self.dvplus_dq, &mut self.dimpulse_dq);
+        let (tq, vq) = (&*tq, &*vq);
+        Self::solve_columns(
+            &self.dynamics,
+            &mut self.b,
+            &mut self.c,
+            |j, b, c| {
+                for i in 0..b.len() {
+                    b[i] = -tq[(i, j)];
+                }
+                for i in 0..c.len() {
+                    c[i] = vq[(i, j)];
+                }
+            },
+            |j, b, c| {
+                oq.column_mut(j).copy_from(b);
+                ol.column_mut(j).copy_from(c);
+            },
+            n,
+        );
+        // r_v⁻ = [-H; 0]: ν_v⁻ = K⁻¹ [H; 0]
+        let (oq, ol) = (&mut self.dvplus_dvminus, &mut self.dimpulse_dvminus);
+        let h = &*h;
+        Self::solve_columns(
+            &self.dynamics,
+            &mut self.b,
+            &mut self.c,
+            |j, b, c| {
+                b.copy_from(&h.column(j));
+                c.fill(0.0);
+            },
+            |j, b, c| {
+                oq.column_mut(j).copy_from(b);
+                ol.column_mut(j).copy_from(c);
+            },
+            n,
+        );
+        Ok(())
+    }
+
+    /// `γᵀ ∂²(v⁺, Λ)/∂z∂y` for `z, y ∈ {q, v⁻}` the paper's way (after
+    /// [`ContactPartials::impact`] at the same state), into `impact_hess_*`.
+    pub fn impact_hess<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        gamma_v: &[f64],
+        gamma_impulse: &[f64],
+    ) -> Result<(), GammaError> {
+        gamma_check("v_plus", gamma_v.len(), self.nv, "one per coordinate")?;
+        gamma_check(
+            "impulse",
+            gamma_impulse.len(),
+            self.nc,
+            "one per contact row",
+        )?;
+        self.xi(gamma_v, gamma_impulse);
+        let [hqq, hqd, hqu, t2, _] = &mut self.a_nn;
+        robot.impact_hess(
+            ImpactArgs {
+                q: self.q.as_slice(),
+                d: self.d.as_slice(),
+                u: self.dynamics.v_plus.as_slice(),
+                impulse: self.dynamics.impulse.as_slice(),
+                mu: self.xi_q.as_slice(),
+                pi: self.pi.as_slice(),
+            },
+            ImpactHess {
+                qq: hqq.as_view_mut(),
+                qd: hqd.as_view_mut(),
+                qu: hqu.as_view_mut(),
+                qimpulse: self.a_nr.as_view_mut(),
+            },
+        );
+        let n = self.nv;
+        // M = [H_qd + H_qu, H_qΛ]
+        for j in 0..n {
+            for i in 0..n {
+                hqu[(i, j)] += hqd[(i, j)];
+            }
+        }
+        let m = (&*hqu, &self.a_nr);
+        mul_m(m, (&self.dvplus_dq, &self.dimpulse_dq), t2);
+        for j in 0..n {
+            for i in 0..n {
+                self.impact_hess_qq[(i, j)] = -(hqq[(i, j)] + t2[(i, j)] + t2[(j, i)]);
+            }
+        }
+        mul_m(m, (&self.dvplus_dvminus, &self.dimpulse_dvminus), t2);
+        for j in 0..n {
+            for i in 0..n {
+                self.impact_hess_qv[(i, j)] = hqd[(i, j)] - t2[(i, j)];
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `out = A dq + B dl` for `M = [A B]` (`A` nv × nv, `B` nv × nc), by hand
+/// (nalgebra's large products allocate).
+fn mul_m(
+    (a, b): (&DMatrix<f64>, &DMatrix<f64>),
+    (dq, dl): (&DMatrix<f64>, &DMatrix<f64>),
+    out: &mut DMatrix<f64>,
+) {
+    let (n, r) = (a.nrows(), b.ncols());
+    for j in 0..dq.ncols() {
+        for i in 0..n {
+            let mut s = 0.0;
+            for k in 0..n {
+                s += a[(i, k)] * dq[(k, j)];
+            }
+            for k in 0..r {
+                s += b[(i, k)] * dl[(k, j)];
+            }
+            out[(i, j)] = s;
+        }
+    }
+}
