@@ -20,11 +20,15 @@ fn bench(c: &mut Criterion) {
         for f in FUNCTIONS {
             with_robot!(m.name, |robot| {
                 let mut x = Buffers::new(robot.nv(), robot.contact_rows());
+                x.prepare(&mut robot)
+                    .expect("regular contacts at the bench state");
                 group.bench_function(format!("{f}/generated"), |b| {
                     b.iter(|| call(&mut robot, &mut x, f))
                 });
             });
             let mut x = Buffers::new(generic.nv(), generic.contact_rows());
+            x.prepare(&mut generic)
+                .expect("regular contacts at the bench state");
             group.bench_function(format!("{f}/generic"), |b| {
                 b.iter(|| call(&mut generic, &mut x, f))
             });

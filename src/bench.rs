@@ -4,19 +4,26 @@
 
 use nalgebra::DMatrix;
 use rbdgen_codegen::GenericRobot;
-use rbdgen_runtime::{Derivatives, MrneacArgs, MrneacGrad, MrneacHess};
+use rbdgen_runtime::{ContactPartials, MrneacArgs, MrneacGrad, MrneacHess, ResidualDerivatives};
 use serde::Serialize;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 /// The functions `rbdgen bench` times, in order.
-pub const FUNCTIONS: [&str; 6] = [
+pub const FUNCTIONS: [&str; 13] = [
     "rnea",
     "crba",
     "rnea_derivatives",
     "mrneac",
     "mrneac_grad",
     "mrneac_hess",
+    "forward",
+    "forward_derivatives",
+    "forward_hess",
+    "forward_hess_tensor",
+    "impact",
+    "impact_derivatives",
+    "impact_hess",
 ];
 
 /// One timing.
@@ -82,6 +89,10 @@ pub struct Buffers {
     m: [DMatrix<f64>; 4],
     ql: DMatrix<f64>,
     g: [Vec<f64>; 4],
+    tau: Vec<f64>,
+    gamma_q: Vec<f64>,
+    gamma_l: Vec<f64>,
+    partials: ContactPartials,
 }
 
 impl Buffers {
@@ -103,13 +114,29 @@ impl Buffers {
             m: std::array::from_fn(|_| DMatrix::zeros(n, n)),
             ql: DMatrix::zeros(n, r),
             g: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; r]],
+            tau: f(n, 3.0),
+            gamma_q: f(n, 0.5),
+            gamma_l: f(r, 0.05),
+            partials: ContactPartials::new(n, r),
         }
+    }
+
+    /// Runs the forward dynamics and impact partials once, so the
+    /// second-order functions have their state; `Err` if the contact set is
+    /// degenerate at the benchmark state.
+    pub fn prepare<R: ResidualDerivatives>(&mut self, robot: &mut R) -> Result<(), String> {
+        self.partials
+            .forward(robot, &self.q, &self.v, &self.tau)
+            .map_err(|e| e.to_string())?;
+        self.partials
+            .impact(robot, &self.q, &self.v)
+            .map_err(|e| e.to_string())
     }
 }
 
 /// Calls `function` once on `robot`; `None` if the name is unknown.
 #[inline]
-pub fn call<R: Derivatives>(robot: &mut R, x: &mut Buffers, function: &str) -> Option<()> {
+pub fn call<R: ResidualDerivatives>(robot: &mut R, x: &mut Buffers, function: &str) -> Option<()> {
     let Buffers {
         q,
         v,
@@ -121,6 +148,10 @@ pub fn call<R: Derivatives>(robot: &mut R, x: &mut Buffers, function: &str) -> O
         m,
         ql,
         g,
+        tau,
+        gamma_q,
+        gamma_l,
+        partials,
     } = x;
     let args = MrneacArgs {
         q: black_box(q),
@@ -162,6 +193,27 @@ pub fn call<R: Derivatives>(robot: &mut R, x: &mut Buffers, function: &str) -> O
                 qlambda: ql.as_view_mut(),
             },
         ),
+        "forward" => {
+            let _ = partials.dynamics.forward(robot, args.q, v, tau);
+        }
+        "forward_derivatives" => {
+            let _ = partials.forward(robot, args.q, v, tau);
+        }
+        "forward_hess" => {
+            let _ = partials.forward_hess(robot, gamma_q, gamma_l);
+        }
+        "forward_hess_tensor" => {
+            let _ = partials.forward_hess_tensor(robot, gamma_q, gamma_l);
+        }
+        "impact" => {
+            let _ = partials.dynamics.impact(robot, args.q, v);
+        }
+        "impact_derivatives" => {
+            let _ = partials.impact(robot, args.q, v);
+        }
+        "impact_hess" => {
+            let _ = partials.impact_hess(robot, gamma_q, gamma_l);
+        }
         _ => return None,
     }
     black_box(&*x);
@@ -169,13 +221,15 @@ pub fn call<R: Derivatives>(robot: &mut R, x: &mut Buffers, function: &str) -> O
 }
 
 /// Times `function` on `robot` (median ns per call).
-pub fn time_function<R: Derivatives>(
+/// `None` if the function is unknown or fails at the benchmark state.
+pub fn time_function<R: ResidualDerivatives>(
     robot: &mut R,
     function: &str,
     samples: usize,
     target: Duration,
 ) -> Option<f64> {
     let mut x = Buffers::new(robot.nv(), robot.contact_rows());
+    x.prepare(robot).ok()?;
     call(robot, &mut x, function)?;
     Some(median_ns(
         || {

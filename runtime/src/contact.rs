@@ -107,7 +107,7 @@ impl ContactDynamics {
     /// Factors `H(q)`, builds `Jc(q)`, `H⁻¹Jcᵀ` and the factored Schur complement.
     fn factor<R: Robot + ?Sized>(&mut self, robot: &mut R, q: &[f64]) -> Result<(), DynamicsError> {
         robot.mass_matrix(q, self.chol_h.as_view_mut());
-        if let Err(e) = cholesky_in_place(self.chol_h.as_view_mut(), MASS_MATRIX_TOL) {
+        if let Err(e) = cholesky_in_place(&mut self.chol_h, MASS_MATRIX_TOL) {
             return Err(DynamicsError::SingularMassMatrix {
                 coordinate: robot.coordinate_name(e.index).to_string(),
                 pivot: e.pivot,
@@ -121,16 +121,18 @@ impl ContactDynamics {
         cholesky_solve_columns_in_place(&self.chol_h, &mut self.hinv_jct);
         // Jc H⁻¹Jcᵀ by hand: nalgebra's matrix-matrix product hands dynamic
         // matrices larger than 5×5 to matrixmultiply, which allocates.
-        for j in 0..self.nc {
-            for i in 0..self.nc {
-                let mut s = 0.0;
-                for k in 0..self.nv {
-                    s += self.jc[(i, k)] * self.hinv_jct[(k, j)];
+        let (nv, nc) = (self.nv, self.nc);
+        let (js, hs) = (self.jc.as_slice(), self.hinv_jct.as_slice());
+        for (j, col) in self.schur.as_mut_slice().chunks_exact_mut(nc).enumerate() {
+            col.iter_mut().for_each(|x| *x = 0.0);
+            for k in 0..nv {
+                let h = hs[k + nv * j];
+                for (x, jik) in col.iter_mut().zip(&js[k * nc..(k + 1) * nc]) {
+                    *x += jik * h;
                 }
-                self.schur[(i, j)] = s;
             }
         }
-        if let Err(e) = cholesky_in_place(self.schur.as_view_mut(), CONTACT_TOL) {
+        if let Err(e) = cholesky_in_place(&mut self.schur, CONTACT_TOL) {
             let (contact, axis) = locate_row(robot, e.index);
             return Err(DynamicsError::RankDeficientContacts { contact, axis });
         }
@@ -184,17 +186,21 @@ impl ContactDynamics {
         if self.nc == 0 {
             return;
         }
-        for (i, ci) in c.iter_mut().enumerate() {
-            let mut s = *ci;
-            for (k, bk) in b.iter().enumerate() {
-                s += self.jc[(i, k)] * bk;
+        // c ← -(c + J b), by columns of J
+        let (nv, nc) = (self.nv, self.nc);
+        let js = self.jc.as_slice();
+        for (k, bk) in b.iter().enumerate() {
+            for (ci, jik) in c.iter_mut().zip(&js[k * nc..(k + 1) * nc]) {
+                *ci += jik * bk;
             }
-            *ci = -s;
         }
+        c.iter_mut().for_each(|x| *x = -*x);
         cholesky_solve_in_place(&self.schur, c);
-        for (k, bk) in b.iter_mut().enumerate() {
-            for (i, ci) in c.iter().enumerate() {
-                *bk += self.hinv_jct[(k, i)] * ci;
+        // b += H⁻¹Jᵀ c, by columns of H⁻¹Jᵀ
+        let hs = self.hinv_jct.as_slice();
+        for (i, ci) in c.iter().enumerate() {
+            for (bk, hki) in b.iter_mut().zip(&hs[i * nv..(i + 1) * nv]) {
+                *bk += hki * ci;
             }
         }
     }

@@ -3,7 +3,7 @@
 //! nalgebra's decompositions take their matrix by value; these helpers keep
 //! the workspace owned by the caller so a solve never allocates.
 
-use nalgebra::{DMatrix, DMatrixViewMut};
+use nalgebra::DMatrix;
 
 /// Why a Cholesky factorization stopped.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -20,53 +20,77 @@ pub struct NotPositiveDefinite {
 /// A pivot `<= rel_tol * max(diag(a))` (or not finite) is reported as
 /// [`NotPositiveDefinite`], so a rank-deficient matrix is caught before it
 /// produces huge or non-finite solutions.
-pub fn cholesky_in_place(
-    mut a: DMatrixViewMut<'_, f64>,
-    rel_tol: f64,
-) -> Result<(), NotPositiveDefinite> {
+pub fn cholesky_in_place(a: &mut DMatrix<f64>, rel_tol: f64) -> Result<(), NotPositiveDefinite> {
     let n = a.nrows();
     assert_eq!(n, a.ncols(), "cholesky_in_place needs a square matrix");
     let scale = (0..n).map(|i| a[(i, i)].abs()).fold(0.0, f64::max);
     let floor = rel_tol * scale;
+    let s = a.as_mut_slice();
+    // left-looking, by columns: a[j.., j] -= Σ_k<j a[j.., k] a[j, k]
     for j in 0..n {
-        let mut d = a[(j, j)];
+        let (done, rest) = s.split_at_mut(j * n);
+        let colj = &mut rest[..n];
         for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
+            let colk = &done[k * n..(k + 1) * n];
+            let ljk = colk[j];
+            for (x, l) in colj[j..].iter_mut().zip(&colk[j..]) {
+                *x -= l * ljk;
+            }
         }
+        let d = colj[j];
         if !d.is_finite() || d <= floor || d <= 0.0 {
             return Err(NotPositiveDefinite { index: j, pivot: d });
         }
         let l = d.sqrt();
-        a[(j, j)] = l;
-        for i in j + 1..n {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
-            }
-            a[(i, j)] = s / l;
-        }
+        colj[j] = l;
+        let inv = 1.0 / l;
+        colj[j + 1..].iter_mut().for_each(|x| *x *= inv);
     }
     Ok(())
 }
 
 /// Solves `L Lᵀ x = b` in place, with `L` the lower triangle of `l`.
+///
+/// Column-oriented (contiguous column slices of the column-major factor), so
+/// both sweeps vectorize.
 pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
     assert_eq!(b.len(), n, "right-hand side has the wrong length");
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[(i, k)] * b[k];
+    let ls = l.as_slice();
+    // L y = b: axpy with each column below the diagonal
+    for k in 0..n {
+        let col = &ls[k * n..(k + 1) * n];
+        let yk = b[k] / col[k];
+        b[k] = yk;
+        for (bi, li) in b[k + 1..].iter_mut().zip(&col[k + 1..]) {
+            *bi -= yk * li;
         }
-        b[i] = s / l[(i, i)];
     }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= l[(k, i)] * b[k];
+    // Lᵀ x = y: dot with each column below the diagonal
+    for k in (0..n).rev() {
+        let col = &ls[k * n..(k + 1) * n];
+        let s = dot(&col[k + 1..], &b[k + 1..]);
+        b[k] = (b[k] - s) / col[k];
+    }
+}
+
+/// `x · y` with four independent accumulators (a sequential sum is bound by
+/// the latency of one addition per element).
+#[inline]
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (xc, xr) = x.split_at(x.len() / 4 * 4);
+    let (yc, yr) = y.split_at(xc.len());
+    for (a, b) in xc.chunks_exact(4).zip(yc.chunks_exact(4)) {
+        for k in 0..4 {
+            acc[k] += a[k] * b[k];
         }
-        b[i] = s / l[(i, i)];
     }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (a, b) in xr.iter().zip(yr) {
+        s += a * b;
+    }
+    s
 }
 
 /// Solves `L Lᵀ X = B` in place for every column of `b`.
@@ -90,7 +114,7 @@ mod tests {
     fn solves_spd_system() {
         let a = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0]);
         let mut l = a.clone();
-        cholesky_in_place(l.as_view_mut(), 1e-14).unwrap();
+        cholesky_in_place(&mut l, 1e-14).unwrap();
         let mut x = [1.0, 2.0, 3.0];
         cholesky_solve_in_place(&l, &mut x);
         let r = &a * nalgebra::DVector::from_column_slice(&x);
@@ -103,7 +127,7 @@ mod tests {
     fn rejects_singular() {
         let a = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
         let mut l = a.clone();
-        let err = cholesky_in_place(l.as_view_mut(), 1e-12).unwrap_err();
+        let err = cholesky_in_place(&mut l, 1e-12).unwrap_err();
         assert_eq!(err.index, 1);
     }
 }

@@ -593,16 +593,21 @@ fn mul_m(
     out: &mut DMatrix<f64>,
 ) {
     let (n, r) = (a.nrows(), b.ncols());
+    let (as_, bs) = (a.as_slice(), b.as_slice());
     for j in 0..dq.ncols() {
-        for i in 0..n {
-            let mut s = 0.0;
-            for k in 0..n {
-                s += a[(i, k)] * dq[(k, j)];
+        let o = &mut out.as_mut_slice()[j * n..(j + 1) * n];
+        o.iter_mut().for_each(|x| *x = 0.0);
+        for k in 0..n {
+            let x = dq[(k, j)];
+            for (oi, ai) in o.iter_mut().zip(&as_[k * n..(k + 1) * n]) {
+                *oi += ai * x;
             }
-            for k in 0..r {
-                s += b[(i, k)] * dl[(k, j)];
+        }
+        for k in 0..r {
+            let x = dl[(k, j)];
+            for (oi, bi) in o.iter_mut().zip(&bs[k * n..(k + 1) * n]) {
+                *oi += bi * x;
             }
-            out[(i, j)] = s;
         }
     }
 }

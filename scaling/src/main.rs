@@ -1,0 +1,502 @@
+//! The seed paper's scaling study (Fig. 2) on rbdgen's generated code: time
+//! of the contact-dynamics partials of the n-link pinned pendubot (tip
+//! pinned in x and z: 2 contact rows) as n grows.
+//!
+//! For every compiled n, at one fixed pseudo-random state `(q, v, τ)` and
+//! contraction vector `γ = [γ_q̈; γ_λ]`, the median time of
+//!
+//! - `first_order`: `ContactPartials::forward` (`q̈, λ` and `∂(q̈, λ)/∂(q, v, τ)`);
+//! - `paper`: `forward` + `forward_hess` (the contracted second order the
+//!   paper's way, from one mRNEAc Hessian at `ξ = K⁻ᵀγ`);
+//! - `tensor`: `forward` + `forward_hess_tensor` (the rank-3 tensor formed in
+//!   full, then contracted);
+//! - `paper_second_order_only`: `forward_hess` alone.
+//!
+//! The paper and tensor results are checked to agree (max relative
+//! difference 1e-9) before anything is timed. Writes `scaling.csv` and
+//! `scaling.svg` (log-log plot) into the output directory and prints the
+//! table and the log-log slopes (least squares over n >= 5).
+
+use plotters::prelude::*;
+use rbdgen_runtime::nalgebra::DMatrix;
+use rbdgen_runtime::{ContactPartials, ResidualDerivatives};
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+// The generated modules' API is wider than what the study calls.
+#[allow(dead_code)]
+#[macro_use]
+mod robots {
+    include!(concat!(env!("OUT_DIR"), "/robots.rs"));
+}
+
+/// Slopes are fitted over these sizes and up (small n is dominated by
+/// fixed costs).
+const FIT_FROM: usize = 5;
+/// Paper vs tensor: the same numbers by two algebraic routes.
+const AGREE_TOL: f64 = 1e-9;
+
+const USAGE: &str = "\
+rbdgen-scaling: the seed paper's Fig. 2 on rbdgen's generated pendubots
+
+USAGE: cargo run --release --manifest-path scaling/Cargo.toml -- [OPTIONS]
+
+OPTIONS:
+  --samples K     timed batches per measurement; the median is reported [default: 21]
+  --batch-ms T    target length of one batch in milliseconds [default: 20]
+  --n LIST        comma-separated subset of the compiled sizes, e.g. \"2,4,8\"
+                  [default: all compiled]
+  --out-dir DIR   where scaling.csv and scaling.svg go [default: scaling/out]
+  -h, --help      this text
+
+The compiled sizes are chosen at build time: RBDGEN_SCALING_N=\"2,4,8\" cargo build ...";
+
+struct Options {
+    samples: usize,
+    batch: Duration,
+    ns: Vec<usize>,
+    out_dir: PathBuf,
+}
+
+fn parse_list(s: &str) -> Result<Vec<usize>, String> {
+    let mut ns = Vec::new();
+    for p in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        ns.push(
+            p.parse::<usize>()
+                .map_err(|_| format!("--n {s:?}: {p:?} is not an integer; give e.g. --n 2,4,8"))?,
+        );
+    }
+    if ns.is_empty() {
+        return Err(format!("--n {s:?} names no size; give e.g. --n 2,4,8"));
+    }
+    ns.sort_unstable();
+    ns.dedup();
+    Ok(ns)
+}
+
+fn parse_args() -> Result<Options, String> {
+    let mut o = Options {
+        samples: 21,
+        batch: Duration::from_millis(20),
+        ns: robots::NS.to_vec(),
+        out_dir: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("out"),
+    };
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let (flag, inline) = match a.split_once('=') {
+            Some((f, v)) if f.starts_with("--") => (f.to_string(), Some(v.to_string())),
+            _ => (a.clone(), None),
+        };
+        if flag == "-h" || flag == "--help" {
+            println!("{USAGE}");
+            std::process::exit(0);
+        }
+        let mut value = || {
+            inline
+                .clone()
+                .or_else(|| args.next())
+                .ok_or_else(|| format!("{flag} needs a value (see --help)"))
+        };
+        match flag.as_str() {
+            "--samples" => {
+                let v = value()?;
+                o.samples = v
+                    .parse()
+                    .ok()
+                    .filter(|&k: &usize| k >= 1)
+                    .ok_or_else(|| format!("--samples {v:?}: give an integer >= 1"))?;
+            }
+            "--batch-ms" => {
+                let v = value()?;
+                let ms: f64 = v
+                    .parse()
+                    .ok()
+                    .filter(|&t: &f64| t > 0.0 && t.is_finite())
+                    .ok_or_else(|| format!("--batch-ms {v:?}: give a positive number"))?;
+                o.batch = Duration::from_secs_f64(ms / 1e3);
+            }
+            "--n" => {
+                let ns = parse_list(&value()?)?;
+                if let Some(&bad) = ns.iter().find(|n| !robots::NS.contains(n)) {
+                    return Err(format!(
+                        "--n: n = {bad} is not compiled in (compiled: {:?}); rebuild with \
+                         RBDGEN_SCALING_N=\"...\" listing it",
+                        robots::NS
+                    ));
+                }
+                o.ns = ns;
+            }
+            "--out-dir" => o.out_dir = PathBuf::from(value()?),
+            _ => return Err(format!("unknown argument {a:?} (see --help)")),
+        }
+    }
+    Ok(o)
+}
+
+/// Median ns per call of `f`: batches sized to ~`target` each, `samples` of
+/// them (copied from the root crate's `src/bench.rs`).
+fn median_ns(mut f: impl FnMut(), samples: usize, target: Duration) -> f64 {
+    // calibrate the batch size
+    let mut batch = 1usize;
+    loop {
+        let t = Instant::now();
+        for _ in 0..batch {
+            f();
+        }
+        let e = t.elapsed();
+        if e >= target / 4 || batch >= 1 << 30 {
+            let per = e.as_secs_f64() / batch as f64;
+            batch = ((target.as_secs_f64() / per.max(1e-10)) as usize).max(1);
+            break;
+        }
+        batch *= 2;
+    }
+    let mut v: Vec<f64> = (0..samples.max(1))
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..batch {
+                f();
+            }
+            t.elapsed().as_secs_f64() * 1e9 / batch as f64
+        })
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// SplitMix64: a deterministic state for every n.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn vec(&mut self, k: usize, lo: f64, hi: f64) -> Vec<f64> {
+        (0..k).map(|_| lo + (hi - lo) * self.next()).collect()
+    }
+}
+
+/// One row of the study (median ns per call).
+struct Row {
+    n: usize,
+    first_order: f64,
+    paper: f64,
+    tensor: f64,
+    paper_second_order_only: f64,
+    /// Max relative difference paper vs tensor over the four Hessian blocks.
+    agreement: f64,
+}
+
+fn hess_blocks(p: &ContactPartials) -> [DMatrix<f64>; 4] {
+    [
+        p.hess_qq.clone(),
+        p.hess_qv.clone(),
+        p.hess_vv.clone(),
+        p.hess_qtau.clone(),
+    ]
+}
+
+/// Max over blocks of `max|a - b| / max(max|a|, max|b|)`.
+fn max_rel_diff(a: &[DMatrix<f64>; 4], b: &[DMatrix<f64>; 4]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(a, b)| {
+            let scale = a.amax().max(b.amax());
+            if scale == 0.0 {
+                0.0
+            } else {
+                (a - b).amax() / scale
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+fn measure<R: ResidualDerivatives>(robot: &mut R, o: &Options) -> Result<Row, String> {
+    let (n, r) = (robot.nv(), robot.contact_rows());
+    let mut rng = Rng(0x5eed_0000 + n as u64);
+    let q = rng.vec(n, -0.6, 0.6);
+    let v = rng.vec(n, -1.0, 1.0);
+    let tau = rng.vec(n, -5.0, 5.0);
+    let gq = rng.vec(n, -1.0, 1.0);
+    let gl = rng.vec(r, -0.1, 0.1);
+    let mut p = ContactPartials::for_robot(robot);
+
+    // correctness first: the paper's way and the tensor agree
+    p.forward(robot, &q, &v, &tau)
+        .map_err(|e| format!("n = {n}: forward dynamics at the study state: {e}"))?;
+    p.forward_hess(robot, &gq, &gl).map_err(|e| e.to_string())?;
+    let paper = hess_blocks(&p);
+    p.forward_hess_tensor(robot, &gq, &gl)
+        .map_err(|e| e.to_string())?;
+    let tensor = hess_blocks(&p);
+    let agreement = max_rel_diff(&paper, &tensor);
+    if !(agreement <= AGREE_TOL) {
+        return Err(format!(
+            "n = {n}: paper and tensor second order disagree: max relative difference \
+             {agreement:.3e} > {AGREE_TOL:.0e}"
+        ));
+    }
+
+    let (s, t) = (o.samples, o.batch);
+    let first_order = median_ns(
+        || {
+            p.forward(robot, black_box(&q), &v, &tau).unwrap();
+            black_box(&p.dqdd_dq);
+        },
+        s,
+        t,
+    );
+    let paper = median_ns(
+        || {
+            p.forward(robot, black_box(&q), &v, &tau).unwrap();
+            p.forward_hess(robot, black_box(&gq), &gl).unwrap();
+            black_box(&p.hess_qq);
+        },
+        s,
+        t,
+    );
+    let tensor = median_ns(
+        || {
+            p.forward(robot, black_box(&q), &v, &tau).unwrap();
+            p.forward_hess_tensor(robot, black_box(&gq), &gl).unwrap();
+            black_box(&p.hess_qq);
+        },
+        s,
+        t,
+    );
+    p.forward(robot, &q, &v, &tau).unwrap();
+    let paper_second_order_only = median_ns(
+        || {
+            p.forward_hess(robot, black_box(&gq), &gl).unwrap();
+            black_box(&p.hess_qq);
+        },
+        s,
+        t,
+    );
+    Ok(Row {
+        n,
+        first_order,
+        paper,
+        tensor,
+        paper_second_order_only,
+        agreement,
+    })
+}
+
+/// Least-squares slope of `ln t` against `ln n` over `n >= FIT_FROM`.
+fn slope(rows: &[Row], col: impl Fn(&Row) -> f64) -> Option<f64> {
+    let pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.n >= FIT_FROM)
+        .map(|r| ((r.n as f64).ln(), col(r).ln()))
+        .collect();
+    if pts.len() < 2 {
+        return None;
+    }
+    let k = pts.len() as f64;
+    let (mx, my) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / k,
+        pts.iter().map(|p| p.1).sum::<f64>() / k,
+    );
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
+type Column = (&'static str, &'static str, fn(&Row) -> f64, RGBColor);
+
+const COLUMNS: [Column; 4] = [
+    (
+        "first_order_ns",
+        "first order (forward)",
+        |r| r.first_order,
+        RGBColor(0x1f, 0x77, 0xb4),
+    ),
+    (
+        "paper_ns",
+        "paper: forward + forward_hess",
+        |r| r.paper,
+        RGBColor(0x2c, 0xa0, 0x2c),
+    ),
+    (
+        "tensor_ns",
+        "tensor: forward + forward_hess_tensor",
+        |r| r.tensor,
+        RGBColor(0xd6, 0x27, 0x28),
+    ),
+    (
+        "paper_second_order_only_ns",
+        "paper second order alone (forward_hess)",
+        |r| r.paper_second_order_only,
+        RGBColor(0x99, 0x99, 0x99),
+    ),
+];
+
+fn fmt_slope(s: Option<f64>) -> String {
+    s.map_or("n/a".into(), |s| format!("{s:.2}"))
+}
+
+fn write_csv(path: &std::path::Path, rows: &[Row]) -> std::io::Result<()> {
+    let mut s = String::from("n");
+    for c in &COLUMNS {
+        s.push(',');
+        s.push_str(c.0);
+    }
+    s.push('\n');
+    for r in rows {
+        s.push_str(&r.n.to_string());
+        for c in &COLUMNS {
+            s.push_str(&format!(",{:.1}", (c.2)(r)));
+        }
+        s.push('\n');
+    }
+    std::fs::write(path, s)
+}
+
+fn plot(path: &std::path::Path, rows: &[Row], slopes: &[Option<f64>]) -> Result<(), String> {
+    let e = |e: &dyn std::fmt::Display| format!("drawing {}: {e}", path.display());
+    let root = SVGBackend::new(path, (900, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let xs = rows.iter().map(|r| r.n as f64);
+    let (xmin, xmax) = (
+        xs.clone().fold(f64::INFINITY, f64::min),
+        xs.fold(0.0, f64::max),
+    );
+    let ys = rows.iter().flat_map(|r| COLUMNS.iter().map(|c| (c.2)(r)));
+    let (ymin, ymax) = (
+        ys.clone().fold(f64::INFINITY, f64::min),
+        ys.fold(0.0, f64::max),
+    );
+    let to_us = 1e-3;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "n-link pinned pendubot: contact-dynamics partials (rbdgen, generated code)",
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(
+            (xmin / 1.1..xmax * 1.1).log_scale(),
+            (ymin * to_us / 1.5..ymax * to_us * 1.5).log_scale(),
+        )
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("n (links = DoF)")
+        .y_desc("median time per call (µs)")
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| {
+            if *y >= 1.0 {
+                format!("{y:.0}")
+            } else {
+                format!("{y:.2}")
+            }
+        })
+        .draw()
+        .map_err(|x| e(&x))?;
+    for (c, s) in COLUMNS.iter().zip(slopes) {
+        let color = c.3;
+        let pts: Vec<(f64, f64)> = rows
+            .iter()
+            .map(|r| (r.n as f64, (c.2)(r) * to_us))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(|x| e(&x))?
+            .label(format!("{}  (slope {})", c.1, fmt_slope(*s)))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+            .map_err(|x| e(&x))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .draw()
+        .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))?;
+    Ok(())
+}
+
+fn run() -> Result<(), String> {
+    let o = parse_args()?;
+    eprintln!(
+        "timing n = {:?} ({} batches of ~{} ms per measurement, median reported)",
+        o.ns,
+        o.samples,
+        o.batch.as_secs_f64() * 1e3
+    );
+    let mut rows = Vec::new();
+    for &n in &o.ns {
+        let row = with_pendubot!(n, |robot| measure(&mut robot, &o))
+            .expect("--n was checked against the compiled sizes")?;
+        eprintln!(
+            "  n = {n:2}: first {:.0} ns, paper {:.0} ns, tensor {:.0} ns",
+            row.first_order, row.paper, row.tensor
+        );
+        rows.push(row);
+    }
+
+    println!();
+    println!(
+        "{:>4} {:>14} {:>14} {:>14} {:>16} {:>13} {:>13} {:>11}",
+        "n",
+        "first_order_ns",
+        "paper_ns",
+        "tensor_ns",
+        "paper_2nd_only",
+        "tensor/paper",
+        "paper/first",
+        "max_rel_dif"
+    );
+    for r in &rows {
+        println!(
+            "{:>4} {:>14.0} {:>14.0} {:>14.0} {:>16.0} {:>13.2} {:>13.2} {:>11.1e}",
+            r.n,
+            r.first_order,
+            r.paper,
+            r.tensor,
+            r.paper_second_order_only,
+            r.tensor / r.paper,
+            r.paper / r.first_order,
+            r.agreement
+        );
+    }
+    let slopes: Vec<Option<f64>> = COLUMNS.iter().map(|c| slope(&rows, c.2)).collect();
+    println!();
+    println!("log-log slopes (least squares of ln t vs ln n over n >= {FIT_FROM}):");
+    for (c, s) in COLUMNS.iter().zip(&slopes) {
+        println!("  {:28} {}", c.0, fmt_slope(*s));
+    }
+
+    std::fs::create_dir_all(&o.out_dir)
+        .map_err(|e| format!("cannot create {}: {e}", o.out_dir.display()))?;
+    let csv = o.out_dir.join("scaling.csv");
+    write_csv(&csv, &rows).map_err(|e| format!("cannot write {}: {e}", csv.display()))?;
+    let svg = o.out_dir.join("scaling.svg");
+    plot(&svg, &rows, &slopes)?;
+    println!();
+    println!("wrote {}", csv.display());
+    println!("wrote {}", svg.display());
+    Ok(())
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("rbdgen-scaling: {e}");
+        std::process::exit(1);
+    }
+}
