@@ -9,7 +9,7 @@
 //! Solved by factoring `H = L Lᵀ` once and a Schur complement for the
 //! contact forces: `(Jc H⁻¹ Jcᵀ) lambda = -(drift + Jc H⁻¹ (tau - C))`.
 
-use crate::linalg::{cholesky_in_place, cholesky_solve_columns_in_place, cholesky_solve_in_place};
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, cholesky_solve_rows_in_place};
 use crate::robot::Robot;
 use nalgebra::{DMatrix, DVector};
 
@@ -56,6 +56,8 @@ pub struct ContactDynamics {
     jc: DMatrix<f64>,
     /// `H⁻¹ Jcᵀ`, `nv × nc`.
     hinv_jct: DMatrix<f64>,
+    /// `Jc H⁻¹`, `nc × nv`.
+    jc_hinv: DMatrix<f64>,
     /// Schur complement `Jc H⁻¹ Jcᵀ` (then its Cholesky factor), `nc × nc`.
     schur: DMatrix<f64>,
     rhs: DVector<f64>,
@@ -80,6 +82,7 @@ impl ContactDynamics {
             chol_h: DMatrix::zeros(nv, nv),
             jc: DMatrix::zeros(nc, nv),
             hinv_jct: DMatrix::zeros(nv, nc),
+            jc_hinv: DMatrix::zeros(nc, nv),
             schur: DMatrix::zeros(nc, nc),
             rhs: DVector::zeros(nv),
             drift: DVector::zeros(nc),
@@ -117,8 +120,10 @@ impl ContactDynamics {
             return Ok(());
         }
         robot.contact_jacobian(q, self.jc.as_view_mut());
-        self.hinv_jct.tr_copy_from(&self.jc);
-        cholesky_solve_columns_in_place(&self.chol_h, &mut self.hinv_jct);
+        // H⁻¹Jcᵀ = (Jc H⁻¹)ᵀ: the rows of Jc are right-hand sides
+        self.jc_hinv.copy_from(&self.jc);
+        cholesky_solve_rows_in_place(&self.chol_h, &mut self.jc_hinv);
+        self.hinv_jct.tr_copy_from(&self.jc_hinv);
         // Jc H⁻¹Jcᵀ by hand: nalgebra's matrix-matrix product hands dynamic
         // matrices larger than 5×5 to matrixmultiply, which allocates.
         let (nv, nc) = (self.nv, self.nc);
@@ -201,6 +206,47 @@ impl ContactDynamics {
         for (i, ci) in c.iter().enumerate() {
             for (bk, hki) in b.iter_mut().zip(&hs[i * nv..(i + 1) * nv]) {
                 *bk += hki * ci;
+            }
+        }
+    }
+
+    /// [`ContactDynamics::solve_kkt_in_place`] for many right-hand sides at
+    /// once, one per row: `bt` is `m × nv`, `ct` is `m × nc`. Vectorized
+    /// across right-hand sides.
+    pub fn solve_kkt_rows_in_place(&self, bt: &mut DMatrix<f64>, ct: &mut DMatrix<f64>) {
+        let (nv, nc, m) = (self.nv, self.nc, bt.nrows());
+        assert_eq!(bt.ncols(), nv, "bt must be m x nv");
+        assert_eq!(ct.shape(), (m, nc), "ct must be m x nc");
+        cholesky_solve_rows_in_place(&self.chol_h, bt);
+        if nc == 0 {
+            return;
+        }
+        // C ← -(C + B Jᵀ): column i of C gets Σ_k J[i, k] B[:, k]
+        let (bs, cs) = (bt.as_slice(), ct.as_mut_slice());
+        for i in 0..nc {
+            let ci = &mut cs[i * m..(i + 1) * m];
+            for k in 0..nv {
+                let jik = self.jc[(i, k)];
+                if jik != 0.0 {
+                    for (c, b) in ci.iter_mut().zip(&bs[k * m..(k + 1) * m]) {
+                        *c += jik * b;
+                    }
+                }
+            }
+            ci.iter_mut().for_each(|x| *x = -*x);
+        }
+        cholesky_solve_rows_in_place(&self.schur, ct);
+        // B += C (H⁻¹Jᵀ)ᵀ: column k of B gets Σ_i (H⁻¹Jᵀ)[k, i] C[:, i]
+        let (bs, cs) = (bt.as_mut_slice(), ct.as_slice());
+        for k in 0..nv {
+            let bk = &mut bs[k * m..(k + 1) * m];
+            for i in 0..nc {
+                let h = self.hinv_jct[(k, i)];
+                if h != 0.0 {
+                    for (b, c) in bk.iter_mut().zip(&cs[i * m..(i + 1) * m]) {
+                        *b += h * c;
+                    }
+                }
             }
         }
     }

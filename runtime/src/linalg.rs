@@ -74,6 +74,53 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
     }
 }
 
+/// Solves `L Lᵀ xₖ = bₖ` in place for every *row* `bₖ` of `bt` (`m × n`,
+/// one right-hand side per row). Every step is an axpy over a contiguous
+/// column of `bt`, across all right-hand sides at once, so it vectorizes and
+/// has no dependency chains.
+pub fn cholesky_solve_rows_in_place(l: &DMatrix<f64>, bt: &mut DMatrix<f64>) {
+    let n = l.nrows();
+    assert_eq!(bt.ncols(), n, "right-hand sides have the wrong length");
+    let m = bt.nrows();
+    if m == 0 {
+        return;
+    }
+    let ls = l.as_slice();
+    let xs = bt.as_mut_slice();
+    // L Y = B
+    for k in 0..n {
+        let inv = 1.0 / ls[k + n * k];
+        let (head, tail) = xs.split_at_mut((k + 1) * m);
+        let yk = &mut head[k * m..];
+        yk.iter_mut().for_each(|x| *x *= inv);
+        for i in k + 1..n {
+            let lik = ls[i + n * k];
+            if lik != 0.0 {
+                let xi = &mut tail[(i - k - 1) * m..(i - k) * m];
+                for (a, b) in xi.iter_mut().zip(yk.iter()) {
+                    *a -= lik * b;
+                }
+            }
+        }
+    }
+    // Lᵀ X = Y
+    for k in (0..n).rev() {
+        let (head, tail) = xs.split_at_mut((k + 1) * m);
+        let xk = &mut head[k * m..];
+        for i in k + 1..n {
+            let lik = ls[i + n * k];
+            if lik != 0.0 {
+                let xi = &tail[(i - k - 1) * m..(i - k) * m];
+                for (a, b) in xk.iter_mut().zip(xi) {
+                    *a -= lik * b;
+                }
+            }
+        }
+        let inv = 1.0 / ls[k + n * k];
+        xk.iter_mut().for_each(|x| *x *= inv);
+    }
+}
+
 /// `x · y` with four independent accumulators (a sequential sum is bound by
 /// the latency of one addition per element).
 #[inline]

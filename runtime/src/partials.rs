@@ -122,6 +122,11 @@ pub struct ContactPartials {
     pi: DVector<f64>,
     d: DVector<f64>,
     tensor: Vec<DMatrix<f64>>,
+    /// Right-hand sides, one per row: forward (3nv rows), impact (2nv rows).
+    bt: DMatrix<f64>,
+    ct: DMatrix<f64>,
+    bt_imp: DMatrix<f64>,
+    ct_imp: DMatrix<f64>,
 }
 
 fn gamma_check(
@@ -180,28 +185,16 @@ impl ContactPartials {
             pi: DVector::zeros(nc),
             d: DVector::zeros(nv),
             tensor: Vec::new(),
+            bt: DMatrix::zeros(3 * nv, nv),
+            ct: DMatrix::zeros(3 * nv, nc),
+            bt_imp: DMatrix::zeros(2 * nv, nv),
+            ct_imp: DMatrix::zeros(2 * nv, nc),
         }
     }
 
     /// A workspace sized for `robot` and its active contacts.
     pub fn for_robot<R: ResidualDerivatives + ?Sized>(robot: &R) -> Self {
         Self::new(robot.nv(), robot.contact_rows())
-    }
-
-    /// `[X; Y] = K⁻¹ [B; C]` column by column (`B` nv × m, `C` nc × m).
-    fn solve_columns(
-        dyn_: &ContactDynamics,
-        b: &mut DVector<f64>,
-        c: &mut DVector<f64>,
-        mut fill: impl FnMut(usize, &mut DVector<f64>, &mut DVector<f64>),
-        mut store: impl FnMut(usize, &DVector<f64>, &DVector<f64>),
-        m: usize,
-    ) {
-        for j in 0..m {
-            fill(j, b, c);
-            dyn_.solve_kkt_in_place(b.as_mut_slice(), c.as_mut_slice());
-            store(j, b, c);
-        }
     }
 
     /// Forward dynamics and their first-order partials at `(q, v, tau)`.
@@ -229,48 +222,36 @@ impl ContactPartials {
                 dacc_dv: av.as_view_mut(),
             },
         );
-        let n = self.nv;
-        // ν_z = -K⁻¹ [∂τ_c/∂z; -∂a_c/∂z] = K⁻¹ [-∂τ_c/∂z; ∂a_c/∂z]
-        for (dt, da, outq, outl) in [
-            (&*tq, &*aq, &mut self.dqdd_dq, &mut self.dlambda_dq),
-            (&*tv, &*av, &mut self.dqdd_dv, &mut self.dlambda_dv),
-        ] {
-            Self::solve_columns(
-                &self.dynamics,
-                &mut self.b,
-                &mut self.c,
-                |j, b, c| {
-                    for i in 0..b.len() {
-                        b[i] = -dt[(i, j)];
-                    }
-                    for i in 0..c.len() {
-                        c[i] = da[(i, j)];
-                    }
-                },
-                |j, b, c| {
-                    outq.column_mut(j).copy_from(b);
-                    outl.column_mut(j).copy_from(c);
-                },
-                n,
-            );
+        let (n, r) = (self.nv, self.nc);
+        // ν_z = -K⁻¹ r_z: right-hand sides [-∂τ_c/∂z; ∂a_c/∂z] for z = q, v
+        // and [I; 0] for τ, one per row, solved together
+        let (bt, ct) = (&mut self.bt, &mut self.ct);
+        bt.fill(0.0);
+        for j in 0..n {
+            for i in 0..n {
+                bt[(j, i)] = -tq[(i, j)];
+                bt[(n + j, i)] = -tv[(i, j)];
+            }
+            bt[(2 * n + j, j)] = 1.0;
+            for k in 0..r {
+                ct[(j, k)] = aq[(k, j)];
+                ct[(n + j, k)] = av[(k, j)];
+                ct[(2 * n + j, k)] = 0.0;
+            }
         }
-        // ν_τ = K⁻¹ [I; 0]
-        let (oq, ol) = (&mut self.dqdd_dtau, &mut self.dlambda_dtau);
-        Self::solve_columns(
-            &self.dynamics,
-            &mut self.b,
-            &mut self.c,
-            |j, b, c| {
-                b.fill(0.0);
-                b[j] = 1.0;
-                c.fill(0.0);
-            },
-            |j, b, c| {
-                oq.column_mut(j).copy_from(b);
-                ol.column_mut(j).copy_from(c);
-            },
-            n,
-        );
+        self.dynamics.solve_kkt_rows_in_place(bt, ct);
+        for j in 0..n {
+            for i in 0..n {
+                self.dqdd_dq[(i, j)] = bt[(j, i)];
+                self.dqdd_dv[(i, j)] = bt[(n + j, i)];
+                self.dqdd_dtau[(i, j)] = bt[(2 * n + j, i)];
+            }
+            for k in 0..r {
+                self.dlambda_dq[(k, j)] = ct[(j, k)];
+                self.dlambda_dv[(k, j)] = ct[(n + j, k)];
+                self.dlambda_dtau[(k, j)] = ct[(2 * n + j, k)];
+            }
+        }
         Ok(())
     }
 
@@ -486,45 +467,31 @@ impl ContactPartials {
             },
         );
         robot.mass_matrix(q, h.as_view_mut());
-        let n = self.nv;
-        // r_q = [∂(H d - JᵀΛ)/∂q; -∂(J v⁺)/∂q]: ν_q = K⁻¹ [-∂τ/∂q; ∂(Jv⁺)/∂q]
-        let (oq, ol) = (&mut self.dvplus_dq, &mut self.dimpulse_dq);
-        let (tq, vq) = (&*tq, &*vq);
-        Self::solve_columns(
-            &self.dynamics,
-            &mut self.b,
-            &mut self.c,
-            |j, b, c| {
-                for i in 0..b.len() {
-                    b[i] = -tq[(i, j)];
-                }
-                for i in 0..c.len() {
-                    c[i] = vq[(i, j)];
-                }
-            },
-            |j, b, c| {
-                oq.column_mut(j).copy_from(b);
-                ol.column_mut(j).copy_from(c);
-            },
-            n,
-        );
-        // r_v⁻ = [-H; 0]: ν_v⁻ = K⁻¹ [H; 0]
-        let (oq, ol) = (&mut self.dvplus_dvminus, &mut self.dimpulse_dvminus);
-        let h = &*h;
-        Self::solve_columns(
-            &self.dynamics,
-            &mut self.b,
-            &mut self.c,
-            |j, b, c| {
-                b.copy_from(&h.column(j));
-                c.fill(0.0);
-            },
-            |j, b, c| {
-                oq.column_mut(j).copy_from(b);
-                ol.column_mut(j).copy_from(c);
-            },
-            n,
-        );
+        let (n, r) = (self.nv, self.nc);
+        // r_q = [∂(H d - JᵀΛ)/∂q; -∂(J v⁺)/∂q], r_v⁻ = [-H; 0]:
+        // ν_z = K⁻¹ [-∂τ/∂q; ∂(J v⁺)/∂q] and K⁻¹ [H; 0], one right-hand side per row
+        let (bt, ct) = (&mut self.bt_imp, &mut self.ct_imp);
+        for j in 0..n {
+            for i in 0..n {
+                bt[(j, i)] = -tq[(i, j)];
+                bt[(n + j, i)] = h[(i, j)];
+            }
+            for k in 0..r {
+                ct[(j, k)] = vq[(k, j)];
+                ct[(n + j, k)] = 0.0;
+            }
+        }
+        self.dynamics.solve_kkt_rows_in_place(bt, ct);
+        for j in 0..n {
+            for i in 0..n {
+                self.dvplus_dq[(i, j)] = bt[(j, i)];
+                self.dvplus_dvminus[(i, j)] = bt[(n + j, i)];
+            }
+            for k in 0..r {
+                self.dimpulse_dq[(k, j)] = ct[(j, k)];
+                self.dimpulse_dvminus[(k, j)] = ct[(n + j, k)];
+            }
+        }
         Ok(())
     }
 
