@@ -171,6 +171,33 @@ mod tests {
     }
 
     #[test]
+    fn row_solves_match_column_solves() {
+        let n = 7;
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            let x = ((i * 7 + j * 3) as f64 * 0.37).sin();
+            let y = ((j * 7 + i * 3) as f64 * 0.37).sin();
+            x + y + if i == j { 2.0 * n as f64 } else { 0.0 }
+        });
+        let mut l = a.clone();
+        cholesky_in_place(&mut l, 1e-14).unwrap();
+        let b = DMatrix::from_fn(5, n, |i, j| ((i + 2 * j) as f64).cos());
+        let mut rows = b.clone();
+        cholesky_solve_rows_in_place(&l, &mut rows);
+        for k in 0..5 {
+            let mut x: Vec<f64> = b.row(k).iter().copied().collect();
+            cholesky_solve_in_place(&l, &mut x);
+            for j in 0..n {
+                assert!((rows[(k, j)] - x[j]).abs() < 1e-13);
+            }
+            // and it solves the system
+            let r = &a * nalgebra::DVector::from_column_slice(&x);
+            for j in 0..n {
+                assert!((r[j] - b[(k, j)]).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
     fn rejects_singular() {
         let a = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
         let mut l = a.clone();
