@@ -374,9 +374,44 @@ fn bench_json_has_every_function_for_both_backends() {
     let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(v["robot"], "pendubot_4");
     let results = v["results"].as_array().unwrap();
-    assert_eq!(results.len(), 12);
+    assert_eq!(results.len(), 2 * rbdgen::bench::FUNCTIONS.len());
     for r in results {
         assert!(r["ns"].as_f64().unwrap() > 0.0);
         assert!(["generated", "generic"].contains(&r["backend"].as_str().unwrap()));
     }
+}
+
+#[test]
+fn eval_reports_contact_partials_and_rejects_a_bad_gamma() {
+    let input = std::env::temp_dir().join(format!("rbdgen-cli-gamma-{}.json", std::process::id()));
+    std::fs::write(
+        &input,
+        r#"{"q": {"front_knee": 0.4}, "tau": {"back_hip": 1.0},
+            "gamma": {"qdd": {"root_z": 1.0}, "lambda": [0.1, 0.0, 0.0, 0.2]}}"#,
+    )
+    .unwrap();
+    let o = rbdgen(&[
+        "eval",
+        "--robot",
+        "planar_quadruped",
+        "--input",
+        input.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["forward_dq"]["qdd"].as_array().unwrap().len(), 7);
+    assert_eq!(v["forward_dq"]["lambda"].as_array().unwrap().len(), 4);
+    assert_eq!(v["forward_hess"]["qtau"].as_array().unwrap().len(), 7);
+    assert_eq!(v["impact"]["v_plus"].as_array().unwrap().len(), 7);
+    std::fs::write(&input, r#"{"gamma": {"lambda": [0.1, 0.0]}}"#).unwrap();
+    let o = rbdgen(&[
+        "eval",
+        "models/planar_quadruped.urdf",
+        "--input",
+        input.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("gamma.lambda") && e.contains("4"), "{e}");
+    let _ = std::fs::remove_file(&input);
 }
