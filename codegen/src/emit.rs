@@ -384,7 +384,7 @@ fn unique_consts(names: impl Iterator<Item = String>) -> Vec<Ident> {
 fn is_reserved(s: &str) -> bool {
     matches!(
         s,
-        "NV" | "NC" | "NW" | "COORDINATES" | "CONTACTS" | "ROBOT_NAME" | "SELF" | "_"
+        "NV" | "NC" | "NW" | "COORDINATES" | "CONTACTS" | "PARENTS" | "ROOT" | "ROBOT_NAME" | "SELF" | "_"
     )
 }
 
@@ -409,6 +409,17 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
         })
         .collect();
     let idx_vals: Vec<Literal> = (0..n).map(Literal::usize_unsuffixed).collect();
+    let parents: Vec<TokenStream> = model
+        .bodies
+        .iter()
+        .map(|b| match b.parent {
+            Some(p) => {
+                let p = Literal::usize_unsuffixed(p);
+                quote! { Some(#p) }
+            }
+            None => quote! { None },
+        })
+        .collect();
     let nc = model.contacts.len();
     let contact_items: Vec<TokenStream> = model
         .contacts
@@ -450,6 +461,8 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
         pub const NW: usize = #nwl;
         /// Coordinate names, in order.
         pub const COORDINATES: [&str; NV] = [#(#coord_names),*];
+        /// Parent coordinate of each coordinate in the kinematic tree.
+        pub const PARENTS: [Option<usize>; NV] = [#(#parents),*];
         #(
             #[doc = #idx_docs]
             pub const #idx_consts: usize = #idx_vals;
@@ -652,6 +665,9 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
             }
             fn contacts(&self) -> &[Contact] {
                 &self.contacts
+            }
+            fn parent(&self, i: usize) -> Option<usize> {
+                PARENTS[i]
             }
             fn rnea(&mut self, q: &[f64], v: &[f64], a: &[f64], tau: &mut [f64]) {
                 let mut x = [0.0; rnea_impl::NI];

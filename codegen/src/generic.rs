@@ -350,6 +350,9 @@ impl Robot for GenericRobot {
     fn contacts(&self) -> &[Contact] {
         &self.contacts
     }
+    fn parent(&self, i: usize) -> Option<usize> {
+        self.model.bodies[i].parent
+    }
     fn rnea(&mut self, q: &[f64], v: &[f64], a: &[f64], tau: &mut [f64]) {
         algo::rnea(&self.model, &mut self.ws, q, v, Some(a), tau);
     }

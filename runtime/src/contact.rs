@@ -9,7 +9,10 @@
 //! Solved by factoring `H = L Lᵀ` once and a Schur complement for the
 //! contact forces: `(Jc H⁻¹ Jcᵀ) lambda = -(drift + Jc H⁻¹ (tau - C))`.
 
-use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, cholesky_solve_rows_in_place};
+use crate::linalg::{
+    NO_PARENT, cholesky_in_place, cholesky_solve_in_place, cholesky_solve_rows_in_place,
+    ltl_in_place, ltl_solve_in_place, ltl_solve_rows_in_place,
+};
 use crate::robot::Robot;
 use nalgebra::{DMatrix, DVector};
 
@@ -50,8 +53,10 @@ pub enum DynamicsError {
 pub struct ContactDynamics {
     nv: usize,
     nc: usize,
-    /// Cholesky factor of `H` (lower triangle).
+    /// Featherstone's tree-sparse `LᵀL` factor of `H` (lower triangle).
     chol_h: DMatrix<f64>,
+    /// Parent coordinate of each coordinate ([`NO_PARENT`] at roots).
+    parent: Vec<usize>,
     /// Contact Jacobian, `nc × nv`.
     jc: DMatrix<f64>,
     /// `H⁻¹ Jcᵀ`, `nv × nc`.
@@ -80,6 +85,7 @@ impl ContactDynamics {
             nv,
             nc,
             chol_h: DMatrix::zeros(nv, nv),
+            parent: vec![NO_PARENT; nv],
             jc: DMatrix::zeros(nc, nv),
             hinv_jct: DMatrix::zeros(nv, nc),
             jc_hinv: DMatrix::zeros(nc, nv),
@@ -110,7 +116,14 @@ impl ContactDynamics {
     /// Factors `H(q)`, builds `Jc(q)`, `H⁻¹Jcᵀ` and the factored Schur complement.
     fn factor<R: Robot + ?Sized>(&mut self, robot: &mut R, q: &[f64]) -> Result<(), DynamicsError> {
         robot.mass_matrix(q, self.chol_h.as_view_mut());
-        if let Err(e) = cholesky_in_place(&mut self.chol_h, MASS_MATRIX_TOL) {
+        for (i, p) in self.parent.iter_mut().enumerate() {
+            *p = match robot.parent(i) {
+                Some(j) if j < i => j,
+                Some(_) => panic!("Robot::parent({i}) must be a smaller index"),
+                None => NO_PARENT,
+            };
+        }
+        if let Err(e) = ltl_in_place(&mut self.chol_h, &self.parent, MASS_MATRIX_TOL) {
             return Err(DynamicsError::SingularMassMatrix {
                 coordinate: robot.coordinate_name(e.index).to_string(),
                 pivot: e.pivot,
@@ -122,7 +135,7 @@ impl ContactDynamics {
         robot.contact_jacobian(q, self.jc.as_view_mut());
         // H⁻¹Jcᵀ = (Jc H⁻¹)ᵀ: the rows of Jc are right-hand sides
         self.jc_hinv.copy_from(&self.jc);
-        cholesky_solve_rows_in_place(&self.chol_h, &mut self.jc_hinv);
+        ltl_solve_rows_in_place(&self.chol_h, &self.parent, &mut self.jc_hinv);
         self.hinv_jct.tr_copy_from(&self.jc_hinv);
         // Jc H⁻¹Jcᵀ by hand: nalgebra's matrix-matrix product hands dynamic
         // matrices larger than 5×5 to matrixmultiply, which allocates.
@@ -163,7 +176,7 @@ impl ContactDynamics {
         }
         // unconstrained acceleration H⁻¹ (tau - C)
         self.qdd.copy_from(&self.rhs);
-        cholesky_solve_in_place(&self.chol_h, self.qdd.as_mut_slice());
+        ltl_solve_in_place(&self.chol_h, &self.parent, self.qdd.as_mut_slice());
         if self.nc == 0 {
             return Ok(());
         }
@@ -187,7 +200,7 @@ impl ContactDynamics {
         assert_eq!(b.len(), self.nv, "b must have nv entries");
         assert_eq!(c.len(), self.nc, "c must have one entry per contact row");
         // H x - Jᵀ y = b, -J x = c:  y = -S⁻¹ (c + J H⁻¹ b), x = H⁻¹ b + H⁻¹Jᵀ y
-        cholesky_solve_in_place(&self.chol_h, b);
+        ltl_solve_in_place(&self.chol_h, &self.parent, b);
         if self.nc == 0 {
             return;
         }
@@ -217,7 +230,7 @@ impl ContactDynamics {
         let (nv, nc, m) = (self.nv, self.nc, bt.nrows());
         assert_eq!(bt.ncols(), nv, "bt must be m x nv");
         assert_eq!(ct.shape(), (m, nc), "ct must be m x nc");
-        cholesky_solve_rows_in_place(&self.chol_h, bt);
+        ltl_solve_rows_in_place(&self.chol_h, &self.parent, bt);
         if nc == 0 {
             return;
         }

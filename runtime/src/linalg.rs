@@ -121,6 +121,115 @@ pub fn cholesky_solve_rows_in_place(l: &DMatrix<f64>, bt: &mut DMatrix<f64>) {
     }
 }
 
+/// Marks "no parent" in the parent arrays of the tree-sparse routines.
+pub const NO_PARENT: usize = usize::MAX;
+
+/// Featherstone's `LᵀL` factorization of a joint-space mass matrix in place
+/// (lower triangle), exploiting branch-induced sparsity: `H[i, j]` is non-zero
+/// only when one coordinate is an ancestor of the other, and `L` has exactly
+/// that pattern (no fill-in). `parent[i] < i` or [`NO_PARENT`]. Entries of the
+/// lower triangle off the pattern are ignored. Fails like
+/// [`cholesky_in_place`], with the pivot's coordinate.
+pub fn ltl_in_place(
+    h: &mut DMatrix<f64>,
+    parent: &[usize],
+    rel_tol: f64,
+) -> Result<(), NotPositiveDefinite> {
+    let n = h.nrows();
+    assert_eq!(n, h.ncols(), "ltl_in_place needs a square matrix");
+    assert_eq!(parent.len(), n, "one parent per coordinate");
+    let scale = (0..n).map(|i| h[(i, i)].abs()).fold(0.0, f64::max);
+    let floor = rel_tol * scale;
+    for k in (0..n).rev() {
+        let d = h[(k, k)];
+        if !d.is_finite() || d <= floor || d <= 0.0 {
+            return Err(NotPositiveDefinite { index: k, pivot: d });
+        }
+        let l = d.sqrt();
+        h[(k, k)] = l;
+        let mut i = parent[k];
+        while i != NO_PARENT {
+            h[(k, i)] /= l;
+            i = parent[i];
+        }
+        let mut i = parent[k];
+        while i != NO_PARENT {
+            let hki = h[(k, i)];
+            let mut j = i;
+            while j != NO_PARENT {
+                h[(i, j)] -= hki * h[(k, j)];
+                j = parent[j];
+            }
+            i = parent[i];
+        }
+    }
+    Ok(())
+}
+
+/// Solves `Lᵀ L x = b` in place with the factor of [`ltl_in_place`].
+pub fn ltl_solve_in_place(l: &DMatrix<f64>, parent: &[usize], b: &mut [f64]) {
+    let n = l.nrows();
+    assert_eq!(b.len(), n, "right-hand side has the wrong length");
+    // Lᵀ y = b, leaves first
+    for k in (0..n).rev() {
+        b[k] /= l[(k, k)];
+        let mut i = parent[k];
+        while i != NO_PARENT {
+            b[i] -= l[(k, i)] * b[k];
+            i = parent[i];
+        }
+    }
+    // L x = y, root first
+    for k in 0..n {
+        let mut i = parent[k];
+        let mut s = b[k];
+        while i != NO_PARENT {
+            s -= l[(k, i)] * b[i];
+            i = parent[i];
+        }
+        b[k] = s / l[(k, k)];
+    }
+}
+
+/// [`ltl_solve_in_place`] for every row of `bt` (`m × n`), vectorized across
+/// the right-hand sides.
+pub fn ltl_solve_rows_in_place(l: &DMatrix<f64>, parent: &[usize], bt: &mut DMatrix<f64>) {
+    let n = l.nrows();
+    assert_eq!(bt.ncols(), n, "right-hand sides have the wrong length");
+    let m = bt.nrows();
+    if m == 0 {
+        return;
+    }
+    let xs = bt.as_mut_slice();
+    for k in (0..n).rev() {
+        let inv = 1.0 / l[(k, k)];
+        xs[k * m..(k + 1) * m].iter_mut().for_each(|x| *x *= inv);
+        let mut i = parent[k];
+        while i != NO_PARENT {
+            // i < k: column i lies before column k
+            let lki = l[(k, i)];
+            let (head, tail) = xs.split_at_mut(k * m);
+            for (a, b) in head[i * m..(i + 1) * m].iter_mut().zip(&tail[..m]) {
+                *a -= lki * b;
+            }
+            i = parent[i];
+        }
+    }
+    for k in 0..n {
+        let mut i = parent[k];
+        while i != NO_PARENT {
+            let lki = l[(k, i)];
+            let (head, tail) = xs.split_at_mut(k * m);
+            for (a, b) in tail[..m].iter_mut().zip(&head[i * m..(i + 1) * m]) {
+                *a -= lki * b;
+            }
+            i = parent[i];
+        }
+        let inv = 1.0 / l[(k, k)];
+        xs[k * m..(k + 1) * m].iter_mut().for_each(|x| *x *= inv);
+    }
+}
+
 /// `x · y` with four independent accumulators (a sequential sum is bound by
 /// the latency of one addition per element).
 #[inline]
@@ -194,6 +303,68 @@ mod tests {
             for j in 0..n {
                 assert!((r[j] - b[(k, j)]).abs() < 1e-12);
             }
+        }
+    }
+
+    #[test]
+    fn ltl_on_a_branched_tree_solves_the_system() {
+        // tree: 0 root, 1 and 3 children of 0, 2 child of 1, 4 child of 3
+        let parent = [NO_PARENT, 0, 1, 0, 3];
+        let anc = |i: usize, j: usize| {
+            let (mut a, b) = (i.max(j), i.min(j));
+            loop {
+                if a == b {
+                    return true;
+                }
+                if parent[a] == NO_PARENT {
+                    return false;
+                }
+                a = parent[a];
+            }
+        };
+        let n = 5;
+        // H = Aᵀ A with A tree-sparse lower triangular: branch-sparse SPD
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                2.0 + i as f64
+            } else if j < i && anc(i, j) {
+                0.3 * ((i + j) as f64).sin()
+            } else {
+                0.0
+            }
+        });
+        let h = a.transpose() * &a;
+        for i in 0..n {
+            for j in 0..n {
+                if !anc(i, j) {
+                    assert!(h[(i, j)].abs() < 1e-15);
+                }
+            }
+        }
+        let mut l = h.clone();
+        ltl_in_place(&mut l, &parent, 1e-14).unwrap();
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).cos()).collect();
+        let mut x = b.clone();
+        ltl_solve_in_place(&l, &parent, &mut x);
+        let r = &h * nalgebra::DVector::from_column_slice(&x);
+        for i in 0..n {
+            assert!((r[i] - b[i]).abs() < 1e-12, "{} vs {}", r[i], b[i]);
+        }
+        let mut bt = DMatrix::from_fn(3, n, |k, i| b[i] * (k as f64 + 1.0));
+        ltl_solve_rows_in_place(&l, &parent, &mut bt);
+        for k in 0..3 {
+            for i in 0..n {
+                assert!((bt[(k, i)] - x[i] * (k as f64 + 1.0)).abs() < 1e-12);
+            }
+        }
+        // a chain parent array is always valid (dense)
+        let chain = [NO_PARENT, 0, 1, 2, 3];
+        let mut l = h.clone();
+        ltl_in_place(&mut l, &chain, 1e-14).unwrap();
+        let mut y = b.clone();
+        ltl_solve_in_place(&l, &chain, &mut y);
+        for i in 0..n {
+            assert!((y[i] - x[i]).abs() < 1e-12);
         }
     }
 

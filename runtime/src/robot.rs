@@ -178,6 +178,14 @@ pub trait Robot {
     /// The active contacts, whose rows make up the contact Jacobian.
     fn contacts(&self) -> &[Contact];
 
+    /// The parent coordinate of coordinate `i` in the kinematic tree
+    /// (`parent(i) < i`), `None` at the root. Sparse factorizations of `H`
+    /// use it; the default describes a chain, which is always correct, just
+    /// without the sparsity of branches.
+    fn parent(&self, i: usize) -> Option<usize> {
+        i.checked_sub(1)
+    }
+
     /// Number of contact rows (sum of the contacts' axis counts).
     fn contact_rows(&self) -> usize {
         contact_rows(self.contacts())

@@ -134,6 +134,9 @@ impl<R: Robot> Robot for ContactSubset<R> {
     fn contacts(&self) -> &[Contact] {
         &self.active
     }
+    fn parent(&self, i: usize) -> Option<usize> {
+        self.inner.parent(i)
+    }
     fn rnea(&mut self, q: &[f64], v: &[f64], a: &[f64], tau: &mut [f64]) {
         self.inner.rnea(q, v, a, tau)
     }
