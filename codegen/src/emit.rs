@@ -384,7 +384,15 @@ fn unique_consts(names: impl Iterator<Item = String>) -> Vec<Ident> {
 fn is_reserved(s: &str) -> bool {
     matches!(
         s,
-        "NV" | "NC" | "NW" | "COORDINATES" | "CONTACTS" | "PARENTS" | "ROOT" | "ROBOT_NAME" | "SELF" | "_"
+        "NV" | "NC"
+            | "NW"
+            | "COORDINATES"
+            | "CONTACTS"
+            | "PARENTS"
+            | "ROOT"
+            | "ROBOT_NAME"
+            | "SELF"
+            | "_"
     )
 }
 
