@@ -15,6 +15,9 @@ use rbdgen_runtime::RootKind;
 use serde::Deserialize;
 use std::collections::HashMap;
 
+/// One compared field: name, rbdgen's qdd and lambda rows, the fixture.
+type Block<'a> = (&'a str, &'a [Vec<f64>], &'a [Vec<f64>], &'a ForwardPartial);
+
 const TOL: f64 = 1e-8;
 
 #[derive(Deserialize)]
@@ -131,7 +134,7 @@ fn check_fixture(path: &std::path::Path) -> (Vec<String>, usize) {
             .forward_dtau
             .as_ref()
             .expect("forward_dtau present with contacts");
-        let blocks: [(&str, &[Vec<f64>], &[Vec<f64>], &ForwardPartial); 3] = [
+        let blocks: [Block<'_>; 3] = [
             ("forward_dq", &got_dq.qdd, &got_dq.lambda, want_dq),
             ("forward_dv", &got_dv.qdd, &got_dv.lambda, want_dv),
             ("forward_dtau", &got_dtau.qdd, &got_dtau.lambda, want_dtau),
