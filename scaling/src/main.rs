@@ -43,8 +43,9 @@ rbdgen-scaling: the seed paper's Fig. 2 on rbdgen's generated pendubots
 USAGE: cargo run --release --manifest-path scaling/Cargo.toml -- [OPTIONS]
 
 OPTIONS:
-  --samples K     timed batches per measurement; the median is reported [default: 21]
-  --batch-ms T    target length of one batch in milliseconds [default: 20]
+  --samples K     timed batches per measurement, interleaved over all sizes;
+                  the median is reported [default: 31]
+  --batch-ms T    target length of one batch in milliseconds [default: 10]
   --n LIST        comma-separated subset of the compiled sizes, e.g. \"2,4,8\"
                   [default: all compiled]
   --out-dir DIR   where scaling.csv and scaling.svg go [default: scaling/out]
@@ -77,8 +78,8 @@ fn parse_list(s: &str) -> Result<Vec<usize>, String> {
 
 fn parse_args() -> Result<Options, String> {
     let mut o = Options {
-        samples: 21,
-        batch: Duration::from_millis(20),
+        samples: 31,
+        batch: Duration::from_millis(10),
         ns: robots::NS.to_vec(),
         out_dir: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("out"),
     };
@@ -134,33 +135,22 @@ fn parse_args() -> Result<Options, String> {
     Ok(o)
 }
 
-/// Median ns per call of `f`: batches sized to ~`target` each, `samples` of
-/// them (copied from the root crate's `src/bench.rs`).
-fn median_ns(mut f: impl FnMut(), samples: usize, target: Duration) -> f64 {
-    // calibrate the batch size
-    let mut batch = 1usize;
+/// Batch size for `f`: the calibration of the root crate's
+/// `src/bench.rs::median_ns` (doubling until a batch takes a quarter of
+/// `target`, then sized to ~`target`).
+fn calibrate(mut f: impl FnMut(u64) -> f64, target: Duration) -> u64 {
+    let mut batch = 1u64;
     loop {
-        let t = Instant::now();
-        for _ in 0..batch {
-            f();
-        }
-        let e = t.elapsed();
-        if e >= target / 4 || batch >= 1 << 30 {
-            let per = e.as_secs_f64() / batch as f64;
-            batch = ((target.as_secs_f64() / per.max(1e-10)) as usize).max(1);
-            break;
+        let e = f(batch) * 1e-9 * batch as f64;
+        if e >= target.as_secs_f64() / 4.0 || batch >= 1 << 30 {
+            let per = e / batch as f64;
+            return ((target.as_secs_f64() / per.max(1e-10)) as u64).max(1);
         }
         batch *= 2;
     }
-    let mut v: Vec<f64> = (0..samples.max(1))
-        .map(|_| {
-            let t = Instant::now();
-            for _ in 0..batch {
-                f();
-            }
-            t.elapsed().as_secs_f64() * 1e9 / batch as f64
-        })
-        .collect();
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
@@ -218,76 +208,151 @@ fn max_rel_diff(a: &[DMatrix<f64>; 4], b: &[DMatrix<f64>; 4]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn measure<R: ResidualDerivatives>(robot: &mut R, o: &Options) -> Result<Row, String> {
-    let (n, r) = (robot.nv(), robot.contact_rows());
-    let mut rng = Rng(0x5eed_0000 + n as u64);
-    let q = rng.vec(n, -0.6, 0.6);
-    let v = rng.vec(n, -1.0, 1.0);
-    let tau = rng.vec(n, -5.0, 5.0);
-    let gq = rng.vec(n, -1.0, 1.0);
-    let gl = rng.vec(r, -0.1, 0.1);
-    let mut p = ContactPartials::for_robot(robot);
+/// What is timed, in the order of the CSV columns.
+const KINDS: usize = 4;
 
-    // correctness first: the paper's way and the tensor agree
-    p.forward(robot, &q, &v, &tau)
-        .map_err(|e| format!("n = {n}: forward dynamics at the study state: {e}"))?;
-    p.forward_hess(robot, &gq, &gl).map_err(|e| e.to_string())?;
-    let paper = hess_blocks(&p);
-    p.forward_hess_tensor(robot, &gq, &gl)
-        .map_err(|e| e.to_string())?;
-    let tensor = hess_blocks(&p);
-    let agreement = max_rel_diff(&paper, &tensor);
-    if !(agreement <= AGREE_TOL) {
-        return Err(format!(
-            "n = {n}: paper and tensor second order disagree: max relative difference \
-             {agreement:.3e} > {AGREE_TOL:.0e}"
-        ));
+/// One robot at its study state, ready to time.
+struct Case<R> {
+    robot: R,
+    p: ContactPartials,
+    q: Vec<f64>,
+    v: Vec<f64>,
+    tau: Vec<f64>,
+    gq: Vec<f64>,
+    gl: Vec<f64>,
+}
+
+/// A [`Case`] of any size, behind one type.
+trait Timed {
+    /// Link count.
+    fn n(&self) -> usize;
+    /// Runs `kind` (index into [`COLUMNS`]) `iters` times; ns per call.
+    fn batch(&mut self, kind: usize, iters: u64) -> f64;
+}
+
+impl<R: ResidualDerivatives> Case<R> {
+    /// The study state of `robot`, after checking that the paper's way and
+    /// the tensor agree there; returns the case and the max relative
+    /// difference.
+    fn new(mut robot: R) -> Result<(Self, f64), String> {
+        let (n, r) = (robot.nv(), robot.contact_rows());
+        let mut rng = Rng(0x5eed_0000 + n as u64);
+        let q = rng.vec(n, -0.6, 0.6);
+        let v = rng.vec(n, -1.0, 1.0);
+        let tau = rng.vec(n, -5.0, 5.0);
+        let gq = rng.vec(n, -1.0, 1.0);
+        let gl = rng.vec(r, -0.1, 0.1);
+        let mut p = ContactPartials::for_robot(&robot);
+        p.forward(&mut robot, &q, &v, &tau)
+            .map_err(|e| format!("n = {n}: forward dynamics at the study state: {e}"))?;
+        p.forward_hess(&mut robot, &gq, &gl)
+            .map_err(|e| e.to_string())?;
+        let paper = hess_blocks(&p);
+        p.forward_hess_tensor(&mut robot, &gq, &gl)
+            .map_err(|e| e.to_string())?;
+        let tensor = hess_blocks(&p);
+        let agreement = max_rel_diff(&paper, &tensor);
+        if agreement.is_nan() || agreement > AGREE_TOL {
+            return Err(format!(
+                "n = {n}: paper and tensor second order disagree: max relative difference \
+                 {agreement:.3e} > {AGREE_TOL:.0e}"
+            ));
+        }
+        Ok((
+            Case {
+                robot,
+                p,
+                q,
+                v,
+                tau,
+                gq,
+                gl,
+            },
+            agreement,
+        ))
+    }
+}
+
+impl<R: ResidualDerivatives> Timed for Case<R> {
+    fn n(&self) -> usize {
+        self.q.len()
     }
 
-    let (s, t) = (o.samples, o.batch);
-    let first_order = median_ns(
-        || {
-            p.forward(robot, black_box(&q), &v, &tau).unwrap();
-            black_box(&p.dqdd_dq);
-        },
-        s,
-        t,
-    );
-    let paper = median_ns(
-        || {
-            p.forward(robot, black_box(&q), &v, &tau).unwrap();
-            p.forward_hess(robot, black_box(&gq), &gl).unwrap();
-            black_box(&p.hess_qq);
-        },
-        s,
-        t,
-    );
-    let tensor = median_ns(
-        || {
-            p.forward(robot, black_box(&q), &v, &tau).unwrap();
-            p.forward_hess_tensor(robot, black_box(&gq), &gl).unwrap();
-            black_box(&p.hess_qq);
-        },
-        s,
-        t,
-    );
-    p.forward(robot, &q, &v, &tau).unwrap();
-    let paper_second_order_only = median_ns(
-        || {
-            p.forward_hess(robot, black_box(&gq), &gl).unwrap();
-            black_box(&p.hess_qq);
-        },
-        s,
-        t,
-    );
-    Ok(Row {
-        n,
-        first_order,
-        paper,
-        tensor,
-        paper_second_order_only,
-        agreement,
-    })
+    fn batch(&mut self, kind: usize, iters: u64) -> f64 {
+        let Case {
+            robot,
+            p,
+            q,
+            v,
+            tau,
+            gq,
+            gl,
+        } = self;
+        // every kind runs `forward` at the same state (or none), so the state
+        // `forward_hess` alone relies on is always the study state
+        let t = Instant::now();
+        for _ in 0..iters {
+            match kind {
+                0 => {
+                    p.forward(robot, black_box(q), v, tau).unwrap();
+                    black_box(&p.dqdd_dq);
+                }
+                1 => {
+                    p.forward(robot, black_box(q), v, tau).unwrap();
+                    p.forward_hess(robot, black_box(gq), gl).unwrap();
+                    black_box(&p.hess_qq);
+                }
+                2 => {
+                    p.forward(robot, black_box(q), v, tau).unwrap();
+                    p.forward_hess_tensor(robot, black_box(gq), gl).unwrap();
+                    black_box(&p.hess_qq);
+                }
+                _ => {
+                    p.forward_hess(robot, black_box(gq), gl).unwrap();
+                    black_box(&p.hess_qq);
+                }
+            }
+        }
+        t.elapsed().as_secs_f64() * 1e9 / iters as f64
+    }
+}
+
+/// Times every kind on every case. Each (n, kind) gets its batch size once,
+/// then the `samples` batches are interleaved over rounds (one batch of every
+/// (n, kind) per round), so a slow phase of the machine (another process on
+/// the cores) spreads over all cells instead of spoiling a few; the median
+/// batch is reported.
+fn time_all(cases: &mut [(Box<dyn Timed>, f64)], o: &Options) -> Vec<Row> {
+    let sizes: Vec<[u64; KINDS]> = cases
+        .iter_mut()
+        .map(|(c, _)| std::array::from_fn(|k| calibrate(|it| c.batch(k, it), o.batch)))
+        .collect();
+    let mut samples = vec![[(); KINDS].map(|_| Vec::with_capacity(o.samples)); cases.len()];
+    for round in 0..o.samples {
+        for ((c, _), (size, out)) in cases.iter_mut().zip(sizes.iter().zip(&mut samples)) {
+            for k in 0..KINDS {
+                out[k].push(c.batch(k, size[k]));
+            }
+        }
+        if (round + 1) % 10 == 0 || round + 1 == o.samples {
+            eprintln!("  round {}/{}", round + 1, o.samples);
+        }
+    }
+    cases
+        .iter()
+        .zip(samples)
+        .map(|((c, agreement), s)| {
+            let [a, b, t, h] = s.map(median);
+            Row {
+                n: c.n(),
+                first_order: a,
+                paper: b,
+                tensor: t,
+                paper_second_order_only: h,
+                agreement: *agreement,
+            }
+        })
+        .collect()
 }
 
 /// Least-squares slope of `ln t` against `ln n` over `n >= FIT_FROM`.
@@ -384,7 +449,9 @@ fn plot(path: &std::path::Path, rows: &[Row], slopes: &[Option<f64>]) -> Result<
         .x_label_area_size(45)
         .y_label_area_size(70)
         .build_cartesian_2d(
-            (xmin / 1.1..xmax * 1.1).log_scale(),
+            (xmin / 1.1..xmax * 1.1)
+                .log_scale()
+                .with_key_points(rows.iter().map(|r| r.n as f64).collect()),
             (ymin * to_us / 1.5..ymax * to_us * 1.5).log_scale(),
         )
         .map_err(|x| e(&x))?;
@@ -434,21 +501,20 @@ fn plot(path: &std::path::Path, rows: &[Row], slopes: &[Option<f64>]) -> Result<
 fn run() -> Result<(), String> {
     let o = parse_args()?;
     eprintln!(
-        "timing n = {:?} ({} batches of ~{} ms per measurement, median reported)",
+        "timing n = {:?}: {} interleaved batches of ~{} ms per measurement, median reported",
         o.ns,
         o.samples,
         o.batch.as_secs_f64() * 1e3
     );
-    let mut rows = Vec::new();
+    let mut cases: Vec<(Box<dyn Timed>, f64)> = Vec::new();
     for &n in &o.ns {
-        let row = with_pendubot!(n, |robot| measure(&mut robot, &o))
-            .expect("--n was checked against the compiled sizes")?;
-        eprintln!(
-            "  n = {n:2}: first {:.0} ns, paper {:.0} ns, tensor {:.0} ns",
-            row.first_order, row.paper, row.tensor
-        );
-        rows.push(row);
+        let (case, agreement) = with_pendubot!(n, |robot| Case::new(robot)
+            .map(|(c, a)| (Box::new(c) as Box<dyn Timed>, a)))
+        .expect("--n was checked against the compiled sizes")?;
+        eprintln!("  n = {n:2}: paper == tensor (max relative difference {agreement:.1e})");
+        cases.push((case, agreement));
     }
+    let rows = time_all(&mut cases, &o);
 
     println!();
     println!(
