@@ -4,7 +4,9 @@
 //! Input (`STATE.json`): `"q"`, `"v"`, `"a"`, `"tau"`, `"mu"` map coordinate
 //! names to numbers (missing names are 0, unknown names are an error);
 //! `"contacts"` lists `{"link", "point", "axes"}` (default: the sidecar's
-//! contacts); `"lambda"`, `"pi"` have one entry per contact row (default 0).
+//! contacts); `"lambda"`, `"pi"` have one entry per contact row (default 0);
+//! `"gamma": {"qdd": {name: number}, "lambda": [...]}` contracts the
+//! second-order partials of the forward dynamics and the impact map.
 
 use nalgebra::DMatrix;
 use rbdgen_codegen::{ContactError, GenericRobot, Model};

@@ -43,8 +43,9 @@ enum Command {
         #[command(flatten)]
         model: ModelArgs,
     },
-    /// Evaluates RNEA, the mass matrix, contact Jacobian/drift, mRNEAc and
-    /// forward contact dynamics at a state; prints one JSON object.
+    /// Evaluates RNEA, the mass matrix, contact Jacobian/drift, mRNEAc, the
+    /// forward contact dynamics and the impact map at a state, with their
+    /// first and (contracted) second derivatives; prints one JSON object.
     Eval {
         /// The URDF file (its sidecar NAME.toml beside it is used if present).
         #[arg(required_unless_present = "robot", conflicts_with = "robot")]
@@ -64,7 +65,8 @@ enum Command {
         #[arg(long)]
         robot: Option<String>,
         /// The state: JSON with "q", "v", "a", "tau", "mu" (name -> number),
-        /// optional "contacts", "lambda", "pi". `-` reads standard input.
+        /// optional "contacts", "lambda", "pi", "gamma" {"qdd", "lambda"}.
+        /// `-` reads standard input.
         #[arg(long, short)]
         input: PathBuf,
         /// Pretty-print the JSON.
