@@ -13,9 +13,9 @@
 mod common;
 
 use nalgebra::DMatrix;
-use rbdgen::eval::{State, contacts_of};
-use rbdgen_codegen::{GenericRobot, LoadOptions, MimicPolicy, SidecarSource, load_with};
-use rbdgen_runtime::{Derivatives, MrneacArgs, MrneacGrad, MrneacHess, Robot, RootKind};
+use rbdgen::eval::contacts_of;
+use rbdgen_codegen::GenericRobot;
+use rbdgen_runtime::{Derivatives, MrneacArgs, MrneacGrad, MrneacHess, Robot};
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap};
 
@@ -24,22 +24,7 @@ const TOL1: f64 = 1e-9;
 /// Second-order quantities.
 const TOL2: f64 = 1e-8;
 
-#[derive(Deserialize)]
-struct Fixture {
-    name: String,
-    urdf: String,
-    root: String,
-    /// `"independent"` when the URDF has `<mimic>` joints loaded as free coordinates.
-    #[serde(default)]
-    mimic: Option<String>,
-    cases: Vec<Case>,
-}
-
-#[derive(Deserialize)]
-struct Case {
-    input: State,
-    expected: Expected,
-}
+type Fixture = common::fixtures::Fixture<Expected>;
 
 #[derive(Deserialize)]
 struct Expected {
@@ -100,19 +85,8 @@ fn mtv(m: &[Vec<f64>], x: &[f64]) -> Vec<f64> {
 }
 
 fn check_fixture(path: &std::path::Path, checked_hess: &mut usize) -> Vec<String> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let fx: Fixture =
-        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let opts = LoadOptions {
-        sidecar: SidecarSource::None,
-        root: Some(RootKind::parse(&fx.root).expect("root kind")),
-        mimic: fx
-            .mimic
-            .as_deref()
-            .map(|m| MimicPolicy::parse(m).expect("mimic policy")),
-    };
-    let model =
-        load_with(common::repo(&fx.urdf), &opts).unwrap_or_else(|e| panic!("{}: {e}", fx.name));
+    let fx: Fixture = common::fixtures::read(path);
+    let model = common::fixtures::model(&fx);
     let mut failures = Vec::new();
     let verbose = std::env::var("FIXTURE_VERBOSE").is_ok();
     let mut check = |case: usize, field: &str, got: &[f64], want: &[f64], tol: f64| {
@@ -267,13 +241,7 @@ fn check_fixture(path: &std::path::Path, checked_hess: &mut usize) -> Vec<String
 
 #[test]
 fn every_fixture_matches_pinocchio_derivatives() {
-    let dir = common::repo("tests/fixtures/pinocchio");
-    let mut paths: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "json"))
-        .collect();
-    paths.sort();
+    let paths = common::fixtures::paths();
     assert!(
         paths.len() >= 12,
         "expected the committed fixtures, found {}",

@@ -9,9 +9,7 @@
 
 mod common;
 
-use rbdgen::eval::{State, evaluate};
-use rbdgen_codegen::{LoadOptions, MimicPolicy, SidecarSource, load_with};
-use rbdgen_runtime::RootKind;
+use rbdgen::eval::evaluate;
 use serde::Deserialize;
 use std::collections::HashMap;
 
@@ -20,22 +18,7 @@ type Block<'a> = (&'a str, &'a [Vec<f64>], &'a [Vec<f64>], &'a ForwardPartial);
 
 const TOL: f64 = 1e-8;
 
-#[derive(Deserialize)]
-struct Fixture {
-    name: String,
-    urdf: String,
-    root: String,
-    /// `"independent"` when the URDF has `<mimic>` joints loaded as free coordinates.
-    #[serde(default)]
-    mimic: Option<String>,
-    cases: Vec<Case>,
-}
-
-#[derive(Deserialize)]
-struct Case {
-    input: State,
-    expected: Expected,
-}
+type Fixture = common::fixtures::Fixture<Expected>;
 
 #[derive(Deserialize)]
 struct Expected {
@@ -64,22 +47,11 @@ fn permuted(m: &[Vec<f64>], rows: &[usize], perm: &[usize]) -> Vec<f64> {
 
 /// Checks every case of one fixture; returns (mismatches, cases checked).
 fn check_fixture(path: &std::path::Path) -> (Vec<String>, usize) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let fx: Fixture =
-        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let fx: Fixture = common::fixtures::read(path);
     if fx.cases.iter().all(|c| c.expected.forward_dq.is_none()) {
         return (Vec::new(), 0);
     }
-    let opts = LoadOptions {
-        sidecar: SidecarSource::None,
-        root: Some(RootKind::parse(&fx.root).expect("root kind")),
-        mimic: fx
-            .mimic
-            .as_deref()
-            .map(|m| MimicPolicy::parse(m).expect("mimic policy")),
-    };
-    let model =
-        load_with(common::repo(&fx.urdf), &opts).unwrap_or_else(|e| panic!("{}: {e}", fx.name));
+    let model = common::fixtures::model(&fx);
     let verbose = std::env::var("FIXTURE_VERBOSE").is_ok();
     let mut failures = Vec::new();
     let mut checked = 0;
@@ -175,13 +147,7 @@ fn check_fixture(path: &std::path::Path) -> (Vec<String>, usize) {
 
 #[test]
 fn forward_derivatives_match_pinocchio() {
-    let dir = common::repo("tests/fixtures/pinocchio");
-    let mut paths: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "json"))
-        .collect();
-    paths.sort();
+    let paths = common::fixtures::paths();
     let mut failures = Vec::new();
     let mut fixtures = 0;
     let mut cases = 0;

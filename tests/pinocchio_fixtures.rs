@@ -4,30 +4,13 @@
 
 mod common;
 
-use rbdgen::eval::{State, evaluate};
-use rbdgen_codegen::{LoadOptions, MimicPolicy, SidecarSource, load_with};
-use rbdgen_runtime::RootKind;
+use rbdgen::eval::evaluate;
 use serde::Deserialize;
 use std::collections::HashMap;
 
 const TOL: f64 = 1e-9;
 
-#[derive(Deserialize)]
-struct Fixture {
-    name: String,
-    urdf: String,
-    root: String,
-    /// `"independent"` when the URDF has `<mimic>` joints loaded as free coordinates.
-    #[serde(default)]
-    mimic: Option<String>,
-    cases: Vec<Case>,
-}
-
-#[derive(Deserialize)]
-struct Case {
-    input: State,
-    expected: Expected,
-}
+type Fixture = common::fixtures::Fixture<Expected>;
 
 #[derive(Deserialize)]
 struct Expected {
@@ -49,19 +32,8 @@ struct ExpectedForward {
 }
 
 fn check_fixture(path: &std::path::Path) -> Vec<String> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let fx: Fixture =
-        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let opts = LoadOptions {
-        sidecar: SidecarSource::None,
-        root: Some(RootKind::parse(&fx.root).expect("root kind")),
-        mimic: fx
-            .mimic
-            .as_deref()
-            .map(|m| MimicPolicy::parse(m).expect("mimic policy")),
-    };
-    let model =
-        load_with(common::repo(&fx.urdf), &opts).unwrap_or_else(|e| panic!("{}: {e}", fx.name));
+    let fx: Fixture = common::fixtures::read(path);
+    let model = common::fixtures::model(&fx);
     let mut failures = Vec::new();
     let mut check = |case: usize, field: &str, got: &[f64], want: &[f64]| {
         let e = common::rel_err(got, want);
@@ -150,13 +122,7 @@ fn check_fixture(path: &std::path::Path) -> Vec<String> {
 
 #[test]
 fn every_fixture_matches_pinocchio() {
-    let dir = common::repo("tests/fixtures/pinocchio");
-    let mut paths: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "json"))
-        .collect();
-    paths.sort();
+    let paths = common::fixtures::paths();
     assert!(
         paths.len() >= 12,
         "expected the committed fixtures, found {}",
