@@ -156,7 +156,7 @@ fn emit_program(name: &str, p: &Program) -> (String, usize, usize) {
     let mut text = String::new();
     let _ = writeln!(
         text,
-        "\n#[allow(clippy::all, unused_parens, unused_variables)]\n#[rustfmt::skip]\nmod {name}_impl {{\nuse super::fma as m;"
+        "\n#[allow(clippy::all, unused_parens, unused_variables, unused_imports, unused_mut)]\n#[rustfmt::skip]\nmod {name}_impl {{\nuse super::fma as m;"
     );
     let _ = writeln!(text, "pub(super) const NI: usize = {};", p.n_inputs);
     let _ = writeln!(text, "pub(super) const NO: usize = {};", p.outputs.len());
