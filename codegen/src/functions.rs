@@ -447,20 +447,3 @@ mod tests {
         }
     }
 }
-
-#[cfg(test)]
-mod size_probe {
-    use super::*;
-    #[test]
-    #[ignore]
-    fn print_counts() {
-        let path = std::env::var("PROBE_URDF").unwrap_or("../models/mini_cheetah.urdf".into());
-        let model = crate::load(&path).unwrap();
-        let rows = algo::resolve_contacts(&model, &model.contacts).unwrap();
-        for f in Function::ALL {
-            let t = std::time::Instant::now();
-            let p = build(&model, &rows, f);
-            eprintln!("{:18} {} ({:?})", f.name(), p.counts(), t.elapsed());
-        }
-    }
-}
