@@ -559,21 +559,47 @@ fn mul_m(
     (dq, dl): (&DMatrix<f64>, &DMatrix<f64>),
     out: &mut DMatrix<f64>,
 ) {
-    let (n, r) = (a.nrows(), b.ncols());
+    let (n, r, cols) = (a.nrows(), b.ncols(), dq.ncols());
     let (as_, bs) = (a.as_slice(), b.as_slice());
-    for j in 0..dq.ncols() {
-        let o = &mut out.as_mut_slice()[j * n..(j + 1) * n];
-        o.iter_mut().for_each(|x| *x = 0.0);
-        for k in 0..n {
-            let x = dq[(k, j)];
-            for (oi, ai) in o.iter_mut().zip(&as_[k * n..(k + 1) * n]) {
-                *oi += ai * x;
+    let (dqs, dls) = (dq.as_slice(), dl.as_slice());
+    let os = out.as_mut_slice();
+    os.iter_mut().for_each(|x| *x = 0.0);
+    // four output columns at a time: each column of A (or B) is loaded once
+    // for four multiply-adds
+    let mut j = 0;
+    while j + 4 <= cols {
+        let block = &mut os[j * n..(j + 4) * n];
+        let (o0, rest) = block.split_at_mut(n);
+        let (o1, rest) = rest.split_at_mut(n);
+        let (o2, o3) = rest.split_at_mut(n);
+        for (m, len, xs) in [(as_, n, dqs), (bs, r, dls)] {
+            for k in 0..len {
+                let col = &m[k * n..(k + 1) * n];
+                let x = [
+                    xs[k + len * j],
+                    xs[k + len * (j + 1)],
+                    xs[k + len * (j + 2)],
+                    xs[k + len * (j + 3)],
+                ];
+                for i in 0..n {
+                    let c = col[i];
+                    o0[i] += c * x[0];
+                    o1[i] += c * x[1];
+                    o2[i] += c * x[2];
+                    o3[i] += c * x[3];
+                }
             }
         }
-        for k in 0..r {
-            let x = dl[(k, j)];
-            for (oi, bi) in o.iter_mut().zip(&bs[k * n..(k + 1) * n]) {
-                *oi += bi * x;
+        j += 4;
+    }
+    for j in j..cols {
+        let o = &mut os[j * n..(j + 1) * n];
+        for (m, len, xs) in [(as_, n, dqs), (bs, r, dls)] {
+            for k in 0..len {
+                let x = xs[k + len * j];
+                for (oi, ci) in o.iter_mut().zip(&m[k * n..(k + 1) * n]) {
+                    *oi += ci * x;
+                }
             }
         }
     }
