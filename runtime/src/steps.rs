@@ -1,0 +1,270 @@
+//! The discrete-time nodes of a hybrid shooting problem, in state
+//! `x = [q; v]` and control `u` (the actuated joints' torques), with the
+//! first derivatives and the contracted second derivatives DDP needs:
+//!
+//! * [`EulerStep`]: a running node, `x⁺ = x + h [v; q̈(x, u)]` through the
+//!   contact dynamics of the robot's active contacts (the seed paper's eq. 3),
+//!   with `λ(x, u)` for the cost;
+//! * [`ImpactStep`]: a touchdown, `x⁺ = [q; v⁺(q, v⁻)]` with the impulse `Λ`.
+//!
+//! Second order is the paper's way (no tensor): for a costate `γ_x` (DDP's
+//! `V'_x`) and a force weight `γ_λ` (the cost's `ℓ_λ`),
+//! `Σ γ_x,i ∂²x⁺_i + Σ γ_λ,k ∂²λ_k` is [`ContactPartials::forward_hess`] with
+//! `γ_q̈ = h γ_v` (only `q̈` is non-linear in `x⁺`), mapped to `(x, u)` blocks:
+//! `xx = [[qq, qv], [qvᵀ, vv]]`, `ux = [(qτ S)ᵀ, 0]`, `uu = 0` (τ enters the
+//! KKT right-hand side linearly).
+
+use crate::contact::DynamicsError;
+use crate::derivatives::ResidualDerivatives;
+use crate::partials::{ContactPartials, GammaError};
+use nalgebra::{DMatrix, DVector};
+
+/// A running node `x⁺ = x + h [v; q̈(x, u)]`. Allocation-free after
+/// [`EulerStep::new`].
+#[derive(Clone, Debug)]
+pub struct EulerStep {
+    n: usize,
+    h: f64,
+    actuated: Vec<usize>,
+    tau: DVector<f64>,
+    gamma_qdd: DVector<f64>,
+    /// The contact dynamics and their partials at the last [`EulerStep::step`].
+    pub partials: ContactPartials,
+    /// `x⁺`.
+    pub x_next: DVector<f64>,
+    /// `∂x⁺/∂x` (2nv × 2nv).
+    pub fx: DMatrix<f64>,
+    /// `∂x⁺/∂u` (2nv × nu).
+    pub fu: DMatrix<f64>,
+    /// `∂λ/∂x` (rows × 2nv).
+    pub lambda_x: DMatrix<f64>,
+    /// `∂λ/∂u` (rows × nu).
+    pub lambda_u: DMatrix<f64>,
+    /// Contracted `∂²/∂x²` from the last [`EulerStep::second_order`].
+    pub xx: DMatrix<f64>,
+    /// Contracted `∂²/∂u∂x` (nu × 2nv).
+    pub ux: DMatrix<f64>,
+    /// Contracted `∂²/∂u²` (nu × nu): structurally zero, kept for the API.
+    pub uu: DMatrix<f64>,
+}
+
+impl EulerStep {
+    /// A node for `nv` coordinates, `nc` contact rows, the `actuated`
+    /// coordinate indices (`u_k` is the torque on coordinate `actuated[k]`)
+    /// and step `h`.
+    pub fn new(nv: usize, nc: usize, actuated: &[usize], h: f64) -> Self {
+        assert!(
+            actuated.iter().all(|&i| i < nv),
+            "actuated index out of range"
+        );
+        let nu = actuated.len();
+        EulerStep {
+            n: nv,
+            h,
+            actuated: actuated.to_vec(),
+            tau: DVector::zeros(nv),
+            gamma_qdd: DVector::zeros(nv),
+            partials: ContactPartials::new(nv, nc),
+            x_next: DVector::zeros(2 * nv),
+            fx: DMatrix::zeros(2 * nv, 2 * nv),
+            fu: DMatrix::zeros(2 * nv, nu),
+            lambda_x: DMatrix::zeros(nc, 2 * nv),
+            lambda_u: DMatrix::zeros(nc, nu),
+            xx: DMatrix::zeros(2 * nv, 2 * nv),
+            ux: DMatrix::zeros(nu, 2 * nv),
+            uu: DMatrix::zeros(nu, nu),
+        }
+    }
+
+    /// The step `h`.
+    pub fn h(&self) -> f64 {
+        self.h
+    }
+
+    /// Steps from `x` with control `u` and computes the first derivatives.
+    pub fn step<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        x: &[f64],
+        u: &[f64],
+    ) -> Result<(), DynamicsError> {
+        let n = self.n;
+        assert_eq!(x.len(), 2 * n, "x must be [q; v]");
+        assert_eq!(
+            u.len(),
+            self.actuated.len(),
+            "one control per actuated joint"
+        );
+        self.tau.fill(0.0);
+        for (k, &i) in self.actuated.iter().enumerate() {
+            self.tau[i] = u[k];
+        }
+        let (q, v) = x.split_at(n);
+        self.partials.forward(robot, q, v, self.tau.as_slice())?;
+        let p = &self.partials;
+        let h = self.h;
+        for i in 0..n {
+            self.x_next[i] = q[i] + h * v[i];
+            self.x_next[n + i] = v[i] + h * p.dynamics.qdd[i];
+        }
+        self.fx.fill(0.0);
+        for i in 0..n {
+            self.fx[(i, i)] = 1.0;
+            self.fx[(i, n + i)] = h;
+            self.fx[(n + i, n + i)] = 1.0;
+            for j in 0..n {
+                self.fx[(n + i, j)] += h * p.dqdd_dq[(i, j)];
+                self.fx[(n + i, n + j)] += h * p.dqdd_dv[(i, j)];
+            }
+        }
+        self.fu.fill(0.0);
+        for (k, &a) in self.actuated.iter().enumerate() {
+            for i in 0..n {
+                self.fu[(n + i, k)] = h * p.dqdd_dtau[(i, a)];
+            }
+            for r in 0..p.dlambda_dtau.nrows() {
+                self.lambda_u[(r, k)] = p.dlambda_dtau[(r, a)];
+            }
+        }
+        for r in 0..p.dlambda_dq.nrows() {
+            for j in 0..n {
+                self.lambda_x[(r, j)] = p.dlambda_dq[(r, j)];
+                self.lambda_x[(r, n + j)] = p.dlambda_dv[(r, j)];
+            }
+        }
+        Ok(())
+    }
+
+    /// `Σ γ_x,i ∂²x⁺_i + Σ γ_λ,k ∂²λ_k` at the last [`EulerStep::step`], into
+    /// `xx`, `ux`, `uu`.
+    pub fn second_order<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        gamma_x: &[f64],
+        gamma_lambda: &[f64],
+    ) -> Result<(), GammaError> {
+        let n = self.n;
+        if gamma_x.len() != 2 * n {
+            return Err(GammaError {
+                field: "x",
+                expected: 2 * n,
+                got: gamma_x.len(),
+                what: "one per state entry [q; v]",
+            });
+        }
+        for i in 0..n {
+            self.gamma_qdd[i] = self.h * gamma_x[n + i];
+        }
+        self.partials
+            .forward_hess(robot, self.gamma_qdd.as_slice(), gamma_lambda)?;
+        let p = &self.partials;
+        for j in 0..n {
+            for i in 0..n {
+                self.xx[(i, j)] = p.hess_qq[(i, j)];
+                self.xx[(i, n + j)] = p.hess_qv[(i, j)];
+                self.xx[(n + j, i)] = p.hess_qv[(i, j)];
+                self.xx[(n + i, n + j)] = p.hess_vv[(i, j)];
+            }
+        }
+        self.ux.fill(0.0);
+        for (k, &a) in self.actuated.iter().enumerate() {
+            for i in 0..n {
+                self.ux[(k, i)] = p.hess_qtau[(i, a)];
+            }
+        }
+        self.uu.fill(0.0);
+        Ok(())
+    }
+}
+
+/// A touchdown node `x⁺ = [q; v⁺(q, v⁻)]` with impulse `Λ`.
+/// Allocation-free after [`ImpactStep::new`].
+#[derive(Clone, Debug)]
+pub struct ImpactStep {
+    n: usize,
+    /// The impact map and its partials at the last [`ImpactStep::step`].
+    pub partials: ContactPartials,
+    /// `x⁺`.
+    pub x_next: DVector<f64>,
+    /// `∂x⁺/∂x`.
+    pub fx: DMatrix<f64>,
+    /// `∂Λ/∂x` (rows × 2nv).
+    pub impulse_x: DMatrix<f64>,
+    /// Contracted `∂²/∂x²` from the last [`ImpactStep::second_order`].
+    pub xx: DMatrix<f64>,
+}
+
+impl ImpactStep {
+    /// A touchdown for `nv` coordinates and `nc` rows of the landing contacts.
+    pub fn new(nv: usize, nc: usize) -> Self {
+        ImpactStep {
+            n: nv,
+            partials: ContactPartials::new(nv, nc),
+            x_next: DVector::zeros(2 * nv),
+            fx: DMatrix::zeros(2 * nv, 2 * nv),
+            impulse_x: DMatrix::zeros(nc, 2 * nv),
+            xx: DMatrix::zeros(2 * nv, 2 * nv),
+        }
+    }
+
+    /// Applies the impact map at `x = [q; v⁻]` and computes `∂x⁺/∂x`.
+    pub fn step<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        x: &[f64],
+    ) -> Result<(), DynamicsError> {
+        let n = self.n;
+        assert_eq!(x.len(), 2 * n, "x must be [q; v]");
+        let (q, v) = x.split_at(n);
+        self.partials.impact(robot, q, v)?;
+        let p = &self.partials;
+        self.fx.fill(0.0);
+        for (i, &qi) in q.iter().enumerate() {
+            self.x_next[i] = qi;
+            self.x_next[n + i] = p.dynamics.v_plus[i];
+            self.fx[(i, i)] = 1.0;
+            for j in 0..n {
+                self.fx[(n + i, j)] = p.dvplus_dq[(i, j)];
+                self.fx[(n + i, n + j)] = p.dvplus_dvminus[(i, j)];
+            }
+        }
+        for r in 0..p.dimpulse_dq.nrows() {
+            for j in 0..n {
+                self.impulse_x[(r, j)] = p.dimpulse_dq[(r, j)];
+                self.impulse_x[(r, n + j)] = p.dimpulse_dvminus[(r, j)];
+            }
+        }
+        Ok(())
+    }
+
+    /// `Σ γ_x,i ∂²x⁺_i + Σ γ_Λ,k ∂²Λ_k` at the last [`ImpactStep::step`].
+    pub fn second_order<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        gamma_x: &[f64],
+        gamma_impulse: &[f64],
+    ) -> Result<(), GammaError> {
+        let n = self.n;
+        if gamma_x.len() != 2 * n {
+            return Err(GammaError {
+                field: "x",
+                expected: 2 * n,
+                got: gamma_x.len(),
+                what: "one per state entry [q; v]",
+            });
+        }
+        // only v⁺ is non-linear in x
+        self.partials
+            .impact_hess(robot, &gamma_x[n..], gamma_impulse)?;
+        let p = &self.partials;
+        self.xx.fill(0.0);
+        for j in 0..n {
+            for i in 0..n {
+                self.xx[(i, j)] = p.impact_hess_qq[(i, j)];
+                self.xx[(i, n + j)] = p.impact_hess_qv[(i, j)];
+                self.xx[(n + j, i)] = p.impact_hess_qv[(i, j)];
+            }
+        }
+        Ok(())
+    }
+}

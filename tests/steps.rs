@@ -1,0 +1,184 @@
+//! The shooting-problem nodes (`EulerStep`, `ImpactStep`): first derivatives
+//! and the contracted second derivatives against central finite differences
+//! of the steps themselves, on generated robots. Tolerance 1e-6 relative, as
+//! in tests/contact_partials.rs.
+
+mod common;
+
+use common::alloc::allocations_in;
+use common::{Rng, rel_err};
+use nalgebra::{DMatrix, DVector};
+use rbdgen::robots::{mini_cheetah, planar_quadruped};
+use rbdgen_runtime::{EulerStep, ImpactStep, ResidualDerivatives, Robot};
+
+const H: f64 = 1e-6;
+const TOL: f64 = 1e-6;
+
+fn fd(x: &[f64], mut f: impl FnMut(&[f64]) -> Vec<f64>) -> DMatrix<f64> {
+    let m = f(x).len();
+    let mut out = DMatrix::zeros(m, x.len());
+    for j in 0..x.len() {
+        let (mut xp, mut xm) = (x.to_vec(), x.to_vec());
+        xp[j] += H;
+        xm[j] -= H;
+        let (fp, fm) = (f(&xp), f(&xm));
+        for i in 0..m {
+            out[(i, j)] = (fp[i] - fm[i]) / (2.0 * H);
+        }
+    }
+    out
+}
+
+fn check(what: &str, got: &DMatrix<f64>, want: &DMatrix<f64>) {
+    let e = rel_err(got.as_slice(), want.as_slice());
+    assert!(e <= TOL, "{what}: relative error {e:.3e}");
+}
+
+fn euler_checks<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng) {
+    let (n, r) = (robot.nv(), robot.contact_rows());
+    // the joints, not the root chain
+    let actuated: Vec<usize> = (0..n)
+        .filter(|&i| !robot.coordinate_name(i).starts_with("root_"))
+        .collect();
+    let nu = actuated.len();
+    let h = 0.01;
+    let x: Vec<f64> = rng.vec(2 * n, -0.5, 0.5);
+    let u: Vec<f64> = rng.vec(nu, -3.0, 3.0);
+    let gx: Vec<f64> = rng.vec(2 * n, -1.0, 1.0);
+    let gl: Vec<f64> = rng.vec(r, -0.05, 0.05);
+    let mut s = EulerStep::new(n, r, &actuated, h);
+    s.step(robot, &x, &u).unwrap();
+    let (fx, fu, lx, lu) = (
+        s.fx.clone(),
+        s.fu.clone(),
+        s.lambda_x.clone(),
+        s.lambda_u.clone(),
+    );
+    let out = |robot: &mut R, x: &[f64], u: &[f64]| {
+        let mut t = EulerStep::new(n, r, &actuated, h);
+        t.step(robot, x, u).unwrap();
+        let lam: Vec<f64> = t.partials.dynamics.lambda.iter().copied().collect();
+        (t.x_next.iter().copied().collect::<Vec<f64>>(), lam, t)
+    };
+    let want_fx = fd(&x, |x| out(robot, x, &u).0);
+    check(&format!("{name}: fx"), &fx, &want_fx);
+    let want_fu = fd(&u, |u| out(robot, &x, u).0);
+    check(&format!("{name}: fu"), &fu, &want_fu);
+    if r > 0 {
+        check(
+            &format!("{name}: lambda_x"),
+            &lx,
+            &fd(&x, |x| out(robot, x, &u).1),
+        );
+        check(
+            &format!("{name}: lambda_u"),
+            &lu,
+            &fd(&u, |u| out(robot, &x, u).1),
+        );
+    }
+    // second order: derivative of g(x, u) = fxᵀ γx + λxᵀ γλ (resp. u)
+    s.second_order(robot, &gx, &gl).unwrap();
+    let (gxv, glv) = (
+        DVector::from_column_slice(&gx),
+        DVector::from_column_slice(&gl),
+    );
+    let grad_x = |robot: &mut R, x: &[f64], u: &[f64]| {
+        let t = out(robot, x, u).2;
+        (t.fx.transpose() * &gxv + t.lambda_x.transpose() * &glv)
+            .iter()
+            .copied()
+            .collect::<Vec<f64>>()
+    };
+    let grad_u = |robot: &mut R, x: &[f64], u: &[f64]| {
+        let t = out(robot, x, u).2;
+        (t.fu.transpose() * &gxv + t.lambda_u.transpose() * &glv)
+            .iter()
+            .copied()
+            .collect::<Vec<f64>>()
+    };
+    check(
+        &format!("{name}: xx"),
+        &s.xx,
+        &fd(&x, |x| grad_x(robot, x, &u)),
+    );
+    check(
+        &format!("{name}: ux"),
+        &s.ux,
+        &fd(&x, |x| grad_u(robot, x, &u)),
+    );
+    let uu = fd(&u, |u| grad_u(robot, &x, u));
+    assert!(
+        uu.amax() < 1e-6 * (1.0 + fu.amax()),
+        "{name}: uu is not zero: {}",
+        uu.amax()
+    );
+    assert!(s.second_order(robot, &gx[1..], &gl).is_err());
+}
+
+fn impact_checks<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng) {
+    let (n, r) = (robot.nv(), robot.contact_rows());
+    let x: Vec<f64> = rng.vec(2 * n, -0.5, 0.5);
+    let gx: Vec<f64> = rng.vec(2 * n, -1.0, 1.0);
+    let gl: Vec<f64> = rng.vec(r, -0.5, 0.5);
+    let mut s = ImpactStep::new(n, r);
+    s.step(robot, &x).unwrap();
+    let out = |robot: &mut R, x: &[f64]| {
+        let mut t = ImpactStep::new(n, r);
+        t.step(robot, x).unwrap();
+        t
+    };
+    let want = fd(&x, |x| out(robot, x).x_next.iter().copied().collect());
+    check(&format!("{name}: impact fx"), &s.fx, &want);
+    let want = fd(&x, |x| {
+        out(robot, x)
+            .partials
+            .dynamics
+            .impulse
+            .iter()
+            .copied()
+            .collect()
+    });
+    check(&format!("{name}: impact impulse_x"), &s.impulse_x, &want);
+    s.second_order(robot, &gx, &gl).unwrap();
+    let (gxv, glv) = (
+        DVector::from_column_slice(&gx),
+        DVector::from_column_slice(&gl),
+    );
+    let want = fd(&x, |x| {
+        let t = out(robot, x);
+        (t.fx.transpose() * &gxv + t.impulse_x.transpose() * &glv)
+            .iter()
+            .copied()
+            .collect()
+    });
+    check(&format!("{name}: impact xx"), &s.xx, &want);
+}
+
+#[test]
+fn euler_and_impact_steps_match_finite_differences() {
+    let mut rng = Rng(99);
+    let mut pq = planar_quadruped::Generated::new();
+    euler_checks(&mut pq, "planar_quadruped", &mut rng);
+    impact_checks(&mut pq, "planar_quadruped", &mut rng);
+    let mut mc = mini_cheetah::Generated::new();
+    euler_checks(&mut mc, "mini_cheetah", &mut rng);
+    impact_checks(&mut mc, "mini_cheetah", &mut rng);
+}
+
+#[test]
+fn steps_do_not_allocate() {
+    let mut mc = mini_cheetah::Generated::new();
+    let (n, r) = (mc.nv(), mc.contact_rows());
+    let act: Vec<usize> = (6..n).collect();
+    let mut e = EulerStep::new(n, r, &act, 0.01);
+    let mut i = ImpactStep::new(n, r);
+    let (x, u) = (vec![0.1; 2 * n], vec![1.0; n - 6]);
+    let (gx, gl) = (vec![0.2; 2 * n], vec![0.01; r]);
+    let allocs = allocations_in(|| {
+        e.step(&mut mc, &x, &u).unwrap();
+        e.second_order(&mut mc, &gx, &gl).unwrap();
+        i.step(&mut mc, &x).unwrap();
+        i.second_order(&mut mc, &gx, &gl).unwrap();
+    });
+    assert_eq!(allocs, 0);
+}
