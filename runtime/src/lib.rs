@@ -19,6 +19,7 @@ mod contact;
 mod derivatives;
 pub mod linalg;
 mod partials;
+mod qfunction;
 mod robot;
 mod steps;
 mod subset;
@@ -29,6 +30,7 @@ pub use derivatives::{
     MrneacGrad, MrneacHess, ResidualDerivatives,
 };
 pub use partials::{ContactPartials, GammaError};
+pub use qfunction::{QError, QExpansion, QuadraticCost, SecondOrder};
 pub use robot::{Axes, AxesError, Contact, GRAVITY, Robot, RootKind, contact_rows};
 pub use steps::{EulerStep, ImpactStep};
 pub use subset::{ContactSubset, SubsetError};

@@ -136,12 +136,33 @@ impl EulerStep {
     }
 
     /// `Σ γ_x,i ∂²x⁺_i + Σ γ_λ,k ∂²λ_k` at the last [`EulerStep::step`], into
-    /// `xx`, `ux`, `uu`.
+    /// `xx`, `ux`, `uu`: the paper's way.
     pub fn second_order<R: ResidualDerivatives + ?Sized>(
         &mut self,
         robot: &mut R,
         gamma_x: &[f64],
         gamma_lambda: &[f64],
+    ) -> Result<(), GammaError> {
+        self.second_order_with(robot, gamma_x, gamma_lambda, false)
+    }
+
+    /// [`EulerStep::second_order`] through the tensor baseline (allocates
+    /// its tensor on first use).
+    pub fn second_order_tensor<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        gamma_x: &[f64],
+        gamma_lambda: &[f64],
+    ) -> Result<(), GammaError> {
+        self.second_order_with(robot, gamma_x, gamma_lambda, true)
+    }
+
+    fn second_order_with<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        gamma_x: &[f64],
+        gamma_lambda: &[f64],
+        tensor: bool,
     ) -> Result<(), GammaError> {
         let n = self.n;
         if gamma_x.len() != 2 * n {
@@ -155,8 +176,13 @@ impl EulerStep {
         for i in 0..n {
             self.gamma_qdd[i] = self.h * gamma_x[n + i];
         }
-        self.partials
-            .forward_hess(robot, self.gamma_qdd.as_slice(), gamma_lambda)?;
+        if tensor {
+            self.partials
+                .forward_hess_tensor(robot, self.gamma_qdd.as_slice(), gamma_lambda)?;
+        } else {
+            self.partials
+                .forward_hess(robot, self.gamma_qdd.as_slice(), gamma_lambda)?;
+        }
         let p = &self.partials;
         for j in 0..n {
             for i in 0..n {

@@ -1,0 +1,225 @@
+//! Quadratic costs and the Q-function expansion of one running node, the
+//! building block of the hybrid DDP backward sweep (the seed paper's eq. 8).
+//!
+//! For a node `x⁺ = f(x, u)` with contact forces `λ(x, u)`, running cost
+//! `ℓ(x, u, λ)` and a quadratic model of the next value function
+//! (`V'_x`, `V'_xx`):
+//!
+//! ```text
+//! Q_x  = ℓ_x + λ_xᵀ ℓ_λ + f_xᵀ V'_x            Q_u  = ℓ_u + λ_uᵀ ℓ_λ + f_uᵀ V'_x
+//! Q_xx = ℓ_xx + λ_xᵀ ℓ_λλ λ_x + f_xᵀ V'_xx f_x + S_xx
+//! Q_ux = ℓ_ux + λ_uᵀ ℓ_λλ λ_x + f_uᵀ V'_xx f_x + S_ux
+//! Q_uu = ℓ_uu + λ_uᵀ ℓ_λλ λ_u + f_uᵀ V'_xx f_u + S_uu
+//! ```
+//!
+//! where `S = Σ V'_x,i ∂²f_i + Σ ℓ_λ,k ∂²λ_k` are the second-order dynamics
+//! terms: the paper's tensor-free contraction ([`SecondOrder::Mrneac`]), the
+//! same through the full tensor ([`SecondOrder::Tensor`]), or dropped
+//! ([`SecondOrder::None`], iLQR / Gauss-Newton).
+
+use crate::contact::DynamicsError;
+use crate::derivatives::ResidualDerivatives;
+use crate::partials::GammaError;
+use crate::steps::EulerStep;
+use nalgebra::{DMatrix, DVector};
+
+/// Which second-order dynamics information the expansion uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SecondOrder {
+    /// The paper's way: contracted through mRNEAc's Hessian, no tensor.
+    Mrneac,
+    /// The conventional way: the rank-3 tensor, then contracted.
+    Tensor,
+    /// None: iLQR / Gauss-Newton.
+    None,
+}
+
+/// A separable quadratic running cost
+/// `½‖x - x_ref‖²_Wx + ½‖u - u_ref‖²_Wu + ½‖λ - λ_ref‖²_Wλ` (diagonal
+/// weights).
+#[derive(Clone, Debug, PartialEq)]
+pub struct QuadraticCost {
+    /// State reference.
+    pub x_ref: DVector<f64>,
+    /// State weights (diagonal).
+    pub wx: DVector<f64>,
+    /// Control reference.
+    pub u_ref: DVector<f64>,
+    /// Control weights (diagonal).
+    pub wu: DVector<f64>,
+    /// Contact-force reference.
+    pub lambda_ref: DVector<f64>,
+    /// Contact-force weights (diagonal).
+    pub wl: DVector<f64>,
+}
+
+impl QuadraticCost {
+    /// The cost's value.
+    pub fn value(&self, x: &[f64], u: &[f64], lambda: &[f64]) -> f64 {
+        let q = |v: &[f64], r: &DVector<f64>, w: &DVector<f64>| -> f64 {
+            v.iter()
+                .zip(r.iter())
+                .zip(w.iter())
+                .map(|((a, b), w)| 0.5 * w * (a - b) * (a - b))
+                .sum()
+        };
+        q(x, &self.x_ref, &self.wx)
+            + q(u, &self.u_ref, &self.wu)
+            + q(lambda, &self.lambda_ref, &self.wl)
+    }
+}
+
+/// The Q-function expansion of one running node, preallocated.
+#[derive(Clone, Debug)]
+pub struct QExpansion {
+    /// `Q_x`.
+    pub qx: DVector<f64>,
+    /// `Q_u`.
+    pub qu: DVector<f64>,
+    /// `Q_xx`.
+    pub qxx: DMatrix<f64>,
+    /// `Q_ux`.
+    pub qux: DMatrix<f64>,
+    /// `Q_uu`.
+    pub quu: DMatrix<f64>,
+    l_lambda: DVector<f64>,
+    tmp_x: DMatrix<f64>,
+    tmp_u: DMatrix<f64>,
+}
+
+impl QExpansion {
+    /// For `nx` states, `nu` controls and `nc` contact rows.
+    pub fn new(nx: usize, nu: usize, nc: usize) -> Self {
+        QExpansion {
+            qx: DVector::zeros(nx),
+            qu: DVector::zeros(nu),
+            qxx: DMatrix::zeros(nx, nx),
+            qux: DMatrix::zeros(nu, nx),
+            quu: DMatrix::zeros(nu, nu),
+            l_lambda: DVector::zeros(nc),
+            tmp_x: DMatrix::zeros(nx, nx),
+            tmp_u: DMatrix::zeros(nx, nu),
+        }
+    }
+
+    /// Expands the node `step` (after [`EulerStep::step`] at `(x, u)`)
+    /// with `cost` and the next value function's `vx`, `vxx`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn expand<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        step: &mut EulerStep,
+        cost: &QuadraticCost,
+        x: &[f64],
+        u: &[f64],
+        vx: &DVector<f64>,
+        vxx: &DMatrix<f64>,
+        mode: SecondOrder,
+    ) -> Result<(), QError> {
+        let (nx, nu, nc) = (self.qx.len(), self.qu.len(), self.l_lambda.len());
+        let lambda = &step.partials.dynamics.lambda;
+        for k in 0..nc {
+            self.l_lambda[k] = cost.wl[k] * (lambda[k] - cost.lambda_ref[k]);
+        }
+        // first order
+        for (i, xi) in x.iter().enumerate().take(nx) {
+            self.qx[i] = cost.wx[i] * (xi - cost.x_ref[i]);
+        }
+        for (i, ui) in u.iter().enumerate().take(nu) {
+            self.qu[i] = cost.wu[i] * (ui - cost.u_ref[i]);
+        }
+        self.qx.gemv_tr(1.0, &step.lambda_x, &self.l_lambda, 1.0);
+        self.qx.gemv_tr(1.0, &step.fx, vx, 1.0);
+        self.qu.gemv_tr(1.0, &step.lambda_u, &self.l_lambda, 1.0);
+        self.qu.gemv_tr(1.0, &step.fu, vx, 1.0);
+        // Gauss-Newton part: ℓ's Hessians, λᵀ ℓ_λλ λ, fᵀ V'_xx f
+        self.qxx.fill(0.0);
+        self.qux.fill(0.0);
+        self.quu.fill(0.0);
+        for i in 0..nx {
+            self.qxx[(i, i)] = cost.wx[i];
+        }
+        for i in 0..nu {
+            self.quu[(i, i)] = cost.wu[i];
+        }
+        for k in 0..nc {
+            let w = cost.wl[k];
+            for j in 0..nx {
+                let lj = step.lambda_x[(k, j)] * w;
+                for i in 0..nx {
+                    self.qxx[(i, j)] += step.lambda_x[(k, i)] * lj;
+                }
+                for i in 0..nu {
+                    self.qux[(i, j)] += step.lambda_u[(k, i)] * lj;
+                }
+            }
+            for j in 0..nu {
+                let lj = step.lambda_u[(k, j)] * w;
+                for i in 0..nu {
+                    self.quu[(i, j)] += step.lambda_u[(k, i)] * lj;
+                }
+            }
+        }
+        // fᵀ V'_xx f (by hand: nalgebra's large products allocate)
+        mat_mul(vxx, &step.fx, &mut self.tmp_x);
+        mat_tr_mul_add(&step.fx, &self.tmp_x, &mut self.qxx);
+        mat_tr_mul_add(&step.fu, &self.tmp_x, &mut self.qux);
+        mat_mul(vxx, &step.fu, &mut self.tmp_u);
+        mat_tr_mul_add(&step.fu, &self.tmp_u, &mut self.quu);
+        // second-order dynamics terms
+        let gamma_x = vx.as_slice();
+        let gamma_l = self.l_lambda.as_slice();
+        match mode {
+            SecondOrder::None => return Ok(()),
+            SecondOrder::Mrneac => step.second_order(robot, gamma_x, gamma_l)?,
+            SecondOrder::Tensor => step.second_order_tensor(robot, gamma_x, gamma_l)?,
+        }
+        self.qxx += &step.xx;
+        self.qux += &step.ux;
+        self.quu += &step.uu;
+        Ok(())
+    }
+}
+
+/// Why a node could not be expanded.
+#[derive(Debug, thiserror::Error)]
+pub enum QError {
+    /// The contact dynamics failed.
+    #[error(transparent)]
+    Dynamics(#[from] DynamicsError),
+    /// A contraction vector of the wrong length.
+    #[error(transparent)]
+    Gamma(#[from] GammaError),
+}
+
+/// `out = a b`.
+fn mat_mul(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let (m, k) = a.shape();
+    for j in 0..b.ncols() {
+        for i in 0..m {
+            out[(i, j)] = 0.0;
+        }
+        for l in 0..k {
+            let x = b[(l, j)];
+            if x != 0.0 {
+                for i in 0..m {
+                    out[(i, j)] += a[(i, l)] * x;
+                }
+            }
+        }
+    }
+}
+
+/// `out += aᵀ b`.
+fn mat_tr_mul_add(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let k = a.nrows();
+    for j in 0..b.ncols() {
+        for i in 0..a.ncols() {
+            let mut s = 0.0;
+            for l in 0..k {
+                s += a[(l, i)] * b[(l, j)];
+            }
+            out[(i, j)] += s;
+        }
+    }
+}
