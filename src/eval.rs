@@ -479,7 +479,10 @@ pub fn evaluate_with<R: ResidualDerivatives>(
         vv: rows_of(&partials.hess_vv),
         qtau: rows_of(&partials.hess_qtau),
     });
-    let dynamics = partials.dynamics.clone();
+    let forward = Forward {
+        qdd: partials.dynamics.qdd.iter().copied().collect(),
+        lambda: partials.dynamics.lambda.iter().copied().collect(),
+    };
     let impact = if has_contacts {
         partials.impact(robot, &q, &v)?;
         partials.impact_hess(robot, &gamma_qdd, &gamma_lambda)?;
@@ -508,10 +511,7 @@ pub fn evaluate_with<R: ResidualDerivatives>(
         contact_jacobian: has_contacts.then(|| rows_of(&jc)),
         contact_drift: has_contacts.then_some(drift),
         mrneac,
-        forward: Forward {
-            qdd: dynamics.qdd.iter().copied().collect(),
-            lambda: dynamics.lambda.iter().copied().collect(),
-        },
+        forward,
         rnea_dq: rows_of(&dq),
         rnea_dv: rows_of(&dv),
         mrneac_grad: grad,

@@ -249,19 +249,6 @@ fn dot(x: &[f64], y: &[f64]) -> f64 {
     s
 }
 
-/// Solves `L Lᵀ X = B` in place for every column of `b`.
-pub fn cholesky_solve_columns_in_place(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
-    assert_eq!(
-        b.nrows(),
-        l.nrows(),
-        "right-hand side has the wrong row count"
-    );
-    let n = b.nrows();
-    for col in b.as_mut_slice().chunks_exact_mut(n.max(1)) {
-        cholesky_solve_in_place(l, col);
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -265,17 +265,9 @@ impl ContactPartials {
         self.pi.neg_mut();
     }
 
-    /// The paper's contracted second order `γᵀ ∂²ν/∂z∂y` (after
-    /// [`ContactPartials::forward`] at the same state), into `hess_*`.
-    pub fn forward_hess<R: ResidualDerivatives + ?Sized>(
-        &mut self,
-        robot: &mut R,
-        gamma_qdd: &[f64],
-        gamma_lambda: &[f64],
-    ) -> Result<(), GammaError> {
-        gamma_check("qdd", gamma_qdd.len(), self.nv, "one per coordinate")?;
-        gamma_check("lambda", gamma_lambda.len(), self.nc, "one per contact row")?;
-        self.xi(gamma_qdd, gamma_lambda);
+    /// mRNEAc's Hessian at the last forward state with `(μ, π) = (xi_q, pi)`,
+    /// into `a_nn[..4]` (qq, qv, vv, qa) and `a_nr` (qλ).
+    fn mrneac_hess_at_multipliers<R: ResidualDerivatives + ?Sized>(&mut self, robot: &mut R) {
         let [hqq, hqv, hvv, hqa, _] = &mut self.a_nn;
         robot.mrneac_hess(
             MrneacArgs {
@@ -294,6 +286,21 @@ impl ContactPartials {
                 qlambda: self.a_nr.as_view_mut(),
             },
         );
+    }
+
+    /// The paper's contracted second order `γᵀ ∂²ν/∂z∂y` (after
+    /// [`ContactPartials::forward`] at the same state), into `hess_*`.
+    pub fn forward_hess<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        gamma_qdd: &[f64],
+        gamma_lambda: &[f64],
+    ) -> Result<(), GammaError> {
+        gamma_check("qdd", gamma_qdd.len(), self.nv, "one per coordinate")?;
+        gamma_check("lambda", gamma_lambda.len(), self.nc, "one per contact row")?;
+        self.xi(gamma_qdd, gamma_lambda);
+        self.mrneac_hess_at_multipliers(robot);
+        let [hqq, hqv, hvv, hqa, _] = &mut self.a_nn;
         let m = (&*hqa, &self.a_nr);
         // T2 blocks: M ν_z
         mul_m(m, (&self.dqdd_dq, &self.dlambda_dq), &mut self.hess_qq);
@@ -354,24 +361,8 @@ impl ContactPartials {
                 // r's second block is -a_c: π = -e
                 self.pi[c - n] = -1.0;
             }
+            self.mrneac_hess_at_multipliers(robot);
             let [hqq, hqv, hvv, hqa, t2] = &mut self.a_nn;
-            robot.mrneac_hess(
-                MrneacArgs {
-                    q: self.q.as_slice(),
-                    v: self.v.as_slice(),
-                    a: self.dynamics.qdd.as_slice(),
-                    lambda: self.dynamics.lambda.as_slice(),
-                    mu: self.xi_q.as_slice(),
-                    pi: self.pi.as_slice(),
-                },
-                MrneacHess {
-                    qq: hqq.as_view_mut(),
-                    qv: hqv.as_view_mut(),
-                    vv: hvv.as_view_mut(),
-                    qa: hqa.as_view_mut(),
-                    qlambda: self.a_nr.as_view_mut(),
-                },
-            );
             let p = &mut self.tensor[c];
             p.fill(0.0);
             let m = (&*hqa, &self.a_nr);

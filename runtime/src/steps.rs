@@ -19,6 +19,19 @@ use crate::derivatives::ResidualDerivatives;
 use crate::partials::{ContactPartials, GammaError};
 use nalgebra::{DMatrix, DVector};
 
+/// `γ_x` must have one entry per state entry.
+fn check_gamma_x(n: usize, gamma_x: &[f64]) -> Result<(), GammaError> {
+    if gamma_x.len() == 2 * n {
+        return Ok(());
+    }
+    Err(GammaError {
+        field: "x",
+        expected: 2 * n,
+        got: gamma_x.len(),
+        what: "one per state entry [q; v]",
+    })
+}
+
 /// A running node `x⁺ = x + h [v; q̈(x, u)]`. Allocation-free after
 /// [`EulerStep::new`].
 #[derive(Clone, Debug)]
@@ -165,14 +178,7 @@ impl EulerStep {
         tensor: bool,
     ) -> Result<(), GammaError> {
         let n = self.n;
-        if gamma_x.len() != 2 * n {
-            return Err(GammaError {
-                field: "x",
-                expected: 2 * n,
-                got: gamma_x.len(),
-                what: "one per state entry [q; v]",
-            });
-        }
+        check_gamma_x(n, gamma_x)?;
         for i in 0..n {
             self.gamma_qdd[i] = self.h * gamma_x[n + i];
         }
@@ -271,14 +277,7 @@ impl ImpactStep {
         gamma_impulse: &[f64],
     ) -> Result<(), GammaError> {
         let n = self.n;
-        if gamma_x.len() != 2 * n {
-            return Err(GammaError {
-                field: "x",
-                expected: 2 * n,
-                got: gamma_x.len(),
-                what: "one per state entry [q; v]",
-            });
-        }
+        check_gamma_x(n, gamma_x)?;
         // only v⁺ is non-linear in x
         self.partials
             .impact_hess(robot, &gamma_x[n..], gamma_impulse)?;
