@@ -17,7 +17,7 @@ use rbdgen::eval::contacts_of;
 use rbdgen_codegen::GenericRobot;
 use rbdgen_runtime::{Derivatives, MrneacArgs, MrneacGrad, MrneacHess, Robot};
 use serde::Deserialize;
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 
 /// First-order quantities (and gradients).
 const TOL1: f64 = 1e-9;
@@ -110,21 +110,8 @@ fn check_fixture(path: &std::path::Path, checked_hess: &mut usize) -> Vec<String
         let m = robot.contact_rows();
         let exp = &case.expected;
         // permutation: our index -> the fixture's (Pinocchio's) index
-        let theirs: HashMap<&str, usize> = exp
-            .coords
-            .iter()
-            .enumerate()
-            .map(|(i, c)| (c.as_str(), i))
-            .collect();
-        assert_eq!(n, theirs.len(), "{}: coordinate count", fx.name);
-        let perm: Vec<usize> = (0..n)
-            .map(|i| {
-                let c = robot.coordinate_name(i);
-                *theirs
-                    .get(c)
-                    .unwrap_or_else(|| panic!("{}: no coordinate {c} in fixture", fx.name))
-            })
-            .collect();
+        let names: Vec<&str> = (0..n).map(|i| robot.coordinate_name(i)).collect();
+        let perm = common::fixtures::permutation(&fx.name, &names, &exp.coords);
         let pv = |x: &[f64]| -> Vec<f64> { perm.iter().map(|&j| x[j]).collect() };
         let q = ours(&robot, &case.input.q);
         let v = ours(&robot, &case.input.v);

@@ -11,7 +11,6 @@ mod common;
 
 use rbdgen::eval::evaluate;
 use serde::Deserialize;
-use std::collections::HashMap;
 
 /// One compared field: name, rbdgen's qdd and lambda rows, the fixture.
 type Block<'a> = (&'a str, &'a [Vec<f64>], &'a [Vec<f64>], &'a ForwardPartial);
@@ -70,27 +69,7 @@ fn check_fixture(path: &std::path::Path) -> (Vec<String>, usize) {
         let ev =
             evaluate(&model, &case.input).unwrap_or_else(|e| panic!("{} case {k}: {e}", fx.name));
         // permutation: our index -> the fixture's (Pinocchio's) index
-        let theirs: HashMap<&str, usize> = exp
-            .coords
-            .iter()
-            .enumerate()
-            .map(|(i, c)| (c.as_str(), i))
-            .collect();
-        assert_eq!(
-            ev.coords.len(),
-            theirs.len(),
-            "{}: coordinate count",
-            fx.name
-        );
-        let perm: Vec<usize> = ev
-            .coords
-            .iter()
-            .map(|c| {
-                *theirs
-                    .get(c.as_str())
-                    .unwrap_or_else(|| panic!("{}: no coordinate {c} in fixture", fx.name))
-            })
-            .collect();
+        let perm = common::fixtures::permutation(&fx.name, &ev.coords, &exp.coords);
         // contact rows are in the same (contact-then-axis) order on both sides
         let m = ev.forward.lambda.len();
         let contact_rows: Vec<usize> = (0..m).collect();

@@ -6,7 +6,6 @@ mod common;
 
 use rbdgen::eval::evaluate;
 use serde::Deserialize;
-use std::collections::HashMap;
 
 const TOL: f64 = 1e-9;
 
@@ -51,28 +50,7 @@ fn check_fixture(path: &std::path::Path) -> Vec<String> {
         let out =
             evaluate(&model, &case.input).unwrap_or_else(|e| panic!("{} case {k}: {e}", fx.name));
         // permutation: ours index -> Pinocchio's index
-        let theirs: HashMap<&str, usize> = case
-            .expected
-            .coords
-            .iter()
-            .enumerate()
-            .map(|(i, n)| (n.as_str(), i))
-            .collect();
-        assert_eq!(
-            out.coords.len(),
-            theirs.len(),
-            "{}: coordinate count",
-            fx.name
-        );
-        let perm: Vec<usize> = out
-            .coords
-            .iter()
-            .map(|c| {
-                *theirs
-                    .get(c.as_str())
-                    .unwrap_or_else(|| panic!("{}: no coordinate {c} in fixture", fx.name))
-            })
-            .collect();
+        let perm = common::fixtures::permutation(&fx.name, &out.coords, &case.expected.coords);
         let n = perm.len();
         let pv = |v: &[f64]| -> Vec<f64> { perm.iter().map(|&j| v[j]).collect() };
         check(

@@ -66,3 +66,22 @@ pub fn model<E>(fx: &Fixture<E>) -> Model {
     };
     load_with(super::repo(&fx.urdf), &opts).unwrap_or_else(|e| panic!("{}: {e}", fx.name))
 }
+
+/// For each of our coordinates (in `ours` order), its index in the fixture's
+/// `theirs` order (both name the same set of coordinates).
+pub fn permutation<S: AsRef<str>>(fixture: &str, ours: &[S], theirs: &[String]) -> Vec<usize> {
+    let index: std::collections::HashMap<&str, usize> = theirs
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (c.as_str(), i))
+        .collect();
+    assert_eq!(ours.len(), index.len(), "{fixture}: coordinate count");
+    ours.iter()
+        .map(|c| {
+            let c = c.as_ref();
+            *index
+                .get(c)
+                .unwrap_or_else(|| panic!("{fixture}: no coordinate {c} in fixture"))
+        })
+        .collect()
+}
