@@ -503,6 +503,16 @@ fn contact_jacobian_is_derivative_of_contact_positions() {
             let s = state(&case, &mut rng);
             let n = model.nv();
             let jc = jacobian(&mut case.robot, &s.q);
+            // the robot's own positions == forward kinematics of the sites
+            let mut p = vec![0.0; case.robot.contact_rows()];
+            case.robot.contact_positions(&s.q, &mut p);
+            let want = contact_positions(&model, &contacts, &mut ws, &s.q);
+            check(
+                "contact_positions == kinematics",
+                case.name,
+                rel_err(&p, &want),
+                1e-13,
+            );
             for j in 0..n {
                 let mut e = vec![0.0; n];
                 e[j] = 1.0;

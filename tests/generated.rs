@@ -63,6 +63,7 @@ struct All {
     h: DMatrix<f64>,
     jc: DMatrix<f64>,
     drift: Vec<f64>,
+    positions: Vec<f64>,
     s: f64,
     dq: DMatrix<f64>,
     dv: DMatrix<f64>,
@@ -84,6 +85,8 @@ fn all<R: Derivatives>(robot: &mut R, s: &State) -> All {
     robot.contact_jacobian(&s.q, jc.as_view_mut());
     let mut drift = vec![0.0; r];
     robot.contact_drift(&s.q, &s.v, &mut drift);
+    let mut positions = vec![0.0; r];
+    robot.contact_positions(&s.q, &mut positions);
     let sv = robot.mrneac(&s.q, &s.v, &s.a, &s.lambda, &s.mu, &s.pi);
     let mut dq = DMatrix::zeros(n, n);
     let mut dv = DMatrix::zeros(n, n);
@@ -124,6 +127,7 @@ fn all<R: Derivatives>(robot: &mut R, s: &State) -> All {
         h,
         jc,
         drift,
+        positions,
         s: sv,
         dq,
         dv,
@@ -171,6 +175,13 @@ fn generated_matches_generic_on_every_function() {
             check("crba", name, got.h.as_slice(), want.h.as_slice(), SAME);
             check("jc", name, got.jc.as_slice(), want.jc.as_slice(), SAME);
             check("drift", name, &got.drift, &want.drift, SAME);
+            check(
+                "contact_positions",
+                name,
+                &got.positions,
+                &want.positions,
+                SAME,
+            );
             check(
                 "mrneac",
                 name,
@@ -367,6 +378,7 @@ fn generated_code_does_not_allocate() {
                 robot.mass_matrix(&s.q, mats[0].as_view_mut());
                 robot.contact_jacobian(&s.q, jc.as_view_mut());
                 robot.contact_drift(&s.q, &s.v, &mut dr);
+                robot.contact_positions(&s.q, &mut dr);
                 let _ = robot.mrneac(&s.q, &s.v, &s.a, &s.lambda, &s.mu, &s.pi);
                 let (a, b) = mats.split_at_mut(1);
                 robot.rnea_derivatives(&s.q, &s.v, &s.a, a[0].as_view_mut(), b[0].as_view_mut());

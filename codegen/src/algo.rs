@@ -269,6 +269,32 @@ pub fn contact_jacobian<S: Scalar>(
     }
 }
 
+/// World positions of the contact points, in the contacts' declared axes
+/// (the rows of [`contact_jacobian`], which is their derivative in `q`).
+pub fn contact_positions<S: Scalar>(
+    model: &Model,
+    ws: &mut Workspace<S>,
+    q: &[S],
+    contacts: &[ContactRow],
+    p: &mut [S],
+) {
+    let rows: usize = contacts.iter().map(|c| c.axes.count()).sum();
+    assert_eq!(p.len(), rows, "positions have the wrong length");
+    kinematics(model, ws, q);
+    let mut row0 = 0;
+    for c in contacts {
+        let pw = match site_world(ws, &c.site) {
+            Some((_, pw)) => pw,
+            // a point on the world body
+            None => v3_const(c.site.point),
+        };
+        for (k, ax) in c.axes.indices().enumerate() {
+            p[row0 + k] = pw[ax];
+        }
+        row0 += c.axes.count();
+    }
+}
+
 /// Classical acceleration of a body-fixed point `p` (body frame) given the
 /// body's spatial velocity and acceleration, still in body coordinates.
 fn point_acceleration<S: Scalar>(v: &Motion<S>, a: &Motion<S>, p: V3<S>) -> V3<S> {

@@ -389,6 +389,7 @@ fn is_reserved(s: &str) -> bool {
             | "COORDINATES"
             | "CONTACTS"
             | "PARENTS"
+            | "ACTUATED"
             | "ROOT"
             | "ROBOT_NAME"
             | "SELF"
@@ -417,6 +418,14 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
         })
         .collect();
     let idx_vals: Vec<Literal> = (0..n).map(Literal::usize_unsuffixed).collect();
+    let actuated: Vec<Literal> = model
+        .bodies
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| b.actuated)
+        .map(|(i, _)| Literal::usize_unsuffixed(i))
+        .collect();
+    let na = Literal::usize_unsuffixed(actuated.len());
     let parents: Vec<TokenStream> = model
         .bodies
         .iter()
@@ -471,6 +480,8 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
         pub const COORDINATES: [&str; NV] = [#(#coord_names),*];
         /// Parent coordinate of each coordinate in the kinematic tree.
         pub const PARENTS: [Option<usize>; NV] = [#(#parents),*];
+        /// The actuated coordinates (the columns of `Sᵀ`), in order.
+        pub const ACTUATED: [usize; #na] = [#(#actuated),*];
         #(
             #[doc = #idx_docs]
             pub const #idx_consts: usize = #idx_vals;
@@ -677,6 +688,9 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
             fn parent(&self, i: usize) -> Option<usize> {
                 PARENTS[i]
             }
+            fn actuated(&self) -> &[usize] {
+                &ACTUATED
+            }
             fn rnea(&mut self, q: &[f64], v: &[f64], a: &[f64], tau: &mut [f64]) {
                 let mut x = [0.0; rnea_impl::NI];
                 x[..NV].copy_from_slice(q);
@@ -710,6 +724,12 @@ fn api(model: &Model, rows: &[ContactRow], n: usize, r: usize, nw: usize) -> Tok
                 x[NV..].copy_from_slice(v);
                 let y = contact_drift_impl::run(&x, &mut self.w);
                 drift.copy_from_slice(&y);
+            }
+            fn contact_positions(&mut self, q: &[f64], p: &mut [f64]) {
+                let mut x = [0.0; contact_positions_impl::NI];
+                x.copy_from_slice(q);
+                let y = contact_positions_impl::run(&x, &mut self.w);
+                p.copy_from_slice(&y);
             }
             fn mrneac(&mut self, q: &[f64], v: &[f64], a: &[f64], lambda: &[f64], mu: &[f64], pi: &[f64]) -> f64 {
                 let mut x = [0.0; mrneac_impl::NI];

@@ -25,6 +25,8 @@ pub enum Function {
     ContactJacobian,
     /// `Jċ v`.
     ContactDrift,
+    /// World positions of the contact points in their rows' axes.
+    ContactPositions,
     /// The scalar mRNEAc.
     Mrneac,
     /// `∂tau/∂q`, `∂tau/∂v`.
@@ -45,12 +47,13 @@ pub enum Function {
 
 impl Function {
     /// Every function, in emission order.
-    pub const ALL: [Function; 12] = [
+    pub const ALL: [Function; 13] = [
         Function::Rnea,
         Function::Bias,
         Function::Crba,
         Function::ContactJacobian,
         Function::ContactDrift,
+        Function::ContactPositions,
         Function::Mrneac,
         Function::RneaDerivatives,
         Function::MrneacGrad,
@@ -68,6 +71,7 @@ impl Function {
             Function::Crba => "crba",
             Function::ContactJacobian => "contact_jacobian",
             Function::ContactDrift => "contact_drift",
+            Function::ContactPositions => "contact_positions",
             Function::Mrneac => "mrneac",
             Function::RneaDerivatives => "rnea_derivatives",
             Function::MrneacGrad => "mrneac_grad",
@@ -89,7 +93,9 @@ impl Function {
         match self {
             Function::Rnea | Function::RneaDerivatives => vec![("q", n), ("v", n), ("a", n)],
             Function::Bias | Function::ContactDrift => vec![("q", n), ("v", n)],
-            Function::Crba | Function::ContactJacobian => vec![("q", n)],
+            Function::Crba | Function::ContactJacobian | Function::ContactPositions => {
+                vec![("q", n)]
+            }
             Function::Mrneac | Function::MrneacGrad | Function::MrneacHess => vec![
                 ("q", n),
                 ("v", n),
@@ -119,6 +125,7 @@ impl Function {
             Function::Crba => vec![("h", n, n)],
             Function::ContactJacobian => vec![("jc", r, n)],
             Function::ContactDrift => vec![("drift", r, 1)],
+            Function::ContactPositions => vec![("p", r, 1)],
             Function::Mrneac => vec![("s", 1, 1)],
             Function::RneaDerivatives => vec![("dq", n, n), ("dv", n, n)],
             Function::MrneacGrad => vec![
@@ -197,6 +204,11 @@ pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
                 let mut d = vec![zero; r];
                 algo::contact_drift(model, &mut ws, q, &rest[..n], contacts, &mut d);
                 d
+            }
+            Function::ContactPositions => {
+                let mut p = vec![zero; r];
+                algo::contact_positions(model, &mut ws, q, contacts, &mut p);
+                p
             }
             Function::ContactIdDerivatives | Function::ImpactDerivatives | Function::ImpactHess => {
                 unreachable!("traced by residual_function")

@@ -35,6 +35,7 @@ pub struct GenericRobot {
     contacts: Vec<Contact>,
     rows: Vec<ContactRow>,
     scratch: Vec<f64>,
+    actuated: Vec<usize>,
     programs: Programs,
 }
 
@@ -61,8 +62,12 @@ impl GenericRobot {
 
     /// The robot with `contacts` active instead of the sidecar's.
     pub fn with_contacts(model: Model, contacts: Vec<Contact>) -> Result<Self, ContactError> {
+        let actuated = (0..model.nv())
+            .filter(|&i| model.bodies[i].actuated)
+            .collect();
         let mut r = GenericRobot {
             ws: Workspace::new(&model),
+            actuated,
             model,
             contacts: Vec::new(),
             rows: Vec::new(),
@@ -353,6 +358,9 @@ impl Robot for GenericRobot {
     fn parent(&self, i: usize) -> Option<usize> {
         self.model.bodies[i].parent
     }
+    fn actuated(&self) -> &[usize] {
+        &self.actuated
+    }
     fn rnea(&mut self, q: &[f64], v: &[f64], a: &[f64], tau: &mut [f64]) {
         algo::rnea(&self.model, &mut self.ws, q, v, Some(a), tau);
     }
@@ -373,6 +381,9 @@ impl Robot for GenericRobot {
     }
     fn contact_drift(&mut self, q: &[f64], v: &[f64], drift: &mut [f64]) {
         algo::contact_drift(&self.model, &mut self.ws, q, v, &self.rows, drift);
+    }
+    fn contact_positions(&mut self, q: &[f64], p: &mut [f64]) {
+        algo::contact_positions(&self.model, &mut self.ws, q, &self.rows, p);
     }
     fn mrneac(
         &mut self,

@@ -206,6 +206,20 @@ impl ContactPartials {
         tau: &[f64],
     ) -> Result<(), DynamicsError> {
         self.dynamics.forward(robot, q, v, tau)?;
+        self.forward_solved(robot, q, v);
+        Ok(())
+    }
+
+    /// [`ContactPartials::forward`] when [`ContactPartials::dynamics`] already
+    /// holds the solved forward dynamics at `(q, v, tau)` (for example a
+    /// rollout's workspace swapped in): computes the partials only. Partials
+    /// at any other state than the one `dynamics` was solved at are wrong.
+    pub fn forward_solved<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        q: &[f64],
+        v: &[f64],
+    ) {
         self.q.copy_from_slice(q);
         self.v.copy_from_slice(v);
         let [tq, tv, ..] = &mut self.a_nn;
@@ -252,7 +266,6 @@ impl ContactPartials {
                 self.dlambda_dtau[(k, j)] = ct[(2 * n + j, k)];
             }
         }
-        Ok(())
     }
 
     /// `ξ = K⁻ᵀ γ` into `xi_q`, `xi_l`, and `pi = -ξ_λ`.
@@ -435,6 +448,18 @@ impl ContactPartials {
         v_minus: &[f64],
     ) -> Result<(), DynamicsError> {
         self.dynamics.impact(robot, q, v_minus)?;
+        self.impact_solved(robot, q, v_minus);
+        Ok(())
+    }
+
+    /// [`ContactPartials::impact`] when [`ContactPartials::dynamics`] already
+    /// holds the solved impact map at `(q, v⁻)`: computes the partials only.
+    pub fn impact_solved<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        q: &[f64],
+        v_minus: &[f64],
+    ) {
         self.q.copy_from_slice(q);
         self.v_minus.copy_from_slice(v_minus);
         for ((d, vp), vm) in self
@@ -483,7 +508,6 @@ impl ContactPartials {
                 self.dimpulse_dvminus[(k, j)] = ct[(n + j, k)];
             }
         }
-        Ok(())
     }
 
     /// `γᵀ ∂²(v⁺, Λ)/∂z∂y` for `z, y ∈ {q, v⁻}` the paper's way (after

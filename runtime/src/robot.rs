@@ -186,6 +186,10 @@ pub trait Robot {
         i.checked_sub(1)
     }
 
+    /// The actuated coordinates (the columns of `Sᵀ`: control `u_k` is the
+    /// generalized force on coordinate `actuated()[k]`), in order.
+    fn actuated(&self) -> &[usize];
+
     /// Number of contact rows (sum of the contacts' axis counts).
     fn contact_rows(&self) -> usize {
         contact_rows(self.contacts())
@@ -207,6 +211,10 @@ pub trait Robot {
     /// The contact drift `Jċ(q, v) v`: classical acceleration of each contact
     /// point at `a = 0` (no gravity), world axes, contact-then-axis order.
     fn contact_drift(&mut self, q: &[f64], v: &[f64], drift: &mut [f64]);
+
+    /// World positions of the contact points in their rows' axes (the rows
+    /// of [`Robot::contact_jacobian`], which is their derivative in `q`).
+    fn contact_positions(&mut self, q: &[f64], p: &mut [f64]);
 
     /// mRNEAc: `muᵀ (RNEA(q, v, a) - Jcᵀ lambda) + piᵀ (Jc a + drift)`,
     /// in one O(n) pass.

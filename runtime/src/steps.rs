@@ -113,7 +113,31 @@ impl EulerStep {
             self.tau[i] = u[k];
         }
         let (q, v) = x.split_at(n);
-        self.partials.forward(robot, q, v, self.tau.as_slice())?;
+        self.partials
+            .dynamics
+            .forward(robot, q, v, self.tau.as_slice())?;
+        self.step_solved(robot, x, u);
+        Ok(())
+    }
+
+    /// [`EulerStep::step`] when `self.partials.dynamics` already holds the
+    /// forward dynamics solved at `(x, u)` (a rollout's workspace swapped
+    /// in): computes `x⁺` and the first derivatives only.
+    pub fn step_solved<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        x: &[f64],
+        u: &[f64],
+    ) {
+        let n = self.n;
+        assert_eq!(x.len(), 2 * n, "x must be [q; v]");
+        assert_eq!(
+            u.len(),
+            self.actuated.len(),
+            "one control per actuated joint"
+        );
+        let (q, v) = x.split_at(n);
+        self.partials.forward_solved(robot, q, v);
         let p = &self.partials;
         let h = self.h;
         for i in 0..n {
@@ -145,7 +169,6 @@ impl EulerStep {
                 self.lambda_x[(r, n + j)] = p.dlambda_dv[(r, j)];
             }
         }
-        Ok(())
     }
 
     /// `Σ γ_x,i ∂²x⁺_i + Σ γ_λ,k ∂²λ_k` at the last [`EulerStep::step`], into
@@ -224,6 +247,9 @@ pub struct ImpactStep {
     pub impulse_x: DMatrix<f64>,
     /// Contracted `∂²/∂x²` from the last [`ImpactStep::second_order`].
     pub xx: DMatrix<f64>,
+    tensor: Vec<DMatrix<f64>>,
+    unit: DVector<f64>,
+    zero_impulse: DVector<f64>,
 }
 
 impl ImpactStep {
@@ -236,6 +262,9 @@ impl ImpactStep {
             fx: DMatrix::zeros(2 * nv, 2 * nv),
             impulse_x: DMatrix::zeros(nc, 2 * nv),
             xx: DMatrix::zeros(2 * nv, 2 * nv),
+            tensor: Vec::new(),
+            unit: DVector::zeros(0),
+            zero_impulse: DVector::zeros(0),
         }
     }
 
@@ -248,7 +277,18 @@ impl ImpactStep {
         let n = self.n;
         assert_eq!(x.len(), 2 * n, "x must be [q; v]");
         let (q, v) = x.split_at(n);
-        self.partials.impact(robot, q, v)?;
+        self.partials.dynamics.impact(robot, q, v)?;
+        self.step_solved(robot, x);
+        Ok(())
+    }
+
+    /// [`ImpactStep::step`] when `self.partials.dynamics` already holds the
+    /// impact map solved at `x` (a rollout's workspace swapped in).
+    pub fn step_solved<R: ResidualDerivatives + ?Sized>(&mut self, robot: &mut R, x: &[f64]) {
+        let n = self.n;
+        assert_eq!(x.len(), 2 * n, "x must be [q; v]");
+        let (q, v) = x.split_at(n);
+        self.partials.impact_solved(robot, q, v);
         let p = &self.partials;
         self.fx.fill(0.0);
         for (i, &qi) in q.iter().enumerate() {
@@ -264,6 +304,63 @@ impl ImpactStep {
             for j in 0..n {
                 self.impulse_x[(r, j)] = p.dimpulse_dq[(r, j)];
                 self.impulse_x[(r, n + j)] = p.dimpulse_dvminus[(r, j)];
+            }
+        }
+    }
+
+    /// [`ImpactStep::second_order`] the conventional way (the baseline of
+    /// `SecondOrder::Tensor`): forms the rank-3 tensor `∂²v⁺_i` one output
+    /// component at a time (`nv` unit contractions), then contracts it with
+    /// `γ_v`. The impulse part is contracted directly (DDP never weights it).
+    pub fn second_order_tensor<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        gamma_x: &[f64],
+        gamma_impulse: &[f64],
+    ) -> Result<(), GammaError> {
+        let n = self.n;
+        check_gamma_x(n, gamma_x)?;
+        let r = self.impulse_x.nrows();
+        if self.tensor.len() != n {
+            // first use allocates the tensor (n slices of 2n × 2n)
+            self.tensor = (0..n).map(|_| DMatrix::zeros(2 * n, 2 * n)).collect();
+            self.unit = DVector::zeros(n);
+            self.zero_impulse = DVector::zeros(r);
+        }
+        for i in 0..n {
+            self.unit.fill(0.0);
+            self.unit[i] = 1.0;
+            self.partials
+                .impact_hess(robot, self.unit.as_slice(), self.zero_impulse.as_slice())?;
+            let p = &self.partials;
+            let t = &mut self.tensor[i];
+            for c in 0..n {
+                for a in 0..n {
+                    t[(a, c)] = p.impact_hess_qq[(a, c)];
+                    t[(a, n + c)] = p.impact_hess_qv[(a, c)];
+                    t[(n + c, a)] = p.impact_hess_qv[(a, c)];
+                }
+            }
+        }
+        // contract: Σ_i γ_v,i T_i (+ the impulse term, through one call)
+        self.unit.fill(0.0);
+        self.partials
+            .impact_hess(robot, self.unit.as_slice(), gamma_impulse)?;
+        let p = &self.partials;
+        self.xx.fill(0.0);
+        for j in 0..n {
+            for i in 0..n {
+                self.xx[(i, j)] = p.impact_hess_qq[(i, j)];
+                self.xx[(i, n + j)] = p.impact_hess_qv[(i, j)];
+                self.xx[(n + j, i)] = p.impact_hess_qv[(i, j)];
+            }
+        }
+        for (i, t) in self.tensor.iter().enumerate() {
+            let g = gamma_x[n + i];
+            if g != 0.0 {
+                for (o, v) in self.xx.iter_mut().zip(t.iter()) {
+                    *o += g * v;
+                }
             }
         }
         Ok(())

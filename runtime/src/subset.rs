@@ -137,6 +137,9 @@ impl<R: Robot> Robot for ContactSubset<R> {
     fn parent(&self, i: usize) -> Option<usize> {
         self.inner.parent(i)
     }
+    fn actuated(&self) -> &[usize] {
+        self.inner.actuated()
+    }
     fn rnea(&mut self, q: &[f64], v: &[f64], a: &[f64], tau: &mut [f64]) {
         self.inner.rnea(q, v, a, tau)
     }
@@ -161,6 +164,13 @@ impl<R: Robot> Robot for ContactSubset<R> {
         self.inner.contact_drift(q, v, &mut self.drift);
         for (k, &r) in self.rows.iter().enumerate() {
             drift[k] = self.drift[r];
+        }
+    }
+    fn contact_positions(&mut self, q: &[f64], p: &mut [f64]) {
+        // `drift` is scratch of the full row count
+        self.inner.contact_positions(q, &mut self.drift);
+        for (k, &r) in self.rows.iter().enumerate() {
+            p[k] = self.drift[r];
         }
     }
     fn mrneac(
