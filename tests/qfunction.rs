@@ -10,10 +10,19 @@ use common::{Rng, rel_err};
 use nalgebra::{DMatrix, DVector};
 use rbdgen::robots::planar_quadruped;
 use rbdgen_runtime::{
-    EulerStep, QExpansion, QuadraticCost, ResidualDerivatives, Robot, SecondOrder,
+    CostDerivatives, EulerStep, QExpansion, QuadraticCost, ResidualDerivatives, Robot, RunningCost,
+    SecondOrder,
 };
 
 const H: f64 = 1e-6;
+
+/// The cost's derivatives at `(x, u, λ(x, u))` of the last step.
+fn derivs(cost: &QuadraticCost, x: &[f64], u: &[f64], step: &EulerStep) -> CostDerivatives {
+    let r = step.partials.dynamics.lambda.len();
+    let mut d = CostDerivatives::new(x.len(), u.len(), r);
+    cost.add_derivatives(x, u, step.partials.dynamics.lambda.as_slice(), &mut d);
+    d
+}
 
 /// `∇_(x,u) Q` at `(x, u)` from first-order quantities only.
 #[allow(clippy::too_many_arguments)]
@@ -68,17 +77,9 @@ fn expansion_matches_the_true_q_function() {
     step.step(&mut robot, &x, &u).unwrap();
     let y0 = step.x_next.clone();
     let mut q = QExpansion::new(2 * n, nu, r);
-    q.expand(
-        &mut robot,
-        &mut step,
-        &cost,
-        &x,
-        &u,
-        &vx,
-        &vxx,
-        SecondOrder::Mrneac,
-    )
-    .unwrap();
+    let d = derivs(&cost, &x, &u, &step);
+    q.expand(&mut robot, &mut step, &d, &vx, &vxx, SecondOrder::Mrneac)
+        .unwrap();
     let xu: Vec<f64> = x.iter().chain(&u).copied().collect();
     // gradient
     let g = grad_q(&mut robot, &act, h, &cost, &vx, &vxx, &y0, &xu);
@@ -117,32 +118,16 @@ fn expansion_matches_the_true_q_function() {
     }
     // tensor mode: the same numbers
     let mut qt = QExpansion::new(2 * n, nu, r);
-    qt.expand(
-        &mut robot,
-        &mut step,
-        &cost,
-        &x,
-        &u,
-        &vx,
-        &vxx,
-        SecondOrder::Tensor,
-    )
-    .unwrap();
+    let d = derivs(&cost, &x, &u, &step);
+    qt.expand(&mut robot, &mut step, &d, &vx, &vxx, SecondOrder::Tensor)
+        .unwrap();
     assert!((&qt.qxx - &q.qxx).amax() <= 1e-9 * q.qxx.amax());
     assert!((&qt.qux - &q.qux).amax() <= 1e-9 * q.qux.amax().max(1.0));
     // Gauss-Newton: drops exactly the dynamics' second-order terms, which matter
     let mut qg = QExpansion::new(2 * n, nu, r);
-    qg.expand(
-        &mut robot,
-        &mut step,
-        &cost,
-        &x,
-        &u,
-        &vx,
-        &vxx,
-        SecondOrder::None,
-    )
-    .unwrap();
+    let d = derivs(&cost, &x, &u, &step);
+    qg.expand(&mut robot, &mut step, &d, &vx, &vxx, SecondOrder::None)
+        .unwrap();
     step.second_order(&mut robot, vx.as_slice(), &q_lambda(&cost, &step))
         .unwrap();
     assert!((&qg.qxx + &step.xx - &q.qxx).amax() <= 1e-12 * q.qxx.amax());
@@ -178,10 +163,14 @@ fn expansion_does_not_allocate() {
     let vxx = DMatrix::identity(2 * n, 2 * n);
     let mut step = EulerStep::new(n, r, &act, 0.01);
     let mut q = QExpansion::new(2 * n, nu, r);
+    let mut d = CostDerivatives::new(2 * n, nu, r);
     let allocs = common::alloc::allocations_in(|| {
         for mode in [SecondOrder::Mrneac, SecondOrder::None] {
             step.step(&mut robot, &x, &u).unwrap();
-            q.expand(&mut robot, &mut step, &cost, &x, &u, &vx, &vxx, mode)
+            d.clear();
+            let lam = step.partials.dynamics.lambda.as_slice();
+            cost.add_derivatives(&x, &u, lam, &mut d);
+            q.expand(&mut robot, &mut step, &d, &vx, &vxx, mode)
                 .unwrap();
         }
     });

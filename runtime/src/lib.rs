@@ -16,6 +16,7 @@
 pub use nalgebra;
 
 mod contact;
+mod costs;
 mod derivatives;
 pub mod linalg;
 mod partials;
@@ -25,6 +26,10 @@ mod steps;
 mod subset;
 
 pub use contact::{ContactDynamics, DynamicsError};
+pub use costs::{
+    ControlCost, CostDerivatives, CostSum, ForceCost, FrictionCone, RelaxedBarrier, RunningCost,
+    StateCost, TerminalCost, TorqueLimits,
+};
 pub use derivatives::{
     ContactIdJacobians, Derivatives, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs,
     MrneacGrad, MrneacHess, ResidualDerivatives,

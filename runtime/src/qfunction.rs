@@ -18,6 +18,7 @@
 //! ([`SecondOrder::None`], iLQR / Gauss-Newton).
 
 use crate::contact::DynamicsError;
+use crate::costs::{CostDerivatives, RunningCost};
 use crate::derivatives::ResidualDerivatives;
 use crate::partials::GammaError;
 use crate::steps::EulerStep;
@@ -34,7 +35,7 @@ pub enum SecondOrder {
     None,
 }
 
-/// A separable quadratic running cost
+/// A separable quadratic running cost (a [`RunningCost`])
 /// `½‖x - x_ref‖²_Wx + ½‖u - u_ref‖²_Wu + ½‖λ - λ_ref‖²_Wλ` (diagonal
 /// weights).
 #[derive(Clone, Debug, PartialEq)]
@@ -53,9 +54,8 @@ pub struct QuadraticCost {
     pub wl: DVector<f64>,
 }
 
-impl QuadraticCost {
-    /// The cost's value.
-    pub fn value(&self, x: &[f64], u: &[f64], lambda: &[f64]) -> f64 {
+impl RunningCost for QuadraticCost {
+    fn value(&self, x: &[f64], u: &[f64], lambda: &[f64]) -> f64 {
         let q = |v: &[f64], r: &DVector<f64>, w: &DVector<f64>| -> f64 {
             v.iter()
                 .zip(r.iter())
@@ -66,6 +66,20 @@ impl QuadraticCost {
         q(x, &self.x_ref, &self.wx)
             + q(u, &self.u_ref, &self.wu)
             + q(lambda, &self.lambda_ref, &self.wl)
+    }
+    fn add_derivatives(&self, x: &[f64], u: &[f64], lambda: &[f64], d: &mut CostDerivatives) {
+        for (i, xi) in x.iter().enumerate() {
+            d.lx[i] += self.wx[i] * (xi - self.x_ref[i]);
+            d.lxx[(i, i)] += self.wx[i];
+        }
+        for (i, ui) in u.iter().enumerate() {
+            d.lu[i] += self.wu[i] * (ui - self.u_ref[i]);
+            d.luu[(i, i)] += self.wu[i];
+        }
+        for (k, lk) in lambda.iter().enumerate() {
+            d.ll[k] += self.wl[k] * (lk - self.lambda_ref[k]);
+            d.lll[(k, k)] += self.wl[k];
+        }
     }
 }
 
@@ -85,6 +99,8 @@ pub struct QExpansion {
     l_lambda: DVector<f64>,
     tmp_x: DMatrix<f64>,
     tmp_u: DMatrix<f64>,
+    tmp_lx: DMatrix<f64>,
+    tmp_lu: DMatrix<f64>,
 }
 
 impl QExpansion {
@@ -99,66 +115,43 @@ impl QExpansion {
             l_lambda: DVector::zeros(nc),
             tmp_x: DMatrix::zeros(nx, nx),
             tmp_u: DMatrix::zeros(nx, nu),
+            tmp_lx: DMatrix::zeros(nc, nx),
+            tmp_lu: DMatrix::zeros(nc, nu),
         }
     }
 
     /// Expands the node `step` (after [`EulerStep::step`] at `(x, u)`)
-    /// with `cost` and the next value function's `vx`, `vxx`.
-    #[allow(clippy::too_many_arguments)]
+    /// with the running cost's derivatives `l` at `(x, u, λ(x, u))` and the
+    /// next value function's `vx`, `vxx`.
     pub fn expand<R: ResidualDerivatives + ?Sized>(
         &mut self,
         robot: &mut R,
         step: &mut EulerStep,
-        cost: &QuadraticCost,
-        x: &[f64],
-        u: &[f64],
+        l: &CostDerivatives,
         vx: &DVector<f64>,
         vxx: &DMatrix<f64>,
         mode: SecondOrder,
     ) -> Result<(), QError> {
-        let (nx, nu, nc) = (self.qx.len(), self.qu.len(), self.l_lambda.len());
-        let lambda = &step.partials.dynamics.lambda;
-        for k in 0..nc {
-            self.l_lambda[k] = cost.wl[k] * (lambda[k] - cost.lambda_ref[k]);
-        }
+        let nc = self.l_lambda.len();
+        self.l_lambda.copy_from(&l.ll);
         // first order
-        for (i, xi) in x.iter().enumerate().take(nx) {
-            self.qx[i] = cost.wx[i] * (xi - cost.x_ref[i]);
-        }
-        for (i, ui) in u.iter().enumerate().take(nu) {
-            self.qu[i] = cost.wu[i] * (ui - cost.u_ref[i]);
-        }
+        self.qx.copy_from(&l.lx);
+        self.qu.copy_from(&l.lu);
         self.qx.gemv_tr(1.0, &step.lambda_x, &self.l_lambda, 1.0);
         self.qx.gemv_tr(1.0, &step.fx, vx, 1.0);
         self.qu.gemv_tr(1.0, &step.lambda_u, &self.l_lambda, 1.0);
         self.qu.gemv_tr(1.0, &step.fu, vx, 1.0);
         // Gauss-Newton part: ℓ's Hessians, λᵀ ℓ_λλ λ, fᵀ V'_xx f
-        self.qxx.fill(0.0);
-        self.qux.fill(0.0);
-        self.quu.fill(0.0);
-        for i in 0..nx {
-            self.qxx[(i, i)] = cost.wx[i];
-        }
-        for i in 0..nu {
-            self.quu[(i, i)] = cost.wu[i];
-        }
-        for k in 0..nc {
-            let w = cost.wl[k];
-            for j in 0..nx {
-                let lj = step.lambda_x[(k, j)] * w;
-                for i in 0..nx {
-                    self.qxx[(i, j)] += step.lambda_x[(k, i)] * lj;
-                }
-                for i in 0..nu {
-                    self.qux[(i, j)] += step.lambda_u[(k, i)] * lj;
-                }
-            }
-            for j in 0..nu {
-                let lj = step.lambda_u[(k, j)] * w;
-                for i in 0..nu {
-                    self.quu[(i, j)] += step.lambda_u[(k, i)] * lj;
-                }
-            }
+        self.qxx.copy_from(&l.lxx);
+        self.qux.copy_from(&l.lux);
+        self.quu.copy_from(&l.luu);
+        if nc > 0 {
+            // tmp_l = ℓ_λλ [λ_x λ_u]
+            mat_mul(&l.lll, &step.lambda_x, &mut self.tmp_lx);
+            mat_mul(&l.lll, &step.lambda_u, &mut self.tmp_lu);
+            mat_tr_mul_add(&step.lambda_x, &self.tmp_lx, &mut self.qxx);
+            mat_tr_mul_add(&step.lambda_u, &self.tmp_lx, &mut self.qux);
+            mat_tr_mul_add(&step.lambda_u, &self.tmp_lu, &mut self.quu);
         }
         // fᵀ V'_xx f (by hand: nalgebra's large products allocate)
         mat_mul(vxx, &step.fx, &mut self.tmp_x);
@@ -176,7 +169,7 @@ impl QExpansion {
         }
         self.qxx += &step.xx;
         self.qux += &step.ux;
-        self.quu += &step.uu;
+        // step.uu is structurally zero
         Ok(())
     }
 }
@@ -193,7 +186,7 @@ pub enum QError {
 }
 
 /// `out = a b`.
-fn mat_mul(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+pub(crate) fn mat_mul(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let (m, k) = a.shape();
     for j in 0..b.ncols() {
         for i in 0..m {
@@ -211,7 +204,7 @@ fn mat_mul(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
 }
 
 /// `out += aᵀ b`.
-fn mat_tr_mul_add(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+pub(crate) fn mat_tr_mul_add(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let k = a.nrows();
     for j in 0..b.ncols() {
         for i in 0..a.ncols() {
