@@ -17,9 +17,11 @@ pub use nalgebra;
 
 mod contact;
 mod costs;
+mod ddp;
 mod derivatives;
 pub mod linalg;
 mod partials;
+mod problem;
 mod qfunction;
 mod robot;
 mod steps;
@@ -34,7 +36,9 @@ pub use derivatives::{
     ContactIdJacobians, Derivatives, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs,
     MrneacGrad, MrneacHess, ResidualDerivatives,
 };
+pub use ddp::{DdpOptions, DdpSolver, IterationStats, SolveReport, Termination};
 pub use partials::{ContactPartials, GammaError};
+pub use problem::{GaitBuilder, NodeKind, Phase, Problem, ProblemError};
 pub use qfunction::{QError, QExpansion, QuadraticCost, SecondOrder};
 pub use robot::{Axes, AxesError, Contact, GRAVITY, Robot, RootKind, contact_rows};
 pub use steps::{EulerStep, ImpactStep};

@@ -1,0 +1,513 @@
+//! The hybrid shooting problem: phases (contact modes with knot counts,
+//! steps and costs), built by a [`GaitBuilder`] into the node sequence the
+//! solver sweeps.
+//!
+//! Nodes, in time order: every phase contributes its `knots` running nodes
+//! (explicit Euler through the mode's contact dynamics); a phase whose
+//! contacts include one not active in the phase before starts with an
+//! impact node (touchdown, the perfectly inelastic impact map of the new
+//! mode's contacts); liftoff is the identity and adds no node. States are
+//! indexed `0..=N` for `N` nodes; node `k` maps state `k` to state `k + 1`.
+//! The phase's terminal cost (and, before a touchdown, the switching
+//! constraint that the landing feet are at ground height) is charged at the
+//! state that ends the phase.
+
+use crate::contact::DynamicsError;
+use crate::costs::{CostSum, RunningCost, TerminalCost};
+use crate::derivatives::ResidualDerivatives;
+use crate::robot::{Axes, Contact};
+use crate::subset::{ContactSubset, SubsetError};
+use nalgebra::DVector;
+
+/// One phase of a gait: a contact mode held for `knots` steps of `h`.
+#[derive(Debug)]
+pub struct Phase {
+    /// A name for tables and errors.
+    pub name: String,
+    /// Names of the robot's contacts active in this phase.
+    pub contacts: Vec<String>,
+    /// Number of running nodes.
+    pub knots: usize,
+    /// Time step (s).
+    pub h: f64,
+    /// Running cost `ℓ(x, u, λ)` (integrated: each node adds `h ℓ`).
+    pub cost: Box<dyn RunningCost>,
+    /// Terminal cost at the state ending the phase.
+    pub terminal: Option<Box<dyn TerminalCost>>,
+}
+
+impl Phase {
+    /// A phase with no cost yet.
+    pub fn new(name: &str, contacts: &[&str], knots: usize, h: f64) -> Self {
+        Phase {
+            name: name.to_string(),
+            contacts: contacts.iter().map(|s| s.to_string()).collect(),
+            knots,
+            h,
+            cost: Box::new(CostSum::new()),
+            terminal: None,
+        }
+    }
+
+    /// Sets the running cost.
+    pub fn cost(mut self, cost: impl RunningCost + 'static) -> Self {
+        self.cost = Box::new(cost);
+        self
+    }
+
+    /// Sets the terminal cost.
+    pub fn terminal(mut self, cost: impl TerminalCost + 'static) -> Self {
+        self.terminal = Some(Box::new(cost));
+        self
+    }
+}
+
+/// Why a problem could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum ProblemError {
+    /// No phases.
+    #[error("the gait has no phases: add at least one with GaitBuilder::phase")]
+    NoPhases,
+    /// A phase with no knots.
+    #[error("phase {index} ('{name}') has no knots: give it at least one running node")]
+    NoKnots {
+        /// Phase index.
+        index: usize,
+        /// Phase name.
+        name: String,
+    },
+    /// A non-positive or non-finite step.
+    #[error("phase {index} ('{name}') has time step h = {h}: it must be finite and positive")]
+    BadStep {
+        /// Phase index.
+        index: usize,
+        /// Phase name.
+        name: String,
+        /// The step.
+        h: f64,
+    },
+    /// A contact name the robot does not have.
+    #[error(
+        "phase {index} ('{name}') activates contact '{contact}', which the robot does not have (its contacts: {known}); use one of those names or add the contact to the robot's sidecar"
+    )]
+    UnknownContact {
+        /// Phase index.
+        index: usize,
+        /// Phase name.
+        name: String,
+        /// The unknown name.
+        contact: String,
+        /// The robot's contacts.
+        known: String,
+    },
+    /// A contact listed twice in one phase.
+    #[error("phase {index} ('{name}') lists contact '{contact}' twice")]
+    DuplicateContact {
+        /// Phase index.
+        index: usize,
+        /// Phase name.
+        name: String,
+        /// The contact.
+        contact: String,
+    },
+    /// A cost term that does not fit its phase.
+    #[error("phase {index} ('{name}'): {message}")]
+    Cost {
+        /// Phase index.
+        index: usize,
+        /// Phase name.
+        name: String,
+        /// What does not fit.
+        message: String,
+    },
+    /// A vector of the wrong size.
+    #[error("{what} has {got} entries, expected {expected}")]
+    WrongSize {
+        /// What.
+        what: String,
+        /// Expected entries.
+        expected: usize,
+        /// Given entries.
+        got: usize,
+    },
+    /// A NaN or infinite entry.
+    #[error("{what} has a non-finite entry {value} at index {index}: initial guesses must be finite")]
+    NotFinite {
+        /// What.
+        what: String,
+        /// Entry index.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// The contact subset could not be formed.
+    #[error(transparent)]
+    Subset(#[from] SubsetError),
+    /// The dynamics failed on the initial guess.
+    #[error("node {node} (phase '{phase}') of the initial guess: {source}")]
+    Dynamics {
+        /// Node index.
+        node: usize,
+        /// Phase name.
+        phase: String,
+        /// The dynamics error (e.g. a singular contact set).
+        source: DynamicsError,
+    },
+}
+
+/// What a node does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NodeKind {
+    /// An explicit-Euler step of phase `phase` (controls are applied).
+    Running {
+        /// The phase.
+        phase: usize,
+    },
+    /// The touchdown impact that starts phase `phase` (no control).
+    Impact {
+        /// The phase it starts.
+        phase: usize,
+    },
+}
+
+impl NodeKind {
+    /// The phase the node belongs to.
+    pub fn phase(self) -> usize {
+        match self {
+            NodeKind::Running { phase } | NodeKind::Impact { phase } => phase,
+        }
+    }
+}
+
+/// A phase as built: its mode and where it sits in the node sequence.
+#[derive(Debug)]
+pub(crate) struct PhaseInfo {
+    pub name: String,
+    pub mode: usize,
+    pub h: f64,
+    pub cost: Box<dyn RunningCost>,
+    pub terminal: Option<Box<dyn TerminalCost>>,
+    /// State index that ends the phase.
+    pub end_state: usize,
+    /// Switching constraint at `end_state`: the mode whose rows measure it
+    /// and the z rows (in that mode) of the landing contacts.
+    pub switching: Option<(usize, Vec<usize>)>,
+}
+
+/// Turns a gait (phases in order) into a [`Problem`].
+#[derive(Debug, Default)]
+pub struct GaitBuilder {
+    phases: Vec<Phase>,
+    initial_contacts: Option<Vec<String>>,
+    ground_height: f64,
+    no_switching: bool,
+}
+
+impl GaitBuilder {
+    /// An empty gait (ground at z = 0).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Appends a phase.
+    pub fn phase(mut self, phase: Phase) -> Self {
+        self.phases.push(phase);
+        self
+    }
+
+    /// The contacts active just before the first phase (default: the first
+    /// phase's, so the problem starts without an impact). Pass `&[]` for a
+    /// robot arriving airborne: a first stance phase then starts with a
+    /// touchdown impact.
+    pub fn initial_contacts(mut self, contacts: &[&str]) -> Self {
+        self.initial_contacts = Some(contacts.iter().map(|s| s.to_string()).collect());
+        self
+    }
+
+    /// World z of the ground (for switching constraints).
+    pub fn ground_height(mut self, z: f64) -> Self {
+        self.ground_height = z;
+        self
+    }
+
+    /// Drops the switching constraints (landing feet at ground height).
+    pub fn without_switching_constraints(mut self) -> Self {
+        self.no_switching = true;
+        self
+    }
+
+    /// Builds the problem for `robot` (compiled with every contact the gait
+    /// uses) from the initial state `x0 = [q; v]`.
+    pub fn build<R: ResidualDerivatives + Clone>(
+        self,
+        robot: R,
+        x0: &[f64],
+    ) -> Result<Problem<R>, ProblemError> {
+        if self.phases.is_empty() {
+            return Err(ProblemError::NoPhases);
+        }
+        let nv = robot.nv();
+        let nu = robot.actuated().len();
+        if x0.len() != 2 * nv {
+            return Err(ProblemError::WrongSize {
+                what: "the initial state x0 = [q; v]".into(),
+                expected: 2 * nv,
+                got: x0.len(),
+            });
+        }
+        check_finite("the initial state x0", x0)?;
+        let known = robot.contacts().to_vec();
+        let known_names = || {
+            known
+                .iter()
+                .map(|c| format!("'{}'", c.name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        // resolve contact names to indices in the robot's order
+        let mut sets: Vec<Vec<usize>> = Vec::new();
+        for (index, p) in self.phases.iter().enumerate() {
+            if p.knots == 0 {
+                return Err(ProblemError::NoKnots {
+                    index,
+                    name: p.name.clone(),
+                });
+            }
+            if !(p.h > 0.0 && p.h.is_finite()) {
+                return Err(ProblemError::BadStep {
+                    index,
+                    name: p.name.clone(),
+                    h: p.h,
+                });
+            }
+            let mut set = Vec::new();
+            for c in &p.contacts {
+                let Some(k) = known.iter().position(|k| &k.name == c) else {
+                    return Err(ProblemError::UnknownContact {
+                        index,
+                        name: p.name.clone(),
+                        contact: c.clone(),
+                        known: known_names(),
+                    });
+                };
+                if set.contains(&k) {
+                    return Err(ProblemError::DuplicateContact {
+                        index,
+                        name: p.name.clone(),
+                        contact: c.clone(),
+                    });
+                }
+                set.push(k);
+            }
+            set.sort_unstable();
+            sets.push(set);
+        }
+        let initial: Vec<usize> = match &self.initial_contacts {
+            None => sets[0].clone(),
+            Some(names) => {
+                let mut v = Vec::new();
+                for c in names {
+                    let Some(k) = known.iter().position(|k| &k.name == c) else {
+                        return Err(ProblemError::UnknownContact {
+                            index: 0,
+                            name: "initial contacts".into(),
+                            contact: c.clone(),
+                            known: known_names(),
+                        });
+                    };
+                    v.push(k);
+                }
+                v
+            }
+        };
+        // one robot per distinct mode
+        let mut mode_sets: Vec<Vec<usize>> = Vec::new();
+        let mut modes = Vec::new();
+        let mut mode_axes = Vec::new();
+        let mut phase_mode = Vec::new();
+        for set in &sets {
+            let m = match mode_sets.iter().position(|s| s == set) {
+                Some(m) => m,
+                None => {
+                    let contacts: Vec<Contact> = set.iter().map(|&k| known[k].clone()).collect();
+                    mode_axes.push(contacts.iter().map(|c| c.axes).collect::<Vec<Axes>>());
+                    modes.push(ContactSubset::new(robot.clone(), &contacts)?);
+                    mode_sets.push(set.clone());
+                    mode_sets.len() - 1
+                }
+            };
+            phase_mode.push(m);
+        }
+        // nodes
+        let mut nodes = Vec::new();
+        let mut phases: Vec<PhaseInfo> = Vec::new();
+        let mut prev = initial;
+        for (index, (p, set)) in self.phases.into_iter().zip(&sets).enumerate() {
+            let mode = phase_mode[index];
+            p.cost
+                .check(2 * nv, nu, &mode_axes[mode])
+                .map_err(|message| ProblemError::Cost {
+                    index,
+                    name: p.name.clone(),
+                    message,
+                })?;
+            if let Some(t) = &p.terminal {
+                t.check(2 * nv).map_err(|message| ProblemError::Cost {
+                    index,
+                    name: p.name.clone(),
+                    message,
+                })?;
+            }
+            let landing: Vec<usize> = set.iter().copied().filter(|k| !prev.contains(k)).collect();
+            if !landing.is_empty() {
+                if index > 0 && !self.no_switching {
+                    // z rows of the landing contacts in this phase's mode
+                    let mut rows = Vec::new();
+                    let mut row0 = 0;
+                    for &k in set {
+                        let axes = known[k].axes;
+                        if landing.contains(&k) {
+                            if let Some(z) = axes.indices().position(|a| a == 2) {
+                                rows.push(row0 + z);
+                            }
+                        }
+                        row0 += axes.count();
+                    }
+                    if !rows.is_empty() {
+                        phases[index - 1].switching = Some((mode, rows));
+                    }
+                }
+                nodes.push(NodeKind::Impact { phase: index });
+            }
+            for _ in 0..p.knots {
+                nodes.push(NodeKind::Running { phase: index });
+            }
+            phases.push(PhaseInfo {
+                name: p.name,
+                mode,
+                h: p.h,
+                cost: p.cost,
+                terminal: p.terminal,
+                end_state: nodes.len(),
+                switching: None,
+            });
+            prev = set.clone();
+        }
+        Ok(Problem {
+            nv,
+            nu,
+            modes,
+            mode_axes,
+            phases,
+            nodes,
+            x0: DVector::from_column_slice(x0),
+            ground: self.ground_height,
+        })
+    }
+}
+
+pub(crate) fn check_finite(what: &str, x: &[f64]) -> Result<(), ProblemError> {
+    match x.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(ProblemError::NotFinite {
+            what: what.to_string(),
+            index,
+            value: x[index],
+        }),
+    }
+}
+
+/// A hybrid shooting problem: the node sequence, one robot per contact
+/// mode, costs and the initial state.
+#[derive(Debug)]
+pub struct Problem<R> {
+    pub(crate) nv: usize,
+    pub(crate) nu: usize,
+    pub(crate) modes: Vec<ContactSubset<R>>,
+    pub(crate) mode_axes: Vec<Vec<Axes>>,
+    pub(crate) phases: Vec<PhaseInfo>,
+    pub(crate) nodes: Vec<NodeKind>,
+    pub(crate) x0: DVector<f64>,
+    pub(crate) ground: f64,
+}
+
+impl<R: ResidualDerivatives> Problem<R> {
+    /// Coordinates `nv` (states are `2 nv`).
+    pub fn nv(&self) -> usize {
+        self.nv
+    }
+
+    /// Controls per running node.
+    pub fn nu(&self) -> usize {
+        self.nu
+    }
+
+    /// The nodes, in time order.
+    pub fn nodes(&self) -> &[NodeKind] {
+        &self.nodes
+    }
+
+    /// The initial state.
+    pub fn x0(&self) -> &[f64] {
+        self.x0.as_slice()
+    }
+
+    /// Number of phases.
+    pub fn phase_count(&self) -> usize {
+        self.phases.len()
+    }
+
+    /// Name of phase `i`.
+    pub fn phase_name(&self, i: usize) -> &str {
+        &self.phases[i].name
+    }
+
+    /// The contacts active in phase `i`.
+    pub fn phase_contacts(&self, i: usize) -> &[Contact] {
+        use crate::robot::Robot;
+        self.modes[self.phases[i].mode].contacts()
+    }
+
+    /// Time step of phase `i`.
+    pub fn phase_h(&self, i: usize) -> f64 {
+        self.phases[i].h
+    }
+
+    /// The state index that ends phase `i`.
+    pub fn phase_end(&self, i: usize) -> usize {
+        self.phases[i].end_state
+    }
+
+    /// The ground height of the switching constraints.
+    pub fn ground_height(&self) -> f64 {
+        self.ground
+    }
+
+    /// Time of each state (s): running nodes advance by their phase's `h`,
+    /// impacts are instantaneous.
+    pub fn times(&self) -> Vec<f64> {
+        let mut t = vec![0.0; self.nodes.len() + 1];
+        for (k, n) in self.nodes.iter().enumerate() {
+            t[k + 1] = t[k]
+                + match *n {
+                    NodeKind::Running { phase } => self.phases[phase].h,
+                    NodeKind::Impact { .. } => 0.0,
+                };
+        }
+        t
+    }
+
+    /// The robot of contact mode of phase `i` (its contacts active).
+    pub fn phase_robot(&mut self, i: usize) -> &mut ContactSubset<R> {
+        let m = self.phases[i].mode;
+        &mut self.modes[m]
+    }
+
+    /// Number of contact rows in phase `i`.
+    pub fn phase_rows(&self, i: usize) -> usize {
+        self.mode_axes[self.phases[i].mode]
+            .iter()
+            .map(|a| a.count())
+            .sum()
+    }
+}
