@@ -8,6 +8,7 @@
 include!(concat!(env!("OUT_DIR"), "/dispatch.rs"));
 
 pub mod bench;
+pub mod bounding;
 pub mod eval;
 
 /// The models shipped in `models/` (URDF + sidecar), validated by build.rs.

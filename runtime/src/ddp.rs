@@ -938,9 +938,15 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                         &mut w.l,
                     );
                     w.l.scale(p.h);
-                    if w
-                        .q
-                        .expand(robot, &mut w.step, &w.l, &self.vx_next, &self.vxx_next, mode)
+                    if w.q
+                        .expand(
+                            robot,
+                            &mut w.step,
+                            &w.l,
+                            &self.vx_next,
+                            &self.vxx_next,
+                            mode,
+                        )
                         .is_err()
                     {
                         return false;
@@ -1237,7 +1243,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             let robot = &mut self.problem.modes[self.problem.phases[phase].mode];
             let res = match &mut self.work[k] {
                 Work::Running(w) => {
-                    let r = w.step.step(robot, self.xs[k].as_slice(), self.us[k].as_slice());
+                    let r = w
+                        .step
+                        .step(robot, self.xs[k].as_slice(), self.us[k].as_slice());
                     self.ls[k].copy_from(&w.step.partials.dynamics.lambda);
                     r
                 }

@@ -32,11 +32,11 @@ pub use costs::{
     ControlCost, CostDerivatives, CostSum, ForceCost, FrictionCone, RelaxedBarrier, RunningCost,
     StateCost, TerminalCost, TorqueLimits,
 };
+pub use ddp::{DdpOptions, DdpSolver, IterationStats, SolveReport, Termination};
 pub use derivatives::{
     ContactIdJacobians, Derivatives, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs,
     MrneacGrad, MrneacHess, ResidualDerivatives,
 };
-pub use ddp::{DdpOptions, DdpSolver, IterationStats, SolveReport, Termination};
 pub use partials::{ContactPartials, GammaError};
 pub use problem::{GaitBuilder, NodeKind, Phase, Problem, ProblemError};
 pub use qfunction::{QError, QExpansion, QuadraticCost, SecondOrder};

@@ -131,7 +131,9 @@ pub enum ProblemError {
         got: usize,
     },
     /// A NaN or infinite entry.
-    #[error("{what} has a non-finite entry {value} at index {index}: initial guesses must be finite")]
+    #[error(
+        "{what} has a non-finite entry {value} at index {index}: initial guesses must be finite"
+    )]
     NotFinite {
         /// What.
         what: String,

@@ -1,0 +1,383 @@
+//! The seed paper's DDP experiments: planar-quadruped bounding (Fig. 3) and
+//! the Mini Cheetah's 3D bound, as ready-made problems, their initial
+//! guesses, and the noise protocol.
+//!
+//! Where this differs from the authors' code (read from their public
+//! MATLAB): the ground is at the back foot's height at `q0` (their
+//! `z = -0.404` is the feet's height at `q = 0`, which leaves the back foot
+//! 3 cm in the air at the first touchdown); cost weights follow their orders
+//! of magnitude with `½` quadratic forms; Wiener noise is accumulated over
+//! time (their code sums across channels); their impact term's stray factor
+//! `h` is not reproduced (the impact map's second order is derived exactly,
+//! `rbdgen_runtime::ImpactStep`).
+
+use nalgebra::DVector;
+use rbdgen_runtime::{
+    Axes, ContactDynamics, ControlCost, CostSum, DdpOptions, DdpSolver, ForceCost, FrictionCone,
+    GaitBuilder, Phase, Problem, ProblemError, RelaxedBarrier, ResidualDerivatives, Robot,
+    SecondOrder, StateCost, TorqueLimits,
+};
+
+/// Torque limit of the planar quadruped's joints (N m).
+pub const TORQUE_LIMIT: f64 = 34.0;
+/// Friction coefficient.
+pub const FRICTION: f64 = 0.7;
+
+/// The planar quadruped's initial configuration (the authors').
+pub fn planar_q0() -> [f64; 7] {
+    let pi = std::f64::consts::PI;
+    [
+        0.0,
+        -0.1485,
+        -pi / 25.0,
+        0.35 * pi,
+        -0.7 * pi,
+        0.25 * pi,
+        -0.65 * pi,
+    ]
+}
+
+/// Settings of the bounding problems.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BoundingSpec {
+    /// Forward speed (m/s).
+    pub speed: f64,
+    /// Time step (s).
+    pub h: f64,
+    /// Knots per stance phase.
+    pub stance_knots: usize,
+    /// Knots per flight phase.
+    pub flight_knots: usize,
+    /// Gait cycles (back stance, flight, front stance, flight) before the
+    /// final back stance.
+    pub cycles: usize,
+}
+
+impl Default for BoundingSpec {
+    /// The authors' gait: back stance 72, flight 50, front stance 72,
+    /// flight 50, back stance 72, at h = 1 ms and 0.5 m/s.
+    fn default() -> Self {
+        BoundingSpec {
+            speed: 0.5,
+            h: 1e-3,
+            stance_knots: 72,
+            flight_knots: 50,
+            cycles: 1,
+        }
+    }
+}
+
+fn barrier_u() -> RelaxedBarrier {
+    RelaxedBarrier {
+        weight: 0.5,
+        delta: 0.1,
+    }
+}
+
+fn barrier_f() -> RelaxedBarrier {
+    RelaxedBarrier {
+        weight: 0.5,
+        delta: 0.1,
+    }
+}
+
+/// Per-mode reference pose and running cost of a bounding phase.
+fn bounding_phase<R: Robot>(
+    robot: &R,
+    name: &str,
+    contacts: &[&str],
+    knots: usize,
+    spec: &BoundingSpec,
+    x_ref: &[f64],
+    wx: &[f64],
+    wf: &[f64],
+    qf: &[f64],
+) -> Phase {
+    let nu = robot.actuated().len();
+    let axes: Vec<Axes> = contacts
+        .iter()
+        .map(|c| {
+            robot
+                .contacts()
+                .iter()
+                .find(|k| k.name == *c)
+                .map(|k| k.axes)
+                .unwrap_or_else(|| Axes::parse("xz").expect("valid"))
+        })
+        .collect();
+    let rows: usize = axes.iter().map(|a| a.count()).sum();
+    let mut cost = CostSum::new()
+        .with(StateCost::new(x_ref, wx))
+        .with(ControlCost::new(&vec![0.0; nu], &vec![0.02; nu]))
+        .with(TorqueLimits::symmetric(nu, TORQUE_LIMIT, barrier_u()));
+    if rows > 0 {
+        // the body weight shared by the stance feet, vertical
+        let weight = 8.252 * rbdgen_runtime::GRAVITY / contacts.len() as f64;
+        let mut lref = vec![0.0; rows];
+        let mut row = 0;
+        for a in &axes {
+            for ax in a.indices() {
+                if ax == 2 {
+                    lref[row] = weight;
+                }
+                row += 1;
+            }
+        }
+        let w: Vec<f64> = (0..rows).map(|k| wf[k % wf.len()]).collect();
+        cost = cost.with(ForceCost::new(&lref, &w)).with(FrictionCone::new(
+            FRICTION,
+            &axes,
+            barrier_f(),
+        ));
+    }
+    Phase::new(name, contacts, knots, spec.h)
+        .cost(cost)
+        .terminal(StateCost::new(x_ref, qf))
+}
+
+/// The planar quadruped bound: back stance → flight → front stance →
+/// flight (× `cycles`) → back stance, starting with the back foot's
+/// touchdown at `x0 = [q0; 0.5, -0.2, 0, …]`.
+pub fn planar_bounding<R: ResidualDerivatives + Clone>(
+    mut robot: R,
+    spec: &BoundingSpec,
+) -> Result<Problem<R>, ProblemError> {
+    let q0 = planar_q0();
+    let mut x0 = vec![0.0; 14];
+    x0[..7].copy_from_slice(&q0);
+    x0[7] = spec.speed;
+    x0[8] = -0.2;
+    // ground at the back foot at q0
+    let mut p = vec![0.0; robot.contact_rows()];
+    robot.contact_positions(&q0, &mut p);
+    let back_row = robot
+        .contacts()
+        .iter()
+        .position(|c| c.name == "back_foot")
+        .map(|k| 2 * k + 1)
+        .ok_or_else(|| ProblemError::UnknownContact {
+            index: 0,
+            name: "planar bounding".into(),
+            contact: "back_foot".into(),
+            known: robot
+                .contacts()
+                .iter()
+                .map(|c| c.name.clone())
+                .collect::<Vec<_>>()
+                .join(", "),
+        })?;
+    let ground = p[back_row];
+    // references: body height and pose of q0, level pitch, forward speed
+    let mut x_ref = x0.clone();
+    x_ref[2] = 0.0;
+    x_ref[8] = 0.0;
+    let wx = [
+        0.0, 0.4, 0.4, 0.04, 0.04, 0.04, 0.04, //
+        0.4, 0.04, 0.04, 0.002, 0.002, 0.002, 0.002,
+    ];
+    let qf = [
+        0.0, 20.0, 20.0, 2.0, 2.0, 2.0, 2.0, //
+        20.0, 2.0, 2.0, 0.2, 0.2, 0.2, 0.2,
+    ];
+    let qf_last: Vec<f64> = qf.iter().map(|w| 10.0 * w).collect();
+    let wf = [0.0002, 0.0002];
+    let mut g = GaitBuilder::new()
+        .initial_contacts(&[])
+        .ground_height(ground);
+    let mut x_ref_k = x_ref.clone();
+    let mut t = 0.0;
+    let stance_t = spec.stance_knots as f64 * spec.h;
+    let flight_t = spec.flight_knots as f64 * spec.h;
+    let mut add = |g: GaitBuilder, name: &str, c: &[&str], knots: usize, dur: f64, last: bool| {
+        t += dur;
+        x_ref_k[0] = spec.speed * t;
+        let phase = bounding_phase(
+            &robot,
+            name,
+            c,
+            knots,
+            spec,
+            &x_ref_k,
+            &wx,
+            &wf,
+            if last { &qf_last } else { &qf },
+        );
+        g.phase(phase)
+    };
+    g = add(
+        g,
+        "back stance",
+        &["back_foot"],
+        spec.stance_knots,
+        stance_t,
+        false,
+    );
+    for _ in 0..spec.cycles {
+        g = add(g, "flight", &[], spec.flight_knots, flight_t, false);
+        g = add(
+            g,
+            "front stance",
+            &["front_foot"],
+            spec.stance_knots,
+            stance_t,
+            false,
+        );
+        g = add(g, "flight", &[], spec.flight_knots, flight_t, false);
+        g = add(
+            g,
+            "back stance",
+            &["back_foot"],
+            spec.stance_knots,
+            stance_t,
+            true,
+        );
+    }
+    g.build(robot, &x0)
+}
+
+/// An initial control guess: a joint-space PD controller holding the
+/// actuated joints at their `x0` angles (with torques clipped to the
+/// limit), simulated through the problem's own hybrid dynamics.
+pub fn pd_guess<R: ResidualDerivatives>(
+    problem: &mut Problem<R>,
+    kp: f64,
+    kd: f64,
+) -> Vec<DVector<f64>> {
+    let nv = problem.nv();
+    let x0 = problem.x0().to_vec();
+    let nodes = problem.nodes().to_vec();
+    let mut x = x0.clone();
+    let mut us = Vec::new();
+    let mut tau = vec![0.0; nv];
+    for node in nodes {
+        let phase = node.phase();
+        let h = problem.phase_h(phase);
+        let robot = problem.phase_robot(phase);
+        let mut dynamics = ContactDynamics::for_robot(robot);
+        let (q, v) = x.split_at(nv);
+        match node {
+            rbdgen_runtime::NodeKind::Running { .. } => {
+                let act = robot.actuated().to_vec();
+                let mut u = DVector::zeros(act.len());
+                tau.fill(0.0);
+                for (k, &i) in act.iter().enumerate() {
+                    let t = kp * (x0[i] - q[i]) - kd * v[i];
+                    u[k] = t.clamp(-TORQUE_LIMIT, TORQUE_LIMIT);
+                    tau[i] = u[k];
+                }
+                let ok = dynamics.forward(robot, q, v, &tau).is_ok();
+                let mut xn = x.clone();
+                if ok {
+                    for i in 0..nv {
+                        xn[i] = x[i] + h * x[nv + i];
+                        xn[nv + i] = x[nv + i] + h * dynamics.qdd[i];
+                    }
+                }
+                x = xn;
+                us.push(u);
+            }
+            rbdgen_runtime::NodeKind::Impact { .. } => {
+                if dynamics.impact(robot, q, v).is_ok() {
+                    for i in 0..nv {
+                        x[nv + i] = dynamics.v_plus[i];
+                    }
+                }
+            }
+        }
+    }
+    us
+}
+
+/// Solver settings for a mode, the rest at the defaults.
+pub fn options(mode: SecondOrder, max_iterations: usize) -> DdpOptions {
+    DdpOptions {
+        mode,
+        max_iterations,
+        ..DdpOptions::default()
+    }
+}
+
+/// A deterministic normal generator (splitmix64 + Box–Muller), so noise
+/// realizations are reproducible from a seed without dependencies.
+#[derive(Clone, Debug)]
+pub struct Normal(u64, Option<f64>);
+
+impl Normal {
+    /// Seeded.
+    pub fn new(seed: u64) -> Self {
+        Normal(
+            seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xD1B5_4A32_D192_ED03,
+            None,
+        )
+    }
+
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    /// One standard normal sample.
+    pub fn sample(&mut self) -> f64 {
+        if let Some(s) = self.1.take() {
+            return s;
+        }
+        let (u1, u2) = (self.uniform(), self.uniform());
+        let r = (-2.0 * u1.ln()).sqrt();
+        let t = 2.0 * std::f64::consts::PI * u2;
+        self.1 = Some(r * t.sin());
+        r * t.cos()
+    }
+}
+
+/// Wiener-process noise over `len` samples of `dim` channels at step `h`:
+/// per channel, the cumulative sum over time of `sqrt(h) N(0, 1)`, times
+/// `scale`.
+pub fn wiener(rng: &mut Normal, len: usize, dim: usize, h: f64, scale: f64) -> Vec<DVector<f64>> {
+    let mut w = vec![DVector::zeros(dim); len];
+    let mut acc = DVector::zeros(dim);
+    for wk in w.iter_mut() {
+        for c in 0..dim {
+            acc[c] += h.sqrt() * rng.sample();
+        }
+        *wk = &acc * scale;
+    }
+    w
+}
+
+/// The noisy initial guess of one protocol run: the nominal's states and
+/// controls plus Wiener noise (state noise zero at `x0`).
+pub fn noisy_guess(
+    xs: &[DVector<f64>],
+    us: &[DVector<f64>],
+    h: f64,
+    seed: u64,
+    u_scale: f64,
+    x_scale: f64,
+) -> (Vec<DVector<f64>>, Vec<DVector<f64>>) {
+    let mut rng = Normal::new(seed);
+    let nu = us.first().map_or(0, |u| u.len());
+    let nx = xs[0].len();
+    let wu = wiener(&mut rng, us.len(), nu, h, u_scale);
+    let wx = wiener(&mut rng, xs.len(), nx, h, x_scale);
+    let us: Vec<DVector<f64>> = us.iter().zip(&wu).map(|(u, w)| u + w).collect();
+    let mut xs: Vec<DVector<f64>> = xs.iter().zip(&wx).map(|(x, w)| x + w).collect();
+    // the initial state is given
+    let x0 = &xs[0] - &wx[0];
+    xs[0] = x0;
+    (xs, us)
+}
+
+/// Builds a solver on the planar bound from a PD guess.
+pub fn planar_solver<R: ResidualDerivatives + Clone>(
+    robot: R,
+    spec: &BoundingSpec,
+    options: DdpOptions,
+) -> Result<DdpSolver<R>, ProblemError> {
+    let mut problem = planar_bounding(robot, spec)?;
+    let us = pd_guess(&mut problem, 30.0, 1.0);
+    DdpSolver::new(problem, options, &us)
+}
