@@ -9,7 +9,9 @@ include!(concat!(env!("OUT_DIR"), "/dispatch.rs"));
 
 pub mod bench;
 pub mod bounding;
+pub mod ddp_cli;
 pub mod eval;
+pub mod figures;
 
 /// The models shipped in `models/` (URDF + sidecar), validated by build.rs.
 pub mod robots {

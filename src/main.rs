@@ -101,6 +101,49 @@ enum Command {
         #[arg(long, default_value_t = 20)]
         sample_ms: u64,
     },
+    /// Optimizes the planar quadruped's bound (the seed paper's Fig. 3
+    /// problem) with hybrid DDP: prints the iteration table, writes the
+    /// trajectory (JSON, CSV) and figures (SVG) into --out.
+    Ddp {
+        /// Second-order dynamics information: mrneac (the paper), tensor
+        /// (the baseline) or none (iLQR).
+        #[arg(long, default_value = "mrneac", value_parser = rbdgen::ddp_cli::parse_mode)]
+        mode: rbdgen_runtime::SecondOrder,
+        /// Iterations per augmented-Lagrangian inner solve.
+        #[arg(long, default_value_t = 200)]
+        max_iterations: usize,
+        /// Output directory.
+        #[arg(long, default_value = "results/planar_bounding")]
+        out: PathBuf,
+        /// No per-iteration table.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// The seed paper's Fig. 3 protocol: a nominal bound, then K noisy
+    /// initial trajectories, a fixed number of iterations each, per mode.
+    BenchDdp {
+        /// Noise realizations K.
+        #[arg(long, default_value_t = 50)]
+        runs: usize,
+        /// Iterations per run.
+        #[arg(long, default_value_t = 50)]
+        iterations: usize,
+        /// Seed of the first realization.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Wiener-noise scale on the controls (N m per sqrt(s)).
+        #[arg(long, default_value_t = 10.0)]
+        u_noise: f64,
+        /// Wiener-noise scale on the states (per sqrt(s)).
+        #[arg(long, default_value_t = 0.05)]
+        x_noise: f64,
+        /// Modes (comma-separated).
+        #[arg(long, value_delimiter = ',', default_value = "mrneac,tensor,none", value_parser = rbdgen::ddp_cli::parse_mode)]
+        modes: Vec<rbdgen_runtime::SecondOrder>,
+        /// Output directory.
+        #[arg(long, default_value = "results/bench_ddp")]
+        out: PathBuf,
+    },
     /// Writes the n-link pinned pendubot (URDF + sidecar) into a directory.
     Pendubot {
         /// Number of links (at least 2).
@@ -315,6 +358,27 @@ fn run(cli: Cli) -> Result<(), String> {
             } else {
                 emit(&rbdgen::bench::table(&report))?;
             }
+        }
+        Command::Ddp {
+            mode,
+            max_iterations,
+            out,
+            quiet,
+        } => {
+            rbdgen::ddp_cli::run_planar(mode, max_iterations, &out, quiet)
+                .map_err(|e| format!("error: {e}"))?;
+        }
+        Command::BenchDdp {
+            runs,
+            iterations,
+            seed,
+            u_noise,
+            x_noise,
+            modes,
+            out,
+        } => {
+            rbdgen::ddp_cli::bench_planar(runs, iterations, seed, u_noise, x_noise, &modes, &out)
+                .map_err(|e| format!("error: {e}"))?;
         }
         Command::Pendubot { n, out_dir } => {
             let n = n as usize;
