@@ -50,6 +50,9 @@ use crate::steps::{EulerStep, ImpactStep};
 use nalgebra::{DMatrix, DVector};
 use std::time::Instant;
 
+/// The regularization a failure raises a zero regularization to.
+const REG_FLOOR: f64 = 1e-8;
+
 /// Solver settings. The defaults follow the seed paper's authors' setup.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DdpOptions {
@@ -69,6 +72,10 @@ pub struct DdpOptions {
     pub reg_min: f64,
     /// Give up above this regularization.
     pub reg_max: f64,
+    /// Also add `reg·I` to `Q_xx` (the authors' choice). Without it the
+    /// backward sweep evaluates the regularized policy exactly to second
+    /// order; with it the value function is damped too.
+    pub regularize_state: bool,
     /// Sufficient-decrease fraction of the expected reduction.
     pub armijo: f64,
     /// Smallest line-search step tried.
@@ -96,6 +103,7 @@ impl Default for DdpOptions {
             reg_decrease: 20.0,
             reg_min: 1e-9,
             reg_max: 1e10,
+            regularize_state: true,
             armijo: 0.01,
             alpha_min: 1.0 / 1024.0,
             al_updates: 5,
@@ -249,6 +257,9 @@ struct SwitchWork {
     zeros_r: Vec<f64>,
 }
 
+/// A per-iteration callback.
+type Callback = Box<dyn FnMut(&IterationStats) + Send>;
+
 /// The hybrid DDP solver with its preallocated workspace.
 pub struct DdpSolver<R> {
     problem: Problem<R>,
@@ -282,7 +293,7 @@ pub struct DdpSolver<R> {
     iteration: usize,
     outer: usize,
     history: Vec<IterationStats>,
-    callback: Option<Box<dyn FnMut(&IterationStats) + Send>>,
+    callback: Option<Callback>,
     /// The nominal is a given guess, not a rollout (first iteration only).
     first_infeasible: bool,
 }
@@ -540,6 +551,11 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         self.reg
     }
 
+    /// Sets the regularization the next backward sweep uses.
+    pub fn set_regularization(&mut self, reg: f64) {
+        self.reg = reg;
+    }
+
     /// The augmented-Lagrangian state: penalty `σ` and multipliers `β` per
     /// switching constraint.
     pub fn multipliers(&self) -> (f64, Vec<Vec<f64>>) {
@@ -637,7 +653,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         let mut iterations = 0;
         for it in 0..max_iterations {
             iterations = it + 1;
-            match self.iterate() {
+            match self.iterate_inner() {
                 Step::Accepted { change } => {
                     if change.abs() < self.options.cost_tol {
                         converged_at = Some(it + 1);
@@ -673,7 +689,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         let mut done = 0;
         for it in 0..iterations {
             done = it + 1;
-            match self.iterate() {
+            match self.iterate_inner() {
                 Step::Accepted { change } => {
                     if converged_at.is_none() && change.abs() < self.options.cost_tol {
                         converged_at = Some(it + 1);
@@ -702,24 +718,36 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
 
     /// Largest inequality and switching violations at the current trajectory.
     pub fn violations(&mut self) -> (f64, f64) {
-        let mut v: f64 = 0.0;
-        for (k, node) in self.problem.nodes.iter().enumerate() {
-            if let NodeKind::Running { phase } = *node {
-                let p = &self.problem.phases[phase];
-                v = v.max(p.cost.violation(
-                    self.xs[k].as_slice(),
-                    self.us[k].as_slice(),
-                    self.ls[k].as_slice(),
-                ));
-            }
-        }
-        (v, self.max_switching())
+        self.violations_no_alloc()
     }
 
     /// One iteration: backward sweep (with regularization increases until
     /// it succeeds), forward sweep with line search, derivatives at the
-    /// accepted trajectory.
-    fn iterate(&mut self) -> Step {
+    /// accepted trajectory. `Some(cost decrease)` if a step was accepted,
+    /// `None` if the regularization limit was hit (trajectory unchanged).
+    pub fn iterate(&mut self) -> Option<f64> {
+        match self.iterate_inner() {
+            Step::Accepted { change } => Some(change),
+            Step::Failed => None,
+        }
+    }
+
+    /// The expected-reduction model of a backward sweep at the current
+    /// trajectory and regularization: `(Σ kᵀQ_u, ½ Σ kᵀQ_uu k)`, so a step
+    /// `α` is expected to change the cost by `α dv1 + α² dv2` (exact to
+    /// second order in α for full second-order DDP). None if `Q_uu + reg I`
+    /// is not positive definite. Updates the gains.
+    pub fn expected_reduction(&mut self) -> Option<(f64, f64)> {
+        self.backward().then_some((self.dv1, self.dv2))
+    }
+
+    /// The cost of the rollout with step `α` and the current gains, without
+    /// accepting it (None if the rollout fails).
+    pub fn trial_cost(&mut self, alpha: f64) -> Option<f64> {
+        self.rollout(alpha)
+    }
+
+    fn iterate_inner(&mut self) -> Step {
         let start = Instant::now();
         self.iteration += 1;
         loop {
@@ -744,7 +772,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                 return Step::Failed;
             }
             if !self.backward() {
-                self.reg *= self.options.reg_increase;
+                self.reg = (self.reg * self.options.reg_increase).max(REG_FLOOR);
                 continue;
             }
             // line search
@@ -805,7 +833,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     return Step::Accepted { change: old - c };
                 }
                 None => {
-                    self.reg *= self.options.reg_increase;
+                    self.reg = (self.reg * self.options.reg_increase).max(REG_FLOOR);
                 }
             }
         }
@@ -914,6 +942,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         let nu = self.problem.nu;
         let mode = self.options.mode;
         let reg = self.reg;
+        let reg_state = self.options.regularize_state;
         self.vx.fill(0.0);
         self.vxx.fill(0.0);
         if let Some(p) = self.terminal_at[n_nodes] {
@@ -952,8 +981,10 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                         return false;
                     }
                     let q = &mut w.q;
-                    for i in 0..nx {
-                        q.qxx[(i, i)] += reg;
+                    if reg_state {
+                        for i in 0..nx {
+                            q.qxx[(i, i)] += reg;
+                        }
                     }
                     w.quu.copy_from(&q.quu);
                     for i in 0..nu {
@@ -1048,8 +1079,10 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     if mode != SecondOrder::None {
                         self.vxx += &step.xx;
                     }
-                    for i in 0..nx {
-                        self.vxx[(i, i)] += reg;
+                    if reg_state {
+                        for i in 0..nx {
+                            self.vxx[(i, i)] += reg;
+                        }
                     }
                 }
                 _ => unreachable!("node and workspace kinds match"),

@@ -122,6 +122,7 @@ pub struct ContactPartials {
     pi: DVector<f64>,
     d: DVector<f64>,
     tensor: Vec<DMatrix<f64>>,
+    tensor_acc: DMatrix<f64>,
     /// Right-hand sides, one per row: forward (3nv rows), impact (2nv rows).
     bt: DMatrix<f64>,
     ct: DMatrix<f64>,
@@ -185,6 +186,7 @@ impl ContactPartials {
             pi: DVector::zeros(nc),
             d: DVector::zeros(nv),
             tensor: Vec::new(),
+            tensor_acc: DMatrix::zeros(0, 0),
             bt: DMatrix::zeros(3 * nv, nv),
             ct: DMatrix::zeros(3 * nv, nc),
             bt_imp: DMatrix::zeros(2 * nv, nv),
@@ -405,7 +407,10 @@ impl ContactPartials {
             }
         }
         // ν_zz[m] = -Σ_c K⁻¹[m, c] P[c], entry by entry; then Σ_m γ_m ν_zz[m]
-        let mut acc = DMatrix::zeros(nz, nz);
+        let mut acc = std::mem::replace(&mut self.tensor_acc, DMatrix::zeros(0, 0));
+        if acc.nrows() != nz {
+            acc = DMatrix::zeros(nz, nz);
+        }
         for j in 0..nz {
             for i in 0..nz {
                 for c in 0..n {
@@ -437,6 +442,7 @@ impl ContactPartials {
                 self.hess_qtau[(i, j)] = acc[(i, 2 * n + j)];
             }
         }
+        self.tensor_acc = acc;
         Ok(())
     }
 
