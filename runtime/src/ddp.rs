@@ -645,44 +645,19 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
     }
 
     /// Runs up to `max_iterations` DDP iterations with the current
-    /// multipliers.
+    /// multipliers, stopping at convergence.
     pub fn solve_inner(&mut self, max_iterations: usize) -> SolveReport {
-        let start = Instant::now();
-        let mut converged_at = None;
-        let mut termination = Termination::MaxIterations;
-        let mut iterations = 0;
-        for it in 0..max_iterations {
-            iterations = it + 1;
-            match self.iterate_inner() {
-                Step::Accepted { change } => {
-                    if change.abs() < self.options.cost_tol {
-                        converged_at = Some(it + 1);
-                        termination = Termination::Converged;
-                        break;
-                    }
-                }
-                Step::Failed => {
-                    termination = Termination::RegularizationLimit;
-                    break;
-                }
-            }
-        }
-        let (violation, switching) = self.violations();
-        SolveReport {
-            termination,
-            iterations,
-            converged_at,
-            cost: self.cost,
-            violation,
-            switching,
-            seconds: start.elapsed().as_secs_f64(),
-        }
+        self.run(max_iterations, true)
     }
 
-    /// Runs exactly `iterations` iterations (continuing after convergence,
-    /// as the paper's fixed-budget protocol does) and reports the first
-    /// iteration at which the cost change fell below `cost_tol`.
+    /// Runs exactly `iterations` iterations (continuing after convergence)
+    /// and reports the first iteration at which the cost change fell below
+    /// `cost_tol`.
     pub fn run_iterations(&mut self, iterations: usize) -> SolveReport {
+        self.run(iterations, false)
+    }
+
+    fn run(&mut self, iterations: usize, stop_at_convergence: bool) -> SolveReport {
         let start = Instant::now();
         let mut converged_at = None;
         let mut termination = Termination::MaxIterations;
@@ -693,6 +668,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                 Step::Accepted { change } => {
                     if converged_at.is_none() && change.abs() < self.options.cost_tol {
                         converged_at = Some(it + 1);
+                        if stop_at_convergence {
+                            break;
+                        }
                     }
                 }
                 Step::Failed => {
@@ -714,11 +692,6 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             switching,
             seconds: start.elapsed().as_secs_f64(),
         }
-    }
-
-    /// Largest inequality and switching violations at the current trajectory.
-    pub fn violations(&mut self) -> (f64, f64) {
-        self.violations_no_alloc()
     }
 
     /// One iteration: backward sweep (with regularization increases until
@@ -752,7 +725,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         self.iteration += 1;
         loop {
             if self.reg > self.options.reg_max {
-                let (violation, switching) = self.violations_no_alloc();
+                let (violation, switching) = self.violations();
                 let stats = IterationStats {
                     iteration: self.iteration,
                     outer: self.outer,
@@ -815,7 +788,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     self.first_infeasible = false;
                     let reg = self.reg;
                     self.reg = (self.reg / self.options.reg_decrease).max(self.options.reg_min);
-                    let (violation, switching) = self.violations_no_alloc();
+                    let (violation, switching) = self.violations();
                     let stats = IterationStats {
                         iteration: self.iteration,
                         outer: self.outer,
@@ -839,7 +812,8 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         }
     }
 
-    fn violations_no_alloc(&mut self) -> (f64, f64) {
+    /// Largest inequality and switching violations at the current trajectory.
+    pub fn violations(&mut self) -> (f64, f64) {
         let mut v: f64 = 0.0;
         for (k, node) in self.problem.nodes.iter().enumerate() {
             if let NodeKind::Running { phase } = *node {

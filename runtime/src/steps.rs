@@ -346,15 +346,7 @@ impl ImpactStep {
         self.unit.fill(0.0);
         self.partials
             .impact_hess(robot, self.unit.as_slice(), gamma_impulse)?;
-        let p = &self.partials;
-        self.xx.fill(0.0);
-        for j in 0..n {
-            for i in 0..n {
-                self.xx[(i, j)] = p.impact_hess_qq[(i, j)];
-                self.xx[(i, n + j)] = p.impact_hess_qv[(i, j)];
-                self.xx[(n + j, i)] = p.impact_hess_qv[(i, j)];
-            }
-        }
+        self.copy_impact_hess();
         for (i, t) in self.tensor.iter().enumerate() {
             let g = gamma_x[n + i];
             if g != 0.0 {
@@ -364,6 +356,19 @@ impl ImpactStep {
             }
         }
         Ok(())
+    }
+
+    /// `xx` from the partials' last impact Hessian (`v⁻v⁻` is zero).
+    fn copy_impact_hess(&mut self) {
+        let (n, p) = (self.n, &self.partials);
+        self.xx.fill(0.0);
+        for j in 0..n {
+            for i in 0..n {
+                self.xx[(i, j)] = p.impact_hess_qq[(i, j)];
+                self.xx[(i, n + j)] = p.impact_hess_qv[(i, j)];
+                self.xx[(n + j, i)] = p.impact_hess_qv[(i, j)];
+            }
+        }
     }
 
     /// `Σ γ_x,i ∂²x⁺_i + Σ γ_Λ,k ∂²Λ_k` at the last [`ImpactStep::step`].
@@ -378,15 +383,7 @@ impl ImpactStep {
         // only v⁺ is non-linear in x
         self.partials
             .impact_hess(robot, &gamma_x[n..], gamma_impulse)?;
-        let p = &self.partials;
-        self.xx.fill(0.0);
-        for j in 0..n {
-            for i in 0..n {
-                self.xx[(i, j)] = p.impact_hess_qq[(i, j)];
-                self.xx[(i, n + j)] = p.impact_hess_qv[(i, j)];
-                self.xx[(n + j, i)] = p.impact_hess_qv[(i, j)];
-            }
-        }
+        self.copy_impact_hess();
         Ok(())
     }
 }
