@@ -95,62 +95,74 @@ fn impact_node_q_function_matches_finite_differences() {
 }
 
 #[test]
-#[ignore = "open finding: with SecondOrder::Mrneac the sweep's first-order slope Σ kᵀQ_u differs from the rollout's by ~15% at the regularization Q_uu needs here (iLQR's matches); see the closing note"]
 fn backward_sweep_model_is_exact_to_second_order_along_the_step() {
-    // For full second-order DDP (no regularization), the predicted change
-    // α dv1 + α² dv2 matches the true cost change to O(α³) along the
-    // closed-loop step; iLQR's model is only first-order accurate. This
+    // The predicted change α dv1 + α² dv2 of the closed-loop step matches
+    // the rollout's cost change to O(α³) for full second-order DDP, for any
+    // regularization of Q_uu (the sweep evaluates the regularized policy);
+    // iLQR's first coefficient is exact but its second is not. This
     // exercises every node kind, costs, barriers, terminal and AL terms.
     let opts = |mode| DdpOptions {
         mode,
         regularize_state: false,
         ..DdpOptions::default()
     };
-    let mut third = Vec::new();
+    let mut ilqr_error = 0.0;
+    let mut mrneac_error: f64 = 0.0;
     for mode in [SecondOrder::Mrneac, SecondOrder::None] {
         let mut s = solver(Generated::new(), opts(mode));
-        // a few iterations toward the optimum (where Q_uu is positive
-        // definite without much regularization), non-zero AL multipliers
+        // a few iterations toward the optimum, non-zero AL multipliers
         for _ in 0..4 {
             s.iterate().unwrap();
         }
         s.update_multipliers();
         let j0 = s.cost();
-        // the smallest regularization that makes Q_uu positive definite;
-        // regularizing Q_uu only changes the policy, which the sweep still
-        // evaluates exactly
+        // the smallest regularization that makes Q_uu positive definite,
+        // then a large one (a very different policy)
         let mut reg = 1e-9;
-        let (dv1, dv2) = loop {
+        while {
             s.set_regularization(reg);
-            if let Some(m) = s.expected_reduction() {
-                break m;
-            }
+            s.expected_reduction().is_none()
+        } {
             reg *= 4.0;
             assert!(reg < 1e6, "no regularization makes Q_uu positive definite");
-        };
-        eprintln!("{mode:?}: dv1 {dv1:e} dv2 {dv2:e}");
-        assert!(dv1 < 0.0, "descent direction");
-        let mut worst: f64 = 0.0;
-        for alpha in [1e-2, 5e-3, 2.5e-3] {
-            let j = s.trial_cost(alpha).unwrap();
-            let first = (j - j0 - alpha * dv1) / (alpha * alpha);
-            eprintln!("  alpha {alpha:e}: second-order coefficient {first:e}");
-            worst = worst.max((first - dv2).abs() / dv2.abs());
         }
-        third.push(worst);
+        for reg in [reg, 30.0 * reg.max(1e-2)] {
+            s.set_regularization(reg);
+            let (dv1, dv2) = s.expected_reduction().unwrap();
+            assert!(dv1 < 0.0, "descent direction");
+            // J(α) - J0 = α dv1 + α² c2 + α³ c3 + …: the quotients
+            // d(α) = (J(α) - J0) / α → dv1 and (d(α) - dv1) / α → dv2,
+            // with Richardson extrapolation removing the O(α) remainder
+            let quotient =
+                |s: &mut DdpSolver<_>, alpha: f64| (s.trial_cost(alpha).unwrap() - j0) / alpha;
+            let alpha = 4e-3;
+            let (d1, d2) = (quotient(&mut s, alpha), quotient(&mut s, alpha / 2.0));
+            let slope = 2.0 * d2 - d1; // dv1 + O(α²)
+            let c1 = (d1 - dv1) / alpha;
+            let c2 = (d2 - dv1) / (alpha / 2.0);
+            let curvature = 2.0 * c2 - c1; // dv2 + O(α²)
+            eprintln!(
+                "{mode:?} reg {reg:.1e}: dv1 {dv1:.6e} (rollout {slope:.6e}), dv2 {dv2:.6e} (rollout {curvature:.6e})"
+            );
+            assert!(
+                (slope - dv1).abs() <= 1e-4 * dv1.abs(),
+                "{mode:?}, reg {reg:e}: predicted slope {dv1:e}, rollout's {slope:e}"
+            );
+            let err = (curvature - dv2).abs() / dv2.abs();
+            match mode {
+                SecondOrder::None => ilqr_error = err,
+                _ => mrneac_error = mrneac_error.max(err),
+            }
+        }
     }
-    // the second-order coefficient agrees within the O(α) remainder
     assert!(
-        third[0] < 0.05,
-        "mRNEAc model's second-order error {:e}",
-        third[0]
+        mrneac_error < 1e-3,
+        "mRNEAc model's second-order coefficient is off by {mrneac_error:e}"
     );
-    // ...and iLQR's does not (the dropped terms matter on this problem)
+    // ...and iLQR's is not exact (the dropped terms matter on this problem)
     assert!(
-        third[1] > 5.0 * third[0],
-        "iLQR {:e} vs mRNEAc {:e}",
-        third[1],
-        third[0]
+        ilqr_error > 100.0 * mrneac_error,
+        "iLQR {ilqr_error:e} vs mRNEAc {mrneac_error:e}"
     );
 }
 

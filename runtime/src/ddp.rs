@@ -14,8 +14,18 @@
 //!    and `Q_uu` after the second-order terms; if `Q_uu + reg·I` is not
 //!    positive definite anywhere, `reg ← reg·increase` and the sweep restarts.
 //!    Gains: `k = -(Q_uu + reg I)⁻¹ Q_u`, `K = -(Q_uu + reg I)⁻¹ Q_ux`, and
-//!    `V_x = Q_x + Kᵀ Q_uu k + Kᵀ Q_u + Q_uxᵀ k`,
-//!    `V_xx = Q_xx + Kᵀ Q_uu K + Kᵀ Q_ux + Q_uxᵀ K` (symmetrized).
+//!    the value of that (regularized) policy, `V_x = Q_x + Kᵀ Q_u` (the
+//!    closed-loop costate, which the next node's second-order terms contract
+//!    with) and `V_xx = Q_xx + Kᵀ Q_uu K + Kᵀ Q_ux + Q_uxᵀ K` (symmetrized;
+//!    `Q_uu` unregularized). The sweep also carries `s`, the rate at which
+//!    the value gradient moves with the step: `s = (f_x + f_u K)ᵀ s' +
+//!    (Kᵀ Q_uu + Q_uxᵀ) k`, so the expected change of a step `α`,
+//!    `α Σ kᵀQ_u + α² Σ (½ kᵀ Q_uu k + kᵀ f_uᵀ s')`, is the rollout's cost
+//!    change exactly to second order in `α` for any regularization of `Q_uu`
+//!    (with `regularize_state` off and full second order; iLQR's second
+//!    coefficient lacks the dropped terms). Tassa's `V_x = Q_x + KᵀQ_uu k +
+//!    KᵀQ_u + Q_uxᵀ k` would fold the `α = 1` part of `s` into `V_x` and make
+//!    the first coefficient wrong whenever `reg > 0`.
 //! 2. **Forward sweep with line search**: `u = ū + α k + K (x̂ - x̄)` rolled out
 //!    from `x0` for `α = 1, ½, ¼, …`; a step is accepted when the cost drops
 //!    by at least `armijo · |ΔV(α)|`, `ΔV(α) = α Σ kᵀQ_u + ½ α² Σ kᵀ Q_uu k`
@@ -280,6 +290,11 @@ pub struct DdpSolver<R> {
     vxx: DMatrix<f64>,
     vx_next: DVector<f64>,
     vxx_next: DMatrix<f64>,
+    /// `∂V_x/∂α` of the step (see the module docs), and the next node's.
+    sx: DVector<f64>,
+    sx_next: DVector<f64>,
+    fus: DVector<f64>,
+    quk: DVector<f64>,
     tmp_xx: DMatrix<f64>,
     tmp_ux: DMatrix<f64>,
     col: DVector<f64>,
@@ -441,6 +456,10 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             vxx: DMatrix::zeros(nx, nx),
             vx_next: DVector::zeros(nx),
             vxx_next: DMatrix::zeros(nx, nx),
+            sx: DVector::zeros(nx),
+            sx_next: DVector::zeros(nx),
+            fus: DVector::zeros(nu),
+            quk: DVector::zeros(nu),
             tmp_xx: DMatrix::zeros(nx, nx),
             tmp_ux: DMatrix::zeros(nu, nx),
             col: DVector::zeros(nu),
@@ -919,6 +938,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         let reg_state = self.options.regularize_state;
         self.vx.fill(0.0);
         self.vxx.fill(0.0);
+        self.sx.fill(0.0);
         if let Some(p) = self.terminal_at[n_nodes] {
             self.add_terminal(p, n_nodes);
         }
@@ -928,6 +948,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         for k in (0..n_nodes).rev() {
             std::mem::swap(&mut self.vx, &mut self.vx_next);
             std::mem::swap(&mut self.vxx, &mut self.vxx_next);
+            std::mem::swap(&mut self.sx, &mut self.sx_next);
             match (&mut self.work[k], self.problem.nodes[k]) {
                 (Work::Running(w), NodeKind::Running { phase }) => {
                     let p = &self.problem.phases[phase];
@@ -981,30 +1002,38 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                             w.gain[(i, j)] = self.col[i];
                         }
                     }
-                    // unregularized Quu in the value update and dV
+                    // unregularized Quu in the value update and dV;
+                    // fus = f_uᵀ s', quk = Quu k
+                    self.fus.gemv_tr(1.0, &w.step.fu, &self.sx_next, 0.0);
                     let mut kq = 0.0;
                     let mut kqk = 0.0;
+                    let mut kfs = 0.0;
                     for i in 0..nu {
                         kq += w.k[i] * q.qu[i];
+                        kfs += w.k[i] * self.fus[i];
                         self.grad = self.grad.max(q.qu[i].abs());
+                        let mut quk = 0.0;
                         for j in 0..nu {
-                            kqk += w.k[i] * q.quu[(i, j)] * w.k[j];
+                            quk += q.quu[(i, j)] * w.k[j];
                         }
+                        self.quk[i] = quk;
+                        kqk += w.k[i] * quk;
                     }
                     self.dv1 += kq;
-                    self.dv2 += 0.5 * kqk;
-                    // V_x = Qx + Kᵀ Quu k + Kᵀ Qu + Quxᵀ k
-                    // V_xx = Qxx + Kᵀ Quu K + Kᵀ Qux + Quxᵀ K
+                    self.dv2 += 0.5 * kqk + kfs;
+                    // V_x = Qx + Kᵀ Qu
+                    // s = f_xᵀ s' + Kᵀ (f_uᵀ s' + Quu k) + Quxᵀ k
+                    self.sx.gemv_tr(1.0, &w.step.fx, &self.sx_next, 0.0);
                     for j in 0..nx {
-                        let mut s = q.qx[j];
+                        let mut v = q.qx[j];
+                        let mut sj = self.sx[j];
                         for i in 0..nu {
-                            let mut quk = 0.0;
-                            for l in 0..nu {
-                                quk += q.quu[(i, l)] * w.k[l];
-                            }
-                            s += w.gain[(i, j)] * (quk + q.qu[i]) + q.qux[(i, j)] * w.k[i];
+                            v += w.gain[(i, j)] * q.qu[i];
+                            sj += w.gain[(i, j)] * (self.fus[i] + self.quk[i])
+                                + q.qux[(i, j)] * w.k[i];
                         }
-                        self.vx[j] = s;
+                        self.vx[j] = v;
+                        self.sx[j] = sj;
                     }
                     // tmp_ux = Quu K + Qux
                     for j in 0..nx {
@@ -1035,6 +1064,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     let step = &mut w.step;
                     // V = P_xᵀ V'_x ; V_xx = P_xᵀ V'_xx P_x + second order
                     self.vx.gemv_tr(1.0, &step.fx, &self.vx_next, 0.0);
+                    self.sx.gemv_tr(1.0, &step.fx, &self.sx_next, 0.0);
                     mat_mul(&self.vxx_next, &step.fx, &mut self.tmp_xx);
                     self.vxx.fill(0.0);
                     mat_tr_mul_add(&step.fx, &self.tmp_xx, &mut self.vxx);
