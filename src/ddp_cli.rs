@@ -3,7 +3,9 @@
 //! animation), and the seed paper's Fig. 3 noise protocol.
 
 use crate::bounding::{self, BoundingSpec, noisy_guess, options, planar_bounding};
+use crate::cheetah;
 use crate::figures;
+use crate::robots::mini_cheetah::Generated as Cheetah;
 use crate::robots::planar_quadruped::Generated as Planar;
 use nalgebra::DVector;
 use rbdgen_runtime::{
@@ -209,24 +211,112 @@ pub fn csv(t: &TrajectoryFile, nv: usize) -> String {
     s
 }
 
-/// `rbdgen ddp`: optimizes the planar bound, prints the table unless quiet,
-/// writes the outputs into `out`.
-pub fn run_planar(
+/// The problems `rbdgen ddp` optimizes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProblemKind {
+    /// The planar quadruped's bound (the seed paper's Fig. 3).
+    Planar,
+    /// The Mini Cheetah's 3D bound.
+    Cheetah,
+    /// Crocoddyl's ANYmal bounding phase structure on the Mini Cheetah.
+    CheetahCrocoddyl,
+}
+
+/// Parses `planar`, `cheetah` or `cheetah-crocoddyl`.
+pub fn parse_problem(s: &str) -> Result<ProblemKind, String> {
+    match s {
+        "planar" => Ok(ProblemKind::Planar),
+        "cheetah" => Ok(ProblemKind::Cheetah),
+        "cheetah-crocoddyl" => Ok(ProblemKind::CheetahCrocoddyl),
+        _ => Err(format!(
+            "unknown problem '{s}': use planar (the planar quadruped's bound), cheetah (the Mini Cheetah's 3D bound) or cheetah-crocoddyl (Crocoddyl's bounding phases on the Mini Cheetah)"
+        )),
+    }
+}
+
+/// A solver on the problem, from its initial guess.
+pub fn cheetah_solver(
+    kind: ProblemKind,
+    options: rbdgen_runtime::DdpOptions,
+) -> Result<DdpSolver<Cheetah>, String> {
+    let mut problem = match kind {
+        ProblemKind::CheetahCrocoddyl => cheetah::crocoddyl_gait(Cheetah::new(), 0.15),
+        _ => cheetah::bounding(Cheetah::new(), &cheetah::CheetahSpec::default()),
+    }
+    .map_err(|e| e.to_string())?;
+    if kind == ProblemKind::CheetahCrocoddyl {
+        // Crocoddyl's warm start: x0 everywhere, quasi-static controls
+        let (xs, us) = cheetah::quasi_static(&mut problem);
+        return DdpSolver::with_guess(problem, options, &xs, &us).map_err(|e| e.to_string());
+    }
+    let us = cheetah::guess(&mut problem);
+    DdpSolver::new(problem, options, &us).map_err(|e| e.to_string())
+}
+
+/// `rbdgen ddp`: optimizes a bound, prints the table unless quiet, writes
+/// the outputs into `out`.
+pub fn run(
+    kind: ProblemKind,
     mode: SecondOrder,
     max_iterations: usize,
     out: &Path,
     quiet: bool,
 ) -> Result<(), String> {
-    let spec = BoundingSpec::default();
-    let robot = Planar::new();
-    let coords: Vec<String> = (0..robot.nv())
-        .map(|i| robot.coordinate_name(i).to_string())
-        .collect();
-    let mut s = bounding::planar_solver(robot, &spec, options(mode, max_iterations))
-        .map_err(|e| e.to_string())?;
+    match kind {
+        ProblemKind::Planar => {
+            let robot = Planar::new();
+            let coords: Vec<String> = (0..robot.nv())
+                .map(|i| robot.coordinate_name(i).to_string())
+                .collect();
+            let s = bounding::planar_solver(
+                robot,
+                &BoundingSpec::default(),
+                options(mode, max_iterations),
+            )
+            .map_err(|e| e.to_string())?;
+            solve_and_write(
+                s,
+                "planar_quadruped",
+                "planar quadruped bounding at 0.5 m/s",
+                coords,
+                mode,
+                out,
+                quiet,
+                planar_frames,
+            )
+        }
+        _ => {
+            let robot = Cheetah::new();
+            let coords: Vec<String> = (0..robot.nv())
+                .map(|i| robot.coordinate_name(i).to_string())
+                .collect();
+            let s = cheetah_solver(kind, options(mode, max_iterations))?;
+            let title = match kind {
+                ProblemKind::Cheetah => "Mini Cheetah 3D bounding at 0.5 m/s",
+                _ => "Mini Cheetah on Crocoddyl's bounding phases (h = 10 ms)",
+            };
+            solve_and_write(s, "mini_cheetah", title, coords, mode, out, quiet, |s| {
+                let xs = s.states().to_vec();
+                let mut full = s.problem_mut().phase_robot(0).inner().clone();
+                cheetah::side_view(&mut full, &xs)
+            })
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn solve_and_write<R: ResidualDerivatives + Clone>(
+    mut s: DdpSolver<R>,
+    robot: &str,
+    title: &str,
+    coords: Vec<String>,
+    mode: SecondOrder,
+    out: &Path,
+    quiet: bool,
+    frames: impl Fn(&mut DdpSolver<R>) -> Vec<Vec<(f64, f64)>>,
+) -> Result<(), String> {
     println!(
-        "planar quadruped bounding at {} m/s: {} nodes ({} phases), mode {}, initial cost {:.6e}",
-        spec.speed,
+        "{title}: {} nodes ({} phases), mode {}, initial cost {:.6e}",
         s.problem().nodes().len(),
         s.problem().phase_count(),
         mode_name(mode),
@@ -238,12 +328,25 @@ pub fn run_planar(
     }
     let report = s.solve();
     print_report(&report);
+    if robot == "mini_cheetah" {
+        let xs = s.states().to_vec();
+        let ls = s.forces().to_vec();
+        let (lowest, ratio, normal) = cheetah::physical_checks(s.problem_mut(), &xs, &ls);
+        println!(
+            "physical checks: lowest swing foot {:+.3} mm above the ground, largest |tangential| / normal force {:.3} (mu = {}), smallest normal force {:.2} N",
+            lowest * 1e3,
+            ratio,
+            bounding::FRICTION,
+            normal
+        );
+    }
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    let mut t = trajectory(&s, "planar_quadruped", mode, report.termination.describe());
+    let nv = coords.len();
+    let mut t = trajectory(&s, robot, mode, report.termination.describe());
     t.coordinates = coords;
     let json = serde_json::to_string_pretty(&t).map_err(|e| e.to_string())?;
     write(&out.join("trajectory.json"), &json)?;
-    write(&out.join("trajectory.csv"), &csv(&t, 7))?;
+    write(&out.join("trajectory.csv"), &csv(&t, nv))?;
     let costs: Vec<f64> = s.history().iter().map(|h| h.cost).collect();
     write(
         &out.join("cost.svg"),
@@ -255,7 +358,7 @@ pub fn run_planar(
             true,
         ),
     )?;
-    let frames = planar_frames(&mut s);
+    let frames = frames(&mut s);
     write(
         &out.join("snapshots.svg"),
         &figures::stick_snapshots(&frames, 12, s.problem().ground_height()),
@@ -525,5 +628,148 @@ pub fn bench_planar(
         "wrote {} (timing comparison like the paper's Fig. 3)",
         out.join("bench_ddp.svg").display()
     );
+    Ok(())
+}
+
+/// One mode's timings on a Mini Cheetah problem.
+#[derive(Clone, Debug, Serialize)]
+pub struct CheetahTiming {
+    /// Mode.
+    pub mode: String,
+    /// Cold solve from the problem's warm start: iterations.
+    pub iterations: usize,
+    /// Cold solve: total time (s).
+    pub seconds: f64,
+    /// Cold solve: time per iteration (ms), line-search rollouts included.
+    pub ms_per_iteration: f64,
+    /// Cold solve: final cost.
+    pub cost: f64,
+    /// At the converged trajectory, medians (ms): dynamics + first
+    /// derivatives of every node.
+    pub linearize_ms: f64,
+    /// Backward sweep (with this mode's second-order terms).
+    pub backward_ms: f64,
+    /// One rollout (α = 1) with cost.
+    pub rollout_ms: f64,
+    /// Their sum: one iteration that accepts its first step.
+    pub iteration_ms: f64,
+}
+
+fn median_time(reps: usize, mut f: impl FnMut()) -> f64 {
+    let mut t: Vec<f64> = (0..reps)
+        .map(|_| {
+            let s = std::time::Instant::now();
+            f();
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    median(&mut t)
+}
+
+/// `rbdgen bench-ddp --problem cheetah-crocoddyl|cheetah`: per mode, the
+/// cold solve and the parts of one iteration at the converged trajectory
+/// (medians of `reps`), optionally side by side with a Crocoddyl anchor's
+/// JSON (`bench_bounding.py --json`).
+pub fn bench_cheetah(
+    kind: ProblemKind,
+    reps: usize,
+    modes: &[SecondOrder],
+    anchor: Option<&Path>,
+    out: &Path,
+) -> Result<(), String> {
+    let mut rows = Vec::new();
+    println!(
+        "{:>7} {:>6} {:>9} {:>9} {:>14} | {:>10} {:>10} {:>10} {:>10} {:>8}",
+        "mode",
+        "iters",
+        "solve s",
+        "ms/iter",
+        "cost",
+        "linear ms",
+        "bwd ms",
+        "rollout ms",
+        "iter ms",
+        "us/node"
+    );
+    let mut nodes = 0;
+    for &mode in modes {
+        let mut s = cheetah_solver(kind, options(mode, 500))?;
+        nodes = s.problem().nodes().len();
+        let r = s.solve();
+        s.set_regularization(s.options.reg_min);
+        let linearize = median_time(reps, || {
+            s.linearize().expect("the converged trajectory linearizes");
+        });
+        let backward = median_time(reps, || {
+            s.expected_reduction();
+        });
+        let rollout = median_time(reps, || {
+            s.trial_cost(1.0);
+        });
+        let it = linearize + backward + rollout;
+        let row = CheetahTiming {
+            mode: mode_name(mode).into(),
+            iterations: r.iterations,
+            seconds: r.seconds,
+            ms_per_iteration: 1e3 * r.seconds / r.iterations.max(1) as f64,
+            cost: r.cost,
+            linearize_ms: 1e3 * linearize,
+            backward_ms: 1e3 * backward,
+            rollout_ms: 1e3 * rollout,
+            iteration_ms: 1e3 * it,
+        };
+        println!(
+            "{:>7} {:>6} {:>9.3} {:>9.3} {:>14.8e} | {:>10.3} {:>10.3} {:>10.3} {:>10.3} {:>8.1}",
+            row.mode,
+            row.iterations,
+            row.seconds,
+            row.ms_per_iteration,
+            row.cost,
+            row.linearize_ms,
+            row.backward_ms,
+            row.rollout_ms,
+            row.iteration_ms,
+            1e6 * it / nodes as f64
+        );
+        rows.push(row);
+    }
+    println!("{nodes} nodes; medians of {reps} repetitions at the converged trajectory");
+    if let Some(path) = anchor {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read the anchor {}: {e}", path.display()))?;
+        let v: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| format!("{}: not JSON: {e}", path.display()))?;
+        let get = |a: &str, b: &str| {
+            v.get(a)
+                .and_then(|x| x.get(b))
+                .and_then(|x| x.as_f64())
+                .ok_or_else(|| {
+                    format!(
+                        "{}: no {a}.{b} (expected the output of bench_bounding.py --json)",
+                        path.display()
+                    )
+                })
+        };
+        let fddp = get("solve_FDDP", "time_per_iter_ms_median")?;
+        let ddp = get("solve_DDP", "time_per_iter_ms_median")?;
+        let per_node = get("calc_calcDiff", "both_us_per_knot_median")?;
+        println!(
+            "Crocoddyl anchor ({}): FDDP {fddp:.3} ms/iter, DDP {ddp:.3} ms/iter, calc+calcDiff {per_node:.1} us/node",
+            path.display()
+        );
+        for r in &rows {
+            println!(
+                "  {:>7}: cold-solve ms/iter / FDDP's = {:.3}, one iteration / FDDP's = {:.3}",
+                r.mode,
+                r.ms_per_iteration / fddp,
+                r.iteration_ms / fddp
+            );
+        }
+        println!("  targets: mrneac <= 1/3 (0.333), none (iLQR) <= 1/5 (0.200)");
+    }
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let json = serde_json::to_string_pretty(&rows).map_err(|e| e.to_string())?;
+    write(&out.join("bench_cheetah.json"), &json)?;
+    println!("wrote {}", out.join("bench_cheetah.json").display());
     Ok(())
 }

@@ -9,6 +9,7 @@ include!(concat!(env!("OUT_DIR"), "/dispatch.rs"));
 
 pub mod bench;
 pub mod bounding;
+pub mod cheetah;
 pub mod ddp_cli;
 pub mod eval;
 pub mod figures;

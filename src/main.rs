@@ -105,6 +105,12 @@ enum Command {
     /// problem) with hybrid DDP: prints the iteration table, writes the
     /// trajectory (JSON, CSV) and figures (SVG) into --out.
     Ddp {
+        /// The problem: planar (the planar quadruped's bound, the seed
+        /// paper's Fig. 3), cheetah (the Mini Cheetah's 3D bound) or
+        /// cheetah-crocoddyl (Crocoddyl's bounding phases on the Mini
+        /// Cheetah).
+        #[arg(long, default_value = "planar", value_parser = rbdgen::ddp_cli::parse_problem)]
+        problem: rbdgen::ddp_cli::ProblemKind,
         /// Second-order dynamics information: mrneac (the paper), tensor
         /// (the baseline) or none (iLQR).
         #[arg(long, default_value = "mrneac", value_parser = rbdgen::ddp_cli::parse_mode)]
@@ -112,9 +118,10 @@ enum Command {
         /// Iterations per augmented-Lagrangian inner solve.
         #[arg(long, default_value_t = 200)]
         max_iterations: usize,
-        /// Output directory.
-        #[arg(long, default_value = "results/planar_bounding")]
-        out: PathBuf,
+        /// Output directory (default: results/planar_bounding,
+        /// results/cheetah_bounding or results/cheetah_crocoddyl).
+        #[arg(long)]
+        out: Option<PathBuf>,
         /// No per-iteration table.
         #[arg(long)]
         quiet: bool,
@@ -122,6 +129,17 @@ enum Command {
     /// The seed paper's Fig. 3 protocol: a nominal bound, then K noisy
     /// initial trajectories, a fixed number of iterations each, per mode.
     BenchDdp {
+        /// planar: the Fig. 3 noise protocol; cheetah-crocoddyl or cheetah:
+        /// the Mini Cheetah's cold solve and one iteration's parts per mode.
+        #[arg(long, default_value = "planar", value_parser = rbdgen::ddp_cli::parse_problem)]
+        problem: rbdgen::ddp_cli::ProblemKind,
+        /// A Crocoddyl anchor's results (`bench_bounding.py --json`) to
+        /// compare with (Mini Cheetah problems).
+        #[arg(long)]
+        anchor: Option<PathBuf>,
+        /// Repetitions of each timed part (Mini Cheetah problems).
+        #[arg(long, default_value_t = 30)]
+        reps: usize,
         /// Noise realizations K.
         #[arg(long, default_value_t = 50)]
         runs: usize,
@@ -140,9 +158,10 @@ enum Command {
         /// Modes (comma-separated).
         #[arg(long, value_delimiter = ',', default_value = "mrneac,tensor,none", value_parser = rbdgen::ddp_cli::parse_mode)]
         modes: Vec<rbdgen_runtime::SecondOrder>,
-        /// Output directory.
-        #[arg(long, default_value = "results/bench_ddp")]
-        out: PathBuf,
+        /// Output directory (default: results/bench_ddp, or
+        /// results/bench_cheetah for the Mini Cheetah problems).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Writes the n-link pinned pendubot (URDF + sidecar) into a directory.
     Pendubot {
@@ -360,15 +379,27 @@ fn run(cli: Cli) -> Result<(), String> {
             }
         }
         Command::Ddp {
+            problem,
             mode,
             max_iterations,
             out,
             quiet,
         } => {
-            rbdgen::ddp_cli::run_planar(mode, max_iterations, &out, quiet)
+            use rbdgen::ddp_cli::ProblemKind;
+            let out = out.unwrap_or_else(|| {
+                PathBuf::from(match problem {
+                    ProblemKind::Planar => "results/planar_bounding",
+                    ProblemKind::Cheetah => "results/cheetah_bounding",
+                    ProblemKind::CheetahCrocoddyl => "results/cheetah_crocoddyl",
+                })
+            });
+            rbdgen::ddp_cli::run(problem, mode, max_iterations, &out, quiet)
                 .map_err(|e| format!("error: {e}"))?;
         }
         Command::BenchDdp {
+            problem,
+            anchor,
+            reps,
             runs,
             iterations,
             seed,
@@ -377,8 +408,18 @@ fn run(cli: Cli) -> Result<(), String> {
             modes,
             out,
         } => {
-            rbdgen::ddp_cli::bench_planar(runs, iterations, seed, u_noise, x_noise, &modes, &out)
+            use rbdgen::ddp_cli::ProblemKind;
+            if problem == ProblemKind::Planar {
+                let out = out.unwrap_or_else(|| PathBuf::from("results/bench_ddp"));
+                rbdgen::ddp_cli::bench_planar(
+                    runs, iterations, seed, u_noise, x_noise, &modes, &out,
+                )
                 .map_err(|e| format!("error: {e}"))?;
+            } else {
+                let out = out.unwrap_or_else(|| PathBuf::from("results/bench_cheetah"));
+                rbdgen::ddp_cli::bench_cheetah(problem, reps, &modes, anchor.as_deref(), &out)
+                    .map_err(|e| format!("error: {e}"))?;
+            }
         }
         Command::Pendubot { n, out_dir } => {
             let n = n as usize;

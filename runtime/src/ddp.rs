@@ -51,9 +51,12 @@
 
 use crate::contact::ContactDynamics;
 use crate::costs::CostDerivatives;
-use crate::derivatives::{Derivatives, MrneacArgs, MrneacHess, ResidualDerivatives};
-use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
-use crate::problem::{NodeKind, Problem, ProblemError, check_finite};
+use crate::derivatives::{MrneacArgs, MrneacHess, ResidualDerivatives};
+use crate::linalg::{
+    cholesky_in_place, cholesky_solve_in_place, cholesky_solve_rows_in_place, gemm_nn_add,
+    gemm_tn_add,
+};
+use crate::problem::{Clearance, NodeKind, Problem, ProblemError, check_finite};
 use crate::qfunction::{QExpansion, SecondOrder, mat_mul, mat_tr_mul_add};
 use crate::robot::Robot;
 use crate::steps::{EulerStep, ImpactStep};
@@ -251,13 +254,10 @@ struct ImpactWork {
     zeros: Vec<f64>,
 }
 
-/// Scratch for one switching constraint.
+/// Scratch for contact-point heights: positions, Jacobian and the second
+/// derivative of one row.
 #[derive(Debug)]
-struct SwitchWork {
-    phase: usize,
-    mode: usize,
-    rows: Vec<usize>,
-    beta: Vec<f64>,
+struct PointWork {
     pos: Vec<f64>,
     jac: DMatrix<f64>,
     hess: [DMatrix<f64>; 4],
@@ -265,6 +265,77 @@ struct SwitchWork {
     pi: Vec<f64>,
     zeros_n: Vec<f64>,
     zeros_r: Vec<f64>,
+}
+
+impl PointWork {
+    fn new(nv: usize, rows: usize) -> Self {
+        PointWork {
+            pos: vec![0.0; rows],
+            jac: DMatrix::zeros(rows, nv),
+            hess: std::array::from_fn(|_| DMatrix::zeros(nv, nv)),
+            hess_ql: DMatrix::zeros(nv, rows),
+            pi: vec![0.0; rows],
+            zeros_n: vec![0.0; nv],
+            zeros_r: vec![0.0; rows],
+        }
+    }
+
+    /// `∂²p_r/∂q²` at `q` into `self.hess[2]`: half the `v v` block of
+    /// mRNEAc's Hessian at `π = e_r` (the drift `J̇ v = vᵀ ∂²p/∂q² v`).
+    fn row_hessian<R: ResidualDerivatives + ?Sized>(&mut self, robot: &mut R, q: &[f64], r: usize) {
+        self.pi.iter_mut().for_each(|v| *v = 0.0);
+        self.pi[r] = 1.0;
+        let [hqq, hqv, hvv, hqa] = &mut self.hess;
+        robot.mrneac_hess(
+            MrneacArgs {
+                q,
+                v: &self.zeros_n,
+                a: &self.zeros_n,
+                lambda: &self.zeros_r,
+                mu: &self.zeros_n,
+                pi: &self.pi,
+            },
+            MrneacHess {
+                qq: hqq.as_view_mut(),
+                qv: hqv.as_view_mut(),
+                vv: hvv.as_view_mut(),
+                qa: hqa.as_view_mut(),
+                qlambda: self.hess_ql.as_view_mut(),
+            },
+        );
+        *hvv *= 0.5;
+    }
+}
+
+/// Scratch for one switching constraint.
+#[derive(Debug)]
+struct SwitchWork {
+    phase: usize,
+    mode: usize,
+    rows: Vec<usize>,
+    beta: Vec<f64>,
+    point: PointWork,
+}
+
+/// `½ w min(0, z - m)²` summed over the swing rows at `q`.
+fn clearance_value<R: Robot + ?Sized>(
+    robot: &mut R,
+    c: Clearance,
+    ground: f64,
+    rows: &[usize],
+    q: &[f64],
+    pos: &mut [f64],
+) -> f64 {
+    if rows.is_empty() {
+        return 0.0;
+    }
+    robot.contact_positions(q, pos);
+    rows.iter()
+        .map(|&r| {
+            let d = (pos[r] - ground - c.margin).min(0.0);
+            0.5 * c.weight * d * d
+        })
+        .sum()
 }
 
 /// A per-iteration callback.
@@ -277,6 +348,7 @@ pub struct DdpSolver<R> {
     pub options: DdpOptions,
     work: Vec<Work>,
     switches: Vec<SwitchWork>,
+    clearance: PointWork,
     sigma: f64,
     /// States, controls (empty at impacts), contact forces / impulses.
     xs: Vec<DVector<f64>>,
@@ -297,7 +369,8 @@ pub struct DdpSolver<R> {
     quk: DVector<f64>,
     tmp_xx: DMatrix<f64>,
     tmp_ux: DMatrix<f64>,
-    col: DVector<f64>,
+    tmp_xu: DMatrix<f64>,
+    scratch: Vec<f64>,
     dx: DVector<f64>,
     terminal_at: Vec<Option<usize>>,
     cost: f64,
@@ -428,16 +501,12 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     mode: *mode,
                     rows: rows.clone(),
                     beta: vec![0.0; rows.len()],
-                    pos: vec![0.0; r],
-                    jac: DMatrix::zeros(r, nv),
-                    hess: std::array::from_fn(|_| DMatrix::zeros(nv, nv)),
-                    hess_ql: DMatrix::zeros(nv, r),
-                    pi: vec![0.0; r],
-                    zeros_n: vec![0.0; nv],
-                    zeros_r: vec![0.0; r],
+                    point: PointWork::new(nv, r),
                 });
             }
         }
+        let full_rows = problem.modes[0].inner().contact_rows();
+        let clearance = PointWork::new(nv, full_rows);
         let history = Vec::with_capacity(options.max_iterations * (options.al_updates + 1) + 1);
         DdpSolver {
             sigma: options.al_penalty,
@@ -445,6 +514,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             options,
             work,
             switches,
+            clearance,
             xs: vec![DVector::zeros(nx); n_states],
             xt: vec![DVector::zeros(nx); n_states],
             ut: us.clone(),
@@ -462,7 +532,8 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             quk: DVector::zeros(nu),
             tmp_xx: DMatrix::zeros(nx, nx),
             tmp_ux: DMatrix::zeros(nu, nx),
-            col: DVector::zeros(nu),
+            tmp_xu: DMatrix::zeros(nx, nu),
+            scratch: vec![0.0; nx * nx],
             dx: DVector::zeros(nx),
             terminal_at,
             cost: f64::INFINITY,
@@ -602,11 +673,11 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             let st = self.problem.phases[self.switches[i].phase].end_state;
             let (q, _) = self.xs[st].as_slice().split_at(self.problem.nv);
             let s = &mut self.switches[i];
-            self.problem.modes[s.mode].contact_positions(q, &mut s.pos);
+            self.problem.modes[s.mode].contact_positions(q, &mut s.point.pos);
             out.push(
                 s.rows
                     .iter()
-                    .map(|&r| s.pos[r] - self.problem.ground)
+                    .map(|&r| s.point.pos[r] - self.problem.ground)
                     .collect(),
             );
         }
@@ -733,6 +804,13 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         self.backward().then_some((self.dv1, self.dv2))
     }
 
+    /// Solves the dynamics and computes the first derivatives of every node
+    /// at the current trajectory (what an accepted step does; exposed for
+    /// benchmarks: Crocoddyl's `calc` + `calcDiff`).
+    pub fn linearize(&mut self) -> Result<(), ProblemError> {
+        self.differentiate_guess()
+    }
+
     /// The cost of the rollout with step `α` and the current gains, without
     /// accepting it (None if the rollout fails).
     pub fn trial_cost(&mut self, alpha: f64) -> Option<f64> {
@@ -831,9 +909,13 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         }
     }
 
-    /// Largest inequality and switching violations at the current trajectory.
+    /// Largest inequality and switching violations at the current trajectory
+    /// (inequalities include a swing foot's depth below the ground when the
+    /// problem has a ground clearance).
     pub fn violations(&mut self) -> (f64, f64) {
         let mut v: f64 = 0.0;
+        let nv = self.problem.nv;
+        let ground = self.problem.ground;
         for (k, node) in self.problem.nodes.iter().enumerate() {
             if let NodeKind::Running { phase } = *node {
                 let p = &self.problem.phases[phase];
@@ -842,16 +924,22 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     self.us[k].as_slice(),
                     self.ls[k].as_slice(),
                 ));
+                if self.problem.clearance.is_some() && !p.swing.is_empty() {
+                    let robot = self.problem.modes[p.mode].inner_mut();
+                    robot.contact_positions(&self.xs[k].as_slice()[..nv], &mut self.clearance.pos);
+                    for &r in &p.swing {
+                        v = v.max(ground - self.clearance.pos[r]);
+                    }
+                }
             }
         }
         let mut s: f64 = 0.0;
-        let nv = self.problem.nv;
         for sw in &mut self.switches {
             let st = self.problem.phases[sw.phase].end_state;
             let q = &self.xs[st].as_slice()[..nv];
-            self.problem.modes[sw.mode].contact_positions(q, &mut sw.pos);
+            self.problem.modes[sw.mode].contact_positions(q, &mut sw.point.pos);
             for &r in &sw.rows {
-                s = s.max((sw.pos[r] - self.problem.ground).abs());
+                s = s.max((sw.point.pos[r] - self.problem.ground).abs());
             }
         }
         (v, s)
@@ -868,37 +956,19 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         let (q, _) = x.split_at(nv);
         for sw in self.switches.iter_mut().filter(|s| s.phase == p) {
             let robot = &mut self.problem.modes[sw.mode];
-            robot.contact_positions(q, &mut sw.pos);
-            robot.contact_jacobian(q, sw.jac.as_view_mut());
+            let pt = &mut sw.point;
+            robot.contact_positions(q, &mut pt.pos);
+            robot.contact_jacobian(q, pt.jac.as_view_mut());
             for (j, &r) in sw.rows.iter().enumerate() {
-                let g = sw.pos[r] - self.problem.ground;
+                let g = pt.pos[r] - self.problem.ground;
                 let w = sw.beta[j] + self.sigma * g;
-                // ∂²p_z/∂q² = ½ (v v block of mRNEAc's Hessian at π = e_r)
-                sw.pi.iter_mut().for_each(|v| *v = 0.0);
-                sw.pi[r] = 1.0;
-                let [hqq, hqv, hvv, hqa] = &mut sw.hess;
-                robot.mrneac_hess(
-                    MrneacArgs {
-                        q,
-                        v: &sw.zeros_n,
-                        a: &sw.zeros_n,
-                        lambda: &sw.zeros_r,
-                        mu: &sw.zeros_n,
-                        pi: &sw.pi,
-                    },
-                    MrneacHess {
-                        qq: hqq.as_view_mut(),
-                        qv: hqv.as_view_mut(),
-                        vv: hvv.as_view_mut(),
-                        qa: hqa.as_view_mut(),
-                        qlambda: sw.hess_ql.as_view_mut(),
-                    },
-                );
+                pt.row_hessian(robot, q, r);
+                let hzz = &pt.hess[2];
                 for a in 0..nv {
-                    self.vx[a] += w * sw.jac[(r, a)];
+                    self.vx[a] += w * pt.jac[(r, a)];
                     for b in 0..nv {
                         self.vxx[(a, b)] +=
-                            self.sigma * sw.jac[(r, a)] * sw.jac[(r, b)] + w * 0.5 * hvv[(a, b)];
+                            self.sigma * pt.jac[(r, a)] * pt.jac[(r, b)] + w * hzz[(a, b)];
                     }
                 }
             }
@@ -918,9 +988,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         };
         let q = &x[..self.problem.nv];
         for sw in self.switches.iter_mut().filter(|s| s.phase == p) {
-            self.problem.modes[sw.mode].contact_positions(q, &mut sw.pos);
+            self.problem.modes[sw.mode].contact_positions(q, &mut sw.point.pos);
             for (j, &r) in sw.rows.iter().enumerate() {
-                let g = sw.pos[r] - self.problem.ground;
+                let g = sw.point.pos[r] - self.problem.ground;
                 c += sw.beta[j] * g + 0.5 * self.sigma * g * g;
             }
         }
@@ -953,6 +1023,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                 (Work::Running(w), NodeKind::Running { phase }) => {
                     let p = &self.problem.phases[phase];
                     let robot = &mut self.problem.modes[p.mode];
+                    let clearance = self.problem.clearance;
                     // cost derivatives, integrated
                     w.l.clear();
                     p.cost.add_derivatives(
@@ -961,6 +1032,17 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                         self.ls[k].as_slice(),
                         &mut w.l,
                     );
+                    if let Some(c) = clearance {
+                        add_clearance(
+                            robot.inner_mut(),
+                            &mut self.clearance,
+                            c,
+                            self.problem.ground,
+                            &p.swing,
+                            self.xs[k].as_slice(),
+                            &mut w.l,
+                        );
+                    }
                     w.l.scale(p.h);
                     if w.q
                         .expand(
@@ -993,15 +1075,14 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                         w.k[i] = -q.qu[i];
                     }
                     cholesky_solve_in_place(&w.quu, w.k.as_mut_slice());
+                    // all nx right-hand sides at once, as rows of -Quxᵀ
                     for j in 0..nx {
                         for i in 0..nu {
-                            self.col[i] = -q.qux[(i, j)];
-                        }
-                        cholesky_solve_in_place(&w.quu, self.col.as_mut_slice());
-                        for i in 0..nu {
-                            w.gain[(i, j)] = self.col[i];
+                            self.tmp_xu[(j, i)] = -q.qux[(i, j)];
                         }
                     }
+                    cholesky_solve_rows_in_place(&w.quu, &mut self.tmp_xu);
+                    w.gain.tr_copy_from(&self.tmp_xu);
                     // unregularized Quu in the value update and dV;
                     // fus = f_uᵀ s', quk = Quu k
                     self.fus.gemv_tr(1.0, &w.step.fu, &self.sx_next, 0.0);
@@ -1035,26 +1116,29 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                         self.vx[j] = v;
                         self.sx[j] = sj;
                     }
-                    // tmp_ux = Quu K + Qux
-                    for j in 0..nx {
-                        for i in 0..nu {
-                            let mut s = q.qux[(i, j)];
-                            for l in 0..nu {
-                                s += q.quu[(i, l)] * w.gain[(l, j)];
-                            }
-                            self.tmp_ux[(i, j)] = s;
-                        }
-                    }
-                    self.vxx.copy_from(&q.qxx);
-                    // + Kᵀ (Quu K + Qux) + Quxᵀ K
+                    // V_xx = Qxx + Kᵀ Quu K + Kᵀ Qux + Quxᵀ K = Qxx + P + Pᵀ
+                    // with P = Kᵀ G, G = ½ Quu K + Qux
+                    self.tmp_ux.copy_from(&q.qux);
+                    gemm_nn_add(
+                        (nu, nx, nu),
+                        0.5,
+                        (q.quu.as_slice(), nu),
+                        (w.gain.as_slice(), nu),
+                        (self.tmp_ux.as_mut_slice(), nu),
+                    );
+                    self.tmp_xx.fill(0.0);
+                    gemm_tn_add(
+                        (nx, nx, nu),
+                        1.0,
+                        (w.gain.as_slice(), nu),
+                        (self.tmp_ux.as_slice(), nu),
+                        (self.tmp_xx.as_mut_slice(), nx),
+                        &mut self.scratch,
+                    );
                     for j in 0..nx {
                         for i in 0..nx {
-                            let mut s = 0.0;
-                            for l in 0..nu {
-                                s += w.gain[(l, i)] * self.tmp_ux[(l, j)]
-                                    + q.qux[(l, i)] * w.gain[(l, j)];
-                            }
-                            self.vxx[(i, j)] += s;
+                            self.vxx[(i, j)] =
+                                q.qxx[(i, j)] + self.tmp_xx[(i, j)] + self.tmp_xx[(j, i)];
                         }
                     }
                 }
@@ -1067,7 +1151,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     self.sx.gemv_tr(1.0, &step.fx, &self.sx_next, 0.0);
                     mat_mul(&self.vxx_next, &step.fx, &mut self.tmp_xx);
                     self.vxx.fill(0.0);
-                    mat_tr_mul_add(&step.fx, &self.tmp_xx, &mut self.vxx);
+                    mat_tr_mul_add(&step.fx, &self.tmp_xx, &mut self.vxx, &mut self.scratch);
                     let ok = match mode {
                         SecondOrder::None => Ok(()),
                         SecondOrder::Mrneac => {
@@ -1153,6 +1237,17 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     cost += p.h
                         * p.cost
                             .value(x.as_slice(), u.as_slice(), self.lt[k].as_slice());
+                    if let Some(c) = self.problem.clearance {
+                        cost += p.h
+                            * clearance_value(
+                                self.problem.modes[p.mode].inner_mut(),
+                                c,
+                                self.problem.ground,
+                                &p.swing,
+                                &x.as_slice()[..nv],
+                                &mut self.clearance.pos,
+                            );
+                    }
                 }
                 (Work::Impact(w), NodeKind::Impact { phase }) => {
                     let p = &self.problem.phases[phase];
@@ -1315,6 +1410,17 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                         self.us[k].as_slice(),
                         self.ls[k].as_slice(),
                     );
+                if let Some(cl) = self.problem.clearance {
+                    c += p.h
+                        * clearance_value(
+                            self.problem.modes[p.mode].inner_mut(),
+                            cl,
+                            self.problem.ground,
+                            &p.swing,
+                            &self.xs[k].as_slice()[..self.problem.nv],
+                            &mut self.clearance.pos,
+                        );
+                }
             }
         }
         for k in 0..=self.problem.nodes.len() {
@@ -1323,6 +1429,43 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             }
         }
         c
+    }
+}
+
+/// Adds the ground clearance's derivatives at `x` into `l` (unscaled).
+fn add_clearance<R: ResidualDerivatives + ?Sized>(
+    robot: &mut R,
+    pt: &mut PointWork,
+    c: Clearance,
+    ground: f64,
+    rows: &[usize],
+    x: &[f64],
+    l: &mut CostDerivatives,
+) {
+    if rows.is_empty() {
+        return;
+    }
+    let nv = pt.zeros_n.len();
+    let q = &x[..nv];
+    robot.contact_positions(q, &mut pt.pos);
+    let mut jac_done = false;
+    for &r in rows {
+        let d = pt.pos[r] - ground - c.margin;
+        if d >= 0.0 {
+            continue;
+        }
+        if !jac_done {
+            robot.contact_jacobian(q, pt.jac.as_view_mut());
+            jac_done = true;
+        }
+        pt.row_hessian(robot, q, r);
+        let hzz = &pt.hess[2];
+        for a in 0..nv {
+            l.lx[a] += c.weight * d * pt.jac[(r, a)];
+            for b in 0..nv {
+                l.lxx[(a, b)] += c.weight * (pt.jac[(r, a)] * pt.jac[(r, b)] + d * hzz[(a, b)]);
+            }
+        }
     }
 }
 

@@ -38,7 +38,7 @@ pub use derivatives::{
     MrneacGrad, MrneacHess, ResidualDerivatives,
 };
 pub use partials::{ContactPartials, GammaError};
-pub use problem::{GaitBuilder, NodeKind, Phase, Problem, ProblemError};
+pub use problem::{Clearance, GaitBuilder, NodeKind, Phase, Problem, ProblemError};
 pub use qfunction::{QError, QExpansion, QuadraticCost, SecondOrder};
 pub use robot::{Axes, AxesError, Contact, GRAVITY, Robot, RootKind, contact_rows};
 pub use steps::{EulerStep, ImpactStep};

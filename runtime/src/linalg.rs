@@ -249,6 +249,74 @@ fn dot(x: &[f64], y: &[f64]) -> f64 {
     s
 }
 
+/// `out += α a b` for column-major blocks: `a` is `m × k` (leading
+/// dimension `lda`), `b` is `k × n` (`ldb`), `out` is `m × n` (`ldo`); each
+/// slice starts at the block's first entry. Axpy form over contiguous
+/// columns, so the inner loop vectorizes.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn gemm_nn_add(
+    (m, n, k): (usize, usize, usize),
+    alpha: f64,
+    (a, lda): (&[f64], usize),
+    (b, ldb): (&[f64], usize),
+    (out, ldo): (&mut [f64], usize),
+) {
+    for j in 0..n {
+        let oc = &mut out[j * ldo..j * ldo + m];
+        let bc = &b[j * ldb..j * ldb + k];
+        // four columns of `a` per pass over the output column
+        let k4 = k / 4 * 4;
+        for l in (0..k4).step_by(4) {
+            let (s0, s1, s2, s3) = (
+                alpha * bc[l],
+                alpha * bc[l + 1],
+                alpha * bc[l + 2],
+                alpha * bc[l + 3],
+            );
+            if s0 == 0.0 && s1 == 0.0 && s2 == 0.0 && s3 == 0.0 {
+                continue;
+            }
+            let a0 = &a[l * lda..l * lda + m];
+            let a1 = &a[(l + 1) * lda..(l + 1) * lda + m];
+            let a2 = &a[(l + 2) * lda..(l + 2) * lda + m];
+            let a3 = &a[(l + 3) * lda..(l + 3) * lda + m];
+            for i in 0..m {
+                oc[i] += s0 * a0[i] + s1 * a1[i] + s2 * a2[i] + s3 * a3[i];
+            }
+        }
+        for (l, &bl) in bc.iter().enumerate().skip(k4) {
+            if bl != 0.0 {
+                let s = alpha * bl;
+                let ac = &a[l * lda..l * lda + m];
+                for (o, x) in oc.iter_mut().zip(ac) {
+                    *o += s * x;
+                }
+            }
+        }
+    }
+}
+
+/// `out += α aᵀ b` for column-major blocks: `a` is `k × m` (`lda`), `b` is
+/// `k × n` (`ldb`), `out` is `m × n` (`ldo`). `a` is transposed into
+/// `scratch` (at least `m k` entries) and the product runs in axpy form.
+pub(crate) fn gemm_tn_add(
+    (m, n, k): (usize, usize, usize),
+    alpha: f64,
+    (a, lda): (&[f64], usize),
+    b: (&[f64], usize),
+    out: (&mut [f64], usize),
+    scratch: &mut [f64],
+) {
+    let t = &mut scratch[..m * k];
+    for i in 0..m {
+        let col = &a[i * lda..i * lda + k];
+        for (l, &x) in col.iter().enumerate() {
+            t[i + l * m] = x;
+        }
+    }
+    gemm_nn_add((m, n, k), alpha, (t, m), b, out);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

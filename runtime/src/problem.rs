@@ -110,6 +110,16 @@ pub enum ProblemError {
         /// The contact.
         contact: String,
     },
+    /// A ground clearance with a bad weight or margin.
+    #[error(
+        "ground clearance: weight {weight} and margin {margin} must be finite, the weight positive and the margin non-negative"
+    )]
+    BadClearance {
+        /// The weight.
+        weight: f64,
+        /// The margin (m).
+        margin: f64,
+    },
     /// A cost term that does not fit its phase.
     #[error("phase {index} ('{name}'): {message}")]
     Cost {
@@ -194,6 +204,9 @@ pub(crate) struct PhaseInfo {
     /// Switching constraint at `end_state`: the mode whose rows measure it
     /// and the z rows (in that mode) of the landing contacts.
     pub switching: Option<(usize, Vec<usize>)>,
+    /// z rows, in the robot's full contact rows, of the contacts not active
+    /// in this phase (empty without a [`Clearance`]).
+    pub swing: Vec<usize>,
 }
 
 /// Turns a gait (phases in order) into a [`Problem`].
@@ -203,6 +216,19 @@ pub struct GaitBuilder {
     initial_contacts: Option<Vec<String>>,
     ground_height: f64,
     no_switching: bool,
+    clearance: Option<Clearance>,
+}
+
+/// Swing feet above the ground: at every running node, each contact not
+/// active in the node's mode pays `½ weight · min(0, z - ground - margin)²`
+/// (integrated like a running cost), with exact derivatives (the foot
+/// height's Hessian included). Zero while the foot clears `margin`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clearance {
+    /// Penalty weight (per m², per s).
+    pub weight: f64,
+    /// Height above the ground below which the penalty starts (m).
+    pub margin: f64,
 }
 
 impl GaitBuilder {
@@ -232,6 +258,12 @@ impl GaitBuilder {
         self
     }
 
+    /// Keeps swing feet above the ground (see [`Clearance`]).
+    pub fn ground_clearance(mut self, weight: f64, margin: f64) -> Self {
+        self.clearance = Some(Clearance { weight, margin });
+        self
+    }
+
     /// Drops the switching constraints (landing feet at ground height).
     pub fn without_switching_constraints(mut self) -> Self {
         self.no_switching = true;
@@ -258,6 +290,15 @@ impl GaitBuilder {
             });
         }
         check_finite("the initial state x0", x0)?;
+        if let Some(c) = self.clearance {
+            if !(c.weight > 0.0 && c.weight.is_finite() && c.margin >= 0.0 && c.margin.is_finite())
+            {
+                return Err(ProblemError::BadClearance {
+                    weight: c.weight,
+                    margin: c.margin,
+                });
+            }
+        }
         let known = robot.contacts().to_vec();
         let known_names = || {
             known
@@ -384,8 +425,22 @@ impl GaitBuilder {
             for _ in 0..p.knots {
                 nodes.push(NodeKind::Running { phase: index });
             }
+            // z rows (in the robot's full contact rows) of the swing feet
+            let mut swing = Vec::new();
+            if self.clearance.is_some() {
+                let mut row0 = 0;
+                for (k, c) in known.iter().enumerate() {
+                    if !set.contains(&k) {
+                        if let Some(z) = c.axes.indices().position(|a| a == 2) {
+                            swing.push(row0 + z);
+                        }
+                    }
+                    row0 += c.axes.count();
+                }
+            }
             phases.push(PhaseInfo {
                 name: p.name,
+                swing,
                 mode,
                 h: p.h,
                 cost: p.cost,
@@ -404,6 +459,7 @@ impl GaitBuilder {
             nodes,
             x0: DVector::from_column_slice(x0),
             ground: self.ground_height,
+            clearance: self.clearance,
         })
     }
 }
@@ -431,6 +487,7 @@ pub struct Problem<R> {
     pub(crate) nodes: Vec<NodeKind>,
     pub(crate) x0: DVector<f64>,
     pub(crate) ground: f64,
+    pub(crate) clearance: Option<Clearance>,
 }
 
 impl<R: ResidualDerivatives> Problem<R> {

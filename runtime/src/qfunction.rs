@@ -20,6 +20,7 @@
 use crate::contact::DynamicsError;
 use crate::costs::{CostDerivatives, RunningCost};
 use crate::derivatives::ResidualDerivatives;
+use crate::linalg::{gemm_nn_add, gemm_tn_add};
 use crate::partials::GammaError;
 use crate::steps::EulerStep;
 use nalgebra::{DMatrix, DVector};
@@ -101,6 +102,7 @@ pub struct QExpansion {
     tmp_u: DMatrix<f64>,
     tmp_lx: DMatrix<f64>,
     tmp_lu: DMatrix<f64>,
+    scratch: Vec<f64>,
 }
 
 impl QExpansion {
@@ -117,6 +119,7 @@ impl QExpansion {
             tmp_u: DMatrix::zeros(nx, nu),
             tmp_lx: DMatrix::zeros(nc, nx),
             tmp_lu: DMatrix::zeros(nc, nu),
+            scratch: vec![0.0; nx * nx.max(nu).max(nc)],
         }
     }
 
@@ -149,16 +152,72 @@ impl QExpansion {
             // tmp_l = ℓ_λλ [λ_x λ_u]
             mat_mul(&l.lll, &step.lambda_x, &mut self.tmp_lx);
             mat_mul(&l.lll, &step.lambda_u, &mut self.tmp_lu);
-            mat_tr_mul_add(&step.lambda_x, &self.tmp_lx, &mut self.qxx);
-            mat_tr_mul_add(&step.lambda_u, &self.tmp_lx, &mut self.qux);
-            mat_tr_mul_add(&step.lambda_u, &self.tmp_lu, &mut self.quu);
+            let t = &mut self.scratch;
+            mat_tr_mul_add(&step.lambda_x, &self.tmp_lx, &mut self.qxx, t);
+            mat_tr_mul_add(&step.lambda_u, &self.tmp_lx, &mut self.qux, t);
+            mat_tr_mul_add(&step.lambda_u, &self.tmp_lu, &mut self.quu, t);
         }
-        // fᵀ V'_xx f (by hand: nalgebra's large products allocate)
-        mat_mul(vxx, &step.fx, &mut self.tmp_x);
-        mat_tr_mul_add(&step.fx, &self.tmp_x, &mut self.qxx);
-        mat_tr_mul_add(&step.fu, &self.tmp_x, &mut self.qux);
-        mat_mul(vxx, &step.fu, &mut self.tmp_u);
-        mat_tr_mul_add(&step.fu, &self.tmp_u, &mut self.quu);
+        // fᵀ V'_xx f with Euler's structure: the q rows of f_x are [I, hI]
+        // and those of f_u are zero, so with F_v = f_x[v, :], F_u = f_u[v, :]:
+        // M = V' f_x = [V'_q, h V'_q] + V'_v F_v, f_xᵀ M = [M_q; h M_q] +
+        // F_vᵀ M_v, f_uᵀ M = F_uᵀ M_v, f_uᵀ V' f_u = F_uᵀ V'_vv F_u (half
+        // the dense products' work, no allocation).
+        let (nx, nu) = (self.qx.len(), self.qu.len());
+        let n = nx / 2;
+        let h = step.h();
+        let m = self.tmp_x.as_mut_slice();
+        let v = vxx.as_slice();
+        let fx = step.fx.as_slice();
+        let fu = step.fu.as_slice();
+        for j in 0..n {
+            for i in 0..nx {
+                m[i + j * nx] = v[i + j * nx];
+                m[i + (n + j) * nx] = h * v[i + j * nx];
+            }
+        }
+        gemm_nn_add(
+            (nx, nx, n),
+            1.0,
+            (&v[n * nx..], nx),
+            (&fx[n..], nx),
+            (m, nx),
+        );
+        let q = self.qxx.as_mut_slice();
+        for j in 0..nx {
+            for i in 0..n {
+                let mq = m[i + j * nx];
+                q[i + j * nx] += mq;
+                q[n + i + j * nx] += h * mq;
+            }
+        }
+        let t = &mut self.scratch;
+        gemm_tn_add((nx, nx, n), 1.0, (&fx[n..], nx), (&m[n..], nx), (q, nx), t);
+        gemm_tn_add(
+            (nu, nx, n),
+            1.0,
+            (&fu[n..], nx),
+            (&m[n..], nx),
+            (self.qux.as_mut_slice(), nu),
+            t,
+        );
+        // W = V'_vv F_u (n × nu, in tmp_u's first rows)
+        let w = self.tmp_u.as_mut_slice();
+        w.iter_mut().for_each(|x| *x = 0.0);
+        gemm_nn_add(
+            (n, nu, n),
+            1.0,
+            (&v[n * nx + n..], nx),
+            (&fu[n..], nx),
+            (w, nx),
+        );
+        gemm_tn_add(
+            (nu, nu, n),
+            1.0,
+            (&fu[n..], nx),
+            (w, nx),
+            (self.quu.as_mut_slice(), nu),
+            &mut self.scratch,
+        );
         // second-order dynamics terms
         let gamma_x = vx.as_slice();
         let gamma_l = self.l_lambda.as_slice();
@@ -188,31 +247,32 @@ pub enum QError {
 /// `out = a b`.
 pub(crate) fn mat_mul(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let (m, k) = a.shape();
-    for j in 0..b.ncols() {
-        for i in 0..m {
-            out[(i, j)] = 0.0;
-        }
-        for l in 0..k {
-            let x = b[(l, j)];
-            if x != 0.0 {
-                for i in 0..m {
-                    out[(i, j)] += a[(i, l)] * x;
-                }
-            }
-        }
-    }
+    let n = b.ncols();
+    out.fill(0.0);
+    gemm_nn_add(
+        (m, n, k),
+        1.0,
+        (a.as_slice(), m),
+        (b.as_slice(), k),
+        (out.as_mut_slice(), m),
+    );
 }
 
 /// `out += aᵀ b`.
-pub(crate) fn mat_tr_mul_add(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-    let k = a.nrows();
-    for j in 0..b.ncols() {
-        for i in 0..a.ncols() {
-            let mut s = 0.0;
-            for l in 0..k {
-                s += a[(l, i)] * b[(l, j)];
-            }
-            out[(i, j)] += s;
-        }
-    }
+pub(crate) fn mat_tr_mul_add(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    out: &mut DMatrix<f64>,
+    scratch: &mut [f64],
+) {
+    let (k, m) = a.shape();
+    let n = b.ncols();
+    gemm_tn_add(
+        (m, n, k),
+        1.0,
+        (a.as_slice(), k),
+        (b.as_slice(), k),
+        (out.as_mut_slice(), m),
+        scratch,
+    );
 }
