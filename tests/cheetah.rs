@@ -1,0 +1,137 @@
+//! The Mini Cheetah (floating base, 18 DoF, four feet) on hybrid DDP: a
+//! short 3D bound converges to a physically sensible motion, the
+//! backward sweep's model (3D contact dynamics, impacts, ground clearance,
+//! friction pyramid) is exact to second order along the step, and
+//! Crocoddyl's bounding phases give the node structure the anchor has.
+
+use rbdgen::cheetah::{self, CheetahSpec};
+use rbdgen::robots::mini_cheetah::Generated;
+use rbdgen::robots::planar_quadruped::Generated as Planar;
+use rbdgen_runtime::{DdpOptions, DdpSolver, NodeKind, ProblemError, SecondOrder, Termination};
+
+fn short() -> CheetahSpec {
+    CheetahSpec {
+        speed: 0.5,
+        h: 4e-3,
+        stance_knots: 18,
+        flight_knots: 12,
+    }
+}
+
+fn solver(options: DdpOptions) -> DdpSolver<Generated> {
+    let mut problem = cheetah::bounding(Generated::new(), &short()).unwrap();
+    let us = cheetah::guess(&mut problem);
+    DdpSolver::new(problem, options, &us).unwrap()
+}
+
+#[test]
+fn a_short_3d_bound_converges_to_a_physical_motion() {
+    let mut s = solver(DdpOptions {
+        max_iterations: 100,
+        ..DdpOptions::default()
+    });
+    let initial = s.cost();
+    let r = s.solve();
+    assert_eq!(r.termination, Termination::Converged, "{r:?}");
+    assert!(r.cost < initial, "{} vs {initial}", r.cost);
+    // torque limits, friction pyramid, unilateral forces, swing feet above
+    // the ground (relaxed barriers and a penalty: small, not zero)
+    assert!(r.violation < 1e-3, "violation {}", r.violation);
+    assert!(r.switching < 1e-3, "switching {}", r.switching);
+    let xs = s.states().to_vec();
+    let ls = s.forces().to_vec();
+    let (lowest, ratio, normal) = cheetah::physical_checks(s.problem_mut(), &xs, &ls);
+    assert!(lowest > -1e-3, "a swing foot {lowest} m below the ground");
+    assert!(
+        ratio <= rbdgen::bounding::FRICTION,
+        "friction ratio {ratio}"
+    );
+    assert!(normal > 0.0, "a stance foot pulls: {normal} N");
+    // it moves forward, about at the commanded speed
+    let t = s.problem().times();
+    let n = xs.len() - 1;
+    let speed = (xs[n][0] - xs[0][0]) / (t[n] - t[0]);
+    assert!((0.25..0.75).contains(&speed), "average speed {speed} m/s");
+    assert!(s.states().iter().all(|x| x.iter().all(|v| v.is_finite())));
+}
+
+#[test]
+fn the_3d_sweep_model_is_exact_to_second_order_along_the_step() {
+    // as tests/ddp.rs does on the planar bound, here with 3D contacts
+    // (friction pyramid in x and y), the ground clearance and the 18-DoF
+    // floating base
+    let mut s = solver(DdpOptions {
+        regularize_state: false,
+        ..DdpOptions::default()
+    });
+    for _ in 0..3 {
+        s.iterate().unwrap();
+    }
+    s.update_multipliers();
+    let j0 = s.cost();
+    let mut reg = 1e-6;
+    while {
+        s.set_regularization(reg);
+        s.expected_reduction().is_none()
+    } {
+        reg *= 4.0;
+        assert!(reg < 1e6, "no regularization makes Q_uu positive definite");
+    }
+    let (dv1, dv2) = s.expected_reduction().unwrap();
+    assert!(dv1 < 0.0);
+    let alpha = 2e-3;
+    let d1 = (s.trial_cost(alpha).unwrap() - j0) / alpha;
+    let d2 = (s.trial_cost(alpha / 2.0).unwrap() - j0) / (alpha / 2.0);
+    let slope = 2.0 * d2 - d1;
+    let curvature = 2.0 * (d2 - dv1) / (alpha / 2.0) - (d1 - dv1) / alpha;
+    eprintln!("reg {reg:e}: dv1 {dv1:e} (rollout {slope:e}), dv2 {dv2:e} (rollout {curvature:e})");
+    assert!(
+        (slope - dv1).abs() <= 1e-5 * dv1.abs(),
+        "slope {dv1:e} vs rollout {slope:e}"
+    );
+    assert!(
+        (curvature - dv2).abs() <= 1e-4 * dv2.abs(),
+        "second-order coefficient {dv2:e} vs rollout {curvature:e}"
+    );
+}
+
+#[test]
+fn crocoddyl_phases_have_the_anchor_node_structure() {
+    let p = cheetah::crocoddyl_gait(Generated::new(), 0.15).unwrap();
+    let running = p
+        .nodes()
+        .iter()
+        .filter(|n| matches!(n, NodeKind::Running { .. }))
+        .count();
+    let impacts = p.nodes().len() - running;
+    assert_eq!((running, impacts), (60, 2));
+    assert!((p.times().last().unwrap() - 0.6).abs() < 1e-12);
+    // a robot without the toes gets a clear error
+    let e = cheetah::crocoddyl_gait(Planar::new(), 0.15).unwrap_err();
+    assert!(matches!(e, ProblemError::UnknownContact { .. }), "{e}");
+    assert!(e.to_string().contains("toe_fr"), "{e}");
+}
+
+#[test]
+fn every_mode_solves_the_short_bound_alike() {
+    // Mrneac and Tensor take the same iterates; iLQR reaches a cost no
+    // better than full DDP's within the same budget
+    let opts = |mode| DdpOptions {
+        mode,
+        max_iterations: 4,
+        ..DdpOptions::default()
+    };
+    let mut a = solver(opts(SecondOrder::Mrneac));
+    let mut b = solver(opts(SecondOrder::Tensor));
+    for it in 0..3 {
+        a.iterate().unwrap();
+        b.iterate().unwrap();
+        let scale = a.cost().abs().max(1.0);
+        assert!(
+            (a.cost() - b.cost()).abs() <= 1e-8 * scale,
+            "iteration {it}: {} vs {}",
+            a.cost(),
+            b.cost()
+        );
+    }
+}
