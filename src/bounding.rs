@@ -13,9 +13,9 @@
 
 use nalgebra::DVector;
 use rbdgen_runtime::{
-    Axes, ContactDynamics, ControlCost, CostSum, DdpOptions, DdpSolver, ForceCost, FrictionCone,
-    GaitBuilder, Phase, Problem, ProblemError, RelaxedBarrier, ResidualDerivatives, Robot,
-    SecondOrder, StateCost, TorqueLimits,
+    Axes, ContactDynamics, ContactSubset, ControlCost, CostSum, DdpOptions, DdpSolver, ForceCost,
+    FrictionCone, GaitBuilder, NodeKind, Phase, Problem, ProblemError, RelaxedBarrier,
+    ResidualDerivatives, Robot, SecondOrder, StateCost, TorqueLimits,
 };
 
 /// Torque limit of the planar quadruped's joints (N m).
@@ -236,18 +236,17 @@ pub fn planar_bounding<R: ResidualDerivatives + Clone>(
     g.build(robot, &x0)
 }
 
-/// An initial control guess: a joint-space PD controller holding the
-/// actuated joints at their `x0` angles (with torques clipped to the
-/// limit), simulated through the problem's own hybrid dynamics.
-pub fn pd_guess<R: ResidualDerivatives>(
+/// Simulates `policy(robot, q, v) -> u` through the problem's own hybrid
+/// dynamics (explicit Euler at running nodes, the impact map at
+/// touchdowns) from `x0`; the controls, one per running node. A node whose
+/// dynamics fail keeps the state (the guess stays finite).
+pub fn simulate_policy<R: ResidualDerivatives>(
     problem: &mut Problem<R>,
-    kp: f64,
-    kd: f64,
+    mut policy: impl FnMut(&mut ContactSubset<R>, &[f64], &[f64]) -> DVector<f64>,
 ) -> Vec<DVector<f64>> {
     let nv = problem.nv();
-    let x0 = problem.x0().to_vec();
     let nodes = problem.nodes().to_vec();
-    let mut x = x0.clone();
+    let mut x = problem.x0().to_vec();
     let mut us = Vec::new();
     let mut tau = vec![0.0; nv];
     for node in nodes {
@@ -257,36 +256,47 @@ pub fn pd_guess<R: ResidualDerivatives>(
         let mut dynamics = ContactDynamics::for_robot(robot);
         let (q, v) = x.split_at(nv);
         match node {
-            rbdgen_runtime::NodeKind::Running { .. } => {
-                let act = robot.actuated().to_vec();
-                let mut u = DVector::zeros(act.len());
+            NodeKind::Running { .. } => {
+                let u = policy(robot, q, v);
                 tau.fill(0.0);
-                for (k, &i) in act.iter().enumerate() {
-                    let t = kp * (x0[i] - q[i]) - kd * v[i];
-                    u[k] = t.clamp(-TORQUE_LIMIT, TORQUE_LIMIT);
+                for (k, &i) in robot.actuated().iter().enumerate() {
                     tau[i] = u[k];
                 }
-                let ok = dynamics.forward(robot, q, v, &tau).is_ok();
-                let mut xn = x.clone();
-                if ok {
+                if dynamics.forward(robot, q, v, &tau).is_ok() {
                     for i in 0..nv {
-                        xn[i] = x[i] + h * x[nv + i];
-                        xn[nv + i] = x[nv + i] + h * dynamics.qdd[i];
+                        x[i] += h * x[nv + i];
+                        x[nv + i] += h * dynamics.qdd[i];
                     }
                 }
-                x = xn;
                 us.push(u);
             }
-            rbdgen_runtime::NodeKind::Impact { .. } => {
+            NodeKind::Impact { .. } => {
                 if dynamics.impact(robot, q, v).is_ok() {
-                    for i in 0..nv {
-                        x[nv + i] = dynamics.v_plus[i];
-                    }
+                    x[nv..].copy_from_slice(dynamics.v_plus.as_slice());
                 }
             }
         }
     }
     us
+}
+
+/// An initial control guess: a joint-space PD controller holding the
+/// actuated joints at their `x0` angles (with torques clipped to the
+/// limit), simulated through the problem's own hybrid dynamics.
+pub fn pd_guess<R: ResidualDerivatives>(
+    problem: &mut Problem<R>,
+    kp: f64,
+    kd: f64,
+) -> Vec<DVector<f64>> {
+    let x0 = problem.x0().to_vec();
+    simulate_policy(problem, |robot, q, v| {
+        let act = robot.actuated();
+        DVector::from_iterator(
+            act.len(),
+            act.iter()
+                .map(|&i| (kp * (x0[i] - q[i]) - kd * v[i]).clamp(-TORQUE_LIMIT, TORQUE_LIMIT)),
+        )
+    })
 }
 
 /// Solver settings for a mode, the rest at the defaults.

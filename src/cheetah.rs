@@ -17,9 +17,8 @@
 use crate::bounding::{FRICTION, TORQUE_LIMIT};
 use nalgebra::DVector;
 use rbdgen_runtime::{
-    Axes, ContactDynamics, ControlCost, CostSum, ForceCost, FrictionCone, GaitBuilder, NodeKind,
-    Phase, Problem, ProblemError, RelaxedBarrier, ResidualDerivatives, Robot, StateCost,
-    TorqueLimits,
+    Axes, ControlCost, CostSum, ForceCost, FrictionCone, GaitBuilder, NodeKind, Phase, Problem,
+    ProblemError, RelaxedBarrier, ResidualDerivatives, Robot, StateCost, TorqueLimits,
 };
 
 /// The front feet (contact names of `models/mini_cheetah.toml`).
@@ -267,62 +266,32 @@ pub fn crocoddyl_gait<R: ResidualDerivatives + Clone>(
 pub fn guess<R: ResidualDerivatives>(problem: &mut Problem<R>) -> Vec<DVector<f64>> {
     let nv = problem.nv();
     let x0 = problem.x0().to_vec();
-    let nodes = problem.nodes().to_vec();
-    let mut x = x0.clone();
-    let mut us = Vec::new();
-    let mut tau = vec![0.0; nv];
     let mut bias = vec![0.0; nv];
+    let zeros = vec![0.0; nv];
     let limits = torque_limits();
-    for node in nodes {
-        let phase = node.phase();
-        let h = problem.phase_h(phase);
-        let robot = problem.phase_robot(phase);
-        let mut dynamics = ContactDynamics::for_robot(robot);
-        let (q, v) = x.split_at(nv);
-        match node {
-            NodeKind::Running { .. } => {
-                let act = robot.actuated().to_vec();
-                let rows = robot.contact_rows();
-                // gravity: g(q) at rest, minus the feet's share of the weight
-                robot.bias(q, &vec![0.0; nv], &mut bias);
-                if rows > 0 {
-                    let mut jc = nalgebra::DMatrix::zeros(rows, nv);
-                    robot.contact_jacobian(q, jc.as_view_mut());
-                    let w = 8.852 * rbdgen_runtime::GRAVITY / (rows / 3) as f64;
-                    for c in 0..rows / 3 {
-                        for j in 0..nv {
-                            bias[j] -= jc[(3 * c + 2, j)] * w;
-                        }
-                    }
-                }
-                let mut u = DVector::zeros(act.len());
-                tau.fill(0.0);
-                for (k, &i) in act.iter().enumerate() {
-                    let ff = if rows > 0 { bias[i] } else { 0.0 };
-                    let t = ff + 20.0 * (x0[i] - q[i]) - 0.5 * v[i];
-                    u[k] = t.clamp(limits.lower[k], limits.upper[k]);
-                    tau[i] = u[k];
-                }
-                if dynamics.forward(robot, q, v, &tau).is_ok() {
-                    let mut xn = x.clone();
-                    for i in 0..nv {
-                        xn[i] = x[i] + h * x[nv + i];
-                        xn[nv + i] = x[nv + i] + h * dynamics.qdd[i];
-                    }
-                    x = xn;
-                }
-                us.push(u);
-            }
-            NodeKind::Impact { .. } => {
-                if dynamics.impact(robot, q, v).is_ok() {
-                    for i in 0..nv {
-                        x[nv + i] = dynamics.v_plus[i];
-                    }
+    crate::bounding::simulate_policy(problem, |robot, q, v| {
+        let rows = robot.contact_rows();
+        // gravity: g(q) at rest, minus the stance feet's share of the weight
+        robot.bias(q, &zeros, &mut bias);
+        if rows > 0 {
+            let mut jc = nalgebra::DMatrix::zeros(rows, nv);
+            robot.contact_jacobian(q, jc.as_view_mut());
+            let w = 8.852 * rbdgen_runtime::GRAVITY / (rows / 3) as f64;
+            for c in 0..rows / 3 {
+                for (j, b) in bias.iter_mut().enumerate() {
+                    *b -= jc[(3 * c + 2, j)] * w;
                 }
             }
         }
-    }
-    us
+        let act = robot.actuated();
+        DVector::from_iterator(
+            act.len(),
+            act.iter().enumerate().map(|(k, &i)| {
+                let ff = if rows > 0 { bias[i] } else { 0.0 };
+                (ff + 20.0 * (x0[i] - q[i]) - 0.5 * v[i]).clamp(limits.lower[k], limits.upper[k])
+            }),
+        )
+    })
 }
 
 /// Crocoddyl's warm start: every state `x0`, and per running node the

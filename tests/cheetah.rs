@@ -4,6 +4,8 @@
 //! friction pyramid) is exact to second order along the step, and
 //! Crocoddyl's bounding phases give the node structure the anchor has.
 
+mod common;
+
 use rbdgen::cheetah::{self, CheetahSpec};
 use rbdgen::robots::mini_cheetah::Generated;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
@@ -69,21 +71,10 @@ fn the_3d_sweep_model_is_exact_to_second_order_along_the_step() {
     }
     s.update_multipliers();
     let j0 = s.cost();
-    let mut reg = 1e-6;
-    while {
-        s.set_regularization(reg);
-        s.expected_reduction().is_none()
-    } {
-        reg *= 4.0;
-        assert!(reg < 1e6, "no regularization makes Q_uu positive definite");
-    }
+    let reg = common::ddp_model::min_regularization(&mut s, 1e-6);
     let (dv1, dv2) = s.expected_reduction().unwrap();
     assert!(dv1 < 0.0);
-    let alpha = 2e-3;
-    let d1 = (s.trial_cost(alpha).unwrap() - j0) / alpha;
-    let d2 = (s.trial_cost(alpha / 2.0).unwrap() - j0) / (alpha / 2.0);
-    let slope = 2.0 * d2 - d1;
-    let curvature = 2.0 * (d2 - dv1) / (alpha / 2.0) - (d1 - dv1) / alpha;
+    let (slope, curvature) = common::ddp_model::rollout_model(&mut s, j0, dv1, 2e-3);
     eprintln!("reg {reg:e}: dv1 {dv1:e} (rollout {slope:e}), dv2 {dv2:e} (rollout {curvature:e})");
     assert!(
         (slope - dv1).abs() <= 1e-5 * dv1.abs(),

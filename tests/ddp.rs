@@ -118,29 +118,12 @@ fn backward_sweep_model_is_exact_to_second_order_along_the_step() {
         let j0 = s.cost();
         // the smallest regularization that makes Q_uu positive definite,
         // then a large one (a very different policy)
-        let mut reg = 1e-9;
-        while {
-            s.set_regularization(reg);
-            s.expected_reduction().is_none()
-        } {
-            reg *= 4.0;
-            assert!(reg < 1e6, "no regularization makes Q_uu positive definite");
-        }
+        let reg = common::ddp_model::min_regularization(&mut s, 1e-9);
         for reg in [reg, 30.0 * reg.max(1e-2)] {
             s.set_regularization(reg);
             let (dv1, dv2) = s.expected_reduction().unwrap();
             assert!(dv1 < 0.0, "descent direction");
-            // J(α) - J0 = α dv1 + α² c2 + α³ c3 + …: the quotients
-            // d(α) = (J(α) - J0) / α → dv1 and (d(α) - dv1) / α → dv2,
-            // with Richardson extrapolation removing the O(α) remainder
-            let quotient =
-                |s: &mut DdpSolver<_>, alpha: f64| (s.trial_cost(alpha).unwrap() - j0) / alpha;
-            let alpha = 4e-3;
-            let (d1, d2) = (quotient(&mut s, alpha), quotient(&mut s, alpha / 2.0));
-            let slope = 2.0 * d2 - d1; // dv1 + O(α²)
-            let c1 = (d1 - dv1) / alpha;
-            let c2 = (d2 - dv1) / (alpha / 2.0);
-            let curvature = 2.0 * c2 - c1; // dv2 + O(α²)
+            let (slope, curvature) = common::ddp_model::rollout_model(&mut s, j0, dv1, 4e-3);
             eprintln!(
                 "{mode:?} reg {reg:.1e}: dv1 {dv1:.6e} (rollout {slope:.6e}), dv2 {dv2:.6e} (rollout {curvature:.6e})"
             );

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod alloc;
+pub mod ddp_model;
 pub mod fixtures;
 
 use std::path::{Path, PathBuf};

@@ -1,0 +1,34 @@
+//! The expected-change model of a DDP step against the rollout's cost.
+
+use rbdgen_runtime::{DdpSolver, ResidualDerivatives};
+
+/// The smallest regularization `start · 4^k` at which every `Q_uu + reg I`
+/// of the backward sweep is positive definite (left set on the solver).
+pub fn min_regularization<R: ResidualDerivatives>(s: &mut DdpSolver<R>, start: f64) -> f64 {
+    let mut reg = start;
+    while {
+        s.set_regularization(reg);
+        s.expected_reduction().is_none()
+    } {
+        reg *= 4.0;
+        assert!(reg < 1e6, "no regularization makes Q_uu positive definite");
+    }
+    reg
+}
+
+/// The rollout's slope and second-order coefficient along the step, from
+/// `J(α) - J0 = α dv1' + α² c2 + α³ c3 + …` at `α` and `α/2`, Richardson
+/// extrapolated (errors O(α²)); `dv1` is the predicted slope the second
+/// coefficient is measured against.
+pub fn rollout_model<R: ResidualDerivatives>(
+    s: &mut DdpSolver<R>,
+    j0: f64,
+    dv1: f64,
+    alpha: f64,
+) -> (f64, f64) {
+    let mut quotient = |a: f64| (s.trial_cost(a).unwrap() - j0) / a;
+    let (d1, d2) = (quotient(alpha), quotient(alpha / 2.0));
+    let slope = 2.0 * d2 - d1;
+    let curvature = 2.0 * (d2 - dv1) / (alpha / 2.0) - (d1 - dv1) / alpha;
+    (slope, curvature)
+}
