@@ -653,9 +653,13 @@ pub struct CheetahTiming {
     pub rollout_ms: f64,
     /// Their sum: one iteration that accepts its first step.
     pub iteration_ms: f64,
+    /// The same sum of the parts' minimum times (less sensitive to a noisy
+    /// machine).
+    pub iteration_min_ms: f64,
 }
 
-fn median_time(reps: usize, mut f: impl FnMut()) -> f64 {
+/// Median and minimum wall time of `reps` calls (s).
+fn median_time(reps: usize, mut f: impl FnMut()) -> (f64, f64) {
     let mut t: Vec<f64> = (0..reps)
         .map(|_| {
             let s = std::time::Instant::now();
@@ -663,7 +667,8 @@ fn median_time(reps: usize, mut f: impl FnMut()) -> f64 {
             s.elapsed().as_secs_f64()
         })
         .collect();
-    median(&mut t)
+    let min = t.iter().copied().fold(f64::INFINITY, f64::min);
+    (median(&mut t), min)
 }
 
 /// `rbdgen bench-ddp --problem cheetah-crocoddyl|cheetah`: per mode, the
@@ -679,7 +684,7 @@ pub fn bench_cheetah(
 ) -> Result<(), String> {
     let mut rows = Vec::new();
     println!(
-        "{:>7} {:>6} {:>9} {:>9} {:>14} | {:>10} {:>10} {:>10} {:>10} {:>8}",
+        "{:>7} {:>6} {:>9} {:>9} {:>14} | {:>10} {:>10} {:>10} {:>10} {:>8} {:>9}",
         "mode",
         "iters",
         "solve s",
@@ -689,7 +694,8 @@ pub fn bench_cheetah(
         "bwd ms",
         "rollout ms",
         "iter ms",
-        "us/node"
+        "us/node",
+        "min ms"
     );
     let mut nodes = 0;
     for &mode in modes {
@@ -706,6 +712,7 @@ pub fn bench_cheetah(
         let rollout = median_time(reps, || {
             s.trial_cost(1.0);
         });
+        let ((linearize, lmin), (backward, bmin), (rollout, rmin)) = (linearize, backward, rollout);
         let it = linearize + backward + rollout;
         let row = CheetahTiming {
             mode: mode_name(mode).into(),
@@ -717,9 +724,10 @@ pub fn bench_cheetah(
             backward_ms: 1e3 * backward,
             rollout_ms: 1e3 * rollout,
             iteration_ms: 1e3 * it,
+            iteration_min_ms: 1e3 * (lmin + bmin + rmin),
         };
         println!(
-            "{:>7} {:>6} {:>9.3} {:>9.3} {:>14.8e} | {:>10.3} {:>10.3} {:>10.3} {:>10.3} {:>8.1}",
+            "{:>7} {:>6} {:>9.3} {:>9.3} {:>14.8e} | {:>10.3} {:>10.3} {:>10.3} {:>10.3} {:>8.1} {:>9.3}",
             row.mode,
             row.iterations,
             row.seconds,
@@ -729,7 +737,8 @@ pub fn bench_cheetah(
             row.backward_ms,
             row.rollout_ms,
             row.iteration_ms,
-            1e6 * it / nodes as f64
+            1e6 * it / nodes as f64,
+            row.iteration_min_ms
         );
         rows.push(row);
     }

@@ -1135,10 +1135,18 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                         (self.tmp_xx.as_mut_slice(), nx),
                         &mut self.scratch,
                     );
+                    // symmetrized: ½ (Qxx + Qxxᵀ) + P + Pᵀ
+                    let (v, qx, pm) = (
+                        self.vxx.as_mut_slice(),
+                        q.qxx.as_slice(),
+                        self.tmp_xx.as_slice(),
+                    );
                     for j in 0..nx {
-                        for i in 0..nx {
-                            self.vxx[(i, j)] =
-                                q.qxx[(i, j)] + self.tmp_xx[(i, j)] + self.tmp_xx[(j, i)];
+                        for i in j..nx {
+                            let (ij, ji) = (i + j * nx, j + i * nx);
+                            let a = 0.5 * (qx[ij] + qx[ji]) + pm[ij] + pm[ji];
+                            v[ij] = a;
+                            v[ji] = a;
                         }
                     }
                 }
@@ -1172,16 +1180,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                             self.vxx[(i, i)] += reg;
                         }
                     }
+                    symmetrize(&mut self.vxx);
                 }
                 _ => unreachable!("node and workspace kinds match"),
-            }
-            // symmetrize
-            for j in 0..nx {
-                for i in 0..j {
-                    let a = 0.5 * (self.vxx[(i, j)] + self.vxx[(j, i)]);
-                    self.vxx[(i, j)] = a;
-                    self.vxx[(j, i)] = a;
-                }
             }
             if let Some(p) = self.terminal_at[k] {
                 if k > 0 {
@@ -1429,6 +1430,19 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             }
         }
         c
+    }
+}
+
+/// `a ← ½ (a + aᵀ)`.
+fn symmetrize(a: &mut DMatrix<f64>) {
+    let n = a.nrows();
+    let s = a.as_mut_slice();
+    for j in 0..n {
+        for i in j + 1..n {
+            let m = 0.5 * (s[i + j * n] + s[j + i * n]);
+            s[i + j * n] = m;
+            s[j + i * n] = m;
+        }
     }
 }
 

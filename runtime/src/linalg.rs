@@ -251,9 +251,10 @@ fn dot(x: &[f64], y: &[f64]) -> f64 {
 
 /// `out += α a b` for column-major blocks: `a` is `m × k` (leading
 /// dimension `lda`), `b` is `k × n` (`ldb`), `out` is `m × n` (`ldo`); each
-/// slice starts at the block's first entry. Axpy form over contiguous
-/// columns, so the inner loop vectorizes.
-#[allow(clippy::too_many_arguments)]
+/// slice starts at the block's first entry. Register-blocked: `8 × 4`
+/// tiles of `out` are accumulated in registers over all of `k` (the
+/// compiler vectorizes the fixed-size tile), with `4`-, `2`- and `1`-row
+/// and `1`-column tiles at the edges.
 pub(crate) fn gemm_nn_add(
     (m, n, k): (usize, usize, usize),
     alpha: f64,
@@ -261,37 +262,77 @@ pub(crate) fn gemm_nn_add(
     (b, ldb): (&[f64], usize),
     (out, ldo): (&mut [f64], usize),
 ) {
-    for j in 0..n {
-        let oc = &mut out[j * ldo..j * ldo + m];
-        let bc = &b[j * ldb..j * ldb + k];
-        // four columns of `a` per pass over the output column
-        let k4 = k / 4 * 4;
-        for l in (0..k4).step_by(4) {
-            let (s0, s1, s2, s3) = (
-                alpha * bc[l],
-                alpha * bc[l + 1],
-                alpha * bc[l + 2],
-                alpha * bc[l + 3],
-            );
-            if s0 == 0.0 && s1 == 0.0 && s2 == 0.0 && s3 == 0.0 {
-                continue;
-            }
-            let a0 = &a[l * lda..l * lda + m];
-            let a1 = &a[(l + 1) * lda..(l + 1) * lda + m];
-            let a2 = &a[(l + 2) * lda..(l + 2) * lda + m];
-            let a3 = &a[(l + 3) * lda..(l + 3) * lda + m];
-            for i in 0..m {
-                oc[i] += s0 * a0[i] + s1 * a1[i] + s2 * a2[i] + s3 * a3[i];
+    if m == 0 || n == 0 || k == 0 {
+        return;
+    }
+    let mut j = 0;
+    while j + 4 <= n {
+        rows::<4>(m, k, j, alpha, (a, lda), (b, ldb), (out, ldo));
+        j += 4;
+    }
+    while j < n {
+        rows::<1>(m, k, j, alpha, (a, lda), (b, ldb), (out, ldo));
+        j += 1;
+    }
+}
+
+/// The tiles of `NR` columns starting at column `j`, over all rows.
+#[inline(always)]
+fn rows<const NR: usize>(
+    m: usize,
+    k: usize,
+    j: usize,
+    alpha: f64,
+    a: (&[f64], usize),
+    b: (&[f64], usize),
+    out: (&mut [f64], usize),
+) {
+    let mut i = 0;
+    let (o, ldo) = out;
+    while i + 8 <= m {
+        tile::<8, NR>(i, j, k, alpha, a, b, (&mut *o, ldo));
+        i += 8;
+    }
+    if i + 4 <= m {
+        tile::<4, NR>(i, j, k, alpha, a, b, (&mut *o, ldo));
+        i += 4;
+    }
+    if i + 2 <= m {
+        tile::<2, NR>(i, j, k, alpha, a, b, (&mut *o, ldo));
+        i += 2;
+    }
+    if i < m {
+        tile::<1, NR>(i, j, k, alpha, a, b, (&mut *o, ldo));
+    }
+}
+
+/// `out[i.., j..] += α a[i.., :] b[:, j..]` for one `MR × NR` tile.
+#[inline(always)]
+fn tile<const MR: usize, const NR: usize>(
+    i: usize,
+    j: usize,
+    k: usize,
+    alpha: f64,
+    (a, lda): (&[f64], usize),
+    (b, ldb): (&[f64], usize),
+    (out, ldo): (&mut [f64], usize),
+) {
+    let mut acc = [[0.0f64; MR]; NR];
+    for l in 0..k {
+        let ac: &[f64; MR] = a[i + l * lda..i + l * lda + MR]
+            .try_into()
+            .expect("tile inside a");
+        for (c, accc) in acc.iter_mut().enumerate() {
+            let bl = b[l + (j + c) * ldb];
+            for r in 0..MR {
+                accc[r] += ac[r] * bl;
             }
         }
-        for (l, &bl) in bc.iter().enumerate().skip(k4) {
-            if bl != 0.0 {
-                let s = alpha * bl;
-                let ac = &a[l * lda..l * lda + m];
-                for (o, x) in oc.iter_mut().zip(ac) {
-                    *o += s * x;
-                }
-            }
+    }
+    for (c, accc) in acc.iter().enumerate() {
+        let oc = &mut out[i + (j + c) * ldo..i + (j + c) * ldo + MR];
+        for r in 0..MR {
+            oc[r] += alpha * accc[r];
         }
     }
 }
@@ -320,6 +361,66 @@ pub(crate) fn gemm_tn_add(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Deterministic entries in [-1, 1).
+    fn filled(rows: usize, cols: usize, seed: usize) -> DMatrix<f64> {
+        DMatrix::from_fn(rows, cols, |i, j| {
+            let h = (i * 7919 + j * 104_729 + seed * 15_485_863) % 1000;
+            h as f64 / 500.0 - 1.0
+        })
+    }
+
+    #[test]
+    fn block_products_match_nalgebra_on_every_edge_size() {
+        // sub-blocks of larger matrices (leading dimensions > rows), every
+        // tile remainder, and k = 0
+        for m in 1..14 {
+            for n in 1..10 {
+                for k in 0..7 {
+                    let (pad_a, pad_b, pad_o) = (3, 2, 5);
+                    let a = filled(m + pad_a, k.max(1), 1);
+                    let at = filled(k.max(1) + pad_a, m, 2);
+                    let b = filled(k.max(1) + pad_b, n, 3);
+                    let o0 = filled(m + pad_o, n, 4);
+                    let (ab, atb, bb) = (
+                        a.view((0, 0), (m, k)).into_owned(),
+                        at.view((0, 0), (k, m)).into_owned(),
+                        b.view((0, 0), (k, n)).into_owned(),
+                    );
+                    let mut o = o0.clone();
+                    gemm_nn_add(
+                        (m, n, k),
+                        0.5,
+                        (a.as_slice(), m + pad_a),
+                        (b.as_slice(), k.max(1) + pad_b),
+                        (o.as_mut_slice(), m + pad_o),
+                    );
+                    let want = o0.view((0, 0), (m, n)) + &ab * &bb * 0.5;
+                    assert!(
+                        (o.view((0, 0), (m, n)) - &want).amax() < 1e-13,
+                        "nn {m} {n} {k}"
+                    );
+                    // the padding rows are untouched
+                    assert_eq!(o.rows(m, pad_o), o0.rows(m, pad_o));
+                    let mut o = o0.clone();
+                    let mut scratch = vec![0.0; m * k];
+                    gemm_tn_add(
+                        (m, n, k),
+                        -2.0,
+                        (at.as_slice(), k.max(1) + pad_a),
+                        (b.as_slice(), k.max(1) + pad_b),
+                        (o.as_mut_slice(), m + pad_o),
+                        &mut scratch,
+                    );
+                    let want = o0.view((0, 0), (m, n)) + atb.transpose() * &bb * -2.0;
+                    assert!(
+                        (o.view((0, 0), (m, n)) - &want).amax() < 1e-13,
+                        "tn {m} {n} {k}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn solves_spd_system() {

@@ -50,6 +50,7 @@ use crate::derivatives::{
     ContactIdJacobians, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs, MrneacHess,
     ResidualDerivatives,
 };
+use crate::linalg::gemm_nn_add;
 use nalgebra::{DMatrix, DVector};
 
 /// `γ` has the wrong length.
@@ -573,55 +574,28 @@ impl ContactPartials {
     }
 }
 
-/// `out = A dq + B dl` for `M = [A B]` (`A` nv × nv, `B` nv × nc), by hand
-/// (nalgebra's large products allocate).
+/// `out = A dq + B dl` for `M = [A B]` (`A` nv × nv, `B` nv × nc), with the
+/// register-blocked block product (no allocation).
 fn mul_m(
     (a, b): (&DMatrix<f64>, &DMatrix<f64>),
     (dq, dl): (&DMatrix<f64>, &DMatrix<f64>),
     out: &mut DMatrix<f64>,
 ) {
     let (n, r, cols) = (a.nrows(), b.ncols(), dq.ncols());
-    let (as_, bs) = (a.as_slice(), b.as_slice());
-    let (dqs, dls) = (dq.as_slice(), dl.as_slice());
+    out.fill(0.0);
     let os = out.as_mut_slice();
-    os.iter_mut().for_each(|x| *x = 0.0);
-    // four output columns at a time: each column of A (or B) is loaded once
-    // for four multiply-adds
-    let mut j = 0;
-    while j + 4 <= cols {
-        let block = &mut os[j * n..(j + 4) * n];
-        let (o0, rest) = block.split_at_mut(n);
-        let (o1, rest) = rest.split_at_mut(n);
-        let (o2, o3) = rest.split_at_mut(n);
-        for (m, len, xs) in [(as_, n, dqs), (bs, r, dls)] {
-            for k in 0..len {
-                let col = &m[k * n..(k + 1) * n];
-                let x = [
-                    xs[k + len * j],
-                    xs[k + len * (j + 1)],
-                    xs[k + len * (j + 2)],
-                    xs[k + len * (j + 3)],
-                ];
-                for i in 0..n {
-                    let c = col[i];
-                    o0[i] += c * x[0];
-                    o1[i] += c * x[1];
-                    o2[i] += c * x[2];
-                    o3[i] += c * x[3];
-                }
-            }
-        }
-        j += 4;
-    }
-    for j in j..cols {
-        let o = &mut os[j * n..(j + 1) * n];
-        for (m, len, xs) in [(as_, n, dqs), (bs, r, dls)] {
-            for k in 0..len {
-                let x = xs[k + len * j];
-                for (oi, ci) in o.iter_mut().zip(&m[k * n..(k + 1) * n]) {
-                    *oi += ci * x;
-                }
-            }
-        }
-    }
+    gemm_nn_add(
+        (n, cols, n),
+        1.0,
+        (a.as_slice(), n),
+        (dq.as_slice(), n),
+        (os, n),
+    );
+    gemm_nn_add(
+        (n, cols, r),
+        1.0,
+        (b.as_slice(), n),
+        (dl.as_slice(), r.max(1)),
+        (os, n),
+    );
 }
