@@ -318,32 +318,40 @@ impl ContactPartials {
         self.mrneac_hess_at_multipliers(robot);
         let [hqq, hqv, hvv, hqa, _] = &mut self.a_nn;
         let m = (&*hqa, &self.a_nr);
-        // T2 blocks: M ν_z
-        mul_m(m, (&self.dqdd_dq, &self.dlambda_dq), &mut self.hess_qq);
-        mul_m(m, (&self.dqdd_dv, &self.dlambda_dv), &mut self.hess_qv);
+        // T2 blocks: M ν_z (negated: the contraction is -(T1 + T2 + T2ᵀ))
+        mul_m(
+            m,
+            (&self.dqdd_dq, &self.dlambda_dq),
+            &mut self.hess_qq,
+            -1.0,
+        );
+        mul_m(
+            m,
+            (&self.dqdd_dv, &self.dlambda_dv),
+            &mut self.hess_qv,
+            -1.0,
+        );
         mul_m(
             m,
             (&self.dqdd_dtau, &self.dlambda_dtau),
             &mut self.hess_qtau,
+            -1.0,
         );
         let n = self.nv;
+        let (t1, t2) = (hqq.as_slice(), self.hess_qq.as_mut_slice());
         for j in 0..n {
-            for i in 0..=j {
-                let t = hqq[(i, j)] + self.hess_qq[(i, j)] + self.hess_qq[(j, i)];
-                self.hess_qq[(i, j)] = -t;
+            for i in j..n {
+                let (ij, ji) = (i + j * n, j + i * n);
+                let t = t2[ij] + t2[ji] - t1[ij];
+                t2[ij] = t;
+                t2[ji] = t;
             }
         }
-        for j in 0..n {
-            for i in j + 1..n {
-                self.hess_qq[(i, j)] = self.hess_qq[(j, i)];
-            }
+        for (o, h) in self.hess_qv.as_mut_slice().iter_mut().zip(hqv.as_slice()) {
+            *o -= h;
         }
-        for j in 0..n {
-            for i in 0..n {
-                self.hess_qv[(i, j)] = -(hqv[(i, j)] + self.hess_qv[(i, j)]);
-                self.hess_vv[(i, j)] = -hvv[(i, j)];
-                self.hess_qtau[(i, j)] = -self.hess_qtau[(i, j)];
-            }
+        for (o, h) in self.hess_vv.as_mut_slice().iter_mut().zip(hvv.as_slice()) {
+            *o = -h;
         }
         Ok(())
     }
@@ -390,7 +398,7 @@ impl ContactPartials {
             .into_iter()
             .enumerate()
             {
-                mul_m(m, (dq, dl), t2);
+                mul_m(m, (dq, dl), t2, 1.0);
                 for j in 0..n {
                     for i in 0..n {
                         p[(i, zb * n + j)] += t2[(i, j)];
@@ -558,13 +566,13 @@ impl ContactPartials {
             }
         }
         let m = (&*hqu, &self.a_nr);
-        mul_m(m, (&self.dvplus_dq, &self.dimpulse_dq), t2);
+        mul_m(m, (&self.dvplus_dq, &self.dimpulse_dq), t2, 1.0);
         for j in 0..n {
             for i in 0..n {
                 self.impact_hess_qq[(i, j)] = -(hqq[(i, j)] + t2[(i, j)] + t2[(j, i)]);
             }
         }
-        mul_m(m, (&self.dvplus_dvminus, &self.dimpulse_dvminus), t2);
+        mul_m(m, (&self.dvplus_dvminus, &self.dimpulse_dvminus), t2, 1.0);
         for j in 0..n {
             for i in 0..n {
                 self.impact_hess_qv[(i, j)] = hqd[(i, j)] - t2[(i, j)];
@@ -574,26 +582,27 @@ impl ContactPartials {
     }
 }
 
-/// `out = A dq + B dl` for `M = [A B]` (`A` nv × nv, `B` nv × nc), with the
+/// `out = α (A dq + B dl)` for `M = [A B]` (`A` nv × nv, `B` nv × nc), with the
 /// register-blocked block product (no allocation).
 fn mul_m(
     (a, b): (&DMatrix<f64>, &DMatrix<f64>),
     (dq, dl): (&DMatrix<f64>, &DMatrix<f64>),
     out: &mut DMatrix<f64>,
+    alpha: f64,
 ) {
     let (n, r, cols) = (a.nrows(), b.ncols(), dq.ncols());
     out.fill(0.0);
     let os = out.as_mut_slice();
     gemm_nn_add(
         (n, cols, n),
-        1.0,
+        alpha,
         (a.as_slice(), n),
         (dq.as_slice(), n),
         (os, n),
     );
     gemm_nn_add(
         (n, cols, r),
-        1.0,
+        alpha,
         (b.as_slice(), n),
         (dl.as_slice(), r.max(1)),
         (os, n),

@@ -213,20 +213,34 @@ impl EulerStep {
                 .forward_hess(robot, self.gamma_qdd.as_slice(), gamma_lambda)?;
         }
         let p = &self.partials;
+        let nx = 2 * n;
+        let xx = self.xx.as_mut_slice();
+        let (qq, qv, vv) = (
+            p.hess_qq.as_slice(),
+            p.hess_qv.as_slice(),
+            p.hess_vv.as_slice(),
+        );
+        // column j of [[qq, qv], [qvᵀ, vv]]: contiguous copies, with the
+        // transposed block read by rows of qv
         for j in 0..n {
+            xx[j * nx..j * nx + n].copy_from_slice(&qq[j * n..(j + 1) * n]);
+            xx[(n + j) * nx..(n + j) * nx + n].copy_from_slice(&qv[j * n..(j + 1) * n]);
+            xx[(n + j) * nx + n..(n + j + 1) * nx].copy_from_slice(&vv[j * n..(j + 1) * n]);
             for i in 0..n {
-                self.xx[(i, j)] = p.hess_qq[(i, j)];
-                self.xx[(i, n + j)] = p.hess_qv[(i, j)];
-                self.xx[(n + j, i)] = p.hess_qv[(i, j)];
-                self.xx[(n + i, n + j)] = p.hess_vv[(i, j)];
+                xx[n + i + j * nx] = qv[j + i * n];
             }
         }
-        self.ux.fill(0.0);
+        // ux = [(qτ S)ᵀ, 0]: row k is column actuated[k] of qτ
+        let nu = self.actuated.len();
+        let ux = self.ux.as_mut_slice();
+        let qt = p.hess_qtau.as_slice();
         for (k, &a) in self.actuated.iter().enumerate() {
             for i in 0..n {
-                self.ux[(k, i)] = p.hess_qtau[(i, a)];
+                ux[k + i * nu] = qt[i + a * n];
             }
         }
+        // the v columns of ux and all of uu are structurally zero
+        ux[n * nu..].fill(0.0);
         self.uu.fill(0.0);
         Ok(())
     }
