@@ -79,6 +79,8 @@ pub struct IterationRow {
     step: f64,
     dv_expected: f64,
     dv: f64,
+    sweeps: usize,
+    rollouts: usize,
     ms: f64,
 }
 
@@ -95,6 +97,8 @@ fn rows(h: &[IterationStats]) -> Vec<IterationRow> {
             step: s.alpha,
             dv_expected: s.dv_expected,
             dv: s.dv,
+            sweeps: s.sweeps,
+            rollouts: s.rollouts,
             ms: s.seconds * 1e3,
         })
         .collect()
@@ -459,6 +463,10 @@ pub struct RunResult {
     pub converged_at: Option<usize>,
     /// Whether every value is finite.
     pub finite: bool,
+    /// Backward sweeps over the run.
+    pub sweeps: usize,
+    /// Line-search rollouts over the run.
+    pub rollouts: usize,
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -526,6 +534,8 @@ pub fn bench_planar(
                 switching: r.switching,
                 converged_at: r.converged_at,
                 finite,
+                sweeps: s.history().iter().map(|h| h.sweeps).sum(),
+                rollouts: s.history().iter().map(|h| h.rollouts).sum(),
             };
             println!(
                 "{:>7} {:>4} {:>9.3} {:>10.3} {:>14.8e} {:>10.2e} {:>10.2e} {:>6}",
@@ -544,8 +554,8 @@ pub fn bench_planar(
     // summary
     println!("\nsummary (medians over {runs} runs):");
     println!(
-        "{:>7} {:>9} {:>10} {:>14} {:>10} {:>9} {:>8}",
-        "mode", "time s", "ms/iter", "cost", "conv@", "converged", "finite"
+        "{:>7} {:>9} {:>10} {:>14} {:>10} {:>9} {:>8} {:>9} {:>9}",
+        "mode", "time s", "ms/iter", "cost", "conv@", "converged", "finite", "bwd/iter", "fwd/iter"
     );
     let mut med = Vec::new();
     for &mode in modes {
@@ -562,6 +572,11 @@ pub fn bench_planar(
             .collect();
         let nconv = rs.iter().filter(|r| r.converged_at.is_some()).count();
         let nfin = rs.iter().filter(|r| r.finite).count();
+        let iters: usize = rs.iter().map(|r| r.iterations).sum();
+        let per = |f: fn(&RunResult) -> usize| {
+            rs.iter().map(|r| f(r)).sum::<usize>() as f64 / iters.max(1) as f64
+        };
+        let (bwd, fwd) = (per(|r| r.sweeps), per(|r| r.rollouts));
         let (mt, mpi, mc, mconv) = (
             median(&mut t),
             median(&mut pi),
@@ -569,7 +584,7 @@ pub fn bench_planar(
             median(&mut conv),
         );
         println!(
-            "{:>7} {:>9.3} {:>10.3} {:>14.8e} {:>10.1} {:>6}/{:<3} {:>5}/{}",
+            "{:>7} {:>9.3} {:>10.3} {:>14.8e} {:>10.1} {:>6}/{:<3} {:>5}/{:<3} {:>8.2} {:>9.2}",
             mode_name(mode),
             mt,
             mpi * 1e3,
@@ -578,7 +593,9 @@ pub fn bench_planar(
             nconv,
             rs.len(),
             nfin,
-            rs.len()
+            rs.len(),
+            bwd,
+            fwd
         );
         med.push((mode, mt, mpi, mc, mconv, nconv, nfin));
     }

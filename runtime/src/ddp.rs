@@ -152,6 +152,11 @@ pub struct IterationStats {
     pub dv_expected: f64,
     /// Actual reduction.
     pub dv: f64,
+    /// Backward sweeps this iteration took (more than one when `Q_uu` was
+    /// not positive definite or no step was accepted).
+    pub sweeps: usize,
+    /// Rollouts of the line search.
+    pub rollouts: usize,
     /// Wall time of the iteration (s).
     pub seconds: f64,
 }
@@ -160,15 +165,27 @@ impl IterationStats {
     /// The table's header.
     pub fn header() -> String {
         format!(
-            "{:>5} {:>3} {:>14} {:>10} {:>10} {:>10} {:>9} {:>8} {:>10} {:>10} {:>9}",
-            "iter", "al", "cost", "viol", "switch", "|grad|", "reg", "step", "dV-exp", "dV", "ms"
+            "{:>5} {:>3} {:>14} {:>10} {:>10} {:>10} {:>9} {:>8} {:>10} {:>10} {:>3} {:>3} {:>9}",
+            "iter",
+            "al",
+            "cost",
+            "viol",
+            "switch",
+            "|grad|",
+            "reg",
+            "step",
+            "dV-exp",
+            "dV",
+            "bwd",
+            "fwd",
+            "ms"
         )
     }
 
     /// One formatted row.
     pub fn row(&self) -> String {
         format!(
-            "{:>5} {:>3} {:>14.8e} {:>10.3e} {:>10.3e} {:>10.3e} {:>9.2e} {:>8.5} {:>10.3e} {:>10.3e} {:>9.2}",
+            "{:>5} {:>3} {:>14.8e} {:>10.3e} {:>10.3e} {:>10.3e} {:>9.2e} {:>8.5} {:>10.3e} {:>10.3e} {:>3} {:>3} {:>9.2}",
             self.iteration,
             self.outer,
             self.cost,
@@ -179,6 +196,8 @@ impl IterationStats {
             self.alpha,
             self.dv_expected,
             self.dv,
+            self.sweeps,
+            self.rollouts,
             self.seconds * 1e3
         )
     }
@@ -820,6 +839,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
     fn iterate_inner(&mut self) -> Step {
         let start = Instant::now();
         self.iteration += 1;
+        let (mut sweeps, mut rollouts) = (0, 0);
         loop {
             if self.reg > self.options.reg_max {
                 let (violation, switching) = self.violations();
@@ -834,6 +854,8 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     alpha: 0.0,
                     dv_expected: 0.0,
                     dv: 0.0,
+                    sweeps,
+                    rollouts,
                     seconds: start.elapsed().as_secs_f64(),
                 };
                 self.record(stats);
@@ -841,6 +863,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                 self.reg = self.options.reg_init;
                 return Step::Failed;
             }
+            sweeps += 1;
             if !self.backward() {
                 self.reg = (self.reg * self.options.reg_increase).max(REG_FLOOR);
                 continue;
@@ -850,6 +873,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             let infeasible = self.first_infeasible;
             let mut best: Option<(f64, f64)> = None;
             while alpha >= self.options.alpha_min {
+                rollouts += 1;
                 if let Some(c) = self.rollout(alpha) {
                     if infeasible {
                         if best.is_none_or(|(_, b)| c < b) {
@@ -897,6 +921,8 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                         alpha,
                         dv_expected: expected,
                         dv: old - c,
+                        sweeps,
+                        rollouts,
                         seconds: start.elapsed().as_secs_f64(),
                     };
                     self.record(stats);
