@@ -2,7 +2,8 @@
 //! short 3D bound converges to a physically sensible motion, the
 //! backward sweep's model (3D contact dynamics, impacts, ground clearance,
 //! friction pyramid) is exact to second order along the step, and
-//! Crocoddyl's bounding phases give the node structure the anchor has.
+//! Crocoddyl's bounding phases give the node structure the anchor has;
+//! the paper's and the tensor baseline's iterates agree.
 
 mod common;
 
@@ -104,9 +105,7 @@ fn crocoddyl_phases_have_the_anchor_node_structure() {
 }
 
 #[test]
-fn every_mode_solves_the_short_bound_alike() {
-    // Mrneac and Tensor take the same iterates; iLQR reaches a cost no
-    // better than full DDP's within the same budget
+fn mrneac_and_tensor_take_the_same_iterates_in_3d() {
     let opts = |mode| DdpOptions {
         mode,
         max_iterations: 4,
@@ -114,15 +113,5 @@ fn every_mode_solves_the_short_bound_alike() {
     };
     let mut a = solver(opts(SecondOrder::Mrneac));
     let mut b = solver(opts(SecondOrder::Tensor));
-    for it in 0..3 {
-        a.iterate().unwrap();
-        b.iterate().unwrap();
-        let scale = a.cost().abs().max(1.0);
-        assert!(
-            (a.cost() - b.cost()).abs() <= 1e-8 * scale,
-            "iteration {it}: {} vs {}",
-            a.cost(),
-            b.cost()
-        );
-    }
+    common::ddp_model::assert_same_iterates(&mut a, &mut b, 3, |_, _, _, _, _| {});
 }

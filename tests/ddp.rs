@@ -153,16 +153,8 @@ fn backward_sweep_model_is_exact_to_second_order_along_the_step() {
 fn mrneac_and_tensor_produce_the_same_iterates() {
     let mut a = solver(Generated::new(), options(SecondOrder::Mrneac, 10));
     let mut b = solver(Generated::new(), options(SecondOrder::Tensor, 10));
-    for it in 0..6 {
-        let ca = a.iterate().unwrap();
-        let cb = b.iterate().unwrap();
+    common::ddp_model::assert_same_iterates(&mut a, &mut b, 6, |a, b, it, ca, cb| {
         let scale = a.cost().abs().max(1.0);
-        assert!(
-            (a.cost() - b.cost()).abs() <= 1e-8 * scale,
-            "iteration {it}: costs {} vs {}",
-            a.cost(),
-            b.cost()
-        );
         assert!((ca - cb).abs() <= 1e-8 * scale);
         for (xa, xb) in a.states().iter().zip(b.states()) {
             assert!(
@@ -170,28 +162,21 @@ fn mrneac_and_tensor_produce_the_same_iterates() {
                 "iteration {it}: states differ"
             );
         }
-    }
+    });
 }
 
 #[test]
 fn generated_and_generic_backends_produce_the_same_iterates() {
     let mut a = solver(Generated::new(), options(SecondOrder::Mrneac, 10));
     let mut b = solver(generic(), options(SecondOrder::Mrneac, 10));
-    for it in 0..3 {
-        a.iterate().unwrap();
-        b.iterate().unwrap();
-        let scale = a.cost().abs().max(1.0);
-        assert!(
-            (a.cost() - b.cost()).abs() <= 1e-8 * scale,
-            "iteration {it}"
-        );
+    common::ddp_model::assert_same_iterates(&mut a, &mut b, 3, |a, b, it, _, _| {
         for (ua, ub) in a.controls().iter().zip(b.controls()) {
             assert!(
                 (ua - ub).amax() <= 1e-7 * ua.amax().max(1.0),
                 "iteration {it}: controls differ"
             );
         }
-    }
+    });
 }
 
 #[test]

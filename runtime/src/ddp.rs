@@ -324,6 +324,29 @@ impl PointWork {
         );
         *hvv *= 0.5;
     }
+
+    /// Adds a term `φ(p_r(q))` of a contact row's position to a gradient
+    /// and Hessian over `x = [q; v]` (the `q` block): `φ' J_r` and `φ'' J_rᵀ
+    /// J_r + φ' ∂²p_r/∂q²`, with `(φ', φ'')` = `d` and `self.jac` holding the
+    /// Jacobian at `q`.
+    fn add_height_term<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        q: &[f64],
+        r: usize,
+        (d1, d2): (f64, f64),
+        gx: &mut DVector<f64>,
+        gxx: &mut DMatrix<f64>,
+    ) {
+        self.row_hessian(robot, q, r);
+        let hzz = &self.hess[2];
+        for a in 0..q.len() {
+            gx[a] += d1 * self.jac[(r, a)];
+            for b in 0..q.len() {
+                gxx[(a, b)] += d2 * self.jac[(r, a)] * self.jac[(r, b)] + d1 * hzz[(a, b)];
+            }
+        }
+    }
 }
 
 /// Scratch for one switching constraint.
@@ -988,15 +1011,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             for (j, &r) in sw.rows.iter().enumerate() {
                 let g = pt.pos[r] - self.problem.ground;
                 let w = sw.beta[j] + self.sigma * g;
-                pt.row_hessian(robot, q, r);
-                let hzz = &pt.hess[2];
-                for a in 0..nv {
-                    self.vx[a] += w * pt.jac[(r, a)];
-                    for b in 0..nv {
-                        self.vxx[(a, b)] +=
-                            self.sigma * pt.jac[(r, a)] * pt.jac[(r, b)] + w * hzz[(a, b)];
-                    }
-                }
+                pt.add_height_term(robot, q, r, (w, self.sigma), &mut self.vx, &mut self.vxx);
             }
         }
     }
@@ -1498,14 +1513,7 @@ fn add_clearance<R: ResidualDerivatives + ?Sized>(
             robot.contact_jacobian(q, pt.jac.as_view_mut());
             jac_done = true;
         }
-        pt.row_hessian(robot, q, r);
-        let hzz = &pt.hess[2];
-        for a in 0..nv {
-            l.lx[a] += c.weight * d * pt.jac[(r, a)];
-            for b in 0..nv {
-                l.lxx[(a, b)] += c.weight * (pt.jac[(r, a)] * pt.jac[(r, b)] + d * hzz[(a, b)]);
-            }
-        }
+        pt.add_height_term(robot, q, r, (c.weight * d, c.weight), &mut l.lx, &mut l.lxx);
     }
 }
 

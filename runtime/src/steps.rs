@@ -32,6 +32,23 @@ fn check_gamma_x(n: usize, gamma_x: &[f64]) -> Result<(), GammaError> {
     })
 }
 
+/// `dst[row0.., :] = s [a b]` (`a`, `b` with the same rows; `dst` has
+/// `a.ncols() + b.ncols()` columns), by contiguous column copies.
+fn hstack(dst: &mut DMatrix<f64>, row0: usize, (a, b): (&DMatrix<f64>, &DMatrix<f64>), s: f64) {
+    let (rows, ld) = (a.nrows(), dst.nrows());
+    let d = dst.as_mut_slice();
+    for (j, col) in a
+        .as_slice()
+        .chunks_exact(rows.max(1))
+        .chain(b.as_slice().chunks_exact(rows.max(1)))
+        .enumerate()
+    {
+        for (o, x) in d[row0 + j * ld..row0 + j * ld + rows].iter_mut().zip(col) {
+            *o = s * x;
+        }
+    }
+}
+
 /// A running node `x⁺ = x + h [v; q̈(x, u)]`. Allocation-free after
 /// [`EulerStep::new`].
 #[derive(Clone, Debug)]
@@ -145,14 +162,11 @@ impl EulerStep {
             self.x_next[n + i] = v[i] + h * p.dynamics.qdd[i];
         }
         self.fx.fill(0.0);
+        hstack(&mut self.fx, n, (&p.dqdd_dq, &p.dqdd_dv), h);
         for i in 0..n {
             self.fx[(i, i)] = 1.0;
             self.fx[(i, n + i)] = h;
-            self.fx[(n + i, n + i)] = 1.0;
-            for j in 0..n {
-                self.fx[(n + i, j)] += h * p.dqdd_dq[(i, j)];
-                self.fx[(n + i, n + j)] += h * p.dqdd_dv[(i, j)];
-            }
+            self.fx[(n + i, n + i)] += 1.0;
         }
         self.fu.fill(0.0);
         for (k, &a) in self.actuated.iter().enumerate() {
@@ -163,12 +177,7 @@ impl EulerStep {
                 self.lambda_u[(r, k)] = p.dlambda_dtau[(r, a)];
             }
         }
-        for r in 0..p.dlambda_dq.nrows() {
-            for j in 0..n {
-                self.lambda_x[(r, j)] = p.dlambda_dq[(r, j)];
-                self.lambda_x[(r, n + j)] = p.dlambda_dv[(r, j)];
-            }
-        }
+        hstack(&mut self.lambda_x, 0, (&p.dlambda_dq, &p.dlambda_dv), 1.0);
     }
 
     /// `Σ γ_x,i ∂²x⁺_i + Σ γ_λ,k ∂²λ_k` at the last [`EulerStep::step`], into
@@ -309,17 +318,14 @@ impl ImpactStep {
             self.x_next[i] = qi;
             self.x_next[n + i] = p.dynamics.v_plus[i];
             self.fx[(i, i)] = 1.0;
-            for j in 0..n {
-                self.fx[(n + i, j)] = p.dvplus_dq[(i, j)];
-                self.fx[(n + i, n + j)] = p.dvplus_dvminus[(i, j)];
-            }
         }
-        for r in 0..p.dimpulse_dq.nrows() {
-            for j in 0..n {
-                self.impulse_x[(r, j)] = p.dimpulse_dq[(r, j)];
-                self.impulse_x[(r, n + j)] = p.dimpulse_dvminus[(r, j)];
-            }
-        }
+        hstack(&mut self.fx, n, (&p.dvplus_dq, &p.dvplus_dvminus), 1.0);
+        hstack(
+            &mut self.impulse_x,
+            0,
+            (&p.dimpulse_dq, &p.dimpulse_dvminus),
+            1.0,
+        );
     }
 
     /// [`ImpactStep::second_order`] the conventional way (the baseline of

@@ -32,3 +32,26 @@ pub fn rollout_model<R: ResidualDerivatives>(
     let curvature = 2.0 * (d2 - dv1) / (alpha / 2.0) - (d1 - dv1) / alpha;
     (slope, curvature)
 }
+
+/// Iterates `a` and `b` side by side `iterations` times, asserting after
+/// each that their costs agree to `1e-8` relative, and calls
+/// `also(a, b, iteration, change_a, change_b)` for further checks.
+pub fn assert_same_iterates<A: ResidualDerivatives, B: ResidualDerivatives>(
+    a: &mut DdpSolver<A>,
+    b: &mut DdpSolver<B>,
+    iterations: usize,
+    mut also: impl FnMut(&DdpSolver<A>, &DdpSolver<B>, usize, f64, f64),
+) {
+    for it in 0..iterations {
+        let ca = a.iterate().unwrap();
+        let cb = b.iterate().unwrap();
+        let scale = a.cost().abs().max(1.0);
+        assert!(
+            (a.cost() - b.cost()).abs() <= 1e-8 * scale,
+            "iteration {it}: costs {} vs {}",
+            a.cost(),
+            b.cost()
+        );
+        also(a, b, it, ca, cb);
+    }
+}
