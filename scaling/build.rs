@@ -1,5 +1,5 @@
 //! Writes the n-link pinned pendubot (URDF + sidecar, from
-//! `rbdgen_codegen::models`) for every n of the study into
+//! `rbdgen_codegen::pendubot`) for every n of the study into
 //! `OUT_DIR/models/`, generates their robot modules into `OUT_DIR/rbdgen/`
 //! with `rbdgen_codegen::Builder`, and writes `OUT_DIR/robots.rs`: one
 //! `include_robot!(pendubot_N)` per n, the list `NS`, and the dispatch macro
@@ -78,10 +78,10 @@ fn main() {
         .emit_rerun_if_changed(false);
     for &n in &ns {
         let urdf = models.join(format!("pendubot_{n}.urdf"));
-        write_if_changed(&urdf, &rbdgen_codegen::models::pendubot_urdf(n));
+        write_if_changed(&urdf, &rbdgen_codegen::pendubot::pendubot_urdf(n));
         write_if_changed(
             &models.join(format!("pendubot_{n}.toml")),
-            &rbdgen_codegen::models::pendubot_sidecar(n),
+            &rbdgen_codegen::pendubot::pendubot_sidecar(n),
         );
         builder = builder.model(urdf);
     }

@@ -426,8 +426,8 @@ fn run(cli: Cli) -> Result<(), String> {
             std::fs::create_dir_all(&out_dir)
                 .map_err(|e| format!("error: {}: {e}", out_dir.display()))?;
             for (ext, text) in [
-                ("urdf", rbdgen_codegen::models::pendubot_urdf(n)),
-                ("toml", rbdgen_codegen::models::pendubot_sidecar(n)),
+                ("urdf", rbdgen_codegen::pendubot::pendubot_urdf(n)),
+                ("toml", rbdgen_codegen::pendubot::pendubot_sidecar(n)),
             ] {
                 let path = out_dir.join(format!("pendubot_{n}.{ext}"));
                 std::fs::write(&path, text)

@@ -7,7 +7,7 @@ mod common;
 
 use rbdgen_codegen::algo::{Workspace, crba};
 use rbdgen_codegen::{
-    LoadOptions, MimicPolicy, Model, ModelError, ProblemKind, Sidecar, SidecarSource, load,
+    DiagnosticKind, LoadOptions, MimicPolicy, Model, ModelError, Sidecar, SidecarSource, load,
     load_str, load_with, parse_sidecar,
 };
 use rbdgen_runtime::RootKind;
@@ -59,7 +59,7 @@ fn line_with(file: &Path, needle: &str) -> u32 {
 /// and returns its message.
 fn expect(
     err: &ModelError,
-    pred: impl Fn(&ProblemKind) -> bool,
+    pred: impl Fn(&DiagnosticKind) -> bool,
     file: &Path,
     line: Option<u32>,
     element: &str,
@@ -106,7 +106,7 @@ fn urdf_file_that_does_not_exist() {
     assert_eq!(e.problems.len(), 1);
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Io { .. }),
+        |k| matches!(k, DiagnosticKind::Io { .. }),
         &f,
         None,
         "cannot read",
@@ -126,7 +126,7 @@ fn sidecar_file_that_does_not_exist() {
     .unwrap_err();
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Io { .. }),
+        |k| matches!(k, DiagnosticKind::Io { .. }),
         &f,
         None,
         "cannot read",
@@ -142,7 +142,7 @@ fn malformed_xml() {
     // the unclosed <link name="arm"> is noticed at </robot>
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Xml { .. }),
+        |k| matches!(k, DiagnosticKind::Xml { .. }),
         &f,
         Some(line_with(&f, "</robot>")),
         "link",
@@ -155,7 +155,7 @@ fn root_element_is_not_robot() {
     let e = load_err("not_robot.urdf");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::NotRobot { found } if found == "sdf"),
+        |k| matches!(k, DiagnosticKind::NotRobot { found } if found == "sdf"),
         &f,
         Some(line_with(&f, "<sdf")),
         "<sdf>",
@@ -168,7 +168,7 @@ fn empty_robot() {
     let e = load_err("empty_robot.urdf");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::NoLinks),
+        |k| matches!(k, DiagnosticKind::NoLinks),
         &f,
         None,
         "<link>",
@@ -181,7 +181,7 @@ fn number_that_is_not_a_number() {
     let e = load_err("not_a_number.urdf");
     let msg = expect(
         &e,
-        |k| matches!(k, ProblemKind::Urdf { .. }),
+        |k| matches!(k, DiagnosticKind::Urdf { .. }),
         &f,
         Some(line_with(&f, "<origin xyz=\"0 abc 0\"")),
         "joint 'j1' <origin>",
@@ -195,7 +195,7 @@ fn comma_separated_vector() {
     let e = load_err("comma_vector.urdf");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Urdf { .. }),
+        |k| matches!(k, DiagnosticKind::Urdf { .. }),
         &f,
         Some(line_with(&f, "<origin xyz=\"0,0,1\"")),
         "joint 'j1' <origin>",
@@ -208,7 +208,7 @@ fn four_number_vector() {
     let e = load_err("four_number_vector.urdf");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Urdf { .. }),
+        |k| matches!(k, DiagnosticKind::Urdf { .. }),
         &f,
         Some(line_with(&f, "<axis xyz=\"0 0 1 0\"")),
         "joint 'j1' <axis>",
@@ -221,7 +221,7 @@ fn duplicate_axis_element() {
     let e = load_err("duplicate_axis.urdf");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Urdf { .. }),
+        |k| matches!(k, DiagnosticKind::Urdf { .. }),
         &f,
         Some(line_with(&f, "<axis xyz=\"0 1 0\"")),
         "joint 'j1'",
@@ -234,7 +234,7 @@ fn limit_without_velocity() {
     let e = load_err("missing_velocity.urdf");
     let msg = expect(
         &e,
-        |k| matches!(k, ProblemKind::Urdf { .. }),
+        |k| matches!(k, DiagnosticKind::Urdf { .. }),
         &f,
         Some(line_with(&f, "<limit")),
         "joint 'j1' <limit>",
@@ -248,7 +248,7 @@ fn inertial_without_mass() {
     let e = load_err("missing_mass.urdf");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Urdf { .. }),
+        |k| matches!(k, DiagnosticKind::Urdf { .. }),
         &f,
         Some(line_with(&f, "<inertial>")),
         "link 'arm' <inertial>",
@@ -261,7 +261,7 @@ fn joint_without_parent() {
     let e = load_err("missing_parent.urdf");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Urdf { .. }),
+        |k| matches!(k, DiagnosticKind::Urdf { .. }),
         &f,
         joint_line(&f, "j1"),
         "joint 'j1'",
@@ -275,7 +275,7 @@ fn unsupported(name: &str, ty: &str) {
     let e = load_err(name);
     let msg = expect(
         &e,
-        |k| matches!(k, ProblemKind::UnsupportedJointType { joint, joint_type } if joint == "j1" && joint_type == ty),
+        |k| matches!(k, DiagnosticKind::UnsupportedJointType { joint, joint_type } if joint == "j1" && joint_type == ty),
         &f,
         joint_line(&f, "j1"),
         "joint 'j1'",
@@ -309,7 +309,7 @@ fn mimic_joint() {
     let e = load_err("mimic.urdf");
     let msg = expect(
         &e,
-        |k| matches!(k, ProblemKind::Mimic { joint, mimicked } if joint == "j2" && mimicked == "j1"),
+        |k| matches!(k, DiagnosticKind::Mimic { joint, mimicked } if joint == "j2" && mimicked == "j1"),
         &f,
         joint_line(&f, "j2"),
         "joint 'j2'",
@@ -326,7 +326,7 @@ fn joint_naming_a_missing_link() {
     expect(
         &e,
         |k| {
-            matches!(k, ProblemKind::MissingLink { joint, link, role }
+            matches!(k, DiagnosticKind::MissingLink { joint, link, role }
                 if joint == "j1" && link == "forearm" && *role == "child")
         },
         &f,
@@ -341,7 +341,7 @@ fn several_roots() {
     let e = load_err("several_roots.urdf");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::MultipleRoots { roots } if roots.contains("base") && roots.contains("stray")),
+        |k| matches!(k, DiagnosticKind::MultipleRoots { roots } if roots.contains("base") && roots.contains("stray")),
         &f,
         link_line(&f, "stray"),
         "stray",
@@ -354,7 +354,7 @@ fn cycle_without_root() {
     let e = load_err("cycle.urdf");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Cycle { links } if links.contains('a') && links.contains('c')),
+        |k| matches!(k, DiagnosticKind::Cycle { links } if links.contains('a') && links.contains('c')),
         &f,
         link_line(&f, "a"),
         "cycle",
@@ -367,7 +367,7 @@ fn cycle_not_reached_from_the_root() {
     let e = load_err("detached_cycle.urdf");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Cycle { links } if links.contains("loop_a") && links.contains("loop_b")),
+        |k| matches!(k, DiagnosticKind::Cycle { links } if links.contains("loop_a") && links.contains("loop_b")),
         &f,
         link_line(&f, "loop_a"),
         "loop_a",
@@ -382,7 +382,7 @@ fn duplicate_link_name() {
     let second = line_with(&f, "<link name=\"arm\"/>");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::DuplicateLink { link } if link == "arm"),
+        |k| matches!(k, DiagnosticKind::DuplicateLink { link } if link == "arm"),
         &f,
         Some(second),
         "link 'arm'",
@@ -397,7 +397,7 @@ fn duplicate_joint_name() {
     let second = line_with(&f, "<parent link=\"arm\"/>") - 1;
     expect(
         &e,
-        |k| matches!(k, ProblemKind::DuplicateJoint { joint } if joint == "j1"),
+        |k| matches!(k, DiagnosticKind::DuplicateJoint { joint } if joint == "j1"),
         &f,
         Some(second),
         "joint 'j1'",
@@ -410,7 +410,7 @@ fn link_with_two_parent_joints() {
     let e = load_err("two_parents.urdf");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::MultipleParents { link, joints } if link == "hand" && joints == "j2, j3"),
+        |k| matches!(k, DiagnosticKind::MultipleParents { link, joints } if link == "hand" && joints == "j2, j3"),
         &f,
         link_line(&f, "hand"),
         "link 'hand'",
@@ -425,7 +425,7 @@ fn zero_axis() {
     let e = load_err("zero_axis.urdf");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::ZeroAxis { joint } if joint == "j1"),
+        |k| matches!(k, DiagnosticKind::ZeroAxis { joint } if joint == "j1"),
         &f,
         joint_line(&f, "j1"),
         "joint 'j1'",
@@ -438,7 +438,7 @@ fn negative_mass() {
     let e = load_err("negative_mass.urdf");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::NegativeMass { link, mass } if link == "arm" && *mass == -2.0),
+        |k| matches!(k, DiagnosticKind::NegativeMass { link, mass } if link == "arm" && *mass == -2.0),
         &f,
         link_line(&f, "arm"),
         "link 'arm'",
@@ -454,7 +454,7 @@ fn inertia_with_a_negative_moment() {
     let e = load_err("negative_inertia.urdf");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::BadInertia { link, min_eigenvalue } if link == "arm" && *min_eigenvalue < 0.0),
+        |k| matches!(k, DiagnosticKind::BadInertia { link, min_eigenvalue } if link == "arm" && *min_eigenvalue < 0.0),
         &f,
         link_line(&f, "arm"),
         "link 'arm'",
@@ -468,7 +468,7 @@ fn inertia_with_a_huge_product() {
     // eigenvalues of [[0.1, 5], [5, 0.1]] are 5.1 and -4.9
     expect(
         &e,
-        |k| matches!(k, ProblemKind::BadInertia { link, min_eigenvalue } if link == "arm" && (*min_eigenvalue + 4.9).abs() < 1e-9),
+        |k| matches!(k, DiagnosticKind::BadInertia { link, min_eigenvalue } if link == "arm" && (*min_eigenvalue + 4.9).abs() < 1e-9),
         &f,
         link_line(&f, "arm"),
         "link 'arm'",
@@ -507,13 +507,13 @@ fn inertia_psd_tolerance_has_an_absolute_floor() {
     ok(&arm_with_inertia(-1.0e-10, 0.0, 0.0, 0.1, 0.0, 0.1)).expect("inside the tolerance");
     let e = ok(&arm_with_inertia(-1.1e-10, 0.0, 0.0, 0.1, 0.0, 0.1)).unwrap_err();
     assert!(
-        e.has(|k| matches!(k, ProblemKind::BadInertia { link, .. } if link == "arm")),
+        e.has(|k| matches!(k, DiagnosticKind::BadInertia { link, .. } if link == "arm")),
         "{e}"
     );
     // Below the absolute floor on a tiny tensor: still rejected.
     let e = ok(&arm_with_inertia(-2e-12, 0.0, 0.0, 0.0, 0.0, 0.0)).unwrap_err();
     assert!(
-        e.has(|k| matches!(k, ProblemKind::BadInertia { link, .. } if link == "arm")),
+        e.has(|k| matches!(k, DiagnosticKind::BadInertia { link, .. } if link == "arm")),
         "{e}"
     );
 }
@@ -523,7 +523,7 @@ fn non_finite(name: &str, line: Option<u32>, element: &str) {
     let e = load_err(name);
     let msg = expect(
         &e,
-        |k| matches!(k, ProblemKind::NonFinite { .. }),
+        |k| matches!(k, DiagnosticKind::NonFinite { .. }),
         &f,
         line,
         element,
@@ -578,7 +578,7 @@ fn singular(name: &str) {
     let e = load_err(name);
     expect(
         &e,
-        |k| matches!(k, ProblemKind::SingularMass { joint } if joint == "j1"),
+        |k| matches!(k, DiagnosticKind::SingularMass { joint } if joint == "j1"),
         &f,
         joint_line(&f, "j1"),
         "joint 'j1'",
@@ -610,21 +610,21 @@ fn several_problems_in_one_urdf_are_all_reported() {
     assert_eq!(e.problems.len(), 3, "{e}");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::NegativeMass { link, .. } if link == "arm"),
+        |k| matches!(k, DiagnosticKind::NegativeMass { link, .. } if link == "arm"),
         &f,
         link_line(&f, "arm"),
         "link 'arm'",
     );
     expect(
         &e,
-        |k| matches!(k, ProblemKind::ZeroAxis { joint } if joint == "j2"),
+        |k| matches!(k, DiagnosticKind::ZeroAxis { joint } if joint == "j2"),
         &f,
         joint_line(&f, "j2"),
         "joint 'j2'",
     );
     expect(
         &e,
-        |k| matches!(k, ProblemKind::NonFinite { element, .. } if element.contains("j3")),
+        |k| matches!(k, DiagnosticKind::NonFinite { element, .. } if element.contains("j3")),
         &f,
         joint_line(&f, "j3"),
         "joint 'j3' <origin>",
@@ -656,28 +656,28 @@ fn several_syntax_problems_are_all_reported() {
     assert!(e.problems.len() >= 4, "{e}");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Urdf { message } if message.contains("<origin>")),
+        |k| matches!(k, DiagnosticKind::Urdf { message } if message.contains("<origin>")),
         f,
         Some(6),
         "joint 'a'",
     );
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Urdf { message } if message.contains("velocity")),
+        |k| matches!(k, DiagnosticKind::Urdf { message } if message.contains("velocity")),
         f,
         Some(7),
         "joint 'a' <limit>",
     );
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Urdf { message } if message.contains("<mass>")),
+        |k| matches!(k, DiagnosticKind::Urdf { message } if message.contains("<mass>")),
         f,
         Some(9),
         "link 'l1'",
     );
     expect(
         &e,
-        |k| matches!(k, ProblemKind::UnsupportedJointType { joint, .. } if joint == "b"),
+        |k| matches!(k, DiagnosticKind::UnsupportedJointType { joint, .. } if joint == "b"),
         f,
         Some(10),
         "joint 'b'",
@@ -702,7 +702,7 @@ fn sidecar_with_invalid_toml() {
     let e = sidecar_err("sidecar_invalid_toml.toml");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Sidecar { .. }),
+        |k| matches!(k, DiagnosticKind::Sidecar { .. }),
         &f,
         Some(line_with(&f, "actuated")),
         "invalid sidecar",
@@ -715,7 +715,7 @@ fn sidecar_with_an_unknown_key() {
     let e = sidecar_err("sidecar_unknown_key.toml");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Sidecar { message } if message.contains("pont")),
+        |k| matches!(k, DiagnosticKind::Sidecar { message } if message.contains("pont")),
         &f,
         Some(line_with(&f, "pont =")),
         "`pont`",
@@ -728,7 +728,7 @@ fn sidecar_with_a_contact_point_of_two_numbers() {
     let e = sidecar_err("sidecar_short_point.toml");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::Sidecar { .. }),
+        |k| matches!(k, DiagnosticKind::Sidecar { .. }),
         &f,
         Some(line_with(&f, "point =")),
         "length 3",
@@ -741,7 +741,7 @@ fn sidecar_with_a_bad_root_kind() {
     let e = sidecar_err("sidecar_bad_root.toml");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::SidecarRoot { given } if given == "free"),
+        |k| matches!(k, DiagnosticKind::SidecarRoot { given } if given == "free"),
         &f,
         Some(line_with(&f, "root =")),
         "\"free\"",
@@ -754,7 +754,7 @@ fn contact_axes_out_of_order() {
     let e = sidecar_err("sidecar_axes_zx.toml");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::ContactAxes { contact, given } if contact == "tip" && given == "zx"),
+        |k| matches!(k, DiagnosticKind::ContactAxes { contact, given } if contact == "tip" && given == "zx"),
         &f,
         Some(line_with(&f, "[[contacts]]")),
         "contact 'tip'",
@@ -767,7 +767,7 @@ fn contact_axes_with_a_bad_letter() {
     let e = sidecar_err("sidecar_axes_xq.toml");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::ContactAxes { contact, given } if contact == "tip" && given == "xq"),
+        |k| matches!(k, DiagnosticKind::ContactAxes { contact, given } if contact == "tip" && given == "xq"),
         &f,
         Some(line_with(&f, "[[contacts]]")),
         "contact 'tip'",
@@ -780,7 +780,7 @@ fn contact_point_with_nan() {
     let e = sidecar_err("sidecar_nan_point.toml");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::ContactPoint { contact } if contact == "tip"),
+        |k| matches!(k, DiagnosticKind::ContactPoint { contact } if contact == "tip"),
         &f,
         Some(line_with(&f, "[[contacts]]")),
         "contact 'tip'",
@@ -793,7 +793,7 @@ fn contact_point_with_inf() {
     let e = sidecar_err("sidecar_inf_point.toml");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::ContactPoint { contact } if contact == "tip"),
+        |k| matches!(k, DiagnosticKind::ContactPoint { contact } if contact == "tip"),
         &f,
         Some(line_with(&f, "[[contacts]]")),
         "contact 'tip'",
@@ -816,7 +816,7 @@ fn duplicate_contact_name() {
         + 1;
     expect(
         &e,
-        |k| matches!(k, ProblemKind::DuplicateContact { contact } if contact == "tip"),
+        |k| matches!(k, DiagnosticKind::DuplicateContact { contact } if contact == "tip"),
         &f,
         Some(second),
         "contact 'tip'",
@@ -830,13 +830,13 @@ fn unknown_actuated_joint() {
     let p = e
         .problems
         .iter()
-        .find(|p| matches!(&p.kind, ProblemKind::UnknownActuatedJoint { joint, .. } if joint == "elbow"))
+        .find(|p| matches!(&p.kind, DiagnosticKind::UnknownActuatedJoint { joint, .. } if joint == "elbow"))
         .unwrap_or_else(|| panic!("{e}"));
     let line = p.line;
     assert!(line.is_none() || line == Some(line_with(&f, "actuated")));
     let msg = expect(
         &e,
-        |k| matches!(k, ProblemKind::UnknownActuatedJoint { joint, known } if joint == "elbow" && known == "j1"),
+        |k| matches!(k, DiagnosticKind::UnknownActuatedJoint { joint, known } if joint == "elbow" && known == "j1"),
         &f,
         line,
         "'elbow'",
@@ -850,7 +850,7 @@ fn contact_naming_a_missing_link() {
     let e = sidecar_err("sidecar_missing_link.toml");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::UnknownContactLink { contact, link } if contact == "tip" && link == "hand"),
+        |k| matches!(k, DiagnosticKind::UnknownContactLink { contact, link } if contact == "tip" && link == "hand"),
         &f,
         Some(line_with(&f, "[[contacts]]")),
         "link 'hand'",
@@ -864,7 +864,7 @@ fn sidecar_beside_the_urdf_naming_a_missing_link() {
     let e = load_err("contact_on_missing_link.urdf");
     expect(
         &e,
-        |k| matches!(k, ProblemKind::UnknownContactLink { contact, link } if contact == "foot" && link == "shank"),
+        |k| matches!(k, DiagnosticKind::UnknownContactLink { contact, link } if contact == "foot" && link == "shank"),
         &f,
         Some(line_with(&f, "[[contacts]]")),
         "contact 'foot'",
@@ -896,21 +896,21 @@ fn several_problems_in_one_sidecar_are_all_reported() {
         .collect();
     expect(
         &e,
-        |k| matches!(k, ProblemKind::ContactAxes { contact, given } if contact == "a" && given == "yx"),
+        |k| matches!(k, DiagnosticKind::ContactAxes { contact, given } if contact == "a" && given == "yx"),
         &f,
         Some(tables[0]),
         "contact 'a'",
     );
     expect(
         &e,
-        |k| matches!(k, ProblemKind::ContactPoint { contact } if contact == "b"),
+        |k| matches!(k, DiagnosticKind::ContactPoint { contact } if contact == "b"),
         &f,
         Some(tables[1]),
         "contact 'b'",
     );
     expect(
         &e,
-        |k| matches!(k, ProblemKind::DuplicateContact { contact } if contact == "a"),
+        |k| matches!(k, DiagnosticKind::DuplicateContact { contact } if contact == "a"),
         &f,
         Some(tables[2]),
         "contact 'a'",
@@ -921,7 +921,7 @@ fn several_problems_in_one_sidecar_are_all_reported() {
 fn sidecar_text_problems_name_the_given_path() {
     let f = Path::new("some/where/robot.toml");
     let e = parse_sidecar("root = 3\n", f).unwrap_err();
-    assert!(matches!(e[0].kind, ProblemKind::Sidecar { .. }));
+    assert!(matches!(e[0].kind, DiagnosticKind::Sidecar { .. }));
     assert!(
         e[0].to_string().contains("some/where/robot.toml:1:"),
         "{}",

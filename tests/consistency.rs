@@ -24,7 +24,7 @@ use common::alloc::allocations_in;
 use common::{Rng, rel_err};
 use nalgebra::{DMatrix, DVector};
 use rbdgen_codegen::algo::{self, Workspace, kinematics};
-use rbdgen_codegen::models::{pendubot_sidecar, pendubot_urdf};
+use rbdgen_codegen::pendubot::{pendubot_sidecar, pendubot_urdf};
 use rbdgen_codegen::{
     GenericRobot, LoadOptions, Model, SidecarSource, load, load_str, load_with, parse_sidecar,
 };

@@ -11,7 +11,7 @@
 //! file stem), which defines `pub mod my_robot`.
 
 use crate::emit::{self, Generated};
-use crate::error::ModelError;
+use crate::model::error::ModelError;
 use crate::urdf::{LoadOptions, load_with};
 use std::path::{Path, PathBuf};
 

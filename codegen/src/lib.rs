@@ -1,6 +1,31 @@
 //! rbdgen's generator crate: URDF (+ sidecar) → kinematic model → generic
-//! dynamics algorithms over a [`Scalar`], and the generic backend
-//! ([`GenericRobot`]) that runs them on a model loaded at run time.
+//! dynamics algorithms over a [`Scalar`] → traced IR → AD → emitted Rust, and
+//! the generic backend ([`GenericRobot`]) that runs the same algorithms on a
+//! model loaded at run time.
+//!
+//! The crate is grouped by stage, one folder each:
+//! [`model`] (the `Model`, typed diagnostics, the sidecar), [`urdf`] (XML
+//! pre-check, validation, tree build), [`dynamics`] (scalar, spatial algebra,
+//! algorithms, generic backend, pendubot generator), [`compile`] (IR, AD,
+//! functions, programs), [`emit`] (the robot module: API, bodies, names) and
+//! [`Builder`] for build scripts.
+//!
+//! # Architecture Invariant
+//! Only [`urdf`] sees urdf-rs and roxmltree types; every later stage sees a
+//! validated [`Model`] alone. The library never panics on user input: files
+//! and sidecars are checked with typed errors ([`ModelError`], each
+//! [`Diagnostic`] naming file, element with line, and fix). Emitted code
+//! never allocates after `new()`, and a name from a URDF or sidecar reaches
+//! emitted code only as an escaped string literal, an escaped doc string or a
+//! sanitized identifier.
+//!
+//! # API Boundary
+//! [`load`]/[`load_with`]/[`load_str`] → [`Model`]; [`GenericRobot`] (the
+//! runtime's `Robot`/`Derivatives` traits over a loaded model);
+//! [`emit::generate`] → [`emit::Generated`]; [`Builder`] (and
+//! [`module_name`]) for `build.rs`. The stage modules are public for tests
+//! and tools; the crate is a build-dependency of robot crates, never linked
+//! into them.
 //!
 //! ```no_run
 //! use rbdgen_codegen::{GenericRobot, load};
@@ -12,26 +37,19 @@
 //! robot.rnea(&vec![0.0; n], &vec![0.0; n], &vec![0.0; n], &mut tau);
 //! ```
 
-pub mod ad;
-pub mod algo;
 mod builder;
+pub mod compile;
+pub mod dynamics;
 pub mod emit;
-mod error;
-pub mod functions;
-mod generic;
-pub mod ir;
 pub mod model;
-pub mod models;
-pub mod program;
-pub mod scalar;
-mod sidecar;
-pub mod spatial;
-mod urdf;
+pub mod urdf;
 
 pub use builder::{BuildError, Builder, BuiltRobot, module_name};
-pub use error::{ModelError, Problem, ProblemKind};
-pub use generic::{ContactError, GenericRobot};
+pub use compile::{ad, functions, ir, program};
+pub use dynamics::generic::{ContactError, GenericRobot};
+pub use dynamics::{algo, pendubot, scalar, spatial};
 pub use model::Model;
+pub use model::error::{Diagnostic, DiagnosticKind, ModelError};
+pub use model::sidecar::{MimicPolicy, Sidecar, parse_sidecar, read_sidecar, sidecar_path};
 pub use scalar::Scalar;
-pub use sidecar::{MimicPolicy, Sidecar, parse_sidecar, read_sidecar, sidecar_path};
 pub use urdf::{LoadOptions, SidecarSource, load, load_str, load_with};

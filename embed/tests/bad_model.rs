@@ -2,7 +2,7 @@
 //! build.rs calls) fails with an error naming the file, the element and the
 //! problem, and writes nothing for that model.
 
-use rbdgen_codegen::{BuildError, Builder, ProblemKind};
+use rbdgen_codegen::{BuildError, Builder, DiagnosticKind};
 use std::path::{Path, PathBuf};
 
 /// A fresh scratch directory under cargo's per-target temp dir.
@@ -61,13 +61,11 @@ fn missing_link_and_bad_joint_type_are_both_reported() {
     assert_eq!(models.len(), 1, "one broken model");
     assert!(
         models[0]
-            .has(|k| matches!(k, ProblemKind::MissingLink { link, .. } if link == "upper_arm"))
+            .has(|k| matches!(k, DiagnosticKind::MissingLink { link, .. } if link == "upper_arm"))
     );
-    assert!(
-        models[0].has(
-            |k| matches!(k, ProblemKind::UnsupportedJointType { joint, .. } if joint == "wrist")
-        )
-    );
+    assert!(models[0].has(
+        |k| matches!(k, DiagnosticKind::UnsupportedJointType { joint, .. } if joint == "wrist")
+    ));
 
     let msg = err.to_string();
     let file = urdf.display().to_string();

@@ -6,11 +6,11 @@
 //! numbers, so odd meshes never stop a robot from loading; urdf-rs then reads
 //! the kinematics and inertias; this module checks them and builds the tree.
 
-use crate::algo::{Workspace, crba};
-use crate::error::{ModelError, Problem, ProblemKind};
+use crate::dynamics::algo::{Workspace, crba};
+use crate::dynamics::spatial::{Inertia, Placement, rpy};
+use crate::model::error::{Diagnostic, DiagnosticKind, ModelError};
+use crate::model::sidecar::{MimicPolicy, Sidecar, line_of, read_sidecar, sidecar_path};
 use crate::model::{Body, JointKind, LinkFrame, Model};
-use crate::sidecar::{MimicPolicy, Sidecar, line_of, read_sidecar, sidecar_path};
-use crate::spatial::{Inertia, Placement, rpy};
 use rbdgen_runtime::RootKind;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -57,10 +57,10 @@ pub fn load(urdf: impl AsRef<Path>) -> Result<Model, ModelError> {
 pub fn load_with(urdf: impl AsRef<Path>, opts: &LoadOptions) -> Result<Model, ModelError> {
     let path = urdf.as_ref();
     let text = std::fs::read_to_string(path).map_err(|e| {
-        ModelError::single(Problem {
+        ModelError::single(Diagnostic {
             file: path.to_path_buf(),
             line: None,
-            kind: ProblemKind::Io {
+            kind: DiagnosticKind::Io {
                 message: e.to_string(),
             },
         })
@@ -92,7 +92,7 @@ pub fn load_str(
     sidecar: &Sidecar,
     root_override: Option<RootKind>,
 ) -> Result<Model, ModelError> {
-    let err = |line, kind| Problem {
+    let err = |line, kind| Diagnostic {
         file: file.to_path_buf(),
         line,
         kind,
@@ -102,7 +102,7 @@ pub fn load_str(
         let pos = e.pos();
         ModelError::single(err(
             Some(pos.row),
-            ProblemKind::Xml {
+            DiagnosticKind::Xml {
                 message: e.to_string(),
             },
         ))
@@ -111,7 +111,7 @@ pub fn load_str(
     if root_el.tag_name().name() != "robot" {
         return Err(ModelError::single(err(
             Some(doc.text_pos_at(root_el.range().start).row),
-            ProblemKind::NotRobot {
+            DiagnosticKind::NotRobot {
                 found: root_el.tag_name().name().to_string(),
             },
         )));
@@ -136,7 +136,7 @@ pub fn load_str(
     let robot = urdf_rs::read_from_string(&stripped).map_err(|e| {
         ModelError::single(err(
             None,
-            ProblemKind::Urdf {
+            DiagnosticKind::Urdf {
                 message: e.to_string(),
             },
         ))
@@ -249,8 +249,8 @@ fn build(
     sidecar: &Sidecar,
     root_override: Option<RootKind>,
 ) -> Result<Model, ModelError> {
-    let mut problems: Vec<Problem> = Vec::new();
-    let problem = |line: Option<u32>, kind| Problem {
+    let mut problems: Vec<Diagnostic> = Vec::new();
+    let problem = |line: Option<u32>, kind| Diagnostic {
         file: file.to_path_buf(),
         line,
         kind,
@@ -262,7 +262,7 @@ fn build(
     }
 
     if robot.links.is_empty() {
-        push!(None, ProblemKind::NoLinks);
+        push!(None, DiagnosticKind::NoLinks);
         return Err(ModelError { problems });
     }
     // names
@@ -274,7 +274,7 @@ fn build(
         if link_index.insert(&l.name, i).is_some() {
             push!(
                 lines.nth_link(&l.name, *k - 1),
-                ProblemKind::DuplicateLink {
+                DiagnosticKind::DuplicateLink {
                     link: l.name.clone()
                 }
             );
@@ -287,7 +287,7 @@ fn build(
         if *k > 1 {
             push!(
                 lines.nth_joint(&j.name, *k - 1),
-                ProblemKind::DuplicateJoint {
+                DiagnosticKind::DuplicateJoint {
                     joint: j.name.clone()
                 }
             );
@@ -301,7 +301,7 @@ fn build(
         if !finite3(&inl.origin.xyz) || !finite3(&inl.origin.rpy) {
             push!(
                 line,
-                ProblemKind::NonFinite {
+                DiagnosticKind::NonFinite {
                     element: el.clone(),
                     what: "<origin> xyz/rpy".into()
                 }
@@ -310,7 +310,7 @@ fn build(
         if !inl.mass.value.is_finite() {
             push!(
                 line,
-                ProblemKind::NonFinite {
+                DiagnosticKind::NonFinite {
                     element: el.clone(),
                     what: "<mass> value".into()
                 }
@@ -318,7 +318,7 @@ fn build(
         } else if inl.mass.value < 0.0 {
             push!(
                 line,
-                ProblemKind::NegativeMass {
+                DiagnosticKind::NegativeMass {
                     link: l.name.clone(),
                     mass: inl.mass.value
                 }
@@ -329,7 +329,7 @@ fn build(
         if vals.iter().any(|x| !x.is_finite()) {
             push!(
                 line,
-                ProblemKind::NonFinite {
+                DiagnosticKind::NonFinite {
                     element: el,
                     what: "<inertia>".into()
                 }
@@ -342,11 +342,11 @@ fn build(
             let scale = vals.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             // Relative tolerance for round-off on a real tensor, plus an absolute
             // floor (kg·m²) so noise on a negligible tensor (iCub: -2.4e-35 on an
-            // all-but-zero inertia) is accepted. See `ProblemKind::BadInertia`.
+            // all-but-zero inertia) is accepted. See `DiagnosticKind::BadInertia`.
             if min < -(INERTIA_PSD_REL_TOL * scale + INERTIA_PSD_ABS_TOL) {
                 push!(
                     line,
-                    ProblemKind::BadInertia {
+                    DiagnosticKind::BadInertia {
                         link: l.name.clone(),
                         min_eigenvalue: min
                     }
@@ -365,7 +365,7 @@ fn build(
             | urdf_rs::JointType::Spherical => {
                 push!(
                     line,
-                    ProblemKind::UnsupportedJointType {
+                    DiagnosticKind::UnsupportedJointType {
                         joint: j.name.clone(),
                         joint_type: joint_type_name(&j.joint_type).into(),
                     }
@@ -380,7 +380,7 @@ fn build(
         {
             push!(
                 line,
-                ProblemKind::Mimic {
+                DiagnosticKind::Mimic {
                     joint: j.name.clone(),
                     mimicked: m.joint.clone()
                 }
@@ -390,7 +390,7 @@ fn build(
             if !link_index.contains_key(link.as_str()) {
                 push!(
                     line,
-                    ProblemKind::MissingLink {
+                    DiagnosticKind::MissingLink {
                         joint: j.name.clone(),
                         link: link.clone(),
                         role
@@ -401,7 +401,7 @@ fn build(
         if !finite3(&j.origin.xyz) || !finite3(&j.origin.rpy) {
             push!(
                 line,
-                ProblemKind::NonFinite {
+                DiagnosticKind::NonFinite {
                     element: format!("{el} <origin>"),
                     what: "xyz/rpy".into()
                 }
@@ -417,7 +417,7 @@ fn build(
             if !finite3(&j.axis.xyz) {
                 push!(
                     line,
-                    ProblemKind::NonFinite {
+                    DiagnosticKind::NonFinite {
                         element: format!("{el} <axis>"),
                         what: "xyz".into()
                     }
@@ -425,7 +425,7 @@ fn build(
             } else if axis_norm(&j.axis.xyz) < 1e-12 {
                 push!(
                     line,
-                    ProblemKind::ZeroAxis {
+                    DiagnosticKind::ZeroAxis {
                         joint: j.name.clone()
                     }
                 );
@@ -438,7 +438,7 @@ fn build(
             let names: Vec<&str> = js.iter().map(|&k| robot.joints[k].name.as_str()).collect();
             push!(
                 lines.link(&l.name),
-                ProblemKind::MultipleParents {
+                DiagnosticKind::MultipleParents {
                     link: l.name.clone(),
                     joints: names.join(", ")
                 }
@@ -454,7 +454,7 @@ fn build(
     if roots.len() > 1 {
         push!(
             lines.link(roots[1]),
-            ProblemKind::MultipleRoots {
+            DiagnosticKind::MultipleRoots {
                 roots: roots.join(", ")
             }
         );
@@ -463,7 +463,7 @@ fn build(
         let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
         push!(
             lines.link(names[0]),
-            ProblemKind::Cycle {
+            DiagnosticKind::Cycle {
                 links: names.join(", ")
             }
         );
@@ -567,7 +567,7 @@ fn build(
     if !unreached.is_empty() {
         push!(
             lines.link(unreached[0]),
-            ProblemKind::Cycle {
+            DiagnosticKind::Cycle {
                 links: unreached.join(", ")
             }
         );
@@ -593,7 +593,7 @@ fn build(
                 overflow = true;
                 push!(
                     lines.link(&l.name),
-                    ProblemKind::NonFinite {
+                    DiagnosticKind::NonFinite {
                         element: format!("link '{}' <inertial>", l.name),
                         what: "its inertia in the frame of the body carrying it (a length or mass is too large)".into(),
                     }
@@ -621,10 +621,10 @@ fn build(
         for name in act {
             match bodies[n_root..].iter_mut().find(|b| &b.joint_name == name) {
                 Some(b) => b.actuated = true,
-                None => problems.push(Problem {
+                None => problems.push(Diagnostic {
                     file: sidecar.file.clone(),
                     line: None,
-                    kind: ProblemKind::UnknownActuatedJoint {
+                    kind: DiagnosticKind::UnknownActuatedJoint {
                         joint: name.clone(),
                         known: known.join(", "),
                     },
@@ -634,10 +634,10 @@ fn build(
     }
     for (k, c) in sidecar.contacts.iter().enumerate() {
         if !frames.contains_key(c.link.as_str()) {
-            problems.push(Problem {
+            problems.push(Diagnostic {
                 file: sidecar.file.clone(),
                 line: sidecar.contact_lines.get(k).copied().flatten(),
-                kind: ProblemKind::UnknownContactLink {
+                kind: DiagnosticKind::UnknownContactLink {
                     contact: c.name.clone(),
                     link: c.link.clone(),
                 },
@@ -657,17 +657,17 @@ fn build(
         Ok(joints) => {
             for joint in joints {
                 let line = lines.joint(&joint);
-                problems.push(Problem {
+                problems.push(Diagnostic {
                     file: file.to_path_buf(),
                     line,
-                    kind: ProblemKind::SingularMass { joint },
+                    kind: DiagnosticKind::SingularMass { joint },
                 });
             }
         }
-        Err(()) => problems.push(Problem {
+        Err(()) => problems.push(Diagnostic {
             file: file.to_path_buf(),
             line: None,
-            kind: ProblemKind::NonFinite {
+            kind: DiagnosticKind::NonFinite {
                 element: "the mass matrix".into(),
                 what: "an entry (the lengths or masses are so large that it overflows)".into(),
             },
@@ -714,21 +714,21 @@ fn massless_coordinates(model: &Model) -> Result<Vec<String>, ()> {
 struct Precheck<'t> {
     file: &'t Path,
     text: &'t str,
-    problems: Vec<Problem>,
+    problems: Vec<Diagnostic>,
 }
 
 type XmlNode<'a, 'i> = roxmltree::Node<'a, 'i>;
 
 impl Precheck<'_> {
-    fn push(&mut self, n: XmlNode, kind: ProblemKind) {
-        self.problems.push(Problem {
+    fn push(&mut self, n: XmlNode, kind: DiagnosticKind) {
+        self.problems.push(Diagnostic {
             file: self.file.to_path_buf(),
             line: Some(line_of(self.text, n.range().start)),
             kind,
         });
     }
     fn bad(&mut self, n: XmlNode, message: String) {
-        self.push(n, ProblemKind::Urdf { message });
+        self.push(n, DiagnosticKind::Urdf { message });
     }
     /// The single `<tag>` child of `n`, if any (a repeated one is reported).
     fn once<'a, 'i>(
@@ -791,7 +791,7 @@ impl Precheck<'_> {
 /// reads as `0 0 1`): missing names, required elements and attributes,
 /// unknown joint types, numbers that do not parse, vectors that are not
 /// exactly three numbers, repeated elements, NaN joint limits.
-fn precheck(doc: &roxmltree::Document<'_>, text: &str, file: &Path) -> Vec<Problem> {
+fn precheck(doc: &roxmltree::Document<'_>, text: &str, file: &Path) -> Vec<Diagnostic> {
     const JOINT_TYPES: [&str; 7] = [
         "revolute",
         "continuous",
@@ -866,7 +866,7 @@ fn precheck(doc: &roxmltree::Document<'_>, text: &str, file: &Path) -> Vec<Probl
             ),
             Some(t) if !JOINT_TYPES.contains(&t) => pc.push(
                 el,
-                ProblemKind::UnsupportedJointType {
+                DiagnosticKind::UnsupportedJointType {
                     joint: name.to_string(),
                     joint_type: t.to_string(),
                 },
@@ -906,7 +906,7 @@ fn precheck(doc: &roxmltree::Document<'_>, text: &str, file: &Path) -> Vec<Probl
                 {
                     pc.push(
                         l,
-                        ProblemKind::NonFinite {
+                        DiagnosticKind::NonFinite {
                             element: format!("{who} <limit>"),
                             what: a.to_string(),
                         },

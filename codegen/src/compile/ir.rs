@@ -8,7 +8,7 @@
 //! constant operands (it is folded); `x + 0`, `x * 1`, `x * 0`, `x - x`,
 //! `--x` never appear.
 
-use crate::scalar::Scalar;
+use crate::dynamics::scalar::Scalar;
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};

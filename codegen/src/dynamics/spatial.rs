@@ -4,7 +4,7 @@
 //! frame, about that frame's origin. A [`Placement`] `(R, p)` locates a child
 //! frame in its parent: `x_parent = R x_child + p` (Pinocchio's SE3).
 
-use crate::scalar::Scalar;
+use crate::dynamics::scalar::Scalar;
 
 /// A 3-vector.
 pub type V3<S> = [S; 3];

@@ -2,7 +2,7 @@
 //! code eliminated), in topological order, ready to be interpreted (the
 //! generic backend) or emitted as Rust (the generator).
 
-use crate::ir::{Graph, Node, NodeId};
+use crate::compile::ir::{Graph, Node, NodeId};
 use std::collections::HashMap;
 use std::fmt;
 

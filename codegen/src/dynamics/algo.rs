@@ -6,12 +6,12 @@
 //! caller-provided slices: nothing allocates. Matrices are column-major
 //! slices (`m[i + rows * j]` is row `i`, column `j`).
 
-use crate::model::{ContactSite, JointKind, Model};
-use crate::scalar::Scalar;
-use crate::spatial::{
+use crate::dynamics::scalar::Scalar;
+use crate::dynamics::spatial::{
     Force, Inertia, M3, Motion, Placement, V3, add, axis_angle, cross, dot, mat_t_vec, mat_vec,
     scale, sub, v3_const, v3_zero,
 };
+use crate::model::{ContactSite, JointKind, Model};
 use rbdgen_runtime::{Axes, Contact, GRAVITY};
 
 /// A contact resolved against a model: where the point is, which axes count.
@@ -102,7 +102,7 @@ fn joint_placement<S: Scalar>(j: &JointKind, q: S) -> Placement<S> {
             p: v3_zero(),
         },
         JointKind::Prismatic { axis } => Placement {
-            r: crate::spatial::m3_const(&crate::spatial::IDENTITY3),
+            r: crate::dynamics::spatial::m3_const(&crate::dynamics::spatial::IDENTITY3),
             p: scale(q, v3_const(axis)),
         },
     }

@@ -4,7 +4,10 @@
 //! This is what the URDF loader produces and every algorithm reads. It holds
 //! no urdf-rs types: the emitter and the algorithms never see the URDF.
 
-use crate::spatial::{Inertia, Placement};
+pub mod error;
+pub mod sidecar;
+
+use crate::dynamics::spatial::{Inertia, Placement};
 use rbdgen_runtime::{Contact, RootKind};
 
 /// The kind and axis of a body's joint.

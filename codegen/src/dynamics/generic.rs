@@ -1,10 +1,10 @@
-//! The generic backend: the algorithms of [`crate::algo`] run in `f64` on a
+//! The generic backend: the algorithms of [`crate::dynamics::algo`] run in `f64` on a
 //! model loaded at run time, behind the runtime's [`Robot`] trait.
 
-use crate::algo::{self, ContactRow, Workspace};
-use crate::functions::{self, Function};
+use crate::compile::functions::{self, Function};
+use crate::compile::program::Interpreter;
+use crate::dynamics::algo::{self, ContactRow, Workspace};
 use crate::model::Model;
-use crate::program::Interpreter;
 use nalgebra::DMatrixViewMut;
 use rbdgen_runtime::{
     Contact, ContactIdJacobians, Derivatives, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs,

@@ -8,10 +8,10 @@
 //! live in a caller-owned scratch array; single-use values are inlined into
 //! their user's expression; each function's chunks sit in their own module.
 
-use crate::algo::{self, ContactRow};
-use crate::functions::{self, Function};
+use crate::compile::functions::{self, Function};
+use crate::compile::program::{Op, OpCounts, Operand, Program};
+use crate::dynamics::algo::{self, ContactRow};
 use crate::model::Model;
-use crate::program::{Op, OpCounts, Operand, Program};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 use std::collections::HashSet;

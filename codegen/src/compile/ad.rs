@@ -7,7 +7,7 @@
 //!   it depends on); run over the nodes of a gradient it is
 //!   forward-over-reverse, i.e. Hessian rows without any tensor.
 
-use crate::ir::{Graph, Node, NodeId};
+use crate::compile::ir::{Graph, Node, NodeId};
 
 /// The gradient of `output` with respect to each node of `wrt` (one
 /// backward pass over the nodes `output` depends on).
@@ -213,8 +213,8 @@ fn restore(tan: &mut [Tangent], a: NodeId, ta: Tangent, b: NodeId, tb: Tangent) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ir::{Sym, trace};
-    use crate::scalar::Scalar;
+    use crate::compile::ir::{Sym, trace};
+    use crate::dynamics::scalar::Scalar;
 
     fn f<S: Scalar>(x: S, y: S) -> S {
         x * x * y.sin() + y.cos() * x - y

@@ -13,7 +13,7 @@
 //! An optional `mimic = "independent"` loads `<mimic>` joints as independent
 //! coordinates (Pinocchio's default); the default `"reject"` refuses them.
 
-use crate::error::{Problem, ProblemKind};
+use crate::model::error::{Diagnostic, DiagnosticKind};
 use rbdgen_runtime::{Axes, Contact, RootKind};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -40,7 +40,7 @@ struct RawContact {
 /// What to do with URDF `<mimic>` joints.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum MimicPolicy {
-    /// Refuse them with [`ProblemKind::Mimic`] (the default).
+    /// Refuse them with [`DiagnosticKind::Mimic`] (the default).
     #[default]
     Reject,
     /// Load them as independent coordinates, ignoring the coupling
@@ -100,12 +100,12 @@ pub fn sidecar_path(urdf: &Path) -> PathBuf {
 }
 
 /// Reads and checks a sidecar file.
-pub fn read_sidecar(path: &Path) -> Result<Sidecar, Vec<Problem>> {
+pub fn read_sidecar(path: &Path) -> Result<Sidecar, Vec<Diagnostic>> {
     let text = std::fs::read_to_string(path).map_err(|e| {
-        vec![Problem {
+        vec![Diagnostic {
             file: path.to_path_buf(),
             line: None,
-            kind: ProblemKind::Io {
+            kind: DiagnosticKind::Io {
                 message: e.to_string(),
             },
         }]
@@ -114,8 +114,8 @@ pub fn read_sidecar(path: &Path) -> Result<Sidecar, Vec<Problem>> {
 }
 
 /// Parses sidecar text (`file` is used in error messages).
-pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Problem>> {
-    let problem = |line, kind| Problem {
+pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Diagnostic>> {
+    let problem = |line, kind| Diagnostic {
         file: file.to_path_buf(),
         line,
         kind,
@@ -124,7 +124,7 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Problem>> {
         let line = e.span().map(|s| line_of(text, s.start));
         vec![problem(
             line,
-            ProblemKind::Sidecar {
+            DiagnosticKind::Sidecar {
                 message: e.message().trim().to_string(),
             },
         )]
@@ -135,7 +135,7 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Problem>> {
         Some(r) => RootKind::parse(r).unwrap_or_else(|| {
             problems.push(problem(
                 find_line(text, "root"),
-                ProblemKind::SidecarRoot { given: r.into() },
+                DiagnosticKind::SidecarRoot { given: r.into() },
             ));
             RootKind::Fixed
         }),
@@ -145,7 +145,7 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Problem>> {
         Some(m) => MimicPolicy::parse(m).unwrap_or_else(|| {
             problems.push(problem(
                 find_line(text, "mimic"),
-                ProblemKind::SidecarMimic { given: m.into() },
+                DiagnosticKind::SidecarMimic { given: m.into() },
             ));
             MimicPolicy::Reject
         }),
@@ -172,7 +172,7 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Problem>> {
             Err(_) => {
                 problems.push(problem(
                     line,
-                    ProblemKind::ContactAxes {
+                    DiagnosticKind::ContactAxes {
                         contact: name.clone(),
                         given: axes_str,
                     },
@@ -184,7 +184,7 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Problem>> {
         if point.iter().any(|x| !x.is_finite()) {
             problems.push(problem(
                 line,
-                ProblemKind::ContactPoint {
+                DiagnosticKind::ContactPoint {
                     contact: name.clone(),
                 },
             ));
@@ -192,7 +192,7 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Problem>> {
         if contacts.iter().any(|o| o.name == name) {
             problems.push(problem(
                 line,
-                ProblemKind::DuplicateContact {
+                DiagnosticKind::DuplicateContact {
                     contact: name.clone(),
                 },
             ));

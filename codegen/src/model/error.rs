@@ -1,4 +1,4 @@
-//! Typed errors for URDF and sidecar input. Each [`Problem`] names the file,
+//! Typed errors for URDF and sidecar input. Each [`Diagnostic`] names the file,
 //! the element (with its line when known) and how to fix it; a
 //! [`ModelError`] carries every problem found, not just the first.
 
@@ -9,19 +9,19 @@ use std::path::PathBuf;
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModelError {
     /// The problems, in the order found (at least one).
-    pub problems: Vec<Problem>,
+    pub problems: Vec<Diagnostic>,
 }
 
 impl ModelError {
     /// A single-problem error.
-    pub fn single(problem: Problem) -> Self {
+    pub fn single(problem: Diagnostic) -> Self {
         ModelError {
             problems: vec![problem],
         }
     }
 
     /// Whether any problem matches `pred` (handy in tests).
-    pub fn has(&self, pred: impl Fn(&ProblemKind) -> bool) -> bool {
+    pub fn has(&self, pred: impl Fn(&DiagnosticKind) -> bool) -> bool {
         self.problems.iter().any(|p| pred(&p.kind))
     }
 }
@@ -42,16 +42,16 @@ impl std::error::Error for ModelError {}
 
 /// One problem in one file.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Problem {
+pub struct Diagnostic {
     /// The file at fault (URDF or sidecar).
     pub file: PathBuf,
     /// 1-based line of the element, when known.
     pub line: Option<u32>,
     /// What is wrong.
-    pub kind: ProblemKind,
+    pub kind: DiagnosticKind,
 }
 
-impl fmt::Display for Problem {
+impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "error: {}", self.file.display())?;
         if let Some(l) = self.line {
@@ -63,7 +63,7 @@ impl fmt::Display for Problem {
 
 /// The kinds of problem, each with the element it concerns and a fix.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum ProblemKind {
+pub enum DiagnosticKind {
     /// The file could not be read.
     #[error("cannot read the file: {message}")]
     Io {

@@ -6,11 +6,11 @@
 //! backend): inputs are the concatenation of the listed vectors; outputs are
 //! the concatenation of the listed blocks, matrices column-major.
 
-use crate::ad;
-use crate::algo::{self, ContactRow, Workspace};
-use crate::ir::{NodeId, Sym, trace};
+use crate::compile::ad;
+use crate::compile::ir::{NodeId, Sym, trace};
+use crate::compile::program::Program;
+use crate::dynamics::algo::{self, ContactRow, Workspace};
 use crate::model::Model;
-use crate::program::Program;
 
 /// A compiled function.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -361,14 +361,14 @@ fn residual_function(
             .iter()
             .flat_map(|i| [i.a, i.b])
             .chain(p.outputs.iter().copied())
-            .all(|o| !matches!(o, crate::program::Operand::Input(k) if k as usize >= n_inputs)),
+            .all(|o| !matches!(o, crate::compile::program::Operand::Input(k) if k as usize >= n_inputs)),
         "residual Jacobian depends on the multipliers"
     );
     p
 }
 
 fn hessian_blocks(
-    g: &mut crate::ir::Graph,
+    g: &mut crate::compile::ir::Graph,
     n: usize,
     r: usize,
     ins: &[NodeId],
@@ -434,7 +434,7 @@ fn hessian_blocks(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::{pendubot_sidecar, pendubot_urdf};
+    use crate::dynamics::pendubot::{pendubot_sidecar, pendubot_urdf};
 
     #[test]
     fn rnea_program_matches_generic_rnea() {
