@@ -211,6 +211,70 @@ pub enum DiagnosticKind {
         /// The coordinate.
         joint: String,
     },
+    /// The robot has no coordinates: every joint is fixed and the root is fixed.
+    #[error(
+        "the robot has no moving joints (every joint is fixed and the root is fixed), so it has no coordinates to evaluate; make a joint revolute, continuous or prismatic, or give it a moving root (sidecar root = \"planar\" or \"floating\", or --root)"
+    )]
+    NoCoordinates,
+    /// The XML nests deeper than the loader accepts.
+    #[error(
+        "the XML nests elements more than {limit} levels deep (a URDF needs fewer than 20); remove the deep nesting (it is often generated or hostile), e.g. the element starting here"
+    )]
+    TooDeep {
+        /// The limit.
+        limit: usize,
+    },
+    /// The XML has more elements than the loader accepts.
+    #[error(
+        "the file has more than {limit} XML elements; a URDF needs far fewer: remove the bulk (generated markup, inlined meshes), e.g. from the element starting here"
+    )]
+    TooManyElements {
+        /// The limit.
+        limit: usize,
+    },
+    /// The file is larger than the loader accepts.
+    #[error(
+        "the file is {bytes} bytes, more than the {limit} a URDF can be; strip inlined meshes and generated markup"
+    )]
+    TooLarge {
+        /// The file's size.
+        bytes: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// A finite number whose dynamics cannot be represented (too large, or
+    /// too small to be anything but zero).
+    #[error("{element}: {what} = {value:e} is out of range: {rule}")]
+    OutOfRange {
+        /// The element, e.g. `link 'arm' <inertial>`.
+        element: String,
+        /// Which number, e.g. `<mass> value`.
+        what: String,
+        /// The value given.
+        value: f64,
+        /// The accepted range and the fix.
+        rule: String,
+    },
+    /// A URDF joint has the name of a root-chain coordinate.
+    #[error(
+        "joint '{joint}' has the name of the {root} root's coordinate '{joint}', so two coordinates would share it; rename the joint (coordinate names are joint names, and the {root} root adds {chain})"
+    )]
+    DuplicateCoordinate {
+        /// The joint.
+        joint: String,
+        /// The root kind.
+        root: &'static str,
+        /// The root chain's coordinate names, comma-separated.
+        chain: String,
+    },
+    /// A `<limit>` that contradicts itself.
+    #[error("joint '{joint}' <limit>: {message}")]
+    BadLimit {
+        /// The joint.
+        joint: String,
+        /// What is wrong and the fix.
+        message: String,
+    },
     /// The sidecar is not valid TOML or has unknown keys.
     #[error(
         "invalid sidecar: {message}; the sidecar holds root = \"fixed\"|\"planar\"|\"floating\", optional actuated = [joint names], and [[contacts]] tables with name, link, point, axes"

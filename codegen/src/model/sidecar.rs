@@ -14,6 +14,7 @@
 //! coordinates (Pinocchio's default); the default `"reject"` refuses them.
 
 use crate::model::error::{Diagnostic, DiagnosticKind};
+use crate::urdf::validate::{LENGTH_MAX, range_rule};
 use rbdgen_runtime::{Axes, Contact, RootKind};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -186,6 +187,19 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Diagnostic>
                 line,
                 DiagnosticKind::ContactPoint {
                     contact: name.clone(),
+                },
+            ));
+        } else if let Some((value, rule)) = point
+            .iter()
+            .find_map(|&x| range_rule(x, 0.0, LENGTH_MAX, "m").map(|r| (x, r)))
+        {
+            problems.push(problem(
+                line,
+                DiagnosticKind::OutOfRange {
+                    element: format!("contact '{name}'"),
+                    what: "point".into(),
+                    value,
+                    rule,
                 },
             ));
         }
