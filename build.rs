@@ -42,9 +42,16 @@ fn main() {
                 "None".into()
             },
         );
+        // the file name reaches the generated code only as an escaped string
+        let file = b
+            .urdf
+            .file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let doc = format!("Robot `{}`, generated from `models/{file}`.", b.name);
         let _ = writeln!(
             modules,
-            "rbdgen_runtime::include_robot!(\n    /// Robot `{0}`, generated from `models/{0}.urdf`.\n    {0}\n);",
+            "rbdgen_runtime::include_robot!(\n    #[doc = {doc:?}]\n    {}\n);",
             b.name
         );
     }
@@ -53,8 +60,6 @@ fn main() {
         "/// Runs `$body` with `$r` bound to a new generated robot named `$name` (a `&str`);\n/// evaluates to `None` if there is no such robot.\n#[macro_export]\nmacro_rules! with_robot {\n    ($name:expr, |$r:ident| $body:expr) => {\n        match $name {\n",
     );
     for b in &built {
-        let t = rbdgen_codegen::emit::camel(&b.name);
-        let _ = t;
         let _ = writeln!(
             dispatch,
             "            {0:?} => {{ #[allow(unused_mut)] let mut $r = $crate::robots::{0}::Generated::new(); Some($body) }}",
@@ -63,7 +68,14 @@ fn main() {
     }
     dispatch.push_str("            _ => None,\n        }\n    };\n}\n");
     let out = PathBuf::from(std::env::var("OUT_DIR").unwrap());
-    std::fs::write(out.join("models.rs"), registry).expect("write OUT_DIR/models.rs");
-    std::fs::write(out.join("robots.rs"), modules).expect("write OUT_DIR/robots.rs");
-    std::fs::write(out.join("dispatch.rs"), dispatch).expect("write OUT_DIR/dispatch.rs");
+    for (file, text) in [
+        ("models.rs", registry),
+        ("robots.rs", modules),
+        ("dispatch.rs", dispatch),
+    ] {
+        if let Err(e) = std::fs::write(out.join(file), text) {
+            eprintln!("rbdgen: cannot write {}: {e}", out.join(file).display());
+            std::process::exit(1);
+        }
+    }
 }

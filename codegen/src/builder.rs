@@ -13,6 +13,7 @@
 use crate::emit::{self, Generated};
 use crate::model::error::ModelError;
 use crate::urdf::{LoadOptions, load_with};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// A robot the builder wrote.
@@ -51,6 +52,16 @@ pub enum BuildError {
         /// The error.
         source: std::io::Error,
     },
+    /// Two URDFs give the same module name.
+    #[error("{} and {} both give the robot module `{name}`; rename one of the files", .first.display(), .second.display())]
+    DuplicateModule {
+        /// The module name.
+        name: String,
+        /// The first URDF.
+        first: PathBuf,
+        /// The second URDF.
+        second: PathBuf,
+    },
     /// No output directory: not run from a build script and none given.
     #[error(
         "no output directory: OUT_DIR is not set (not in a build script?); call Builder::out_dir"
@@ -76,7 +87,8 @@ impl Default for Builder {
 
 impl Builder {
     /// A builder with no models, writing to `$OUT_DIR/rbdgen`, printing
-    /// `cargo:rerun-if-changed` for every input.
+    /// `cargo:rerun-if-changed` for every input that exists (see
+    /// [`Builder::rerun_paths`]).
     pub fn new() -> Self {
         Builder {
             urdfs: Vec::new(),
@@ -121,9 +133,6 @@ impl Builder {
     pub fn urdfs(&self) -> Result<Vec<PathBuf>, BuildError> {
         let mut all = self.urdfs.clone();
         for dir in &self.dirs {
-            if self.rerun {
-                println!("cargo:rerun-if-changed={}", dir.display());
-            }
             let rd = std::fs::read_dir(dir).map_err(|source| BuildError::ModelsDir {
                 dir: dir.clone(),
                 source,
@@ -136,6 +145,26 @@ impl Builder {
             all.extend(found);
         }
         Ok(all)
+    }
+
+    /// The paths [`Builder::compile`] prints `cargo:rerun-if-changed` for:
+    /// every models directory (so cargo notices a URDF or sidecar added
+    /// later), every URDF, and every sidecar that exists. An absent path is
+    /// never printed: cargo would treat it as changed on every build.
+    pub fn rerun_paths(&self) -> Result<Vec<PathBuf>, BuildError> {
+        Ok(self.rerun_paths_of(&self.urdfs()?))
+    }
+
+    fn rerun_paths_of(&self, urdfs: &[PathBuf]) -> Vec<PathBuf> {
+        let mut paths = self.dirs.clone();
+        for urdf in urdfs {
+            paths.push(urdf.clone());
+            let sidecar = crate::sidecar_path(urdf);
+            if sidecar.is_file() {
+                paths.push(sidecar);
+            }
+        }
+        paths
     }
 
     /// Loads, validates and generates every model. All invalid models are
@@ -152,13 +181,21 @@ impl Builder {
         })?;
         let mut errors = Vec::new();
         let mut built = Vec::new();
-        for urdf in self.urdfs()? {
-            if self.rerun {
-                println!("cargo:rerun-if-changed={}", urdf.display());
-                println!(
-                    "cargo:rerun-if-changed={}",
-                    crate::sidecar_path(&urdf).display()
-                );
+        let urdfs = self.urdfs()?;
+        if self.rerun {
+            for path in self.rerun_paths_of(&urdfs) {
+                println!("cargo:rerun-if-changed={}", path.display());
+            }
+        }
+        let mut modules: HashMap<String, PathBuf> = HashMap::new();
+        for urdf in urdfs {
+            let name = module_name(&urdf);
+            if let Some(first) = modules.insert(name.clone(), urdf.clone()) {
+                return Err(BuildError::DuplicateModule {
+                    name,
+                    first,
+                    second: urdf,
+                });
             }
             let model = match load_with(&urdf, &self.options) {
                 Ok(m) => m,
@@ -167,7 +204,6 @@ impl Builder {
                     continue;
                 }
             };
-            let name = module_name(&urdf);
             let generated = emit::generate(&model);
             let path = out.join(format!("{name}.rs"));
             write_if_changed(&path, &generated.source)?;
@@ -186,13 +222,15 @@ impl Builder {
     }
 }
 
-/// The module name of a URDF: its sanitized file stem.
+/// The module name of a URDF: its file stem, sanitized into a lowercase
+/// identifier that is never a keyword (`type.urdf` → `type_`, `my robot.urdf`
+/// → `my_robot`); see [`emit::module_ident`].
 pub fn module_name(urdf: &Path) -> String {
     let stem = urdf
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    emit::sanitize(&stem).to_lowercase()
+    emit::module_ident(&stem)
 }
 
 /// Writes only when the content differs, so an unchanged model does not

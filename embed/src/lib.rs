@@ -25,3 +25,9 @@ pub fn gravity_torque(shoulder: f64, slide: f64) -> [f64; NV] {
     let zero = Vector::zeros();
     Generated::new().rnea_fixed(&q, &zero, &zero).into()
 }
+
+rbdgen_runtime::include_robot!(
+    /// The one-link pendulum of `robots/type.urdf` (no sidecar): a file stem
+    /// that is a Rust keyword gets the module name `type_`.
+    type_
+);
