@@ -26,6 +26,41 @@ pub const LENGTH_MAX: f64 = 1e4;
 /// Largest |angle| of an origin's `rpy` accepted, in rad.
 pub const ANGLE_MAX: f64 = 1e4;
 
+/// An accepted range of magnitudes (see [`range_rule`]).
+#[derive(Clone, Copy)]
+struct Range {
+    min: f64,
+    max: f64,
+    unit: &'static str,
+}
+
+const LENGTH: Range = Range {
+    min: 0.0,
+    max: LENGTH_MAX,
+    unit: "m",
+};
+const ANGLE: Range = Range {
+    min: 0.0,
+    max: ANGLE_MAX,
+    unit: "rad",
+};
+const MASS: Range = Range {
+    min: MASS_MIN,
+    max: MASS_MAX,
+    unit: "kg",
+};
+const INERTIA: Range = Range {
+    min: 0.0,
+    max: INERTIA_MAX,
+    unit: "kg m^2",
+};
+/// Any normal number (subnormals refused).
+const ANY: Range = Range {
+    min: 0.0,
+    max: f64::MAX,
+    unit: "",
+};
+
 /// Checks that a finite number is representable in the dynamics: not
 /// subnormal, and within `[-max, max]` (and, for `min > 0`, zero or at least
 /// `min` in magnitude). `Some(rule)` describes the violated rule and the fix.
@@ -94,13 +129,11 @@ impl Checker<'_> {
         element: &str,
         what: &str,
         values: &[f64],
-        min: f64,
-        max: f64,
-        unit: &str,
+        range: Range,
     ) {
         if let Some((value, rule)) = values
             .iter()
-            .find_map(|&x| range_rule(x, min, max, unit).map(|r| (x, r)))
+            .find_map(|&x| range_rule(x, range.min, range.max, range.unit).map(|r| (x, r)))
         {
             self.push(
                 line,
@@ -183,24 +216,8 @@ fn link_numbers(l: &urdf_rs::Link, ck: &mut Checker<'_>) {
             },
         );
     } else {
-        ck.ranges(
-            line,
-            &el,
-            "<origin> xyz",
-            &inl.origin.xyz[..],
-            0.0,
-            LENGTH_MAX,
-            "m",
-        );
-        ck.ranges(
-            line,
-            &el,
-            "<origin> rpy",
-            &inl.origin.rpy[..],
-            0.0,
-            ANGLE_MAX,
-            "rad",
-        );
+        ck.ranges(line, &el, "<origin> xyz", &inl.origin.xyz[..], LENGTH);
+        ck.ranges(line, &el, "<origin> rpy", &inl.origin.rpy[..], ANGLE);
     }
     if !inl.mass.value.is_finite() {
         ck.push(
@@ -219,15 +236,7 @@ fn link_numbers(l: &urdf_rs::Link, ck: &mut Checker<'_>) {
             },
         );
     } else {
-        ck.ranges(
-            line,
-            &el,
-            "<mass> value",
-            &[inl.mass.value],
-            MASS_MIN,
-            MASS_MAX,
-            "kg",
-        );
+        ck.ranges(line, &el, "<mass> value", &[inl.mass.value], MASS);
     }
     let it = &inl.inertia;
     let vals = [it.ixx, it.ixy, it.ixz, it.iyy, it.iyz, it.izz];
@@ -242,15 +251,7 @@ fn link_numbers(l: &urdf_rs::Link, ck: &mut Checker<'_>) {
         return;
     }
     let before = ck.problems.len();
-    ck.ranges(
-        line,
-        &el,
-        "an <inertia> entry",
-        &vals,
-        0.0,
-        INERTIA_MAX,
-        "kg m^2",
-    );
+    ck.ranges(line, &el, "an <inertia> entry", &vals, INERTIA);
     if ck.problems.len() > before {
         return;
     }
@@ -332,8 +333,8 @@ fn joint(
         );
     } else {
         let el = format!("{el} <origin>");
-        ck.ranges(line, &el, "xyz", &j.origin.xyz[..], 0.0, LENGTH_MAX, "m");
-        ck.ranges(line, &el, "rpy", &j.origin.rpy[..], 0.0, ANGLE_MAX, "rad");
+        ck.ranges(line, &el, "xyz", &j.origin.xyz[..], LENGTH);
+        ck.ranges(line, &el, "rpy", &j.origin.rpy[..], ANGLE);
     }
     let moving = matches!(
         j.joint_type,
@@ -360,15 +361,7 @@ fn joint(
             },
         );
     } else {
-        ck.ranges(
-            line,
-            &format!("{el} <axis>"),
-            "xyz",
-            &j.axis.xyz[..],
-            0.0,
-            f64::MAX,
-            "",
-        );
+        ck.ranges(line, &format!("{el} <axis>"), "xyz", &j.axis.xyz[..], ANY);
     }
     limits(j, ck);
 }
