@@ -23,16 +23,34 @@ pub struct ContactRow {
     pub axes: Axes,
 }
 
-/// Resolves `contacts` against `model`; `Err(name)` names the first contact
+/// A contact whose link the model does not have.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "contact '{contact}' names link '{link}', which the model does not have; use one of its link names"
+)]
+pub struct UnknownLink {
+    /// The contact.
+    pub contact: String,
+    /// The link it names.
+    pub link: String,
+}
+
+/// Resolves `contacts` against `model`; the error names the first contact
 /// whose link the model does not have.
-pub fn resolve_contacts(model: &Model, contacts: &[Contact]) -> Result<Vec<ContactRow>, String> {
+pub fn resolve_contacts(
+    model: &Model,
+    contacts: &[Contact],
+) -> Result<Vec<ContactRow>, UnknownLink> {
     contacts
         .iter()
         .map(|c| {
             model
                 .contact_site(c)
                 .map(|site| ContactRow { site, axes: c.axes })
-                .ok_or_else(|| c.link.clone())
+                .ok_or_else(|| UnknownLink {
+                    contact: c.name.clone(),
+                    link: c.link.clone(),
+                })
         })
         .collect()
 }

@@ -80,16 +80,11 @@ impl GenericRobot {
 
     /// Replaces the active contact set.
     pub fn set_contacts(&mut self, contacts: Vec<Contact>) -> Result<(), ContactError> {
-        self.rows =
-            algo::resolve_contacts(&self.model, &contacts).map_err(|link| ContactError {
-                robot: self.model.name.clone(),
-                contact: contacts
-                    .iter()
-                    .find(|c| c.link == link)
-                    .map(|c| c.name.clone())
-                    .unwrap_or_default(),
-                link,
-            })?;
+        self.rows = algo::resolve_contacts(&self.model, &contacts).map_err(|e| ContactError {
+            robot: self.model.name.clone(),
+            contact: e.contact,
+            link: e.link,
+        })?;
         self.contacts = contacts;
         self.programs = Programs::default();
         let n = self.model.nv();
