@@ -36,6 +36,10 @@ pub struct Generated {
 }
 
 /// Generates the module for `model` with its sidecar contacts.
+///
+/// # Panics
+/// On a model the loader would have refused (a contact on a link the model
+/// does not have, or no coordinates): build models with [`crate::load`].
 pub fn generate(model: &Model) -> Generated {
     let rows = algo::resolve_contacts(model, &model.contacts)
         .expect("the loader checked the sidecar's contact links");

@@ -234,7 +234,7 @@ pub enum DiagnosticKind {
     },
     /// The file is larger than the loader accepts.
     #[error(
-        "the file is {bytes} bytes, more than the {limit} a URDF can be; strip inlined meshes and generated markup"
+        "the file is {bytes} bytes, more than the {limit} a URDF or sidecar can be; strip inlined meshes and generated markup"
     )]
     TooLarge {
         /// The file's size.

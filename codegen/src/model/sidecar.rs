@@ -102,6 +102,19 @@ pub fn sidecar_path(urdf: &Path) -> PathBuf {
 
 /// Reads and checks a sidecar file.
 pub fn read_sidecar(path: &Path) -> Result<Sidecar, Vec<Diagnostic>> {
+    let limit = crate::urdf::precheck::MAX_BYTES;
+    if let Ok(m) = std::fs::metadata(path)
+        && m.len() > limit
+    {
+        return Err(vec![Diagnostic {
+            file: path.to_path_buf(),
+            line: None,
+            kind: DiagnosticKind::TooLarge {
+                bytes: m.len(),
+                limit,
+            },
+        }]);
+    }
     let text = std::fs::read_to_string(path).map_err(|e| {
         vec![Diagnostic {
             file: path.to_path_buf(),
