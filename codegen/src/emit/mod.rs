@@ -1,5 +1,5 @@
 //! Emission: programs → Rust source for one robot module ([`generate`]).
-//! [`api`](self) builds the public items, `bodies` the straight-line code,
+//! `api` builds the public items, `bodies` the straight-line code,
 //! [`names`] every identifier and comment text taken from the model.
 //!
 //! The public items (constants, the robot struct, its fixed-size nalgebra API

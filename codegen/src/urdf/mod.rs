@@ -7,7 +7,7 @@
 //! are blanked out keeping line numbers, so odd meshes never stop a robot
 //! from loading, and the `<link>`/`<joint>` elements are checked; urdf-rs
 //! then reads the kinematics and inertias; [`validate`] checks them and
-//! [`tree`] builds the kinematic tree.
+//! `tree` builds the kinematic tree.
 
 use crate::model::Model;
 use crate::model::error::{Diagnostic, DiagnosticKind, ModelError};
