@@ -31,3 +31,9 @@ rbdgen_runtime::include_robot!(
     /// that is a Rust keyword gets the module name `type_`.
     type_
 );
+
+rbdgen_runtime::include_robot!(
+    /// The robot of `robots/hostile.urdf`, whose every name (robot, links,
+    /// joints, contact, actuation) tries to inject code: its names are data.
+    hostile
+);

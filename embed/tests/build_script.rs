@@ -83,3 +83,25 @@ fn d8_rerun_paths_name_existing_sidecars_only() {
         ]
     );
 }
+
+#[test]
+fn d10_hostile_names_compile_as_data() {
+    use rbdgen_embed_example::hostile;
+    let payload = "pub fn evil() { std::process::exit(42) }";
+    assert!(hostile::ROBOT_NAME.starts_with("robot\n"));
+    assert!(hostile::ROBOT_NAME.contains(payload));
+    assert!(hostile::ROBOT_NAME.contains("*/") && hostile::ROBOT_NAME.contains('\u{202E}'));
+    assert_eq!(hostile::NV, 4); // planar root + shoulder
+    assert!(hostile::COORDINATES[3].starts_with("shoulder\n"));
+    let shoulder = hostile::COORDINATES[3];
+    for c in ['"', '\\', '#', '}', '\u{2028}', '\u{2066}', '\u{feff}'] {
+        assert!(shoulder.contains(c), "{c:?} lost from {shoulder:?}");
+    }
+    assert_eq!(hostile::ACTUATED, [3]);
+    let (name, link, _, axes) = hostile::CONTACTS[0];
+    assert!(name.starts_with("contact\n") && name.contains('\r'));
+    assert!(link.starts_with("tip\n"));
+    assert_eq!(axes, "xz");
+    let r = hostile::Generated::new();
+    assert_eq!(r.contacts()[0].name, name);
+}
