@@ -268,46 +268,77 @@ fn d4_joint_named_like_a_root_coordinate_is_refused() {
 
 // ------------------------------------------------------------------ D9
 
-/// Parsing is linear: a 10 000-joint chain and 4 MB of `<material>` elements
-/// load in well under the bound. The bound is not a benchmark: it is ten
-/// times what a linear loader needs in a debug build on this machine, and the
-/// quadratic loader needed well over it (9.7 s and 21 s in release).
-const LINEAR_BOUND: Duration = Duration::from_secs(5);
+/// Parsing is linear. Not a benchmark: the test times the same loader on an
+/// input and on one four times as large (best of two runs each, so a busy
+/// machine slows both) and asserts the ratio is below 7: linear growth gives
+/// about 4, the quadratic loader (line numbers by rescanning the text) gave
+/// 10 to 16. A generous absolute bound catches a loader that is slow at any
+/// size (the quadratic one took 17 s in debug, 9.7 s in release, on the
+/// 10 000-joint chain; the linear one about 2 s in debug, most of it in
+/// urdf-rs).
+fn assert_linear(
+    make: impl Fn(usize) -> String,
+    small: usize,
+    root: RootKind,
+) -> rbdgen_codegen::Model {
+    let time = |n: usize| {
+        let text = make(n);
+        let mut best = Duration::MAX;
+        let mut model = None;
+        for _ in 0..2 {
+            let t = Instant::now();
+            model = Some(load(&text, root).unwrap_or_else(|e| panic!("{e}")));
+            best = best.min(t.elapsed());
+        }
+        (best, model.unwrap())
+    };
+    let ((t1, _), (t4, model)) = (time(small), time(4 * small));
+    let ratio = t4.as_secs_f64() / t1.as_secs_f64().max(1e-6);
+    assert!(ratio < 7.0, "x4 input took x{ratio:.1} ({t1:?} -> {t4:?})");
+    assert!(t4 < Duration::from_secs(30), "{t4:?}");
+    model
+}
 
-#[test]
-fn d9_ten_thousand_fixed_joints_load_in_linear_time() {
+/// A chain of `n` fixed joints.
+fn fixed_chain(n: usize) -> String {
     let mut text = String::from("<robot name=\"long\">\n<link name=\"l0\"/>\n");
-    for k in 1..=10_000 {
+    for k in 1..=n {
         text.push_str(&format!(
             "<joint name=\"j{k}\" type=\"fixed\"><parent link=\"l{}\"/><child link=\"l{k}\"/><origin xyz=\"0 0 0.01\"/></joint>\n<link name=\"l{k}\"><inertial><mass value=\"0.1\"/><inertia ixx=\"0.001\" ixy=\"0\" ixz=\"0\" iyy=\"0.001\" iyz=\"0\" izz=\"0.001\"/></inertial></link>\n",
             k - 1
         ));
     }
     text.push_str("</robot>\n");
-    let t = Instant::now();
-    let m = load(&text, RootKind::Floating).unwrap();
-    assert_eq!(m.nv(), 6);
-    assert_eq!(m.links.len(), 10_001);
-    assert!(t.elapsed() < LINEAR_BOUND, "{:?}", t.elapsed());
+    text
 }
 
-#[test]
-fn d9_four_megabytes_of_materials_load_in_linear_time() {
+/// A one-joint robot with `bytes` of `<material>` elements.
+fn painted(bytes: usize) -> String {
     let mut text = String::from(
         "<robot name=\"painted\">\n<link name=\"base\"/>\n<joint name=\"j\" type=\"continuous\"><parent link=\"base\"/><child link=\"arm\"/><axis xyz=\"0 0 1\"/></joint>\n",
     );
     let mut k = 0;
-    while text.len() < 4 << 20 {
+    while text.len() < bytes {
         text.push_str(&format!(
             "<material name=\"m{k}\"><color rgba=\"0.1 0.2 0.3 1\"/></material>\n"
         ));
         k += 1;
     }
     text.push_str("<link name=\"arm\"><inertial><origin xyz=\"0.1 0 0\"/><mass value=\"1\"/><inertia ixx=\"0.1\" ixy=\"0\" ixz=\"0\" iyy=\"0.1\" iyz=\"0\" izz=\"0.1\"/></inertial></link>\n</robot>\n");
-    let t = Instant::now();
-    let m = load(&text, RootKind::Fixed).unwrap();
+    text
+}
+
+#[test]
+fn d9_ten_thousand_fixed_joints_load_in_linear_time() {
+    let m = assert_linear(fixed_chain, 2_500, RootKind::Floating);
+    assert_eq!(m.nv(), 6);
+    assert_eq!(m.links.len(), 10_001);
+}
+
+#[test]
+fn d9_four_megabytes_of_materials_load_in_linear_time() {
+    let m = assert_linear(painted, 1 << 20, RootKind::Fixed);
     assert_eq!(m.nv(), 1);
-    assert!(t.elapsed() < LINEAR_BOUND, "{:?}", t.elapsed());
 }
 
 // ------------------------------------------------------------------ D11
