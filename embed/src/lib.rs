@@ -25,3 +25,15 @@ pub fn gravity_torque(shoulder: f64, slide: f64) -> [f64; NV] {
     let zero = Vector::zeros();
     Generated::new().rnea_fixed(&q, &zero, &zero).into()
 }
+
+rbdgen_runtime::include_robot!(
+    /// The one-link pendulum of `robots/type.urdf` (no sidecar): a file stem
+    /// that is a Rust keyword gets the module name `type_`.
+    type_
+);
+
+rbdgen_runtime::include_robot!(
+    /// The robot of `robots/hostile.urdf`, whose every name (robot, links,
+    /// joints, contact, actuation) tries to inject code: its names are data.
+    hostile
+);
