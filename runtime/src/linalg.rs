@@ -255,7 +255,7 @@ fn dot(x: &[f64], y: &[f64]) -> f64 {
 /// tiles of `out` are accumulated in registers over all of `k` (the
 /// compiler vectorizes the fixed-size tile), with `4`-, `2`- and `1`-row
 /// and `1`-column tiles at the edges.
-pub(crate) fn gemm_nn_add(
+pub fn gemm_nn_add(
     (m, n, k): (usize, usize, usize),
     alpha: f64,
     (a, lda): (&[f64], usize),
@@ -340,7 +340,7 @@ fn tile<const MR: usize, const NR: usize>(
 /// `out += α aᵀ b` for column-major blocks: `a` is `k × m` (`lda`), `b` is
 /// `k × n` (`ldb`), `out` is `m × n` (`ldo`). `a` is transposed into
 /// `scratch` (at least `m k` entries) and the product runs in axpy form.
-pub(crate) fn gemm_tn_add(
+pub fn gemm_tn_add(
     (m, n, k): (usize, usize, usize),
     alpha: f64,
     (a, lda): (&[f64], usize),

@@ -1,25 +1,30 @@
 //! The MIT Mini Cheetah (floating base, 18 DoF, four feet) on hybrid DDP:
+//! [`bounding`], the seed paper's benchmark lifted to 3D — a bound (hind
+//! pair stance → flight → front pair stance → flight → hind stance) at
+//! 0.5 m/s with the planar problem's timing, costs and constraints — its
+//! warm start [`guess`] and the [`physical_checks`] of a solution. The
+//! phase costs ([`phase`]) are shared with
+//! [`crate::problems::crocoddyl_phases`].
 //!
-//! * [`bounding`]: the seed paper's benchmark, a 3D bound (hind pair stance
-//!   → flight → front pair stance → flight → hind stance) at 0.5 m/s with the
-//!   planar problem's timing, costs and constraints lifted to 3D;
-//! * [`crocoddyl_gait`]: the phase structure of Crocoddyl's own ANYmal
-//!   bounding example (`SimpleQuadrupedalGaitProblem.createBoundingProblem`
-//!   with its example's parameters: 5 four-foot knots, 25 knots on the hind
-//!   pair, front touchdown, 5 four-foot knots, 25 knots on the front pair,
-//!   hind touchdown; h = 10 ms; 60 running + 2 impact nodes), for timing side
-//!   by side with `../shared/anchors/crocoddyl`.
+//! `robot` is the Mini Cheetah of `models/mini_cheetah.urdf` (e.g.
+//! `rbdgen::robots::mini_cheetah::Generated::new()`): 18 coordinates, 12
+//! actuated, the four toe contacts with axes `xyz`; the stance force
+//! reference is the body weight from the robot's own mass
+//! ([`super::total_mass`]).
 //!
 //! Coordinates are the model's: `[x, y, z, yaw, pitch, roll]` (ZYX Euler
 //! angles of the floating root) then ab/ad, hip, knee of the fr, fl, hr, hl
 //! legs. The ground is at the hind feet's height in `q0`.
 
-use crate::bounding::{FRICTION, TORQUE_LIMIT};
-use nalgebra::DVector;
-use rbdgen_runtime::{
-    Axes, ControlCost, CostSum, ForceCost, FrictionCone, GaitBuilder, NodeKind, Phase, Problem,
-    ProblemError, RelaxedBarrier, ResidualDerivatives, Robot, StateCost, TorqueLimits,
+use super::planar_bound::{FRICTION, TORQUE_LIMIT};
+use super::{simulate_policy, total_mass};
+use crate::{
+    CostSum, DdpOptions, DdpSolver, FrictionCone, GaitBuilder, NodeKind, Phase, Quadratic,
+    RelaxedBarrier, Selector,
+    ShootingProblem, ShootingProblemError, TorqueLimits,
 };
+use nalgebra::DVector;
+use rbdgen_runtime::{Axes, GRAVITY, ResidualDerivatives, Robot};
 
 /// The front feet (contact names of `models/mini_cheetah.toml`).
 pub const FRONT: [&str; 2] = ["toe_fr", "toe_fl"];
@@ -29,7 +34,7 @@ pub const HIND: [&str; 2] = ["toe_hr", "toe_hl"];
 /// Cheetah's 17 N m actuators, the knee geared 1.55× (Katz et al. 2019).
 pub const LEG_TORQUE: [f64; 3] = [17.0, 17.0, 26.0];
 /// Weight of the swing feet's ground clearance (see
-/// `rbdgen_runtime::Clearance`).
+/// `crate::Clearance`).
 pub const CLEARANCE_WEIGHT: f64 = 1e6;
 /// Height a swing foot keeps above the ground before the clearance
 /// penalty starts (m).
@@ -95,7 +100,7 @@ fn state_weights(scale: f64) -> Vec<f64> {
 }
 
 /// Torque limits of the twelve joints as relaxed barriers.
-fn torque_limits() -> TorqueLimits {
+pub fn torque_limits() -> TorqueLimits {
     let mut t = TorqueLimits::symmetric(12, TORQUE_LIMIT, barrier());
     for leg in 0..4 {
         for (j, &limit) in LEG_TORQUE.iter().enumerate() {
@@ -107,9 +112,11 @@ fn torque_limits() -> TorqueLimits {
 }
 
 /// A phase with state tracking, effort, torque limits and, in stance, a
-/// force reference (the weight shared by the stance feet), the friction
-/// pyramid and unilateral forces.
-fn phase<R: Robot>(
+/// force reference (the weight of `mass` shared by the stance feet), the
+/// friction pyramid and unilateral forces; its terminal cost tracks
+/// `x_ref` with the state weights times `terminal_scale`.
+#[allow(clippy::too_many_arguments)]
+pub fn phase<R: Robot>(
     robot: &R,
     name: &str,
     contacts: &[&str],
@@ -117,33 +124,33 @@ fn phase<R: Robot>(
     h: f64,
     x_ref: &[f64],
     terminal_scale: f64,
+    mass: f64,
 ) -> Phase {
     let nu = robot.actuated().len();
     let axes = vec![Axes::parse("xyz").expect("valid axes"); contacts.len()];
     let rows = 3 * contacts.len();
     let mut cost = CostSum::new()
-        .with(StateCost::new(x_ref, &state_weights(1.0)))
-        .with(ControlCost::new(&vec![0.0; nu], &vec![0.02; nu]))
+        .with(Quadratic::new(Selector::State, x_ref, &state_weights(1.0)))
+        .with(Quadratic::new(Selector::Control, &vec![0.0; nu], &vec![0.02; nu]))
         .with(torque_limits());
     if rows > 0 {
-        let mass = 8.852;
-        let weight = mass * rbdgen_runtime::GRAVITY / contacts.len() as f64;
+        let weight = mass * GRAVITY / contacts.len() as f64;
         let mut lref = vec![0.0; rows];
         for c in 0..contacts.len() {
             lref[3 * c + 2] = weight;
         }
         cost = cost
-            .with(ForceCost::new(&lref, &vec![2e-4; rows]))
+            .with(Quadratic::new(Selector::Force, &lref, &vec![2e-4; rows]))
             .with(FrictionCone::new(FRICTION, &axes, barrier()));
     }
     Phase::new(name, contacts, knots, h)
         .cost(cost)
-        .terminal(StateCost::new(x_ref, &state_weights(terminal_scale)))
+        .terminal(Quadratic::new(Selector::State, x_ref, &state_weights(terminal_scale)))
 }
 
 /// The initial state and the ground height: `q0` with the forward speed
 /// and a downward velocity of 0.2 m/s; the ground at the hind feet.
-fn initial_state<R: Robot>(robot: &mut R, q: [f64; NV], speed: f64, vz: f64) -> (Vec<f64>, f64) {
+pub(super) fn initial_state<R: Robot>(robot: &mut R, q: [f64; NV], speed: f64, vz: f64) -> (Vec<f64>, f64) {
     let mut x0 = vec![0.0; 2 * NV];
     x0[..NV].copy_from_slice(&q);
     x0[NV] = speed;
@@ -161,7 +168,7 @@ fn initial_state<R: Robot>(robot: &mut R, q: [f64; NV], speed: f64, vz: f64) -> 
     (x0, ground)
 }
 
-fn check_contacts<R: Robot>(robot: &R) -> Result<(), ProblemError> {
+pub(super) fn check_contacts<R: Robot>(robot: &R) -> Result<(), ShootingProblemError> {
     let known = || {
         robot
             .contacts()
@@ -174,7 +181,7 @@ fn check_contacts<R: Robot>(robot: &R) -> Result<(), ProblemError> {
         match robot.contacts().iter().find(|c| c.name == *name) {
             Some(c) if c.axes == Axes::parse("xyz").expect("valid") => {}
             _ => {
-                return Err(ProblemError::UnknownContact {
+                return Err(ShootingProblemError::UnknownContact {
                     index: i,
                     name: "Mini Cheetah bounding (needs the four xyz toe contacts)".into(),
                     contact: name.to_string(),
@@ -184,7 +191,7 @@ fn check_contacts<R: Robot>(robot: &R) -> Result<(), ProblemError> {
         }
     }
     if robot.nv() != NV || robot.actuated().len() != 12 {
-        return Err(ProblemError::WrongSize {
+        return Err(ShootingProblemError::WrongSize {
             what: "the Mini Cheetah's coordinates (18, floating base)".into(),
             expected: NV,
             got: robot.nv(),
@@ -198,8 +205,9 @@ fn check_contacts<R: Robot>(robot: &R) -> Result<(), ProblemError> {
 pub fn bounding<R: ResidualDerivatives + Clone>(
     mut robot: R,
     spec: &CheetahSpec,
-) -> Result<Problem<R>, ProblemError> {
+) -> Result<ShootingProblem<R>, ShootingProblemError> {
     check_contacts(&robot)?;
+    let mass = total_mass(&mut robot)?;
     let (x0, ground) = initial_state(&mut robot, q0(), spec.speed, -0.2);
     let mut x_ref = x0.clone();
     x_ref[4] = 0.0; // level pitch
@@ -220,42 +228,10 @@ pub fn bounding<R: ResidualDerivatives + Clone>(
         t += *knots as f64 * spec.h;
         x_ref[0] = x0[0] + spec.speed * t;
         let scale = if i + 1 == plan.len() { 500.0 } else { 50.0 };
-        g = g.phase(phase(&robot, name, contacts, *knots, spec.h, &x_ref, scale));
+        g = g.phase(phase(
+            &robot, name, contacts, *knots, spec.h, &x_ref, scale, mass,
+        ));
     }
-    g.build(robot, &x0)
-}
-
-/// Crocoddyl's bounding phase structure (see the module docs) on the Mini
-/// Cheetah, starting from standing on four feet at rest, moving forward by
-/// `step` per half cycle.
-pub fn crocoddyl_gait<R: ResidualDerivatives + Clone>(
-    mut robot: R,
-    step: f64,
-) -> Result<Problem<R>, ProblemError> {
-    check_contacts(&robot)?;
-    let mut q = q0();
-    q[4] = 0.0; // level: all four feet on the ground
-    let (x0, ground) = initial_state(&mut robot, q, 0.0, 0.0);
-    let all: Vec<&str> = FRONT.iter().chain(&HIND).copied().collect();
-    let h = 1e-2;
-    let mut x_ref = x0.clone();
-    let plan: [(&str, &[&str], usize, f64); 4] = [
-        ("four feet", &all, 5, 0.0),
-        ("hind support", &HIND, 25, 0.5),
-        ("four feet", &all, 5, 0.0),
-        ("front support", &FRONT, 24, 0.5),
-    ];
-    let mut g = GaitBuilder::new()
-        .initial_contacts(&all)
-        .ground_height(ground);
-    for (i, (name, contacts, knots, advance)) in plan.iter().enumerate() {
-        x_ref[0] += advance * step;
-        let scale = if i + 1 == plan.len() { 500.0 } else { 50.0 };
-        g = g.phase(phase(&robot, name, contacts, *knots, h, &x_ref, scale));
-    }
-    // the hind feet's touchdown and one four-foot knot close the cycle
-    // (Crocoddyl: impulse + terminal): 60 running + 2 impact nodes
-    g = g.phase(phase(&robot, "four feet", &all, 1, h, &x_ref, 500.0));
     g.build(robot, &x0)
 }
 
@@ -263,20 +239,23 @@ pub fn crocoddyl_gait<R: ResidualDerivatives + Clone>(
 /// gravity torques of the stance legs (static: `S τ = g(q) - Jᵀ λ` with the
 /// weight shared by the stance feet), clipped to the limits, simulated
 /// through the problem's own hybrid dynamics.
-pub fn guess<R: ResidualDerivatives>(problem: &mut Problem<R>) -> Vec<DVector<f64>> {
+pub fn guess<R: ResidualDerivatives>(
+    problem: &mut ShootingProblem<R>,
+) -> Result<Vec<DVector<f64>>, ShootingProblemError> {
     let nv = problem.nv();
+    let mass = total_mass(problem.phase_robot(0))?;
     let x0 = problem.x0().to_vec();
     let mut bias = vec![0.0; nv];
     let zeros = vec![0.0; nv];
     let limits = torque_limits();
-    crate::bounding::simulate_policy(problem, |robot, q, v| {
+    Ok(simulate_policy(problem, |robot, q, v| {
         let rows = robot.contact_rows();
         // gravity: g(q) at rest, minus the stance feet's share of the weight
         robot.bias(q, &zeros, &mut bias);
         if rows > 0 {
             let mut jc = nalgebra::DMatrix::zeros(rows, nv);
             robot.contact_jacobian(q, jc.as_view_mut());
-            let w = 8.852 * rbdgen_runtime::GRAVITY / (rows / 3) as f64;
+            let w = mass * GRAVITY / (rows / 3) as f64;
             for c in 0..rows / 3 {
                 for (j, b) in bias.iter_mut().enumerate() {
                     *b -= jc[(3 * c + 2, j)] * w;
@@ -291,130 +270,14 @@ pub fn guess<R: ResidualDerivatives>(problem: &mut Problem<R>) -> Vec<DVector<f6
                 (ff + 20.0 * (x0[i] - q[i]) - 0.5 * v[i]).clamp(limits.lower[k], limits.upper[k])
             }),
         )
-    })
-}
-
-/// Crocoddyl's warm start: every state `x0`, and per running node the
-/// quasi-static controls holding `x0` still in the node's contact mode (the
-/// least-norm `(u, λ)` with `S u + Jᵀ λ = g(q0)`).
-pub fn quasi_static<R: ResidualDerivatives>(
-    problem: &mut Problem<R>,
-) -> (Vec<DVector<f64>>, Vec<DVector<f64>>) {
-    let nv = problem.nv();
-    let x0 = DVector::from_column_slice(problem.x0());
-    let nodes = problem.nodes().to_vec();
-    let xs = vec![x0.clone(); nodes.len() + 1];
-    let mut us = Vec::new();
-    let zeros = vec![0.0; nv];
-    let mut g = vec![0.0; nv];
-    for node in nodes {
-        if let NodeKind::Running { phase } = node {
-            let robot = problem.phase_robot(phase);
-            let act = robot.actuated().to_vec();
-            let rows = robot.contact_rows();
-            robot.bias(&x0.as_slice()[..nv], &zeros, &mut g);
-            let mut jc = nalgebra::DMatrix::zeros(rows, nv);
-            robot.contact_jacobian(&x0.as_slice()[..nv], jc.as_view_mut());
-            // [S | Jᵀ] [u; λ] = g
-            let mut a = nalgebra::DMatrix::zeros(nv, act.len() + rows);
-            for (k, &i) in act.iter().enumerate() {
-                a[(i, k)] = 1.0;
-            }
-            for r in 0..rows {
-                for j in 0..nv {
-                    a[(j, act.len() + r)] = jc[(r, j)];
-                }
-            }
-            let sol = a
-                .svd(true, true)
-                .solve(&DVector::from_column_slice(&g), 1e-10)
-                .unwrap_or_else(|_| DVector::zeros(act.len() + rows));
-            us.push(sol.rows(0, act.len()).into_owned());
-        }
-    }
-    (xs, us)
-}
-
-/// Side-view stick points `(x, z)` per state: hind foot, hind knee, hind
-/// hip, front hip, front knee, front foot (the right legs; the left ones
-/// mirror them in a bound). Hips and knees from the body pose and the
-/// model's leg offsets (drawing only); feet from the robot's kinematics.
-pub fn side_view<R: Robot>(robot: &mut R, xs: &[DVector<f64>]) -> Vec<Vec<(f64, f64)>> {
-    let mut p = vec![0.0; robot.contact_rows()];
-    let foot = |robot: &R, name: &str| {
-        robot
-            .contacts()
-            .iter()
-            .position(|c| c.name == name)
-            .unwrap_or(0)
-    };
-    let (fr, hr) = (foot(robot, "toe_fr"), foot(robot, "toe_hr"));
-    let mut out = Vec::new();
-    for x in xs {
-        let q = &x.as_slice()[..NV];
-        robot.contact_positions(q, &mut p);
-        let r = rotation(q[3], q[4], q[5]);
-        let apply = |r: &[[f64; 3]; 3], v: [f64; 3]| {
-            [
-                r[0][0] * v[0] + r[0][1] * v[1] + r[0][2] * v[2],
-                r[1][0] * v[0] + r[1][1] * v[1] + r[1][2] * v[2],
-                r[2][0] * v[0] + r[2][1] * v[1] + r[2][2] * v[2],
-            ]
-        };
-        let hip = |dx: f64| {
-            let o = apply(&r, [dx, -0.049, 0.0]);
-            [q[0] + o[0], q[1] + o[1], q[2] + o[2]]
-        };
-        let knee = |dx: f64, leg: usize| {
-            let (qa, qh) = (q[6 + 3 * leg], q[6 + 3 * leg + 1]);
-            // ab/ad about x, then the hip about -y
-            let ra = mul(&r, &rotation(0.0, 0.0, qa));
-            let rh = mul(&ra, &rotation(0.0, -qh, 0.0));
-            let a = apply(&ra, [0.0, -0.062, 0.0]);
-            let b = apply(&rh, [0.0, 0.0, -0.209]);
-            let h = hip(dx);
-            [h[0] + a[0] + b[0], h[1] + a[1] + b[1], h[2] + a[2] + b[2]]
-        };
-        let (kh, kf) = (knee(-0.19, 2), knee(0.19, 0));
-        let (hh, hf) = (hip(-0.19), hip(0.19));
-        out.push(vec![
-            (p[3 * hr], p[3 * hr + 2]),
-            (kh[0], kh[2]),
-            (hh[0], hh[2]),
-            (hf[0], hf[2]),
-            (kf[0], kf[2]),
-            (p[3 * fr], p[3 * fr + 2]),
-        ]);
-    }
-    out
-}
-
-/// `Rz(yaw) Ry(pitch) Rx(roll)`.
-fn rotation(yaw: f64, pitch: f64, roll: f64) -> [[f64; 3]; 3] {
-    let (cz, sz) = (yaw.cos(), yaw.sin());
-    let (cy, sy) = (pitch.cos(), pitch.sin());
-    let (cx, sx) = (roll.cos(), roll.sin());
-    let rz = [[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]];
-    let ry = [[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]];
-    let rx = [[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]];
-    mul(&mul(&rz, &ry), &rx)
-}
-
-fn mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    let mut c = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            c[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    c
+    }))
 }
 
 /// The lowest foot height above the ground over the trajectory, per
 /// node, for the feet not in contact (negative = penetration), and the
 /// worst friction-pyramid ratio `|λ_t| / λ_z` over the stance knots.
 pub fn physical_checks<R: ResidualDerivatives + Clone>(
-    problem: &mut Problem<R>,
+    problem: &mut ShootingProblem<R>,
     xs: &[DVector<f64>],
     forces: &[DVector<f64>],
 ) -> (f64, f64, f64) {
@@ -451,4 +314,15 @@ pub fn physical_checks<R: ResidualDerivatives + Clone>(
         }
     }
     (lowest, ratio, min_normal)
+}
+
+/// A solver on [`bounding`] from the warm start [`guess`].
+pub fn solver<R: ResidualDerivatives + Clone>(
+    robot: R,
+    spec: &CheetahSpec,
+    options: DdpOptions,
+) -> Result<DdpSolver<R>, ShootingProblemError> {
+    let mut problem = bounding(robot, spec)?;
+    let us = guess(&mut problem)?;
+    DdpSolver::new(problem, options, &us)
 }

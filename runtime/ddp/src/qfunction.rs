@@ -1,4 +1,4 @@
-//! Quadratic costs and the Q-function expansion of one running node, the
+//! The Q-function expansion of one running node, the
 //! building block of the hybrid DDP backward sweep (the seed paper's eq. 8).
 //!
 //! For a node `x⁺ = f(x, u)` with contact forces `λ(x, u)`, running cost
@@ -17,11 +17,11 @@
 //! same through the full tensor ([`SecondOrder::Tensor`]), or dropped
 //! ([`SecondOrder::None`], iLQR / Gauss-Newton).
 
-use crate::contact::DynamicsError;
-use crate::costs::{CostDerivatives, RunningCost};
-use crate::derivatives::ResidualDerivatives;
-use crate::linalg::{gemm_nn_add, gemm_tn_add};
-use crate::partials::GammaError;
+use rbdgen_runtime::DynamicsError;
+use crate::costs::CostDerivatives;
+use rbdgen_runtime::ResidualDerivatives;
+use rbdgen_runtime::linalg::{gemm_nn_add, gemm_tn_add};
+use rbdgen_runtime::GammaError;
 use crate::steps::EulerStep;
 use nalgebra::{DMatrix, DVector};
 
@@ -34,54 +34,6 @@ pub enum SecondOrder {
     Tensor,
     /// None: iLQR / Gauss-Newton.
     None,
-}
-
-/// A separable quadratic running cost (a [`RunningCost`])
-/// `½‖x - x_ref‖²_Wx + ½‖u - u_ref‖²_Wu + ½‖λ - λ_ref‖²_Wλ` (diagonal
-/// weights).
-#[derive(Clone, Debug, PartialEq)]
-pub struct QuadraticCost {
-    /// State reference.
-    pub x_ref: DVector<f64>,
-    /// State weights (diagonal).
-    pub wx: DVector<f64>,
-    /// Control reference.
-    pub u_ref: DVector<f64>,
-    /// Control weights (diagonal).
-    pub wu: DVector<f64>,
-    /// Contact-force reference.
-    pub lambda_ref: DVector<f64>,
-    /// Contact-force weights (diagonal).
-    pub wl: DVector<f64>,
-}
-
-impl RunningCost for QuadraticCost {
-    fn value(&self, x: &[f64], u: &[f64], lambda: &[f64]) -> f64 {
-        let q = |v: &[f64], r: &DVector<f64>, w: &DVector<f64>| -> f64 {
-            v.iter()
-                .zip(r.iter())
-                .zip(w.iter())
-                .map(|((a, b), w)| 0.5 * w * (a - b) * (a - b))
-                .sum()
-        };
-        q(x, &self.x_ref, &self.wx)
-            + q(u, &self.u_ref, &self.wu)
-            + q(lambda, &self.lambda_ref, &self.wl)
-    }
-    fn add_derivatives(&self, x: &[f64], u: &[f64], lambda: &[f64], d: &mut CostDerivatives) {
-        for (i, xi) in x.iter().enumerate() {
-            d.lx[i] += self.wx[i] * (xi - self.x_ref[i]);
-            d.lxx[(i, i)] += self.wx[i];
-        }
-        for (i, ui) in u.iter().enumerate() {
-            d.lu[i] += self.wu[i] * (ui - self.u_ref[i]);
-            d.luu[(i, i)] += self.wu[i];
-        }
-        for (k, lk) in lambda.iter().enumerate() {
-            d.ll[k] += self.wl[k] * (lk - self.lambda_ref[k]);
-            d.lll[(k, k)] += self.wl[k];
-        }
-    }
 }
 
 /// The Q-function expansion of one running node, preallocated.

@@ -12,11 +12,11 @@
 //! constraint that the landing feet are at ground height) is charged at the
 //! state that ends the phase.
 
-use crate::contact::DynamicsError;
-use crate::costs::{CostSum, RunningCost, TerminalCost};
-use crate::derivatives::ResidualDerivatives;
-use crate::robot::{Axes, Contact};
-use crate::subset::{ContactSubset, SubsetError};
+use rbdgen_runtime::DynamicsError;
+use crate::costs::{CostError, CostSum, RunningCost, TerminalCost};
+use rbdgen_runtime::ResidualDerivatives;
+use rbdgen_runtime::{Axes, Contact};
+use rbdgen_runtime::{ContactSubset, SubsetError};
 use nalgebra::DVector;
 
 /// One phase of a gait: a contact mode held for `knots` steps of `h`.
@@ -64,7 +64,7 @@ impl Phase {
 
 /// Why a problem could not be built.
 #[derive(Debug, thiserror::Error)]
-pub enum ProblemError {
+pub enum ShootingProblemError {
     /// No phases.
     #[error("the gait has no phases: add at least one with GaitBuilder::phase")]
     NoPhases,
@@ -121,14 +121,14 @@ pub enum ProblemError {
         margin: f64,
     },
     /// A cost term that does not fit its phase.
-    #[error("phase {index} ('{name}'): {message}")]
+    #[error("phase {index} ('{name}'): {source}")]
     Cost {
         /// Phase index.
         index: usize,
         /// Phase name.
         name: String,
         /// What does not fit.
-        message: String,
+        source: CostError,
     },
     /// A vector of the wrong size.
     #[error("{what} has {got} entries, expected {expected}")]
@@ -151,6 +151,15 @@ pub enum ProblemError {
         index: usize,
         /// The value.
         value: f64,
+    },
+    /// A ready-made problem (see [`crate::problems`]) given a robot it does
+    /// not fit.
+    #[error("{problem}: {what}")]
+    WrongRobot {
+        /// The problem.
+        problem: &'static str,
+        /// What does not fit, and what the problem needs.
+        what: String,
     },
     /// The contact subset could not be formed.
     #[error(transparent)]
@@ -209,7 +218,7 @@ pub(crate) struct PhaseInfo {
     pub swing: Vec<usize>,
 }
 
-/// Turns a gait (phases in order) into a [`Problem`].
+/// Turns a gait (phases in order) into a [`ShootingProblem`].
 #[derive(Debug, Default)]
 pub struct GaitBuilder {
     phases: Vec<Phase>,
@@ -276,14 +285,14 @@ impl GaitBuilder {
         self,
         robot: R,
         x0: &[f64],
-    ) -> Result<Problem<R>, ProblemError> {
+    ) -> Result<ShootingProblem<R>, ShootingProblemError> {
         if self.phases.is_empty() {
-            return Err(ProblemError::NoPhases);
+            return Err(ShootingProblemError::NoPhases);
         }
         let nv = robot.nv();
         let nu = robot.actuated().len();
         if x0.len() != 2 * nv {
-            return Err(ProblemError::WrongSize {
+            return Err(ShootingProblemError::WrongSize {
                 what: "the initial state x0 = [q; v]".into(),
                 expected: 2 * nv,
                 got: x0.len(),
@@ -293,7 +302,7 @@ impl GaitBuilder {
         if let Some(c) = self.clearance {
             if !(c.weight > 0.0 && c.weight.is_finite() && c.margin >= 0.0 && c.margin.is_finite())
             {
-                return Err(ProblemError::BadClearance {
+                return Err(ShootingProblemError::BadClearance {
                     weight: c.weight,
                     margin: c.margin,
                 });
@@ -311,13 +320,13 @@ impl GaitBuilder {
         let mut sets: Vec<Vec<usize>> = Vec::new();
         for (index, p) in self.phases.iter().enumerate() {
             if p.knots == 0 {
-                return Err(ProblemError::NoKnots {
+                return Err(ShootingProblemError::NoKnots {
                     index,
                     name: p.name.clone(),
                 });
             }
             if !(p.h > 0.0 && p.h.is_finite()) {
-                return Err(ProblemError::BadStep {
+                return Err(ShootingProblemError::BadStep {
                     index,
                     name: p.name.clone(),
                     h: p.h,
@@ -326,7 +335,7 @@ impl GaitBuilder {
             let mut set = Vec::new();
             for c in &p.contacts {
                 let Some(k) = known.iter().position(|k| &k.name == c) else {
-                    return Err(ProblemError::UnknownContact {
+                    return Err(ShootingProblemError::UnknownContact {
                         index,
                         name: p.name.clone(),
                         contact: c.clone(),
@@ -334,7 +343,7 @@ impl GaitBuilder {
                     });
                 };
                 if set.contains(&k) {
-                    return Err(ProblemError::DuplicateContact {
+                    return Err(ShootingProblemError::DuplicateContact {
                         index,
                         name: p.name.clone(),
                         contact: c.clone(),
@@ -351,7 +360,7 @@ impl GaitBuilder {
                 let mut v = Vec::new();
                 for c in names {
                     let Some(k) = known.iter().position(|k| &k.name == c) else {
-                        return Err(ProblemError::UnknownContact {
+                        return Err(ShootingProblemError::UnknownContact {
                             index: 0,
                             name: "initial contacts".into(),
                             contact: c.clone(),
@@ -389,16 +398,16 @@ impl GaitBuilder {
             let mode = phase_mode[index];
             p.cost
                 .check(2 * nv, nu, &mode_axes[mode])
-                .map_err(|message| ProblemError::Cost {
+                .map_err(|source| ShootingProblemError::Cost {
                     index,
                     name: p.name.clone(),
-                    message,
+                    source,
                 })?;
             if let Some(t) = &p.terminal {
-                t.check(2 * nv).map_err(|message| ProblemError::Cost {
+                t.check(2 * nv).map_err(|source| ShootingProblemError::Cost {
                     index,
                     name: p.name.clone(),
-                    message,
+                    source,
                 })?;
             }
             let landing: Vec<usize> = set.iter().copied().filter(|k| !prev.contains(k)).collect();
@@ -450,7 +459,7 @@ impl GaitBuilder {
             });
             prev = set.clone();
         }
-        Ok(Problem {
+        Ok(ShootingProblem {
             nv,
             nu,
             modes,
@@ -464,10 +473,10 @@ impl GaitBuilder {
     }
 }
 
-pub(crate) fn check_finite(what: &str, x: &[f64]) -> Result<(), ProblemError> {
+pub(crate) fn check_finite(what: &str, x: &[f64]) -> Result<(), ShootingProblemError> {
     match x.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
-        Some(index) => Err(ProblemError::NotFinite {
+        Some(index) => Err(ShootingProblemError::NotFinite {
             what: what.to_string(),
             index,
             value: x[index],
@@ -478,7 +487,7 @@ pub(crate) fn check_finite(what: &str, x: &[f64]) -> Result<(), ProblemError> {
 /// A hybrid shooting problem: the node sequence, one robot per contact
 /// mode, costs and the initial state.
 #[derive(Debug)]
-pub struct Problem<R> {
+pub struct ShootingProblem<R> {
     pub(crate) nv: usize,
     pub(crate) nu: usize,
     pub(crate) modes: Vec<ContactSubset<R>>,
@@ -490,7 +499,7 @@ pub struct Problem<R> {
     pub(crate) clearance: Option<Clearance>,
 }
 
-impl<R: ResidualDerivatives> Problem<R> {
+impl<R: ResidualDerivatives> ShootingProblem<R> {
     /// Coordinates `nv` (states are `2 nv`).
     pub fn nv(&self) -> usize {
         self.nv
@@ -523,7 +532,7 @@ impl<R: ResidualDerivatives> Problem<R> {
 
     /// The contacts active in phase `i`.
     pub fn phase_contacts(&self, i: usize) -> &[Contact] {
-        use crate::robot::Robot;
+        use rbdgen_runtime::Robot;
         self.modes[self.phases[i].mode].contacts()
     }
 

@@ -1,6 +1,5 @@
-//! The seed paper's DDP experiments: planar-quadruped bounding (Fig. 3) and
-//! the Mini Cheetah's 3D bound, as ready-made problems, their initial
-//! guesses, and the noise protocol.
+//! The seed paper's DDP experiment: the planar quadruped's bound (Fig. 3),
+//! its initial guess and solver settings.
 //!
 //! Where this differs from the authors' code (read from their public
 //! MATLAB): the ground is at the back foot's height at `q0` (their
@@ -9,14 +8,15 @@
 //! of magnitude with `½` quadratic forms; Wiener noise is accumulated over
 //! time (their code sums across channels); their impact term's stray factor
 //! `h` is not reproduced (the impact map's second order is derived exactly,
-//! `rbdgen_runtime::ImpactStep`).
+//! `crate::ImpactStep`).
 
-use nalgebra::DVector;
-use rbdgen_runtime::{
-    Axes, ContactDynamics, ContactSubset, ControlCost, CostSum, DdpOptions, DdpSolver, ForceCost,
-    FrictionCone, GaitBuilder, NodeKind, Phase, Problem, ProblemError, RelaxedBarrier,
-    ResidualDerivatives, Robot, SecondOrder, StateCost, TorqueLimits,
+use super::{simulate_policy, total_mass};
+use crate::{
+    CostSum, DdpOptions, DdpSolver, FrictionCone, GaitBuilder, Phase, Quadratic, RelaxedBarrier,
+    SecondOrder, Selector, ShootingProblem, ShootingProblemError, TorqueLimits,
 };
+use nalgebra::DVector;
+use rbdgen_runtime::{Axes, GRAVITY, ResidualDerivatives, Robot};
 
 /// Torque limit of the planar quadruped's joints (N m).
 pub const TORQUE_LIMIT: f64 = 34.0;
@@ -93,6 +93,7 @@ fn bounding_phase<R: Robot>(
     wx: &[f64],
     wf: &[f64],
     qf: &[f64],
+    mass: f64,
 ) -> Phase {
     let nu = robot.actuated().len();
     let axes: Vec<Axes> = contacts
@@ -108,12 +109,12 @@ fn bounding_phase<R: Robot>(
         .collect();
     let rows: usize = axes.iter().map(|a| a.count()).sum();
     let mut cost = CostSum::new()
-        .with(StateCost::new(x_ref, wx))
-        .with(ControlCost::new(&vec![0.0; nu], &vec![0.02; nu]))
+        .with(Quadratic::new(Selector::State, x_ref, wx))
+        .with(Quadratic::new(Selector::Control, &vec![0.0; nu], &vec![0.02; nu]))
         .with(TorqueLimits::symmetric(nu, TORQUE_LIMIT, barrier_u()));
     if rows > 0 {
         // the body weight shared by the stance feet, vertical
-        let weight = 8.252 * rbdgen_runtime::GRAVITY / contacts.len() as f64;
+        let weight = mass * GRAVITY / contacts.len() as f64;
         let mut lref = vec![0.0; rows];
         let mut row = 0;
         for a in &axes {
@@ -125,7 +126,7 @@ fn bounding_phase<R: Robot>(
             }
         }
         let w: Vec<f64> = (0..rows).map(|k| wf[k % wf.len()]).collect();
-        cost = cost.with(ForceCost::new(&lref, &w)).with(FrictionCone::new(
+        cost = cost.with(Quadratic::new(Selector::Force, &lref, &w)).with(FrictionCone::new(
             FRICTION,
             &axes,
             barrier_f(),
@@ -133,16 +134,32 @@ fn bounding_phase<R: Robot>(
     }
     Phase::new(name, contacts, knots, spec.h)
         .cost(cost)
-        .terminal(StateCost::new(x_ref, qf))
+        .terminal(Quadratic::new(Selector::State, x_ref, qf))
 }
 
 /// The planar quadruped bound: back stance → flight → front stance →
 /// flight (× `cycles`) → back stance, starting with the back foot's
 /// touchdown at `x0 = [q0; 0.5, -0.2, 0, …]`.
+///
+/// `robot` is the planar quadruped of `models/planar_quadruped.urdf` (a
+/// generated one, `rbdgen::robots::planar_quadruped::Generated::new()`,
+/// or the generic backend on the same model): a planar root, seven
+/// coordinates, the contacts `front_foot` and `back_foot` (axes `xz`).
+/// The stance force reference is the body weight, from the robot's own
+/// mass ([`total_mass`]).
 pub fn planar_bounding<R: ResidualDerivatives + Clone>(
     mut robot: R,
     spec: &BoundingSpec,
-) -> Result<Problem<R>, ProblemError> {
+) -> Result<ShootingProblem<R>, ShootingProblemError> {
+    if robot.nv() != 7 {
+        return Err(ShootingProblemError::WrongRobot {
+            problem: "planar bounding",
+            what: format!(
+                "the robot has {} coordinates; the planar quadruped (models/planar_quadruped.urdf) has 7",
+                robot.nv()
+            ),
+        });
+    }
     let q0 = planar_q0();
     let mut x0 = vec![0.0; 14];
     x0[..7].copy_from_slice(&q0);
@@ -156,7 +173,7 @@ pub fn planar_bounding<R: ResidualDerivatives + Clone>(
         .iter()
         .position(|c| c.name == "back_foot")
         .map(|k| 2 * k + 1)
-        .ok_or_else(|| ProblemError::UnknownContact {
+        .ok_or_else(|| ShootingProblemError::UnknownContact {
             index: 0,
             name: "planar bounding".into(),
             contact: "back_foot".into(),
@@ -168,6 +185,7 @@ pub fn planar_bounding<R: ResidualDerivatives + Clone>(
                 .join(", "),
         })?;
     let ground = p[back_row];
+    let mass = total_mass(&mut robot)?;
     // references: body height and pose of q0, level pitch, forward speed
     let mut x_ref = x0.clone();
     x_ref[2] = 0.0;
@@ -202,6 +220,7 @@ pub fn planar_bounding<R: ResidualDerivatives + Clone>(
             &wx,
             &wf,
             if last { &qf_last } else { &qf },
+            mass,
         );
         g.phase(phase)
     };
@@ -236,55 +255,11 @@ pub fn planar_bounding<R: ResidualDerivatives + Clone>(
     g.build(robot, &x0)
 }
 
-/// Simulates `policy(robot, q, v) -> u` through the problem's own hybrid
-/// dynamics (explicit Euler at running nodes, the impact map at
-/// touchdowns) from `x0`; the controls, one per running node. A node whose
-/// dynamics fail keeps the state (the guess stays finite).
-pub fn simulate_policy<R: ResidualDerivatives>(
-    problem: &mut Problem<R>,
-    mut policy: impl FnMut(&mut ContactSubset<R>, &[f64], &[f64]) -> DVector<f64>,
-) -> Vec<DVector<f64>> {
-    let nv = problem.nv();
-    let nodes = problem.nodes().to_vec();
-    let mut x = problem.x0().to_vec();
-    let mut us = Vec::new();
-    let mut tau = vec![0.0; nv];
-    for node in nodes {
-        let phase = node.phase();
-        let h = problem.phase_h(phase);
-        let robot = problem.phase_robot(phase);
-        let mut dynamics = ContactDynamics::for_robot(robot);
-        let (q, v) = x.split_at(nv);
-        match node {
-            NodeKind::Running { .. } => {
-                let u = policy(robot, q, v);
-                tau.fill(0.0);
-                for (k, &i) in robot.actuated().iter().enumerate() {
-                    tau[i] = u[k];
-                }
-                if dynamics.forward(robot, q, v, &tau).is_ok() {
-                    for i in 0..nv {
-                        x[i] += h * x[nv + i];
-                        x[nv + i] += h * dynamics.qdd[i];
-                    }
-                }
-                us.push(u);
-            }
-            NodeKind::Impact { .. } => {
-                if dynamics.impact(robot, q, v).is_ok() {
-                    x[nv..].copy_from_slice(dynamics.v_plus.as_slice());
-                }
-            }
-        }
-    }
-    us
-}
-
 /// An initial control guess: a joint-space PD controller holding the
 /// actuated joints at their `x0` angles (with torques clipped to the
 /// limit), simulated through the problem's own hybrid dynamics.
 pub fn pd_guess<R: ResidualDerivatives>(
-    problem: &mut Problem<R>,
+    problem: &mut ShootingProblem<R>,
     kp: f64,
     kd: f64,
 ) -> Vec<DVector<f64>> {
@@ -308,86 +283,12 @@ pub fn options(mode: SecondOrder, max_iterations: usize) -> DdpOptions {
     }
 }
 
-/// A deterministic normal generator (splitmix64 + Box–Muller), so noise
-/// realizations are reproducible from a seed without dependencies.
-#[derive(Clone, Debug)]
-pub struct Normal(u64, Option<f64>);
-
-impl Normal {
-    /// Seeded.
-    pub fn new(seed: u64) -> Self {
-        Normal(
-            seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xD1B5_4A32_D192_ED03,
-            None,
-        )
-    }
-
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-
-    /// One standard normal sample.
-    pub fn sample(&mut self) -> f64 {
-        if let Some(s) = self.1.take() {
-            return s;
-        }
-        let (u1, u2) = (self.uniform(), self.uniform());
-        let r = (-2.0 * u1.ln()).sqrt();
-        let t = 2.0 * std::f64::consts::PI * u2;
-        self.1 = Some(r * t.sin());
-        r * t.cos()
-    }
-}
-
-/// Wiener-process noise over `len` samples of `dim` channels at step `h`:
-/// per channel, the cumulative sum over time of `sqrt(h) N(0, 1)`, times
-/// `scale`.
-pub fn wiener(rng: &mut Normal, len: usize, dim: usize, h: f64, scale: f64) -> Vec<DVector<f64>> {
-    let mut w = vec![DVector::zeros(dim); len];
-    let mut acc = DVector::zeros(dim);
-    for wk in w.iter_mut() {
-        for c in 0..dim {
-            acc[c] += h.sqrt() * rng.sample();
-        }
-        *wk = &acc * scale;
-    }
-    w
-}
-
-/// The noisy initial guess of one protocol run: the nominal's states and
-/// controls plus Wiener noise (state noise zero at `x0`).
-pub fn noisy_guess(
-    xs: &[DVector<f64>],
-    us: &[DVector<f64>],
-    h: f64,
-    seed: u64,
-    u_scale: f64,
-    x_scale: f64,
-) -> (Vec<DVector<f64>>, Vec<DVector<f64>>) {
-    let mut rng = Normal::new(seed);
-    let nu = us.first().map_or(0, |u| u.len());
-    let nx = xs[0].len();
-    let wu = wiener(&mut rng, us.len(), nu, h, u_scale);
-    let wx = wiener(&mut rng, xs.len(), nx, h, x_scale);
-    let us: Vec<DVector<f64>> = us.iter().zip(&wu).map(|(u, w)| u + w).collect();
-    let mut xs: Vec<DVector<f64>> = xs.iter().zip(&wx).map(|(x, w)| x + w).collect();
-    // the initial state is given
-    let x0 = &xs[0] - &wx[0];
-    xs[0] = x0;
-    (xs, us)
-}
-
 /// Builds a solver on the planar bound from a PD guess.
 pub fn planar_solver<R: ResidualDerivatives + Clone>(
     robot: R,
     spec: &BoundingSpec,
     options: DdpOptions,
-) -> Result<DdpSolver<R>, ProblemError> {
+) -> Result<DdpSolver<R>, ShootingProblemError> {
     let mut problem = planar_bounding(robot, spec)?;
     let us = pd_guess(&mut problem, 30.0, 1.0);
     DdpSolver::new(problem, options, &us)

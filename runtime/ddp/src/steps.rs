@@ -14,9 +14,9 @@
 //! `xx = [[qq, qv], [qvᵀ, vv]]`, `ux = [(qτ S)ᵀ, 0]`, `uu = 0` (τ enters the
 //! KKT right-hand side linearly).
 
-use crate::contact::DynamicsError;
-use crate::derivatives::ResidualDerivatives;
-use crate::partials::{ContactPartials, GammaError};
+use rbdgen_runtime::DynamicsError;
+use rbdgen_runtime::ResidualDerivatives;
+use rbdgen_runtime::{ContactPartials, GammaError};
 use nalgebra::{DMatrix, DVector};
 
 /// `γ_x` must have one entry per state entry.

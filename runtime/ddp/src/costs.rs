@@ -1,0 +1,615 @@
+//! Costs and inequality constraints of a hybrid shooting problem, as
+//! residual × activation (Crocoddyl's `ResidualModel*` + `ActivationModel*`).
+//!
+//! A phase's running cost is `ℓ(x, u, λ)`, integrated by the solver: node
+//! `k` contributes `h ℓ(x_k, u_k, λ_k)`, where `λ_k` are the contact forces
+//! of the phase's contact mode (rows in the mode's contact-then-axis order).
+//! A phase's terminal cost `Φ(x)` is charged at the state that ends the
+//! phase (before the next touchdown).
+//!
+//! Every ready-made term is a residual `r` (affine in one of `x`, `u`, `λ`)
+//! put through an elementwise [`Activation`]:
+//!
+//! * [`Quadratic`]: `r = s - s_ref` for the quantity `s` a [`Selector`]
+//!   picks (state, control or contact force), activated by
+//!   [`WeightedSquare`] `½ w_i r_i²`: tracking and effort terms, running
+//!   or (state) terminal. One term for what used to be four copies.
+//! * [`TorqueLimits`]: `r = (u_upper - u, u - u_lower)`, and
+//!   [`FrictionCone`]: `r = (λ_z, μ λ_z ± λ_t)` (unilateral force and the
+//!   linearized friction pyramid), both activated by the [`RelaxedBarrier`]
+//!   (the seed paper's eq. 6d inequalities, HSDDP's treatment).
+//!
+//! [`CostSum`] adds terms. Users write their own by implementing
+//! [`RunningCost`] or [`TerminalCost`] (value and exact first and second
+//! derivatives, added into [`CostDerivatives`]). Switching constraints (a
+//! landing foot at ground height at touchdown) need the robot's kinematics
+//! and live in the solver (augmented Lagrangian, `crate::solver`).
+//!
+//! Cross terms between `λ` and `(x, u)` are not part of the interface: a cost
+//! may couple `x` and `u`, and `λ` with itself.
+
+use nalgebra::{DMatrix, DVector};
+use rbdgen_runtime::Axes;
+use std::fmt::Debug;
+
+/// First and second derivatives of a running cost, accumulated by terms.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CostDerivatives {
+    /// `ℓ_x`.
+    pub lx: DVector<f64>,
+    /// `ℓ_u`.
+    pub lu: DVector<f64>,
+    /// `ℓ_λ`.
+    pub ll: DVector<f64>,
+    /// `ℓ_xx`.
+    pub lxx: DMatrix<f64>,
+    /// `ℓ_ux` (nu × nx).
+    pub lux: DMatrix<f64>,
+    /// `ℓ_uu`.
+    pub luu: DMatrix<f64>,
+    /// `ℓ_λλ`.
+    pub lll: DMatrix<f64>,
+}
+
+impl CostDerivatives {
+    /// Zeroed, for `nx` states, `nu` controls and `nc` contact rows.
+    pub fn new(nx: usize, nu: usize, nc: usize) -> Self {
+        CostDerivatives {
+            lx: DVector::zeros(nx),
+            lu: DVector::zeros(nu),
+            ll: DVector::zeros(nc),
+            lxx: DMatrix::zeros(nx, nx),
+            lux: DMatrix::zeros(nu, nx),
+            luu: DMatrix::zeros(nu, nu),
+            lll: DMatrix::zeros(nc, nc),
+        }
+    }
+
+    /// Sets every entry to zero.
+    pub fn clear(&mut self) {
+        self.lx.fill(0.0);
+        self.lu.fill(0.0);
+        self.ll.fill(0.0);
+        self.lxx.fill(0.0);
+        self.lux.fill(0.0);
+        self.luu.fill(0.0);
+        self.lll.fill(0.0);
+    }
+
+    /// Multiplies every entry by `s`.
+    pub fn scale(&mut self, s: f64) {
+        self.lx *= s;
+        self.lu *= s;
+        self.ll *= s;
+        self.lxx *= s;
+        self.lux *= s;
+        self.luu *= s;
+        self.lll *= s;
+    }
+}
+
+/// Why a cost term does not fit its phase.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CostError {
+    /// A vector of the wrong length.
+    #[error("{term}: `{field}` has {got} entries, the phase needs {want}: give one per {per}")]
+    WrongLength {
+        /// The term.
+        term: &'static str,
+        /// The field.
+        field: &'static str,
+        /// Its length.
+        got: usize,
+        /// The length the phase needs.
+        want: usize,
+        /// What one entry is for.
+        per: &'static str,
+    },
+    /// A non-finite reference or weight, or a negative weight.
+    #[error("{term}: `{field}` entry {index} is {value}: references must be finite and weights finite and non-negative")]
+    BadEntry {
+        /// The term.
+        term: &'static str,
+        /// The field.
+        field: &'static str,
+        /// The entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// A torque limit interval that is empty.
+    #[error("torque limits: control {control} has lower {lower} ≥ upper {upper}: swap them or widen the interval")]
+    InvertedLimits {
+        /// The control.
+        control: usize,
+        /// Its lower limit.
+        lower: f64,
+        /// Its upper limit.
+        upper: f64,
+    },
+    /// A barrier with a bad weight or threshold.
+    #[error("{term}: barrier weight and delta must be finite and positive (got {weight} and {delta})")]
+    BadBarrier {
+        /// The term.
+        term: &'static str,
+        /// The weight.
+        weight: f64,
+        /// The threshold.
+        delta: f64,
+    },
+    /// A friction cone built for other contacts than the phase's.
+    #[error("friction cone: built for contacts with axes {built}, the phase's mode has {mode}: build it from the phase's contacts")]
+    ContactMismatch {
+        /// The axes it was built for.
+        built: String,
+        /// The mode's axes.
+        mode: String,
+    },
+    /// A non-positive friction coefficient.
+    #[error("friction cone: the friction coefficient must be finite and positive (got {mu})")]
+    BadFriction {
+        /// The coefficient.
+        mu: f64,
+    },
+    /// A terminal term that reads controls or forces.
+    #[error("a terminal cost sees the state only, but this quadratic term selects the {selector}: use Selector::State")]
+    NotTerminal {
+        /// The quantity it selects.
+        selector: &'static str,
+    },
+}
+
+/// A running cost term `ℓ(x, u, λ)`. Implementations must not allocate in
+/// [`RunningCost::value`] or [`RunningCost::add_derivatives`] (the solver's
+/// iterations are allocation-free).
+pub trait RunningCost: Debug + Send + Sync {
+    /// The value.
+    fn value(&self, x: &[f64], u: &[f64], lambda: &[f64]) -> f64;
+    /// Adds the exact first and second derivatives into `d`.
+    fn add_derivatives(&self, x: &[f64], u: &[f64], lambda: &[f64], d: &mut CostDerivatives);
+    /// The violation of the constraint this term enforces (0 when satisfied;
+    /// plain costs return 0), reported per iteration.
+    fn violation(&self, _x: &[f64], _u: &[f64], _lambda: &[f64]) -> f64 {
+        0.0
+    }
+    /// Checks sizes against the phase (`nx` states, `nu` controls, the
+    /// mode's contacts).
+    fn check(&self, _nx: usize, _nu: usize, _contacts: &[Axes]) -> Result<(), CostError> {
+        Ok(())
+    }
+}
+
+/// A terminal cost term `Φ(x)`. Must not allocate.
+pub trait TerminalCost: Debug + Send + Sync {
+    /// The value.
+    fn value(&self, x: &[f64]) -> f64;
+    /// Adds `Φ_x` into `dx` and `Φ_xx` into `dxx`.
+    fn add_derivatives(&self, x: &[f64], dx: &mut DVector<f64>, dxx: &mut DMatrix<f64>);
+    /// Checks the state size.
+    fn check(&self, _nx: usize) -> Result<(), CostError> {
+        Ok(())
+    }
+}
+
+/// A sum of running-cost terms.
+#[derive(Debug, Default)]
+pub struct CostSum(pub Vec<Box<dyn RunningCost>>);
+
+impl CostSum {
+    /// An empty sum.
+    pub fn new() -> Self {
+        CostSum(Vec::new())
+    }
+
+    /// Adds a term.
+    pub fn with(mut self, term: impl RunningCost + 'static) -> Self {
+        self.0.push(Box::new(term));
+        self
+    }
+}
+
+impl RunningCost for CostSum {
+    fn value(&self, x: &[f64], u: &[f64], lambda: &[f64]) -> f64 {
+        self.0.iter().map(|t| t.value(x, u, lambda)).sum()
+    }
+    fn add_derivatives(&self, x: &[f64], u: &[f64], lambda: &[f64], d: &mut CostDerivatives) {
+        for t in &self.0 {
+            t.add_derivatives(x, u, lambda, d);
+        }
+    }
+    fn violation(&self, x: &[f64], u: &[f64], lambda: &[f64]) -> f64 {
+        self.0
+            .iter()
+            .map(|t| t.violation(x, u, lambda))
+            .fold(0.0, f64::max)
+    }
+    fn check(&self, nx: usize, nu: usize, contacts: &[Axes]) -> Result<(), CostError> {
+        self.0.iter().try_for_each(|t| t.check(nx, nu, contacts))
+    }
+}
+
+fn check_len(
+    term: &'static str,
+    field: &'static str,
+    got: usize,
+    want: usize,
+    per: &'static str,
+) -> Result<(), CostError> {
+    if got == want {
+        Ok(())
+    } else {
+        Err(CostError::WrongLength {
+            term,
+            field,
+            got,
+            want,
+            per,
+        })
+    }
+}
+
+/// An elementwise activation `a_i(r_i)` of a residual: value, first and
+/// second derivative of entry `i` at `r`.
+pub trait Activation: Debug + Send + Sync {
+    /// `(a_i(r), a_i'(r), a_i''(r))`.
+    fn eval(&self, i: usize, r: f64) -> (f64, f64, f64);
+}
+
+/// The weighted square `½ w_i r²` (diagonal weights).
+#[derive(Clone, Debug, PartialEq)]
+pub struct WeightedSquare(pub DVector<f64>);
+
+impl Activation for WeightedSquare {
+    fn eval(&self, i: usize, r: f64) -> (f64, f64, f64) {
+        let w = self.0[i];
+        (0.5 * w * r * r, w * r, w)
+    }
+}
+
+/// Which quantity a [`Quadratic`] term reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Selector {
+    /// The state `x = [q; v]` (running or terminal).
+    State,
+    /// The controls `u`.
+    Control,
+    /// The contact forces `λ` of the phase's mode (its rows).
+    Force,
+}
+
+impl Selector {
+    fn name(self) -> &'static str {
+        match self {
+            Selector::State => "state",
+            Selector::Control => "controls",
+            Selector::Force => "contact forces",
+        }
+    }
+}
+
+/// `½ Σ w_i (s_i - s_ref,i)²` of the quantity `s` the [`Selector`] picks:
+/// the residual `s - s_ref` activated by a [`WeightedSquare`]. State
+/// tracking (running or terminal), control effort, contact-force tracking.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Quadratic {
+    /// The quantity the residual reads.
+    pub selector: Selector,
+    /// Its reference.
+    pub reference: DVector<f64>,
+    /// The activation (diagonal weights).
+    pub activation: WeightedSquare,
+}
+
+impl Quadratic {
+    /// Tracking of `reference` by the selected quantity with diagonal
+    /// weights `w`.
+    pub fn new(selector: Selector, reference: &[f64], w: &[f64]) -> Self {
+        Quadratic {
+            selector,
+            reference: DVector::from_column_slice(reference),
+            activation: WeightedSquare(DVector::from_column_slice(w)),
+        }
+    }
+
+    fn pick<'a>(&self, x: &'a [f64], u: &'a [f64], l: &'a [f64]) -> &'a [f64] {
+        match self.selector {
+            Selector::State => x,
+            Selector::Control => u,
+            Selector::Force => l,
+        }
+    }
+
+    fn eval(&self, s: &[f64]) -> f64 {
+        s.iter()
+            .zip(self.reference.iter())
+            .enumerate()
+            .map(|(i, (s, r))| self.activation.eval(i, s - r).0)
+            .sum()
+    }
+
+    /// Adds the gradient and (diagonal) Hessian into `g`, `hess`.
+    fn add(&self, s: &[f64], g: &mut DVector<f64>, hess: &mut DMatrix<f64>) {
+        for (i, si) in s.iter().enumerate() {
+            let (_, d1, d2) = self.activation.eval(i, si - self.reference[i]);
+            g[i] += d1;
+            hess[(i, i)] += d2;
+        }
+    }
+
+    fn check_size(&self, want: usize) -> Result<(), CostError> {
+        let (term, per) = match self.selector {
+            Selector::State => ("state cost", "state entry"),
+            Selector::Control => ("control cost", "control"),
+            Selector::Force => ("force cost", "contact-force row of the phase's mode"),
+        };
+        check_len(term, "reference", self.reference.len(), want, per)?;
+        check_len(term, "weights", self.activation.0.len(), want, per)?;
+        let bad_ref = self.reference.iter().position(|v| !v.is_finite());
+        if let Some(index) = bad_ref {
+            return Err(CostError::BadEntry {
+                term,
+                field: "reference",
+                index,
+                value: self.reference[index],
+            });
+        }
+        let w = &self.activation.0;
+        if let Some(index) = w.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(CostError::BadEntry {
+                term,
+                field: "weights",
+                index,
+                value: w[index],
+            });
+        }
+        Ok(())
+    }
+}
+
+impl RunningCost for Quadratic {
+    fn value(&self, x: &[f64], u: &[f64], lambda: &[f64]) -> f64 {
+        self.eval(self.pick(x, u, lambda))
+    }
+    fn add_derivatives(&self, x: &[f64], u: &[f64], l: &[f64], d: &mut CostDerivatives) {
+        match self.selector {
+            Selector::State => self.add(x, &mut d.lx, &mut d.lxx),
+            Selector::Control => self.add(u, &mut d.lu, &mut d.luu),
+            Selector::Force => self.add(l, &mut d.ll, &mut d.lll),
+        }
+    }
+    fn check(&self, nx: usize, nu: usize, c: &[Axes]) -> Result<(), CostError> {
+        self.check_size(match self.selector {
+            Selector::State => nx,
+            Selector::Control => nu,
+            Selector::Force => c.iter().map(|a| a.count()).sum(),
+        })
+    }
+}
+
+impl TerminalCost for Quadratic {
+    fn value(&self, x: &[f64]) -> f64 {
+        self.eval(x)
+    }
+    fn add_derivatives(&self, x: &[f64], dx: &mut DVector<f64>, dxx: &mut DMatrix<f64>) {
+        self.add(x, dx, dxx);
+    }
+    fn check(&self, nx: usize) -> Result<(), CostError> {
+        if self.selector != Selector::State {
+            return Err(CostError::NotTerminal {
+                selector: self.selector.name(),
+            });
+        }
+        self.check_size(nx)
+    }
+}
+
+/// The relaxed logarithmic barrier of HSDDP for a constraint `z ≥ 0`:
+/// `w (-ln z)` for `z > δ`, and below `δ` the quadratic
+/// `w (½ [((z - 2δ)/δ)² - 1] - ln δ)` that continues it with matching value,
+/// slope and curvature, so it is defined (and finite) for every `z`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RelaxedBarrier {
+    /// Weight `w > 0`.
+    pub weight: f64,
+    /// Relaxation threshold `δ > 0`.
+    pub delta: f64,
+}
+
+impl RelaxedBarrier {
+    /// Value, first and second derivative at `z`.
+    pub fn eval(&self, z: f64) -> (f64, f64, f64) {
+        let (w, d) = (self.weight, self.delta);
+        if z > d {
+            (-w * z.ln(), -w / z, w / (z * z))
+        } else {
+            let t = (z - 2.0 * d) / d;
+            (w * (0.5 * (t * t - 1.0) - d.ln()), w * t / d, w / (d * d))
+        }
+    }
+
+    fn check(&self, term: &'static str) -> Result<(), CostError> {
+        if self.weight > 0.0
+            && self.delta > 0.0
+            && self.weight.is_finite()
+            && self.delta.is_finite()
+        {
+            Ok(())
+        } else {
+            Err(CostError::BadBarrier {
+                term,
+                weight: self.weight,
+                delta: self.delta,
+            })
+        }
+    }
+}
+
+/// The barrier as an activation (the same function for every entry).
+impl Activation for RelaxedBarrier {
+    fn eval(&self, _i: usize, z: f64) -> (f64, f64, f64) {
+        RelaxedBarrier::eval(self, z)
+    }
+}
+
+/// Torque limits `lower ≤ u ≤ upper` as relaxed barriers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TorqueLimits {
+    /// Lower limits, one per control.
+    pub lower: DVector<f64>,
+    /// Upper limits, one per control.
+    pub upper: DVector<f64>,
+    /// The barrier on each side.
+    pub barrier: RelaxedBarrier,
+}
+
+impl TorqueLimits {
+    /// `|u_i| ≤ limit` for `nu` controls.
+    pub fn symmetric(nu: usize, limit: f64, barrier: RelaxedBarrier) -> Self {
+        TorqueLimits {
+            lower: DVector::from_element(nu, -limit),
+            upper: DVector::from_element(nu, limit),
+            barrier,
+        }
+    }
+}
+
+impl RunningCost for TorqueLimits {
+    fn value(&self, _x: &[f64], u: &[f64], _l: &[f64]) -> f64 {
+        u.iter()
+            .enumerate()
+            .map(|(i, ui)| {
+                self.barrier.eval(self.upper[i] - ui).0 + self.barrier.eval(ui - self.lower[i]).0
+            })
+            .sum()
+    }
+    fn add_derivatives(&self, _x: &[f64], u: &[f64], _l: &[f64], d: &mut CostDerivatives) {
+        for (i, ui) in u.iter().enumerate() {
+            let (_, g1, h1) = self.barrier.eval(self.upper[i] - ui);
+            let (_, g2, h2) = self.barrier.eval(ui - self.lower[i]);
+            d.lu[i] += -g1 + g2;
+            d.luu[(i, i)] += h1 + h2;
+        }
+    }
+    fn violation(&self, _x: &[f64], u: &[f64], _l: &[f64]) -> f64 {
+        u.iter()
+            .enumerate()
+            .map(|(i, ui)| (ui - self.upper[i]).max(self.lower[i] - ui).max(0.0))
+            .fold(0.0, f64::max)
+    }
+    fn check(&self, _nx: usize, nu: usize, _c: &[Axes]) -> Result<(), CostError> {
+        check_len("torque limits", "lower", self.lower.len(), nu, "control")?;
+        check_len("torque limits", "upper", self.upper.len(), nu, "control")?;
+        if let Some(i) = (0..nu).find(|&i| !(self.lower[i] < self.upper[i])) {
+            return Err(CostError::InvertedLimits {
+                control: i,
+                lower: self.lower[i],
+                upper: self.upper[i],
+            });
+        }
+        self.barrier.check("torque limits")
+    }
+}
+
+/// Unilateral contact forces and the linearized friction cone of every
+/// active contact, as relaxed barriers: `λ_z ≥ 0` and `μ λ_z ± λ_t ≥ 0` for
+/// each tangential axis `t` the contact constrains (the friction pyramid,
+/// inside the true cone in 3D). Contacts without a `z` row are skipped.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrictionCone {
+    /// Friction coefficient `μ`.
+    pub mu: f64,
+    /// The mode's contacts (their axes), in row order.
+    pub contacts: Vec<Axes>,
+    /// The barrier on each face.
+    pub barrier: RelaxedBarrier,
+}
+
+impl FrictionCone {
+    /// For contacts with `axes`, friction coefficient `mu`.
+    pub fn new(mu: f64, contacts: &[Axes], barrier: RelaxedBarrier) -> Self {
+        FrictionCone {
+            mu,
+            contacts: contacts.to_vec(),
+            barrier,
+        }
+    }
+
+    /// Calls `f(row of λ_z, row of a tangential axis or None, sign)` for
+    /// every face.
+    fn faces(&self, mut f: impl FnMut(usize, Option<usize>, f64)) {
+        let mut row0 = 0;
+        for axes in &self.contacts {
+            let mut z = None;
+            for (k, ax) in axes.indices().enumerate() {
+                if ax == 2 {
+                    z = Some(row0 + k);
+                }
+            }
+            if let Some(z) = z {
+                f(z, None, 1.0);
+                for (k, ax) in axes.indices().enumerate() {
+                    if ax != 2 {
+                        f(z, Some(row0 + k), 1.0);
+                        f(z, Some(row0 + k), -1.0);
+                    }
+                }
+            }
+            row0 += axes.count();
+        }
+    }
+
+    fn face_value(&self, l: &[f64], z: usize, t: Option<usize>, s: f64) -> f64 {
+        match t {
+            None => l[z],
+            Some(t) => self.mu * l[z] + s * l[t],
+        }
+    }
+}
+
+impl RunningCost for FrictionCone {
+    fn value(&self, _x: &[f64], _u: &[f64], l: &[f64]) -> f64 {
+        let mut v = 0.0;
+        self.faces(|z, t, s| v += self.barrier.eval(self.face_value(l, z, t, s)).0);
+        v
+    }
+    fn add_derivatives(&self, _x: &[f64], _u: &[f64], l: &[f64], d: &mut CostDerivatives) {
+        self.faces(|z, t, s| {
+            let (_, g, h) = self.barrier.eval(self.face_value(l, z, t, s));
+            match t {
+                None => {
+                    d.ll[z] += g;
+                    d.lll[(z, z)] += h;
+                }
+                Some(t) => {
+                    let (a, b) = (self.mu, s);
+                    d.ll[z] += g * a;
+                    d.ll[t] += g * b;
+                    d.lll[(z, z)] += h * a * a;
+                    d.lll[(t, t)] += h * b * b;
+                    d.lll[(z, t)] += h * a * b;
+                    d.lll[(t, z)] += h * a * b;
+                }
+            }
+        });
+    }
+    fn violation(&self, _x: &[f64], _u: &[f64], l: &[f64]) -> f64 {
+        let mut v: f64 = 0.0;
+        self.faces(|z, t, s| v = v.max(-self.face_value(l, z, t, s)));
+        v
+    }
+    fn check(&self, _nx: usize, _nu: usize, c: &[Axes]) -> Result<(), CostError> {
+        if c != self.contacts.as_slice() {
+            return Err(CostError::ContactMismatch {
+                built: format!(
+                    "{:?}",
+                    self.contacts.iter().map(|a| a.as_str()).collect::<Vec<_>>()
+                ),
+                mode: format!("{:?}", c.iter().map(|a| a.as_str()).collect::<Vec<_>>()),
+            });
+        }
+        if !(self.mu > 0.0 && self.mu.is_finite()) {
+            return Err(CostError::BadFriction { mu: self.mu });
+        }
+        self.barrier.check("friction cone")
+    }
+}

@@ -1,0 +1,84 @@
+//! Hybrid-systems DDP on rbdgen's contact dynamics: the seed paper's
+//! optimizer (HSDDP with the tensor-free second-order terms), in the shape
+//! DDP users know from Crocoddyl.
+//!
+//! * [`GaitBuilder`] → [`ShootingProblem`]: phases (a contact mode held for
+//!   some knots, with running and terminal costs) become running nodes and
+//!   touchdown impact nodes, one [`rbdgen_runtime::ContactSubset`] robot per
+//!   mode.
+//! * [`costs`]: residual × activation terms ([`Quadratic`] with a
+//!   [`Selector`], barriers as [`RelaxedBarrier`] activations of
+//!   [`TorqueLimits`] and [`FrictionCone`]) summed in a [`CostSum`].
+//! * [`EulerStep`], [`ImpactStep`]: the nodes' dynamics and their first and
+//!   contracted second derivatives; [`QExpansion`]: one running node's
+//!   Q-function.
+//! * [`DdpSolver`] ([`solver`]): the outer loop (augmented-Lagrangian
+//!   updates, iterations, stopping) apart from the sweeps
+//!   (`solver/backward.rs`, `solver/forward.rs`), the switching constraints
+//!   (`solver/constraints.rs`) and the report ([`IterationStats`],
+//!   [`SolveReport`], [`Termination`]).
+//! * [`problems`]: the gaits as library code — the planar quadruped's bound
+//!   (the seed paper's Fig. 3), the Mini Cheetah's 3D bound and Crocoddyl's
+//!   bounding phases — with their warm starts, noise protocol and checks.
+//!
+//! # Architecture Invariant
+//!
+//! Built on `rbdgen-runtime` alone (plus nalgebra and thiserror): the
+//! optimizer sees a robot only through the runtime's `Robot`,
+//! `Derivatives` and `ResidualDerivatives` traits, so a generated robot, the
+//! generic backend and a contact subset of either solve the same problem.
+//! The dynamics core never depends on this crate. After [`DdpSolver::new`]
+//! an iteration does not allocate; the current trajectory is always the best
+//! accepted one and finite; the three [`SecondOrder`] modes share every line
+//! but the second-order terms.
+//!
+//! # API Boundary
+//!
+//! [`GaitBuilder`], [`Phase`], the cost traits ([`RunningCost`],
+//! [`TerminalCost`]) and [`DdpSolver`]'s `new` / `with_guess` / `solve` /
+//! `iterate` and accessors are the interface; a program that prints tables,
+//! writes files or draws figures (the `rbdgen` CLI) is a client of it and
+//! holds no problem definition. Errors are typed ([`ShootingProblemError`],
+//! [`CostError`], [`QError`]); nothing here panics on user input.
+//!
+//! # Example
+//!
+//! ```
+//! use rbdgen_ddp::{Quadratic, CostSum, DdpOptions, DdpSolver, GaitBuilder, Phase, Selector};
+//! # fn demo<R: rbdgen_runtime::ResidualDerivatives + Clone>(robot: R, x0: &[f64]) {
+//! let nx = x0.len();
+//! let nu = robot.actuated().len();
+//! let cost = CostSum::new()
+//!     .with(Quadratic::new(Selector::State, x0, &vec![1.0; nx]))
+//!     .with(Quadratic::new(Selector::Control, &vec![0.0; nu], &vec![0.01; nu]));
+//! let problem = GaitBuilder::new()
+//!     .phase(Phase::new("flight", &[], 20, 1e-3).cost(cost))
+//!     .build(robot, x0)
+//!     .expect("a valid problem");
+//! let mut solver = DdpSolver::new(problem, DdpOptions::default(), &vec![nalgebra::DVector::zeros(nu); 20])
+//!     .expect("a finite rollout");
+//! let report = solver.solve();
+//! # let _ = report;
+//! # }
+//! ```
+//!
+//! A complete, run example with a generated robot is in the `rbdgen` crate's
+//! documentation.
+
+pub mod costs;
+pub mod problem;
+pub mod problems;
+pub mod qfunction;
+pub mod solver;
+pub mod steps;
+
+pub use costs::{
+    CostDerivatives, CostError, CostSum, FrictionCone, Quadratic, RelaxedBarrier, RunningCost,
+    Selector, TerminalCost, TorqueLimits,
+};
+pub use problem::{
+    Clearance, GaitBuilder, NodeKind, Phase, ShootingProblem, ShootingProblemError,
+};
+pub use qfunction::{QError, QExpansion, SecondOrder};
+pub use solver::{DdpOptions, DdpSolver, IterationStats, SolveReport, Termination};
+pub use steps::{EulerStep, ImpactStep};

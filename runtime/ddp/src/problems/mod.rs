@@ -1,0 +1,138 @@
+//! The gaits of the seed paper and of Crocoddyl as library code: each is a
+//! documented constructor generic over the robot (generated, generic, or
+//! a user's), returning a [`ShootingProblem`] a user solves, inspects or
+//! copies — Crocoddyl's `SimpleQuadrupedalGaitProblem` in Rust.
+//!
+//! * [`planar_bound`]: the planar quadruped's bound (the seed paper's
+//!   Fig. 3), its PD warm start and settings;
+//! * [`mini_cheetah`]: the Mini Cheetah's 3D bound, its warm start and the
+//!   physical checks of a solution;
+//! * [`crocoddyl_phases`]: Crocoddyl's ANYmal bounding phase structure on
+//!   the Mini Cheetah with Crocoddyl's quasi-static warm start;
+//! * here: what they share — the robot's mass, a policy simulated through
+//!   a problem's hybrid dynamics, and the Wiener-noise guesses of the
+//!   paper's protocol.
+//!
+//! Where these differ from the authors' code (read from their public
+//! MATLAB) is said in each module's docs.
+
+pub mod crocoddyl_phases;
+pub mod mini_cheetah;
+pub mod planar_bound;
+
+use crate::problem::{NodeKind, ShootingProblem, ShootingProblemError};
+use nalgebra::DVector;
+use rbdgen_runtime::util::Normal;
+use rbdgen_runtime::{ContactDynamics, ContactSubset, GRAVITY, ResidualDerivatives, Robot};
+
+/// The robot's total mass (kg), from RNEA at rest: the generalized force
+/// of gravity on the root's vertical prismatic coordinate `root_z` (planar
+/// and floating roots have one) is `m g`, whatever the configuration. An
+/// error if the robot has no `root_z` coordinate or the mass is not
+/// positive.
+pub fn total_mass<R: Robot + ?Sized>(robot: &mut R) -> Result<f64, ShootingProblemError> {
+    let nv = robot.nv();
+    let Some(iz) = (0..nv).find(|&i| robot.coordinate_name(i) == "root_z") else {
+        return Err(ShootingProblemError::WrongRobot {
+            problem: "the robot's total mass",
+            what: "the robot has no `root_z` coordinate: give it a planar or floating root (sidecar `root = ...`)".into(),
+        });
+    };
+    let zeros = vec![0.0; nv];
+    let mut g = vec![0.0; nv];
+    robot.bias(&zeros, &zeros, &mut g);
+    let mass = g[iz] / GRAVITY;
+    if mass > 0.0 && mass.is_finite() {
+        Ok(mass)
+    } else {
+        Err(ShootingProblemError::WrongRobot {
+            problem: "the robot's total mass",
+            what: format!("gravity on `root_z` gives a mass of {mass} kg: the robot's masses must be finite and positive"),
+        })
+    }
+}
+
+/// Simulates `policy(robot, q, v) -> u` through the problem's own hybrid
+/// dynamics (explicit Euler at running nodes, the impact map at
+/// touchdowns) from `x0`; the controls, one per running node. A node whose
+/// dynamics fail keeps the state (the guess stays finite).
+pub fn simulate_policy<R: ResidualDerivatives>(
+    problem: &mut ShootingProblem<R>,
+    mut policy: impl FnMut(&mut ContactSubset<R>, &[f64], &[f64]) -> DVector<f64>,
+) -> Vec<DVector<f64>> {
+    let nv = problem.nv();
+    let nodes = problem.nodes().to_vec();
+    let mut x = problem.x0().to_vec();
+    let mut us = Vec::new();
+    let mut tau = vec![0.0; nv];
+    for node in nodes {
+        let phase = node.phase();
+        let h = problem.phase_h(phase);
+        let robot = problem.phase_robot(phase);
+        let mut dynamics = ContactDynamics::for_robot(robot);
+        let (q, v) = x.split_at(nv);
+        match node {
+            NodeKind::Running { .. } => {
+                let u = policy(robot, q, v);
+                tau.fill(0.0);
+                for (k, &i) in robot.actuated().iter().enumerate() {
+                    tau[i] = u[k];
+                }
+                if dynamics.forward(robot, q, v, &tau).is_ok() {
+                    for i in 0..nv {
+                        x[i] += h * x[nv + i];
+                        x[nv + i] += h * dynamics.qdd[i];
+                    }
+                }
+                us.push(u);
+            }
+            NodeKind::Impact { .. } => {
+                if dynamics.impact(robot, q, v).is_ok() {
+                    x[nv..].copy_from_slice(dynamics.v_plus.as_slice());
+                }
+            }
+        }
+    }
+    us
+}
+
+/// Wiener-process noise over `len` samples of `dim` channels at step `h`:
+/// per channel, the cumulative sum over time of `sqrt(h) N(0, 1)`, times
+/// `scale` (the seed paper's protocol, summed over time as it should be;
+/// the authors' code sums across channels).
+pub fn wiener(rng: &mut Normal, len: usize, dim: usize, h: f64, scale: f64) -> Vec<DVector<f64>> {
+    let mut w = vec![DVector::zeros(dim); len];
+    let mut acc = DVector::zeros(dim);
+    for wk in w.iter_mut() {
+        for c in 0..dim {
+            acc[c] += h.sqrt() * rng.sample();
+        }
+        *wk = &acc * scale;
+    }
+    w
+}
+
+/// The noisy initial guess of one protocol run: the nominal's states and
+/// controls plus Wiener noise (state noise zero at `x0`), realization
+/// `seed`.
+pub fn noisy_guess(
+    xs: &[DVector<f64>],
+    us: &[DVector<f64>],
+    h: f64,
+    seed: u64,
+    u_scale: f64,
+    x_scale: f64,
+) -> (Vec<DVector<f64>>, Vec<DVector<f64>>) {
+    let mut rng = Normal::new(seed);
+    let nu = us.first().map_or(0, |u| u.len());
+    let nx = xs.first().map_or(0, |x| x.len());
+    let wu = wiener(&mut rng, us.len(), nu, h, u_scale);
+    let wx = wiener(&mut rng, xs.len(), nx, h, x_scale);
+    let us: Vec<DVector<f64>> = us.iter().zip(&wu).map(|(u, w)| u + w).collect();
+    let mut xs: Vec<DVector<f64>> = xs.iter().zip(&wx).map(|(x, w)| x + w).collect();
+    // the initial state is given
+    if let (Some(x), Some(w)) = (xs.first_mut(), wx.first()) {
+        *x -= w;
+    }
+    (xs, us)
+}

@@ -1,0 +1,674 @@
+//! Hybrid-systems DDP (Li & Wensing's HSDDP with the seed paper's
+//! tensor-free second-order terms).
+//!
+//! One iteration:
+//! 1. **Backward sweep** from the last state: the value function's
+//!    `V_x, V_xx` start at the last phase's terminal cost; at every state that
+//!    ends a phase the phase's terminal cost and its switching-constraint
+//!    augmented-Lagrangian term are added; a running node forms the
+//!    Q-function of the seed paper's eq. 8 ([`crate::QExpansion`]) with the
+//!    second-order dynamics terms of the chosen [`SecondOrder`] mode; an
+//!    impact node forms `Q_x = P_xᵀ V'_x`, `Q_xx = P_xᵀ V'_xx P_x + Σ V'_x,i
+//!    ∂²P_i` (the last term dropped in `SecondOrder::None`).
+//!    **Regularization** (the authors' schedule): `reg·I` is added to `Q_xx`
+//!    and `Q_uu` after the second-order terms; if `Q_uu + reg·I` is not
+//!    positive definite anywhere, `reg ← reg·increase` and the sweep restarts.
+//!    Gains: `k = -(Q_uu + reg I)⁻¹ Q_u`, `K = -(Q_uu + reg I)⁻¹ Q_ux`, and
+//!    the value of that (regularized) policy, `V_x = Q_x + Kᵀ Q_u` (the
+//!    closed-loop costate, which the next node's second-order terms contract
+//!    with) and `V_xx = Q_xx + Kᵀ Q_uu K + Kᵀ Q_ux + Q_uxᵀ K` (symmetrized;
+//!    `Q_uu` unregularized). The sweep also carries `s`, the rate at which
+//!    the value gradient moves with the step: `s = (f_x + f_u K)ᵀ s' +
+//!    (Kᵀ Q_uu + Q_uxᵀ) k`, so the expected change of a step `α`,
+//!    `α Σ kᵀQ_u + α² Σ (½ kᵀ Q_uu k + kᵀ f_uᵀ s')`, is the rollout's cost
+//!    change exactly to second order in `α` for any regularization of `Q_uu`
+//!    (with `regularize_state` off and full second order; iLQR's second
+//!    coefficient lacks the dropped terms). Tassa's `V_x = Q_x + KᵀQ_uu k +
+//!    KᵀQ_u + Q_uxᵀ k` would fold the `α = 1` part of `s` into `V_x` and make
+//!    the first coefficient wrong whenever `reg > 0`.
+//! 2. **Forward sweep with line search**: `u = ū + α k + K (x̂ - x̄)` rolled out
+//!    from `x0` for `α = 1, ½, ¼, …`; a step is accepted when the cost drops
+//!    by at least `armijo · |ΔV(α)|`, `ΔV(α) = α Σ kᵀQ_u + ½ α² Σ kᵀ Q_uu k`
+//!    (the expected reduction). A rollout that fails (singular dynamics,
+//!    non-finite values) counts as a rejection. Accepted: `reg ← max(reg /
+//!    decrease, reg_min)`; no step accepted: `reg ← reg · increase` and the
+//!    backward sweep is redone.
+//! 3. **Stop** when an accepted step changes the cost by less than
+//!    `cost_tol`, at `max_iterations`, or when `reg` exceeds `reg_max` (the
+//!    best trajectory so far, the current one, is kept: it is always finite).
+//!
+//! Switching constraints (a landing foot at ground height when its phase
+//! ends) are handled by an augmented Lagrangian, `β g + ½ σ g²`: after each
+//! inner DDP solve, `β ← β + σ g` and `σ ← growth · σ` (HSDDP: 5 outer
+//! updates, growth 8). The constraint's curvature `∂²g/∂q²` is exact: it is
+//! half the `v v` block of mRNEAc's Hessian with `π` selecting the foot's z
+//! row (the drift `J̇ v = vᵀ ∂²p/∂q² v`).
+//!
+//! The three [`SecondOrder`] modes share everything but the dynamics'
+//! second-order terms, so their timings compare like for like. After
+//! [`DdpSolver::new`] an iteration does not allocate (the tensor baseline
+//! allocates its tensors on first use only).
+
+mod backward;
+mod constraints;
+mod forward;
+mod report;
+
+pub use report::{IterationStats, SolveReport, Termination};
+
+use crate::costs::CostDerivatives;
+use crate::problem::{NodeKind, ShootingProblem, ShootingProblemError, check_finite};
+use crate::qfunction::{QExpansion, SecondOrder};
+use crate::steps::{EulerStep, ImpactStep};
+use constraints::Constraints;
+use nalgebra::{DMatrix, DVector};
+use rbdgen_runtime::{ContactDynamics, ResidualDerivatives, Robot};
+use std::time::Instant;
+
+/// The regularization a failure raises a zero regularization to.
+const REG_FLOOR: f64 = 1e-8;
+
+/// Solver settings. The defaults follow the seed paper's authors' setup.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DdpOptions {
+    /// Which second-order dynamics information the backward sweep uses.
+    pub mode: SecondOrder,
+    /// Iterations per inner solve.
+    pub max_iterations: usize,
+    /// Stop when an accepted step changes the cost by less than this.
+    pub cost_tol: f64,
+    /// Initial regularization.
+    pub reg_init: f64,
+    /// Factor on failure (non-PD `Q_uu` or no step accepted).
+    pub reg_increase: f64,
+    /// Divisor on success.
+    pub reg_decrease: f64,
+    /// Smallest regularization.
+    pub reg_min: f64,
+    /// Give up above this regularization.
+    pub reg_max: f64,
+    /// Also add `reg·I` to `Q_xx` (the authors' choice). Without it the
+    /// backward sweep evaluates the regularized policy exactly to second
+    /// order; with it the value function is damped too.
+    pub regularize_state: bool,
+    /// Sufficient-decrease fraction of the expected reduction.
+    pub armijo: f64,
+    /// Smallest line-search step tried.
+    pub alpha_min: f64,
+    /// Augmented-Lagrangian outer updates (of [`DdpSolver::solve`]).
+    pub al_updates: usize,
+    /// Initial penalty `σ`.
+    pub al_penalty: f64,
+    /// Penalty growth per update.
+    pub al_growth: f64,
+    /// Largest penalty.
+    pub al_max_penalty: f64,
+    /// Stop the outer loop when every switching constraint is below this.
+    pub al_tol: f64,
+}
+
+impl Default for DdpOptions {
+    fn default() -> Self {
+        DdpOptions {
+            mode: SecondOrder::Mrneac,
+            max_iterations: 100,
+            cost_tol: 1e-9,
+            reg_init: 1e-3,
+            reg_increase: 4.0,
+            reg_decrease: 20.0,
+            reg_min: 1e-9,
+            reg_max: 1e10,
+            regularize_state: true,
+            armijo: 0.01,
+            alpha_min: 1.0 / 1024.0,
+            al_updates: 5,
+            al_penalty: 5.0,
+            al_growth: 8.0,
+            al_max_penalty: 1e8,
+            al_tol: 1e-5,
+        }
+    }
+}
+
+
+/// Per-node workspace, one per node of the problem, carrying the node's
+/// phase (so the node's kind and its workspace cannot disagree).
+#[derive(Debug)]
+enum NodeWork {
+    /// An explicit-Euler step of `phase`.
+    Running {
+        phase: usize,
+        work: Box<RunningWork>,
+    },
+    /// The touchdown impact that starts `phase`.
+    Impact {
+        phase: usize,
+        work: Box<ImpactWork>,
+    },
+}
+
+impl NodeWork {
+    fn phase(&self) -> usize {
+        match self {
+            NodeWork::Running { phase, .. } | NodeWork::Impact { phase, .. } => *phase,
+        }
+    }
+}
+
+/// A running node's step, Q-function, cost derivatives, rollout dynamics and
+/// gains.
+#[derive(Debug)]
+struct RunningWork {
+    step: EulerStep,
+    q: QExpansion,
+    l: CostDerivatives,
+    trial: ContactDynamics,
+    k: DVector<f64>,
+    gain: DMatrix<f64>,
+    quu: DMatrix<f64>,
+}
+
+/// An impact node's step and rollout dynamics.
+#[derive(Debug)]
+struct ImpactWork {
+    step: ImpactStep,
+    trial: ContactDynamics,
+    zeros: Vec<f64>,
+}
+
+/// States, controls (empty at impacts), contact forces / impulses.
+#[derive(Clone, Debug)]
+struct Trajectory {
+    xs: Vec<DVector<f64>>,
+    us: Vec<DVector<f64>>,
+    ls: Vec<DVector<f64>>,
+}
+
+/// The backward sweep's value function, its step derivative `s = ∂V_x/∂α`
+/// (see the module docs), the next node's, scratch, and the sweep's
+/// results (expected-change coefficients, control gradient).
+#[derive(Debug)]
+struct Sweep {
+    vx: DVector<f64>,
+    vxx: DMatrix<f64>,
+    vx_next: DVector<f64>,
+    vxx_next: DMatrix<f64>,
+    sx: DVector<f64>,
+    sx_next: DVector<f64>,
+    fus: DVector<f64>,
+    quk: DVector<f64>,
+    tmp_xx: DMatrix<f64>,
+    tmp_ux: DMatrix<f64>,
+    tmp_xu: DMatrix<f64>,
+    scratch: Vec<f64>,
+    dv1: f64,
+    dv2: f64,
+    grad: f64,
+}
+
+/// A per-iteration callback.
+type Callback = Box<dyn FnMut(&IterationStats) + Send>;
+
+/// The hybrid DDP solver with its preallocated workspace: the problem, the
+/// nominal and trial trajectories, per-node workspaces, the switching
+/// constraints' augmented-Lagrangian state, and the iteration's progress.
+pub struct DdpSolver<R> {
+    problem: ShootingProblem<R>,
+    /// Settings (may be changed between solves).
+    pub options: DdpOptions,
+    nodes: Vec<NodeWork>,
+    nominal: Trajectory,
+    trial: Trajectory,
+    al: Constraints,
+    sweep: Sweep,
+    /// Joint torques of a rollout step, and its state deviation.
+    tau: DVector<f64>,
+    dx: DVector<f64>,
+    /// The phase whose terminal cost is charged at each state.
+    terminal_at: Vec<Option<usize>>,
+    cost: f64,
+    reg: f64,
+    iteration: usize,
+    outer: usize,
+    history: Vec<IterationStats>,
+    callback: Option<Callback>,
+    /// The nominal is a given guess, not a rollout (first iteration only).
+    first_infeasible: bool,
+}
+
+impl<R: ResidualDerivatives> std::fmt::Debug for DdpSolver<R> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DdpSolver")
+            .field("nodes", &self.nodes.len())
+            .field("options", &self.options)
+            .field("cost", &self.cost)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<R: ResidualDerivatives> DdpSolver<R> {
+    /// A solver for `problem` starting from the control sequence `us` (one
+    /// entry per running node, in node order). The initial trajectory is the
+    /// rollout of `us` from `x0`.
+    pub fn new(
+        problem: ShootingProblem<R>,
+        options: DdpOptions,
+        us: &[DVector<f64>],
+    ) -> Result<Self, ShootingProblemError> {
+        let mut s = Self::allocate(problem, options);
+        s.set_controls(us)?;
+        s.initial_rollout()?;
+        Ok(s)
+    }
+
+    /// A solver starting from a state and control guess that need not be
+    /// dynamically consistent (e.g. a trajectory with noise): the first
+    /// iteration linearizes about `(xs, us)` and its forward sweep rolls out
+    /// from `x0` with feedback toward `xs`, accepting the best finite step.
+    /// `xs` has one state per node plus one.
+    pub fn with_guess(
+        problem: ShootingProblem<R>,
+        options: DdpOptions,
+        xs: &[DVector<f64>],
+        us: &[DVector<f64>],
+    ) -> Result<Self, ShootingProblemError> {
+        let mut s = Self::allocate(problem, options);
+        s.set_controls(us)?;
+        let n = s.nodes.len();
+        if xs.len() != n + 1 {
+            return Err(ShootingProblemError::WrongSize {
+                what: "the state guess (one state per node plus one)".into(),
+                expected: n + 1,
+                got: xs.len(),
+            });
+        }
+        for (k, x) in xs.iter().enumerate() {
+            if x.len() != 2 * s.problem.nv {
+                return Err(ShootingProblemError::WrongSize {
+                    what: format!("state {k} of the guess"),
+                    expected: 2 * s.problem.nv,
+                    got: x.len(),
+                });
+            }
+            check_finite(&format!("state {k} of the guess"), x.as_slice())?;
+            s.nominal.xs[k].copy_from(x);
+        }
+        s.nominal.xs[0].copy_from(&s.problem.x0);
+        // forces at the guess and derivatives about it
+        s.differentiate_guess()?;
+        s.cost = s.evaluate_nominal();
+        s.first_infeasible = true;
+        Ok(s)
+    }
+
+    fn allocate(problem: ShootingProblem<R>, options: DdpOptions) -> Self {
+        let (nv, nu) = (problem.nv, problem.nu);
+        let nx = 2 * nv;
+        let actuated: Vec<usize> = problem.modes[0].actuated().to_vec();
+        let mut nodes = Vec::with_capacity(problem.nodes.len());
+        let mut us = Vec::new();
+        let mut ls = Vec::new();
+        for node in &problem.nodes {
+            match *node {
+                NodeKind::Running { phase } => {
+                    let r = problem.phase_rows(phase);
+                    let h = problem.phases[phase].h;
+                    let work = Box::new(RunningWork {
+                        step: EulerStep::new(nv, r, &actuated, h),
+                        q: QExpansion::new(nx, nu, r),
+                        l: CostDerivatives::new(nx, nu, r),
+                        trial: ContactDynamics::new(nv, r),
+                        k: DVector::zeros(nu),
+                        gain: DMatrix::zeros(nu, nx),
+                        quu: DMatrix::zeros(nu, nu),
+                    });
+                    nodes.push(NodeWork::Running { phase, work });
+                    us.push(DVector::zeros(nu));
+                    ls.push(DVector::zeros(r));
+                }
+                NodeKind::Impact { phase } => {
+                    let r = problem.phase_rows(phase);
+                    let work = Box::new(ImpactWork {
+                        step: ImpactStep::new(nv, r),
+                        trial: ContactDynamics::new(nv, r),
+                        zeros: vec![0.0; r],
+                    });
+                    nodes.push(NodeWork::Impact { phase, work });
+                    us.push(DVector::zeros(0));
+                    ls.push(DVector::zeros(r));
+                }
+            }
+        }
+        let n_states = problem.nodes.len() + 1;
+        let mut terminal_at = vec![None; n_states];
+        for (i, p) in problem.phases.iter().enumerate() {
+            terminal_at[p.end_state] = Some(i);
+        }
+        let al = Constraints::new(&problem, options.al_penalty);
+        let history = Vec::with_capacity(options.max_iterations * (options.al_updates + 1) + 1);
+        let nominal = Trajectory {
+            xs: vec![DVector::zeros(nx); n_states],
+            us,
+            ls,
+        };
+        DdpSolver {
+            reg: options.reg_init,
+            options,
+            nodes,
+            trial: nominal.clone(),
+            nominal,
+            al,
+            sweep: Sweep {
+                vx: DVector::zeros(nx),
+                vxx: DMatrix::zeros(nx, nx),
+                vx_next: DVector::zeros(nx),
+                vxx_next: DMatrix::zeros(nx, nx),
+                sx: DVector::zeros(nx),
+                sx_next: DVector::zeros(nx),
+                fus: DVector::zeros(nu),
+                quk: DVector::zeros(nu),
+                tmp_xx: DMatrix::zeros(nx, nx),
+                tmp_ux: DMatrix::zeros(nu, nx),
+                tmp_xu: DMatrix::zeros(nx, nu),
+                scratch: vec![0.0; nx * nx],
+                dv1: 0.0,
+                dv2: 0.0,
+                grad: 0.0,
+            },
+            tau: DVector::zeros(nv),
+            dx: DVector::zeros(nx),
+            terminal_at,
+            cost: f64::INFINITY,
+            iteration: 0,
+            outer: 0,
+            history,
+            callback: None,
+            first_infeasible: false,
+            problem,
+        }
+    }
+
+    fn set_controls(&mut self, us: &[DVector<f64>]) -> Result<(), ShootingProblemError> {
+        let running: Vec<usize> = (0..self.nodes.len())
+            .filter(|&k| matches!(self.nodes[k], NodeWork::Running { .. }))
+            .collect();
+        if us.len() != running.len() {
+            return Err(ShootingProblemError::WrongSize {
+                what: "the control guess (one control per running node)".into(),
+                expected: running.len(),
+                got: us.len(),
+            });
+        }
+        for (j, (&k, u)) in running.iter().zip(us).enumerate() {
+            if u.len() != self.problem.nu {
+                return Err(ShootingProblemError::WrongSize {
+                    what: format!("control {j} of the guess"),
+                    expected: self.problem.nu,
+                    got: u.len(),
+                });
+            }
+            check_finite(&format!("control {j} of the guess"), u.as_slice())?;
+            self.nominal.us[k].copy_from(u);
+        }
+        Ok(())
+    }
+
+    /// Sets a callback called after every iteration (the library is quiet
+    /// otherwise).
+    pub fn set_callback(&mut self, f: impl FnMut(&IterationStats) + Send + 'static) {
+        self.callback = Some(Box::new(f));
+    }
+
+    /// The problem.
+    pub fn problem(&self) -> &ShootingProblem<R> {
+        &self.problem
+    }
+
+    /// The problem, mutably (e.g. to evaluate its robots).
+    pub fn problem_mut(&mut self) -> &mut ShootingProblem<R> {
+        &mut self.problem
+    }
+
+    /// Current states (`nodes + 1`).
+    pub fn states(&self) -> &[DVector<f64>] {
+        &self.nominal.xs
+    }
+
+    /// Current controls, one per node (empty at impact nodes).
+    pub fn controls(&self) -> &[DVector<f64>] {
+        &self.nominal.us
+    }
+
+    /// Controls of the running nodes only, in order (the shape
+    /// [`DdpSolver::new`] takes).
+    pub fn running_controls(&self) -> Vec<DVector<f64>> {
+        self.nodes
+            .iter()
+            .zip(&self.nominal.us)
+            .filter(|(n, _)| matches!(n, NodeWork::Running { .. }))
+            .map(|(_, u)| u.clone())
+            .collect()
+    }
+
+    /// Contact forces at running nodes, impulses at impact nodes.
+    pub fn forces(&self) -> &[DVector<f64>] {
+        &self.nominal.ls
+    }
+
+    /// The feedforward `k` and feedback `K` of node `k` from the last
+    /// backward sweep (None at impact nodes): `u = ū + k + K (x - x̄)`.
+    pub fn gains(&self, k: usize) -> Option<(&DVector<f64>, &DMatrix<f64>)> {
+        match &self.nodes[k] {
+            NodeWork::Running { work, .. } => Some((&work.k, &work.gain)),
+            NodeWork::Impact { .. } => None,
+        }
+    }
+
+    /// Current total cost (merit).
+    pub fn cost(&self) -> f64 {
+        self.cost
+    }
+
+    /// Every iteration so far.
+    pub fn history(&self) -> &[IterationStats] {
+        &self.history
+    }
+
+    /// Current regularization.
+    pub fn regularization(&self) -> f64 {
+        self.reg
+    }
+
+    /// Sets the regularization the next backward sweep uses.
+    pub fn set_regularization(&mut self, reg: f64) {
+        self.reg = reg;
+    }
+
+    fn record(&mut self, stats: IterationStats) {
+        self.history.push(stats);
+        if let Some(cb) = self.callback.as_mut() {
+            cb(&stats);
+        }
+    }
+
+    /// Full solve: inner DDP solves with augmented-Lagrangian updates of the
+    /// switching constraints in between (`al_updates` of them, or until the
+    /// constraints are below `al_tol`).
+    pub fn solve(&mut self) -> SolveReport {
+        let start = Instant::now();
+        let mut report = self.solve_inner(self.options.max_iterations);
+        let mut iterations = report.iterations;
+        for _ in 0..self.options.al_updates {
+            if self.al.is_empty() || self.max_switching() < self.options.al_tol {
+                break;
+            }
+            self.update_multipliers();
+            self.outer += 1;
+            report = self.solve_inner(self.options.max_iterations);
+            iterations += report.iterations;
+            if report.termination == Termination::RegularizationLimit {
+                break;
+            }
+        }
+        report.iterations = iterations;
+        report.seconds = start.elapsed().as_secs_f64();
+        report
+    }
+
+    /// Runs up to `max_iterations` DDP iterations with the current
+    /// multipliers, stopping at convergence.
+    pub fn solve_inner(&mut self, max_iterations: usize) -> SolveReport {
+        self.run(max_iterations, true)
+    }
+
+    /// Runs exactly `iterations` iterations (continuing after convergence)
+    /// and reports the first iteration at which the cost change fell below
+    /// `cost_tol`.
+    pub fn run_iterations(&mut self, iterations: usize) -> SolveReport {
+        self.run(iterations, false)
+    }
+
+    fn run(&mut self, iterations: usize, stop_at_convergence: bool) -> SolveReport {
+        let start = Instant::now();
+        let mut converged_at = None;
+        let mut termination = Termination::MaxIterations;
+        let mut done = 0;
+        for it in 0..iterations {
+            done = it + 1;
+            match self.iterate_inner() {
+                Step::Accepted { change } => {
+                    if converged_at.is_none() && change.abs() < self.options.cost_tol {
+                        converged_at = Some(it + 1);
+                        if stop_at_convergence {
+                            break;
+                        }
+                    }
+                }
+                Step::Failed => {
+                    termination = Termination::RegularizationLimit;
+                    break;
+                }
+            }
+        }
+        if termination == Termination::MaxIterations && converged_at.is_some() {
+            termination = Termination::Converged;
+        }
+        let (violation, switching) = self.violations();
+        SolveReport {
+            termination,
+            iterations: done,
+            converged_at,
+            cost: self.cost,
+            violation,
+            switching,
+            seconds: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// One iteration: backward sweep (with regularization increases until
+    /// it succeeds), forward sweep with line search, derivatives at the
+    /// accepted trajectory. `Some(cost decrease)` if a step was accepted,
+    /// `None` if the regularization limit was hit (trajectory unchanged).
+    pub fn iterate(&mut self) -> Option<f64> {
+        match self.iterate_inner() {
+            Step::Accepted { change } => Some(change),
+            Step::Failed => None,
+        }
+    }
+
+    /// The expected-reduction model of a backward sweep at the current
+    /// trajectory and regularization: `(Σ kᵀQ_u, ½ Σ kᵀQ_uu k)`, so a step
+    /// `α` is expected to change the cost by `α dv1 + α² dv2` (exact to
+    /// second order in α for full second-order DDP). None if `Q_uu + reg I`
+    /// is not positive definite. Updates the gains.
+    pub fn expected_reduction(&mut self) -> Option<(f64, f64)> {
+        self.backward()
+            .then_some((self.sweep.dv1, self.sweep.dv2))
+    }
+
+    /// Solves the dynamics and computes the first derivatives of every node
+    /// at the current trajectory (what an accepted step does; exposed for
+    /// benchmarks: Crocoddyl's `calc` + `calcDiff`).
+    pub fn linearize(&mut self) -> Result<(), ShootingProblemError> {
+        self.differentiate_guess()
+    }
+
+    /// The cost of the rollout with step `α` and the current gains, without
+    /// accepting it (None if the rollout fails).
+    pub fn trial_cost(&mut self, alpha: f64) -> Option<f64> {
+        self.rollout(alpha)
+    }
+
+    /// The iteration's row of the table, with the fields of a failed
+    /// iteration (no step); an accepted one overwrites cost and step.
+    fn row(&mut self, start: Instant, sweeps: usize, rollouts: usize) -> IterationStats {
+        let (violation, switching) = self.violations();
+        IterationStats {
+            iteration: self.iteration,
+            outer: self.outer,
+            cost: self.cost,
+            violation,
+            switching,
+            grad: self.sweep.grad,
+            reg: self.reg,
+            alpha: 0.0,
+            dv_expected: 0.0,
+            dv: 0.0,
+            sweeps,
+            rollouts,
+            seconds: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// One iteration (see the module docs): backward sweeps until one
+    /// succeeds, the line search, and on success the accepted trajectory.
+    fn iterate_inner(&mut self) -> Step {
+        let start = Instant::now();
+        self.iteration += 1;
+        let (mut sweeps, mut rollouts) = (0, 0);
+        loop {
+            if self.reg > self.options.reg_max {
+                let stats = self.row(start, sweeps, rollouts);
+                self.record(stats);
+                // allow a later solve to start over
+                self.reg = self.options.reg_init;
+                return Step::Failed;
+            }
+            sweeps += 1;
+            if !self.backward() {
+                self.reg = (self.reg * self.options.reg_increase).max(REG_FLOOR);
+                continue;
+            }
+            match self.line_search(&mut rollouts) {
+                Some((alpha, c)) => {
+                    let old = self.cost;
+                    let expected = -(alpha * self.sweep.dv1 + alpha * alpha * self.sweep.dv2);
+                    self.accept();
+                    self.cost = c;
+                    self.first_infeasible = false;
+                    let reg = self.reg;
+                    self.reg = (self.reg / self.options.reg_decrease).max(self.options.reg_min);
+                    let stats = IterationStats {
+                        cost: c,
+                        reg,
+                        alpha,
+                        dv_expected: expected,
+                        dv: old - c,
+                        ..self.row(start, sweeps, rollouts)
+                    };
+                    self.record(stats);
+                    return Step::Accepted { change: old - c };
+                }
+                None => {
+                    self.reg = (self.reg * self.options.reg_increase).max(REG_FLOOR);
+                }
+            }
+        }
+    }
+}
+
+/// The outcome of one iteration.
+enum Step {
+    Accepted { change: f64 },
+    Failed,
+}
