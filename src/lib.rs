@@ -8,9 +8,10 @@
 include!(concat!(env!("OUT_DIR"), "/dispatch.rs"));
 
 pub mod bench;
-pub mod bounding;
-pub mod cheetah;
+pub mod ddp_bench;
 pub mod ddp_cli;
+pub mod ddp_files;
+pub mod ddp_frames;
 pub mod eval;
 pub mod figures;
 

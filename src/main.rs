@@ -1,6 +1,8 @@
 //! The `rbdgen` command line: inspect and evaluate robots.
 
 use clap::{Parser, Subcommand};
+use rbdgen::ddp_cli::{GaitChoice, ModeChoice};
+use rbdgen_ddp::SecondOrder;
 use rbdgen::eval::{evaluate, evaluate_generated, parse_state};
 use rbdgen_codegen::model::JointKind;
 use rbdgen_codegen::{LoadOptions, MimicPolicy, Model, SidecarSource, load_with};
@@ -109,12 +111,12 @@ enum Command {
         /// paper's Fig. 3), cheetah (the Mini Cheetah's 3D bound) or
         /// cheetah-crocoddyl (Crocoddyl's bounding phases on the Mini
         /// Cheetah).
-        #[arg(long, default_value = "planar", value_parser = rbdgen::ddp_cli::parse_problem)]
-        problem: rbdgen::ddp_cli::ProblemKind,
+        #[arg(long, value_enum, default_value_t = GaitChoice::Planar)]
+        problem: GaitChoice,
         /// Second-order dynamics information: mrneac (the paper), tensor
         /// (the baseline) or none (iLQR).
-        #[arg(long, default_value = "mrneac", value_parser = rbdgen::ddp_cli::parse_mode)]
-        mode: rbdgen_runtime::SecondOrder,
+        #[arg(long, value_enum, default_value_t = ModeChoice::Mrneac)]
+        mode: ModeChoice,
         /// Iterations per augmented-Lagrangian inner solve.
         #[arg(long, default_value_t = 200)]
         max_iterations: usize,
@@ -131,8 +133,8 @@ enum Command {
     BenchDdp {
         /// planar: the Fig. 3 noise protocol; cheetah-crocoddyl or cheetah:
         /// the Mini Cheetah's cold solve and one iteration's parts per mode.
-        #[arg(long, default_value = "planar", value_parser = rbdgen::ddp_cli::parse_problem)]
-        problem: rbdgen::ddp_cli::ProblemKind,
+        #[arg(long, value_enum, default_value_t = GaitChoice::Planar)]
+        problem: GaitChoice,
         /// A Crocoddyl anchor's results (`bench_bounding.py --json`) to
         /// compare with (Mini Cheetah problems).
         #[arg(long)]
@@ -156,8 +158,8 @@ enum Command {
         #[arg(long, default_value_t = 0.05)]
         x_noise: f64,
         /// Modes (comma-separated).
-        #[arg(long, value_delimiter = ',', default_value = "mrneac,tensor,none", value_parser = rbdgen::ddp_cli::parse_mode)]
-        modes: Vec<rbdgen_runtime::SecondOrder>,
+        #[arg(long, value_enum, value_delimiter = ',', default_value = "mrneac,tensor,none")]
+        modes: Vec<ModeChoice>,
         /// Output directory (default: results/bench_ddp, or
         /// results/bench_cheetah for the Mini Cheetah problems).
         #[arg(long)]
@@ -385,15 +387,8 @@ fn run(cli: Cli) -> Result<(), String> {
             out,
             quiet,
         } => {
-            use rbdgen::ddp_cli::ProblemKind;
-            let out = out.unwrap_or_else(|| {
-                PathBuf::from(match problem {
-                    ProblemKind::Planar => "results/planar_bounding",
-                    ProblemKind::Cheetah => "results/cheetah_bounding",
-                    ProblemKind::CheetahCrocoddyl => "results/cheetah_crocoddyl",
-                })
-            });
-            rbdgen::ddp_cli::run(problem, mode, max_iterations, &out, quiet)
+            let out = out.unwrap_or_else(|| problem.default_out());
+            rbdgen::ddp_cli::run(problem, mode.into(), max_iterations, &out, quiet)
                 .map_err(|e| format!("error: {e}"))?;
         }
         Command::BenchDdp {
@@ -408,16 +403,21 @@ fn run(cli: Cli) -> Result<(), String> {
             modes,
             out,
         } => {
-            use rbdgen::ddp_cli::ProblemKind;
-            if problem == ProblemKind::Planar {
+            let modes: Vec<SecondOrder> = modes.into_iter().map(Into::into).collect();
+            if problem == GaitChoice::Planar {
                 let out = out.unwrap_or_else(|| PathBuf::from("results/bench_ddp"));
-                rbdgen::ddp_cli::bench_planar(
-                    runs, iterations, seed, u_noise, x_noise, &modes, &out,
-                )
-                .map_err(|e| format!("error: {e}"))?;
+                let b = rbdgen::ddp_bench::PlanarBench {
+                    runs,
+                    iterations,
+                    seed,
+                    u_noise,
+                    x_noise,
+                    modes,
+                };
+                rbdgen::ddp_bench::bench_planar(&b, &out).map_err(|e| format!("error: {e}"))?;
             } else {
                 let out = out.unwrap_or_else(|| PathBuf::from("results/bench_cheetah"));
-                rbdgen::ddp_cli::bench_cheetah(problem, reps, &modes, anchor.as_deref(), &out)
+                rbdgen::ddp_bench::bench_cheetah(problem, reps, &modes, anchor.as_deref(), &out)
                     .map_err(|e| format!("error: {e}"))?;
             }
         }
