@@ -7,10 +7,15 @@
 
 mod common;
 
-use rbdgen::cheetah::{self, CheetahSpec};
 use rbdgen::robots::mini_cheetah::Generated;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
-use rbdgen_runtime::{DdpOptions, DdpSolver, NodeKind, ProblemError, SecondOrder, Termination};
+use rbdgen_ddp::problems::crocoddyl_phases::crocoddyl_gait;
+use rbdgen_ddp::problems::mini_cheetah::{self as cheetah, CheetahSpec};
+use rbdgen_ddp::problems::planar_bound::FRICTION;
+use rbdgen_ddp::problems::total_mass;
+use rbdgen_ddp::{
+    DdpOptions, DdpSolver, NodeKind, SecondOrder, ShootingProblemError, Termination,
+};
 
 fn short() -> CheetahSpec {
     CheetahSpec {
@@ -23,7 +28,7 @@ fn short() -> CheetahSpec {
 
 fn solver(options: DdpOptions) -> DdpSolver<Generated> {
     let mut problem = cheetah::bounding(Generated::new(), &short()).unwrap();
-    let us = cheetah::guess(&mut problem);
+    let us = cheetah::guess(&mut problem).unwrap();
     DdpSolver::new(problem, options, &us).unwrap()
 }
 
@@ -46,7 +51,7 @@ fn a_short_3d_bound_converges_to_a_physical_motion() {
     let (lowest, ratio, normal) = cheetah::physical_checks(s.problem_mut(), &xs, &ls);
     assert!(lowest > -1e-3, "a swing foot {lowest} m below the ground");
     assert!(
-        ratio <= rbdgen::bounding::FRICTION,
+        ratio <= FRICTION,
         "friction ratio {ratio}"
     );
     assert!(normal > 0.0, "a stance foot pulls: {normal} N");
@@ -89,7 +94,7 @@ fn the_3d_sweep_model_is_exact_to_second_order_along_the_step() {
 
 #[test]
 fn crocoddyl_phases_have_the_anchor_node_structure() {
-    let p = cheetah::crocoddyl_gait(Generated::new(), 0.15).unwrap();
+    let p = crocoddyl_gait(Generated::new(), 0.15).unwrap();
     let running = p
         .nodes()
         .iter()
@@ -99,8 +104,8 @@ fn crocoddyl_phases_have_the_anchor_node_structure() {
     assert_eq!((running, impacts), (60, 2));
     assert!((p.times().last().unwrap() - 0.6).abs() < 1e-12);
     // a robot without the toes gets a clear error
-    let e = cheetah::crocoddyl_gait(Planar::new(), 0.15).unwrap_err();
-    assert!(matches!(e, ProblemError::UnknownContact { .. }), "{e}");
+    let e = crocoddyl_gait(Planar::new(), 0.15).unwrap_err();
+    assert!(matches!(e, ShootingProblemError::UnknownContact { .. }), "{e}");
     assert!(e.to_string().contains("toe_fr"), "{e}");
 }
 
@@ -114,4 +119,19 @@ fn mrneac_and_tensor_take_the_same_iterates_in_3d() {
     let mut a = solver(opts(SecondOrder::Mrneac));
     let mut b = solver(opts(SecondOrder::Tensor));
     common::ddp_model::assert_same_iterates(&mut a, &mut b, 3, |_, _, _, _, _| {});
+}
+
+#[test]
+fn the_total_mass_comes_from_the_robot() {
+    // the model's masses: 8.252 kg (planar quadruped), 8.852 kg (Mini
+    // Cheetah), from gravity on root_z by RNEA
+    let planar = total_mass(&mut Planar::new()).unwrap();
+    assert!((planar - 8.252).abs() < 1e-12, "{planar}");
+    let cheetah = total_mass(&mut Generated::new()).unwrap();
+    assert!((cheetah - 8.852).abs() < 1e-12, "{cheetah}");
+    // a robot without a vertical root coordinate gets a clear error
+    let pendubot = rbdgen::robots::pendubot_4::Generated::new();
+    let mut p = pendubot;
+    let e = total_mass(&mut p).unwrap_err();
+    assert!(e.to_string().contains("root_z"), "{e}");
 }

@@ -12,7 +12,7 @@
 mod common;
 
 use common::alloc::allocations_in;
-use common::{Rng, rel_err};
+use common::{Rng, rel_err, fd_jacobian};
 use nalgebra::DMatrix;
 use rbdgen::robots::MODELS;
 use rbdgen::with_robot;
@@ -55,22 +55,6 @@ fn nu_impact<R: Robot>(robot: &mut R, q: &[f64], vm: &[f64]) -> Vec<f64> {
     let mut d = ContactDynamics::for_robot(robot);
     d.impact(robot, q, vm).expect("regular contact set");
     d.v_plus.iter().chain(d.impulse.iter()).copied().collect()
-}
-
-/// Central-difference Jacobian: column j = d f / d x_j.
-fn fd(x: &[f64], mut f: impl FnMut(&[f64]) -> Vec<f64>) -> DMatrix<f64> {
-    let m = f(x).len();
-    let mut out = DMatrix::zeros(m, x.len());
-    for j in 0..x.len() {
-        let (mut xp, mut xm) = (x.to_vec(), x.to_vec());
-        xp[j] += H;
-        xm[j] -= H;
-        let (fp, fm) = (f(&xp), f(&xm));
-        for i in 0..m {
-            out[(i, j)] = (fp[i] - fm[i]) / (2.0 * H);
-        }
-    }
-    out
 }
 
 fn stack(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
@@ -142,7 +126,7 @@ fn check_robot<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng)
     p.forward(robot, &c.q, &c.v, &c.tau)
         .expect("regular contact set");
     // first order
-    let dq = fd(&c.q, |q| nu(robot, q, &c.v, &c.tau));
+    let dq = fd_jacobian(&c.q, H, |q| nu(robot, q, &c.v, &c.tau));
     check(
         "forward_dq",
         name,
@@ -150,7 +134,7 @@ fn check_robot<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng)
         &dq,
         FD_TOL,
     );
-    let dv = fd(&c.v, |v| nu(robot, &c.q, v, &c.tau));
+    let dv = fd_jacobian(&c.v, H, |v| nu(robot, &c.q, v, &c.tau));
     check(
         "forward_dv",
         name,
@@ -158,7 +142,7 @@ fn check_robot<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng)
         &dv,
         FD_TOL,
     );
-    let dt = fd(&c.tau, |t| nu(robot, &c.q, &c.v, t));
+    let dt = fd_jacobian(&c.tau, H, |t| nu(robot, &c.q, &c.v, t));
     check(
         "forward_dtau",
         name,
@@ -175,13 +159,13 @@ fn check_robot<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng)
         p.hess_qtau.clone(),
     ];
     // qq[(i, j)] = d(γᵀ ν_q)_i / dq_j ; qv[(i, j)] = d(γᵀ ν_v)_j / dq_i
-    let fqq = fd(&c.q, |q| gamma_nu_z(robot, &c, q, &c.v, &c.tau, 0));
+    let fqq = fd_jacobian(&c.q, H, |q| gamma_nu_z(robot, &c, q, &c.v, &c.tau, 0));
     check("forward_hess.qq", name, &paper[0], &fqq, FD_TOL);
-    let fqv = fd(&c.q, |q| gamma_nu_z(robot, &c, q, &c.v, &c.tau, 1));
+    let fqv = fd_jacobian(&c.q, H, |q| gamma_nu_z(robot, &c, q, &c.v, &c.tau, 1));
     check("forward_hess.qv", name, &paper[1], &fqv.transpose(), FD_TOL);
-    let fvv = fd(&c.v, |v| gamma_nu_z(robot, &c, &c.q, v, &c.tau, 1));
+    let fvv = fd_jacobian(&c.v, H, |v| gamma_nu_z(robot, &c, &c.q, v, &c.tau, 1));
     check("forward_hess.vv", name, &paper[2], &fvv, FD_TOL);
-    let fqt = fd(&c.q, |q| gamma_nu_z(robot, &c, q, &c.v, &c.tau, 2));
+    let fqt = fd_jacobian(&c.q, H, |q| gamma_nu_z(robot, &c, q, &c.v, &c.tau, 2));
     check(
         "forward_hess.qtau",
         name,
@@ -203,7 +187,7 @@ fn check_robot<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng)
     // impact map
     let vm = &c.v;
     p.impact(robot, &c.q, vm).expect("regular contact set");
-    let iq = fd(&c.q, |q| nu_impact(robot, q, vm));
+    let iq = fd_jacobian(&c.q, H, |q| nu_impact(robot, q, vm));
     check(
         "impact_dq",
         name,
@@ -211,7 +195,7 @@ fn check_robot<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng)
         &iq,
         FD_TOL,
     );
-    let iv = fd(vm, |v| nu_impact(robot, &c.q, v));
+    let iv = fd_jacobian(vm, H, |v| nu_impact(robot, &c.q, v));
     check(
         "impact_dv",
         name,
@@ -220,9 +204,9 @@ fn check_robot<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng)
         FD_TOL,
     );
     p.impact_hess(robot, &c.gq, &c.gl).unwrap();
-    let hq = fd(&c.q, |q| gamma_impact_z(robot, &c, q, vm, 0));
+    let hq = fd_jacobian(&c.q, H, |q| gamma_impact_z(robot, &c, q, vm, 0));
     check("impact_hess.qq", name, &p.impact_hess_qq, &hq, FD_TOL);
-    let hv = fd(&c.q, |q| gamma_impact_z(robot, &c, q, vm, 1));
+    let hv = fd_jacobian(&c.q, H, |q| gamma_impact_z(robot, &c, q, vm, 1));
     check(
         "impact_hess.qv",
         name,
@@ -231,7 +215,7 @@ fn check_robot<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng)
         FD_TOL,
     );
     // and v⁻v⁻ really is zero
-    let vv = fd(vm, |v| gamma_impact_z(robot, &c, &c.q, v, 1));
+    let vv = fd_jacobian(vm, H, |v| gamma_impact_z(robot, &c, &c.q, v, 1));
     assert!(vv.amax() < 1e-6, "{name}: impact is not linear in v⁻");
 }
 

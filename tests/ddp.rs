@@ -8,13 +8,15 @@ mod common;
 
 use common::Rng;
 use nalgebra::{DMatrix, DVector};
-use rbdgen::bounding::{BoundingSpec, noisy_guess, options, pd_guess, planar_bounding};
+use rbdgen_ddp::problems::noisy_guess;
+use rbdgen_ddp::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
 use rbdgen::robots::planar_quadruped::Generated;
 use rbdgen_codegen::GenericRobot;
-use rbdgen_runtime::{
-    Contact, DdpOptions, DdpSolver, GaitBuilder, ImpactStep, Phase, ProblemError, Robot,
-    SecondOrder, StateCost,
+use rbdgen_ddp::{
+    CostError, DdpOptions, DdpSolver, GaitBuilder, ImpactStep, Phase, Quadratic, SecondOrder,
+    Selector, ShootingProblemError,
 };
+use rbdgen_runtime::{Contact, Robot};
 
 /// A short bound: every phase kind, both impacts, both switching
 /// constraints, 48 nodes.
@@ -266,7 +268,7 @@ fn a_terrible_guess_ends_finite_with_the_best_trajectory() {
 
 fn x0() -> Vec<f64> {
     let mut x = vec![0.0; 14];
-    x[..7].copy_from_slice(&rbdgen::bounding::planar_q0());
+    x[..7].copy_from_slice(&rbdgen_ddp::problems::planar_bound::planar_q0());
     x
 }
 
@@ -276,7 +278,7 @@ fn bad_problem_definitions_get_clear_errors() {
     let e = GaitBuilder::new()
         .build(Generated::new(), &x0())
         .unwrap_err();
-    assert!(matches!(e, ProblemError::NoPhases), "{e}");
+    assert!(matches!(e, ShootingProblemError::NoPhases), "{e}");
     let e = GaitBuilder::new()
         .phase(Phase::new("stance", &["back_foot"], 0, h))
         .build(Generated::new(), &x0())
@@ -302,14 +304,33 @@ fn bad_problem_definitions_get_clear_errors() {
     let e = GaitBuilder::new()
         .phase(
             Phase::new("stance", &["back_foot"], 3, h)
-                .terminal(StateCost::new(&[0.0; 3], &[1.0; 3])),
+                .terminal(Quadratic::new(Selector::State, &[0.0; 3], &[1.0; 3])),
         )
         .build(Generated::new(), &x0())
         .unwrap_err();
     assert!(
-        e.to_string().contains("x_ref") && e.to_string().contains("14"),
+        e.to_string().contains("reference") && e.to_string().contains("14"),
         "{e}"
     );
+    assert!(
+        matches!(
+            e,
+            ShootingProblemError::Cost {
+                source: CostError::WrongLength { got: 3, want: 14, .. },
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    // a terminal cost cannot read controls
+    let e = GaitBuilder::new()
+        .phase(
+            Phase::new("stance", &["back_foot"], 3, h)
+                .terminal(Quadratic::new(Selector::Control, &[0.0; 4], &[1.0; 4])),
+        )
+        .build(Generated::new(), &x0())
+        .unwrap_err();
+    assert!(e.to_string().contains("Selector::State"), "{e}");
     let mut bad = x0();
     bad[3] = f64::NAN;
     let e = GaitBuilder::new()

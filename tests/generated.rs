@@ -12,7 +12,7 @@
 mod common;
 
 use common::alloc::allocations_in;
-use common::{Rng, rel_err};
+use common::{Rng, rel_err, fd_jacobian};
 use nalgebra::DMatrix;
 use rbdgen::robots::MODELS;
 use rbdgen::with_robot;
@@ -207,24 +207,6 @@ fn generated_matches_generic_on_every_function() {
     }
 }
 
-/// Central difference of `f` along every coordinate of `x`: column j is
-/// `(f(x + h e_j) - f(x - h e_j)) / 2h`.
-fn fd_jacobian(x: &[f64], mut f: impl FnMut(&[f64]) -> Vec<f64>) -> DMatrix<f64> {
-    let m = f(x).len();
-    let mut out = DMatrix::zeros(m, x.len());
-    for j in 0..x.len() {
-        let mut xp = x.to_vec();
-        let mut xm = x.to_vec();
-        xp[j] += H;
-        xm[j] -= H;
-        let (fp, fm) = (f(&xp), f(&xm));
-        for i in 0..m {
-            out[(i, j)] = (fp[i] - fm[i]) / (2.0 * H);
-        }
-    }
-    out
-}
-
 fn grad_of(g: &mut GenericRobot, s: &State) -> [Vec<f64>; 4] {
     all(g, s).grad
 }
@@ -251,24 +233,24 @@ fn derivatives_match_finite_differences() {
         let s = State::random(n, r, &mut rng);
         let base = all(g, &s);
         // rnea_dq, rnea_dv
-        let dq = fd_jacobian(&s.q, |q| {
+        let dq = fd_jacobian(&s.q, H, |q| {
             let mut t = vec![0.0; n];
             g.rnea(q, &s.v, &s.a, &mut t);
             t
         });
         check("rnea_dq", name, base.dq.as_slice(), dq.as_slice(), FD_TOL);
-        let dv = fd_jacobian(&s.v, |v| {
+        let dv = fd_jacobian(&s.v, H, |v| {
             let mut t = vec![0.0; n];
             g.rnea(&s.q, v, &s.a, &mut t);
             t
         });
         check("rnea_dv", name, base.dv.as_slice(), dv.as_slice(), FD_TOL);
         // mrneac_grad vs FD of mrneac
-        let sq = fd_jacobian(&s.q, |q| {
+        let sq = fd_jacobian(&s.q, H, |q| {
             vec![g.mrneac(q, &s.v, &s.a, &s.lambda, &s.mu, &s.pi)]
         });
         check("mrneac_grad.q", name, &base.grad[0], sq.as_slice(), FD_TOL);
-        let sv = fd_jacobian(&s.v, |v| {
+        let sv = fd_jacobian(&s.v, H, |v| {
             vec![g.mrneac(&s.q, v, &s.a, &s.lambda, &s.mu, &s.pi)]
         });
         check("mrneac_grad.v", name, &base.grad[1], sv.as_slice(), FD_TOL);
@@ -286,7 +268,7 @@ fn derivatives_match_finite_differences() {
             1e-12,
         );
         // Hessian blocks vs FD of the gradient: qq[(i, j)] = d gq_j / dq_i etc.
-        let dgq = fd_jacobian(&s.q, |q| {
+        let dgq = fd_jacobian(&s.q, H, |q| {
             let st = State {
                 q: q.to_vec(),
                 ..clone_state(&s)
@@ -332,7 +314,7 @@ fn derivatives_match_finite_differences() {
                 FD_TOL,
             );
         }
-        let dgv = fd_jacobian(&s.v, |v| {
+        let dgv = fd_jacobian(&s.v, H, |v| {
             let st = State {
                 v: v.to_vec(),
                 ..clone_state(&s)

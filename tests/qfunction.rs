@@ -9,10 +9,32 @@ mod common;
 use common::{Rng, rel_err};
 use nalgebra::{DMatrix, DVector};
 use rbdgen::robots::planar_quadruped;
-use rbdgen_runtime::{
-    CostDerivatives, EulerStep, QExpansion, QuadraticCost, ResidualDerivatives, Robot, RunningCost,
-    SecondOrder,
+use rbdgen_ddp::{
+    CostDerivatives, CostSum, EulerStep, QExpansion, Quadratic, RunningCost, SecondOrder, Selector,
 };
+use rbdgen_runtime::{ResidualDerivatives, Robot};
+
+/// A separable quadratic running cost `½‖x - x_ref‖²_Wx + ½‖u - u_ref‖²_Wu
+/// + ½‖λ - λ_ref‖²_Wλ` (diagonal weights): its data, and the same as three
+/// residual × activation terms ([`QuadraticCost::terms`]).
+struct QuadraticCost {
+    x_ref: DVector<f64>,
+    wx: DVector<f64>,
+    u_ref: DVector<f64>,
+    wu: DVector<f64>,
+    lambda_ref: DVector<f64>,
+    wl: DVector<f64>,
+}
+
+impl QuadraticCost {
+    fn terms(&self) -> CostSum {
+        let q = |sel, r: &DVector<f64>, w: &DVector<f64>| Quadratic::new(sel, r.as_slice(), w.as_slice());
+        CostSum::new()
+            .with(q(Selector::State, &self.x_ref, &self.wx))
+            .with(q(Selector::Control, &self.u_ref, &self.wu))
+            .with(q(Selector::Force, &self.lambda_ref, &self.wl))
+    }
+}
 
 const H: f64 = 1e-6;
 
@@ -20,7 +42,8 @@ const H: f64 = 1e-6;
 fn derivs(cost: &QuadraticCost, x: &[f64], u: &[f64], step: &EulerStep) -> CostDerivatives {
     let r = step.partials.dynamics.lambda.len();
     let mut d = CostDerivatives::new(x.len(), u.len(), r);
-    cost.add_derivatives(x, u, step.partials.dynamics.lambda.as_slice(), &mut d);
+    let lam = step.partials.dynamics.lambda.as_slice();
+    cost.terms().add_derivatives(x, u, lam, &mut d);
     d
 }
 
@@ -164,12 +187,13 @@ fn expansion_does_not_allocate() {
     let mut step = EulerStep::new(n, r, &act, 0.01);
     let mut q = QExpansion::new(2 * n, nu, r);
     let mut d = CostDerivatives::new(2 * n, nu, r);
+    let terms = cost.terms();
     let allocs = common::alloc::allocations_in(|| {
         for mode in [SecondOrder::Mrneac, SecondOrder::None] {
             step.step(&mut robot, &x, &u).unwrap();
             d.clear();
             let lam = step.partials.dynamics.lambda.as_slice();
-            cost.add_derivatives(&x, &u, lam, &mut d);
+            terms.add_derivatives(&x, &u, lam, &mut d);
             q.expand(&mut robot, &mut step, &d, &vx, &vxx, mode)
                 .unwrap();
         }

@@ -6,28 +6,14 @@
 mod common;
 
 use common::alloc::allocations_in;
-use common::{Rng, rel_err};
+use common::{Rng, rel_err, fd_jacobian};
 use nalgebra::{DMatrix, DVector};
 use rbdgen::robots::{mini_cheetah, planar_quadruped};
-use rbdgen_runtime::{EulerStep, ImpactStep, ResidualDerivatives, Robot};
+use rbdgen_ddp::{EulerStep, ImpactStep};
+use rbdgen_runtime::{ResidualDerivatives, Robot};
 
 const H: f64 = 1e-6;
 const TOL: f64 = 1e-6;
-
-fn fd(x: &[f64], mut f: impl FnMut(&[f64]) -> Vec<f64>) -> DMatrix<f64> {
-    let m = f(x).len();
-    let mut out = DMatrix::zeros(m, x.len());
-    for j in 0..x.len() {
-        let (mut xp, mut xm) = (x.to_vec(), x.to_vec());
-        xp[j] += H;
-        xm[j] -= H;
-        let (fp, fm) = (f(&xp), f(&xm));
-        for i in 0..m {
-            out[(i, j)] = (fp[i] - fm[i]) / (2.0 * H);
-        }
-    }
-    out
-}
 
 fn check(what: &str, got: &DMatrix<f64>, want: &DMatrix<f64>) {
     let e = rel_err(got.as_slice(), want.as_slice());
@@ -60,20 +46,20 @@ fn euler_checks<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng
         let lam: Vec<f64> = t.partials.dynamics.lambda.iter().copied().collect();
         (t.x_next.iter().copied().collect::<Vec<f64>>(), lam, t)
     };
-    let want_fx = fd(&x, |x| out(robot, x, &u).0);
+    let want_fx = fd_jacobian(&x, H, |x| out(robot, x, &u).0);
     check(&format!("{name}: fx"), &fx, &want_fx);
-    let want_fu = fd(&u, |u| out(robot, &x, u).0);
+    let want_fu = fd_jacobian(&u, H, |u| out(robot, &x, u).0);
     check(&format!("{name}: fu"), &fu, &want_fu);
     if r > 0 {
         check(
             &format!("{name}: lambda_x"),
             &lx,
-            &fd(&x, |x| out(robot, x, &u).1),
+            &fd_jacobian(&x, H, |x| out(robot, x, &u).1),
         );
         check(
             &format!("{name}: lambda_u"),
             &lu,
-            &fd(&u, |u| out(robot, &x, u).1),
+            &fd_jacobian(&u, H, |u| out(robot, &x, u).1),
         );
     }
     // second order: derivative of g(x, u) = fxᵀ γx + λxᵀ γλ (resp. u)
@@ -99,14 +85,14 @@ fn euler_checks<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng
     check(
         &format!("{name}: xx"),
         &s.xx,
-        &fd(&x, |x| grad_x(robot, x, &u)),
+        &fd_jacobian(&x, H, |x| grad_x(robot, x, &u)),
     );
     check(
         &format!("{name}: ux"),
         &s.ux,
-        &fd(&x, |x| grad_u(robot, x, &u)),
+        &fd_jacobian(&x, H, |x| grad_u(robot, x, &u)),
     );
-    let uu = fd(&u, |u| grad_u(robot, &x, u));
+    let uu = fd_jacobian(&u, H, |u| grad_u(robot, &x, u));
     assert!(
         uu.amax() < 1e-6 * (1.0 + fu.amax()),
         "{name}: uu is not zero: {}",
@@ -127,9 +113,9 @@ fn impact_checks<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rn
         t.step(robot, x).unwrap();
         t
     };
-    let want = fd(&x, |x| out(robot, x).x_next.iter().copied().collect());
+    let want = fd_jacobian(&x, H, |x| out(robot, x).x_next.iter().copied().collect());
     check(&format!("{name}: impact fx"), &s.fx, &want);
-    let want = fd(&x, |x| {
+    let want = fd_jacobian(&x, H, |x| {
         out(robot, x)
             .partials
             .dynamics
@@ -144,7 +130,7 @@ fn impact_checks<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rn
         DVector::from_column_slice(&gx),
         DVector::from_column_slice(&gl),
     );
-    let want = fd(&x, |x| {
+    let want = fd_jacobian(&x, H, |x| {
         let t = out(robot, x);
         (t.fx.transpose() * &gxv + t.impulse_x.transpose() * &glv)
             .iter()

@@ -48,25 +48,8 @@ fn check(what: &str, got: &[f64], want: &[f64], tol: f64) {
     );
 }
 
-/// SplitMix64: a small deterministic generator for test states.
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-    fn vec(&mut self, n: usize, lo: f64, hi: f64) -> Vec<f64> {
-        (0..n).map(|_| self.range(lo, hi)).collect()
-    }
-}
+/// The shared deterministic generator (`rbdgen_runtime::util`).
+use rbdgen_runtime::util::SplitMix64 as Rng;
 
 struct State {
     q: Vec<f64>,

@@ -150,28 +150,14 @@ fn calibrate(mut f: impl FnMut(u64) -> f64, target: Duration) -> u64 {
     }
 }
 
+/// The median (the shared `rbdgen_runtime::util::median`; NaN if no
+/// sample, which the sampling loop never produces).
 fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+    rbdgen_runtime::util::median(&mut v).unwrap_or(f64::NAN)
 }
 
-/// SplitMix64: a deterministic state for every n.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn vec(&mut self, k: usize, lo: f64, hi: f64) -> Vec<f64> {
-        (0..k).map(|_| lo + (hi - lo) * self.next()).collect()
-    }
-}
+/// SplitMix64: a deterministic state for every n (the shared copy).
+use rbdgen_runtime::util::SplitMix64 as Rng;
 
 /// One row of the study (median ns per call).
 struct Row {

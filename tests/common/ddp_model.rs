@@ -1,6 +1,7 @@
 //! The expected-change model of a DDP step against the rollout's cost.
 
-use rbdgen_runtime::{DdpSolver, ResidualDerivatives};
+use rbdgen_ddp::DdpSolver;
+use rbdgen_runtime::ResidualDerivatives;
 
 /// The smallest regularization `start · 4^k` at which every `Q_uu + reg I`
 /// of the backward sweep is positive definite (left set on the solver).

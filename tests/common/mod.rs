@@ -29,25 +29,27 @@ pub fn rel_err(got: &[f64], want: &[f64]) -> f64 {
     if scale > 0.0 { err / scale } else { err }
 }
 
-/// A small deterministic generator (SplitMix64) for test states.
-pub struct Rng(pub u64);
+/// The deterministic generator of the test states (one shared copy:
+/// `rbdgen_runtime::util::SplitMix64`).
+pub use rbdgen_runtime::util::SplitMix64 as Rng;
 
-impl Rng {
-    /// Next uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
+/// Central difference of `f` along every coordinate of `x` with step `h`:
+/// column j is `(f(x + h e_j) - f(x - h e_j)) / 2h`.
+pub fn fd_jacobian(
+    x: &[f64],
+    h: f64,
+    mut f: impl FnMut(&[f64]) -> Vec<f64>,
+) -> nalgebra::DMatrix<f64> {
+    let m = f(x).len();
+    let mut out = nalgebra::DMatrix::zeros(m, x.len());
+    for j in 0..x.len() {
+        let (mut xp, mut xm) = (x.to_vec(), x.to_vec());
+        xp[j] += h;
+        xm[j] -= h;
+        let (fp, fm) = (f(&xp), f(&xm));
+        for i in 0..m {
+            out[(i, j)] = (fp[i] - fm[i]) / (2.0 * h);
+        }
     }
-    /// Next uniform in [lo, hi).
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-    /// A vector of `n` uniforms in [lo, hi).
-    pub fn vec(&mut self, n: usize, lo: f64, hi: f64) -> Vec<f64> {
-        (0..n).map(|_| self.range(lo, hi)).collect()
-    }
+    out
 }

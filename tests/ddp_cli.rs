@@ -1,0 +1,174 @@
+//! `rbdgen ddp` and `rbdgen bench-ddp` end to end: a closed standard output
+//! (`| head -1`) neither panics nor loses the files, an unwritable output
+//! directory is refused before any optimization, counts that would print
+//! NaN are refused, and `--help` lists the enumerated values.
+
+use std::path::PathBuf;
+use std::process::{Command, Output, Stdio};
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rbdgen-ddp-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn rbdgen(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rbdgen"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+/// Runs the binary with its standard output a pipe whose reading end is
+/// closed at once (what `| head -1` does after one line).
+fn with_closed_stdout(args: &[&str]) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rbdgen"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    drop(child.stdout.take());
+    child.wait_with_output().expect("the binary ends")
+}
+
+fn assert_quiet_success(what: &str, out: &Output) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{what}: {stderr}");
+    assert_ne!(out.status.code(), Some(101), "{what}: {stderr}");
+    assert!(out.status.success(), "{what}: {:?} {stderr}", out.status);
+}
+
+#[test]
+fn ddp_with_a_closed_stdout_writes_its_files_and_ends_quietly() {
+    for (name, extra) in [
+        ("table", &[][..]),
+        ("quiet", &["--quiet"][..]),
+        ("tensor", &["--mode", "tensor"][..]),
+    ] {
+        let dir = scratch(&format!("pipe-{name}"));
+        let d = dir.to_str().unwrap();
+        let mut args = vec!["ddp", "--max-iterations", "2", "--out", d];
+        args.extend_from_slice(extra);
+        let out = with_closed_stdout(&args);
+        assert_quiet_success(name, &out);
+        for f in [
+            "trajectory.json",
+            "trajectory.csv",
+            "cost.svg",
+            "snapshots.svg",
+            "animation.svg",
+        ] {
+            assert!(dir.join(f).is_file(), "{name}: {f} not written");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+#[test]
+fn bench_ddp_with_a_closed_stdout_writes_its_files_and_ends_quietly() {
+    let dir = scratch("pipe-bench");
+    let d = dir.to_str().unwrap();
+    let args = [
+        "bench-ddp",
+        "--runs",
+        "1",
+        "--iterations",
+        "1",
+        "--modes",
+        "none",
+        "--out",
+        d,
+    ];
+    let out = with_closed_stdout(&args);
+    assert_quiet_success("bench-ddp", &out);
+    assert!(dir.join("bench_ddp.json").is_file());
+    assert!(dir.join("bench_ddp.svg").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn counts_that_would_print_nan_are_refused() {
+    let dir = scratch("counts");
+    let d = dir.to_str().unwrap();
+    for (option, args) in [
+        ("--runs", vec!["bench-ddp", "--runs", "0", "--out", d]),
+        ("--iterations", vec!["bench-ddp", "--iterations", "0", "--out", d]),
+        (
+            "--reps",
+            vec!["bench-ddp", "--problem", "cheetah-crocoddyl", "--reps", "0", "--out", d],
+        ),
+    ] {
+        let out = rbdgen(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(!out.status.success(), "{option} 0 accepted: {stdout}");
+        assert!(stderr.contains(option), "{option}: {stderr}");
+        assert!(!stdout.contains("NaN"), "{option}: {stdout}");
+        assert!(!stderr.contains("panicked"), "{option}: {stderr}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_unwritable_output_directory_is_refused_before_optimizing() {
+    let dir = scratch("unwritable");
+    // a file where a directory should be: no user (root included) can
+    // create the output directory under it
+    let blocker = dir.join("not-a-directory");
+    std::fs::write(&blocker, "").unwrap();
+    let out_dir = blocker.join("out");
+    let o = out_dir.to_str().unwrap();
+    for args in [
+        vec!["ddp", "--max-iterations", "2", "--out", o],
+        vec!["bench-ddp", "--runs", "1", "--iterations", "1", "--out", o],
+    ] {
+        let out = rbdgen(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(!out.status.success(), "{args:?}: {stdout}");
+        assert!(
+            stderr.contains("not-a-directory") && stderr.contains("--out"),
+            "{args:?}: {stderr}"
+        );
+        // nothing was optimized: no table, no nominal
+        assert!(stdout.trim().is_empty(), "{args:?} optimized first: {stdout}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn help_lists_the_enumerated_values() {
+    let out = rbdgen(&["ddp", "--help"]);
+    let help = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success());
+    assert!(
+        help.contains("possible values") || help.contains("Possible values"),
+        "{help}"
+    );
+    for v in ["planar", "cheetah-crocoddyl", "mrneac", "tensor", "none"] {
+        assert!(help.contains(v), "{v}: {help}");
+    }
+    let out = rbdgen(&["bench-ddp", "--help"]);
+    let help = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        help.contains("possible values") || help.contains("Possible values"),
+        "{help}"
+    );
+    // a wrong value is refused with the list
+    let out = rbdgen(&["ddp", "--mode", "cubic"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("mrneac") && stderr.contains("tensor"),
+        "{stderr}"
+    );
+    // iLQR's other name still works
+    let dir = scratch("ilqr");
+    let d = dir.to_str().unwrap();
+    let out = rbdgen(&["ddp", "--mode", "ilqr", "--max-iterations", "0", "--quiet", "--out", d]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let _ = std::fs::remove_dir_all(&dir);
+}
