@@ -80,7 +80,11 @@ pub struct PlanarBench {
 /// `rbdgen bench-ddp`: the Fig. 3 protocol.
 pub fn bench_planar(b: &PlanarBench, out: &Path) -> Result<(), DdpCliError> {
     at_least_one("runs", b.runs, "give at least one noise realization")?;
-    at_least_one("iterations", b.iterations, "give at least one iteration per run")?;
+    at_least_one(
+        "iterations",
+        b.iterations,
+        "give at least one iteration per run",
+    )?;
     if b.modes.is_empty() {
         return Err(DdpCliError::Count {
             option: "modes",
@@ -186,7 +190,11 @@ fn run_result<R: ResidualDerivatives>(
 type Medians = (SecondOrder, f64, f64, Option<f64>);
 
 /// The summary table (medians over the runs) per mode.
-fn summary(con: &Console, b: &PlanarBench, results: &[RunResult]) -> Result<Vec<Medians>, DdpCliError> {
+fn summary(
+    con: &Console,
+    b: &PlanarBench,
+    results: &[RunResult],
+) -> Result<Vec<Medians>, DdpCliError> {
     con.line(&format!("\nsummary (medians over {} runs):", b.runs));
     con.line(&format!(
         "{:>7} {:>9} {:>10} {:>14} {:>10} {:>9} {:>8} {:>9} {:>9}",
@@ -211,7 +219,10 @@ fn summary(con: &Console, b: &PlanarBench, results: &[RunResult]) -> Result<Vec<
         };
         let (bwd, fwd) = (per(|r| r.sweeps), per(|r| r.rollouts));
         let mt = median_of(&format!("the median time of mode {name}"), &mut t)?;
-        let mpi = median_of(&format!("the median time per iteration of mode {name}"), &mut pi)?;
+        let mpi = median_of(
+            &format!("the median time per iteration of mode {name}"),
+            &mut pi,
+        )?;
         let mc = median_of(&format!("the median cost of mode {name}"), &mut c)?;
         let mconv = median(&mut conv);
         con.line(&format!(
@@ -410,7 +421,10 @@ pub fn bench_cheetah(
     }
     let json = serde_json::to_string_pretty(&rows)?;
     write(&out.join("bench_cheetah.json"), &json)?;
-    con.line(&format!("wrote {}", out.join("bench_cheetah.json").display()));
+    con.line(&format!(
+        "wrote {}",
+        out.join("bench_cheetah.json").display()
+    ));
     con.finish()
 }
 

@@ -173,7 +173,10 @@ impl Console {
             return;
         }
         let mut out = std::io::stdout().lock();
-        if let Err(e) = out.write_all(s.as_bytes()).and_then(|()| out.write_all(b"\n")) {
+        if let Err(e) = out
+            .write_all(s.as_bytes())
+            .and_then(|()| out.write_all(b"\n"))
+        {
             st.closed = true;
             if e.kind() != std::io::ErrorKind::BrokenPipe {
                 st.error = Some(e);
@@ -228,7 +231,11 @@ pub(crate) fn cheetah_solver(
 ) -> Result<DdpSolver<Cheetah>, ShootingProblemError> {
     match gait {
         GaitChoice::CheetahCrocoddyl => crocoddyl_phases::solver(Cheetah::new(), options),
-        _ => mini_cheetah::solver(Cheetah::new(), &mini_cheetah::CheetahSpec::default(), options),
+        _ => mini_cheetah::solver(
+            Cheetah::new(),
+            &mini_cheetah::CheetahSpec::default(),
+            options,
+        ),
     }
 }
 
@@ -349,7 +356,10 @@ impl Job<'_> {
             ("trajectory.json", ""),
             ("trajectory.csv", ""),
             ("cost.svg", " (cost vs iteration)"),
-            ("snapshots.svg", " (stick-figure snapshots, like the paper's Fig. 1)"),
+            (
+                "snapshots.svg",
+                " (stick-figure snapshots, like the paper's Fig. 1)",
+            ),
             ("animation.svg", " (animation; open in a browser)"),
         ] {
             con.line(&format!("wrote {}{what}", out.join(file).display()));
@@ -388,4 +398,3 @@ fn physical_line(lowest: f64, ratio: f64, normal: f64) -> Result<String, DdpCliE
         finite("the largest friction ratio", ratio)?
     ))
 }
-

@@ -180,4 +180,3 @@ pub fn csv(t: &TrajectoryFile, nv: usize) -> String {
     }
     s
 }
-

@@ -4,6 +4,42 @@
 //! * [`robots`]: the models shipped in `models/`, each compiled by build.rs
 //!   into a module (`robots::mini_cheetah`, ...) implementing the runtime's
 //!   `Robot` and `Derivatives` traits with generated straight-line code.
+//! * [`ddp_cli`], [`ddp_bench`], [`ddp_files`], [`ddp_frames`]: the glue of
+//!   `rbdgen ddp` and `rbdgen bench-ddp` around the optimizer crate
+//!   `rbdgen_ddp` (which holds the problems themselves).
+//!
+//! # Example: the planar quadruped's bound, optimized
+//!
+//! A short version of the seed paper's Fig. 3 problem (every phase kind,
+//! both touchdowns, both switching constraints) on the generated planar
+//! quadruped, a PD warm start, and a few hybrid-DDP iterations:
+//!
+//! ```
+//! use rbdgen::robots::planar_quadruped::Generated;
+//! use rbdgen_ddp::problems::planar_bound::{BoundingSpec, pd_guess, planar_bounding};
+//! use rbdgen_ddp::{DdpOptions, DdpSolver, SecondOrder};
+//!
+//! let spec = BoundingSpec {
+//!     stance_knots: 10,
+//!     flight_knots: 8,
+//!     h: 2e-3,
+//!     ..BoundingSpec::default()
+//! };
+//! let mut problem = planar_bounding(Generated::new(), &spec)?;
+//! let us = pd_guess(&mut problem, 30.0, 1.0);
+//! let options = DdpOptions {
+//!     mode: SecondOrder::Mrneac,
+//!     max_iterations: 5,
+//!     al_updates: 0,
+//!     ..DdpOptions::default()
+//! };
+//! let mut solver = DdpSolver::new(problem, options, &us)?;
+//! let initial = solver.cost();
+//! let report = solver.solve();
+//! assert!(report.cost < initial, "{} -> {}", initial, report.cost);
+//! assert!(solver.states().iter().all(|x| x.iter().all(|v| v.is_finite())));
+//! # Ok::<(), rbdgen_ddp::ShootingProblemError>(())
+//! ```
 
 include!(concat!(env!("OUT_DIR"), "/dispatch.rs"));
 

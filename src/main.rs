@@ -2,10 +2,10 @@
 
 use clap::{Parser, Subcommand};
 use rbdgen::ddp_cli::{GaitChoice, ModeChoice};
-use rbdgen_ddp::SecondOrder;
 use rbdgen::eval::{evaluate, evaluate_generated, parse_state};
 use rbdgen_codegen::model::JointKind;
 use rbdgen_codegen::{LoadOptions, MimicPolicy, Model, SidecarSource, load_with};
+use rbdgen_ddp::SecondOrder;
 use rbdgen_runtime::RootKind;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -158,7 +158,12 @@ enum Command {
         #[arg(long, default_value_t = 0.05)]
         x_noise: f64,
         /// Modes (comma-separated).
-        #[arg(long, value_enum, value_delimiter = ',', default_value = "mrneac,tensor,none")]
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "mrneac,tensor,none"
+        )]
         modes: Vec<ModeChoice>,
         /// Output directory (default: results/bench_ddp, or
         /// results/bench_cheetah for the Mini Cheetah problems).

@@ -13,9 +13,7 @@ use rbdgen_ddp::problems::crocoddyl_phases::crocoddyl_gait;
 use rbdgen_ddp::problems::mini_cheetah::{self as cheetah, CheetahSpec};
 use rbdgen_ddp::problems::planar_bound::FRICTION;
 use rbdgen_ddp::problems::total_mass;
-use rbdgen_ddp::{
-    DdpOptions, DdpSolver, NodeKind, SecondOrder, ShootingProblemError, Termination,
-};
+use rbdgen_ddp::{DdpOptions, DdpSolver, NodeKind, SecondOrder, ShootingProblemError, Termination};
 
 fn short() -> CheetahSpec {
     CheetahSpec {
@@ -50,10 +48,7 @@ fn a_short_3d_bound_converges_to_a_physical_motion() {
     let ls = s.forces().to_vec();
     let (lowest, ratio, normal) = cheetah::physical_checks(s.problem_mut(), &xs, &ls);
     assert!(lowest > -1e-3, "a swing foot {lowest} m below the ground");
-    assert!(
-        ratio <= FRICTION,
-        "friction ratio {ratio}"
-    );
+    assert!(ratio <= FRICTION, "friction ratio {ratio}");
     assert!(normal > 0.0, "a stance foot pulls: {normal} N");
     // it moves forward, about at the commanded speed
     let t = s.problem().times();
@@ -105,7 +100,10 @@ fn crocoddyl_phases_have_the_anchor_node_structure() {
     assert!((p.times().last().unwrap() - 0.6).abs() < 1e-12);
     // a robot without the toes gets a clear error
     let e = crocoddyl_gait(Planar::new(), 0.15).unwrap_err();
-    assert!(matches!(e, ShootingProblemError::UnknownContact { .. }), "{e}");
+    assert!(
+        matches!(e, ShootingProblemError::UnknownContact { .. }),
+        "{e}"
+    );
     assert!(e.to_string().contains("toe_fr"), "{e}");
 }
 

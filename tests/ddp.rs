@@ -8,10 +8,10 @@ mod common;
 
 use common::Rng;
 use nalgebra::{DMatrix, DVector};
-use rbdgen_ddp::problems::noisy_guess;
-use rbdgen_ddp::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
 use rbdgen::robots::planar_quadruped::Generated;
 use rbdgen_codegen::GenericRobot;
+use rbdgen_ddp::problems::noisy_guess;
+use rbdgen_ddp::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
 use rbdgen_ddp::{
     CostError, DdpOptions, DdpSolver, GaitBuilder, ImpactStep, Phase, Quadratic, SecondOrder,
     Selector, ShootingProblemError,
@@ -303,8 +303,11 @@ fn bad_problem_definitions_get_clear_errors() {
     assert!(e.to_string().contains("h = -1"), "{e}");
     let e = GaitBuilder::new()
         .phase(
-            Phase::new("stance", &["back_foot"], 3, h)
-                .terminal(Quadratic::new(Selector::State, &[0.0; 3], &[1.0; 3])),
+            Phase::new("stance", &["back_foot"], 3, h).terminal(Quadratic::new(
+                Selector::State,
+                &[0.0; 3],
+                &[1.0; 3],
+            )),
         )
         .build(Generated::new(), &x0())
         .unwrap_err();
@@ -316,7 +319,11 @@ fn bad_problem_definitions_get_clear_errors() {
         matches!(
             e,
             ShootingProblemError::Cost {
-                source: CostError::WrongLength { got: 3, want: 14, .. },
+                source: CostError::WrongLength {
+                    got: 3,
+                    want: 14,
+                    ..
+                },
                 ..
             }
         ),
@@ -325,8 +332,11 @@ fn bad_problem_definitions_get_clear_errors() {
     // a terminal cost cannot read controls
     let e = GaitBuilder::new()
         .phase(
-            Phase::new("stance", &["back_foot"], 3, h)
-                .terminal(Quadratic::new(Selector::Control, &[0.0; 4], &[1.0; 4])),
+            Phase::new("stance", &["back_foot"], 3, h).terminal(Quadratic::new(
+                Selector::Control,
+                &[0.0; 4],
+                &[1.0; 4],
+            )),
         )
         .build(Generated::new(), &x0())
         .unwrap_err();

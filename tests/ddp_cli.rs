@@ -95,10 +95,21 @@ fn counts_that_would_print_nan_are_refused() {
     let d = dir.to_str().unwrap();
     for (option, args) in [
         ("--runs", vec!["bench-ddp", "--runs", "0", "--out", d]),
-        ("--iterations", vec!["bench-ddp", "--iterations", "0", "--out", d]),
+        (
+            "--iterations",
+            vec!["bench-ddp", "--iterations", "0", "--out", d],
+        ),
         (
             "--reps",
-            vec!["bench-ddp", "--problem", "cheetah-crocoddyl", "--reps", "0", "--out", d],
+            vec![
+                "bench-ddp",
+                "--problem",
+                "cheetah-crocoddyl",
+                "--reps",
+                "0",
+                "--out",
+                d,
+            ],
         ),
     ] {
         let out = rbdgen(&args);
@@ -134,7 +145,10 @@ fn an_unwritable_output_directory_is_refused_before_optimizing() {
             "{args:?}: {stderr}"
         );
         // nothing was optimized: no table, no nominal
-        assert!(stdout.trim().is_empty(), "{args:?} optimized first: {stdout}");
+        assert!(
+            stdout.trim().is_empty(),
+            "{args:?} optimized first: {stdout}"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -168,7 +182,20 @@ fn help_lists_the_enumerated_values() {
     // iLQR's other name still works
     let dir = scratch("ilqr");
     let d = dir.to_str().unwrap();
-    let out = rbdgen(&["ddp", "--mode", "ilqr", "--max-iterations", "0", "--quiet", "--out", d]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = rbdgen(&[
+        "ddp",
+        "--mode",
+        "ilqr",
+        "--max-iterations",
+        "0",
+        "--quiet",
+        "--out",
+        d,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -12,7 +12,7 @@
 mod common;
 
 use common::alloc::allocations_in;
-use common::{Rng, rel_err, fd_jacobian};
+use common::{Rng, fd_jacobian, rel_err};
 use nalgebra::DMatrix;
 use rbdgen::robots::MODELS;
 use rbdgen::with_robot;

@@ -28,7 +28,9 @@ struct QuadraticCost {
 
 impl QuadraticCost {
     fn terms(&self) -> CostSum {
-        let q = |sel, r: &DVector<f64>, w: &DVector<f64>| Quadratic::new(sel, r.as_slice(), w.as_slice());
+        let q = |sel, r: &DVector<f64>, w: &DVector<f64>| {
+            Quadratic::new(sel, r.as_slice(), w.as_slice())
+        };
         CostSum::new()
             .with(q(Selector::State, &self.x_ref, &self.wx))
             .with(q(Selector::Control, &self.u_ref, &self.wu))

@@ -6,7 +6,7 @@
 mod common;
 
 use common::alloc::allocations_in;
-use common::{Rng, rel_err, fd_jacobian};
+use common::{Rng, fd_jacobian, rel_err};
 use nalgebra::{DMatrix, DVector};
 use rbdgen::robots::{mini_cheetah, planar_quadruped};
 use rbdgen_ddp::{EulerStep, ImpactStep};

@@ -31,6 +31,7 @@ pub fn rel_err(got: &[f64], want: &[f64]) -> f64 {
 
 /// The deterministic generator of the test states (one shared copy:
 /// `rbdgen_runtime::util::SplitMix64`).
+#[allow(unused_imports)]
 pub use rbdgen_runtime::util::SplitMix64 as Rng;
 
 /// Central difference of `f` along every coordinate of `x` with step `h`:

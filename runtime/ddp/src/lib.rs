@@ -76,9 +76,7 @@ pub use costs::{
     CostDerivatives, CostError, CostSum, FrictionCone, Quadratic, RelaxedBarrier, RunningCost,
     Selector, TerminalCost, TorqueLimits,
 };
-pub use problem::{
-    Clearance, GaitBuilder, NodeKind, Phase, ShootingProblem, ShootingProblemError,
-};
+pub use problem::{Clearance, GaitBuilder, NodeKind, Phase, ShootingProblem, ShootingProblemError};
 pub use qfunction::{QError, QExpansion, SecondOrder};
 pub use solver::{DdpOptions, DdpSolver, IterationStats, SolveReport, Termination};
 pub use steps::{EulerStep, ImpactStep};

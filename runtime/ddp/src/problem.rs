@@ -12,12 +12,12 @@
 //! constraint that the landing feet are at ground height) is charged at the
 //! state that ends the phase.
 
-use rbdgen_runtime::DynamicsError;
 use crate::costs::{CostError, CostSum, RunningCost, TerminalCost};
+use nalgebra::DVector;
+use rbdgen_runtime::DynamicsError;
 use rbdgen_runtime::ResidualDerivatives;
 use rbdgen_runtime::{Axes, Contact};
 use rbdgen_runtime::{ContactSubset, SubsetError};
-use nalgebra::DVector;
 
 /// One phase of a gait: a contact mode held for `knots` steps of `h`.
 #[derive(Debug)]
@@ -404,11 +404,12 @@ impl GaitBuilder {
                     source,
                 })?;
             if let Some(t) = &p.terminal {
-                t.check(2 * nv).map_err(|source| ShootingProblemError::Cost {
-                    index,
-                    name: p.name.clone(),
-                    source,
-                })?;
+                t.check(2 * nv)
+                    .map_err(|source| ShootingProblemError::Cost {
+                        index,
+                        name: p.name.clone(),
+                        source,
+                    })?;
             }
             let landing: Vec<usize> = set.iter().copied().filter(|k| !prev.contains(k)).collect();
             if !landing.is_empty() {

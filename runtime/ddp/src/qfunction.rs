@@ -17,13 +17,13 @@
 //! same through the full tensor ([`SecondOrder::Tensor`]), or dropped
 //! ([`SecondOrder::None`], iLQR / Gauss-Newton).
 
-use rbdgen_runtime::DynamicsError;
 use crate::costs::CostDerivatives;
-use rbdgen_runtime::ResidualDerivatives;
-use rbdgen_runtime::linalg::{gemm_nn_add, gemm_tn_add};
-use rbdgen_runtime::GammaError;
 use crate::steps::EulerStep;
 use nalgebra::{DMatrix, DVector};
+use rbdgen_runtime::DynamicsError;
+use rbdgen_runtime::GammaError;
+use rbdgen_runtime::ResidualDerivatives;
+use rbdgen_runtime::linalg::{gemm_nn_add, gemm_tn_add};
 
 /// Which second-order dynamics information the expansion uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -14,10 +14,10 @@
 //! `xx = [[qq, qv], [qvᵀ, vv]]`, `ux = [(qτ S)ᵀ, 0]`, `uu = 0` (τ enters the
 //! KKT right-hand side linearly).
 
+use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::DynamicsError;
 use rbdgen_runtime::ResidualDerivatives;
 use rbdgen_runtime::{ContactPartials, GammaError};
-use nalgebra::{DMatrix, DVector};
 
 /// `γ_x` must have one entry per state entry.
 fn check_gamma_x(n: usize, gamma_x: &[f64]) -> Result<(), GammaError> {

@@ -40,7 +40,9 @@ pub fn crocoddyl_gait<R: ResidualDerivatives + Clone>(
     for (i, (name, contacts, knots, advance)) in plan.iter().enumerate() {
         x_ref[0] += advance * step;
         let scale = if i + 1 == plan.len() { 500.0 } else { 50.0 };
-        g = g.phase(phase(&robot, name, contacts, *knots, h, &x_ref, scale, mass));
+        g = g.phase(phase(
+            &robot, name, contacts, *knots, h, &x_ref, scale, mass,
+        ));
     }
     // the hind feet's touchdown and one four-foot knot close the cycle
     // (Crocoddyl: impulse + terminal): 60 running + 2 impact nodes
@@ -88,7 +90,6 @@ pub fn quasi_static<R: ResidualDerivatives>(
     }
     (xs, us)
 }
-
 
 /// Crocoddyl's step per half cycle in its bounding example (m).
 pub const STEP: f64 = 0.15;

@@ -20,8 +20,7 @@ use super::planar_bound::{FRICTION, TORQUE_LIMIT};
 use super::{simulate_policy, total_mass};
 use crate::{
     CostSum, DdpOptions, DdpSolver, FrictionCone, GaitBuilder, NodeKind, Phase, Quadratic,
-    RelaxedBarrier, Selector,
-    ShootingProblem, ShootingProblemError, TorqueLimits,
+    RelaxedBarrier, Selector, ShootingProblem, ShootingProblemError, TorqueLimits,
 };
 use nalgebra::DVector;
 use rbdgen_runtime::{Axes, GRAVITY, ResidualDerivatives, Robot};
@@ -131,7 +130,11 @@ pub fn phase<R: Robot>(
     let rows = 3 * contacts.len();
     let mut cost = CostSum::new()
         .with(Quadratic::new(Selector::State, x_ref, &state_weights(1.0)))
-        .with(Quadratic::new(Selector::Control, &vec![0.0; nu], &vec![0.02; nu]))
+        .with(Quadratic::new(
+            Selector::Control,
+            &vec![0.0; nu],
+            &vec![0.02; nu],
+        ))
         .with(torque_limits());
     if rows > 0 {
         let weight = mass * GRAVITY / contacts.len() as f64;
@@ -145,12 +148,21 @@ pub fn phase<R: Robot>(
     }
     Phase::new(name, contacts, knots, h)
         .cost(cost)
-        .terminal(Quadratic::new(Selector::State, x_ref, &state_weights(terminal_scale)))
+        .terminal(Quadratic::new(
+            Selector::State,
+            x_ref,
+            &state_weights(terminal_scale),
+        ))
 }
 
 /// The initial state and the ground height: `q0` with the forward speed
 /// and a downward velocity of 0.2 m/s; the ground at the hind feet.
-pub(super) fn initial_state<R: Robot>(robot: &mut R, q: [f64; NV], speed: f64, vz: f64) -> (Vec<f64>, f64) {
+pub(super) fn initial_state<R: Robot>(
+    robot: &mut R,
+    q: [f64; NV],
+    speed: f64,
+    vz: f64,
+) -> (Vec<f64>, f64) {
     let mut x0 = vec![0.0; 2 * NV];
     x0[..NV].copy_from_slice(&q);
     x0[NV] = speed;

@@ -47,7 +47,9 @@ pub fn total_mass<R: Robot + ?Sized>(robot: &mut R) -> Result<f64, ShootingProbl
     } else {
         Err(ShootingProblemError::WrongRobot {
             problem: "the robot's total mass",
-            what: format!("gravity on `root_z` gives a mass of {mass} kg: the robot's masses must be finite and positive"),
+            what: format!(
+                "gravity on `root_z` gives a mass of {mass} kg: the robot's masses must be finite and positive"
+            ),
         })
     }
 }

@@ -110,7 +110,11 @@ fn bounding_phase<R: Robot>(
     let rows: usize = axes.iter().map(|a| a.count()).sum();
     let mut cost = CostSum::new()
         .with(Quadratic::new(Selector::State, x_ref, wx))
-        .with(Quadratic::new(Selector::Control, &vec![0.0; nu], &vec![0.02; nu]))
+        .with(Quadratic::new(
+            Selector::Control,
+            &vec![0.0; nu],
+            &vec![0.02; nu],
+        ))
         .with(TorqueLimits::symmetric(nu, TORQUE_LIMIT, barrier_u()));
     if rows > 0 {
         // the body weight shared by the stance feet, vertical
@@ -126,11 +130,9 @@ fn bounding_phase<R: Robot>(
             }
         }
         let w: Vec<f64> = (0..rows).map(|k| wf[k % wf.len()]).collect();
-        cost = cost.with(Quadratic::new(Selector::Force, &lref, &w)).with(FrictionCone::new(
-            FRICTION,
-            &axes,
-            barrier_f(),
-        ));
+        cost = cost
+            .with(Quadratic::new(Selector::Force, &lref, &w))
+            .with(FrictionCone::new(FRICTION, &axes, barrier_f()));
     }
     Phase::new(name, contacts, knots, spec.h)
         .cost(cost)

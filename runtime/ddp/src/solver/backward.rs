@@ -111,11 +111,26 @@ fn running<R: ResidualDerivatives>(
     p.cost.add_derivatives(at.x, at.u, at.l, &mut w.l);
     if let Some(c) = problem.clearance {
         let ground = problem.ground;
-        add_clearance(robot.inner_mut(), clearance, c, ground, &p.swing, at.x, &mut w.l);
+        add_clearance(
+            robot.inner_mut(),
+            clearance,
+            c,
+            ground,
+            &p.swing,
+            at.x,
+            &mut w.l,
+        );
     }
     w.l.scale(p.h);
     if w.q
-        .expand(robot, &mut w.step, &w.l, &sw.vx_next, &sw.vxx_next, set.mode)
+        .expand(
+            robot,
+            &mut w.step,
+            &w.l,
+            &sw.vx_next,
+            &sw.vxx_next,
+            set.mode,
+        )
         .is_err()
     {
         return false;

@@ -61,8 +61,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                 NodeWork::Running { phase, work: w } => {
                     let p = &self.problem.phases[*phase];
                     let robot = &mut self.problem.modes[p.mode];
-                    for i in 0..nx {
-                        self.dx[i] = xt[k][i] - self.nominal.xs[k][i];
+                    let (xk, xbar) = (&xt[k], &self.nominal.xs[k]);
+                    for (d, (a, b)) in self.dx.iter_mut().zip(xk.iter().zip(xbar.iter())) {
+                        *d = a - b;
                     }
                     let u = &mut ut[k];
                     for i in 0..u.len() {
@@ -245,7 +246,12 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             if let NodeKind::Running { phase } = *node {
                 let p = &self.problem.phases[phase];
                 let x = self.nominal.xs[k].as_slice();
-                c += p.h * p.cost.value(x, self.nominal.us[k].as_slice(), self.nominal.ls[k].as_slice());
+                c += p.h
+                    * p.cost.value(
+                        x,
+                        self.nominal.us[k].as_slice(),
+                        self.nominal.ls[k].as_slice(),
+                    );
                 if let Some(cl) = self.problem.clearance {
                     c += p.h
                         * clearance_value(

@@ -7,7 +7,7 @@
 //!    ends a phase the phase's terminal cost and its switching-constraint
 //!    augmented-Lagrangian term are added; a running node forms the
 //!    Q-function of the seed paper's eq. 8 ([`crate::QExpansion`]) with the
-//!    second-order dynamics terms of the chosen [`SecondOrder`] mode; an
+//!    second-order dynamics terms of the chosen [`crate::SecondOrder`] mode; an
 //!    impact node forms `Q_x = P_xᵀ V'_x`, `Q_xx = P_xᵀ V'_xx P_x + Σ V'_x,i
 //!    ∂²P_i` (the last term dropped in `SecondOrder::None`).
 //!    **Regularization** (the authors' schedule): `reg·I` is added to `Q_xx`
@@ -44,92 +44,33 @@
 //! half the `v v` block of mRNEAc's Hessian with `π` selecting the foot's z
 //! row (the drift `J̇ v = vᵀ ∂²p/∂q² v`).
 //!
-//! The three [`SecondOrder`] modes share everything but the dynamics'
+//! The three [`crate::SecondOrder`] modes share everything but the dynamics'
 //! second-order terms, so their timings compare like for like. After
 //! [`DdpSolver::new`] an iteration does not allocate (the tensor baseline
 //! allocates its tensors on first use only).
 
+mod access;
 mod backward;
 mod constraints;
 mod forward;
+mod options;
 mod report;
 
 pub use report::{IterationStats, SolveReport, Termination};
 
 use crate::costs::CostDerivatives;
 use crate::problem::{NodeKind, ShootingProblem, ShootingProblemError, check_finite};
-use crate::qfunction::{QExpansion, SecondOrder};
+use crate::qfunction::QExpansion;
 use crate::steps::{EulerStep, ImpactStep};
 use constraints::Constraints;
 use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::{ContactDynamics, ResidualDerivatives, Robot};
 use std::time::Instant;
 
+pub use options::DdpOptions;
+
 /// The regularization a failure raises a zero regularization to.
 const REG_FLOOR: f64 = 1e-8;
-
-/// Solver settings. The defaults follow the seed paper's authors' setup.
-#[derive(Clone, Debug, PartialEq)]
-pub struct DdpOptions {
-    /// Which second-order dynamics information the backward sweep uses.
-    pub mode: SecondOrder,
-    /// Iterations per inner solve.
-    pub max_iterations: usize,
-    /// Stop when an accepted step changes the cost by less than this.
-    pub cost_tol: f64,
-    /// Initial regularization.
-    pub reg_init: f64,
-    /// Factor on failure (non-PD `Q_uu` or no step accepted).
-    pub reg_increase: f64,
-    /// Divisor on success.
-    pub reg_decrease: f64,
-    /// Smallest regularization.
-    pub reg_min: f64,
-    /// Give up above this regularization.
-    pub reg_max: f64,
-    /// Also add `reg·I` to `Q_xx` (the authors' choice). Without it the
-    /// backward sweep evaluates the regularized policy exactly to second
-    /// order; with it the value function is damped too.
-    pub regularize_state: bool,
-    /// Sufficient-decrease fraction of the expected reduction.
-    pub armijo: f64,
-    /// Smallest line-search step tried.
-    pub alpha_min: f64,
-    /// Augmented-Lagrangian outer updates (of [`DdpSolver::solve`]).
-    pub al_updates: usize,
-    /// Initial penalty `σ`.
-    pub al_penalty: f64,
-    /// Penalty growth per update.
-    pub al_growth: f64,
-    /// Largest penalty.
-    pub al_max_penalty: f64,
-    /// Stop the outer loop when every switching constraint is below this.
-    pub al_tol: f64,
-}
-
-impl Default for DdpOptions {
-    fn default() -> Self {
-        DdpOptions {
-            mode: SecondOrder::Mrneac,
-            max_iterations: 100,
-            cost_tol: 1e-9,
-            reg_init: 1e-3,
-            reg_increase: 4.0,
-            reg_decrease: 20.0,
-            reg_min: 1e-9,
-            reg_max: 1e10,
-            regularize_state: true,
-            armijo: 0.01,
-            alpha_min: 1.0 / 1024.0,
-            al_updates: 5,
-            al_penalty: 5.0,
-            al_growth: 8.0,
-            al_max_penalty: 1e8,
-            al_tol: 1e-5,
-        }
-    }
-}
-
 
 /// Per-node workspace, one per node of the problem, carrying the node's
 /// phase (so the node's kind and its workspace cannot disagree).
@@ -141,10 +82,7 @@ enum NodeWork {
         work: Box<RunningWork>,
     },
     /// The touchdown impact that starts `phase`.
-    Impact {
-        phase: usize,
-        work: Box<ImpactWork>,
-    },
+    Impact { phase: usize, work: Box<ImpactWork> },
 }
 
 impl NodeWork {
@@ -413,77 +351,6 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         Ok(())
     }
 
-    /// Sets a callback called after every iteration (the library is quiet
-    /// otherwise).
-    pub fn set_callback(&mut self, f: impl FnMut(&IterationStats) + Send + 'static) {
-        self.callback = Some(Box::new(f));
-    }
-
-    /// The problem.
-    pub fn problem(&self) -> &ShootingProblem<R> {
-        &self.problem
-    }
-
-    /// The problem, mutably (e.g. to evaluate its robots).
-    pub fn problem_mut(&mut self) -> &mut ShootingProblem<R> {
-        &mut self.problem
-    }
-
-    /// Current states (`nodes + 1`).
-    pub fn states(&self) -> &[DVector<f64>] {
-        &self.nominal.xs
-    }
-
-    /// Current controls, one per node (empty at impact nodes).
-    pub fn controls(&self) -> &[DVector<f64>] {
-        &self.nominal.us
-    }
-
-    /// Controls of the running nodes only, in order (the shape
-    /// [`DdpSolver::new`] takes).
-    pub fn running_controls(&self) -> Vec<DVector<f64>> {
-        self.nodes
-            .iter()
-            .zip(&self.nominal.us)
-            .filter(|(n, _)| matches!(n, NodeWork::Running { .. }))
-            .map(|(_, u)| u.clone())
-            .collect()
-    }
-
-    /// Contact forces at running nodes, impulses at impact nodes.
-    pub fn forces(&self) -> &[DVector<f64>] {
-        &self.nominal.ls
-    }
-
-    /// The feedforward `k` and feedback `K` of node `k` from the last
-    /// backward sweep (None at impact nodes): `u = ū + k + K (x - x̄)`.
-    pub fn gains(&self, k: usize) -> Option<(&DVector<f64>, &DMatrix<f64>)> {
-        match &self.nodes[k] {
-            NodeWork::Running { work, .. } => Some((&work.k, &work.gain)),
-            NodeWork::Impact { .. } => None,
-        }
-    }
-
-    /// Current total cost (merit).
-    pub fn cost(&self) -> f64 {
-        self.cost
-    }
-
-    /// Every iteration so far.
-    pub fn history(&self) -> &[IterationStats] {
-        &self.history
-    }
-
-    /// Current regularization.
-    pub fn regularization(&self) -> f64 {
-        self.reg
-    }
-
-    /// Sets the regularization the next backward sweep uses.
-    pub fn set_regularization(&mut self, reg: f64) {
-        self.reg = reg;
-    }
-
     fn record(&mut self, stats: IterationStats) {
         self.history.push(stats);
         if let Some(cb) = self.callback.as_mut() {
@@ -582,8 +449,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
     /// second order in α for full second-order DDP). None if `Q_uu + reg I`
     /// is not positive definite. Updates the gains.
     pub fn expected_reduction(&mut self) -> Option<(f64, f64)> {
-        self.backward()
-            .then_some((self.sweep.dv1, self.sweep.dv2))
+        self.backward().then_some((self.sweep.dv1, self.sweep.dv2))
     }
 
     /// Solves the dynamics and computes the first derivatives of every node

@@ -122,4 +122,3 @@ pub struct SolveReport {
     /// Wall time (s).
     pub seconds: f64,
 }
-
