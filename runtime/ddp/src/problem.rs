@@ -12,9 +12,12 @@
 //! constraint that the landing feet are at ground height) is charged at the
 //! state that ends the phase.
 
-use crate::costs::{CostError, CostSum, RunningCost, TerminalCost};
+mod error;
+
+pub use error::ShootingProblemError;
+
+use crate::costs::{CostSum, RunningCost, TerminalCost};
 use nalgebra::DVector;
-use rbdgen_runtime::DynamicsError;
 use rbdgen_runtime::ResidualDerivatives;
 use rbdgen_runtime::{Axes, Contact};
 use rbdgen_runtime::{ContactSubset, SubsetError};
@@ -60,120 +63,6 @@ impl Phase {
         self.terminal = Some(Box::new(cost));
         self
     }
-}
-
-/// Why a problem could not be built.
-#[derive(Debug, thiserror::Error)]
-pub enum ShootingProblemError {
-    /// No phases.
-    #[error("the gait has no phases: add at least one with GaitBuilder::phase")]
-    NoPhases,
-    /// A phase with no knots.
-    #[error("phase {index} ('{name}') has no knots: give it at least one running node")]
-    NoKnots {
-        /// Phase index.
-        index: usize,
-        /// Phase name.
-        name: String,
-    },
-    /// A non-positive or non-finite step.
-    #[error("phase {index} ('{name}') has time step h = {h}: it must be finite and positive")]
-    BadStep {
-        /// Phase index.
-        index: usize,
-        /// Phase name.
-        name: String,
-        /// The step.
-        h: f64,
-    },
-    /// A contact name the robot does not have.
-    #[error(
-        "phase {index} ('{name}') activates contact '{contact}', which the robot does not have (its contacts: {known}); use one of those names or add the contact to the robot's sidecar"
-    )]
-    UnknownContact {
-        /// Phase index.
-        index: usize,
-        /// Phase name.
-        name: String,
-        /// The unknown name.
-        contact: String,
-        /// The robot's contacts.
-        known: String,
-    },
-    /// A contact listed twice in one phase.
-    #[error("phase {index} ('{name}') lists contact '{contact}' twice")]
-    DuplicateContact {
-        /// Phase index.
-        index: usize,
-        /// Phase name.
-        name: String,
-        /// The contact.
-        contact: String,
-    },
-    /// A ground clearance with a bad weight or margin.
-    #[error(
-        "ground clearance: weight {weight} and margin {margin} must be finite, the weight positive and the margin non-negative"
-    )]
-    BadClearance {
-        /// The weight.
-        weight: f64,
-        /// The margin (m).
-        margin: f64,
-    },
-    /// A cost term that does not fit its phase.
-    #[error("phase {index} ('{name}'): {source}")]
-    Cost {
-        /// Phase index.
-        index: usize,
-        /// Phase name.
-        name: String,
-        /// What does not fit.
-        source: CostError,
-    },
-    /// A vector of the wrong size.
-    #[error("{what} has {got} entries, expected {expected}")]
-    WrongSize {
-        /// What.
-        what: String,
-        /// Expected entries.
-        expected: usize,
-        /// Given entries.
-        got: usize,
-    },
-    /// A NaN or infinite entry.
-    #[error(
-        "{what} has a non-finite entry {value} at index {index}: initial guesses must be finite"
-    )]
-    NotFinite {
-        /// What.
-        what: String,
-        /// Entry index.
-        index: usize,
-        /// The value.
-        value: f64,
-    },
-    /// A ready-made problem (see [`crate::problems`]) given a robot it does
-    /// not fit.
-    #[error("{problem}: {what}")]
-    WrongRobot {
-        /// The problem.
-        problem: &'static str,
-        /// What does not fit, and what the problem needs.
-        what: String,
-    },
-    /// The contact subset could not be formed.
-    #[error(transparent)]
-    Subset(#[from] SubsetError),
-    /// The dynamics failed on the initial guess.
-    #[error("node {node} (phase '{phase}') of the initial guess: {source}")]
-    Dynamics {
-        /// Node index.
-        node: usize,
-        /// Phase name.
-        phase: String,
-        /// The dynamics error (e.g. a singular contact set).
-        source: DynamicsError,
-    },
 }
 
 /// What a node does.
@@ -309,14 +198,27 @@ impl GaitBuilder {
             }
         }
         let known = robot.contacts().to_vec();
-        let known_names = || {
-            known
-                .iter()
-                .map(|c| format!("'{}'", c.name))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        // resolve contact names to indices in the robot's order
+        let sets = self.contact_sets(&known)?;
+        let initial = self.initial_set(&known, &sets)?;
+        let modes = Modes::new(&robot, &known, &sets)?;
+        let (ground, clearance) = (self.ground_height, self.clearance);
+        let (nodes, phases) = self.nodes(&known, &sets, &modes, initial, nv, nu)?;
+        Ok(ShootingProblem {
+            nv,
+            nu,
+            modes: modes.robots,
+            mode_axes: modes.axes,
+            phases,
+            nodes,
+            x0: DVector::from_column_slice(x0),
+            ground,
+            clearance,
+        })
+    }
+
+    /// Each phase's contacts as indices in the robot's order (sorted),
+    /// after checking knots, step and names.
+    fn contact_sets(&self, known: &[Contact]) -> Result<Vec<Vec<usize>>, ShootingProblemError> {
         let mut sets: Vec<Vec<usize>> = Vec::new();
         for (index, p) in self.phases.iter().enumerate() {
             if p.knots == 0 {
@@ -339,7 +241,7 @@ impl GaitBuilder {
                         index,
                         name: p.name.clone(),
                         contact: c.clone(),
-                        known: known_names(),
+                        known: known_names(known),
                     });
                 };
                 if set.contains(&k) {
@@ -354,78 +256,65 @@ impl GaitBuilder {
             set.sort_unstable();
             sets.push(set);
         }
-        let initial: Vec<usize> = match &self.initial_contacts {
-            None => sets[0].clone(),
-            Some(names) => {
-                let mut v = Vec::new();
-                for c in names {
-                    let Some(k) = known.iter().position(|k| &k.name == c) else {
-                        return Err(ShootingProblemError::UnknownContact {
-                            index: 0,
-                            name: "initial contacts".into(),
-                            contact: c.clone(),
-                            known: known_names(),
-                        });
-                    };
-                    v.push(k);
-                }
-                v
-            }
+        Ok(sets)
+    }
+
+    /// The contacts active before the first phase, as indices.
+    fn initial_set(
+        &self,
+        known: &[Contact],
+        sets: &[Vec<usize>],
+    ) -> Result<Vec<usize>, ShootingProblemError> {
+        let Some(names) = &self.initial_contacts else {
+            return Ok(sets[0].clone());
         };
-        // one robot per distinct mode
-        let mut mode_sets: Vec<Vec<usize>> = Vec::new();
-        let mut modes = Vec::new();
-        let mut mode_axes = Vec::new();
-        let mut phase_mode = Vec::new();
-        for set in &sets {
-            let m = match mode_sets.iter().position(|s| s == set) {
-                Some(m) => m,
-                None => {
-                    let contacts: Vec<Contact> = set.iter().map(|&k| known[k].clone()).collect();
-                    mode_axes.push(contacts.iter().map(|c| c.axes).collect::<Vec<Axes>>());
-                    modes.push(ContactSubset::new(robot.clone(), &contacts)?);
-                    mode_sets.push(set.clone());
-                    mode_sets.len() - 1
-                }
+        let mut v = Vec::new();
+        for c in names {
+            let Some(k) = known.iter().position(|k| &k.name == c) else {
+                return Err(ShootingProblemError::UnknownContact {
+                    index: 0,
+                    name: "initial contacts".into(),
+                    contact: c.clone(),
+                    known: known_names(known),
+                });
             };
-            phase_mode.push(m);
+            v.push(k);
         }
-        // nodes
+        Ok(v)
+    }
+
+    /// The node sequence and the built phases (costs checked against their
+    /// modes, switching constraints before touchdowns, swing rows).
+    fn nodes<R: ResidualDerivatives>(
+        self,
+        known: &[Contact],
+        sets: &[Vec<usize>],
+        modes: &Modes<R>,
+        initial: Vec<usize>,
+        nv: usize,
+        nu: usize,
+    ) -> Result<(Vec<NodeKind>, Vec<PhaseInfo>), ShootingProblemError> {
         let mut nodes = Vec::new();
         let mut phases: Vec<PhaseInfo> = Vec::new();
         let mut prev = initial;
-        for (index, (p, set)) in self.phases.into_iter().zip(&sets).enumerate() {
-            let mode = phase_mode[index];
+        let (no_switching, clearance) = (self.no_switching, self.clearance.is_some());
+        for (index, (p, set)) in self.phases.into_iter().zip(sets).enumerate() {
+            let mode = modes.of_phase[index];
+            let cost_error = |source| ShootingProblemError::Cost {
+                index,
+                name: p.name.clone(),
+                source,
+            };
             p.cost
-                .check(2 * nv, nu, &mode_axes[mode])
-                .map_err(|source| ShootingProblemError::Cost {
-                    index,
-                    name: p.name.clone(),
-                    source,
-                })?;
+                .check(2 * nv, nu, &modes.axes[mode])
+                .map_err(cost_error)?;
             if let Some(t) = &p.terminal {
-                t.check(2 * nv)
-                    .map_err(|source| ShootingProblemError::Cost {
-                        index,
-                        name: p.name.clone(),
-                        source,
-                    })?;
+                t.check(2 * nv).map_err(cost_error)?;
             }
             let landing: Vec<usize> = set.iter().copied().filter(|k| !prev.contains(k)).collect();
             if !landing.is_empty() {
-                if index > 0 && !self.no_switching {
-                    // z rows of the landing contacts in this phase's mode
-                    let mut rows = Vec::new();
-                    let mut row0 = 0;
-                    for &k in set {
-                        let axes = known[k].axes;
-                        if landing.contains(&k) {
-                            if let Some(z) = axes.indices().position(|a| a == 2) {
-                                rows.push(row0 + z);
-                            }
-                        }
-                        row0 += axes.count();
-                    }
+                if index > 0 && !no_switching {
+                    let rows = landing_rows(known, set, &landing);
                     if !rows.is_empty() {
                         phases[index - 1].switching = Some((mode, rows));
                     }
@@ -435,19 +324,11 @@ impl GaitBuilder {
             for _ in 0..p.knots {
                 nodes.push(NodeKind::Running { phase: index });
             }
-            // z rows (in the robot's full contact rows) of the swing feet
-            let mut swing = Vec::new();
-            if self.clearance.is_some() {
-                let mut row0 = 0;
-                for (k, c) in known.iter().enumerate() {
-                    if !set.contains(&k) {
-                        if let Some(z) = c.axes.indices().position(|a| a == 2) {
-                            swing.push(row0 + z);
-                        }
-                    }
-                    row0 += c.axes.count();
-                }
-            }
+            let swing = if clearance {
+                swing_rows(known, set)
+            } else {
+                Vec::new()
+            };
             phases.push(PhaseInfo {
                 name: p.name,
                 swing,
@@ -460,18 +341,84 @@ impl GaitBuilder {
             });
             prev = set.clone();
         }
-        Ok(ShootingProblem {
-            nv,
-            nu,
-            modes,
-            mode_axes,
-            phases,
-            nodes,
-            x0: DVector::from_column_slice(x0),
-            ground: self.ground_height,
-            clearance: self.clearance,
-        })
+        Ok((nodes, phases))
     }
+}
+
+/// One robot per distinct contact mode, the modes' axes, and each phase's
+/// mode.
+struct Modes<R> {
+    robots: Vec<ContactSubset<R>>,
+    axes: Vec<Vec<Axes>>,
+    of_phase: Vec<usize>,
+}
+
+impl<R: ResidualDerivatives + Clone> Modes<R> {
+    fn new(robot: &R, known: &[Contact], sets: &[Vec<usize>]) -> Result<Self, SubsetError> {
+        let mut mode_sets: Vec<Vec<usize>> = Vec::new();
+        let mut modes = Modes {
+            robots: Vec::new(),
+            axes: Vec::new(),
+            of_phase: Vec::new(),
+        };
+        for set in sets {
+            let m = match mode_sets.iter().position(|s| s == set) {
+                Some(m) => m,
+                None => {
+                    let contacts: Vec<Contact> = set.iter().map(|&k| known[k].clone()).collect();
+                    modes.axes.push(contacts.iter().map(|c| c.axes).collect());
+                    modes
+                        .robots
+                        .push(ContactSubset::new(robot.clone(), &contacts)?);
+                    mode_sets.push(set.clone());
+                    mode_sets.len() - 1
+                }
+            };
+            modes.of_phase.push(m);
+        }
+        Ok(modes)
+    }
+}
+
+/// `'a', 'b', …`: the robot's contact names for an error message.
+fn known_names(known: &[Contact]) -> String {
+    known
+        .iter()
+        .map(|c| format!("'{}'", c.name))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The z rows, in the mode of `set`, of the `landing` contacts.
+fn landing_rows(known: &[Contact], set: &[usize], landing: &[usize]) -> Vec<usize> {
+    let mut rows = Vec::new();
+    let mut row0 = 0;
+    for &k in set {
+        let axes = known[k].axes;
+        if landing.contains(&k) {
+            if let Some(z) = axes.indices().position(|a| a == 2) {
+                rows.push(row0 + z);
+            }
+        }
+        row0 += axes.count();
+    }
+    rows
+}
+
+/// The z rows, in the robot's full contact rows, of the contacts not in
+/// `set` (the swing feet).
+fn swing_rows(known: &[Contact], set: &[usize]) -> Vec<usize> {
+    let mut swing = Vec::new();
+    let mut row0 = 0;
+    for (k, c) in known.iter().enumerate() {
+        if !set.contains(&k) {
+            if let Some(z) = c.axes.indices().position(|a| a == 2) {
+                swing.push(row0 + z);
+            }
+        }
+        row0 += c.axes.count();
+    }
+    swing
 }
 
 pub(crate) fn check_finite(what: &str, x: &[f64]) -> Result<(), ShootingProblemError> {

@@ -139,6 +139,34 @@ fn bounding_phase<R: Robot>(
         .terminal(Quadratic::new(Selector::State, x_ref, qf))
 }
 
+/// The back foot's height at `q0` (where the ground is: the first
+/// touchdown lands there).
+fn back_foot_height<R: Robot>(robot: &mut R, q0: &[f64]) -> Result<f64, ShootingProblemError> {
+    let mut p = vec![0.0; robot.contact_rows()];
+    robot.contact_positions(q0, &mut p);
+    // the back foot's z row: the rows of the contacts before it, then its z
+    let mut row0 = 0;
+    for c in robot.contacts() {
+        if c.name == "back_foot" {
+            if let Some(z) = c.axes.indices().position(|a| a == 2) {
+                return Ok(p[row0 + z]);
+            }
+        }
+        row0 += c.axes.count();
+    }
+    Err(ShootingProblemError::UnknownContact {
+        index: 0,
+        name: "planar bounding (needs a contact 'back_foot' with a z axis)".into(),
+        contact: "back_foot".into(),
+        known: robot
+            .contacts()
+            .iter()
+            .map(|c| c.name.clone())
+            .collect::<Vec<_>>()
+            .join(", "),
+    })
+}
+
 /// The planar quadruped bound: back stance → flight → front stance →
 /// flight (× `cycles`) → back stance, starting with the back foot's
 /// touchdown at `x0 = [q0; 0.5, -0.2, 0, …]`.
@@ -167,26 +195,7 @@ pub fn planar_bounding<R: ResidualDerivatives + Clone>(
     x0[..7].copy_from_slice(&q0);
     x0[7] = spec.speed;
     x0[8] = -0.2;
-    // ground at the back foot at q0
-    let mut p = vec![0.0; robot.contact_rows()];
-    robot.contact_positions(&q0, &mut p);
-    let back_row = robot
-        .contacts()
-        .iter()
-        .position(|c| c.name == "back_foot")
-        .map(|k| 2 * k + 1)
-        .ok_or_else(|| ShootingProblemError::UnknownContact {
-            index: 0,
-            name: "planar bounding".into(),
-            contact: "back_foot".into(),
-            known: robot
-                .contacts()
-                .iter()
-                .map(|c| c.name.clone())
-                .collect::<Vec<_>>()
-                .join(", "),
-        })?;
-    let ground = p[back_row];
+    let ground = back_foot_height(&mut robot, &q0)?;
     let mass = total_mass(&mut robot)?;
     // references: body height and pose of q0, level pitch, forward speed
     let mut x_ref = x0.clone();
