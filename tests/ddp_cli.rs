@@ -199,3 +199,34 @@ fn help_lists_the_enumerated_values() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn bench_ddp_prints_no_nan_when_no_run_converges() {
+    // one iteration per run: no run converges, so there is no median
+    // iteration count (main printed `NaN` for it and exited 0)
+    let dir = scratch("no-nan");
+    let d = dir.to_str().unwrap();
+    let args = [
+        "bench-ddp",
+        "--runs",
+        "1",
+        "--iterations",
+        "1",
+        "--modes",
+        "mrneac,none",
+        "--out",
+        d,
+    ];
+    let out = rbdgen(&args);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("summary"), "{stdout}");
+    for bad in ["NaN", "inf"] {
+        assert!(!stdout.contains(bad), "{bad} printed:\n{stdout}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
