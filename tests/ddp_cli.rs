@@ -230,3 +230,27 @@ fn bench_ddp_prints_no_nan_when_no_run_converges() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_huge_iteration_limit_is_a_limit_not_an_allocation() {
+    // main reserved room for every possible iteration up front and
+    // aborted on the allocation; the solve stops at convergence anyway
+    let dir = scratch("huge");
+    let d = dir.to_str().unwrap();
+    let out = rbdgen(&[
+        "ddp",
+        "--max-iterations",
+        "100000000000",
+        "--quiet",
+        "--out",
+        d,
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("memory allocation"),
+        "{stderr}"
+    );
+    assert!(dir.join("trajectory.json").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}

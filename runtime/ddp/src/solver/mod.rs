@@ -72,6 +72,9 @@ pub use options::DdpOptions;
 /// The regularization a failure raises a zero regularization to.
 const REG_FLOOR: f64 = 1e-8;
 
+/// The most iterations the history reserves room for up front.
+const HISTORY_CAP: usize = 1 << 16;
+
 /// Per-node workspace, one per node of the problem, carrying the node's
 /// phase (so the node's kind and its workspace cannot disagree).
 #[derive(Debug)]
@@ -283,7 +286,15 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             terminal_at[p.end_state] = Some(i);
         }
         let al = Constraints::new(&problem, options.al_penalty);
-        let history = Vec::with_capacity(options.max_iterations * (options.al_updates + 1) + 1);
+        // room for every iteration of a solve, so recording never allocates
+        // (capped: a huge iteration limit from the command line must not
+        // reserve memory it will not use; beyond the cap the history grows)
+        let rows = options
+            .max_iterations
+            .saturating_mul(options.al_updates.saturating_add(1))
+            .saturating_add(1)
+            .min(HISTORY_CAP);
+        let history = Vec::with_capacity(rows);
         let nominal = Trajectory {
             xs: vec![DVector::zeros(nx); n_states],
             us,
