@@ -45,6 +45,9 @@ pub struct RunResult {
     pub rollouts: usize,
 }
 
+/// The most repetitions `--reps` may ask for (their times are kept).
+const MAX_REPS: usize = 100_000;
+
 /// Requires a count of at least one.
 fn at_least_one(option: &'static str, value: usize, fix: &'static str) -> Result<(), DdpCliError> {
     if value == 0 {
@@ -113,7 +116,14 @@ pub fn bench_planar(b: &PlanarBench, out: &Path) -> Result<(), DdpCliError> {
         "mode", "run", "time s", "ms/iter", "cost", "viol", "switch", "conv@"
     ));
     for k in 0..b.runs {
-        let (gx, gu) = noisy_guess(&xs, &us, spec.h, b.seed + k as u64, b.u_noise, b.x_noise);
+        let (gx, gu) = noisy_guess(
+            &xs,
+            &us,
+            spec.h,
+            b.seed.wrapping_add(k as u64),
+            b.u_noise,
+            b.x_noise,
+        );
         for &mode in &b.modes {
             let problem = planar_bounding(Planar::new(), &spec)?;
             let mut s = DdpSolver::with_guess(problem, options(mode, b.iterations), &gx, &gu)?;
@@ -362,6 +372,13 @@ pub fn bench_cheetah(
     out: &Path,
 ) -> Result<(), DdpCliError> {
     at_least_one("reps", reps, "give at least one repetition per timed part")?;
+    if reps > MAX_REPS {
+        return Err(DdpCliError::Count {
+            option: "reps",
+            value: reps,
+            fix: "give at most 100000 repetitions per timed part",
+        });
+    }
     prepare_out(out)?;
     let anchor = anchor.map(read_anchor).transpose()?;
     let con = Console::default();

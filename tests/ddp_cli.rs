@@ -90,7 +90,7 @@ fn bench_ddp_with_a_closed_stdout_writes_its_files_and_ends_quietly() {
 }
 
 #[test]
-fn counts_that_would_print_nan_are_refused() {
+fn counts_that_cannot_give_a_result_are_refused() {
     let dir = scratch("counts");
     let d = dir.to_str().unwrap();
     for (option, args) in [
