@@ -12,12 +12,15 @@
 //! constraint that the landing feet are at ground height) is charged at the
 //! state that ends the phase.
 
-use crate::contact::DynamicsError;
+mod error;
+
+pub use error::ShootingProblemError;
+
 use crate::costs::{CostSum, RunningCost, TerminalCost};
-use crate::derivatives::ResidualDerivatives;
-use crate::robot::{Axes, Contact};
-use crate::subset::{ContactSubset, SubsetError};
 use nalgebra::DVector;
+use rbdgen_runtime::ResidualDerivatives;
+use rbdgen_runtime::{Axes, Contact};
+use rbdgen_runtime::{ContactSubset, SubsetError};
 
 /// One phase of a gait: a contact mode held for `knots` steps of `h`.
 #[derive(Debug)]
@@ -62,111 +65,6 @@ impl Phase {
     }
 }
 
-/// Why a problem could not be built.
-#[derive(Debug, thiserror::Error)]
-pub enum ProblemError {
-    /// No phases.
-    #[error("the gait has no phases: add at least one with GaitBuilder::phase")]
-    NoPhases,
-    /// A phase with no knots.
-    #[error("phase {index} ('{name}') has no knots: give it at least one running node")]
-    NoKnots {
-        /// Phase index.
-        index: usize,
-        /// Phase name.
-        name: String,
-    },
-    /// A non-positive or non-finite step.
-    #[error("phase {index} ('{name}') has time step h = {h}: it must be finite and positive")]
-    BadStep {
-        /// Phase index.
-        index: usize,
-        /// Phase name.
-        name: String,
-        /// The step.
-        h: f64,
-    },
-    /// A contact name the robot does not have.
-    #[error(
-        "phase {index} ('{name}') activates contact '{contact}', which the robot does not have (its contacts: {known}); use one of those names or add the contact to the robot's sidecar"
-    )]
-    UnknownContact {
-        /// Phase index.
-        index: usize,
-        /// Phase name.
-        name: String,
-        /// The unknown name.
-        contact: String,
-        /// The robot's contacts.
-        known: String,
-    },
-    /// A contact listed twice in one phase.
-    #[error("phase {index} ('{name}') lists contact '{contact}' twice")]
-    DuplicateContact {
-        /// Phase index.
-        index: usize,
-        /// Phase name.
-        name: String,
-        /// The contact.
-        contact: String,
-    },
-    /// A ground clearance with a bad weight or margin.
-    #[error(
-        "ground clearance: weight {weight} and margin {margin} must be finite, the weight positive and the margin non-negative"
-    )]
-    BadClearance {
-        /// The weight.
-        weight: f64,
-        /// The margin (m).
-        margin: f64,
-    },
-    /// A cost term that does not fit its phase.
-    #[error("phase {index} ('{name}'): {message}")]
-    Cost {
-        /// Phase index.
-        index: usize,
-        /// Phase name.
-        name: String,
-        /// What does not fit.
-        message: String,
-    },
-    /// A vector of the wrong size.
-    #[error("{what} has {got} entries, expected {expected}")]
-    WrongSize {
-        /// What.
-        what: String,
-        /// Expected entries.
-        expected: usize,
-        /// Given entries.
-        got: usize,
-    },
-    /// A NaN or infinite entry.
-    #[error(
-        "{what} has a non-finite entry {value} at index {index}: initial guesses must be finite"
-    )]
-    NotFinite {
-        /// What.
-        what: String,
-        /// Entry index.
-        index: usize,
-        /// The value.
-        value: f64,
-    },
-    /// The contact subset could not be formed.
-    #[error(transparent)]
-    Subset(#[from] SubsetError),
-    /// The dynamics failed on the initial guess.
-    #[error("node {node} (phase '{phase}') of the initial guess: {source}")]
-    Dynamics {
-        /// Node index.
-        node: usize,
-        /// Phase name.
-        phase: String,
-        /// The dynamics error (e.g. a singular contact set).
-        source: DynamicsError,
-    },
-}
-
 /// What a node does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NodeKind {
@@ -209,7 +107,7 @@ pub(crate) struct PhaseInfo {
     pub swing: Vec<usize>,
 }
 
-/// Turns a gait (phases in order) into a [`Problem`].
+/// Turns a gait (phases in order) into a [`ShootingProblem`].
 #[derive(Debug, Default)]
 pub struct GaitBuilder {
     phases: Vec<Phase>,
@@ -276,14 +174,14 @@ impl GaitBuilder {
         self,
         robot: R,
         x0: &[f64],
-    ) -> Result<Problem<R>, ProblemError> {
+    ) -> Result<ShootingProblem<R>, ShootingProblemError> {
         if self.phases.is_empty() {
-            return Err(ProblemError::NoPhases);
+            return Err(ShootingProblemError::NoPhases);
         }
         let nv = robot.nv();
         let nu = robot.actuated().len();
         if x0.len() != 2 * nv {
-            return Err(ProblemError::WrongSize {
+            return Err(ShootingProblemError::WrongSize {
                 what: "the initial state x0 = [q; v]".into(),
                 expected: 2 * nv,
                 got: x0.len(),
@@ -293,31 +191,44 @@ impl GaitBuilder {
         if let Some(c) = self.clearance {
             if !(c.weight > 0.0 && c.weight.is_finite() && c.margin >= 0.0 && c.margin.is_finite())
             {
-                return Err(ProblemError::BadClearance {
+                return Err(ShootingProblemError::BadClearance {
                     weight: c.weight,
                     margin: c.margin,
                 });
             }
         }
         let known = robot.contacts().to_vec();
-        let known_names = || {
-            known
-                .iter()
-                .map(|c| format!("'{}'", c.name))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        // resolve contact names to indices in the robot's order
+        let sets = self.contact_sets(&known)?;
+        let initial = self.initial_set(&known, &sets)?;
+        let modes = Modes::new(&robot, &known, &sets)?;
+        let (ground, clearance) = (self.ground_height, self.clearance);
+        let (nodes, phases) = self.nodes(&known, &sets, &modes, initial, nv, nu)?;
+        Ok(ShootingProblem {
+            nv,
+            nu,
+            modes: modes.robots,
+            mode_axes: modes.axes,
+            phases,
+            nodes,
+            x0: DVector::from_column_slice(x0),
+            ground,
+            clearance,
+        })
+    }
+
+    /// Each phase's contacts as indices in the robot's order (sorted),
+    /// after checking knots, step and names.
+    fn contact_sets(&self, known: &[Contact]) -> Result<Vec<Vec<usize>>, ShootingProblemError> {
         let mut sets: Vec<Vec<usize>> = Vec::new();
         for (index, p) in self.phases.iter().enumerate() {
             if p.knots == 0 {
-                return Err(ProblemError::NoKnots {
+                return Err(ShootingProblemError::NoKnots {
                     index,
                     name: p.name.clone(),
                 });
             }
             if !(p.h > 0.0 && p.h.is_finite()) {
-                return Err(ProblemError::BadStep {
+                return Err(ShootingProblemError::BadStep {
                     index,
                     name: p.name.clone(),
                     h: p.h,
@@ -326,15 +237,15 @@ impl GaitBuilder {
             let mut set = Vec::new();
             for c in &p.contacts {
                 let Some(k) = known.iter().position(|k| &k.name == c) else {
-                    return Err(ProblemError::UnknownContact {
+                    return Err(ShootingProblemError::UnknownContact {
                         index,
                         name: p.name.clone(),
                         contact: c.clone(),
-                        known: known_names(),
+                        known: known_names(known),
                     });
                 };
                 if set.contains(&k) {
-                    return Err(ProblemError::DuplicateContact {
+                    return Err(ShootingProblemError::DuplicateContact {
                         index,
                         name: p.name.clone(),
                         contact: c.clone(),
@@ -345,77 +256,65 @@ impl GaitBuilder {
             set.sort_unstable();
             sets.push(set);
         }
-        let initial: Vec<usize> = match &self.initial_contacts {
-            None => sets[0].clone(),
-            Some(names) => {
-                let mut v = Vec::new();
-                for c in names {
-                    let Some(k) = known.iter().position(|k| &k.name == c) else {
-                        return Err(ProblemError::UnknownContact {
-                            index: 0,
-                            name: "initial contacts".into(),
-                            contact: c.clone(),
-                            known: known_names(),
-                        });
-                    };
-                    v.push(k);
-                }
-                v
-            }
+        Ok(sets)
+    }
+
+    /// The contacts active before the first phase, as indices.
+    fn initial_set(
+        &self,
+        known: &[Contact],
+        sets: &[Vec<usize>],
+    ) -> Result<Vec<usize>, ShootingProblemError> {
+        let Some(names) = &self.initial_contacts else {
+            return Ok(sets[0].clone());
         };
-        // one robot per distinct mode
-        let mut mode_sets: Vec<Vec<usize>> = Vec::new();
-        let mut modes = Vec::new();
-        let mut mode_axes = Vec::new();
-        let mut phase_mode = Vec::new();
-        for set in &sets {
-            let m = match mode_sets.iter().position(|s| s == set) {
-                Some(m) => m,
-                None => {
-                    let contacts: Vec<Contact> = set.iter().map(|&k| known[k].clone()).collect();
-                    mode_axes.push(contacts.iter().map(|c| c.axes).collect::<Vec<Axes>>());
-                    modes.push(ContactSubset::new(robot.clone(), &contacts)?);
-                    mode_sets.push(set.clone());
-                    mode_sets.len() - 1
-                }
+        let mut v = Vec::new();
+        for c in names {
+            let Some(k) = known.iter().position(|k| &k.name == c) else {
+                return Err(ShootingProblemError::UnknownContact {
+                    index: 0,
+                    name: "initial contacts".into(),
+                    contact: c.clone(),
+                    known: known_names(known),
+                });
             };
-            phase_mode.push(m);
+            v.push(k);
         }
-        // nodes
+        Ok(v)
+    }
+
+    /// The node sequence and the built phases (costs checked against their
+    /// modes, switching constraints before touchdowns, swing rows).
+    fn nodes<R: ResidualDerivatives>(
+        self,
+        known: &[Contact],
+        sets: &[Vec<usize>],
+        modes: &Modes<R>,
+        initial: Vec<usize>,
+        nv: usize,
+        nu: usize,
+    ) -> Result<(Vec<NodeKind>, Vec<PhaseInfo>), ShootingProblemError> {
         let mut nodes = Vec::new();
         let mut phases: Vec<PhaseInfo> = Vec::new();
         let mut prev = initial;
-        for (index, (p, set)) in self.phases.into_iter().zip(&sets).enumerate() {
-            let mode = phase_mode[index];
+        let (no_switching, clearance) = (self.no_switching, self.clearance.is_some());
+        for (index, (p, set)) in self.phases.into_iter().zip(sets).enumerate() {
+            let mode = modes.of_phase[index];
+            let cost_error = |source| ShootingProblemError::Cost {
+                index,
+                name: p.name.clone(),
+                source,
+            };
             p.cost
-                .check(2 * nv, nu, &mode_axes[mode])
-                .map_err(|message| ProblemError::Cost {
-                    index,
-                    name: p.name.clone(),
-                    message,
-                })?;
+                .check(2 * nv, nu, &modes.axes[mode])
+                .map_err(cost_error)?;
             if let Some(t) = &p.terminal {
-                t.check(2 * nv).map_err(|message| ProblemError::Cost {
-                    index,
-                    name: p.name.clone(),
-                    message,
-                })?;
+                t.check(2 * nv).map_err(cost_error)?;
             }
             let landing: Vec<usize> = set.iter().copied().filter(|k| !prev.contains(k)).collect();
             if !landing.is_empty() {
-                if index > 0 && !self.no_switching {
-                    // z rows of the landing contacts in this phase's mode
-                    let mut rows = Vec::new();
-                    let mut row0 = 0;
-                    for &k in set {
-                        let axes = known[k].axes;
-                        if landing.contains(&k) {
-                            if let Some(z) = axes.indices().position(|a| a == 2) {
-                                rows.push(row0 + z);
-                            }
-                        }
-                        row0 += axes.count();
-                    }
+                if index > 0 && !no_switching {
+                    let rows = landing_rows(known, set, &landing);
                     if !rows.is_empty() {
                         phases[index - 1].switching = Some((mode, rows));
                     }
@@ -425,19 +324,11 @@ impl GaitBuilder {
             for _ in 0..p.knots {
                 nodes.push(NodeKind::Running { phase: index });
             }
-            // z rows (in the robot's full contact rows) of the swing feet
-            let mut swing = Vec::new();
-            if self.clearance.is_some() {
-                let mut row0 = 0;
-                for (k, c) in known.iter().enumerate() {
-                    if !set.contains(&k) {
-                        if let Some(z) = c.axes.indices().position(|a| a == 2) {
-                            swing.push(row0 + z);
-                        }
-                    }
-                    row0 += c.axes.count();
-                }
-            }
+            let swing = if clearance {
+                swing_rows(known, set)
+            } else {
+                Vec::new()
+            };
             phases.push(PhaseInfo {
                 name: p.name,
                 swing,
@@ -450,24 +341,90 @@ impl GaitBuilder {
             });
             prev = set.clone();
         }
-        Ok(Problem {
-            nv,
-            nu,
-            modes,
-            mode_axes,
-            phases,
-            nodes,
-            x0: DVector::from_column_slice(x0),
-            ground: self.ground_height,
-            clearance: self.clearance,
-        })
+        Ok((nodes, phases))
     }
 }
 
-pub(crate) fn check_finite(what: &str, x: &[f64]) -> Result<(), ProblemError> {
+/// One robot per distinct contact mode, the modes' axes, and each phase's
+/// mode.
+struct Modes<R> {
+    robots: Vec<ContactSubset<R>>,
+    axes: Vec<Vec<Axes>>,
+    of_phase: Vec<usize>,
+}
+
+impl<R: ResidualDerivatives + Clone> Modes<R> {
+    fn new(robot: &R, known: &[Contact], sets: &[Vec<usize>]) -> Result<Self, SubsetError> {
+        let mut mode_sets: Vec<Vec<usize>> = Vec::new();
+        let mut modes = Modes {
+            robots: Vec::new(),
+            axes: Vec::new(),
+            of_phase: Vec::new(),
+        };
+        for set in sets {
+            let m = match mode_sets.iter().position(|s| s == set) {
+                Some(m) => m,
+                None => {
+                    let contacts: Vec<Contact> = set.iter().map(|&k| known[k].clone()).collect();
+                    modes.axes.push(contacts.iter().map(|c| c.axes).collect());
+                    modes
+                        .robots
+                        .push(ContactSubset::new(robot.clone(), &contacts)?);
+                    mode_sets.push(set.clone());
+                    mode_sets.len() - 1
+                }
+            };
+            modes.of_phase.push(m);
+        }
+        Ok(modes)
+    }
+}
+
+/// `'a', 'b', …`: the robot's contact names for an error message.
+fn known_names(known: &[Contact]) -> String {
+    known
+        .iter()
+        .map(|c| format!("'{}'", c.name))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The z rows, in the mode of `set`, of the `landing` contacts.
+fn landing_rows(known: &[Contact], set: &[usize], landing: &[usize]) -> Vec<usize> {
+    let mut rows = Vec::new();
+    let mut row0 = 0;
+    for &k in set {
+        let axes = known[k].axes;
+        if landing.contains(&k) {
+            if let Some(z) = axes.indices().position(|a| a == 2) {
+                rows.push(row0 + z);
+            }
+        }
+        row0 += axes.count();
+    }
+    rows
+}
+
+/// The z rows, in the robot's full contact rows, of the contacts not in
+/// `set` (the swing feet).
+fn swing_rows(known: &[Contact], set: &[usize]) -> Vec<usize> {
+    let mut swing = Vec::new();
+    let mut row0 = 0;
+    for (k, c) in known.iter().enumerate() {
+        if !set.contains(&k) {
+            if let Some(z) = c.axes.indices().position(|a| a == 2) {
+                swing.push(row0 + z);
+            }
+        }
+        row0 += c.axes.count();
+    }
+    swing
+}
+
+pub(crate) fn check_finite(what: &str, x: &[f64]) -> Result<(), ShootingProblemError> {
     match x.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
-        Some(index) => Err(ProblemError::NotFinite {
+        Some(index) => Err(ShootingProblemError::NotFinite {
             what: what.to_string(),
             index,
             value: x[index],
@@ -478,7 +435,7 @@ pub(crate) fn check_finite(what: &str, x: &[f64]) -> Result<(), ProblemError> {
 /// A hybrid shooting problem: the node sequence, one robot per contact
 /// mode, costs and the initial state.
 #[derive(Debug)]
-pub struct Problem<R> {
+pub struct ShootingProblem<R> {
     pub(crate) nv: usize,
     pub(crate) nu: usize,
     pub(crate) modes: Vec<ContactSubset<R>>,
@@ -490,7 +447,7 @@ pub struct Problem<R> {
     pub(crate) clearance: Option<Clearance>,
 }
 
-impl<R: ResidualDerivatives> Problem<R> {
+impl<R: ResidualDerivatives> ShootingProblem<R> {
     /// Coordinates `nv` (states are `2 nv`).
     pub fn nv(&self) -> usize {
         self.nv
@@ -523,7 +480,7 @@ impl<R: ResidualDerivatives> Problem<R> {
 
     /// The contacts active in phase `i`.
     pub fn phase_contacts(&self, i: usize) -> &[Contact] {
-        use crate::robot::Robot;
+        use rbdgen_runtime::Robot;
         self.modes[self.phases[i].mode].contacts()
     }
 
