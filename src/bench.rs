@@ -4,7 +4,9 @@
 
 use nalgebra::DMatrix;
 use rbdgen_codegen::GenericRobot;
-use rbdgen_runtime::{ContactPartials, MrneacArgs, MrneacGrad, MrneacHess, ResidualDerivatives};
+use rbdgen_runtime::{
+    ContactPartials, DynamicsError, MrneacArgs, MrneacGrad, MrneacHess, ResidualDerivatives,
+};
 use serde::Serialize;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -25,6 +27,49 @@ pub const FUNCTIONS: [&str; 13] = [
     "impact_derivatives",
     "impact_hess",
 ];
+
+/// Why a benchmark could not run or report.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// No generated robot of that name.
+    #[error("no generated robot named '{name}'; the robots compiled from models/ are: {known}")]
+    UnknownRobot {
+        /// The name given.
+        name: String,
+        /// The generated robots, comma-separated.
+        known: String,
+    },
+    /// Not one of [`FUNCTIONS`].
+    #[error("unknown function '{0}'; use one of {known}", known = FUNCTIONS.join(", "))]
+    UnknownFunction(String),
+    /// Zero samples or a zero time per sample (a median of nothing).
+    #[error("{what} is 0: a median needs at least one sample of nonzero duration; give at least 1")]
+    Zero {
+        /// The quantity (`samples`, `sample time`).
+        what: &'static str,
+    },
+    /// The contact set is degenerate at the benchmark state.
+    #[error("{backend} backend: the benchmark state: {source}")]
+    Prepare {
+        /// `generated` or `generic`.
+        backend: &'static str,
+        /// The solver's verdict.
+        source: DynamicsError,
+    },
+    /// A timing that is not a positive finite number (it would print as
+    /// NaN or inf, or make the ratio so).
+    #[error(
+        "'{function}' ({backend}) timed {ns} ns per call, not a positive finite number: raise the time per sample"
+    )]
+    BadTiming {
+        /// The function.
+        function: String,
+        /// The backend.
+        backend: &'static str,
+        /// The timing.
+        ns: f64,
+    },
+}
 
 /// One timing.
 #[derive(Clone, Debug, Serialize)]
@@ -124,13 +169,9 @@ impl Buffers {
     /// Runs the forward dynamics and impact partials once, so the
     /// second-order functions have their state; `Err` if the contact set is
     /// degenerate at the benchmark state.
-    pub fn prepare<R: ResidualDerivatives>(&mut self, robot: &mut R) -> Result<(), String> {
-        self.partials
-            .forward(robot, &self.q, &self.v, &self.tau)
-            .map_err(|e| e.to_string())?;
-        self.partials
-            .impact(robot, &self.q, &self.v)
-            .map_err(|e| e.to_string())
+    pub fn prepare<R: ResidualDerivatives>(&mut self, robot: &mut R) -> Result<(), DynamicsError> {
+        self.partials.forward(robot, &self.q, &self.v, &self.tau)?;
+        self.partials.impact(robot, &self.q, &self.v)
     }
 }
 
@@ -220,57 +261,82 @@ pub fn call<R: ResidualDerivatives>(robot: &mut R, x: &mut Buffers, function: &s
     Some(())
 }
 
-/// Times `function` on `robot` (median ns per call).
-/// `None` if the function is unknown or fails at the benchmark state.
+/// Times `function` on `robot` (median ns per call); `backend` names the
+/// robot in errors. Fails if the function is unknown, the contact set is
+/// degenerate at the benchmark state, or the timing is not a positive
+/// finite number.
 pub fn time_function<R: ResidualDerivatives>(
     robot: &mut R,
+    backend: &'static str,
     function: &str,
     samples: usize,
     target: Duration,
-) -> Option<f64> {
+) -> Result<f64, BenchError> {
     let mut x = Buffers::new(robot.nv(), robot.contact_rows());
-    x.prepare(robot).ok()?;
-    call(robot, &mut x, function)?;
-    Some(median_ns(
+    x.prepare(robot)
+        .map_err(|source| BenchError::Prepare { backend, source })?;
+    call(robot, &mut x, function)
+        .ok_or_else(|| BenchError::UnknownFunction(function.to_string()))?;
+    let ns = median_ns(
         || {
             call(robot, &mut x, function);
         },
         samples,
         target,
-    ))
+    );
+    if ns.is_finite() && ns > 0.0 {
+        Ok(ns)
+    } else {
+        Err(BenchError::BadTiming {
+            function: function.to_string(),
+            backend,
+            ns,
+        })
+    }
 }
 
 /// Benchmarks the generated robot `name` and the generic backend on the same
-/// model, function by function, alternating backends.
+/// model, function by function, alternating backends. `samples` and
+/// `target` (the time per sample) must be nonzero; every function name is
+/// checked before anything is timed.
 pub fn bench(
     name: &str,
     functions: &[&str],
     samples: usize,
     target: Duration,
-) -> Result<Report, String> {
-    let shipped = crate::robots::find(name).ok_or_else(|| {
-        format!(
-            "no generated robot named '{name}'; the robots compiled from models/ are: {}",
-            crate::robots::MODELS
-                .iter()
-                .map(|m| m.name)
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
+) -> Result<Report, BenchError> {
+    if samples == 0 {
+        return Err(BenchError::Zero { what: "samples" });
+    }
+    if target.is_zero() {
+        return Err(BenchError::Zero {
+            what: "sample time",
+        });
+    }
+    if let Some(f) = functions.iter().find(|f| !FUNCTIONS.contains(f)) {
+        return Err(BenchError::UnknownFunction(f.to_string()));
+    }
+    let shipped = crate::robots::find(name).ok_or_else(|| BenchError::UnknownRobot {
+        name: name.to_string(),
+        known: crate::robots::MODELS
+            .iter()
+            .map(|m| m.name)
+            .collect::<Vec<_>>()
+            .join(", "),
     })?;
     let mut generic = GenericRobot::new(crate::robots::model(shipped));
     generic.prepare_derivatives();
     let mut results = Vec::new();
     for &f in functions {
-        let generated = with_robot!(name, |robot| time_function(&mut robot, f, samples, target))
-            .expect("every shipped model is generated")
-            .ok_or_else(|| {
-                format!(
-                    "unknown function '{f}'; use one of {}",
-                    FUNCTIONS.join(", ")
-                )
-            })?;
-        let gen_ns = time_function(&mut generic, f, samples, target).expect("known function");
+        let generated = with_robot!(name, |robot| time_function(
+            &mut robot,
+            "generated",
+            f,
+            samples,
+            target
+        ))
+        .expect("every shipped model is generated")?;
+        let gen_ns = time_function(&mut generic, "generic", f, samples, target)?;
         results.push(Timing {
             function: f.to_string(),
             backend: "generated".into(),

@@ -7,6 +7,16 @@
 //! contacts); `"lambda"`, `"pi"` have one entry per contact row (default 0);
 //! `"gamma": {"qdd": {name: number}, "lambda": [...]}` contracts the
 //! second-order partials of the forward dynamics and the impact map.
+//!
+//! Input bounds (a hostile state can ask for nothing unbounded): the state
+//! must be a JSON object keyed by field name (never read by position), no
+//! object may repeat a key, no array or object may hold more than
+//! [`MAX_ENTRIES`] entries, at most [`MAX_CONTACTS`] contacts are evaluated
+//! (the state's or the sidecar's) and their rows may not outnumber the
+//! coordinates (such rows can never be independent). Output: every number
+//! of an [`Evaluation`] is finite, or evaluation fails with
+//! [`EvalError::NonFinite`] naming the first quantity that overflowed and
+//! the largest input it depends on.
 
 use nalgebra::DMatrix;
 use rbdgen_codegen::{ContactError, GenericRobot, Model};
@@ -14,8 +24,21 @@ use rbdgen_runtime::{
     Axes, Contact, ContactPartials, ContactSubset, DynamicsError, MrneacArgs, MrneacGrad,
     MrneacHess, ResidualDerivatives, RootKind,
 };
+use serde::de::{DeserializeSeed, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt;
+
+/// Most contacts one evaluation takes (the state's `contacts` or the
+/// sidecar's): each adds rows to dense `rows x rows` and `nv x rows` blocks.
+pub const MAX_CONTACTS: usize = 256;
+
+/// Input magnitude above which a failed KKT solve is blamed on rounding
+/// (an f64 position of 1e15 m is resolved to 0.125 m).
+pub const EXTREME: f64 = 1e15;
+
+/// Most entries of any one JSON array or object in a state.
+pub const MAX_ENTRIES: usize = 1 << 20;
 
 /// One contact of the input.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -220,6 +243,42 @@ pub struct Evaluation {
 /// Why a state could not be evaluated.
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
+    /// The input is not JSON, or not of the state's shape (an array where
+    /// an object is needed, a key given twice, too many entries).
+    #[error("input is not a valid state: {0}")]
+    Structure(serde_json::Error),
+    /// More contacts than [`MAX_CONTACTS`].
+    #[error(
+        "{source_name} lists {got} contacts; at most {max} can be evaluated at once: list fewer (the state's \"contacts\" selects which)"
+    )]
+    TooManyContacts {
+        /// Where the contacts come from (the state or the sidecar).
+        source_name: &'static str,
+        /// Contacts given.
+        got: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// More contact rows than coordinates: never independent.
+    #[error(
+        "the contacts have {rows} rows but the model has only {nv} coordinates, so they cannot be independent (the KKT system would be singular): give at most {nv} rows (fewer contacts, or fewer \"axes\" per contact)"
+    )]
+    TooManyRows {
+        /// Contact rows.
+        rows: usize,
+        /// Coordinates.
+        nv: usize,
+    },
+    /// An output overflowed.
+    #[error("'{path}' is not finite (overflow) at this state; it depends on {inputs}: {hint}")]
+    NonFinite {
+        /// JSON path of the first non-finite output number.
+        path: String,
+        /// The inputs it depends on, comma-separated.
+        inputs: String,
+        /// What to reduce.
+        hint: String,
+    },
     /// The input is not valid JSON of the expected shape.
     #[error(
         "input is not a valid state: {0}; expected an object with \"q\", \"v\", \"a\", \"tau\", \"mu\" (name -> number), \"contacts\", \"lambda\", \"pi\""
@@ -280,6 +339,19 @@ pub enum EvalError {
     /// `gamma` of the wrong length.
     #[error(transparent)]
     Gamma(#[from] rbdgen_runtime::GammaError),
+    /// The KKT system could not be solved at an input so large that f64
+    /// rounding dominates.
+    #[error(
+        "forward dynamics: {source}; but |{name}| = {value:e} is beyond what f64 resolves (rounding dominates above {EXTREME:e}): reduce it"
+    )]
+    Extreme {
+        /// The solver's verdict.
+        source: DynamicsError,
+        /// The input of largest magnitude.
+        name: String,
+        /// Its magnitude.
+        value: f64,
+    },
     /// The KKT system could not be solved.
     #[error("forward dynamics: {0}")]
     Dynamics(#[from] DynamicsError),
@@ -313,10 +385,36 @@ fn rows_of(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
 }
 
 /// The contacts of `state` (or the model's sidecar contacts).
+///
+/// Refuses more than [`MAX_CONTACTS`] contacts, and more contact rows than
+/// the model has coordinates, before anything is sized by them.
 pub fn contacts_of(model: &Model, state: &State) -> Result<Vec<Contact>, EvalError> {
+    let contacts = parse_contacts(model, state)?;
+    let rows: usize = contacts.iter().map(|c| c.axes.count()).sum();
+    if rows > model.nv() {
+        return Err(EvalError::TooManyRows {
+            rows,
+            nv: model.nv(),
+        });
+    }
+    Ok(contacts)
+}
+
+fn parse_contacts(model: &Model, state: &State) -> Result<Vec<Contact>, EvalError> {
+    let too_many = |source_name, got| EvalError::TooManyContacts {
+        source_name,
+        got,
+        max: MAX_CONTACTS,
+    };
     let Some(specs) = &state.contacts else {
+        if model.contacts.len() > MAX_CONTACTS {
+            return Err(too_many("the sidecar", model.contacts.len()));
+        }
         return Ok(model.contacts.clone());
     };
+    if specs.len() > MAX_CONTACTS {
+        return Err(too_many("the state's \"contacts\"", specs.len()));
+    }
     specs
         .iter()
         .map(|c| {
@@ -463,8 +561,52 @@ pub fn evaluate_with<R: ResidualDerivatives>(
         None => vec![0.0; rows],
         Some(x) => x.clone(),
     };
+    // overflow so far is reported as such, not as a singular KKT system
+    let computed: [(&str, &[f64]); 12] = [
+        ("contact_drift", &drift),
+        ("contact_jacobian", jc.as_slice()),
+        ("mass_matrix", h.as_slice()),
+        ("mrneac", std::slice::from_ref(&mrneac)),
+        ("mrneac_grad", &grad.q),
+        ("mrneac_grad", &grad.v),
+        ("mrneac_grad", &grad.a),
+        ("mrneac_grad", &grad.lambda),
+        ("mrneac_hess", ql.as_slice()),
+        ("rnea", &rnea),
+        ("rnea_dq", dq.as_slice()),
+        ("rnea_dv", dv.as_slice()),
+    ];
+    let blocks_finite = blocks.iter().all(|b| b.iter().all(|x| x.is_finite()));
+    if let Some((name, _)) = computed
+        .iter()
+        .find(|(_, xs)| xs.iter().any(|x| !x.is_finite()))
+    {
+        return Err(non_finite(name.to_string(), state));
+    }
+    if !blocks_finite {
+        return Err(non_finite("mrneac_hess".into(), state));
+    }
     let mut partials = ContactPartials::for_robot(robot);
-    partials.forward(robot, &q, &v, &tau)?;
+    // the KKT system multiplies entries of H and Jc: where their squares
+    // overflow, a "singular" verdict is an overflow
+    let square_overflows = |m: &DMatrix<f64>| !(m.amax() * m.amax()).is_finite();
+    let overflow = square_overflows(&h) || square_overflows(&jc);
+    let kkt = |what: &str, e: DynamicsError| {
+        if overflow {
+            return non_finite(what.into(), state);
+        }
+        match largest_input(state, inputs_of(what)) {
+            Some((name, value)) if value > EXTREME => EvalError::Extreme {
+                source: e,
+                name,
+                value,
+            },
+            _ => EvalError::Dynamics(e),
+        }
+    };
+    partials
+        .forward(robot, &q, &v, &tau)
+        .map_err(|e| kkt("forward", e))?;
     partials.forward_hess(robot, &gamma_qdd, &gamma_lambda)?;
     let nu = |a: &DMatrix<f64>, b: &DMatrix<f64>| NuPartial {
         qdd: rows_of(a),
@@ -484,7 +626,9 @@ pub fn evaluate_with<R: ResidualDerivatives>(
         lambda: partials.dynamics.lambda.iter().copied().collect(),
     };
     let impact = if has_contacts {
-        partials.impact(robot, &q, &v)?;
+        partials
+            .impact(robot, &q, &v)
+            .map_err(|e| kkt("impact", e))?;
         partials.impact_hess(robot, &gamma_qdd, &gamma_lambda)?;
         let ip = |a: &DMatrix<f64>, b: &DMatrix<f64>| ImpactPartial {
             v_plus: rows_of(a),
@@ -504,7 +648,7 @@ pub fn evaluate_with<R: ResidualDerivatives>(
         None
     };
 
-    Ok(Evaluation {
+    let out = Evaluation {
         coords,
         rnea,
         mass_matrix: rows_of(&h),
@@ -527,10 +671,296 @@ pub fn evaluate_with<R: ResidualDerivatives>(
         forward_dtau,
         forward_hess,
         impact,
-    })
+    };
+    check_finite(&out, state)?;
+    Ok(out)
+}
+
+/// `Err(NonFinite)` naming the first non-finite number of `out` (its JSON
+/// path, keys in sorted order) and the largest input it depends on.
+pub fn check_finite(out: &Evaluation, state: &State) -> Result<(), EvalError> {
+    // serde_json writes a non-finite f64 as `null`, and an `Evaluation` has
+    // no other null (absent fields are skipped)
+    let value = serde_json::to_value(out).map_err(EvalError::Json)?;
+    match non_finite_path(&value) {
+        Some(path) => Err(non_finite(path, state)),
+        None => Ok(()),
+    }
+}
+
+/// The JSON path (`a.b[3][5]`) of the first `null` or non-finite number in
+/// `value` (objects in key order), if any.
+pub fn non_finite_path(value: &serde_json::Value) -> Option<String> {
+    use serde_json::Value;
+    fn walk(v: &Value, path: &mut String) -> bool {
+        match v {
+            Value::Null => true,
+            Value::Number(n) => !n.as_f64().is_some_and(f64::is_finite),
+            Value::Array(a) => a.iter().enumerate().any(|(i, x)| {
+                let len = path.len();
+                path.push_str(&format!("[{i}]"));
+                let bad = walk(x, path);
+                if !bad {
+                    path.truncate(len);
+                }
+                bad
+            }),
+            Value::Object(o) => o.iter().any(|(k, x)| {
+                let len = path.len();
+                if len > 0 {
+                    path.push('.');
+                }
+                path.push_str(k);
+                let bad = walk(x, path);
+                if !bad {
+                    path.truncate(len);
+                }
+                bad
+            }),
+            Value::Bool(_) | Value::String(_) => false,
+        }
+    }
+    let mut path = String::new();
+    walk(value, &mut path).then_some(path)
+}
+
+/// The inputs an output field (by JSON path) depends on.
+fn inputs_of(path: &str) -> &'static [&'static str] {
+    let top = path.split(['.', '[']).next().unwrap_or("");
+    match top {
+        "rnea" | "rnea_dq" | "rnea_dv" => &["q", "v", "a"],
+        "mass_matrix" | "contact_jacobian" => &["q"],
+        "contact_drift" => &["q", "v"],
+        "mrneac" | "mrneac_grad" | "mrneac_hess" => &["q", "v", "a", "lambda", "mu", "pi"],
+        "forward" | "forward_dq" | "forward_dv" | "forward_dtau" => &["q", "v", "tau"],
+        "forward_hess" => &["q", "v", "tau", "gamma"],
+        "impact" if path.starts_with("impact.hess") => &["q", "v", "gamma"],
+        "impact" => &["q", "v"],
+        _ => &["q", "v", "a", "tau", "mu", "lambda", "pi", "gamma"],
+    }
+}
+
+/// The input entry of largest magnitude among `fields` (`None` if all 0).
+fn largest_input(state: &State, fields: &[&str]) -> Option<(String, f64)> {
+    let mut best: Option<(String, f64)> = None;
+    let mut see = |name: String, x: f64| {
+        if x != 0.0 && best.as_ref().is_none_or(|b| x.abs() > b.1) {
+            best = Some((name, x.abs()));
+        }
+    };
+    let by_name = |field: &str| match field {
+        "q" => Some(&state.q),
+        "v" => Some(&state.v),
+        "a" => Some(&state.a),
+        "tau" => Some(&state.tau),
+        "mu" => Some(&state.mu),
+        _ => None,
+    };
+    for &f in fields {
+        if let Some(map) = by_name(f) {
+            map.iter().for_each(|(k, &x)| see(format!("{f}.{k}"), x));
+        }
+        let rows = match f {
+            "lambda" => state.lambda.as_deref(),
+            "pi" => state.pi.as_deref(),
+            _ => None,
+        };
+        for (i, &x) in rows.unwrap_or_default().iter().enumerate() {
+            see(format!("{f}[{i}]"), x);
+        }
+        if let ("gamma", Some(g)) = (f, &state.gamma) {
+            g.qdd
+                .iter()
+                .for_each(|(k, &x)| see(format!("gamma.qdd.{k}"), x));
+            for (i, &x) in g.lambda.as_deref().unwrap_or_default().iter().enumerate() {
+                see(format!("gamma.lambda[{i}]"), x);
+            }
+        }
+    }
+    best
+}
+
+fn non_finite(path: String, state: &State) -> EvalError {
+    let fields = inputs_of(&path);
+    let hint = match largest_input(state, fields) {
+        Some((name, x)) => {
+            format!("reduce their magnitudes (the largest is |{name}| = {x:e})")
+        }
+        None => "every one of them is 0, so the model's own masses, lengths or inertias overflow: check them".into(),
+    };
+    EvalError::NonFinite {
+        path,
+        inputs: fields.join(", "),
+        hint,
+    }
 }
 
 /// Parses a state from JSON text.
+///
+/// A first pass checks the shape serde's derive would let through: the
+/// state, `gamma` and each contact must be objects (a derived struct also
+/// accepts an array, by position), no object may repeat a key (serde keeps
+/// the last), no array or object may exceed [`MAX_ENTRIES`]. The second
+/// pass reads the typed [`State`].
 pub fn parse_state(text: &str) -> Result<State, EvalError> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    Shape {
+        path: String::new(),
+        kind: Kind::State,
+    }
+    .deserialize(&mut de)
+    .and_then(|()| de.end())
+    .map_err(EvalError::Structure)?;
     Ok(serde_json::from_str(text)?)
+}
+
+/// What a JSON value in the state must be.
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    /// The state: an object.
+    State,
+    /// `gamma`: an object.
+    Gamma,
+    /// `contacts`: an array of objects.
+    Contacts,
+    /// One contact: an object.
+    Contact,
+    /// Anything (its type is checked by the typed pass).
+    Any,
+}
+
+impl Kind {
+    fn object_of(self) -> Option<&'static str> {
+        match self {
+            Kind::State => Some(
+                "an object keyed by field name (\"q\", \"v\", \"a\", \"tau\", \"mu\", \"contacts\", \"lambda\", \"pi\", \"gamma\"), e.g. {\"q\": {\"joint\": 0.1}}: values are never taken by position",
+            ),
+            Kind::Gamma => Some(
+                "an object with \"qdd\" (coordinate name -> number) and \"lambda\" (one number per contact row)",
+            ),
+            Kind::Contact => Some(
+                "an object with \"link\" and optional \"name\", \"point\" ([x, y, z]), \"axes\" (e.g. \"xyz\")",
+            ),
+            Kind::Contacts | Kind::Any => None,
+        }
+    }
+}
+
+/// The shape pass: a `DeserializeSeed` that reads any JSON value, checking
+/// objects and arrays against [`Kind`] and the limits.
+struct Shape {
+    /// JSON path of the value (`""` for the state).
+    path: String,
+    kind: Kind,
+}
+
+impl Shape {
+    fn name(&self) -> String {
+        if self.path.is_empty() {
+            "the state".into()
+        } else {
+            format!("\"{}\"", self.path)
+        }
+    }
+    fn child(&self, key: &str) -> String {
+        if self.path.is_empty() {
+            key.to_string()
+        } else {
+            format!("{}.{key}", self.path)
+        }
+    }
+    fn too_many<E: serde::de::Error>(&self) -> E {
+        E::custom(format!(
+            "{} has more than {MAX_ENTRIES} entries; no state needs that many",
+            self.name()
+        ))
+    }
+}
+
+impl<'de> DeserializeSeed<'de> for Shape {
+    type Value = ();
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> Visitor<'de> for Shape {
+    type Value = ();
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a JSON value")
+    }
+    fn visit_bool<E>(self, _: bool) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_i64<E>(self, _: i64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_u64<E>(self, _: u64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_f64<E>(self, _: f64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_str<E>(self, _: &str) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_unit<E>(self) -> Result<(), E> {
+        Ok(())
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+        if let Some(want) = self.kind.object_of() {
+            return Err(serde::de::Error::custom(format!(
+                "{} is a JSON array; it must be {want}",
+                self.name()
+            )));
+        }
+        let mut i = 0usize;
+        loop {
+            let kind = if self.kind == Kind::Contacts {
+                Kind::Contact
+            } else {
+                Kind::Any
+            };
+            let child = Shape {
+                path: format!("{}[{i}]", self.path),
+                kind,
+            };
+            if seq.next_element_seed(child)?.is_none() {
+                return Ok(());
+            }
+            i += 1;
+            if i > MAX_ENTRIES {
+                return Err(self.too_many());
+            }
+        }
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+        let mut seen = BTreeSet::new();
+        while let Some(key) = map.next_key::<String>()? {
+            let kind = match (self.kind, key.as_str()) {
+                (Kind::State, "gamma") => Kind::Gamma,
+                (Kind::State, "contacts") => Kind::Contacts,
+                _ => Kind::Any,
+            };
+            let child = Shape {
+                path: self.child(&key),
+                kind,
+            };
+            if seen.contains(&key) {
+                return Err(serde::de::Error::custom(format!(
+                    "{} has the key '{key}' twice; give each key once",
+                    self.name()
+                )));
+            }
+            map.next_value_seed(child)?;
+            seen.insert(key);
+            if seen.len() > MAX_ENTRIES {
+                return Err(self.too_many());
+            }
+        }
+        Ok(())
+    }
 }

@@ -1,13 +1,132 @@
 //! The `rbdgen` command line: inspect and evaluate robots.
+//!
+//! Input bounds: a state file is at most [`MAX_STATE_BYTES`], a URDF or
+//! sidecar at most [`MAX_MODEL_BYTES`] (checked before reading); model files
+//! must be regular files. Output: every number printed is finite, or the
+//! command fails naming it. A closed standard output ends a command
+//! quietly, after every file it writes has been written.
 
-use clap::{Parser, Subcommand};
-use rbdgen::eval::{evaluate, evaluate_generated, parse_state};
+use clap::{Parser, Subcommand, ValueEnum};
+use rbdgen::eval::{EvalError, evaluate, evaluate_generated, parse_state};
 use rbdgen_codegen::model::JointKind;
-use rbdgen_codegen::{LoadOptions, MimicPolicy, Model, SidecarSource, load_with};
+use rbdgen_codegen::{LoadOptions, MimicPolicy, Model, ModelError, SidecarSource, load_with};
 use rbdgen_runtime::RootKind;
-use std::io::Read;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+/// Largest state file (or standard input) `eval` reads.
+const MAX_STATE_BYTES: u64 = 4 << 20;
+
+/// Largest URDF or sidecar file the commands read.
+const MAX_MODEL_BYTES: u64 = 64 << 20;
+
+/// Why a command failed.
+#[derive(Debug, thiserror::Error)]
+enum CliError {
+    /// The model files are broken (each problem names file, element, fix).
+    #[error("{0}")]
+    Model(#[from] ModelError),
+    /// A file could not be read or written.
+    #[error("error: {}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// Standard input could not be read.
+    #[error("error: standard input: {0}")]
+    Stdin(std::io::Error),
+    /// A directory where a file is needed.
+    #[error("error: {}: is a directory; give {what}", path.display())]
+    Directory { path: PathBuf, what: &'static str },
+    /// A device, pipe or socket where a model file is needed.
+    #[error(
+        "error: {}: not a regular file; give {what} (write a stream to a file first)",
+        path.display()
+    )]
+    NotAFile { path: PathBuf, what: &'static str },
+    /// A file over its size limit.
+    #[error(
+        "error: {name}: more than {} MiB; {what} is never that large: give a smaller one",
+        limit >> 20
+    )]
+    TooLarge {
+        name: String,
+        limit: u64,
+        what: &'static str,
+    },
+    /// Text that is not UTF-8.
+    #[error("error: {0}: not UTF-8 text; give a JSON file")]
+    NotUtf8(String),
+    /// The state could not be evaluated.
+    #[error("error: {input}: {source}")]
+    Eval { input: String, source: EvalError },
+    /// A benchmark could not run.
+    #[error("error: {0}")]
+    Bench(#[from] rbdgen::bench::BenchError),
+    /// Something to print is not finite.
+    #[error("error: {what}: '{path}' is not finite; nothing was printed")]
+    NotFinite { what: &'static str, path: String },
+    /// Generated code with a non-finite constant.
+    #[error(
+        "error: {}: the generated code has a non-finite constant (line {line}): a mass, length or inertia of the model is too large; reduce it",
+        path.display()
+    )]
+    GeneratedNotFinite { path: PathBuf, line: usize },
+    /// Output could not be serialized.
+    #[error("error: {0}")]
+    Json(#[from] serde_json::Error),
+    /// Standard output failed (other than a closed pipe).
+    #[error("error: standard output: {0}")]
+    Stdout(std::io::Error),
+    /// The optimizer's commands (`ddp`, `bench-ddp`), whose messages are
+    /// already prefixed `error: `.
+    #[error("{0}")]
+    Ddp(String),
+}
+
+impl From<String> for CliError {
+    fn from(message: String) -> CliError {
+        CliError::Ddp(message)
+    }
+}
+
+/// `--root` values.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum RootArg {
+    // no root coordinates
+    Fixed,
+    // root_x, root_z, root_ry
+    Planar,
+    // root_x, root_y, root_z, root_rz, root_ry, root_rx
+    Floating,
+}
+
+impl From<RootArg> for RootKind {
+    fn from(r: RootArg) -> RootKind {
+        match r {
+            RootArg::Fixed => RootKind::Fixed,
+            RootArg::Planar => RootKind::Planar,
+            RootArg::Floating => RootKind::Floating,
+        }
+    }
+}
+
+/// `--mimic` values.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum MimicArg {
+    Reject,
+    Independent,
+}
+
+impl From<MimicArg> for MimicPolicy {
+    fn from(m: MimicArg) -> MimicPolicy {
+        match m {
+            MimicArg::Reject => MimicPolicy::Reject,
+            MimicArg::Independent => MimicPolicy::Independent,
+        }
+    }
+}
 
 #[derive(Parser)]
 #[command(
@@ -25,15 +144,15 @@ struct ModelArgs {
     /// The URDF file (its sidecar NAME.toml beside it is used if present).
     urdf: PathBuf,
     /// Root joint kind, overriding the sidecar's.
-    #[arg(long, value_parser = parse_root)]
-    root: Option<RootKind>,
+    #[arg(long, value_enum)]
+    root: Option<RootArg>,
     /// Sidecar file to use instead of the one beside the URDF.
     #[arg(long)]
     sidecar: Option<PathBuf>,
     /// `<mimic>` joints: `reject` (default) or `independent` (load them as
     /// free coordinates, as Pinocchio does), overriding the sidecar.
-    #[arg(long, value_parser = parse_mimic)]
-    mimic: Option<MimicPolicy>,
+    #[arg(long, value_enum)]
+    mimic: Option<MimicArg>,
 }
 
 #[derive(Subcommand)]
@@ -51,14 +170,14 @@ enum Command {
         #[arg(required_unless_present = "robot", conflicts_with = "robot")]
         urdf: Option<PathBuf>,
         /// Root joint kind, overriding the sidecar's.
-        #[arg(long, value_parser = parse_root, conflicts_with = "robot")]
-        root: Option<RootKind>,
+        #[arg(long, value_enum, conflicts_with = "robot")]
+        root: Option<RootArg>,
         /// Sidecar file to use instead of the one beside the URDF.
         #[arg(long, conflicts_with = "robot")]
         sidecar: Option<PathBuf>,
         /// `<mimic>` joints: `reject` (default) or `independent`.
-        #[arg(long, value_parser = parse_mimic, conflicts_with = "robot")]
-        mimic: Option<MimicPolicy>,
+        #[arg(long, value_enum, conflicts_with = "robot")]
+        mimic: Option<MimicArg>,
         /// Evaluate with the generated robot NAME compiled from models/
         /// instead of the generic backend (its contacts are the sidecar's;
         /// the input's contacts must name a subset).
@@ -66,9 +185,9 @@ enum Command {
         robot: Option<String>,
         /// The state: JSON with "q", "v", "a", "tau", "mu" (name -> number),
         /// optional "contacts", "lambda", "pi", "gamma" {"qdd", "lambda"}.
-        /// `-` reads standard input.
-        #[arg(long, short)]
-        input: PathBuf,
+        /// `-` reads standard input. At most 4 MiB.
+        #[arg(long, short, value_parser = clap::builder::NonEmptyStringValueParser::new())]
+        input: String,
         /// Pretty-print the JSON.
         #[arg(long)]
         pretty: bool,
@@ -92,13 +211,27 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Only these functions (comma-separated).
-        #[arg(long, value_delimiter = ',')]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            value_parser = clap::builder::PossibleValuesParser::new(rbdgen::bench::FUNCTIONS)
+        )]
         function: Vec<String>,
-        /// Samples per function (the median is reported).
-        #[arg(long, default_value_t = 21)]
-        samples: usize,
-        /// Milliseconds per sample.
-        #[arg(long, default_value_t = 20)]
+        /// Samples per function (the median is reported), 1 to 10000.
+        #[arg(
+            long,
+            default_value_t = 21,
+            allow_hyphen_values = true,
+            value_parser = clap::value_parser!(u32).range(1..=10_000)
+        )]
+        samples: u32,
+        /// Milliseconds per sample, 1 to 60000.
+        #[arg(
+            long,
+            default_value_t = 20,
+            allow_hyphen_values = true,
+            value_parser = clap::value_parser!(u64).range(1..=60_000)
+        )]
         sample_ms: u64,
     },
     /// Optimizes the planar quadruped's bound (the seed paper's Fig. 3
@@ -165,7 +298,7 @@ enum Command {
     },
     /// Writes the n-link pinned pendubot (URDF + sidecar) into a directory.
     Pendubot {
-        /// Number of links (at least 2).
+        /// Number of links (2 to 1000).
         #[arg(value_parser = clap::value_parser!(u16).range(2..=1000))]
         n: u16,
         /// Directory to write pendubot_N.urdf and pendubot_N.toml into.
@@ -174,51 +307,140 @@ enum Command {
     },
 }
 
-fn parse_root(s: &str) -> Result<RootKind, String> {
-    RootKind::parse(s)
-        .ok_or_else(|| format!("unknown root kind '{s}': use fixed, planar or floating"))
-}
-
-fn parse_mimic(s: &str) -> Result<MimicPolicy, String> {
-    MimicPolicy::parse(s)
-        .ok_or_else(|| format!("unknown mimic policy '{s}': use reject or independent"))
-}
-
-fn load(args: &ModelArgs) -> Result<Model, String> {
-    let opts = LoadOptions {
-        sidecar: match &args.sidecar {
-            Some(f) => SidecarSource::File(f.clone()),
-            None => SidecarSource::Beside,
-        },
-        root: args.root,
-        mimic: args.mimic,
+/// Refuses a model file that is a directory, not a regular file, or over
+/// [`MAX_MODEL_BYTES`], before the loader reads it (a missing file is left
+/// to the loader, which names it).
+fn check_model_file(path: &Path, what: &'static str) -> Result<(), CliError> {
+    let Ok(meta) = std::fs::metadata(path) else {
+        return Ok(());
     };
-    load_with(&args.urdf, &opts).map_err(|e| e.to_string())
+    let path = path.to_path_buf();
+    if meta.is_dir() {
+        Err(CliError::Directory { path, what })
+    } else if !meta.is_file() {
+        Err(CliError::NotAFile { path, what })
+    } else if meta.len() > MAX_MODEL_BYTES {
+        Err(CliError::TooLarge {
+            name: path.display().to_string(),
+            limit: MAX_MODEL_BYTES,
+            what,
+        })
+    } else {
+        Ok(())
+    }
 }
 
-fn read_input(path: &Path) -> Result<String, String> {
-    if path == Path::new("-") {
-        let mut s = String::new();
+fn load(args: &ModelArgs) -> Result<Model, CliError> {
+    check_model_file(&args.urdf, "a URDF file")?;
+    let sidecar = match &args.sidecar {
+        Some(f) => {
+            check_model_file(f, "a sidecar (TOML) file")?;
+            SidecarSource::File(f.clone())
+        }
+        None => {
+            let beside = rbdgen_codegen::sidecar_path(&args.urdf);
+            if beside.is_file() {
+                check_model_file(&beside, "a sidecar (TOML) file")?;
+            }
+            SidecarSource::Beside
+        }
+    };
+    let opts = LoadOptions {
+        sidecar,
+        root: args.root.map(Into::into),
+        mimic: args.mimic.map(Into::into),
+    };
+    Ok(load_with(&args.urdf, &opts)?)
+}
+
+/// Reads the state: a file or `-` (standard input), at most
+/// [`MAX_STATE_BYTES`], UTF-8.
+fn read_input(input: &str) -> Result<String, CliError> {
+    let too_large = |name: String| CliError::TooLarge {
+        name,
+        limit: MAX_STATE_BYTES,
+        what: "a state",
+    };
+    let (bytes, name) = if input == "-" {
+        let mut buf = Vec::new();
         std::io::stdin()
-            .read_to_string(&mut s)
-            .map_err(|e| format!("error: standard input: {e}"))?;
-        Ok(s)
+            .lock()
+            .take(MAX_STATE_BYTES + 1)
+            .read_to_end(&mut buf)
+            .map_err(CliError::Stdin)?;
+        (buf, "standard input".to_string())
     } else {
-        std::fs::read_to_string(path).map_err(|e| format!("error: {}: {e}", path.display()))
+        let path = Path::new(input);
+        let io = |source| CliError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        let meta = std::fs::metadata(path).map_err(io)?;
+        if meta.is_dir() {
+            return Err(CliError::Directory {
+                path: path.to_path_buf(),
+                what: "a state file (JSON), or - for standard input",
+            });
+        }
+        if meta.len() > MAX_STATE_BYTES {
+            return Err(too_large(input.to_string()));
+        }
+        // devices and pipes report no length: read at most the limit
+        let mut buf = Vec::new();
+        std::fs::File::open(path)
+            .and_then(|f| f.take(MAX_STATE_BYTES + 1).read_to_end(&mut buf))
+            .map_err(io)?;
+        (buf, input.to_string())
+    };
+    if bytes.len() as u64 > MAX_STATE_BYTES {
+        return Err(too_large(name));
+    }
+    String::from_utf8(bytes).map_err(|_| CliError::NotUtf8(name))
+}
+
+/// A number for `info`: fixed six decimals in the usual range, otherwise
+/// the shortest exponent form (a tiny mass is not shown as 0, a huge one is
+/// not 300 digits long).
+fn num(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e9).contains(&x.abs()) {
+        format!("{x:.6}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// A limit or other exact value for `info`: shortest form, exponent when
+/// extreme.
+fn short(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e9).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
     }
 }
 
 fn fmt_v3(v: [f64; 3]) -> String {
-    format!("[{:.6}, {:.6}, {:.6}]", v[0], v[1], v[2])
+    format!("[{}, {}, {}]", num(v[0]), num(v[1]), num(v[2]))
 }
 
-fn info(model: &Model) -> String {
+/// `rbdgen info`'s text; fails if a number it would print is not finite.
+fn info(model: &Model) -> Result<String, CliError> {
     use std::fmt::Write;
+    // every printed number passes through `fin`, which records the first
+    // non-finite one
+    let mut bad: Option<String> = None;
+    let mut fin = |what: &dyn Fn() -> String, xs: &[f64]| {
+        if bad.is_none() && xs.iter().any(|x| !x.is_finite()) {
+            bad = Some(what());
+        }
+    };
     let mut s = String::new();
     let _ = writeln!(s, "robot      {}", model.name);
     let _ = writeln!(s, "root       {}", model.root);
     let _ = writeln!(s, "coords     {}", model.nv());
-    let _ = writeln!(s, "total mass {:.6} kg", model.total_mass());
+    let total = model.total_mass();
+    fin(&|| "total mass".into(), &[total]);
+    let _ = writeln!(s, "total mass {} kg", num(total));
     let _ = writeln!(
         s,
         "\ncoordinates (index, name, joint, axis, parent body, actuated, limits):"
@@ -228,12 +450,17 @@ fn info(model: &Model) -> String {
             JointKind::Revolute { axis } => ("revolute", axis),
             JointKind::Prismatic { axis } => ("prismatic", axis),
         };
+        fin(&|| format!("coordinate '{}' axis", b.joint_name), &axis);
         let parent = b
             .parent
             .map_or("world".to_string(), |p| model.bodies[p].name.clone());
-        let limits = b
-            .limits
-            .map_or("-".to_string(), |[lo, hi]| format!("[{lo}, {hi}]"));
+        let limits = b.limits.map_or("-".to_string(), |[lo, hi]| {
+            fin(
+                &|| format!("coordinate '{}' limits", b.joint_name),
+                &[lo, hi],
+            );
+            format!("[{}, {}]", short(lo), short(hi))
+        });
         let _ = writeln!(
             s,
             "  {i:>3}  {:<28} {kind:<9} {} parent {:<20} {} {limits}",
@@ -254,20 +481,24 @@ fn info(model: &Model) -> String {
         } else {
             [0.0; 3]
         };
-        let _ = writeln!(s, "  {:<28} {:>10.6} kg  com {}", b.name, m, fmt_v3(com));
+        fin(&|| format!("body '{}' mass", b.name), &[m]);
+        fin(&|| format!("body '{}' centre of mass", b.name), &com);
+        let _ = writeln!(s, "  {:<28} {:>10} kg  com {}", b.name, num(m), fmt_v3(com));
     }
     let _ = writeln!(s, "\nlinks (name, carried by body, own mass):");
     for l in &model.links {
         let body = l
             .body
             .map_or("world".to_string(), |b| model.bodies[b].name.clone());
-        let _ = writeln!(s, "  {:<28} on {:<28} {:>10.6} kg", l.name, body, l.mass);
+        fin(&|| format!("link '{}' mass", l.name), &[l.mass]);
+        let _ = writeln!(s, "  {:<28} on {:<28} {:>10} kg", l.name, body, num(l.mass));
     }
     let _ = writeln!(s, "\ncontacts (name, link, point in link frame, axes):");
     if model.contacts.is_empty() {
         let _ = writeln!(s, "  (none declared)");
     }
     for c in &model.contacts {
+        fin(&|| format!("contact '{}' point", c.name), &c.point);
         let _ = writeln!(
             s,
             "  {:<20} {:<24} {} {}",
@@ -277,24 +508,115 @@ fn info(model: &Model) -> String {
             c.axes
         );
     }
-    s
+    match bad {
+        Some(path) => Err(CliError::NotFinite { what: "info", path }),
+        None => Ok(s),
+    }
+}
+
+/// The line (1-based) of the first non-finite float literal in generated
+/// code (`inf`, `NaN` as a token outside comments and string literals).
+fn non_finite_literal(source: &str) -> Option<usize> {
+    let mut in_block = false;
+    for (k, line) in source.lines().enumerate() {
+        let mut code = String::new();
+        let mut rest = line;
+        // drop block comments, line comments and string literals
+        loop {
+            if in_block {
+                match rest.find("*/") {
+                    Some(e) => {
+                        rest = &rest[e + 2..];
+                        in_block = false;
+                    }
+                    None => break,
+                }
+            }
+            let next = [rest.find("/*"), rest.find("//"), rest.find('"')]
+                .into_iter()
+                .flatten()
+                .min();
+            let Some(at) = next else {
+                code.push_str(rest);
+                break;
+            };
+            code.push_str(&rest[..at]);
+            let tail = &rest[at..];
+            if tail.starts_with("//") {
+                break;
+            } else if tail.starts_with("/*") {
+                in_block = true;
+                rest = &tail[2..];
+            } else {
+                // a string literal: skip to its unescaped end
+                let mut chars = tail[1..].char_indices();
+                let mut end = None;
+                while let Some((i, ch)) = chars.next() {
+                    match ch {
+                        '\\' => {
+                            chars.next();
+                        }
+                        '"' => {
+                            end = Some(i + 2);
+                            break;
+                        }
+                        _ => {}
+                    }
+                }
+                match end {
+                    Some(e) => rest = &tail[e..],
+                    None => break,
+                }
+            }
+        }
+        if code
+            .split(|c: char| !c.is_alphanumeric() && c != '_')
+            .any(|t| t == "inf" || t == "NaN")
+        {
+            return Some(k + 1);
+        }
+    }
+    None
+}
+
+/// Serializes `value` as JSON after checking that every number in it is
+/// finite (serde_json would print a non-finite one as `null`).
+fn checked_json(
+    what: &'static str,
+    value: &impl serde::Serialize,
+    pretty: bool,
+) -> Result<String, CliError> {
+    let v = serde_json::to_value(value)?;
+    if let Some(path) = rbdgen::eval::non_finite_path(&v) {
+        return Err(CliError::NotFinite { what, path });
+    }
+    let mut text = if pretty {
+        serde_json::to_string_pretty(&v)?
+    } else {
+        serde_json::to_string(&v)?
+    };
+    text.push('\n');
+    Ok(text)
 }
 
 /// Writes to standard output; a closed pipe (`| head`) is not an error.
-fn emit(s: &str) -> Result<(), String> {
-    use std::io::Write;
-    match std::io::stdout().lock().write_all(s.as_bytes()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(format!("error: standard output: {e}"))
-        }
+fn emit(s: &str) -> Result<(), CliError> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(s.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::Stdout(e)),
         _ => Ok(()),
     }
 }
 
-fn run(cli: Cli) -> Result<(), String> {
+/// Writes to standard error; a closed one is not an error.
+fn note(s: &str) {
+    let _ = std::io::stderr().lock().write_all(s.as_bytes());
+}
+
+fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Info { model } => {
-            emit(&info(&load(&model)?))?;
+            emit(&info(&load(&model)?)?)?;
         }
         Command::Eval {
             urdf,
@@ -306,8 +628,11 @@ fn run(cli: Cli) -> Result<(), String> {
             pretty,
         } => {
             let text = read_input(&input)?;
-            let state =
-                parse_state(&text).map_err(|e| format!("error: {}: {e}", input.display()))?;
+            let eval_err = |source| CliError::Eval {
+                input: input.clone(),
+                source,
+            };
+            let state = parse_state(&text).map_err(eval_err)?;
             let out = match (&robot, urdf) {
                 (Some(name), _) => evaluate_generated(name, &state),
                 (None, Some(urdf)) => {
@@ -321,17 +646,18 @@ fn run(cli: Cli) -> Result<(), String> {
                 }
                 (None, None) => unreachable!("clap requires a URDF or --robot"),
             }
-            .map_err(|e| format!("error: {}: {e}", input.display()))?;
-            let json = if pretty {
-                serde_json::to_string_pretty(&out)
-            } else {
-                serde_json::to_string(&out)
-            };
-            emit(&(json.map_err(|e| format!("error: {e}"))? + "\n"))?;
+            .map_err(eval_err)?;
+            emit(&checked_json("eval", &out, pretty)?)?;
         }
         Command::Gen { model, out } => {
             let m = load(&model)?;
             let g = rbdgen_codegen::emit::generate(&m);
+            if let Some(line) = non_finite_literal(&g.source) {
+                return Err(CliError::GeneratedNotFinite {
+                    path: model.urdf,
+                    line,
+                });
+            }
             let mut summary = format!(
                 "{}: {} bytes of Rust\n",
                 model.urdf.display(),
@@ -342,12 +668,14 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             match out {
                 Some(path) => {
-                    std::fs::write(&path, &g.source)
-                        .map_err(|e| format!("error: {}: {e}", path.display()))?;
+                    std::fs::write(&path, &g.source).map_err(|source| CliError::Io {
+                        path: path.clone(),
+                        source,
+                    })?;
                     emit(&format!("{summary}wrote {}\n", path.display()))?;
                 }
                 None => {
-                    eprint!("{summary}");
+                    note(&summary);
                     emit(&g.source)?;
                 }
             }
@@ -367,14 +695,14 @@ fn run(cli: Cli) -> Result<(), String> {
             let report = rbdgen::bench::bench(
                 &robot,
                 &funcs,
-                samples,
-                std::time::Duration::from_millis(sample_ms.max(1)),
-            )
-            .map_err(|e| format!("error: {e}"))?;
+                samples as usize,
+                std::time::Duration::from_millis(sample_ms),
+            )?;
             if json {
-                let text = serde_json::to_string(&report).map_err(|e| format!("error: {e}"))?;
-                emit(&(text + "\n"))?;
+                emit(&checked_json("bench", &report, false)?)?;
             } else {
+                // the table prints the same numbers (and their ratios)
+                checked_json("bench", &report, false)?;
                 emit(&rbdgen::bench::table(&report))?;
             }
         }
@@ -423,17 +751,22 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::Pendubot { n, out_dir } => {
             let n = n as usize;
-            std::fs::create_dir_all(&out_dir)
-                .map_err(|e| format!("error: {}: {e}", out_dir.display()))?;
+            let io = |path: &Path| {
+                let path = path.to_path_buf();
+                move |source| CliError::Io { path, source }
+            };
+            std::fs::create_dir_all(&out_dir).map_err(io(&out_dir))?;
+            // every file is written before anything is printed
+            let mut report = String::new();
             for (ext, text) in [
                 ("urdf", rbdgen_codegen::models::pendubot_urdf(n)),
                 ("toml", rbdgen_codegen::models::pendubot_sidecar(n)),
             ] {
                 let path = out_dir.join(format!("pendubot_{n}.{ext}"));
-                std::fs::write(&path, text)
-                    .map_err(|e| format!("error: {}: {e}", path.display()))?;
-                emit(&format!("wrote {}\n", path.display()))?;
+                std::fs::write(&path, text).map_err(io(&path))?;
+                report.push_str(&format!("wrote {}\n", path.display()));
             }
+            emit(&report)?;
         }
     }
     Ok(())
@@ -443,7 +776,7 @@ fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("{e}");
+            note(&format!("{e}\n"));
             ExitCode::FAILURE
         }
     }

@@ -211,7 +211,7 @@ fn root_override_changes_the_coordinates() {
     ]);
     assert!(!o.status.success());
     assert!(
-        stderr(&o).contains("fixed, planar or floating"),
+        stderr(&o).contains("possible values: fixed, planar, floating"),
         "{}",
         stderr(&o)
     );

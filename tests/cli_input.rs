@@ -215,7 +215,8 @@ fn eval_overflow_is_an_error_naming_the_quantity() {
                 Some(name) => {
                     let ok = !o.status.success()
                         && o.stdout.is_empty()
-                        && err.contains("is not finite (overflow)")
+                        && (err.contains("is not finite (overflow)")
+                            || err.contains("is beyond what f64 resolves"))
                         && err.contains(&format!("|{name}"));
                     if !ok {
                         failures.push(format!(
@@ -331,7 +332,10 @@ fn enumerated_options_list_their_values_in_help() {
         ),
         ("eval", &["fixed, planar, floating", "independent"][..]),
         ("gen", &["fixed, planar, floating", "independent"][..]),
-        ("bench", &["possible values: rnea, crba,", "impact_hess"][..]),
+        (
+            "bench",
+            &["possible values: rnea, crba,", "impact_hess"][..],
+        ),
     ] {
         let o = run(&[cmd, "--help"], b"");
         assert!(o.status.success());
@@ -438,10 +442,7 @@ fn input_sizes_are_bounded() {
         !o.status.success() && err.contains("pq.toml") && err.contains("64 MiB"),
         "{err}"
     );
-    let o = run(
-        &["info", PQ, "--sidecar", side.to_str().unwrap()],
-        b"",
-    );
+    let o = run(&["info", PQ, "--sidecar", side.to_str().unwrap()], b"");
     check_sane("big --sidecar", &o);
     assert!(!o.status.success() && text(&o.stderr).contains("pq.toml"));
 }
@@ -551,11 +552,7 @@ fn hostile_input_gives_clear_errors() {
                 b"",
                 Fail(&["/dev/zero", "MiB"]),
             ),
-            case(
-                &["eval", PQ, "--input", ""],
-                b"",
-                Fail(&["--input"]),
-            ),
+            case(&["eval", PQ, "--input", ""], b"", Fail(&["--input"])),
             Case {
                 args: &["eval", PQ, "--input", "-"],
                 state: b"",
@@ -565,7 +562,7 @@ fn hostile_input_gives_clear_errors() {
             Case {
                 args: &["eval", "--robot", "pendubot_4", "--input", "-"],
                 state: b"",
-                stdin: br#"{"q": {"joint_1": 0.3}}"#,
+                stdin: br#"{"q": {"joint_2": 0.5, "joint_3": -0.4}}"#,
                 expect: Ok,
             },
             case(
@@ -579,10 +576,26 @@ fn hostile_input_gives_clear_errors() {
                 Fail(&["cannot be used with"]),
             ),
             // model files
-            case(&["info", "/nonexistent.urdf"], b"", Fail(&["/nonexistent.urdf"])),
-            case(&["info", "models"], b"", Fail(&["models", "is a directory"])),
-            case(&["info", "/dev/zero"], b"", Fail(&["/dev/zero", "not a regular file"])),
-            case(&["gen", "/dev/zero"], b"", Fail(&["/dev/zero", "not a regular file"])),
+            case(
+                &["info", "/nonexistent.urdf"],
+                b"",
+                Fail(&["/nonexistent.urdf"]),
+            ),
+            case(
+                &["info", "models"],
+                b"",
+                Fail(&["models", "is a directory"]),
+            ),
+            case(
+                &["info", "/dev/zero"],
+                b"",
+                Fail(&["/dev/zero", "not a regular file"]),
+            ),
+            case(
+                &["gen", "/dev/zero"],
+                b"",
+                Fail(&["/dev/zero", "not a regular file"]),
+            ),
             case(&["info", "{state}"], b"", Fail(&["malformed XML"])),
             case(&["info", "{state}"], b"\x00\xff\x89PNG", Fail(&["state"])),
             case(
@@ -622,7 +635,12 @@ fn hostile_input_gives_clear_errors() {
                 Fail(&["models"]),
             ),
             case(
-                &["gen", "models/pendubot_4.urdf", "--out", "/nonexistent/x.rs"],
+                &[
+                    "gen",
+                    "models/pendubot_4.urdf",
+                    "--out",
+                    "/nonexistent/x.rs",
+                ],
                 b"",
                 Fail(&["/nonexistent/x.rs"]),
             ),
@@ -631,7 +649,11 @@ fn hostile_input_gives_clear_errors() {
             case(&["pendubot", "1"], b"", Fail(&["2..=1000"])),
             case(&["pendubot", "1001"], b"", Fail(&["2..=1000"])),
             case(&["pendubot", "-5"], b"", Fail(&["-5"])),
-            case(&["pendubot", "99999999999999999999"], b"", Fail(&["99999999999999999999"])),
+            case(
+                &["pendubot", "99999999999999999999"],
+                b"",
+                Fail(&["99999999999999999999"]),
+            ),
             case(&["pendubot", "three"], b"", Fail(&["three"])),
             case(
                 &["pendubot", "3", "--out-dir", "{state}"],
@@ -660,16 +682,37 @@ fn closed_stdout_ends_quietly_and_keeps_files() {
         (vec!["info", MC], vec![]),
         (vec!["eval", PQ, "--input", state.to_str().unwrap()], vec![]),
         (
-            vec!["eval", "--robot", "planar_quadruped", "--input", state.to_str().unwrap()],
+            vec![
+                "eval",
+                "--robot",
+                "planar_quadruped",
+                "--input",
+                state.to_str().unwrap(),
+            ],
             vec![],
         ),
         (vec!["gen", "models/pendubot_4.urdf"], vec![]),
         (
-            vec!["gen", "models/pendubot_4.urdf", "--out", out_rs.to_str().unwrap()],
+            vec![
+                "gen",
+                "models/pendubot_4.urdf",
+                "--out",
+                out_rs.to_str().unwrap(),
+            ],
             vec![out_rs.clone()],
         ),
         (
-            vec!["bench", "--robot", "pendubot_4", "--function", "rnea", "--samples", "1", "--sample-ms", "1"],
+            vec![
+                "bench",
+                "--robot",
+                "pendubot_4",
+                "--function",
+                "rnea",
+                "--samples",
+                "1",
+                "--sample-ms",
+                "1",
+            ],
             vec![],
         ),
         (
@@ -690,12 +733,18 @@ fn closed_stdout_ends_quietly_and_keeps_files() {
             .unwrap();
         let err = text(&o.stderr);
         assert!(
-            err.trim() == "exit=0" || (args[0] == "gen" && err.ends_with("exit=0\n") && !err.contains("error")),
+            err.trim() == "exit=0"
+                || (args[0] == "gen" && err.ends_with("exit=0\n") && !err.contains("error")),
             "rbdgen {}: with stdout closed:\n{err}",
             args.join(" ")
         );
         for f in &files {
-            assert!(f.is_file(), "rbdgen {}: {} not written", args.join(" "), f.display());
+            assert!(
+                f.is_file(),
+                "rbdgen {}: {} not written",
+                args.join(" "),
+                f.display()
+            );
         }
         assert!(!err.contains("panicked"));
     }
@@ -719,9 +768,13 @@ fn info_prints_extreme_masses_readably() {
 </robot>"#
         )
     };
-    for (k, (m, shown)) in [("1e-320", "e-320 kg"), ("1e308", "e308 kg"), ("2", " 2.000000 kg")]
-        .iter()
-        .enumerate()
+    for (k, (m, shown)) in [
+        ("1e-320", "e-320 kg"),
+        ("1e308", "e308 kg"),
+        ("2", " 2.000000 kg"),
+    ]
+    .iter()
+    .enumerate()
     {
         let f = dir.file(&format!("r{k}.urdf"), urdf(m).as_bytes());
         let o = run(&["info", f.to_str().unwrap()], b"");
@@ -733,7 +786,11 @@ fn info_prints_extreme_masses_readably() {
             assert!(s.lines().all(|l| l.len() < 200), "{what}:\n{s}");
         } else {
             // the loader may refuse a mass whose dynamics overflow
-            assert!(text(&o.stderr).contains("mass"), "{what}: {}", text(&o.stderr));
+            assert!(
+                text(&o.stderr).contains("mass"),
+                "{what}: {}",
+                text(&o.stderr)
+            );
         }
     }
 }
