@@ -544,9 +544,9 @@ fn non_finite_literal(source: &str) -> Option<usize> {
             let tail = &rest[at..];
             if tail.starts_with("//") {
                 break;
-            } else if tail.starts_with("/*") {
+            } else if let Some(after) = tail.strip_prefix("/*") {
                 in_block = true;
-                rest = &tail[2..];
+                rest = after;
             } else {
                 // a string literal: skip to its unescaped end
                 let mut chars = tail[1..].char_indices();
@@ -580,7 +580,8 @@ fn non_finite_literal(source: &str) -> Option<usize> {
 }
 
 /// Serializes `value` as JSON after checking that every number in it is
-/// finite (serde_json would print a non-finite one as `null`).
+/// finite (serde_json would print a non-finite one as `null`); `value` must
+/// serialize no `null` of its own.
 fn checked_json(
     what: &'static str,
     value: &impl serde::Serialize,
@@ -590,10 +591,11 @@ fn checked_json(
     if let Some(path) = rbdgen::eval::non_finite_path(&v) {
         return Err(CliError::NotFinite { what, path });
     }
+    // printed from `value` itself, keeping its field order
     let mut text = if pretty {
-        serde_json::to_string_pretty(&v)?
+        serde_json::to_string_pretty(value)?
     } else {
-        serde_json::to_string(&v)?
+        serde_json::to_string(value)?
     };
     text.push('\n');
     Ok(text)
@@ -779,5 +781,20 @@ fn main() -> ExitCode {
             note(&format!("{e}\n"));
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::non_finite_literal;
+
+    #[test]
+    fn non_finite_literals_are_found_outside_comments_and_strings() {
+        let ok = "// link 'inf'\n/* NaN\n inf */ let x = 1.0; // inf\nconst N: &str = \"inf \\\" NaN\";\nlet info = infinity;";
+        assert_eq!(non_finite_literal(ok), None);
+        assert_eq!(non_finite_literal("let a = 1.0;\nlet b = a * inf;"), Some(2));
+        assert_eq!(non_finite_literal("let b = (-inf) + 1.0;"), Some(1));
+        assert_eq!(non_finite_literal("/* x */ s[3] = NaN;"), Some(1));
+        assert_eq!(non_finite_literal("let s = \"a\"; let t = inf;"), Some(1));
     }
 }

@@ -259,7 +259,7 @@ fn eval_refuses_100000_contacts_at_once() {
         );
     }
     // more contact rows than coordinates can never be independent
-    let state = format!(r#"{{"contacts":[{}]}}"#, vec![contact; 7].join(","));
+    let state = format!(r#"{{"contacts":[{}]}}"#, [contact; 7].join(","));
     let f = dir.file("c7.json", state.as_bytes());
     let o = run(&["eval", MC, "--input", f.to_str().unwrap()], b"");
     check_sane("7 contacts", &o);
