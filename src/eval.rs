@@ -261,7 +261,7 @@ pub enum EvalError {
     },
     /// More contact rows than coordinates: never independent.
     #[error(
-        "the contacts have {rows} rows but the model has only {nv} coordinates, so they cannot be independent (the KKT system would be singular): give at most {nv} rows (fewer contacts, or fewer \"axes\" per contact)"
+        "the contacts have {rows} rows but the model has only {nv} coordinates, so they cannot be independent (the KKT system would be singular): select at most {nv} rows with the state's \"contacts\" (fewer contacts, or fewer \"axes\" per contact)"
     )]
     TooManyRows {
         /// Contact rows.
@@ -729,14 +729,19 @@ fn inputs_of(path: &str) -> &'static [&'static str] {
     let top = path.split(['.', '[']).next().unwrap_or("");
     match top {
         "rnea" | "rnea_dq" | "rnea_dv" => &["q", "v", "a"],
-        "mass_matrix" | "contact_jacobian" => &["q"],
-        "contact_drift" => &["q", "v"],
-        "mrneac" | "mrneac_grad" | "mrneac_hess" => &["q", "v", "a", "lambda", "mu", "pi"],
-        "forward" | "forward_dq" | "forward_dv" | "forward_dtau" => &["q", "v", "tau"],
-        "forward_hess" => &["q", "v", "tau", "gamma"],
-        "impact" if path.starts_with("impact.hess") => &["q", "v", "gamma"],
-        "impact" => &["q", "v"],
-        _ => &["q", "v", "a", "tau", "mu", "lambda", "pi", "gamma"],
+        "mass_matrix" => &["q"],
+        "contact_jacobian" => &["q", "contacts"],
+        "contact_drift" => &["q", "v", "contacts"],
+        "mrneac" | "mrneac_grad" | "mrneac_hess" => {
+            &["q", "v", "a", "lambda", "mu", "pi", "contacts"]
+        }
+        "forward" | "forward_dq" | "forward_dv" | "forward_dtau" => &["q", "v", "tau", "contacts"],
+        "forward_hess" => &["q", "v", "tau", "gamma", "contacts"],
+        "impact" if path.starts_with("impact.hess") => &["q", "v", "gamma", "contacts"],
+        "impact" => &["q", "v", "contacts"],
+        _ => &[
+            "q", "v", "a", "tau", "mu", "lambda", "pi", "gamma", "contacts",
+        ],
     }
 }
 
@@ -767,6 +772,13 @@ fn largest_input(state: &State, fields: &[&str]) -> Option<(String, f64)> {
         };
         for (i, &x) in rows.unwrap_or_default().iter().enumerate() {
             see(format!("{f}[{i}]"), x);
+        }
+        if let ("contacts", Some(cs)) = (f, &state.contacts) {
+            for (i, c) in cs.iter().enumerate() {
+                for (j, &x) in c.point.unwrap_or_default().iter().enumerate() {
+                    see(format!("contacts[{i}].point[{j}]"), x);
+                }
+            }
         }
         if let ("gamma", Some(g)) = (f, &state.gamma) {
             g.qdd

@@ -1,8 +1,9 @@
 //! The `rbdgen` command line: inspect and evaluate robots.
 //!
-//! Input bounds: a state file is at most [`MAX_STATE_BYTES`], a URDF or
-//! sidecar at most [`MAX_MODEL_BYTES`] (checked before reading); model files
-//! must be regular files. Output: every number printed is finite, or the
+//! Input bounds: a state file is at most [`MAX_STATE_BYTES`], a URDF at
+//! most [`MAX_MODEL_BYTES`], a sidecar at most [`MAX_SIDECAR_BYTES`]
+//! (checked before reading); model files must be regular files; `gen`
+//! compiles at most [`rbdgen::eval::MAX_CONTACTS`] contacts. Output: every number printed is finite, or the
 //! command fails naming it. A closed standard output ends a command
 //! quietly, after every file it writes has been written.
 
@@ -18,8 +19,12 @@ use std::process::ExitCode;
 /// Largest state file (or standard input) `eval` reads.
 const MAX_STATE_BYTES: u64 = 4 << 20;
 
-/// Largest URDF or sidecar file the commands read.
+/// Largest URDF file the commands read.
 const MAX_MODEL_BYTES: u64 = 64 << 20;
+
+/// Largest sidecar file the commands read (a sidecar is a few hundred
+/// bytes; 1 MiB is about 13 000 contacts).
+const MAX_SIDECAR_BYTES: u64 = 1 << 20;
 
 /// Why a command failed.
 #[derive(Debug, thiserror::Error)]
@@ -47,8 +52,8 @@ enum CliError {
     NotAFile { path: PathBuf, what: &'static str },
     /// A file over its size limit.
     #[error(
-        "error: {name}: more than {} MiB; {what} is never that large: give a smaller one",
-        limit >> 20
+        "error: {name}: more than {}; {what} is never that large: give a smaller one",
+        mib(*limit)
     )]
     TooLarge {
         name: String,
@@ -67,6 +72,16 @@ enum CliError {
     /// Something to print is not finite.
     #[error("error: {what}: '{path}' is not finite; nothing was printed")]
     NotFinite { what: &'static str, path: String },
+    /// A model with more contacts than `gen` compiles.
+    #[error(
+        "error: {}: the sidecar declares {got} contacts; at most {max} are compiled: declare fewer",
+        path.display()
+    )]
+    TooManyContacts {
+        path: PathBuf,
+        got: usize,
+        max: usize,
+    },
     /// Generated code with a non-finite constant.
     #[error(
         "error: {}: the generated code has a non-finite constant (line {line}): a mass, length or inertia of the model is too large; reduce it",
@@ -89,6 +104,11 @@ impl From<String> for CliError {
     fn from(message: String) -> CliError {
         CliError::Ddp(message)
     }
+}
+
+/// `limit` in MiB, for messages.
+fn mib(limit: u64) -> String {
+    format!("{} MiB", limit >> 20)
 }
 
 /// `--root` values.
@@ -308,9 +328,9 @@ enum Command {
 }
 
 /// Refuses a model file that is a directory, not a regular file, or over
-/// [`MAX_MODEL_BYTES`], before the loader reads it (a missing file is left
+/// `limit` bytes, before the loader reads it (a missing file is left
 /// to the loader, which names it).
-fn check_model_file(path: &Path, what: &'static str) -> Result<(), CliError> {
+fn check_model_file(path: &Path, what: &'static str, limit: u64) -> Result<(), CliError> {
     let Ok(meta) = std::fs::metadata(path) else {
         return Ok(());
     };
@@ -319,10 +339,10 @@ fn check_model_file(path: &Path, what: &'static str) -> Result<(), CliError> {
         Err(CliError::Directory { path, what })
     } else if !meta.is_file() {
         Err(CliError::NotAFile { path, what })
-    } else if meta.len() > MAX_MODEL_BYTES {
+    } else if meta.len() > limit {
         Err(CliError::TooLarge {
             name: path.display().to_string(),
-            limit: MAX_MODEL_BYTES,
+            limit,
             what,
         })
     } else {
@@ -331,16 +351,16 @@ fn check_model_file(path: &Path, what: &'static str) -> Result<(), CliError> {
 }
 
 fn load(args: &ModelArgs) -> Result<Model, CliError> {
-    check_model_file(&args.urdf, "a URDF file")?;
+    check_model_file(&args.urdf, "a URDF file", MAX_MODEL_BYTES)?;
     let sidecar = match &args.sidecar {
         Some(f) => {
-            check_model_file(f, "a sidecar (TOML) file")?;
+            check_model_file(f, "a sidecar (TOML) file", MAX_SIDECAR_BYTES)?;
             SidecarSource::File(f.clone())
         }
         None => {
             let beside = rbdgen_codegen::sidecar_path(&args.urdf);
             if beside.is_file() {
-                check_model_file(&beside, "a sidecar (TOML) file")?;
+                check_model_file(&beside, "a sidecar (TOML) file", MAX_SIDECAR_BYTES)?;
             }
             SidecarSource::Beside
         }
@@ -653,6 +673,14 @@ fn run(cli: Cli) -> Result<(), CliError> {
         }
         Command::Gen { model, out } => {
             let m = load(&model)?;
+            let max = rbdgen::eval::MAX_CONTACTS;
+            if m.contacts.len() > max {
+                return Err(CliError::TooManyContacts {
+                    path: model.urdf,
+                    got: m.contacts.len(),
+                    max,
+                });
+            }
             let g = rbdgen_codegen::emit::generate(&m);
             if let Some(line) = non_finite_literal(&g.source) {
                 return Err(CliError::GeneratedNotFinite {
@@ -792,7 +820,10 @@ mod tests {
     fn non_finite_literals_are_found_outside_comments_and_strings() {
         let ok = "// link 'inf'\n/* NaN\n inf */ let x = 1.0; // inf\nconst N: &str = \"inf \\\" NaN\";\nlet info = infinity;";
         assert_eq!(non_finite_literal(ok), None);
-        assert_eq!(non_finite_literal("let a = 1.0;\nlet b = a * inf;"), Some(2));
+        assert_eq!(
+            non_finite_literal("let a = 1.0;\nlet b = a * inf;"),
+            Some(2)
+        );
         assert_eq!(non_finite_literal("let b = (-inf) + 1.0;"), Some(1));
         assert_eq!(non_finite_literal("/* x */ s[3] = NaN;"), Some(1));
         assert_eq!(non_finite_literal("let s = \"a\"; let t = inf;"), Some(1));

@@ -433,13 +433,13 @@ fn input_sizes_are_bounded() {
     let side = dir.0.join("pq.toml");
     std::fs::File::create(&side)
         .unwrap()
-        .set_len(65 << 20)
+        .set_len(2 << 20)
         .unwrap();
     let o = run(&["info", u.to_str().unwrap()], b"");
     check_sane("big sidecar", &o);
     let err = text(&o.stderr);
     assert!(
-        !o.status.success() && err.contains("pq.toml") && err.contains("64 MiB"),
+        !o.status.success() && err.contains("pq.toml") && err.contains("1 MiB"),
         "{err}"
     );
     let o = run(&["info", PQ, "--sidecar", side.to_str().unwrap()], b"");
@@ -793,4 +793,55 @@ fn info_prints_extreme_masses_readably() {
             );
         }
     }
+}
+
+/// A sidecar's contacts are bounded too: `gen` refuses to compile more
+/// than 256, `eval` to evaluate them all at once (the state can select a
+/// few).
+#[test]
+fn sidecar_contacts_are_bounded() {
+    let dir = Scratch::new("sidecar");
+    let urdf = dir.file("pq.urdf", &std::fs::read(common::repo(PQ)).unwrap());
+    let mut side = String::from("root = \"planar\"\n");
+    for i in 0..300 {
+        side.push_str(&format!(
+            "[[contacts]]\nname = \"c{i}\"\nlink = \"front_shank\"\npoint = [0.0, 0.0, -0.195]\n"
+        ));
+    }
+    dir.file("pq.toml", side.as_bytes());
+    let o = run(&["gen", urdf.to_str().unwrap()], b"");
+    check_sane("gen", &o);
+    let err = text(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("300 contacts") && err.contains("at most 256"),
+        "{err}"
+    );
+    let all = dir.file("all.json", b"{}");
+    let o = run(
+        &[
+            "eval",
+            urdf.to_str().unwrap(),
+            "--input",
+            all.to_str().unwrap(),
+        ],
+        b"",
+    );
+    check_sane("eval", &o);
+    let err = text(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("the sidecar lists 300 contacts"),
+        "{err}"
+    );
+    let one = dir.file("one.json", br#"{"contacts": [{"link": "front_shank"}]}"#);
+    let o = run(
+        &[
+            "eval",
+            urdf.to_str().unwrap(),
+            "--input",
+            one.to_str().unwrap(),
+        ],
+        b"",
+    );
+    check_sane("eval one", &o);
+    assert!(o.status.success(), "{}", text(&o.stderr));
 }
