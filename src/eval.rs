@@ -269,6 +269,14 @@ pub enum EvalError {
         /// Coordinates.
         nv: usize,
     },
+    /// A model without coordinates (every joint fixed, fixed root).
+    #[error(
+        "robot '{robot}' has no coordinates (every joint is fixed and the root is fixed): there is nothing to evaluate; give a model with a revolute, continuous or prismatic joint, or a planar or floating root (--root)"
+    )]
+    NoCoordinates {
+        /// The robot's name.
+        robot: String,
+    },
     /// An output overflowed.
     #[error("'{path}' is not finite (overflow) at this state; it depends on {inputs}: {hint}")]
     NonFinite {
@@ -446,8 +454,14 @@ fn parse_contacts(model: &Model, state: &State) -> Result<Vec<Contact>, EvalErro
         .collect()
 }
 
-/// Evaluates every quantity at `state` with the generic backend.
+/// Evaluates every quantity at `state` with the generic backend (the model
+/// must have at least one coordinate).
 pub fn evaluate(model: &Model, state: &State) -> Result<Evaluation, EvalError> {
+    if model.nv() == 0 {
+        return Err(EvalError::NoCoordinates {
+            robot: model.name.clone(),
+        });
+    }
     let contacts = contacts_of(model, state)?;
     let mut robot = GenericRobot::with_contacts(model.clone(), contacts)?;
     evaluate_with(&mut robot, state)

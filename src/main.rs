@@ -72,6 +72,12 @@ enum CliError {
     /// Something to print is not finite.
     #[error("error: {what}: '{path}' is not finite; nothing was printed")]
     NotFinite { what: &'static str, path: String },
+    /// A model without coordinates, for `gen`.
+    #[error(
+        "error: {}: the model has no coordinates (every joint is fixed and the root is fixed): there is nothing to compile; give a revolute, continuous or prismatic joint, or a planar or floating root (--root)",
+        path.display()
+    )]
+    NoCoordinates { path: PathBuf },
     /// A model with more contacts than `gen` compiles.
     #[error(
         "error: {}: the sidecar declares {got} contacts; at most {max} are compiled: declare fewer",
@@ -673,6 +679,9 @@ fn run(cli: Cli) -> Result<(), CliError> {
         }
         Command::Gen { model, out } => {
             let m = load(&model)?;
+            if m.nv() == 0 {
+                return Err(CliError::NoCoordinates { path: model.urdf });
+            }
             let max = rbdgen::eval::MAX_CONTACTS;
             if m.contacts.len() > max {
                 return Err(CliError::TooManyContacts {

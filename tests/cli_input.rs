@@ -452,6 +452,11 @@ fn input_sizes_are_bounded() {
 fn hostile_input_gives_clear_errors() {
     use Expect::{Fail, Ok};
     const DEEP: &[u8] = &[b'['; 100_000];
+    const FIXED: &[u8] = br#"<robot name="f">
+<link name="base"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<link name="arm"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<joint name="j" type="fixed"><parent link="base"/><child link="arm"/></joint>
+</robot>"#;
     run_cases(
         "hostile",
         &[
@@ -644,6 +649,21 @@ fn hostile_input_gives_clear_errors() {
                 b"",
                 Fail(&["/nonexistent/x.rs"]),
             ),
+            // a robot without coordinates (every joint fixed, fixed root)
+            Case {
+                args: &["eval", "{state}", "--input", "-"],
+                state: FIXED,
+                stdin: b"{}",
+                expect: Fail(&["no coordinates"]),
+            },
+            case(&["gen", "{state}"], FIXED, Fail(&["no coordinates"])),
+            case(&["info", "{state}"], FIXED, Ok),
+            Case {
+                args: &["eval", "{state}", "--root", "planar", "--input", "-"],
+                state: FIXED,
+                stdin: b"{}",
+                expect: Ok,
+            },
             // pendubot
             case(&["pendubot", "0"], b"", Fail(&["2..=1000"])),
             case(&["pendubot", "1"], b"", Fail(&["2..=1000"])),
