@@ -289,7 +289,7 @@ pub enum EvalError {
     },
     /// The input is not valid JSON of the expected shape.
     #[error(
-        "input is not a valid state: {0}; expected an object with \"q\", \"v\", \"a\", \"tau\", \"mu\" (name -> number), \"contacts\", \"lambda\", \"pi\""
+        "input is not a valid state: {0}; expected an object with \"q\", \"v\", \"a\", \"tau\", \"mu\" (name -> number), \"contacts\", \"lambda\", \"pi\", \"gamma\""
     )]
     Json(#[from] serde_json::Error),
     /// A name that is not a coordinate.
