@@ -1,6 +1,8 @@
 //! rbdgen: a compiler for rigid-body dynamics derivatives, and its CLI.
 //!
 //! * [`eval`]: every dynamics quantity at one state, as `rbdgen eval` prints it.
+//! * [`info`]: a model's coordinates, bodies, links and contacts as text.
+//! * [`finite`]: the finiteness checks of everything the CLI prints.
 //! * [`robots`]: the models shipped in `models/`, each compiled by build.rs
 //!   into a module (`robots::mini_cheetah`, ...) implementing the runtime's
 //!   `Robot` and `Derivatives` traits with generated straight-line code.
@@ -13,6 +15,8 @@ pub mod cheetah;
 pub mod ddp_cli;
 pub mod eval;
 pub mod figures;
+pub mod finite;
+pub mod info;
 
 /// The models shipped in `models/` (URDF + sidecar), validated by build.rs.
 pub mod robots {

@@ -9,7 +9,6 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use rbdgen::eval::{EvalError, evaluate, evaluate_generated, parse_state};
-use rbdgen_codegen::model::JointKind;
 use rbdgen_codegen::{LoadOptions, MimicPolicy, Model, ModelError, SidecarSource, load_with};
 use rbdgen_runtime::RootKind;
 use std::io::{Read, Write};
@@ -424,187 +423,6 @@ fn read_input(input: &str) -> Result<String, CliError> {
     String::from_utf8(bytes).map_err(|_| CliError::NotUtf8(name))
 }
 
-/// A number for `info`: fixed six decimals in the usual range, otherwise
-/// the shortest exponent form (a tiny mass is not shown as 0, a huge one is
-/// not 300 digits long).
-fn num(x: f64) -> String {
-    if x == 0.0 || (1e-4..1e9).contains(&x.abs()) {
-        format!("{x:.6}")
-    } else {
-        format!("{x:e}")
-    }
-}
-
-/// A limit or other exact value for `info`: shortest form, exponent when
-/// extreme.
-fn short(x: f64) -> String {
-    if x == 0.0 || (1e-4..1e9).contains(&x.abs()) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
-}
-
-fn fmt_v3(v: [f64; 3]) -> String {
-    format!("[{}, {}, {}]", num(v[0]), num(v[1]), num(v[2]))
-}
-
-/// `rbdgen info`'s text; fails if a number it would print is not finite.
-fn info(model: &Model) -> Result<String, CliError> {
-    use std::fmt::Write;
-    // every printed number passes through `fin`, which records the first
-    // non-finite one
-    let mut bad: Option<String> = None;
-    let mut fin = |what: &dyn Fn() -> String, xs: &[f64]| {
-        if bad.is_none() && xs.iter().any(|x| !x.is_finite()) {
-            bad = Some(what());
-        }
-    };
-    let mut s = String::new();
-    let _ = writeln!(s, "robot      {}", model.name);
-    let _ = writeln!(s, "root       {}", model.root);
-    let _ = writeln!(s, "coords     {}", model.nv());
-    let total = model.total_mass();
-    fin(&|| "total mass".into(), &[total]);
-    let _ = writeln!(s, "total mass {} kg", num(total));
-    let _ = writeln!(
-        s,
-        "\ncoordinates (index, name, joint, axis, parent body, actuated, limits):"
-    );
-    for (i, b) in model.bodies.iter().enumerate() {
-        let (kind, axis) = match b.joint {
-            JointKind::Revolute { axis } => ("revolute", axis),
-            JointKind::Prismatic { axis } => ("prismatic", axis),
-        };
-        fin(&|| format!("coordinate '{}' axis", b.joint_name), &axis);
-        let parent = b
-            .parent
-            .map_or("world".to_string(), |p| model.bodies[p].name.clone());
-        let limits = b.limits.map_or("-".to_string(), |[lo, hi]| {
-            fin(
-                &|| format!("coordinate '{}' limits", b.joint_name),
-                &[lo, hi],
-            );
-            format!("[{}, {}]", short(lo), short(hi))
-        });
-        let _ = writeln!(
-            s,
-            "  {i:>3}  {:<28} {kind:<9} {} parent {:<20} {} {limits}",
-            b.joint_name,
-            fmt_v3(axis),
-            parent,
-            if b.actuated { "actuated" } else { "passive " },
-        );
-    }
-    let _ = writeln!(
-        s,
-        "\nbodies (name, mass incl. merged links, centre of mass in body frame):"
-    );
-    for b in &model.bodies {
-        let m = b.inertia.m;
-        let com = if m > 0.0 {
-            b.inertia.h.map(|x| x / m)
-        } else {
-            [0.0; 3]
-        };
-        fin(&|| format!("body '{}' mass", b.name), &[m]);
-        fin(&|| format!("body '{}' centre of mass", b.name), &com);
-        let _ = writeln!(s, "  {:<28} {:>10} kg  com {}", b.name, num(m), fmt_v3(com));
-    }
-    let _ = writeln!(s, "\nlinks (name, carried by body, own mass):");
-    for l in &model.links {
-        let body = l
-            .body
-            .map_or("world".to_string(), |b| model.bodies[b].name.clone());
-        fin(&|| format!("link '{}' mass", l.name), &[l.mass]);
-        let _ = writeln!(s, "  {:<28} on {:<28} {:>10} kg", l.name, body, num(l.mass));
-    }
-    let _ = writeln!(s, "\ncontacts (name, link, point in link frame, axes):");
-    if model.contacts.is_empty() {
-        let _ = writeln!(s, "  (none declared)");
-    }
-    for c in &model.contacts {
-        fin(&|| format!("contact '{}' point", c.name), &c.point);
-        let _ = writeln!(
-            s,
-            "  {:<20} {:<24} {} {}",
-            c.name,
-            c.link,
-            fmt_v3(c.point),
-            c.axes
-        );
-    }
-    match bad {
-        Some(path) => Err(CliError::NotFinite { what: "info", path }),
-        None => Ok(s),
-    }
-}
-
-/// The line (1-based) of the first non-finite float literal in generated
-/// code (`inf`, `NaN` as a token outside comments and string literals).
-fn non_finite_literal(source: &str) -> Option<usize> {
-    let mut in_block = false;
-    for (k, line) in source.lines().enumerate() {
-        let mut code = String::new();
-        let mut rest = line;
-        // drop block comments, line comments and string literals
-        loop {
-            if in_block {
-                match rest.find("*/") {
-                    Some(e) => {
-                        rest = &rest[e + 2..];
-                        in_block = false;
-                    }
-                    None => break,
-                }
-            }
-            let next = [rest.find("/*"), rest.find("//"), rest.find('"')]
-                .into_iter()
-                .flatten()
-                .min();
-            let Some(at) = next else {
-                code.push_str(rest);
-                break;
-            };
-            code.push_str(&rest[..at]);
-            let tail = &rest[at..];
-            if tail.starts_with("//") {
-                break;
-            } else if let Some(after) = tail.strip_prefix("/*") {
-                in_block = true;
-                rest = after;
-            } else {
-                // a string literal: skip to its unescaped end
-                let mut chars = tail[1..].char_indices();
-                let mut end = None;
-                while let Some((i, ch)) = chars.next() {
-                    match ch {
-                        '\\' => {
-                            chars.next();
-                        }
-                        '"' => {
-                            end = Some(i + 2);
-                            break;
-                        }
-                        _ => {}
-                    }
-                }
-                match end {
-                    Some(e) => rest = &tail[e..],
-                    None => break,
-                }
-            }
-        }
-        if code
-            .split(|c: char| !c.is_alphanumeric() && c != '_')
-            .any(|t| t == "inf" || t == "NaN")
-        {
-            return Some(k + 1);
-        }
-    }
-    None
-}
-
 /// Serializes `value` as JSON after checking that every number in it is
 /// finite (serde_json would print a non-finite one as `null`); `value` must
 /// serialize no `null` of its own.
@@ -614,7 +432,7 @@ fn checked_json(
     pretty: bool,
 ) -> Result<String, CliError> {
     let v = serde_json::to_value(value)?;
-    if let Some(path) = rbdgen::eval::non_finite_path(&v) {
+    if let Some(path) = rbdgen::finite::non_finite_path(&v) {
         return Err(CliError::NotFinite { what, path });
     }
     // printed from `value` itself, keeping its field order
@@ -644,7 +462,11 @@ fn note(s: &str) {
 fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Info { model } => {
-            emit(&info(&load(&model)?)?)?;
+            let text = rbdgen::info::info(&load(&model)?).map_err(|e| CliError::NotFinite {
+                what: "info",
+                path: e.0,
+            })?;
+            emit(&text)?;
         }
         Command::Eval {
             urdf,
@@ -691,7 +513,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 });
             }
             let g = rbdgen_codegen::emit::generate(&m);
-            if let Some(line) = non_finite_literal(&g.source) {
+            if let Some(line) = rbdgen::finite::non_finite_literal(&g.source) {
                 return Err(CliError::GeneratedNotFinite {
                     path: model.urdf,
                     line,
@@ -818,23 +640,5 @@ fn main() -> ExitCode {
             note(&format!("{e}\n"));
             ExitCode::FAILURE
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::non_finite_literal;
-
-    #[test]
-    fn non_finite_literals_are_found_outside_comments_and_strings() {
-        let ok = "// link 'inf'\n/* NaN\n inf */ let x = 1.0; // inf\nconst N: &str = \"inf \\\" NaN\";\nlet info = infinity;";
-        assert_eq!(non_finite_literal(ok), None);
-        assert_eq!(
-            non_finite_literal("let a = 1.0;\nlet b = a * inf;"),
-            Some(2)
-        );
-        assert_eq!(non_finite_literal("let b = (-inf) + 1.0;"), Some(1));
-        assert_eq!(non_finite_literal("/* x */ s[3] = NaN;"), Some(1));
-        assert_eq!(non_finite_literal("let s = \"a\"; let t = inf;"), Some(1));
     }
 }
