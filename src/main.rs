@@ -71,6 +71,12 @@ enum CliError {
     /// Something to print is not finite.
     #[error("error: {what}: '{path}' is not finite; nothing was printed")]
     NotFinite { what: &'static str, path: String },
+    /// `gen --out` naming one of its own input files.
+    #[error(
+        "error: {}: that is an input of this command; --out would overwrite it: write the module elsewhere",
+        path.display()
+    )]
+    OutIsInput { path: PathBuf },
     /// A model without coordinates, for `gen`.
     #[error(
         "error: {}: the model has no coordinates (every joint is fixed and the root is fixed): there is nothing to compile; give a revolute, continuous or prismatic joint, or a planar or floating root (--root)",
@@ -529,6 +535,14 @@ fn run(cli: Cli) -> Result<(), CliError> {
             }
             match out {
                 Some(path) => {
+                    let same = |a: &Path| matches!((a.canonicalize(), path.canonicalize()), (Ok(x), Ok(y)) if x == y);
+                    let sidecar = model
+                        .sidecar
+                        .clone()
+                        .unwrap_or_else(|| rbdgen_codegen::sidecar_path(&model.urdf));
+                    if same(&model.urdf) || same(&sidecar) {
+                        return Err(CliError::OutIsInput { path });
+                    }
                     std::fs::write(&path, &g.source).map_err(|source| CliError::Io {
                         path: path.clone(),
                         source,

@@ -664,6 +664,12 @@ fn hostile_input_gives_clear_errors() {
                 stdin: b"{}",
                 expect: Ok,
             },
+            // gen --out onto its own input
+            case(
+                &["gen", "{state}", "--root", "planar", "--out", "{state}"],
+                FIXED,
+                Fail(&["input of this command"]),
+            ),
             // pendubot
             case(&["pendubot", "0"], b"", Fail(&["2..=1000"])),
             case(&["pendubot", "1"], b"", Fail(&["2..=1000"])),
