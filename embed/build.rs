@@ -1,4 +1,4 @@
-//! Generates `OUT_DIR/rbdgen/two_link_arm.rs` from `robots/two_link_arm.urdf`
+//! Generates `OUT_DIR/rbdgen/NAME.rs` for every `robots/NAME.urdf`
 //! (+ its sidecar). A model the generator cannot take fails the build with
 //! the typed error naming file, element and fix.
 

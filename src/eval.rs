@@ -7,79 +7,43 @@
 //! contacts); `"lambda"`, `"pi"` have one entry per contact row (default 0);
 //! `"gamma": {"qdd": {name: number}, "lambda": [...]}` contracts the
 //! second-order partials of the forward dynamics and the impact map.
+//!
+//! Input bounds (a hostile state can ask for nothing unbounded): the state
+//! must be a JSON object keyed by field name (never read by position), no
+//! object may repeat a key, no array or object may hold more than
+//! [`MAX_ENTRIES`] entries, at most [`MAX_CONTACTS`] contacts are evaluated
+//! (the state's or the sidecar's) and their rows may not outnumber the
+//! coordinates (such rows can never be independent). Output: every number
+//! of an [`Evaluation`] is finite, or evaluation fails with
+//! [`EvalError::NonFinite`] naming the first quantity that overflowed and
+//! the largest input it depends on.
 
 use nalgebra::DMatrix;
 use rbdgen_codegen::{ContactError, GenericRobot, Model};
 use rbdgen_runtime::{
-    Axes, Contact, ContactPartials, ContactSubset, DynamicsError, MrneacArgs, MrneacGrad,
-    MrneacHess, ResidualDerivatives, RootKind,
+    ContactPartials, ContactSubset, DynamicsError, MrneacArgs, MrneacGrad, MrneacHess,
+    ResidualDerivatives,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// One contact of the input.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct ContactSpec {
-    /// Optional name (default: the link name).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub name: Option<String>,
-    /// The link the point is fixed in.
-    pub link: String,
-    /// The point in the link frame (default origin).
-    #[serde(default)]
-    pub point: Option<[f64; 3]>,
-    /// Constrained world axes (default `"xz"` on a planar root, else `"xyz"`).
-    #[serde(default)]
-    pub axes: Option<String>,
-}
+mod input;
+mod overflow;
 
-/// `γ = [γ_qdd; γ_lambda]`, contracting the second-order partials of the
-/// forward dynamics (and, with `qdd` weighting `v⁺` and `lambda` weighting
-/// `Λ`, of the impact map).
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct Gamma {
-    /// Weights of `qdd`, by coordinate name.
-    #[serde(default)]
-    pub qdd: BTreeMap<String, f64>,
-    /// Weights of `lambda`, one per contact row.
-    #[serde(default)]
-    pub lambda: Option<Vec<f64>>,
-}
+pub use input::{ContactSpec, Gamma, State, contacts_of, parse_state};
+pub use overflow::check_finite;
+use overflow::{inputs_of, largest_input, non_finite};
 
-/// The input state.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct State {
-    /// Positions by coordinate name.
-    #[serde(default)]
-    pub q: BTreeMap<String, f64>,
-    /// Velocities by coordinate name.
-    #[serde(default)]
-    pub v: BTreeMap<String, f64>,
-    /// Accelerations by coordinate name.
-    #[serde(default)]
-    pub a: BTreeMap<String, f64>,
-    /// Generalized forces on every coordinate, by name.
-    #[serde(default)]
-    pub tau: BTreeMap<String, f64>,
-    /// mRNEAc's multiplier on the inverse-dynamics residual, by name.
-    #[serde(default)]
-    pub mu: BTreeMap<String, f64>,
-    /// Active contacts (default: the sidecar's).
-    #[serde(default)]
-    pub contacts: Option<Vec<ContactSpec>>,
-    /// Contact forces, one per contact row.
-    #[serde(default)]
-    pub lambda: Option<Vec<f64>>,
-    /// mRNEAc's multiplier on the contact accelerations, one per contact row.
-    #[serde(default)]
-    pub pi: Option<Vec<f64>>,
-    /// The contraction vector of the second-order partials (default 0).
-    #[serde(default)]
-    pub gamma: Option<Gamma>,
-}
+/// Most contacts one evaluation takes (the state's `contacts` or the
+/// sidecar's): each adds rows to dense `rows x rows` and `nv x rows` blocks.
+pub const MAX_CONTACTS: usize = 256;
+
+/// Input magnitude above which a failed KKT solve is blamed on rounding
+/// (an f64 position of 1e15 m is resolved to 0.125 m).
+pub const EXTREME: f64 = 1e15;
+
+/// Most entries of any one JSON array or object in a state.
+pub const MAX_ENTRIES: usize = 1 << 20;
 
 /// The forward contact dynamics solution.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -220,9 +184,53 @@ pub struct Evaluation {
 /// Why a state could not be evaluated.
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
+    /// The input is not JSON, or not of the state's shape (an array where
+    /// an object is needed, a key given twice, too many entries).
+    #[error("input is not a valid state: {0}")]
+    Structure(serde_json::Error),
+    /// More contacts than [`MAX_CONTACTS`].
+    #[error(
+        "{source_name} lists {got} contacts; at most {max} can be evaluated at once: list fewer (the state's \"contacts\" selects which)"
+    )]
+    TooManyContacts {
+        /// Where the contacts come from (the state or the sidecar).
+        source_name: &'static str,
+        /// Contacts given.
+        got: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// More contact rows than coordinates: never independent.
+    #[error(
+        "the contacts have {rows} rows but the model has only {nv} coordinates, so they cannot be independent (the KKT system would be singular): select at most {nv} rows with the state's \"contacts\" (fewer contacts, or fewer \"axes\" per contact)"
+    )]
+    TooManyRows {
+        /// Contact rows.
+        rows: usize,
+        /// Coordinates.
+        nv: usize,
+    },
+    /// A model without coordinates (every joint fixed, fixed root).
+    #[error(
+        "robot '{robot}' has no coordinates (every joint is fixed and the root is fixed): there is nothing to evaluate; give a model with a revolute, continuous or prismatic joint, or a planar or floating root (--root)"
+    )]
+    NoCoordinates {
+        /// The robot's name.
+        robot: String,
+    },
+    /// An output overflowed.
+    #[error("'{path}' is not finite (overflow) at this state; it depends on {inputs}: {hint}")]
+    NonFinite {
+        /// JSON path of the first non-finite output number.
+        path: String,
+        /// The inputs it depends on, comma-separated.
+        inputs: String,
+        /// What to reduce.
+        hint: String,
+    },
     /// The input is not valid JSON of the expected shape.
     #[error(
-        "input is not a valid state: {0}; expected an object with \"q\", \"v\", \"a\", \"tau\", \"mu\" (name -> number), \"contacts\", \"lambda\", \"pi\""
+        "input is not a valid state: {0}; expected an object with \"q\", \"v\", \"a\", \"tau\", \"mu\" (name -> number), \"contacts\", \"lambda\", \"pi\", \"gamma\""
     )]
     Json(#[from] serde_json::Error),
     /// A name that is not a coordinate.
@@ -280,6 +288,19 @@ pub enum EvalError {
     /// `gamma` of the wrong length.
     #[error(transparent)]
     Gamma(#[from] rbdgen_runtime::GammaError),
+    /// The KKT system could not be solved at an input so large that f64
+    /// rounding dominates.
+    #[error(
+        "forward dynamics: {source}; but |{name}| = {value:e} is beyond what f64 resolves (rounding dominates above {EXTREME:e}): reduce it"
+    )]
+    Extreme {
+        /// The solver's verdict.
+        source: DynamicsError,
+        /// The input of largest magnitude.
+        name: String,
+        /// Its magnitude.
+        value: f64,
+    },
     /// The KKT system could not be solved.
     #[error("forward dynamics: {0}")]
     Dynamics(#[from] DynamicsError),
@@ -312,44 +333,14 @@ fn rows_of(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// The contacts of `state` (or the model's sidecar contacts).
-pub fn contacts_of(model: &Model, state: &State) -> Result<Vec<Contact>, EvalError> {
-    let Some(specs) = &state.contacts else {
-        return Ok(model.contacts.clone());
-    };
-    specs
-        .iter()
-        .map(|c| {
-            let default_axes = if model.root == RootKind::Planar {
-                "xz"
-            } else {
-                "xyz"
-            };
-            let axes =
-                Axes::parse(c.axes.as_deref().unwrap_or(default_axes)).map_err(|source| {
-                    EvalError::Axes {
-                        link: c.link.clone(),
-                        source,
-                    }
-                })?;
-            let point = c.point.unwrap_or([0.0; 3]);
-            if point.iter().any(|x| !x.is_finite()) {
-                return Err(EvalError::Point {
-                    link: c.link.clone(),
-                });
-            }
-            Ok(Contact {
-                name: c.name.clone().unwrap_or_else(|| c.link.clone()),
-                link: c.link.clone(),
-                point,
-                axes,
-            })
-        })
-        .collect()
-}
-
-/// Evaluates every quantity at `state` with the generic backend.
+/// Evaluates every quantity at `state` with the generic backend (the model
+/// must have at least one coordinate).
 pub fn evaluate(model: &Model, state: &State) -> Result<Evaluation, EvalError> {
+    if model.nv() == 0 {
+        return Err(EvalError::NoCoordinates {
+            robot: model.name.clone(),
+        });
+    }
     let contacts = contacts_of(model, state)?;
     let mut robot = GenericRobot::with_contacts(model.clone(), contacts)?;
     evaluate_with(&mut robot, state)
@@ -463,8 +454,52 @@ pub fn evaluate_with<R: ResidualDerivatives>(
         None => vec![0.0; rows],
         Some(x) => x.clone(),
     };
+    // overflow so far is reported as such, not as a singular KKT system
+    let computed: [(&str, &[f64]); 12] = [
+        ("contact_drift", &drift),
+        ("contact_jacobian", jc.as_slice()),
+        ("mass_matrix", h.as_slice()),
+        ("mrneac", std::slice::from_ref(&mrneac)),
+        ("mrneac_grad", &grad.q),
+        ("mrneac_grad", &grad.v),
+        ("mrneac_grad", &grad.a),
+        ("mrneac_grad", &grad.lambda),
+        ("mrneac_hess", ql.as_slice()),
+        ("rnea", &rnea),
+        ("rnea_dq", dq.as_slice()),
+        ("rnea_dv", dv.as_slice()),
+    ];
+    let blocks_finite = blocks.iter().all(|b| b.iter().all(|x| x.is_finite()));
+    if let Some((name, _)) = computed
+        .iter()
+        .find(|(_, xs)| xs.iter().any(|x| !x.is_finite()))
+    {
+        return Err(non_finite(name.to_string(), state));
+    }
+    if !blocks_finite {
+        return Err(non_finite("mrneac_hess".into(), state));
+    }
     let mut partials = ContactPartials::for_robot(robot);
-    partials.forward(robot, &q, &v, &tau)?;
+    // the KKT system multiplies entries of H and Jc: where their squares
+    // overflow, a "singular" verdict is an overflow
+    let square_overflows = |m: &DMatrix<f64>| !(m.amax() * m.amax()).is_finite();
+    let overflow = square_overflows(&h) || square_overflows(&jc);
+    let kkt = |what: &str, e: DynamicsError| {
+        if overflow {
+            return non_finite(what.into(), state);
+        }
+        match largest_input(state, inputs_of(what)) {
+            Some((name, value)) if value > EXTREME => EvalError::Extreme {
+                source: e,
+                name,
+                value,
+            },
+            _ => EvalError::Dynamics(e),
+        }
+    };
+    partials
+        .forward(robot, &q, &v, &tau)
+        .map_err(|e| kkt("forward", e))?;
     partials.forward_hess(robot, &gamma_qdd, &gamma_lambda)?;
     let nu = |a: &DMatrix<f64>, b: &DMatrix<f64>| NuPartial {
         qdd: rows_of(a),
@@ -484,7 +519,9 @@ pub fn evaluate_with<R: ResidualDerivatives>(
         lambda: partials.dynamics.lambda.iter().copied().collect(),
     };
     let impact = if has_contacts {
-        partials.impact(robot, &q, &v)?;
+        partials
+            .impact(robot, &q, &v)
+            .map_err(|e| kkt("impact", e))?;
         partials.impact_hess(robot, &gamma_qdd, &gamma_lambda)?;
         let ip = |a: &DMatrix<f64>, b: &DMatrix<f64>| ImpactPartial {
             v_plus: rows_of(a),
@@ -504,7 +541,7 @@ pub fn evaluate_with<R: ResidualDerivatives>(
         None
     };
 
-    Ok(Evaluation {
+    let out = Evaluation {
         coords,
         rnea,
         mass_matrix: rows_of(&h),
@@ -527,10 +564,7 @@ pub fn evaluate_with<R: ResidualDerivatives>(
         forward_dtau,
         forward_hess,
         impact,
-    })
-}
-
-/// Parses a state from JSON text.
-pub fn parse_state(text: &str) -> Result<State, EvalError> {
-    Ok(serde_json::from_str(text)?)
+    };
+    check_finite(&out, state)?;
+    Ok(out)
 }

@@ -1,0 +1,229 @@
+//! The `rbdgen` command line's arguments (clap): the subcommands and their
+//! options, every enumerated option a `ValueEnum` so `--help` lists it.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use rbdgen::ddp_cli::{GaitChoice, ModeChoice};
+use rbdgen_codegen::MimicPolicy;
+use rbdgen_runtime::RootKind;
+use std::path::PathBuf;
+
+/// `--root` values.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub(crate) enum RootArg {
+    // no root coordinates
+    Fixed,
+    // root_x, root_z, root_ry
+    Planar,
+    // root_x, root_y, root_z, root_rz, root_ry, root_rx
+    Floating,
+}
+
+impl From<RootArg> for RootKind {
+    fn from(r: RootArg) -> RootKind {
+        match r {
+            RootArg::Fixed => RootKind::Fixed,
+            RootArg::Planar => RootKind::Planar,
+            RootArg::Floating => RootKind::Floating,
+        }
+    }
+}
+
+/// `--mimic` values.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub(crate) enum MimicArg {
+    Reject,
+    Independent,
+}
+
+impl From<MimicArg> for MimicPolicy {
+    fn from(m: MimicArg) -> MimicPolicy {
+        match m {
+            MimicArg::Reject => MimicPolicy::Reject,
+            MimicArg::Independent => MimicPolicy::Independent,
+        }
+    }
+}
+
+#[derive(Parser)]
+#[command(
+    name = "rbdgen",
+    version,
+    about = "Rigid-body dynamics derivatives compiler: inspect and evaluate robots"
+)]
+pub(crate) struct Cli {
+    #[command(subcommand)]
+    pub(crate) command: Command,
+}
+
+#[derive(clap::Args)]
+pub(crate) struct ModelArgs {
+    /// The URDF file (its sidecar NAME.toml beside it is used if present).
+    pub(crate) urdf: PathBuf,
+    /// Root joint kind, overriding the sidecar's.
+    #[arg(long, value_enum)]
+    pub(crate) root: Option<RootArg>,
+    /// Sidecar file to use instead of the one beside the URDF.
+    #[arg(long)]
+    pub(crate) sidecar: Option<PathBuf>,
+    /// `<mimic>` joints: `reject` (default) or `independent` (load them as
+    /// free coordinates, as Pinocchio does), overriding the sidecar.
+    #[arg(long, value_enum)]
+    pub(crate) mimic: Option<MimicArg>,
+}
+
+#[derive(Subcommand)]
+pub(crate) enum Command {
+    /// What a user checks first: bodies, coordinates, masses, contacts.
+    Info {
+        #[command(flatten)]
+        model: ModelArgs,
+    },
+    /// Evaluates RNEA, the mass matrix, contact Jacobian/drift, mRNEAc, the
+    /// forward contact dynamics and the impact map at a state, with their
+    /// first and (contracted) second derivatives; prints one JSON object.
+    Eval {
+        /// The URDF file (its sidecar NAME.toml beside it is used if present).
+        #[arg(required_unless_present = "robot", conflicts_with = "robot")]
+        urdf: Option<PathBuf>,
+        /// Root joint kind, overriding the sidecar's.
+        #[arg(long, value_enum, conflicts_with = "robot")]
+        root: Option<RootArg>,
+        /// Sidecar file to use instead of the one beside the URDF.
+        #[arg(long, conflicts_with = "robot")]
+        sidecar: Option<PathBuf>,
+        /// `<mimic>` joints: `reject` (default) or `independent`.
+        #[arg(long, value_enum, conflicts_with = "robot")]
+        mimic: Option<MimicArg>,
+        /// Evaluate with the generated robot NAME compiled from models/
+        /// instead of the generic backend (its contacts are the sidecar's;
+        /// the input's contacts must name a subset).
+        #[arg(long)]
+        robot: Option<String>,
+        /// The state: JSON with "q", "v", "a", "tau", "mu" (name -> number),
+        /// optional "contacts", "lambda", "pi", "gamma" {"qdd", "lambda"}.
+        /// `-` reads standard input. At most 4 MiB.
+        #[arg(long, short, value_parser = clap::builder::NonEmptyStringValueParser::new())]
+        input: String,
+        /// Pretty-print the JSON.
+        #[arg(long)]
+        pretty: bool,
+    },
+    /// Prints the generated Rust module of a URDF, with per-function
+    /// operation counts.
+    Gen {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// Write the module to this file instead of standard output.
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+    },
+    /// Times every function of a generated robot and of the generic backend
+    /// on the same model (median ns per call, side by side).
+    Bench {
+        /// A robot compiled from models/ (e.g. mini_cheetah).
+        #[arg(long)]
+        robot: String,
+        /// Print JSON: {"robot", "results": [{"function", "backend", "ns"}]}.
+        #[arg(long)]
+        json: bool,
+        /// Only these functions (comma-separated).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            value_parser = clap::builder::PossibleValuesParser::new(rbdgen::bench::FUNCTIONS)
+        )]
+        function: Vec<String>,
+        /// Samples per function (the median is reported), 1 to 10000.
+        #[arg(
+            long,
+            default_value_t = 21,
+            allow_hyphen_values = true,
+            value_parser = clap::value_parser!(u32).range(1..=10_000)
+        )]
+        samples: u32,
+        /// Milliseconds per sample, 1 to 60000.
+        #[arg(
+            long,
+            default_value_t = 20,
+            allow_hyphen_values = true,
+            value_parser = clap::value_parser!(u64).range(1..=60_000)
+        )]
+        sample_ms: u64,
+    },
+    /// Optimizes the planar quadruped's bound (the seed paper's Fig. 3
+    /// problem) with hybrid DDP: prints the iteration table, writes the
+    /// trajectory (JSON, CSV) and figures (SVG) into --out.
+    Ddp {
+        /// The problem: planar (the planar quadruped's bound, the seed
+        /// paper's Fig. 3), cheetah (the Mini Cheetah's 3D bound) or
+        /// cheetah-crocoddyl (Crocoddyl's bounding phases on the Mini
+        /// Cheetah).
+        #[arg(long, value_enum, default_value_t = GaitChoice::Planar)]
+        problem: GaitChoice,
+        /// Second-order dynamics information: mrneac (the paper), tensor
+        /// (the baseline) or none (iLQR).
+        #[arg(long, value_enum, default_value_t = ModeChoice::Mrneac)]
+        mode: ModeChoice,
+        /// Iterations per augmented-Lagrangian inner solve.
+        #[arg(long, default_value_t = 200)]
+        max_iterations: usize,
+        /// Output directory (default: results/planar_bounding,
+        /// results/cheetah_bounding or results/cheetah_crocoddyl).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// No per-iteration table.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// The seed paper's Fig. 3 protocol: a nominal bound, then K noisy
+    /// initial trajectories, a fixed number of iterations each, per mode.
+    BenchDdp {
+        /// planar: the Fig. 3 noise protocol; cheetah-crocoddyl or cheetah:
+        /// the Mini Cheetah's cold solve and one iteration's parts per mode.
+        #[arg(long, value_enum, default_value_t = GaitChoice::Planar)]
+        problem: GaitChoice,
+        /// A Crocoddyl anchor's results (`bench_bounding.py --json`) to
+        /// compare with (Mini Cheetah problems).
+        #[arg(long)]
+        anchor: Option<PathBuf>,
+        /// Repetitions of each timed part (Mini Cheetah problems).
+        #[arg(long, default_value_t = 30)]
+        reps: usize,
+        /// Noise realizations K.
+        #[arg(long, default_value_t = 50)]
+        runs: usize,
+        /// Iterations per run.
+        #[arg(long, default_value_t = 50)]
+        iterations: usize,
+        /// Seed of the first realization.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Wiener-noise scale on the controls (N m per sqrt(s)).
+        #[arg(long, default_value_t = 10.0)]
+        u_noise: f64,
+        /// Wiener-noise scale on the states (per sqrt(s)).
+        #[arg(long, default_value_t = 0.05)]
+        x_noise: f64,
+        /// Modes (comma-separated).
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "mrneac,tensor,none"
+        )]
+        modes: Vec<ModeChoice>,
+        /// Output directory (default: results/bench_ddp, or
+        /// results/bench_cheetah for the Mini Cheetah problems).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Writes the n-link pinned pendubot (URDF + sidecar) into a directory.
+    Pendubot {
+        /// Number of links (2 to 1000).
+        #[arg(value_parser = clap::value_parser!(u16).range(2..=1000))]
+        n: u16,
+        /// Directory to write pendubot_N.urdf and pendubot_N.toml into.
+        #[arg(long, short, default_value = "models")]
+        out_dir: PathBuf,
+    },
+}

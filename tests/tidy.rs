@@ -1,0 +1,231 @@
+//! Tidy: the docs that describe the tree stay true to it.
+//!
+//! * Every Rust source file of the repository has a row in ARCHITECTURE.md's
+//!   code map (a `mod.rs` or `lib.rs` may instead be covered by a row for its
+//!   folder), and every path a row names exists.
+//! * Every model shipped in `models/` is named in the README and in the code
+//!   map's `models/` row.
+//! * No source file outside tests and generated code is over the size budget.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+/// Lines a hand-written source file may have (tests aside).
+const MAX_SOURCE_LINES: usize = 650;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn read(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("read {}: {e}", path.display()))
+}
+
+/// The paths named by the code map: the first backticked span of the first
+/// column of each table row under `## Code map`.
+fn code_map_paths() -> Vec<String> {
+    let text = read(&root().join("ARCHITECTURE.md"));
+    let section = text
+        .split("\n## Code map")
+        .nth(1)
+        .expect("ARCHITECTURE.md has a '## Code map' section");
+    let section = section.split("\n## ").next().unwrap_or(section);
+    let mut paths = Vec::new();
+    for line in section.lines() {
+        let Some(rest) = line.strip_prefix('|') else {
+            continue;
+        };
+        let first = rest.split('|').next().unwrap_or("");
+        let mut spans = first.split('`');
+        if let (Some(_), Some(path)) = (spans.next(), spans.next()) {
+            paths.push(path.trim().to_string());
+        }
+    }
+    assert!(
+        paths.len() > 10,
+        "ARCHITECTURE.md's code map has only {} rows: is the table's format intact?",
+        paths.len()
+    );
+    paths
+}
+
+/// Every `.rs` file under `dir`, relative to the repository root, skipping
+/// build output and fixtures.
+fn rust_files(dir: &Path, out: &mut Vec<String>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if path.is_dir() {
+            if matches!(name.as_str(), "target" | "fixtures" | "results" | ".git")
+                || name.starts_with('.')
+            {
+                continue;
+            }
+            rust_files(&path, out);
+        } else if name.ends_with(".rs") {
+            let rel = path.strip_prefix(root()).expect("under the root");
+            out.push(rel.to_string_lossy().replace('\\', "/"));
+        }
+    }
+}
+
+fn all_sources() -> Vec<String> {
+    let mut files = Vec::new();
+    rust_files(&root(), &mut files);
+    files.sort();
+    files
+}
+
+#[test]
+fn every_code_map_row_names_an_existing_path() {
+    let paths = code_map_paths();
+    let mut seen = BTreeSet::new();
+    let twice: Vec<&String> = paths.iter().filter(|p| !seen.insert(*p)).collect();
+    assert!(
+        twice.is_empty(),
+        "ARCHITECTURE.md's code map lists these paths more than once: {twice:?}; merge the rows"
+    );
+    let missing: Vec<String> = paths
+        .into_iter()
+        .filter(|p| !root().join(p.trim_end_matches('/')).exists())
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "ARCHITECTURE.md's code map names paths that do not exist: {missing:?}; \
+         fix the rows (or the tree)"
+    );
+}
+
+#[test]
+fn every_source_file_has_a_code_map_row() {
+    let rows: BTreeSet<String> = code_map_paths()
+        .into_iter()
+        .map(|p| p.trim_end_matches('/').to_string())
+        .collect();
+    let uncovered: Vec<String> = all_sources()
+        .into_iter()
+        .filter(|file| {
+            if rows.contains(file) {
+                return false;
+            }
+            let path = Path::new(file);
+            let stem = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            let dir = path.parent().map(|d| d.to_string_lossy().into_owned());
+            let folder_row = |d: &str| rows.contains(d);
+            match (stem, dir) {
+                // A folder module, or a crate root covered by its crate's row.
+                ("mod.rs", Some(d)) => !folder_row(&d),
+                ("lib.rs" | "main.rs", Some(d)) => {
+                    let krate = d.strip_suffix("/src").unwrap_or(&d);
+                    !(folder_row(&d) || folder_row(krate) || d == "src")
+                }
+                _ => true,
+            }
+        })
+        .collect();
+    assert!(
+        uncovered.is_empty(),
+        "these source files have no row in ARCHITECTURE.md's code map: {uncovered:?}; \
+         add a row saying what each holds"
+    );
+}
+
+#[test]
+fn every_shipped_model_is_documented() {
+    let readme = read(&root().join("README.md"));
+    let arch = read(&root().join("ARCHITECTURE.md"));
+    let models_row = arch
+        .lines()
+        .find(|l| l.starts_with("| `models/`"))
+        .expect("ARCHITECTURE.md's code map has a `models/` row");
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(root().join("models")).expect("models/") {
+        let path = entry.expect("entry").path();
+        if path.extension().and_then(|e| e.to_str()) == Some("urdf") {
+            names.push(path.file_stem().unwrap().to_string_lossy().into_owned());
+        }
+    }
+    assert!(!names.is_empty(), "models/ has no URDF");
+    for name in &names {
+        let quoted = format!("`{name}`");
+        assert!(
+            readme.contains(&quoted),
+            "README.md does not name the shipped model {quoted}"
+        );
+        assert!(
+            models_row.contains(&quoted),
+            "ARCHITECTURE.md's models/ row does not name {quoted}"
+        );
+    }
+}
+
+#[test]
+fn no_source_file_is_over_budget() {
+    let over: Vec<String> = all_sources()
+        .into_iter()
+        .filter(|f| !f.starts_with("tests/") && !f.contains("/tests/"))
+        .filter_map(|f| {
+            let lines = read(&root().join(&f)).lines().count();
+            (lines > MAX_SOURCE_LINES).then(|| format!("{f} ({lines} lines)"))
+        })
+        .collect();
+    assert!(
+        over.is_empty(),
+        "source files over {MAX_SOURCE_LINES} lines (split them by stage or concern): {over:?}"
+    );
+}
+
+/// Backticked repository paths in a document (`a/b.rs`, `dir/`), skipping
+/// globs, placeholders and paths outside the repository.
+fn doc_paths(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for (i, span) in text.split('`').enumerate() {
+        if i % 2 == 0 || span.contains(char::is_whitespace) || !span.contains('/') {
+            continue;
+        }
+        let looks_like_path = [".rs", ".toml", ".md", ".py", ".cpp", ".urdf", "/"]
+            .iter()
+            .any(|ext| span.ends_with(ext));
+        let placeholder = ["*", "$", "..", "NAME", "::", "~", "…"]
+            .iter()
+            .any(|p| span.contains(p))
+            || span.starts_with('/')
+            || span.chars().any(|c| c.is_ascii_uppercase());
+        if !looks_like_path || placeholder {
+            continue;
+        }
+        // One brace group, as in `dir/{a,b}.rs`, names each alternative.
+        match (span.find('{'), span.find('}')) {
+            (Some(open), Some(close)) if open < close => {
+                let (head, tail) = (&span[..open], &span[close + 1..]);
+                for alt in span[open + 1..close].split(',') {
+                    out.push(format!("{head}{alt}{tail}"));
+                }
+            }
+            _ => out.push(span.to_string()),
+        }
+    }
+    out
+}
+
+#[test]
+fn paths_named_in_the_docs_exist() {
+    for doc in ["README.md", "ARCHITECTURE.md", "embed/README.md"] {
+        let text = read(&root().join(doc));
+        let base = root().join(doc).parent().unwrap().to_path_buf();
+        let missing: Vec<String> = doc_paths(&text)
+            .into_iter()
+            .filter(|p| {
+                let p = p.trim_end_matches('/');
+                !root().join(p).exists() && !base.join(p).exists()
+            })
+            .collect();
+        assert!(
+            missing.is_empty(),
+            "{doc} names paths that do not exist: {missing:?}; fix the text (or the tree)"
+        );
+    }
+}
