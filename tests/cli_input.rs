@@ -657,7 +657,11 @@ fn hostile_input_gives_clear_errors() {
                 expect: Fail(&["no coordinates"]),
             },
             case(&["gen", "{state}"], FIXED, Fail(&["no coordinates"])),
-            case(&["info", "{state}"], FIXED, Ok),
+            case(
+                &["info", "{state}"],
+                FIXED,
+                Fail(&["no coordinates", "make a joint revolute"]),
+            ),
             Case {
                 args: &["eval", "{state}", "--root", "planar", "--input", "-"],
                 state: FIXED,
