@@ -318,11 +318,7 @@ pub fn bench(
     }
     let shipped = crate::robots::find(name).ok_or_else(|| BenchError::UnknownRobot {
         name: name.to_string(),
-        known: crate::robots::MODELS
-            .iter()
-            .map(|m| m.name)
-            .collect::<Vec<_>>()
-            .join(", "),
+        known: crate::robots::names(),
     })?;
     let mut generic = GenericRobot::new(crate::robots::model(shipped));
     generic.prepare_derivatives();

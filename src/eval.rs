@@ -352,11 +352,7 @@ pub fn evaluate(model: &Model, state: &State) -> Result<Evaluation, EvalError> {
 pub fn evaluate_generated(name: &str, state: &State) -> Result<Evaluation, EvalError> {
     let shipped = crate::robots::find(name).ok_or_else(|| EvalError::UnknownRobot {
         name: name.to_string(),
-        known: crate::robots::MODELS
-            .iter()
-            .map(|m| m.name)
-            .collect::<Vec<_>>()
-            .join(", "),
+        known: crate::robots::names(),
     })?;
     let model = crate::robots::model(shipped);
     let contacts = contacts_of(&model, state)?;

@@ -83,6 +83,11 @@ pub mod robots {
             .expect("model validated at build time")
     }
 
+    /// The names of the shipped models, comma-separated (for messages).
+    pub fn names() -> String {
+        MODELS.iter().map(|m| m.name).collect::<Vec<_>>().join(", ")
+    }
+
     /// The shipped model named `name`.
     pub fn find(name: &str) -> Option<&'static ShippedModel> {
         MODELS.iter().find(|m| m.name == name)
