@@ -29,12 +29,20 @@ fn main() {
         "/// Models shipped in `models/`, validated and compiled at build time.\npub const MODELS: &[ShippedModel] = &[\n",
     );
     let mut modules = String::new();
+    // Users name a robot by its file stem (`models/type.urdf` is `type`);
+    // its module is the stem made an identifier (`robots::type_`).
+    let stem = |b: &rbdgen_codegen::BuiltRobot| {
+        b.urdf
+            .file_stem()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_else(|| b.name.clone())
+    };
     for b in &built {
         let sidecar = rbdgen_codegen::sidecar_path(&b.urdf);
         let _ = writeln!(
             registry,
             "    ShippedModel {{ name: {:?}, urdf: include_str!({:?}), sidecar: {} }},",
-            b.name,
+            stem(b),
             b.urdf.display().to_string(),
             if sidecar.is_file() {
                 format!("Some(include_str!({:?}))", sidecar.display().to_string())
@@ -62,7 +70,8 @@ fn main() {
     for b in &built {
         let _ = writeln!(
             dispatch,
-            "            {0:?} => {{ #[allow(unused_mut)] let mut $r = $crate::robots::{0}::Generated::new(); Some($body) }}",
+            "            {:?} => {{ #[allow(unused_mut)] let mut $r = $crate::robots::{}::Generated::new(); Some($body) }}",
+            stem(b),
             b.name
         );
     }
