@@ -17,6 +17,7 @@ use crate::model::error::{Diagnostic, DiagnosticKind};
 use crate::urdf::validate::{LENGTH_MAX, range_rule};
 use rbdgen_runtime::{Axes, Contact, RootKind};
 use serde::Deserialize;
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Deserialize)]
@@ -172,6 +173,8 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Diagnostic>
         .collect();
     let mut contacts: Vec<Contact> = Vec::new();
     let mut contact_lines = Vec::new();
+    // names seen so far: a set, so many contacts check in linear time
+    let mut seen: HashSet<String> = HashSet::new();
     for (k, c) in raw.contacts.into_iter().enumerate() {
         let line = table_lines.get(k).copied();
         let name = c.name.unwrap_or_else(|| c.link.clone());
@@ -216,7 +219,7 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Diagnostic>
                 },
             ));
         }
-        if contacts.iter().any(|o| o.name == name) {
+        if !seen.insert(name.clone()) {
             problems.push(problem(
                 line,
                 DiagnosticKind::DuplicateContact {
