@@ -53,6 +53,46 @@ OPTIONS:
 
 The compiled sizes are chosen at build time: RBDGEN_SCALING_N=\"2,4,8\" cargo build ...";
 
+/// Why the study could not run: typed, so each kind names what to fix.
+#[derive(Debug)]
+enum StudyError {
+    /// The command line is wrong (the message says how to fix it).
+    Usage(String),
+    /// The study state of one pendubot is not usable.
+    Study { n: usize, message: String },
+    /// A file or directory could not be written.
+    Io {
+        what: &'static str,
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// The figure could not be drawn.
+    Plot { path: PathBuf, message: String },
+}
+
+impl std::fmt::Display for StudyError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StudyError::Usage(m) => f.write_str(m),
+            StudyError::Study { n, message } => write!(f, "n = {n}: {message}"),
+            StudyError::Io { what, path, source } => {
+                write!(f, "cannot {what} {}: {source}", path.display())
+            }
+            StudyError::Plot { path, message } => {
+                write!(f, "drawing {}: {message}", path.display())
+            }
+        }
+    }
+}
+
+impl std::error::Error for StudyError {}
+
+impl From<String> for StudyError {
+    fn from(m: String) -> Self {
+        StudyError::Usage(m)
+    }
+}
+
 struct Options {
     samples: usize,
     batch: Duration,
@@ -60,7 +100,7 @@ struct Options {
     out_dir: PathBuf,
 }
 
-fn parse_list(s: &str) -> Result<Vec<usize>, String> {
+fn parse_list(s: &str) -> Result<Vec<usize>, StudyError> {
     let mut ns = Vec::new();
     for p in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
         ns.push(
@@ -69,14 +109,16 @@ fn parse_list(s: &str) -> Result<Vec<usize>, String> {
         );
     }
     if ns.is_empty() {
-        return Err(format!("--n {s:?} names no size; give e.g. --n 2,4,8"));
+        return Err(StudyError::Usage(format!(
+            "--n {s:?} names no size; give e.g. --n 2,4,8"
+        )));
     }
     ns.sort_unstable();
     ns.dedup();
     Ok(ns)
 }
 
-fn parse_args() -> Result<Options, String> {
+fn parse_args() -> Result<Options, StudyError> {
     let mut o = Options {
         samples: 31,
         batch: Duration::from_millis(10),
@@ -120,16 +162,20 @@ fn parse_args() -> Result<Options, String> {
             "--n" => {
                 let ns = parse_list(&value()?)?;
                 if let Some(&bad) = ns.iter().find(|n| !robots::NS.contains(n)) {
-                    return Err(format!(
+                    return Err(StudyError::Usage(format!(
                         "--n: n = {bad} is not compiled in (compiled: {:?}); rebuild with \
                          RBDGEN_SCALING_N=\"...\" listing it",
                         robots::NS
-                    ));
+                    )));
                 }
                 o.ns = ns;
             }
             "--out-dir" => o.out_dir = PathBuf::from(value()?),
-            _ => return Err(format!("unknown argument {a:?} (see --help)")),
+            _ => {
+                return Err(StudyError::Usage(format!(
+                    "unknown argument {a:?} (see --help)"
+                )));
+            }
         }
     }
     Ok(o)
@@ -220,7 +266,7 @@ impl<R: ResidualDerivatives> Case<R> {
     /// The study state of `robot`, after checking that the paper's way and
     /// the tensor agree there; returns the case and the max relative
     /// difference.
-    fn new(mut robot: R) -> Result<(Self, f64), String> {
+    fn new(mut robot: R) -> Result<(Self, f64), StudyError> {
         let (n, r) = (robot.nv(), robot.contact_rows());
         let mut rng = Rng(0x5eed_0000 + n as u64);
         let q = rng.vec(n, -0.6, 0.6);
@@ -229,20 +275,21 @@ impl<R: ResidualDerivatives> Case<R> {
         let gq = rng.vec(n, -1.0, 1.0);
         let gl = rng.vec(r, -0.1, 0.1);
         let mut p = ContactPartials::for_robot(&robot);
+        let study = |message: String| StudyError::Study { n, message };
         p.forward(&mut robot, &q, &v, &tau)
-            .map_err(|e| format!("n = {n}: forward dynamics at the study state: {e}"))?;
+            .map_err(|e| study(format!("forward dynamics at the study state: {e}")))?;
         p.forward_hess(&mut robot, &gq, &gl)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| study(e.to_string()))?;
         let paper = hess_blocks(&p);
         p.forward_hess_tensor(&mut robot, &gq, &gl)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| study(e.to_string()))?;
         let tensor = hess_blocks(&p);
         let agreement = max_rel_diff(&paper, &tensor);
         if agreement.is_nan() || agreement > AGREE_TOL {
-            return Err(format!(
-                "n = {n}: paper and tensor second order disagree: max relative difference \
+            return Err(study(format!(
+                "paper and tensor second order disagree: max relative difference \
                  {agreement:.3e} > {AGREE_TOL:.0e}"
-            ));
+            )));
         }
         Ok((
             Case {
@@ -411,8 +458,11 @@ fn write_csv(path: &std::path::Path, rows: &[Row]) -> std::io::Result<()> {
     std::fs::write(path, s)
 }
 
-fn plot(path: &std::path::Path, rows: &[Row], slopes: &[Option<f64>]) -> Result<(), String> {
-    let e = |e: &dyn std::fmt::Display| format!("drawing {}: {e}", path.display());
+fn plot(path: &std::path::Path, rows: &[Row], slopes: &[Option<f64>]) -> Result<(), StudyError> {
+    let e = |e: &dyn std::fmt::Display| StudyError::Plot {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
     let root = SVGBackend::new(path, (900, 640)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let xs = rows.iter().map(|r| r.n as f64);
@@ -484,7 +534,7 @@ fn plot(path: &std::path::Path, rows: &[Row], slopes: &[Option<f64>]) -> Result<
     Ok(())
 }
 
-fn run() -> Result<(), String> {
+fn run() -> Result<(), StudyError> {
     let o = parse_args()?;
     eprintln!(
         "timing n = {:?}: {} interleaved batches of ~{} ms per measurement, median reported",
@@ -534,10 +584,17 @@ fn run() -> Result<(), String> {
         println!("  {:28} {}", c.0, fmt_slope(*s));
     }
 
-    std::fs::create_dir_all(&o.out_dir)
-        .map_err(|e| format!("cannot create {}: {e}", o.out_dir.display()))?;
+    std::fs::create_dir_all(&o.out_dir).map_err(|source| StudyError::Io {
+        what: "create",
+        path: o.out_dir.clone(),
+        source,
+    })?;
     let csv = o.out_dir.join("scaling.csv");
-    write_csv(&csv, &rows).map_err(|e| format!("cannot write {}: {e}", csv.display()))?;
+    write_csv(&csv, &rows).map_err(|source| StudyError::Io {
+        what: "write",
+        path: csv.clone(),
+        source,
+    })?;
     let svg = o.out_dir.join("scaling.svg");
     plot(&svg, &rows, &slopes)?;
     println!();
