@@ -29,7 +29,7 @@ fn main() {
         "/// Models shipped in `models/`, validated and compiled at build time.\npub const MODELS: &[ShippedModel] = &[\n",
     );
     let mut modules = String::new();
-    // Users name a robot by its file stem (`models/type.urdf` is `type`);
+    // Users name a robot by its file stem (a `type.urdf` is `type`);
     // its module is the stem made an identifier (`robots::type_`).
     let stem = |b: &rbdgen_codegen::BuiltRobot| {
         b.urdf

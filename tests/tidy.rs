@@ -178,7 +178,8 @@ fn no_source_file_is_over_budget() {
     );
 }
 
-/// Backticked repository paths in a document (`a/b.rs`, `dir/`), skipping
+/// Backticked repository paths in a document (a file `dir/name.rs`, a
+/// folder `dir/`, one brace group `dir/{a,b}.rs`), skipping
 /// globs, placeholders and paths outside the repository.
 fn doc_paths(text: &str) -> Vec<String> {
     let mut out = Vec::new();
@@ -228,4 +229,49 @@ fn paths_named_in_the_docs_exist() {
             "{doc} names paths that do not exist: {missing:?}; fix the text (or the tree)"
         );
     }
+}
+
+/// The crate root (nearest folder with a `Cargo.toml`) of a repository file.
+fn crate_root(file: &Path) -> PathBuf {
+    let mut dir = root().join(file);
+    while dir.pop() {
+        if dir.join("Cargo.toml").is_file() {
+            return dir;
+        }
+    }
+    root()
+}
+
+#[test]
+fn paths_named_in_doc_comments_exist() {
+    let mut missing = Vec::new();
+    for file in all_sources() {
+        if file == "tests/tidy.rs" {
+            continue; // its docs show the path syntax it checks
+        }
+        let text = read(&root().join(&file));
+        let comments: String = text
+            .lines()
+            .map(str::trim_start)
+            .filter(|l| l.starts_with("//"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let path = Path::new(&file);
+        let bases = [
+            root(),
+            crate_root(path),
+            root().join(path.parent().unwrap()),
+        ];
+        for p in doc_paths(&comments) {
+            let p = p.trim_end_matches('/').to_string();
+            if !bases.iter().any(|b| b.join(&p).exists()) {
+                missing.push(format!("{file}: {p}"));
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "doc comments name paths that do not exist (relative to the repository, the crate \
+         or the file): {missing:?}; fix the comment (or the tree)"
+    );
 }
