@@ -2,7 +2,7 @@
 //! finite differences of the true Q-function
 //! `Q(x, u) = ℓ(x, u, λ(x, u)) + V'(f(x, u))` with a quadratic `V'`; the
 //! tensor mode equals the paper's mode, and Gauss-Newton drops exactly the
-//! second-order dynamics terms.
+//! second-order dynamics terms; for explicit- and symplectic-Euler nodes.
 
 mod common;
 
@@ -10,7 +10,8 @@ use common::{Rng, rel_err};
 use nalgebra::{DMatrix, DVector};
 use rbdgen::robots::planar_quadruped;
 use rbdgen_ddp::{
-    CostDerivatives, CostSum, EulerStep, QExpansion, Quadratic, RunningCost, SecondOrder, Selector,
+    CostDerivatives, CostSum, EulerStep, Integrator, QExpansion, Quadratic, RunningCost,
+    SecondOrder, Selector,
 };
 use rbdgen_runtime::{ResidualDerivatives, Robot};
 
@@ -54,7 +55,7 @@ fn derivs(cost: &QuadraticCost, x: &[f64], u: &[f64], step: &EulerStep) -> CostD
 fn grad_q<R: ResidualDerivatives>(
     robot: &mut R,
     act: &[usize],
-    h: f64,
+    (h, integrator): (f64, Integrator),
     cost: &QuadraticCost,
     vx: &DVector<f64>,
     vxx: &DMatrix<f64>,
@@ -63,7 +64,7 @@ fn grad_q<R: ResidualDerivatives>(
 ) -> Vec<f64> {
     let (n, r) = (robot.nv(), robot.contact_rows());
     let (x, u) = xu.split_at(2 * n);
-    let mut s = EulerStep::new(n, r, act, h);
+    let mut s = EulerStep::with_integrator(n, r, act, h, integrator);
     s.step(robot, x, u).unwrap();
     let lam = &s.partials.dynamics.lambda;
     let ll = DVector::from_fn(r, |k, _| cost.wl[k] * (lam[k] - cost.lambda_ref[k]));
@@ -79,6 +80,15 @@ fn grad_q<R: ResidualDerivatives>(
 
 #[test]
 fn expansion_matches_the_true_q_function() {
+    check_expansion(Integrator::Euler);
+}
+
+#[test]
+fn symplectic_expansion_matches_the_true_q_function() {
+    check_expansion(Integrator::SymplecticEuler);
+}
+
+fn check_expansion(integrator: Integrator) {
     let mut robot = planar_quadruped::Generated::new();
     let (n, r) = (robot.nv(), robot.contact_rows());
     let act: Vec<usize> = (3..n).collect();
@@ -98,7 +108,7 @@ fn expansion_matches_the_true_q_function() {
     let vx = DVector::from_vec(rng.vec(2 * n, -5.0, 5.0));
     let a = DMatrix::from_fn(2 * n, 2 * n, |_, _| rng.range(-1.0, 1.0));
     let vxx = &a * a.transpose();
-    let mut step = EulerStep::new(n, r, &act, h);
+    let mut step = EulerStep::with_integrator(n, r, &act, h, integrator);
     step.step(&mut robot, &x, &u).unwrap();
     let y0 = step.x_next.clone();
     let mut q = QExpansion::new(2 * n, nu, r);
@@ -107,7 +117,16 @@ fn expansion_matches_the_true_q_function() {
         .unwrap();
     let xu: Vec<f64> = x.iter().chain(&u).copied().collect();
     // gradient
-    let g = grad_q(&mut robot, &act, h, &cost, &vx, &vxx, &y0, &xu);
+    let g = grad_q(
+        &mut robot,
+        &act,
+        (h, integrator),
+        &cost,
+        &vx,
+        &vxx,
+        &y0,
+        &xu,
+    );
     let ours: Vec<f64> = q.qx.iter().chain(q.qu.iter()).copied().collect();
     assert!(
         rel_err(&ours, &g) < 1e-12,
@@ -122,8 +141,17 @@ fn expansion_matches_the_true_q_function() {
         p[j] += H;
         mm[j] -= H;
         let (gp, gm) = (
-            grad_q(&mut robot, &act, h, &cost, &vx, &vxx, &y0, &p),
-            grad_q(&mut robot, &act, h, &cost, &vx, &vxx, &y0, &mm),
+            grad_q(&mut robot, &act, (h, integrator), &cost, &vx, &vxx, &y0, &p),
+            grad_q(
+                &mut robot,
+                &act,
+                (h, integrator),
+                &cost,
+                &vx,
+                &vxx,
+                &y0,
+                &mm,
+            ),
         );
         for i in 0..m {
             hess[(i, j)] = (gp[i] - gm[i]) / (2.0 * H);
@@ -139,7 +167,7 @@ fn expansion_matches_the_true_q_function() {
         ("Q_uu", &q.quu, &want_uu),
     ] {
         let e = rel_err(got.as_slice(), want.as_slice());
-        assert!(e < 1e-6, "{name}: relative error {e:e}");
+        assert!(e < 1e-6, "{integrator:?} {name}: relative error {e:e}");
     }
     // tensor mode: the same numbers
     let mut qt = QExpansion::new(2 * n, nu, r);
@@ -186,18 +214,20 @@ fn expansion_does_not_allocate() {
     let (x, u) = (vec![0.1; 2 * n], vec![0.5; nu]);
     let vx = DVector::from_element(2 * n, 0.3);
     let vxx = DMatrix::identity(2 * n, 2 * n);
-    let mut step = EulerStep::new(n, r, &act, 0.01);
+    let mut steps = [Integrator::Euler, Integrator::SymplecticEuler]
+        .map(|i| EulerStep::with_integrator(n, r, &act, 0.01, i));
     let mut q = QExpansion::new(2 * n, nu, r);
     let mut d = CostDerivatives::new(2 * n, nu, r);
     let terms = cost.terms();
     let allocs = common::alloc::allocations_in(|| {
-        for mode in [SecondOrder::Mrneac, SecondOrder::None] {
-            step.step(&mut robot, &x, &u).unwrap();
-            d.clear();
-            let lam = step.partials.dynamics.lambda.as_slice();
-            terms.add_derivatives(&x, &u, lam, &mut d);
-            q.expand(&mut robot, &mut step, &d, &vx, &vxx, mode)
-                .unwrap();
+        for step in &mut steps {
+            for mode in [SecondOrder::Mrneac, SecondOrder::None] {
+                step.step(&mut robot, &x, &u).unwrap();
+                d.clear();
+                let lam = step.partials.dynamics.lambda.as_slice();
+                terms.add_derivatives(&x, &u, lam, &mut d);
+                q.expand(&mut robot, step, &d, &vx, &vxx, mode).unwrap();
+            }
         }
     });
     assert_eq!(allocs, 0);

@@ -1,7 +1,7 @@
-//! The shooting-problem nodes (`EulerStep`, `ImpactStep`): first derivatives
-//! and the contracted second derivatives against central finite differences
-//! of the steps themselves, on generated robots. Tolerance 1e-6 relative, as
-//! in tests/contact_partials.rs.
+//! The shooting-problem nodes (`EulerStep` with either `Integrator`,
+//! `ImpactStep`): first derivatives and the contracted second derivatives
+//! against central finite differences of the steps themselves, on generated
+//! robots. Tolerance 1e-6 relative, as in tests/contact_partials.rs.
 
 mod common;
 
@@ -9,7 +9,7 @@ use common::alloc::allocations_in;
 use common::{Rng, fd_jacobian, rel_err};
 use nalgebra::{DMatrix, DVector};
 use rbdgen::robots::{mini_cheetah, planar_quadruped};
-use rbdgen_ddp::{EulerStep, ImpactStep};
+use rbdgen_ddp::{EulerStep, ImpactStep, Integrator};
 use rbdgen_runtime::{ResidualDerivatives, Robot};
 
 const H: f64 = 1e-6;
@@ -20,7 +20,12 @@ fn check(what: &str, got: &DMatrix<f64>, want: &DMatrix<f64>) {
     assert!(e <= TOL, "{what}: relative error {e:.3e}");
 }
 
-fn euler_checks<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng) {
+fn euler_checks<R: ResidualDerivatives>(
+    robot: &mut R,
+    name: &str,
+    rng: &mut Rng,
+    integrator: Integrator,
+) {
     let (n, r) = (robot.nv(), robot.contact_rows());
     // the joints, not the root chain
     let actuated: Vec<usize> = (0..n)
@@ -32,7 +37,7 @@ fn euler_checks<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng
     let u: Vec<f64> = rng.vec(nu, -3.0, 3.0);
     let gx: Vec<f64> = rng.vec(2 * n, -1.0, 1.0);
     let gl: Vec<f64> = rng.vec(r, -0.05, 0.05);
-    let mut s = EulerStep::new(n, r, &actuated, h);
+    let mut s = EulerStep::with_integrator(n, r, &actuated, h, integrator);
     s.step(robot, &x, &u).unwrap();
     let (fx, fu, lx, lu) = (
         s.fx.clone(),
@@ -41,7 +46,7 @@ fn euler_checks<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng
         s.lambda_u.clone(),
     );
     let out = |robot: &mut R, x: &[f64], u: &[f64]| {
-        let mut t = EulerStep::new(n, r, &actuated, h);
+        let mut t = EulerStep::with_integrator(n, r, &actuated, h, integrator);
         t.step(robot, x, u).unwrap();
         let lam: Vec<f64> = t.partials.dynamics.lambda.iter().copied().collect();
         (t.x_next.iter().copied().collect::<Vec<f64>>(), lam, t)
@@ -99,6 +104,13 @@ fn euler_checks<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng
         uu.amax()
     );
     assert!(s.second_order(robot, &gx[1..], &gl).is_err());
+    // the tensor baseline: the same contraction
+    let paper = (s.xx.clone(), s.ux.clone());
+    s.second_order_tensor(robot, &gx, &gl).unwrap();
+    let e = rel_err(s.xx.as_slice(), paper.0.as_slice());
+    assert!(e <= 1e-9, "{name}: xx paper vs tensor {e:.3e}");
+    let e = rel_err(s.ux.as_slice(), paper.1.as_slice());
+    assert!(e <= 1e-9, "{name}: ux paper vs tensor {e:.3e}");
 }
 
 fn impact_checks<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng) {
@@ -144,11 +156,71 @@ fn impact_checks<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rn
 fn euler_and_impact_steps_match_finite_differences() {
     let mut rng = Rng(99);
     let mut pq = planar_quadruped::Generated::new();
-    euler_checks(&mut pq, "planar_quadruped", &mut rng);
+    euler_checks(&mut pq, "planar_quadruped", &mut rng, Integrator::Euler);
     impact_checks(&mut pq, "planar_quadruped", &mut rng);
     let mut mc = mini_cheetah::Generated::new();
-    euler_checks(&mut mc, "mini_cheetah", &mut rng);
+    euler_checks(&mut mc, "mini_cheetah", &mut rng, Integrator::Euler);
     impact_checks(&mut mc, "mini_cheetah", &mut rng);
+}
+
+#[test]
+fn symplectic_steps_match_finite_differences() {
+    let mut rng = Rng(123);
+    let mut pq = planar_quadruped::Generated::new();
+    euler_checks(
+        &mut pq,
+        "planar_quadruped",
+        &mut rng,
+        Integrator::SymplecticEuler,
+    );
+    let mut mc = mini_cheetah::Generated::new();
+    euler_checks(
+        &mut mc,
+        "mini_cheetah",
+        &mut rng,
+        Integrator::SymplecticEuler,
+    );
+}
+
+#[test]
+fn symplectic_step_is_the_semi_implicit_rule() {
+    // v⁺ = v + h q̈, q⁺ = q + h v⁺; explicit Euler's q⁺ = q + h v differs
+    // (and so do the position rows of f_x, f_u), its v⁺ and λ do not
+    let mut pq = planar_quadruped::Generated::new();
+    let (n, r) = (pq.nv(), pq.contact_rows());
+    let act: Vec<usize> = (3..n).collect();
+    let mut rng = Rng(5);
+    let (x, u) = (rng.vec(2 * n, -0.5, 0.5), rng.vec(n - 3, -3.0, 3.0));
+    let h = 0.01;
+    let mut e = EulerStep::new(n, r, &act, h);
+    let mut s = EulerStep::with_integrator(n, r, &act, h, Integrator::SymplecticEuler);
+    assert_eq!(e.integrator(), Integrator::Euler);
+    assert_eq!(s.integrator(), Integrator::SymplecticEuler);
+    e.step(&mut pq, &x, &u).unwrap();
+    s.step(&mut pq, &x, &u).unwrap();
+    let qdd = &s.partials.dynamics.qdd;
+    for i in 0..n {
+        let v_plus = x[n + i] + h * qdd[i];
+        assert_eq!(s.x_next[n + i], v_plus);
+        assert_eq!(s.x_next[i], x[i] + h * v_plus);
+        assert_eq!(e.x_next[n + i], v_plus);
+        assert_eq!(e.x_next[i], x[i] + h * x[n + i]);
+    }
+    assert_eq!(e.lambda_x, s.lambda_x);
+    assert_eq!(e.lambda_u, s.lambda_u);
+    let v_rows = |m: &DMatrix<f64>| m.rows(n, n).into_owned();
+    assert_eq!(v_rows(&e.fx), v_rows(&s.fx));
+    assert_eq!(v_rows(&e.fu), v_rows(&s.fu));
+    // q rows: Euler's [I, hI] and 0 plus h² ∂q̈
+    let p = &s.partials;
+    let mut want = DMatrix::zeros(n, 2 * n);
+    want.columns_mut(0, n).copy_from(&p.dqdd_dq);
+    want.columns_mut(n, n).copy_from(&p.dqdd_dv);
+    let got = s.fx.rows(0, n) - e.fx.rows(0, n);
+    let err = rel_err(got.as_slice(), (want * (h * h)).as_slice());
+    assert!(err < 1e-9, "q rows of f_x: {err:e}");
+    assert!((s.fu.rows(0, n) - e.fu.rows(n, n) * h).amax() < 1e-12);
+    assert!(e.fu.rows(0, n).amax() == 0.0 && s.fu.rows(0, n).amax() > 0.0);
 }
 
 #[test]
@@ -157,12 +229,15 @@ fn steps_do_not_allocate() {
     let (n, r) = (mc.nv(), mc.contact_rows());
     let act: Vec<usize> = (6..n).collect();
     let mut e = EulerStep::new(n, r, &act, 0.01);
+    let mut s = EulerStep::with_integrator(n, r, &act, 0.01, Integrator::SymplecticEuler);
     let mut i = ImpactStep::new(n, r);
     let (x, u) = (vec![0.1; 2 * n], vec![1.0; n - 6]);
     let (gx, gl) = (vec![0.2; 2 * n], vec![0.01; r]);
     let allocs = allocations_in(|| {
         e.step(&mut mc, &x, &u).unwrap();
         e.second_order(&mut mc, &gx, &gl).unwrap();
+        s.step(&mut mc, &x, &u).unwrap();
+        s.second_order(&mut mc, &gx, &gl).unwrap();
         i.step(&mut mc, &x).unwrap();
         i.second_order(&mut mc, &gx, &gl).unwrap();
     });

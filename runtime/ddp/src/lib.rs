@@ -79,4 +79,4 @@ pub use costs::{
 pub use problem::{Clearance, GaitBuilder, NodeKind, Phase, ShootingProblem, ShootingProblemError};
 pub use qfunction::{QError, QExpansion, SecondOrder};
 pub use solver::{DdpOptions, DdpSolver, IterationStats, SolveReport, Termination};
-pub use steps::{EulerStep, ImpactStep};
+pub use steps::{EulerStep, ImpactStep, Integrator};

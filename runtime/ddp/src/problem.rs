@@ -3,7 +3,8 @@
 //! solver sweeps.
 //!
 //! Nodes, in time order: every phase contributes its `knots` running nodes
-//! (explicit Euler through the mode's contact dynamics); a phase whose
+//! (explicit Euler through the mode's contact dynamics, or symplectic Euler:
+//! [`Phase::integrator`]); a phase whose
 //! contacts include one not active in the phase before starts with an
 //! impact node (touchdown, the perfectly inelastic impact map of the new
 //! mode's contacts); liftoff is the identity and adds no node. States are
@@ -17,6 +18,7 @@ mod error;
 pub use error::ShootingProblemError;
 
 use crate::costs::{CostSum, RunningCost, TerminalCost};
+use crate::steps::Integrator;
 use nalgebra::DVector;
 use rbdgen_runtime::ResidualDerivatives;
 use rbdgen_runtime::{Axes, Contact};
@@ -33,6 +35,8 @@ pub struct Phase {
     pub knots: usize,
     /// Time step (s).
     pub h: f64,
+    /// How the running nodes integrate (default explicit Euler).
+    pub integrator: Integrator,
     /// Running cost `ℓ(x, u, λ)` (integrated: each node adds `h ℓ`).
     pub cost: Box<dyn RunningCost>,
     /// Terminal cost at the state ending the phase.
@@ -47,6 +51,7 @@ impl Phase {
             contacts: contacts.iter().map(|s| s.to_string()).collect(),
             knots,
             h,
+            integrator: Integrator::Euler,
             cost: Box::new(CostSum::new()),
             terminal: None,
         }
@@ -55,6 +60,13 @@ impl Phase {
     /// Sets the running cost.
     pub fn cost(mut self, cost: impl RunningCost + 'static) -> Self {
         self.cost = Box::new(cost);
+        self
+    }
+
+    /// Sets how the running nodes integrate ([`Integrator::Euler`] unless
+    /// set).
+    pub fn integrator(mut self, integrator: Integrator) -> Self {
+        self.integrator = integrator;
         self
     }
 
@@ -68,7 +80,8 @@ impl Phase {
 /// What a node does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NodeKind {
-    /// An explicit-Euler step of phase `phase` (controls are applied).
+    /// A running step of phase `phase` (controls are applied), integrated
+    /// by the phase's [`Integrator`].
     Running {
         /// The phase.
         phase: usize,
@@ -95,6 +108,7 @@ pub(crate) struct PhaseInfo {
     pub name: String,
     pub mode: usize,
     pub h: f64,
+    pub integrator: Integrator,
     pub cost: Box<dyn RunningCost>,
     pub terminal: Option<Box<dyn TerminalCost>>,
     /// State index that ends the phase.
@@ -334,6 +348,7 @@ impl GaitBuilder {
                 swing,
                 mode,
                 h: p.h,
+                integrator: p.integrator,
                 cost: p.cost,
                 terminal: p.terminal,
                 end_state: nodes.len(),
@@ -487,6 +502,11 @@ impl<R: ResidualDerivatives> ShootingProblem<R> {
     /// Time step of phase `i`.
     pub fn phase_h(&self, i: usize) -> f64 {
         self.phases[i].h
+    }
+
+    /// How the running nodes of phase `i` integrate.
+    pub fn phase_integrator(&self, i: usize) -> Integrator {
+        self.phases[i].integrator
     }
 
     /// The state index that ends phase `i`.

@@ -18,7 +18,7 @@
 //! ([`SecondOrder::None`], iLQR / Gauss-Newton).
 
 use crate::costs::CostDerivatives;
-use crate::steps::EulerStep;
+use crate::steps::{EulerStep, Integrator};
 use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::DynamicsError;
 use rbdgen_runtime::GammaError;
@@ -54,6 +54,8 @@ pub struct QExpansion {
     tmp_u: DMatrix<f64>,
     tmp_lx: DMatrix<f64>,
     tmp_lu: DMatrix<f64>,
+    /// `Tᵀ V'_xx T` for symplectic nodes (see [`QExpansion::expand`]).
+    vt: DMatrix<f64>,
     scratch: Vec<f64>,
 }
 
@@ -71,13 +73,16 @@ impl QExpansion {
             tmp_u: DMatrix::zeros(nx, nu),
             tmp_lx: DMatrix::zeros(nc, nx),
             tmp_lu: DMatrix::zeros(nc, nu),
+            vt: DMatrix::zeros(nx, nx),
             scratch: vec![0.0; nx * nx.max(nu).max(nc)],
         }
     }
 
     /// Expands the node `step` (after [`EulerStep::step`] at `(x, u)`)
     /// with the running cost's derivatives `l` at `(x, u, λ(x, u))` and the
-    /// next value function's `vx`, `vxx`.
+    /// next value function's `vx`, `vxx`. Either [`Integrator`] of the
+    /// step: the explicit-Euler path's floating-point operations are those
+    /// of the structured products alone (bit-identical iterates).
     pub fn expand<R: ResidualDerivatives + ?Sized>(
         &mut self,
         robot: &mut R,
@@ -109,22 +114,52 @@ impl QExpansion {
             mat_tr_mul_add(&step.lambda_u, &self.tmp_lx, &mut self.qux, t);
             mat_tr_mul_add(&step.lambda_u, &self.tmp_lu, &mut self.quu, t);
         }
-        // fᵀ V'_xx f with Euler's structure: the q rows of f_x are [I, hI]
-        // and those of f_u are zero, so with F_v = f_x[v, :], F_u = f_u[v, :]:
-        // M = V' f_x = [V'_q, h V'_q] + V'_v F_v, f_xᵀ M = [M_q; h M_q] +
-        // F_vᵀ M_v, f_uᵀ M = F_uᵀ M_v, f_uᵀ V' f_u = F_uᵀ V'_vv F_u (half
-        // the dense products' work, no allocation).
+        // fᵀ V'_xx f with the integrators' structure. Explicit Euler: the q
+        // rows of f_x are [I, hI] and those of f_u are zero. Symplectic
+        // Euler: f = T G with T = [[I, hI], [0, I]] and G explicit Euler's f
+        // with q rows [I, 0] (x⁺ = T [q; v⁺]), so fᵀ V' f = Gᵀ (Tᵀ V' T) G:
+        // the same structured products with c = 0 on Tᵀ V'_xx T (O(nx²)).
+        let h = step.h();
+        match step.integrator() {
+            Integrator::Euler => self.gauss_newton(step, vxx.as_slice(), h),
+            Integrator::SymplecticEuler => {
+                congruence_t(vxx, h, &mut self.vt);
+                let vt = std::mem::replace(&mut self.vt, DMatrix::zeros(0, 0));
+                self.gauss_newton(step, vt.as_slice(), 0.0);
+                self.vt = vt;
+            }
+        }
+        // second-order dynamics terms
+        let gamma_x = vx.as_slice();
+        let gamma_l = self.l_lambda.as_slice();
+        match mode {
+            SecondOrder::None => return Ok(()),
+            SecondOrder::Mrneac => step.second_order(robot, gamma_x, gamma_l)?,
+            SecondOrder::Tensor => step.second_order_tensor(robot, gamma_x, gamma_l)?,
+        }
+        self.qxx += &step.xx;
+        self.qux += &step.ux;
+        // step.uu is structurally zero
+        Ok(())
+    }
+
+    /// `Q_xx += G_xᵀ V G_x`, `Q_ux += G_uᵀ V G_x`, `Q_uu += G_uᵀ V G_u` for
+    /// `V` (`vxx`, nx × nx column-major) and `G` whose q rows are `[I, cI]`
+    /// (x) and `0` (u) and whose v rows are those of `step`'s `f_x`, `f_u`.
+    /// With F_v = f_x[v, :], F_u = f_u[v, :]: M = V G_x = [V_q, c V_q] +
+    /// V_v F_v, G_xᵀ M = [M_q; c M_q] + F_vᵀ M_v, G_uᵀ M = F_uᵀ M_v,
+    /// G_uᵀ V G_u = F_uᵀ V_vv F_u (half the dense products' work, no
+    /// allocation). Explicit Euler is `c = h` on `V'_xx` itself.
+    fn gauss_newton(&mut self, step: &EulerStep, v: &[f64], c: f64) {
         let (nx, nu) = (self.qx.len(), self.qu.len());
         let n = nx / 2;
-        let h = step.h();
         let m = self.tmp_x.as_mut_slice();
-        let v = vxx.as_slice();
         let fx = step.fx.as_slice();
         let fu = step.fu.as_slice();
         for j in 0..n {
             for i in 0..nx {
                 m[i + j * nx] = v[i + j * nx];
-                m[i + (n + j) * nx] = h * v[i + j * nx];
+                m[i + (n + j) * nx] = c * v[i + j * nx];
             }
         }
         gemm_nn_add(
@@ -139,7 +174,7 @@ impl QExpansion {
             for i in 0..n {
                 let mq = m[i + j * nx];
                 q[i + j * nx] += mq;
-                q[n + i + j * nx] += h * mq;
+                q[n + i + j * nx] += c * mq;
             }
         }
         let t = &mut self.scratch;
@@ -152,7 +187,7 @@ impl QExpansion {
             (self.qux.as_mut_slice(), nu),
             t,
         );
-        // W = V'_vv F_u (n × nu, in tmp_u's first rows)
+        // W = V_vv F_u (n × nu, in tmp_u's first rows)
         let w = self.tmp_u.as_mut_slice();
         w.iter_mut().for_each(|x| *x = 0.0);
         gemm_nn_add(
@@ -170,18 +205,6 @@ impl QExpansion {
             (self.quu.as_mut_slice(), nu),
             &mut self.scratch,
         );
-        // second-order dynamics terms
-        let gamma_x = vx.as_slice();
-        let gamma_l = self.l_lambda.as_slice();
-        match mode {
-            SecondOrder::None => return Ok(()),
-            SecondOrder::Mrneac => step.second_order(robot, gamma_x, gamma_l)?,
-            SecondOrder::Tensor => step.second_order_tensor(robot, gamma_x, gamma_l)?,
-        }
-        self.qxx += &step.xx;
-        self.qux += &step.ux;
-        // step.uu is structurally zero
-        Ok(())
     }
 }
 
@@ -227,4 +250,26 @@ pub(crate) fn mat_tr_mul_add(
         (out.as_mut_slice(), m),
         scratch,
     );
+}
+
+/// `out = Tᵀ v T` with `T = [[I, hI], [0, I]]` (`v` symmetric or not,
+/// nx × nx, nx = 2n): `qq = v_qq`, `qv = h v_qq + v_qv`, `vq = h v_qq +
+/// v_vq`, `vv = h² v_qq + h (v_qv + v_vq) + v_vv`.
+fn congruence_t(v: &DMatrix<f64>, h: f64, out: &mut DMatrix<f64>) {
+    let nx = v.nrows();
+    let n = nx / 2;
+    // columns: (v T)_:q = v_:q, (v T)_:v = h v_:q + v_:v
+    for j in 0..n {
+        for i in 0..nx {
+            out[(i, j)] = v[(i, j)];
+            out[(i, n + j)] = h * v[(i, j)] + v[(i, n + j)];
+        }
+    }
+    // rows: (Tᵀ X)_v: = h X_q: + X_v:
+    for j in 0..nx {
+        for i in 0..n {
+            let xq = out[(i, j)];
+            out[(n + i, j)] += h * xq;
+        }
+    }
 }

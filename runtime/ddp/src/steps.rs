@@ -2,15 +2,18 @@
 //! `x = [q; v]` and control `u` (the actuated joints' torques), with the
 //! first derivatives and the contracted second derivatives DDP needs:
 //!
-//! * [`EulerStep`]: a running node, `x⁺ = x + h [v; q̈(x, u)]` through the
-//!   contact dynamics of the robot's active contacts (the seed paper's eq. 3),
-//!   with `λ(x, u)` for the cost;
+//! * [`EulerStep`]: a running node through the contact dynamics of the
+//!   robot's active contacts, with `λ(x, u)` for the cost: explicit Euler
+//!   `x⁺ = x + h [v; q̈(x, u)]` (the seed paper's eq. 3) or symplectic Euler
+//!   `v⁺ = v + h q̈`, `q⁺ = q + h v⁺` (Crocoddyl's `IntegratedActionModelEuler`),
+//!   chosen by [`Integrator`];
 //! * [`ImpactStep`]: a touchdown, `x⁺ = [q; v⁺(q, v⁻)]` with the impulse `Λ`.
 //!
 //! Second order is the paper's way (no tensor): for a costate `γ_x` (DDP's
 //! `V'_x`) and a force weight `γ_λ` (the cost's `ℓ_λ`),
 //! `Σ γ_x,i ∂²x⁺_i + Σ γ_λ,k ∂²λ_k` is [`ContactPartials::forward_hess`] with
-//! `γ_q̈ = h γ_v` (only `q̈` is non-linear in `x⁺`), mapped to `(x, u)` blocks:
+//! `γ_q̈ = h γ_v` (only `q̈` is non-linear in `x⁺`; symplectic Euler's
+//! `q⁺ = q + h v + h² q̈` makes it `γ_q̈ = h γ_v + h² γ_q`), mapped to `(x, u)` blocks:
 //! `xx = [[qq, qv], [qvᵀ, vv]]`, `ux = [(qτ S)ᵀ, 0]`, `uu = 0` (τ enters the
 //! KKT right-hand side linearly).
 
@@ -49,12 +52,58 @@ fn hstack(dst: &mut DMatrix<f64>, row0: usize, (a, b): (&DMatrix<f64>, &DMatrix<
     }
 }
 
-/// A running node `x⁺ = x + h [v; q̈(x, u)]`. Allocation-free after
+/// How a running node integrates `q̈` over its step `h`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Integrator {
+    /// Explicit Euler, `q⁺ = q + h v`, `v⁺ = v + h q̈` (the seed paper's
+    /// eq. 3): `∂q⁺/∂(x, u) = [I, hI, 0]`.
+    #[default]
+    Euler,
+    /// Symplectic (semi-implicit) Euler, `v⁺ = v + h q̈`, `q⁺ = q + h v⁺ =
+    /// q + h v + h² q̈` (Crocoddyl's `IntegratedActionModelEuler`): the
+    /// position rows gain `h² ∂q̈`, and the second-order contraction weight
+    /// on `q̈` becomes `h γ_v + h² γ_q`.
+    SymplecticEuler,
+}
+
+impl Integrator {
+    /// `x⁺ = [q⁺; v⁺]` into `out` (length `2 nv`) from `q`, `v`, `q̈` (each
+    /// `nv`). The one place either rule is written, so a rollout, a node's
+    /// step and a simulated guess take the same floating-point operations.
+    pub fn advance(self, h: f64, q: &[f64], v: &[f64], qdd: &[f64], out: &mut [f64]) {
+        let n = q.len();
+        let (qn, vn) = out.split_at_mut(n);
+        match self {
+            Integrator::Euler => {
+                for i in 0..n {
+                    qn[i] = q[i] + h * v[i];
+                    vn[i] = v[i] + h * qdd[i];
+                }
+            }
+            Integrator::SymplecticEuler => {
+                for i in 0..n {
+                    vn[i] = v[i] + h * qdd[i];
+                    qn[i] = q[i] + h * vn[i];
+                }
+            }
+        }
+    }
+}
+
+/// A running node `x⁺ = f(x, u)`: `x + h [v; q̈(x, u)]` (explicit Euler) or
+/// its symplectic variant, per [`Integrator`]. Allocation-free after
 /// [`EulerStep::new`].
+///
+/// One type for both rules, not a sibling type: they share the contact
+/// dynamics, their partials, `λ` and the contracted Hessian, and differ only
+/// in `f`'s position rows and in the weight on `q̈`'s second derivatives, so
+/// one node kind keeps the solver's workspaces, sweeps and
+/// [`crate::QExpansion::expand`] to a single path with one branch each.
 #[derive(Clone, Debug)]
 pub struct EulerStep {
     n: usize,
     h: f64,
+    integrator: Integrator,
     actuated: Vec<usize>,
     tau: DVector<f64>,
     gamma_qdd: DVector<f64>,
@@ -79,10 +128,21 @@ pub struct EulerStep {
 }
 
 impl EulerStep {
-    /// A node for `nv` coordinates, `nc` contact rows, the `actuated`
-    /// coordinate indices (`u_k` is the torque on coordinate `actuated[k]`)
-    /// and step `h`.
+    /// An explicit-Euler node for `nv` coordinates, `nc` contact rows, the
+    /// `actuated` coordinate indices (`u_k` is the torque on coordinate
+    /// `actuated[k]`) and step `h`.
     pub fn new(nv: usize, nc: usize, actuated: &[usize], h: f64) -> Self {
+        Self::with_integrator(nv, nc, actuated, h, Integrator::Euler)
+    }
+
+    /// [`EulerStep::new`] with the given [`Integrator`].
+    pub fn with_integrator(
+        nv: usize,
+        nc: usize,
+        actuated: &[usize],
+        h: f64,
+        integrator: Integrator,
+    ) -> Self {
         assert!(
             actuated.iter().all(|&i| i < nv),
             "actuated index out of range"
@@ -91,6 +151,7 @@ impl EulerStep {
         EulerStep {
             n: nv,
             h,
+            integrator,
             actuated: actuated.to_vec(),
             tau: DVector::zeros(nv),
             gamma_qdd: DVector::zeros(nv),
@@ -109,6 +170,11 @@ impl EulerStep {
     /// The step `h`.
     pub fn h(&self) -> f64 {
         self.h
+    }
+
+    /// The integration rule.
+    pub fn integrator(&self) -> Integrator {
+        self.integrator
     }
 
     /// Steps from `x` with control `u` and computes the first derivatives.
@@ -157,21 +223,34 @@ impl EulerStep {
         self.partials.forward_solved(robot, q, v);
         let p = &self.partials;
         let h = self.h;
-        for i in 0..n {
-            self.x_next[i] = q[i] + h * v[i];
-            self.x_next[n + i] = v[i] + h * p.dynamics.qdd[i];
-        }
+        let qdd = p.dynamics.qdd.as_slice();
+        self.integrator
+            .advance(h, q, v, qdd, self.x_next.as_mut_slice());
+        // explicit Euler: q rows [I, hI], v rows [h ∂q̈ + [0, I]];
+        // symplectic: the q rows gain h² ∂q̈ (q⁺ = q + h v + h² q̈)
+        let h2 = match self.integrator {
+            Integrator::Euler => None,
+            Integrator::SymplecticEuler => Some(h * h),
+        };
         self.fx.fill(0.0);
         hstack(&mut self.fx, n, (&p.dqdd_dq, &p.dqdd_dv), h);
+        if let Some(h2) = h2 {
+            hstack(&mut self.fx, 0, (&p.dqdd_dq, &p.dqdd_dv), h2);
+        }
         for i in 0..n {
-            self.fx[(i, i)] = 1.0;
-            self.fx[(i, n + i)] = h;
+            self.fx[(i, i)] += 1.0;
+            self.fx[(i, n + i)] += h;
             self.fx[(n + i, n + i)] += 1.0;
         }
         self.fu.fill(0.0);
         for (k, &a) in self.actuated.iter().enumerate() {
             for i in 0..n {
                 self.fu[(n + i, k)] = h * p.dqdd_dtau[(i, a)];
+            }
+            if let Some(h2) = h2 {
+                for i in 0..n {
+                    self.fu[(i, k)] = h2 * p.dqdd_dtau[(i, a)];
+                }
             }
             for r in 0..p.dlambda_dtau.nrows() {
                 self.lambda_u[(r, k)] = p.dlambda_dtau[(r, a)];
@@ -211,8 +290,19 @@ impl EulerStep {
     ) -> Result<(), GammaError> {
         let n = self.n;
         check_gamma_x(n, gamma_x)?;
-        for i in 0..n {
-            self.gamma_qdd[i] = self.h * gamma_x[n + i];
+        let h = self.h;
+        match self.integrator {
+            Integrator::Euler => {
+                for i in 0..n {
+                    self.gamma_qdd[i] = h * gamma_x[n + i];
+                }
+            }
+            Integrator::SymplecticEuler => {
+                let h2 = h * h;
+                for i in 0..n {
+                    self.gamma_qdd[i] = h * gamma_x[n + i] + h2 * gamma_x[i];
+                }
+            }
         }
         if tensor {
             self.partials

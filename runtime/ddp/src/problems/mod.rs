@@ -55,7 +55,7 @@ pub fn total_mass<R: Robot + ?Sized>(robot: &mut R) -> Result<f64, ShootingProbl
 }
 
 /// Simulates `policy(robot, q, v) -> u` through the problem's own hybrid
-/// dynamics (explicit Euler at running nodes, the impact map at
+/// dynamics (each phase's [`crate::Integrator`] at running nodes, the impact map at
 /// touchdowns) from `x0`; the controls, one per running node. A node whose
 /// dynamics fail keeps the state (the guess stays finite).
 pub fn simulate_policy<R: ResidualDerivatives>(
@@ -67,9 +67,11 @@ pub fn simulate_policy<R: ResidualDerivatives>(
     let mut x = problem.x0().to_vec();
     let mut us = Vec::new();
     let mut tau = vec![0.0; nv];
+    let mut next = vec![0.0; 2 * nv];
     for node in nodes {
         let phase = node.phase();
         let h = problem.phase_h(phase);
+        let integrator = problem.phase_integrator(phase);
         let robot = problem.phase_robot(phase);
         let mut dynamics = ContactDynamics::for_robot(robot);
         let (q, v) = x.split_at(nv);
@@ -81,10 +83,8 @@ pub fn simulate_policy<R: ResidualDerivatives>(
                     tau[i] = u[k];
                 }
                 if dynamics.forward(robot, q, v, &tau).is_ok() {
-                    for i in 0..nv {
-                        x[i] += h * x[nv + i];
-                        x[nv + i] += h * dynamics.qdd[i];
-                    }
+                    integrator.advance(h, q, v, dynamics.qdd.as_slice(), &mut next);
+                    x.copy_from_slice(&next);
                 }
                 us.push(u);
             }

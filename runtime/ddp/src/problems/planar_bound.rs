@@ -12,8 +12,8 @@
 
 use super::{simulate_policy, total_mass};
 use crate::{
-    CostSum, DdpOptions, DdpSolver, FrictionCone, GaitBuilder, Phase, Quadratic, RelaxedBarrier,
-    SecondOrder, Selector, ShootingProblem, ShootingProblemError, TorqueLimits,
+    CostSum, DdpOptions, DdpSolver, FrictionCone, GaitBuilder, Integrator, Phase, Quadratic,
+    RelaxedBarrier, SecondOrder, Selector, ShootingProblem, ShootingProblemError, TorqueLimits,
 };
 use nalgebra::DVector;
 use rbdgen_runtime::{Axes, GRAVITY, ResidualDerivatives, Robot};
@@ -51,6 +51,8 @@ pub struct BoundingSpec {
     /// Gait cycles (back stance, flight, front stance, flight) before the
     /// final back stance.
     pub cycles: usize,
+    /// How every running node integrates (the authors': explicit Euler).
+    pub integrator: Integrator,
 }
 
 impl Default for BoundingSpec {
@@ -63,6 +65,7 @@ impl Default for BoundingSpec {
             stance_knots: 72,
             flight_knots: 50,
             cycles: 1,
+            integrator: Integrator::Euler,
         }
     }
 }
@@ -135,6 +138,7 @@ fn bounding_phase<R: Robot>(
             .with(FrictionCone::new(FRICTION, &axes, barrier_f()));
     }
     Phase::new(name, contacts, knots, spec.h)
+        .integrator(spec.integrator)
         .cost(cost)
         .terminal(Quadratic::new(Selector::State, x_ref, qf))
 }

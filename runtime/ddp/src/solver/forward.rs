@@ -83,10 +83,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     }
                     let (lo, hi) = xt.split_at_mut(k + 1);
                     let (x, xn) = (&lo[k], &mut hi[0]);
-                    for i in 0..nv {
-                        xn[i] = x[i] + p.h * x[nv + i];
-                        xn[nv + i] = x[nv + i] + p.h * w.trial.qdd[i];
-                    }
+                    let (q, v) = x.as_slice().split_at(nv);
+                    let qdd = w.trial.qdd.as_slice();
+                    p.integrator.advance(p.h, q, v, qdd, xn.as_mut_slice());
                     lt[k].copy_from(&w.trial.lambda);
                     cost += p.h * p.cost.value(x.as_slice(), u.as_slice(), lt[k].as_slice());
                     if let Some(c) = self.problem.clearance {

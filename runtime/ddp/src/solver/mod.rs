@@ -79,7 +79,7 @@ const HISTORY_CAP: usize = 1 << 16;
 /// phase (so the node's kind and its workspace cannot disagree).
 #[derive(Debug)]
 enum NodeWork {
-    /// An explicit-Euler step of `phase`.
+    /// A running step of `phase` (its `Integrator`).
     Running {
         phase: usize,
         work: Box<RunningWork>,
@@ -253,9 +253,10 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             match *node {
                 NodeKind::Running { phase } => {
                     let r = problem.phase_rows(phase);
-                    let h = problem.phases[phase].h;
+                    let (h, integrator) =
+                        (problem.phases[phase].h, problem.phases[phase].integrator);
                     let work = Box::new(RunningWork {
-                        step: EulerStep::new(nv, r, &actuated, h),
+                        step: EulerStep::with_integrator(nv, r, &actuated, h, integrator),
                         q: QExpansion::new(nx, nu, r),
                         l: CostDerivatives::new(nx, nu, r),
                         trial: ContactDynamics::new(nv, r),
