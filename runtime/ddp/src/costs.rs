@@ -18,6 +18,10 @@
 //!   [`FrictionCone`]: `r = (λ_z, μ λ_z ± λ_t)` (unilateral force and the
 //!   linearized friction pyramid), both activated by the [`RelaxedBarrier`]
 //!   (the seed paper's eq. 6d inequalities, HSDDP's treatment).
+//! * [`LinearFrictionCone`]: Crocoddyl's 4-facet inner pyramid `A λ ≤ 0`
+//!   (2 facets on planar contacts, optionally `−λ_z ≤ 0`), activated by
+//!   [`QuadraticBarrier`] (Crocoddyl's `ActivationModelQuadraticBarrier`,
+//!   `½ w (min(r − lb, 0)² + max(r − ub, 0)²)`) with upper bound 0.
 //!
 //! [`CostSum`] adds terms. Users write their own by implementing
 //! [`RunningCost`] or [`TerminalCost`] (value and exact first and second
@@ -29,8 +33,10 @@
 //! may couple `x` and `u`, and `λ` with itself.
 
 mod barrier;
+mod quadratic_barrier;
 
 pub use barrier::{FrictionCone, RelaxedBarrier, TorqueLimits};
+pub use quadratic_barrier::{LinearFrictionCone, QuadraticBarrier};
 
 use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::Axes;
@@ -133,6 +139,21 @@ pub enum CostError {
         /// Its lower limit.
         lower: f64,
         /// Its upper limit.
+        upper: f64,
+    },
+    /// Bounds of a [`QuadraticBarrier`] entry that admit no residual: NaN,
+    /// `lower > upper`, `lower = +∞` or `upper = −∞`.
+    #[error(
+        "{term}: entry {index} has bounds [{lower}, {upper}]: give lower ≤ upper, no NaN, lower < +inf and upper > -inf (±inf means no bound)"
+    )]
+    BadBounds {
+        /// The term.
+        term: &'static str,
+        /// The entry.
+        index: usize,
+        /// Its lower bound.
+        lower: f64,
+        /// Its upper bound.
         upper: f64,
     },
     /// A barrier with a bad weight or threshold.

@@ -8,7 +8,9 @@
 //!   mode.
 //! * [`costs`]: residual × activation terms ([`Quadratic`] with a
 //!   [`Selector`], barriers as [`RelaxedBarrier`] activations of
-//!   [`TorqueLimits`] and [`FrictionCone`]) summed in a [`CostSum`].
+//!   [`TorqueLimits`] and [`FrictionCone`]; Crocoddyl's
+//!   [`QuadraticBarrier`] activating its [`LinearFrictionCone`]) summed in a
+//!   [`CostSum`].
 //! * [`EulerStep`], [`ImpactStep`]: the nodes' dynamics and their first and
 //!   contracted second derivatives; [`QExpansion`]: one running node's
 //!   Q-function.
@@ -73,8 +75,8 @@ pub mod solver;
 pub mod steps;
 
 pub use costs::{
-    CostDerivatives, CostError, CostSum, FrictionCone, Quadratic, RelaxedBarrier, RunningCost,
-    Selector, TerminalCost, TorqueLimits,
+    CostDerivatives, CostError, CostSum, FrictionCone, LinearFrictionCone, Quadratic,
+    QuadraticBarrier, RelaxedBarrier, RunningCost, Selector, TerminalCost, TorqueLimits,
 };
 pub use problem::{Clearance, GaitBuilder, NodeKind, Phase, ShootingProblem, ShootingProblemError};
 pub use qfunction::{QError, QExpansion, SecondOrder};
