@@ -468,4 +468,23 @@ mod tests {
             "{e}"
         );
     }
+
+    #[test]
+    fn linear_friction_cone_plugs_into_a_cost_sum() {
+        use crate::costs::{CostSum, Quadratic, Selector};
+        let c = [axes("xyz"), axes("xz")];
+        let sum = CostSum::new()
+            .with(Quadratic::new(
+                Selector::Force,
+                &[0.0, 0.0, 40.0, 0.0, 40.0],
+                &[1e-2; 5],
+            ))
+            .with(LinearFrictionCone::new(0.7, &c, 50.0, true).unwrap());
+        assert!(RunningCost::check(&sum, 4, 2, &c).is_ok());
+        let e = RunningCost::check(&sum, 4, 2, &c[..1]).unwrap_err();
+        assert!(matches!(e, CostError::WrongLength { .. }), "{e}");
+        let l = [30.0, -5.0, 20.0, 25.0, 30.0];
+        check_lambda_derivatives(&sum, &l);
+        assert!(sum.violation(&[], &[], &l) > 0.0);
+    }
 }
