@@ -117,27 +117,10 @@ fn backward_sweep_model_is_exact_to_second_order_along_the_step() {
             s.iterate().unwrap();
         }
         s.update_multipliers();
-        let j0 = s.cost();
-        // the smallest regularization that makes Q_uu positive definite,
-        // then a large one (a very different policy)
-        let reg = common::ddp_model::min_regularization(&mut s, 1e-9);
-        for reg in [reg, 30.0 * reg.max(1e-2)] {
-            s.set_regularization(reg);
-            let (dv1, dv2) = s.expected_reduction().unwrap();
-            assert!(dv1 < 0.0, "descent direction");
-            let (slope, curvature) = common::ddp_model::rollout_model(&mut s, j0, dv1, 4e-3);
-            eprintln!(
-                "{mode:?} reg {reg:.1e}: dv1 {dv1:.6e} (rollout {slope:.6e}), dv2 {dv2:.6e} (rollout {curvature:.6e})"
-            );
-            assert!(
-                (slope - dv1).abs() <= 1e-4 * dv1.abs(),
-                "{mode:?}, reg {reg:e}: predicted slope {dv1:e}, rollout's {slope:e}"
-            );
-            let err = (curvature - dv2).abs() / dv2.abs();
-            match mode {
-                SecondOrder::None => ilqr_error = err,
-                _ => mrneac_error = mrneac_error.max(err),
-            }
+        let err = common::ddp_model::second_order_model_error(&mut s, &format!("{mode:?}"));
+        match mode {
+            SecondOrder::None => ilqr_error = err,
+            _ => mrneac_error = mrneac_error.max(err),
         }
     }
     assert!(

@@ -11,7 +11,7 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 /// Lines a hand-written source file may have (tests aside).
-const MAX_SOURCE_LINES: usize = 650;
+const MAX_SOURCE_LINES: usize = 600;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -53,6 +53,8 @@ use crate::derivatives::{
 use crate::linalg::gemm_nn_add;
 use nalgebra::{DMatrix, DVector};
 
+mod tensor;
+
 /// `γ` has the wrong length.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("gamma.{field} has {got} entries but needs {expected} ({what}); give one number per entry")]
@@ -353,105 +355,6 @@ impl ContactPartials {
         for (o, h) in self.hess_vv.as_mut_slice().iter_mut().zip(hvv.as_slice()) {
             *o = -h;
         }
-        Ok(())
-    }
-
-    /// The same contraction the conventional way: the rank-3 tensor
-    /// `∂²ν/∂z∂y` is formed in full (each residual component's Hessian from
-    /// the generated mRNEAc Hessian at unit multipliers, then `K⁻¹` applied
-    /// entry by entry), then contracted with γ. A baseline, O(n⁴); allocates
-    /// its tensor on first use.
-    pub fn forward_hess_tensor<R: ResidualDerivatives + ?Sized>(
-        &mut self,
-        robot: &mut R,
-        gamma_qdd: &[f64],
-        gamma_lambda: &[f64],
-    ) -> Result<(), GammaError> {
-        gamma_check("qdd", gamma_qdd.len(), self.nv, "one per coordinate")?;
-        gamma_check("lambda", gamma_lambda.len(), self.nc, "one per contact row")?;
-        let (n, r) = (self.nv, self.nc);
-        let nz = 3 * n; // z = (q, v, τ)
-        let k = n + r;
-        if self.tensor.len() != k {
-            self.tensor = (0..k).map(|_| DMatrix::zeros(nz, nz)).collect();
-        }
-        // P[c] = R_zz[c] + R_zν[c] ν_z + (R_zν[c] ν_z)ᵀ for every residual component c
-        for c in 0..k {
-            self.xi_q.fill(0.0);
-            self.pi.fill(0.0);
-            if c < n {
-                self.xi_q[c] = 1.0;
-            } else {
-                // r's second block is -a_c: π = -e
-                self.pi[c - n] = -1.0;
-            }
-            self.mrneac_hess_at_multipliers(robot);
-            let [hqq, hqv, hvv, hqa, t2] = &mut self.a_nn;
-            let p = &mut self.tensor[c];
-            p.fill(0.0);
-            let m = (&*hqa, &self.a_nr);
-            for (zb, (dq, dl)) in [
-                (&self.dqdd_dq, &self.dlambda_dq),
-                (&self.dqdd_dv, &self.dlambda_dv),
-                (&self.dqdd_dtau, &self.dlambda_dtau),
-            ]
-            .into_iter()
-            .enumerate()
-            {
-                mul_m(m, (dq, dl), t2, 1.0);
-                for j in 0..n {
-                    for i in 0..n {
-                        p[(i, zb * n + j)] += t2[(i, j)];
-                        p[(zb * n + j, i)] += t2[(i, j)];
-                    }
-                }
-            }
-            for j in 0..n {
-                for i in 0..n {
-                    p[(i, j)] += hqq[(i, j)];
-                    p[(i, n + j)] += hqv[(i, j)];
-                    p[(n + j, i)] += hqv[(i, j)];
-                    p[(n + i, n + j)] += hvv[(i, j)];
-                }
-            }
-        }
-        // ν_zz[m] = -Σ_c K⁻¹[m, c] P[c], entry by entry; then Σ_m γ_m ν_zz[m]
-        let mut acc = std::mem::replace(&mut self.tensor_acc, DMatrix::zeros(0, 0));
-        if acc.nrows() != nz {
-            acc = DMatrix::zeros(nz, nz);
-        }
-        for j in 0..nz {
-            for i in 0..nz {
-                for c in 0..n {
-                    self.b[c] = self.tensor[c][(i, j)];
-                }
-                for c in 0..r {
-                    self.c[c] = self.tensor[n + c][(i, j)];
-                }
-                self.dynamics
-                    .solve_kkt_in_place(self.b.as_mut_slice(), self.c.as_mut_slice());
-                let s: f64 = gamma_qdd
-                    .iter()
-                    .zip(self.b.iter())
-                    .map(|(g, x)| g * x)
-                    .sum::<f64>()
-                    + gamma_lambda
-                        .iter()
-                        .zip(self.c.iter())
-                        .map(|(g, x)| g * x)
-                        .sum::<f64>();
-                acc[(i, j)] = -s;
-            }
-        }
-        for j in 0..n {
-            for i in 0..n {
-                self.hess_qq[(i, j)] = acc[(i, j)];
-                self.hess_qv[(i, j)] = acc[(i, n + j)];
-                self.hess_vv[(i, j)] = acc[(n + i, n + j)];
-                self.hess_qtau[(i, j)] = acc[(i, 2 * n + j)];
-            }
-        }
-        self.tensor_acc = acc;
         Ok(())
     }
 

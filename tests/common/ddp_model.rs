@@ -56,3 +56,30 @@ pub fn assert_same_iterates<A: ResidualDerivatives, B: ResidualDerivatives>(
         also(a, b, it, ca, cb);
     }
 }
+
+/// The sweep's expected change against rollouts at the smallest
+/// regularization that makes every `Q_uu` positive definite and at a large
+/// one (a very different policy): asserts the predicted slope to `1e-4`
+/// relative at both and returns the larger relative error of the
+/// second-order coefficient. Call after `update_multipliers` (so `j0` is
+/// the merit the rollouts measure).
+pub fn second_order_model_error<R: ResidualDerivatives>(s: &mut DdpSolver<R>, what: &str) -> f64 {
+    let j0 = s.cost();
+    let reg = min_regularization(s, 1e-9);
+    let mut worst: f64 = 0.0;
+    for reg in [reg, 30.0 * reg.max(1e-2)] {
+        s.set_regularization(reg);
+        let (dv1, dv2) = s.expected_reduction().unwrap();
+        assert!(dv1 < 0.0, "{what}: not a descent direction");
+        let (slope, curvature) = rollout_model(s, j0, dv1, 4e-3);
+        eprintln!(
+            "{what} reg {reg:.1e}: dv1 {dv1:.6e} (rollout {slope:.6e}), dv2 {dv2:.6e} (rollout {curvature:.6e})"
+        );
+        assert!(
+            (slope - dv1).abs() <= 1e-4 * dv1.abs(),
+            "{what}, reg {reg:e}: predicted slope {dv1:e}, rollout's {slope:e}"
+        );
+        worst = worst.max((curvature - dv2).abs() / dv2.abs());
+    }
+    worst
+}
