@@ -6,6 +6,7 @@
 //! backends compute the same operations.
 
 use crate::robot::Robot;
+use crate::task::TaskSpace;
 use nalgebra::DMatrixViewMut;
 
 /// The arguments of mRNEAc: state, contact forces and the two multipliers.
@@ -137,8 +138,9 @@ pub struct ImpactHess<'a> {
 }
 
 /// The residual derivatives behind the contact-dynamics and impact-map
-/// partials ([`crate::ContactPartials`]).
-pub trait ResidualDerivatives: Derivatives {
+/// partials ([`crate::ContactPartials`]), and the task-space kinematics
+/// ([`TaskSpace`]) behind task-space costs and Baumgarte gains.
+pub trait ResidualDerivatives: Derivatives + TaskSpace {
     /// Jacobians of `tau_c` and `a_c` at `(q, v, a, lambda)`.
     fn contact_id_derivatives(
         &mut self,

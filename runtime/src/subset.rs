@@ -11,6 +11,7 @@ use crate::derivatives::{
     MrneacGrad, MrneacHess, ResidualDerivatives,
 };
 use crate::robot::{Contact, Robot};
+use crate::task::{Frame, TaskKinematics, TaskSpace, TaskWeights};
 use nalgebra::{DMatrix, DMatrixViewMut};
 
 /// A requested contact that is not among the robot's compiled contacts.
@@ -276,6 +277,35 @@ impl<R> ContactSubset<R> {
         for (k, &r) in rows.iter().enumerate() {
             dst[r] = src[k];
         }
+    }
+}
+
+/// The inner robot's frames: they do not depend on the active subset.
+impl<R: TaskSpace> TaskSpace for ContactSubset<R> {
+    fn frames(&self) -> &[Frame] {
+        self.inner.frames()
+    }
+    fn total_mass(&self) -> f64 {
+        self.inner.total_mass()
+    }
+    fn position_limits(&self) -> &[(f64, f64)] {
+        self.inner.position_limits()
+    }
+    fn velocity_limits(&self) -> &[f64] {
+        self.inner.velocity_limits()
+    }
+    fn task_kinematics(&mut self, q: &[f64], v: &[f64], out: TaskKinematics<'_>) {
+        self.inner.task_kinematics(q, v, out)
+    }
+    fn task_hess(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        w: TaskWeights<'_>,
+        qq: DMatrixViewMut<'_, f64>,
+        qv: DMatrixViewMut<'_, f64>,
+    ) {
+        self.inner.task_hess(q, v, w, qq, qv)
     }
 }
 

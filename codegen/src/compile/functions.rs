@@ -43,11 +43,16 @@ pub enum Function {
     ImpactDerivatives,
     /// Hessian blocks qq, qd, qu, qΛ of `s_imp = muᵀ (H d - Jcᵀ Λ) + piᵀ Jc u`.
     ImpactHess,
+    /// Frame positions and velocities and the centre of mass with their
+    /// q-Jacobians (frames: the contacts, then the model's extra frames).
+    TaskKinematics,
+    /// Hessian blocks qq, qv of `s = wpᵀ p + wvᵀ ṗ + wcᵀ c`.
+    TaskHess,
 }
 
 impl Function {
     /// Every function, in emission order.
-    pub const ALL: [Function; 13] = [
+    pub const ALL: [Function; 15] = [
         Function::Rnea,
         Function::Bias,
         Function::Crba,
@@ -61,6 +66,8 @@ impl Function {
         Function::ContactIdDerivatives,
         Function::ImpactDerivatives,
         Function::ImpactHess,
+        Function::TaskKinematics,
+        Function::TaskHess,
     ];
 
     /// The snake-case name (also the generated function's name).
@@ -79,6 +86,8 @@ impl Function {
             Function::ContactIdDerivatives => "contact_id_derivatives",
             Function::ImpactDerivatives => "impact_derivatives",
             Function::ImpactHess => "impact_hess",
+            Function::TaskKinematics => "task_kinematics",
+            Function::TaskHess => "task_hess",
         }
     }
 
@@ -88,7 +97,7 @@ impl Function {
     }
 
     /// Input vectors `(name, length)` for a robot with `n` coordinates and
-    /// `r` contact rows.
+    /// `r` contact rows (for the task functions: `r` = 3 × frames).
     pub fn inputs(self, n: usize, r: usize) -> Vec<(&'static str, usize)> {
         match self {
             Function::Rnea | Function::RneaDerivatives => vec![("q", n), ("v", n), ("a", n)],
@@ -114,10 +123,12 @@ impl Function {
                 ("mu", n),
                 ("pi", r),
             ],
+            Function::TaskKinematics => vec![("q", n), ("v", n)],
+            Function::TaskHess => vec![("q", n), ("v", n), ("wp", r), ("wv", r), ("wc", 3)],
         }
     }
 
-    /// Output blocks `(name, rows, cols)`.
+    /// Output blocks `(name, rows, cols)` (`r` as in [`Function::inputs`]).
     pub fn outputs(self, n: usize, r: usize) -> Vec<(&'static str, usize, usize)> {
         match self {
             Function::Rnea => vec![("tau", n, 1)],
@@ -152,12 +163,39 @@ impl Function {
             Function::ImpactHess => {
                 vec![("qq", n, n), ("qd", n, n), ("qu", n, n), ("qimpulse", n, r)]
             }
+            Function::TaskKinematics => vec![
+                ("pos", r, 1),
+                ("vel", r, 1),
+                ("com", 3, 1),
+                ("pos_dq", r, n),
+                ("vel_dq", r, n),
+                ("com_dq", 3, n),
+            ],
+            Function::TaskHess => vec![("qq", n, n), ("qv", n, n)],
         }
     }
 }
 
-/// Traces `f` for `model` with `contacts` active into a program.
+/// Traces `f` for `model` with `contacts` active into a program. The task
+/// functions' frames are `contacts` (all three axes) then the model's
+/// extra frames ([`Model::frames`]).
+///
+/// # Panics
+/// When a model frame names a link the model does not have (the loader
+/// checks this).
 pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
+    if matches!(f, Function::TaskKinematics | Function::TaskHess) {
+        let sites: Vec<_> = contacts
+            .iter()
+            .map(|c| c.site)
+            .chain(model.frames.iter().map(|fr| {
+                model
+                    .frame_site(fr)
+                    .expect("the loader checked the frames' links")
+            }))
+            .collect();
+        return crate::compile::task::build(model, &sites, f);
+    }
     let n = model.nv();
     let r: usize = contacts.iter().map(|c| c.axes.count()).sum();
     let ni: usize = f.inputs(n, r).iter().map(|x| x.1).sum();
@@ -210,8 +248,12 @@ pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
                 algo::contact_positions(model, &mut ws, q, contacts, &mut p);
                 p
             }
-            Function::ContactIdDerivatives | Function::ImpactDerivatives | Function::ImpactHess => {
-                unreachable!("traced by residual_function")
+            Function::ContactIdDerivatives
+            | Function::ImpactDerivatives
+            | Function::ImpactHess
+            | Function::TaskKinematics
+            | Function::TaskHess => {
+                unreachable!("traced by residual_function / task::build")
             }
             Function::Mrneac | Function::MrneacGrad | Function::MrneacHess => {
                 let v = &rest[..n];

@@ -150,7 +150,7 @@ pub fn kinematics<S: Scalar>(model: &Model, ws: &mut Workspace<S>, q: &[S]) {
 /// Velocities and accelerations of every body (after [`kinematics`]).
 /// `qdd = None` means zero joint accelerations; `gravity` adds the `-a_g`
 /// base acceleration.
-fn forward_pass<S: Scalar>(
+pub(crate) fn forward_pass<S: Scalar>(
     model: &Model,
     ws: &mut Workspace<S>,
     qd: &[S],

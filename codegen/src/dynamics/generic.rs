@@ -7,8 +7,9 @@ use crate::dynamics::algo::{self, ContactRow, Workspace};
 use crate::model::Model;
 use nalgebra::DMatrixViewMut;
 use rbdgen_runtime::{
-    Contact, ContactIdJacobians, Derivatives, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs,
-    MrneacGrad, MrneacHess, ResidualDerivatives, Robot, contact_rows,
+    Contact, ContactIdJacobians, Derivatives, Frame, ImpactArgs, ImpactHess, ImpactJacobians,
+    MrneacArgs, MrneacGrad, MrneacHess, ResidualDerivatives, Robot, TaskKinematics, TaskSpace,
+    TaskWeights, contact_rows,
 };
 
 /// A contact that names a link the model does not have.
@@ -37,6 +38,9 @@ pub struct GenericRobot {
     scratch: Vec<f64>,
     actuated: Vec<usize>,
     programs: Programs,
+    frames: Vec<Frame>,
+    position_limits: Vec<(f64, f64)>,
+    velocity_limits: Vec<f64>,
 }
 
 /// Interpreted derivative programs, traced on first use for the current
@@ -49,6 +53,8 @@ struct Programs {
     contact_id_derivatives: Option<Interpreter>,
     impact_derivatives: Option<Interpreter>,
     impact_hess: Option<Interpreter>,
+    task_kinematics: Option<Interpreter>,
+    task_hess: Option<Interpreter>,
     input: Vec<f64>,
 }
 
@@ -68,6 +74,9 @@ impl GenericRobot {
         let mut r = GenericRobot {
             ws: Workspace::new(&model),
             actuated,
+            frames: Vec::new(),
+            position_limits: model.position_limits(),
+            velocity_limits: model.velocity_limits(),
             model,
             contacts: Vec::new(),
             rows: Vec::new(),
@@ -78,13 +87,15 @@ impl GenericRobot {
         Ok(r)
     }
 
-    /// Replaces the active contact set.
+    /// Replaces the active contact set (and with it the first frames of
+    /// [`TaskSpace::frames`]: the contacts, then the sidecar's frames).
     pub fn set_contacts(&mut self, contacts: Vec<Contact>) -> Result<(), ContactError> {
         self.rows = algo::resolve_contacts(&self.model, &contacts).map_err(|e| ContactError {
             robot: self.model.name.clone(),
             contact: e.contact,
             link: e.link,
         })?;
+        self.frames = self.model.task_frames(&contacts);
         self.contacts = contacts;
         self.programs = Programs::default();
         let n = self.model.nv();
@@ -108,6 +119,8 @@ impl GenericRobot {
             Function::ContactIdDerivatives,
             Function::ImpactDerivatives,
             Function::ImpactHess,
+            Function::TaskKinematics,
+            Function::TaskHess,
         ] {
             self.program(f);
         }
@@ -122,15 +135,19 @@ impl GenericRobot {
             Function::ContactIdDerivatives => &mut self.programs.contact_id_derivatives,
             Function::ImpactDerivatives => &mut self.programs.impact_derivatives,
             Function::ImpactHess => &mut self.programs.impact_hess,
+            Function::TaskKinematics => &mut self.programs.task_kinematics,
+            Function::TaskHess => &mut self.programs.task_hess,
             _ => panic!("GenericRobot interprets only derivative programs"),
         };
         if slot.is_none() {
             *slot = Some(functions::build(&self.model, &self.rows, f).compile());
+            let (n, t) = (self.model.nv(), 3 * self.frames.len());
             let n = self
                 .programs
                 .input
                 .len()
-                .max(4 * self.model.nv() + 2 * contact_rows(&self.contacts));
+                .max(4 * n + 2 * contact_rows(&self.contacts))
+                .max(2 * n + 2 * t + 3);
             self.programs.input.resize(n, 0.0);
         }
         slot.as_mut().expect("just traced")
@@ -179,6 +196,8 @@ impl GenericRobot {
             Function::ContactIdDerivatives => programs.contact_id_derivatives.as_mut(),
             Function::ImpactDerivatives => programs.impact_derivatives.as_mut(),
             Function::ImpactHess => programs.impact_hess.as_mut(),
+            Function::TaskKinematics => programs.task_kinematics.as_mut(),
+            Function::TaskHess => programs.task_hess.as_mut(),
             _ => None,
         }
         .expect("traced");
@@ -244,6 +263,63 @@ impl ResidualDerivatives for GenericRobot {
         output_into(p, nn, hess.qd);
         output_into(p, 2 * nn, hess.qu);
         output_into(p, 3 * nn, hess.qimpulse);
+    }
+}
+
+impl TaskSpace for GenericRobot {
+    fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+    fn total_mass(&self) -> f64 {
+        self.model.moving_mass()
+    }
+    fn position_limits(&self) -> &[(f64, f64)] {
+        &self.position_limits
+    }
+    fn velocity_limits(&self) -> &[f64] {
+        &self.velocity_limits
+    }
+    fn task_kinematics(&mut self, q: &[f64], v: &[f64], out: TaskKinematics<'_>) {
+        let (n, t) = (self.model.nv(), 3 * self.frames.len());
+        self.check_lengths(&[q, v], &[]);
+        assert!(
+            out.pos.len() == t && out.vel.len() == t,
+            "pos and vel must have 3 entries per frame"
+        );
+        let p = self.run_parts(Function::TaskKinematics, &[q, v]);
+        for k in 0..t {
+            out.pos[k] = p.output(k);
+            out.vel[k] = p.output(t + k);
+        }
+        for k in 0..3 {
+            out.com[k] = p.output(2 * t + k);
+        }
+        let m = 2 * t + 3;
+        output_into(p, m, out.pos_dq);
+        output_into(p, m + t * n, out.vel_dq);
+        output_into(p, m + 2 * t * n, out.com_dq);
+    }
+    fn task_hess(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        w: TaskWeights<'_>,
+        qq: DMatrixViewMut<'_, f64>,
+        qv: DMatrixViewMut<'_, f64>,
+    ) {
+        let (n, t) = (self.model.nv(), 3 * self.frames.len());
+        self.check_lengths(&[q, v], &[]);
+        assert!(
+            w.pos.len() == t && w.vel.len() == t,
+            "weights must have 3 entries per frame"
+        );
+        assert!(
+            qq.shape() == (n, n) && qv.shape() == (n, n),
+            "qq, qv must be nv x nv"
+        );
+        let p = self.run_parts(Function::TaskHess, &[q, v, w.pos, w.vel, w.com]);
+        output_into(p, 0, qq);
+        output_into(p, n * n, qv);
     }
 }
 

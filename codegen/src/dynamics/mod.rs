@@ -1,5 +1,5 @@
 //! The dynamics stage: the scalar trait, spatial algebra, the algorithms
-//! written once over it (RNEA, CRBA, contact Jacobian/drift, mRNEAc), the
+//! written once over it (RNEA, CRBA, contact Jacobian/drift, mRNEAc, task-space kinematics), the
 //! `f64` generic backend behind the runtime's traits, and the built-in
 //! pendubot model generator.
 
@@ -8,3 +8,4 @@ pub mod generic;
 pub mod pendubot;
 pub mod scalar;
 pub mod spatial;
+pub mod task;

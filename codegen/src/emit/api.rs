@@ -5,6 +5,7 @@
 //! text ([`doc_text`]) or sanitized identifiers ([`names`](super::names)).
 
 use super::names::{camel, doc_text, unique_consts};
+use super::task_api;
 use crate::model::Model;
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -14,12 +15,14 @@ use quote::{format_ident, quote};
 pub(super) fn api(model: &Model, n: usize, r: usize, nw: usize) -> TokenStream {
     let ty = format_ident!("{}", camel(&model.name));
     let mut ts = consts(model, n, r, nw);
+    ts.extend(task_api::consts(model));
     ts.extend(types());
     ts.extend(robot_type(model, &ty, n, r));
     ts.extend(inherent_impl(&ty));
     ts.extend(robot_impl(&ty));
     ts.extend(derivatives_impl(&ty));
     ts.extend(residual_impl(&ty));
+    ts.extend(task_api::task_impl(&ty));
     ts
 }
 
@@ -83,7 +86,7 @@ fn consts(model: &Model, n: usize, r: usize, nw: usize) -> TokenStream {
     let nwl = Literal::usize_unsuffixed(nw);
     quote! {
         use rbdgen_runtime::nalgebra::{DMatrixViewMut, SMatrix, SVector};
-        use rbdgen_runtime::{Axes, Contact, ContactIdJacobians, Derivatives, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs, MrneacGrad, MrneacHess, ResidualDerivatives, Robot};
+        use rbdgen_runtime::{Axes, Contact, ContactIdJacobians, Derivatives, Frame, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs, MrneacGrad, MrneacHess, ResidualDerivatives, Robot, TaskKinematics, TaskSpace, TaskWeights};
 
         /// The robot's name (URDF `<robot name>`).
         pub const ROBOT_NAME: &str = #name_lit;
@@ -182,6 +185,7 @@ fn robot_type(model: &Model, ty: &proc_macro2::Ident, n: usize, r: usize) -> Tok
         pub struct #ty {
             w: Box<[f64; NW]>,
             contacts: Vec<Contact>,
+            frames: Vec<Frame>,
         }
 
         impl Default for #ty {
@@ -245,7 +249,11 @@ fn inherent_impl(ty: &proc_macro2::Ident) -> TokenStream {
                         axes: Axes::parse(axes).expect("generated axes are valid"),
                     })
                     .collect();
-                Self { w: Box::new([0.0; NW]), contacts }
+                let frames = FRAMES
+                    .iter()
+                    .map(|&(name, link, point)| Frame { name: name.to_string(), link: link.to_string(), point })
+                    .collect();
+                Self { w: Box::new([0.0; NW]), contacts, frames }
             }
 
             /// `tau = RNEA(q, v, a)`.

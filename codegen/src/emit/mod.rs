@@ -19,6 +19,7 @@ use std::fmt::Write;
 mod api;
 mod bodies;
 pub mod names;
+mod task_api;
 
 pub use bodies::CHUNK;
 pub use names::{camel, doc_text, module_ident, sanitize};

@@ -277,7 +277,7 @@ pub enum DiagnosticKind {
     },
     /// The sidecar is not valid TOML or has unknown keys.
     #[error(
-        "invalid sidecar: {message}; the sidecar holds root = \"fixed\"|\"planar\"|\"floating\", optional actuated = [joint names], and [[contacts]] tables with name, link, point, axes"
+        "invalid sidecar: {message}; the sidecar holds root = \"fixed\"|\"planar\"|\"floating\", optional actuated = [joint names], [[contacts]] tables with name, link, point, axes, and [[frames]] tables with name, link, point"
     )]
     Sidecar {
         /// The parser's message.
@@ -326,6 +326,40 @@ pub enum DiagnosticKind {
     DuplicateContact {
         /// The contact.
         contact: String,
+    },
+    /// A frame names a link the URDF does not have.
+    #[error(
+        "frame '{frame}' names link '{link}', which the URDF does not have; use one of the URDF's link names"
+    )]
+    UnknownFrameLink {
+        /// The frame.
+        frame: String,
+        /// The link.
+        link: String,
+    },
+    /// A frame point with NaN/inf.
+    #[error("frame '{frame}': point is not finite; write three finite numbers")]
+    FramePoint {
+        /// The frame.
+        frame: String,
+    },
+    /// A frame shares its name with another frame or a contact.
+    #[error(
+        "frame '{frame}' has the name of another frame or of a contact; give each frame a name no contact or other frame has"
+    )]
+    DuplicateFrame {
+        /// The frame.
+        frame: String,
+    },
+    /// More frames than the loader accepts.
+    #[error(
+        "the sidecar declares {count} [[frames]], more than the {limit} accepted; keep the frames your costs use"
+    )]
+    TooManyFrames {
+        /// Frames declared.
+        count: usize,
+        /// The limit.
+        limit: usize,
     },
     /// `actuated` names a joint that is not a coordinate.
     #[error(

@@ -8,7 +8,7 @@ pub mod error;
 pub mod sidecar;
 
 use crate::dynamics::spatial::{Inertia, Placement};
-use rbdgen_runtime::{Contact, RootKind};
+use rbdgen_runtime::{Contact, Frame, RootKind};
 
 /// The kind and axis of a body's joint.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -55,6 +55,8 @@ pub struct Body {
     pub limits: Option<[f64; 2]>,
     /// Effort limit, if the URDF gives a positive one.
     pub effort: Option<f64>,
+    /// Velocity limit (bound on `|v|`), if the URDF gives a finite positive one.
+    pub velocity: Option<f64>,
 }
 
 /// A URDF link's frame: the body it was merged into and where it sits there.
@@ -92,6 +94,8 @@ pub struct Model {
     pub links: Vec<LinkFrame>,
     /// Contacts declared by the sidecar (may be empty).
     pub contacts: Vec<Contact>,
+    /// The sidecar's extra task-space frames (`[[frames]]`, may be empty).
+    pub frames: Vec<Frame>,
 }
 
 impl Model {
@@ -122,6 +126,55 @@ impl Model {
             body: link.body,
             point: link.placement.act_point(c.point),
         })
+    }
+
+    /// Total mass of the moving bodies (what the centre of mass averages:
+    /// links welded to the world on a fixed root are left out, as in
+    /// Pinocchio's `computeTotalMass`).
+    pub fn moving_mass(&self) -> f64 {
+        self.bodies.iter().map(|b| b.inertia.m).sum()
+    }
+
+    /// The task-space frames with `contacts` as the contacts: one frame per
+    /// contact (its name, link and point), then the sidecar's frames.
+    pub fn task_frames(&self, contacts: &[Contact]) -> Vec<Frame> {
+        contacts
+            .iter()
+            .map(|c| Frame {
+                name: c.name.clone(),
+                link: c.link.clone(),
+                point: c.point,
+            })
+            .chain(self.frames.iter().cloned())
+            .collect()
+    }
+
+    /// Resolves a frame's link and point to a body and a point in its frame.
+    pub fn frame_site(&self, f: &Frame) -> Option<ContactSite> {
+        let link = self.link(&f.link)?;
+        Some(ContactSite {
+            body: link.body,
+            point: link.placement.act_point(f.point),
+        })
+    }
+
+    /// Position limits `(lower, upper)` per coordinate (infinite where none).
+    pub fn position_limits(&self) -> Vec<(f64, f64)> {
+        self.bodies
+            .iter()
+            .map(|b| {
+                b.limits
+                    .map_or((f64::NEG_INFINITY, f64::INFINITY), |[l, u]| (l, u))
+            })
+            .collect()
+    }
+
+    /// Velocity limits per coordinate (infinite where none).
+    pub fn velocity_limits(&self) -> Vec<f64> {
+        self.bodies
+            .iter()
+            .map(|b| b.velocity.unwrap_or(f64::INFINITY))
+            .collect()
     }
 
     /// Whether body `anc` is `b` or one of its ancestors.

@@ -8,14 +8,21 @@
 //! link = "front_shank"                  # any URDF link, merged ones included
 //! point = [0.0, 0.0, -0.195]            # in the link frame; default [0, 0, 0]
 //! axes = "xz"                           # world axes constrained; default "xz" for a planar root, else "xyz"
+//! [[frames]]                            # extra task-space points (after the contacts)
+//! name = "hip_marker"                   # optional; default: the link name
+//! link = "front_thigh"                  # any URDF link, merged ones included
+//! point = [0.0, 0.0, 0.0]               # in the link frame; default [0, 0, 0]
 //! ```
+//!
+//! Frame names must be unique among frames and contacts; at most
+//! [`MAX_FRAMES`] frames.
 //!
 //! An optional `mimic = "independent"` loads `<mimic>` joints as independent
 //! coordinates (Pinocchio's default); the default `"reject"` refuses them.
 
 use crate::model::error::{Diagnostic, DiagnosticKind};
 use crate::urdf::validate::{LENGTH_MAX, range_rule};
-use rbdgen_runtime::{Axes, Contact, RootKind};
+use rbdgen_runtime::{Axes, Contact, Frame, RootKind};
 use serde::Deserialize;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -28,7 +35,20 @@ struct RawSidecar {
     actuated: Option<Vec<String>>,
     #[serde(default)]
     contacts: Vec<RawContact>,
+    #[serde(default)]
+    frames: Vec<RawFrame>,
 }
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFrame {
+    name: Option<String>,
+    link: String,
+    point: Option<[f64; 3]>,
+}
+
+/// Most `[[frames]]` a sidecar may declare.
+pub const MAX_FRAMES: usize = 256;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -76,6 +96,10 @@ pub struct Sidecar {
     pub contacts: Vec<Contact>,
     /// 1-based line of each contact's table (for later error messages).
     pub contact_lines: Vec<Option<u32>>,
+    /// Declared extra task-space frames, in order.
+    pub frames: Vec<Frame>,
+    /// 1-based line of each frame's table.
+    pub frame_lines: Vec<Option<u32>>,
 }
 
 impl Default for Sidecar {
@@ -87,6 +111,8 @@ impl Default for Sidecar {
             actuated: None,
             contacts: Vec::new(),
             contact_lines: Vec::new(),
+            frames: Vec::new(),
+            frame_lines: Vec::new(),
         }
     }
 }
@@ -165,12 +191,7 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Diagnostic>
             MimicPolicy::Reject
         }),
     };
-    let table_lines: Vec<u32> = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| l.trim_start().starts_with("[[contacts]]"))
-        .map(|(i, _)| i as u32 + 1)
-        .collect();
+    let table_lines = tables(text, "[[contacts]]");
     let mut contacts: Vec<Contact> = Vec::new();
     let mut contact_lines = Vec::new();
     // names seen so far: a set, so many contacts check in linear time
@@ -205,19 +226,8 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Diagnostic>
                     contact: name.clone(),
                 },
             ));
-        } else if let Some((value, rule)) = point
-            .iter()
-            .find_map(|&x| range_rule(x, 0.0, LENGTH_MAX, "m").map(|r| (x, r)))
-        {
-            problems.push(problem(
-                line,
-                DiagnosticKind::OutOfRange {
-                    element: format!("contact '{name}'"),
-                    what: "point".into(),
-                    value,
-                    rule,
-                },
-            ));
+        } else if let Some(kind) = point_range(&point, format!("contact '{name}'")) {
+            problems.push(problem(line, kind));
         }
         if !seen.insert(name.clone()) {
             problems.push(problem(
@@ -235,6 +245,47 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Diagnostic>
         });
         contact_lines.push(line);
     }
+    let frame_tables = tables(text, "[[frames]]");
+    let mut frames = Vec::new();
+    let mut frame_lines = Vec::new();
+    if raw.frames.len() > MAX_FRAMES {
+        problems.push(problem(
+            frame_tables.get(MAX_FRAMES).copied(),
+            DiagnosticKind::TooManyFrames {
+                count: raw.frames.len(),
+                limit: MAX_FRAMES,
+            },
+        ));
+    }
+    for (k, f) in raw.frames.into_iter().enumerate().take(MAX_FRAMES) {
+        let line = frame_tables.get(k).copied();
+        let name = f.name.unwrap_or_else(|| f.link.clone());
+        let point = f.point.unwrap_or([0.0; 3]);
+        if point.iter().any(|x| !x.is_finite()) {
+            problems.push(problem(
+                line,
+                DiagnosticKind::FramePoint {
+                    frame: name.clone(),
+                },
+            ));
+        } else if let Some(kind) = point_range(&point, format!("frame '{name}'")) {
+            problems.push(problem(line, kind));
+        }
+        if !seen.insert(name.clone()) {
+            problems.push(problem(
+                line,
+                DiagnosticKind::DuplicateFrame {
+                    frame: name.clone(),
+                },
+            ));
+        }
+        frames.push(Frame {
+            name,
+            link: f.link,
+            point,
+        });
+        frame_lines.push(line);
+    }
     if !problems.is_empty() {
         return Err(problems);
     }
@@ -245,6 +296,29 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Diagnostic>
         actuated: raw.actuated,
         contacts,
         contact_lines,
+        frames,
+        frame_lines,
+    })
+}
+
+/// 1-based lines of the tables headed `header` (e.g. `[[contacts]]`).
+fn tables(text: &str, header: &str) -> Vec<u32> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| l.trim_start().starts_with(header))
+        .map(|(i, _)| i as u32 + 1)
+        .collect()
+}
+
+/// An out-of-range coordinate of a (finite) point of `element`.
+fn point_range(point: &[f64; 3], element: String) -> Option<DiagnosticKind> {
+    point.iter().find_map(|&x| {
+        range_rule(x, 0.0, LENGTH_MAX, "m").map(|rule| DiagnosticKind::OutOfRange {
+            element: element.clone(),
+            what: "point".into(),
+            value: x,
+            rule,
+        })
     })
 }
 

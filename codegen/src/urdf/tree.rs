@@ -74,6 +74,7 @@ pub(super) fn build(
         bodies,
         links,
         contacts: sidecar.contacts.clone(),
+        frames: sidecar.frames.clone(),
     };
     if !overflow && model.nv() > 0 {
         singular_mass(&model, ck);
@@ -102,6 +103,7 @@ fn root_chain(root_kind: RootKind, root_name: &str) -> Vec<Body> {
             actuated: false,
             limits: None,
             effort: None,
+            velocity: None,
         });
     }
     if let Some(b) = bodies.last_mut() {
@@ -176,6 +178,7 @@ fn moving_body(j: &urdf_rs::Joint, parent: Option<usize>, x_tree: Placement<f64>
         actuated: true,
         limits,
         effort: (lim.effort.is_finite() && lim.effort > 0.0).then_some(lim.effort),
+        velocity: (lim.velocity.is_finite() && lim.velocity > 0.0).then_some(lim.velocity),
     }
 }
 
@@ -278,6 +281,18 @@ fn apply_sidecar(
         }
         for (b, a) in bodies.iter_mut().zip(actuated).skip(n_root) {
             b.actuated = a;
+        }
+    }
+    for (k, f) in sidecar.frames.iter().enumerate() {
+        if !frames.contains_key(f.link.as_str()) {
+            ck.problems.push(Diagnostic {
+                file: sidecar.file.clone(),
+                line: sidecar.frame_lines.get(k).copied().flatten(),
+                kind: DiagnosticKind::UnknownFrameLink {
+                    frame: f.name.clone(),
+                    link: f.link.clone(),
+                },
+            });
         }
     }
     for (k, c) in sidecar.contacts.iter().enumerate() {

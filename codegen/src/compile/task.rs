@@ -1,0 +1,112 @@
+//! The task-space functions ([`Function::TaskKinematics`],
+//! [`Function::TaskHess`]) traced from [`crate::dynamics::task`]: the values
+//! once, their q-Jacobians by sparse forward mode (each node carries only
+//! the coordinates it depends on, so a foot's rows cost its leg and the
+//! root), the contracted Hessian by forward-over-reverse.
+
+use crate::compile::ad;
+use crate::compile::functions::Function;
+use crate::compile::ir::{Graph, NodeId, Sym, trace};
+use crate::compile::program::Program;
+use crate::dynamics::algo::Workspace;
+use crate::dynamics::task::task_kinematics;
+use crate::model::{ContactSite, Model};
+
+/// Traces `f` (a task function) for the frame points `sites`.
+pub(crate) fn build(model: &Model, sites: &[ContactSite], f: Function) -> Program {
+    let n = model.nv();
+    let t = 3 * sites.len();
+    let ni: usize = f.inputs(n, t).iter().map(|x| x.1).sum();
+    let ((vals, s, ins), mut g) = trace(|| {
+        let x: Vec<Sym> = (0..ni).map(Sym::input).collect();
+        let mut ws = Workspace::<Sym>::new(model);
+        let zero = <Sym as crate::Scalar>::zero();
+        let (mut pos, mut vel, mut com) = (vec![zero; t], vec![zero; t], [zero; 3]);
+        task_kinematics(
+            model,
+            &mut ws,
+            &x[..n],
+            &x[n..2 * n],
+            sites,
+            &mut pos,
+            &mut vel,
+            &mut com,
+        );
+        let s = (f == Function::TaskHess).then(|| {
+            let (wp, wv, wc) = (
+                &x[2 * n..2 * n + t],
+                &x[2 * n + t..2 * n + 2 * t],
+                &x[2 * n + 2 * t..],
+            );
+            let mut s = zero;
+            for k in 0..t {
+                s += wp[k] * pos[k] + wv[k] * vel[k];
+            }
+            for k in 0..3 {
+                s += wc[k] * com[k];
+            }
+            s.0
+        });
+        let vals: Vec<NodeId> = pos.iter().chain(&vel).chain(&com).map(|s| s.0).collect();
+        (vals, s, x.iter().map(|s| s.0).collect::<Vec<NodeId>>())
+    });
+    let q_seeds: Vec<(NodeId, u16)> = (0..n).map(|k| (ins[k], k as u16)).collect();
+    let outputs = match s {
+        None => jacobians(&mut g, n, &q_seeds, vals),
+        Some(s) => hessian(&mut g, n, &q_seeds, s, &ins[..2 * n]),
+    };
+    Program::extract(&g, ni, &outputs)
+}
+
+/// `[pos, vel, com, pos_dq, vel_dq, com_dq]`, matrices column-major.
+fn jacobians(g: &mut Graph, n: usize, q_seeds: &[(NodeId, u16)], vals: Vec<NodeId>) -> Vec<NodeId> {
+    let m = vals.len();
+    let tans = ad::forward(g, q_seeds, &vals);
+    let zero = g.constant(0.0);
+    let mut o = vals;
+    o.resize(m + m * n, zero);
+    let t = (m - 3) / 2;
+    for (i, tan) in tans.iter().enumerate() {
+        for &(lane, node) in tan {
+            let j = lane as usize;
+            // rows of pos_dq, vel_dq: t each; com_dq: 3
+            let idx = if i < t {
+                m + i + t * j
+            } else if i < 2 * t {
+                m + t * n + (i - t) + t * j
+            } else {
+                m + 2 * t * n + (i - 2 * t) + 3 * j
+            };
+            o[idx] = node;
+        }
+    }
+    o
+}
+
+/// `[qq, qv]` of the scalar `s`: its gradient in `(q, v)` by reverse mode,
+/// then q lanes over it (qq's lower triangle mirrored from the upper).
+fn hessian(
+    g: &mut Graph,
+    n: usize,
+    q_seeds: &[(NodeId, u16)],
+    s: NodeId,
+    qv: &[NodeId],
+) -> Vec<NodeId> {
+    let grad = ad::reverse(g, s, qv);
+    let tq = ad::forward(g, q_seeds, &grad);
+    let zero = g.constant(0.0);
+    let dense = |t: &ad::Tangent, lane: usize| {
+        t.iter()
+            .find(|e| e.0 as usize == lane)
+            .map_or(zero, |e| e.1)
+    };
+    let mut o = vec![zero; 2 * n * n];
+    for j in 0..n {
+        for i in 0..n {
+            let (a, b) = if i <= j { (i, j) } else { (j, i) };
+            o[i + n * j] = dense(&tq[a], b);
+            o[n * n + i + n * j] = dense(&tq[n + j], i);
+        }
+    }
+    o
+}
