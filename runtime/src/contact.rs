@@ -8,6 +8,11 @@
 //!
 //! Solved by factoring `H = L Lᵀ` once and a Schur complement for the
 //! contact forces: `(Jc H⁻¹ Jcᵀ) lambda = -(drift + Jc H⁻¹ (tau - C))`.
+//!
+//! With Baumgarte gains ([`ContactDynamics::set_baumgarte`], Crocoddyl's
+//! `ContactModel3D` gains) the constraint is `a_c + K_d v_c + K_p (p - p*) =
+//! 0` instead of `a_c = 0`, i.e. `drift` becomes `Jċ v + K_d Jc v + K_p (p -
+//! p*)` (rows in each contact's axes); the impact map is unchanged.
 
 use crate::linalg::{
     NO_PARENT, cholesky_in_place, cholesky_solve_in_place, cholesky_solve_rows_in_place,
@@ -47,6 +52,60 @@ pub enum DynamicsError {
     },
 }
 
+/// Baumgarte stabilization of one contact (Crocoddyl's `ContactModel3D`
+/// gains `[K_p, K_d]` and reference): the contact's acceleration constraint
+/// becomes `a_c + kd v_c + kp (p - reference) = 0` on its rows.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Baumgarte {
+    /// Position gain `K_p` (1/s²).
+    pub kp: f64,
+    /// Velocity gain `K_d` (1/s).
+    pub kd: f64,
+    /// The reference position `p*` (world; only the contact's axes count).
+    pub reference: [f64; 3],
+}
+
+/// Gains [`ContactDynamics::set_baumgarte`] cannot take.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum BaumgarteError {
+    /// Not one entry per active contact.
+    #[error(
+        "{got} Baumgarte gains given for {expected} active contacts; give one (kp, kd, reference) per active contact, in the robot's contact order"
+    )]
+    Count {
+        /// Active contacts.
+        expected: usize,
+        /// Entries given.
+        got: usize,
+    },
+    /// A gain or reference that is not finite.
+    #[error(
+        "the Baumgarte gains of contact '{contact}' are not finite; give finite kp, kd and reference"
+    )]
+    NonFinite {
+        /// The contact.
+        contact: String,
+    },
+    /// No task-space frame at the contact point (needed for the partials).
+    #[error(
+        "contact '{contact}' is not among the robot's task-space frames (the compiled contacts); Baumgarte partials need it as a frame"
+    )]
+    NoFrame {
+        /// The contact.
+        contact: String,
+    },
+}
+
+/// Per-row Baumgarte gains and the scratch they need.
+#[derive(Clone, Debug)]
+pub(crate) struct RowGains {
+    /// `K_p`, `K_d` and `p*` per contact row.
+    pub(crate) kp: Vec<f64>,
+    pub(crate) kd: Vec<f64>,
+    reference: Vec<f64>,
+    pos: Vec<f64>,
+}
+
 /// Preallocated workspace and results for contact dynamics of one robot and
 /// contact set. After [`ContactDynamics::new`] nothing allocates.
 #[derive(Clone, Debug)]
@@ -67,6 +126,8 @@ pub struct ContactDynamics {
     schur: DMatrix<f64>,
     rhs: DVector<f64>,
     drift: DVector<f64>,
+    /// Baumgarte gains per row, `None` without gains (today's constraint).
+    pub(crate) gains: Option<RowGains>,
     /// Joint accelerations from the last [`ContactDynamics::forward`].
     pub qdd: DVector<f64>,
     /// Contact forces from the last [`ContactDynamics::forward`] (world axes,
@@ -92,6 +153,7 @@ impl ContactDynamics {
             schur: DMatrix::zeros(nc, nc),
             rhs: DVector::zeros(nv),
             drift: DVector::zeros(nc),
+            gains: None,
             qdd: DVector::zeros(nv),
             lambda: DVector::zeros(nc),
             v_plus: DVector::zeros(nv),
@@ -102,6 +164,60 @@ impl ContactDynamics {
     /// A workspace sized for `robot` and its active contacts.
     pub fn for_robot<R: Robot + ?Sized>(robot: &R) -> Self {
         Self::new(robot.nv(), robot.contact_rows())
+    }
+
+    /// Sets Baumgarte gains, one per active contact of `robot` (in its
+    /// contact order). All-zero gains (the default) restore the plain
+    /// constraint `a_c = 0` exactly. Allocates (once, outside any loop).
+    pub fn set_baumgarte<R: Robot + ?Sized>(
+        &mut self,
+        robot: &R,
+        gains: &[Baumgarte],
+    ) -> Result<(), BaumgarteError> {
+        self.check_sizes(robot);
+        let contacts = robot.contacts();
+        if gains.len() != contacts.len() {
+            return Err(BaumgarteError::Count {
+                expected: contacts.len(),
+                got: gains.len(),
+            });
+        }
+        if let Some((c, _)) = contacts.iter().zip(gains).find(|(_, g)| {
+            !(g.kp.is_finite() && g.kd.is_finite() && g.reference.iter().all(|x| x.is_finite()))
+        }) {
+            return Err(BaumgarteError::NonFinite {
+                contact: c.name.clone(),
+            });
+        }
+        if gains.iter().all(|g| g.kp == 0.0 && g.kd == 0.0) {
+            self.gains = None;
+            return Ok(());
+        }
+        let mut rows = RowGains {
+            kp: Vec::with_capacity(self.nc),
+            kd: Vec::with_capacity(self.nc),
+            reference: Vec::with_capacity(self.nc),
+            pos: vec![0.0; self.nc],
+        };
+        for (c, g) in contacts.iter().zip(gains) {
+            for ax in c.axes.indices() {
+                rows.kp.push(g.kp);
+                rows.kd.push(g.kd);
+                rows.reference.push(g.reference[ax]);
+            }
+        }
+        self.gains = Some(rows);
+        Ok(())
+    }
+
+    /// Whether Baumgarte gains are set (some non-zero).
+    pub fn has_baumgarte(&self) -> bool {
+        self.gains.is_some()
+    }
+
+    /// The contact Jacobian of the last factorization (rows × nv).
+    pub fn contact_jacobian(&self) -> &DMatrix<f64> {
+        &self.jc
     }
 
     fn check_sizes<R: Robot + ?Sized>(&self, robot: &R) {
@@ -181,6 +297,16 @@ impl ContactDynamics {
             return Ok(());
         }
         robot.contact_drift(q, v, self.drift.as_mut_slice());
+        if let Some(g) = &mut self.gains {
+            // drift += K_d Jc v + K_p (p - p*)
+            robot.contact_positions(q, &mut g.pos);
+            let nc = self.nc;
+            let js = self.jc.as_slice();
+            for (i, d) in self.drift.iter_mut().enumerate() {
+                let jv: f64 = (0..self.nv).map(|k| js[i + nc * k] * v[k]).sum();
+                *d += g.kd[i] * jv + g.kp[i] * (g.pos[i] - g.reference[i]);
+            }
+        }
         // lambda = -(Jc H⁻¹ Jcᵀ)⁻¹ (drift + Jc qdd_free)
         self.jc.mul_to(&self.qdd, &mut self.lambda);
         for (l, d) in self.lambda.iter_mut().zip(self.drift.iter()) {

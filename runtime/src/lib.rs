@@ -46,7 +46,7 @@ mod subset;
 mod task;
 pub mod util;
 
-pub use contact::{ContactDynamics, DynamicsError};
+pub use contact::{Baumgarte, BaumgarteError, ContactDynamics, DynamicsError};
 pub use derivatives::{
     ContactIdJacobians, Derivatives, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs,
     MrneacGrad, MrneacHess, ResidualDerivatives,

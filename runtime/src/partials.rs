@@ -53,6 +53,7 @@ use crate::derivatives::{
 use crate::linalg::gemm_nn_add;
 use nalgebra::{DMatrix, DVector};
 
+mod baumgarte;
 mod tensor;
 
 /// `γ` has the wrong length.
@@ -131,6 +132,8 @@ pub struct ContactPartials {
     ct: DMatrix<f64>,
     bt_imp: DMatrix<f64>,
     ct_imp: DMatrix<f64>,
+    /// Task-space buffers of the Baumgarte terms (`None` without gains).
+    baumgarte: Option<Box<baumgarte::BaumgarteTask>>,
 }
 
 fn gamma_check(
@@ -194,6 +197,7 @@ impl ContactPartials {
             ct: DMatrix::zeros(3 * nv, nc),
             bt_imp: DMatrix::zeros(2 * nv, nv),
             ct_imp: DMatrix::zeros(2 * nv, nc),
+            baumgarte: None,
         }
     }
 
@@ -258,6 +262,8 @@ impl ContactPartials {
                 ct[(2 * n + j, k)] = 0.0;
             }
         }
+        self.baumgarte_first_order(robot, q, v);
+        let (bt, ct) = (&mut self.bt, &mut self.ct);
         self.dynamics.solve_kkt_rows_in_place(bt, ct);
         for j in 0..n {
             for i in 0..n {
@@ -318,6 +324,13 @@ impl ContactPartials {
         gamma_check("lambda", gamma_lambda.len(), self.nc, "one per contact row")?;
         self.xi(gamma_qdd, gamma_lambda);
         self.mrneac_hess_at_multipliers(robot);
+        if self.baumgarte.is_some() {
+            let [hqq, hqv, ..] = &mut self.a_nn;
+            let (mut qq, mut qv) = (std::mem::take(hqq), std::mem::take(hqv));
+            self.baumgarte_hess(robot, &mut qq, &mut qv);
+            self.a_nn[0] = qq;
+            self.a_nn[1] = qv;
+        }
         let [hqq, hqv, hvv, hqa, _] = &mut self.a_nn;
         let m = (&*hqa, &self.a_nr);
         // T2 blocks: M ν_z (negated: the contraction is -(T1 + T2 + T2ᵀ))
