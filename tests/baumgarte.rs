@@ -5,7 +5,8 @@
 //! differences of the dynamics, the contracted second order against
 //! differences of the first order, zero gains bit for bit the plain
 //! constraint, and no allocation; on generated robots through a
-//! `ContactSubset` (a stance subset) and on the generic backend.
+//! `ContactSubset` (a stance subset) and on the generic backend; and
+//! `EulerStep` (both integrators) with gains against differences of itself.
 //!
 //! Tolerances as in contact_partials.rs: step 1e-6, 1e-6 relative
 //! (max-norm); the KKT comparison is two exact solves, 1e-9.
@@ -18,6 +19,7 @@ use nalgebra::{DMatrix, DVector};
 use rbdgen::robots::mini_cheetah::MiniCheetah;
 use rbdgen::robots::planar_quadruped::PlanarQuadruped;
 use rbdgen_codegen::{GenericRobot, load};
+use rbdgen_ddp::{EulerStep, Integrator};
 use rbdgen_runtime::{
     Baumgarte, BaumgarteError, ContactDynamics, ContactPartials, ContactSubset,
     ResidualDerivatives, Robot,
@@ -312,4 +314,86 @@ fn bad_gains_are_typed_errors() {
         matches!(&e, BaumgarteError::NonFinite { contact } if contact == "toe_hr"),
         "{e}"
     );
+}
+
+/// An `EulerStep` with gains: `fx`, `fu`, `λ_x`, `λ_u` against central
+/// differences of the step, `xx`, `ux` against differences of
+/// `fxᵀγx + λxᵀγλ` (resp. `fuᵀ…`), for `integrator`.
+fn step_checks<R: ResidualDerivatives>(
+    robot: &mut R,
+    name: &str,
+    rng: &mut Rng,
+    integrator: Integrator,
+) {
+    let (n, r) = (robot.nv(), robot.contact_rows());
+    let actuated: Vec<usize> = (0..n)
+        .filter(|&i| !robot.coordinate_name(i).starts_with("root_"))
+        .collect();
+    let g = gains(robot, rng);
+    let (x, u) = (
+        rng.vec(2 * n, -0.5, 0.5),
+        rng.vec(actuated.len(), -3.0, 3.0),
+    );
+    let (gx, gl) = (rng.vec(2 * n, -1.0, 1.0), rng.vec(r, -0.05, 0.05));
+    let fresh = |robot: &mut R, x: &[f64], u: &[f64]| {
+        let mut t = EulerStep::with_integrator(n, r, &actuated, 0.01, integrator);
+        t.set_baumgarte(robot, &g).unwrap();
+        t.step(robot, x, u).unwrap();
+        t
+    };
+    let mut s = fresh(robot, &x, &u);
+    let next = |t: &EulerStep| -> Vec<f64> {
+        t.x_next
+            .iter()
+            .chain(t.partials.dynamics.lambda.iter())
+            .copied()
+            .collect()
+    };
+    let fx = fd_jacobian(&x, H, |x| next(&fresh(robot, x, &u)));
+    check(
+        "[fx; λx]",
+        name,
+        &stack(&s.fx, &s.lambda_x),
+        fx.as_slice(),
+        FD_TOL,
+    );
+    let fu = fd_jacobian(&u, H, |u| next(&fresh(robot, &x, u)));
+    check(
+        "[fu; λu]",
+        name,
+        &stack(&s.fu, &s.lambda_u),
+        fu.as_slice(),
+        FD_TOL,
+    );
+    s.second_order(robot, &gx, &gl).unwrap();
+    let (gxv, glv) = (
+        DVector::from_column_slice(&gx),
+        DVector::from_column_slice(&gl),
+    );
+    let grad = |t: &EulerStep, wrt_u: bool| -> Vec<f64> {
+        let (a, b) = if wrt_u {
+            (&t.fu, &t.lambda_u)
+        } else {
+            (&t.fx, &t.lambda_x)
+        };
+        (a.transpose() * &gxv + b.transpose() * &glv)
+            .iter()
+            .copied()
+            .collect()
+    };
+    let xx = fd_jacobian(&x, H, |x| grad(&fresh(robot, x, &u), false));
+    check("xx", name, s.xx.as_slice(), xx.as_slice(), FD_TOL);
+    let ux = fd_jacobian(&x, H, |x| grad(&fresh(robot, x, &u), true));
+    check("ux", name, s.ux.as_slice(), ux.as_slice(), FD_TOL);
+}
+
+#[test]
+fn euler_steps_with_gains_match_finite_differences() {
+    let mut rng = Rng(34);
+    for integrator in [Integrator::Euler, Integrator::SymplecticEuler] {
+        let mut cheetah = stance(MiniCheetah::new(), &["toe_fl", "toe_hr"]);
+        step_checks(&mut cheetah, "mini_cheetah fl+hr", &mut rng, integrator);
+        let mut planar = PlanarQuadruped::new();
+        step_checks(&mut planar, "planar_quadruped", &mut rng, integrator);
+    }
 }

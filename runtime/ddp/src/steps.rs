@@ -20,7 +20,7 @@
 use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::DynamicsError;
 use rbdgen_runtime::ResidualDerivatives;
-use rbdgen_runtime::{ContactPartials, GammaError};
+use rbdgen_runtime::{Baumgarte, BaumgarteError, ContactPartials, GammaError};
 
 /// `γ_x` must have one entry per state entry.
 fn check_gamma_x(n: usize, gamma_x: &[f64]) -> Result<(), GammaError> {
@@ -165,6 +165,20 @@ impl EulerStep {
             ux: DMatrix::zeros(nu, 2 * nv),
             uu: DMatrix::zeros(nu, nu),
         }
+    }
+
+    /// Sets Baumgarte gains on the node's contact constraint, one per
+    /// active contact of `robot` ([`ContactPartials::set_baumgarte`]); the
+    /// step, its first derivatives and [`EulerStep::second_order`] include
+    /// them (the tensor baseline, [`EulerStep::second_order_tensor`], does
+    /// not yet). A rollout workspace swapped into `partials.dynamics` must
+    /// carry the same gains ([`rbdgen_runtime::ContactDynamics::set_baumgarte`]).
+    pub fn set_baumgarte<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &R,
+        gains: &[Baumgarte],
+    ) -> Result<(), BaumgarteError> {
+        self.partials.set_baumgarte(robot, gains)
     }
 
     /// The step `h`.
