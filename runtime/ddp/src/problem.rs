@@ -41,6 +41,9 @@ pub struct Phase {
     pub cost: Box<dyn RunningCost>,
     /// Terminal cost at the state ending the phase.
     pub terminal: Option<Box<dyn TerminalCost>>,
+    /// Baumgarte gains `(K_p, K_d)` on every active contact (reference: the
+    /// world origin, as in Crocoddyl's quadruped problems); `None` = none.
+    pub baumgarte: Option<(f64, f64)>,
 }
 
 impl Phase {
@@ -54,7 +57,16 @@ impl Phase {
             integrator: Integrator::Euler,
             cost: Box::new(CostSum::new()),
             terminal: None,
+            baumgarte: None,
         }
+    }
+
+    /// Baumgarte gains on the running nodes' contact constraint,
+    /// `a_c + kd v_c + kp p = 0` per active contact (Crocoddyl's
+    /// `ContactModel3D` gains `[kp, kd]` with a zero reference).
+    pub fn baumgarte(mut self, kp: f64, kd: f64) -> Self {
+        self.baumgarte = Some((kp, kd));
+        self
     }
 
     /// Sets the running cost.
@@ -111,6 +123,8 @@ pub(crate) struct PhaseInfo {
     pub integrator: Integrator,
     pub cost: Box<dyn RunningCost>,
     pub terminal: Option<Box<dyn TerminalCost>>,
+    /// Baumgarte gains `(K_p, K_d)` of the running nodes.
+    pub baumgarte: Option<(f64, f64)>,
     /// State index that ends the phase.
     pub end_state: usize,
     /// Switching constraint at `end_state`: the mode whose rows measure it
@@ -248,6 +262,16 @@ impl GaitBuilder {
                     h: p.h,
                 });
             }
+            if let Some((kp, kd)) = p.baumgarte
+                && !(kp.is_finite() && kd.is_finite())
+            {
+                return Err(ShootingProblemError::BadBaumgarte {
+                    index,
+                    name: p.name.clone(),
+                    kp,
+                    kd,
+                });
+            }
             let mut set = Vec::new();
             for c in &p.contacts {
                 let Some(k) = known.iter().position(|k| &k.name == c) else {
@@ -351,6 +375,7 @@ impl GaitBuilder {
                 integrator: p.integrator,
                 cost: p.cost,
                 terminal: p.terminal,
+                baumgarte: p.baumgarte,
                 end_state: nodes.len(),
                 switching: None,
             });

@@ -27,6 +27,20 @@ pub enum ShootingProblemError {
         /// The step.
         h: f64,
     },
+    /// Baumgarte gains that are not finite.
+    #[error(
+        "phase {index} ('{name}') has Baumgarte gains kp = {kp}, kd = {kd}: both must be finite"
+    )]
+    BadBaumgarte {
+        /// Phase index.
+        index: usize,
+        /// Phase name.
+        name: String,
+        /// The position gain.
+        kp: f64,
+        /// The velocity gain.
+        kd: f64,
+    },
     /// A contact name the robot does not have.
     #[error(
         "phase {index} ('{name}') activates contact '{contact}', which the robot does not have (its contacts: {known}); use one of those names or add the contact to the robot's sidecar"

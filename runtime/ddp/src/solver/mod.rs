@@ -255,7 +255,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     let r = problem.phase_rows(phase);
                     let (h, integrator) =
                         (problem.phases[phase].h, problem.phases[phase].integrator);
-                    let work = Box::new(RunningWork {
+                    let mut work = Box::new(RunningWork {
                         step: EulerStep::with_integrator(nv, r, &actuated, h, integrator),
                         q: QExpansion::new(nx, nu, r),
                         l: CostDerivatives::new(nx, nu, r),
@@ -264,6 +264,20 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                         gain: DMatrix::zeros(nu, nx),
                         quu: DMatrix::zeros(nu, nu),
                     });
+                    if let Some((kp, kd)) = problem.phases[phase].baumgarte {
+                        // the step and its rollout workspace carry the same gains
+                        let robot = &problem.modes[problem.phases[phase].mode];
+                        let g = rbdgen_runtime::Baumgarte {
+                            kp,
+                            kd,
+                            reference: [0.0; 3],
+                        };
+                        let gains = vec![g; robot.contacts().len()];
+                        let ok =
+                            "finite gains (checked by the builder) on the robot's own contacts";
+                        work.step.set_baumgarte(robot, &gains).expect(ok);
+                        work.trial.set_baumgarte(robot, &gains).expect(ok);
+                    }
                     nodes.push(NodeWork::Running { phase, work });
                     us.push(DVector::zeros(nu));
                     ls.push(DVector::zeros(r));
