@@ -301,6 +301,9 @@ fn generated_derivatives_match_finite_differences() {
     }
 }
 
+/// One evaluation of both task functions into the given outputs.
+type Eval<'a> = dyn FnMut(TaskKinematics<'_>, &mut DMatrix<f64>, &mut DMatrix<f64>) + 'a;
+
 #[test]
 fn task_space_does_not_allocate() {
     let mut rng = Rng(15);
@@ -312,23 +315,22 @@ fn task_space_does_not_allocate() {
         let w = W::random(t, &mut rng);
         let mut k = kin(&mut g, &q, &v);
         let (mut qq, mut qv) = hess(&mut g, &q, &v, &w);
-        let mut run =
-            |r: &mut dyn FnMut(TaskKinematics<'_>, &mut DMatrix<f64>, &mut DMatrix<f64>)| {
-                allocations_in(|| {
-                    r(
-                        TaskKinematics {
-                            pos: &mut k.pos,
-                            vel: &mut k.vel,
-                            com: &mut k.com,
-                            pos_dq: k.pos_dq.as_view_mut(),
-                            vel_dq: k.vel_dq.as_view_mut(),
-                            com_dq: k.com_dq.as_view_mut(),
-                        },
-                        &mut qq,
-                        &mut qv,
-                    )
-                })
-            };
+        let mut run = |r: &mut Eval<'_>| {
+            allocations_in(|| {
+                r(
+                    TaskKinematics {
+                        pos: &mut k.pos,
+                        vel: &mut k.vel,
+                        com: &mut k.com,
+                        pos_dq: k.pos_dq.as_view_mut(),
+                        vel_dq: k.vel_dq.as_view_mut(),
+                        com_dq: k.com_dq.as_view_mut(),
+                    },
+                    &mut qq,
+                    &mut qv,
+                )
+            })
+        };
         let generic_allocs = run(&mut |out, qq, qv| {
             g.task_kinematics(&q, &v, out);
             g.task_hess(&q, &v, w.view(), qq.as_view_mut(), qv.as_view_mut());
