@@ -6,12 +6,14 @@
 //!   contact Jacobians and drift, and mRNEAc, on plain slices and matrix views
 //!   so that fixed-size (generated) and run-time-sized (generic) robots share it.
 //! * [`Derivatives`] / [`ResidualDerivatives`]: the generated first- and
-//!   second-order sweeps of mRNEAc and the contact residuals.
+//!   second-order sweeps of mRNEAc and the contact residuals; [`TaskSpace`]
+//!   (a supertrait of [`ResidualDerivatives`]): frame points and the centre
+//!   of mass with exact first and contracted second derivatives.
 //! * [`ContactDynamics`] solves the KKT system of the fixed conventions
 //!   (forward contact dynamics and the touchdown impact map) with a
 //!   preallocated workspace: no allocation after [`ContactDynamics::new`].
 //! * [`ContactPartials`]: their first-order partials and the seed paper's
-//!   contracted second order; [`ContactSubset`]: a robot with some of its
+//!   contracted second order (both with optional [`Baumgarte`] gains); [`ContactSubset`]: a robot with some of its
 //!   contacts active; [`linalg`]: the dense in-place kernels; [`util`]: the
 //!   shared deterministic RNG and `median`.
 //!
@@ -25,7 +27,7 @@
 //!
 //! # API Boundary
 //!
-//! The traits ([`Robot`], [`Derivatives`], [`ResidualDerivatives`]) are the
+//! The traits ([`Robot`], [`Derivatives`], [`TaskSpace`], [`ResidualDerivatives`]) are the
 //! boundary generated code is written against: generated modules call
 //! nothing else, and changing a trait changes every generated robot.
 //! Everything else is a client of the traits.
