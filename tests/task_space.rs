@@ -363,3 +363,22 @@ fn sidecar_frames_follow_the_contacts() {
     assert_eq!(r.frames()[2].point, [0.0; 3]);
     check_against_fd(&mut r, "pendubot_3 + frames", &mut Rng(16));
 }
+
+/// The URDF's limits: ur5's `<limit lower upper velocity>`, and none on a
+/// floating root (the Mini Cheetah's root chain).
+#[test]
+fn limits_come_from_the_urdf() {
+    let ur5 = generic("ur5");
+    assert_eq!(ur5.velocity_limits(), &[3.15, 3.15, 3.15, 3.2, 3.2, 3.2]);
+    let pl = ur5.position_limits();
+    assert_eq!(pl[0], (-6.28318530718, 6.28318530718));
+    assert_eq!(pl[2], (-3.14159265359, 3.14159265359));
+    let cheetah = generic("mini_cheetah");
+    for i in 0..6 {
+        assert_eq!(
+            cheetah.position_limits()[i],
+            (f64::NEG_INFINITY, f64::INFINITY)
+        );
+        assert_eq!(cheetah.velocity_limits()[i], f64::INFINITY);
+    }
+}
