@@ -64,13 +64,20 @@ pub fn assert_same_iterates<A: ResidualDerivatives, B: ResidualDerivatives>(
 /// second-order coefficient. Call after `update_multipliers` (so `j0` is
 /// the merit the rollouts measure).
 pub fn second_order_model_error<R: ResidualDerivatives>(s: &mut DdpSolver<R>, what: &str) -> f64 {
+    model_error(s, what, true)
+}
+
+/// [`second_order_model_error`]; `descent`: also assert that the first
+/// coefficient is negative (not so across gaps, whose closing may raise
+/// the cost).
+pub fn model_error<R: ResidualDerivatives>(s: &mut DdpSolver<R>, what: &str, descent: bool) -> f64 {
     let j0 = s.cost();
     let reg = min_regularization(s, 1e-9);
     let mut worst: f64 = 0.0;
     for reg in [reg, 30.0 * reg.max(1e-2)] {
         s.set_regularization(reg);
         let (dv1, dv2) = s.expected_reduction().unwrap();
-        assert!(dv1 < 0.0, "{what}: not a descent direction");
+        assert!(!descent || dv1 < 0.0, "{what}: not a descent direction");
         let (slope, curvature) = rollout_model(s, j0, dv1, 4e-3);
         eprintln!(
             "{what} reg {reg:.1e}: dv1 {dv1:.6e} (rollout {slope:.6e}), dv2 {dv2:.6e} (rollout {curvature:.6e})"
@@ -82,4 +89,23 @@ pub fn second_order_model_error<R: ResidualDerivatives>(s: &mut DdpSolver<R>, wh
         worst = worst.max((curvature - dv2).abs() / dv2.abs());
     }
     worst
+}
+
+/// The model's error `|J(α) - J0 - α dv1 - α² dv2|` at `α = alpha / 2^i`,
+/// `i = 0..n`, with the gains of the last sweep (`(dv1, dv2)` its
+/// coefficients): third order when the model is exact to second order
+/// (each halving divides it by about 8).
+pub fn model_errors<R: ResidualDerivatives>(
+    s: &mut DdpSolver<R>,
+    (dv1, dv2): (f64, f64),
+    alpha: f64,
+    n: usize,
+) -> Vec<f64> {
+    let j0 = s.cost();
+    (0..n)
+        .map(|i| {
+            let a = alpha / f64::powi(2.0, i as i32);
+            (s.trial_cost(a).unwrap() - j0 - a * dv1 - a * a * dv2).abs()
+        })
+        .collect()
 }

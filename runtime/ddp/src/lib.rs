@@ -80,5 +80,7 @@ pub use costs::{
 };
 pub use problem::{Clearance, GaitBuilder, NodeKind, Phase, ShootingProblem, ShootingProblemError};
 pub use qfunction::{QError, QExpansion, SecondOrder};
-pub use solver::{DdpOptions, DdpSolver, IterationStats, SolveReport, Termination};
+pub use solver::{
+    DdpOptions, DdpSolver, IterationStats, RegSchedule, Shooting, SolveReport, Termination,
+};
 pub use steps::{EulerStep, ImpactStep, Integrator};

@@ -92,6 +92,26 @@ impl QExpansion {
         vxx: &DMatrix<f64>,
         mode: SecondOrder,
     ) -> Result<(), QError> {
+        self.expand_contracting(robot, step, l, vx, vx, vxx, mode)
+    }
+
+    /// [`QExpansion::expand`] with the first-order terms taken from `vx` and
+    /// the second-order dynamics terms contracted with `gamma_x` instead
+    /// (multiple shooting: `vx = V'_x + V'_xx f̄` is the next value's
+    /// gradient across the gap `f̄`, `gamma_x` the closed-loop costate of
+    /// the current trajectory, which keeps the sweep's expected change exact
+    /// to second order).
+    #[allow(clippy::too_many_arguments)]
+    pub fn expand_contracting<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        step: &mut EulerStep,
+        l: &CostDerivatives,
+        vx: &DVector<f64>,
+        gamma_x: &DVector<f64>,
+        vxx: &DMatrix<f64>,
+        mode: SecondOrder,
+    ) -> Result<(), QError> {
         let nc = self.l_lambda.len();
         self.l_lambda.copy_from(&l.ll);
         // first order
@@ -130,7 +150,7 @@ impl QExpansion {
             }
         }
         // second-order dynamics terms
-        let gamma_x = vx.as_slice();
+        let gamma_x = gamma_x.as_slice();
         let gamma_l = self.l_lambda.as_slice();
         match mode {
             SecondOrder::None => return Ok(()),

@@ -6,6 +6,7 @@
 //! formulas are in the `solver` module docs).
 
 use super::constraints::{PointWork, add_clearance};
+use super::gaps::{closed_loop_costate, shift_by_gap};
 use super::{DdpSolver, ImpactWork, NodeWork, RunningWork, Sweep};
 use crate::problem::ShootingProblem;
 use crate::qfunction::{SecondOrder, mat_mul, mat_tr_mul_add};
@@ -22,6 +23,8 @@ struct Settings {
     mode: SecondOrder,
     reg: f64,
     reg_state: bool,
+    /// Multiple shooting across nonzero gaps (see `gaps.rs`).
+    gapped: bool,
 }
 
 /// The nominal at one running node.
@@ -40,12 +43,16 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             mode: self.options.mode,
             reg: self.reg,
             reg_state: self.options.regularize_state,
+            gapped: self.gapped(),
         };
         self.sweep.vx.fill(0.0);
         self.sweep.vxx.fill(0.0);
         self.sweep.sx.fill(0.0);
         if let Some(p) = self.terminal_at[n_nodes] {
             self.add_terminal(p, n_nodes);
+        }
+        if set.gapped {
+            self.sweep.wx.copy_from(&self.sweep.vx);
         }
         self.sweep.dv1 = 0.0;
         self.sweep.dv2 = 0.0;
@@ -55,6 +62,10 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             std::mem::swap(&mut sw.vx, &mut sw.vx_next);
             std::mem::swap(&mut sw.vxx, &mut sw.vxx_next);
             std::mem::swap(&mut sw.sx, &mut sw.sx_next);
+            if set.gapped {
+                std::mem::swap(&mut sw.wx, &mut sw.wx_next);
+                shift_by_gap(sw, &self.gaps[k]);
+            }
             let ok = match &mut self.nodes[k] {
                 NodeWork::Running { phase, work } => {
                     let at = At {
@@ -81,7 +92,16 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             }
             if let Some(p) = self.terminal_at[k] {
                 if k > 0 {
+                    if set.gapped {
+                        self.sweep.gap_v.copy_from(&self.sweep.vx);
+                    }
                     self.add_terminal(p, k);
+                    if set.gapped {
+                        // the terminal gradient enters W_x too
+                        let sw = &mut self.sweep;
+                        sw.wx += &sw.vx;
+                        sw.wx -= &sw.gap_v;
+                    }
                 }
             }
             if !self.sweep.vx.iter().all(|v| v.is_finite()) {
@@ -122,8 +142,18 @@ fn running<R: ResidualDerivatives>(
         );
     }
     w.l.scale(p.h);
-    if w.q
-        .expand(
+    let expanded = if set.gapped {
+        w.q.expand_contracting(
+            robot,
+            &mut w.step,
+            &w.l,
+            &sw.vx_next,
+            &sw.wx_next,
+            &sw.vxx_next,
+            set.mode,
+        )
+    } else {
+        w.q.expand(
             robot,
             &mut w.step,
             &w.l,
@@ -131,14 +161,17 @@ fn running<R: ResidualDerivatives>(
             &sw.vxx_next,
             set.mode,
         )
-        .is_err()
-    {
+    };
+    if expanded.is_err() {
         return false;
     }
     if !gains(w, sw, set) {
         return false;
     }
     value_update(w, sw);
+    if set.gapped {
+        closed_loop_costate(w, sw);
+    }
     true
 }
 
@@ -264,10 +297,17 @@ fn impact<R: ResidualDerivatives>(
     mat_mul(&sw.vxx_next, &step.fx, &mut sw.tmp_xx);
     sw.vxx.fill(0.0);
     mat_tr_mul_add(&step.fx, &sw.tmp_xx, &mut sw.vxx, &mut sw.scratch);
+    // the closed-loop costate across a gap (see `gaps.rs`)
+    let gamma = if set.gapped {
+        sw.wx.gemv_tr(1.0, &step.fx, &sw.wx_next, 0.0);
+        sw.wx_next.as_slice()
+    } else {
+        sw.vx_next.as_slice()
+    };
     let ok = match set.mode {
         SecondOrder::None => Ok(()),
-        SecondOrder::Mrneac => step.second_order(robot, sw.vx_next.as_slice(), &w.zeros),
-        SecondOrder::Tensor => step.second_order_tensor(robot, sw.vx_next.as_slice(), &w.zeros),
+        SecondOrder::Mrneac => step.second_order(robot, gamma, &w.zeros),
+        SecondOrder::Tensor => step.second_order_tensor(robot, gamma, &w.zeros),
     };
     if ok.is_err() {
         return false;

@@ -1,6 +1,7 @@
 //! The forward sweep: rollouts `u = ū + α k + K (x̂ - x̄)` through the
-//! hybrid dynamics with their cost, the line search over `α`, acceptance
-//! of a trial trajectory, and the nominal's evaluation and linearization.
+//! hybrid dynamics with their cost (multiple shooting: `x̂_(k+1) = f(x̂_k,
+//! û_k) - (1 - α) f̄_k`), the line search over `α`, acceptance of a trial
+//! trajectory, and the nominal's evaluation and linearization.
 
 use super::constraints::clearance_value;
 use super::{DdpSolver, NodeWork};
@@ -11,11 +12,14 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
     /// The line search of one iteration after a successful backward sweep:
     /// `α = 1, ½, ¼, …` down to `alpha_min`, the first step whose cost
     /// drops by `armijo · |ΔV(α)|` (or, from an infeasible guess, the best
-    /// finite one, rolled out again so the trial buffers hold it). The
-    /// accepted `(α, cost)`, or None; `rollouts` counts the rollouts.
+    /// finite one, rolled out again so the trial buffers hold it; across
+    /// gaps, a step expected to raise the cost is accepted when it rises by
+    /// at most `accept_increase` times that). The accepted `(α, cost)`, or
+    /// None; `rollouts` counts the rollouts.
     pub(super) fn line_search(&mut self, rollouts: &mut usize) -> Option<(f64, f64)> {
         let mut alpha = 1.0;
         let infeasible = self.first_infeasible;
+        let gapped = self.gapped();
         let mut best: Option<(f64, f64)> = None;
         while alpha >= self.options.alpha_min {
             *rollouts += 1;
@@ -28,6 +32,8 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     let expected = alpha * self.sweep.dv1 + alpha * alpha * self.sweep.dv2;
                     let ok = if expected < 0.0 {
                         c - self.cost <= self.options.armijo * expected
+                    } else if gapped {
+                        c - self.cost <= self.options.accept_increase * expected
                     } else {
                         c < self.cost
                     };
@@ -55,6 +61,8 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         let nx = 2 * nv;
         self.trial.xs[0].copy_from(&self.problem.x0);
         let mut cost = 0.0;
+        // multiple shooting: a step α leaves (1 - α) of each gap
+        let gapped = self.gapped();
         for k in 0..self.nodes.len() {
             let (xt, ut, lt) = (&mut self.trial.xs, &mut self.trial.us, &mut self.trial.ls);
             match &mut self.nodes[k] {
@@ -86,6 +94,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     let (q, v) = x.as_slice().split_at(nv);
                     let qdd = w.trial.qdd.as_slice();
                     p.integrator.advance(p.h, q, v, qdd, xn.as_mut_slice());
+                    if gapped {
+                        xn.axpy(alpha - 1.0, &self.gaps[k], 1.0);
+                    }
                     lt[k].copy_from(&w.trial.lambda);
                     cost += p.h * p.cost.value(x.as_slice(), u.as_slice(), lt[k].as_slice());
                     if let Some(c) = self.problem.clearance {
@@ -112,6 +123,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     for i in 0..nv {
                         xn[i] = x[i];
                         xn[nv + i] = w.trial.v_plus[i];
+                    }
+                    if gapped {
+                        xn.axpy(alpha - 1.0, &self.gaps[k], 1.0);
                     }
                     lt[k].copy_from(&w.trial.impulse);
                 }
@@ -144,6 +158,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                 }
             }
         }
+        self.update_gaps();
     }
 
     /// The rollout of the initial controls (α = 0 with zero gains).
@@ -235,6 +250,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                 });
             }
         }
+        self.update_gaps();
         Ok(())
     }
 

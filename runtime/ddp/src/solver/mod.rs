@@ -53,7 +53,9 @@ mod access;
 mod backward;
 mod constraints;
 mod forward;
+mod gaps;
 mod options;
+mod regularization;
 mod report;
 
 pub use report::{IterationStats, SolveReport, Termination};
@@ -67,7 +69,7 @@ use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::{ContactDynamics, ResidualDerivatives, Robot};
 use std::time::Instant;
 
-pub use options::DdpOptions;
+pub use options::{DdpOptions, RegSchedule, Shooting};
 
 /// The regularization a failure raises a zero regularization to.
 const REG_FLOOR: f64 = 1e-8;
@@ -136,6 +138,11 @@ struct Sweep {
     vxx_next: DMatrix<f64>,
     sx: DVector<f64>,
     sx_next: DVector<f64>,
+    /// Multiple shooting: the closed-loop costate `W_x` (and the next
+    /// node's), and `V'_xx f̄` (see `gaps.rs`).
+    wx: DVector<f64>,
+    wx_next: DVector<f64>,
+    gap_v: DVector<f64>,
     fus: DVector<f64>,
     quk: DVector<f64>,
     tmp_xx: DMatrix<f64>,
@@ -175,6 +182,11 @@ pub struct DdpSolver<R> {
     callback: Option<Callback>,
     /// The nominal is a given guess, not a rollout (first iteration only).
     first_infeasible: bool,
+    /// Multiple shooting: the nominal's gaps and their largest entry.
+    gaps: Vec<DVector<f64>>,
+    max_gap: f64,
+    /// The Tassa schedule's rate `Δ`.
+    reg_rate: f64,
 }
 
 impl<R: ResidualDerivatives> std::fmt::Debug for DdpSolver<R> {
@@ -203,10 +215,13 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
     }
 
     /// A solver starting from a state and control guess that need not be
-    /// dynamically consistent (e.g. a trajectory with noise): the first
+    /// dynamically consistent (e.g. a trajectory with noise, or `x0` at every
+    /// node with quasi-static controls). Single shooting: the first
     /// iteration linearizes about `(xs, us)` and its forward sweep rolls out
     /// from `x0` with feedback toward `xs`, accepting the best finite step.
-    /// `xs` has one state per node plus one.
+    /// Multiple shooting: `xs` are the node states, their gaps closed by the
+    /// iterations. `xs` has one state per node plus one (the first is
+    /// replaced by `x0`).
     pub fn with_guess(
         problem: ShootingProblem<R>,
         options: DdpOptions,
@@ -238,7 +253,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         // forces at the guess and derivatives about it
         s.differentiate_guess()?;
         s.cost = s.evaluate_nominal();
-        s.first_infeasible = true;
+        s.first_infeasible = s.options.shooting == Shooting::Single;
         Ok(s)
     }
 
@@ -301,6 +316,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             us,
             ls,
         };
+        let gaps = vec![DVector::zeros(nx); n_states - 1];
         DdpSolver {
             reg: options.reg_init,
             options,
@@ -315,6 +331,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                 vxx_next: DMatrix::zeros(nx, nx),
                 sx: DVector::zeros(nx),
                 sx_next: DVector::zeros(nx),
+                wx: DVector::zeros(nx),
+                wx_next: DVector::zeros(nx),
+                gap_v: DVector::zeros(nx),
                 fus: DVector::zeros(nu),
                 quk: DVector::zeros(nu),
                 tmp_xx: DMatrix::zeros(nx, nx),
@@ -334,6 +353,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             history,
             callback: None,
             first_infeasible: false,
+            gaps,
+            max_gap: 0.0,
+            reg_rate: 1.0,
             problem,
         }
     }
@@ -416,7 +438,8 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             done = it + 1;
             match self.iterate_inner() {
                 Step::Accepted { change } => {
-                    if converged_at.is_none() && change.abs() < self.options.cost_tol {
+                    let feasible = self.max_gap <= self.options.gap_tol;
+                    if converged_at.is_none() && change.abs() < self.options.cost_tol && feasible {
                         converged_at = Some(it + 1);
                         if stop_at_convergence {
                             break;
@@ -487,6 +510,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             cost: self.cost,
             violation,
             switching,
+            gaps: self.max_gap,
             grad: self.sweep.grad,
             reg: self.reg,
             alpha: 0.0,
@@ -509,12 +533,12 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                 let stats = self.row(start, sweeps, rollouts);
                 self.record(stats);
                 // allow a later solve to start over
-                self.reg = self.options.reg_init;
+                self.reset_regularization();
                 return Step::Failed;
             }
             sweeps += 1;
             if !self.backward() {
-                self.reg = (self.reg * self.options.reg_increase).max(REG_FLOOR);
+                self.raise_regularization();
                 continue;
             }
             match self.line_search(&mut rollouts) {
@@ -525,7 +549,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     self.cost = c;
                     self.first_infeasible = false;
                     let reg = self.reg;
-                    self.reg = (self.reg / self.options.reg_decrease).max(self.options.reg_min);
+                    self.lower_regularization();
                     let stats = IterationStats {
                         cost: c,
                         reg,
@@ -537,9 +561,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     self.record(stats);
                     return Step::Accepted { change: old - c };
                 }
-                None => {
-                    self.reg = (self.reg * self.options.reg_increase).max(REG_FLOOR);
-                }
+                None => self.raise_regularization(),
             }
         }
     }

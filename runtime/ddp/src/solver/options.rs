@@ -2,11 +2,44 @@
 
 use crate::qfunction::SecondOrder;
 
+/// How the trajectory is parametrized.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Shooting {
+    /// Controls only: every trajectory is a rollout from `x0` (the first
+    /// iteration after [`crate::DdpSolver::with_guess`] excepted).
+    #[default]
+    Single,
+    /// States and controls (feasibility-driven DDP, Mastalli et al. 2020):
+    /// a guess keeps its states, the gaps `f(x_k, u_k) - x_(k+1)` enter the
+    /// backward sweep and a step `α` shrinks them by `1 - α`.
+    Multiple,
+}
+
+/// How the regularization moves between backward sweeps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RegSchedule {
+    /// The seed paper's authors': `reg · reg_increase` on a failure,
+    /// `reg / reg_decrease` on an accepted step.
+    Fixed,
+    /// Tassa et al. 2012: a rate `Δ` that remembers. A failure sets
+    /// `Δ ← max(factor, Δ · factor)`, `reg ← max(reg_min, reg · Δ)`; a
+    /// success sets `Δ ← min(1 / factor, Δ / factor)`, `reg ← reg · Δ`
+    /// (`reg_min` when that falls below it).
+    Tassa {
+        /// The rate's factor `Δ0 > 1`.
+        factor: f64,
+    },
+}
+
 /// Solver settings. The defaults follow the seed paper's authors' setup.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DdpOptions {
     /// Which second-order dynamics information the backward sweep uses.
     pub mode: SecondOrder,
+    /// Single or multiple shooting.
+    pub shooting: Shooting,
+    /// The regularization schedule.
+    pub schedule: RegSchedule,
     /// Iterations per inner solve.
     pub max_iterations: usize,
     /// Stop when an accepted step changes the cost by less than this.
@@ -29,6 +62,13 @@ pub struct DdpOptions {
     pub armijo: f64,
     /// Smallest line-search step tried.
     pub alpha_min: f64,
+    /// Multiple shooting: a step expected to raise the cost (closing gaps)
+    /// is accepted when the cost rises by at most this multiple of the
+    /// expected rise (Crocoddyl's `th_acceptnegstep`).
+    pub accept_increase: f64,
+    /// Multiple shooting: a solve converges only when every gap is below
+    /// this (∞-norm).
+    pub gap_tol: f64,
     /// Augmented-Lagrangian outer updates (of [`crate::DdpSolver::solve`]).
     pub al_updates: usize,
     /// Initial penalty `σ`.
@@ -45,6 +85,8 @@ impl Default for DdpOptions {
     fn default() -> Self {
         DdpOptions {
             mode: SecondOrder::Mrneac,
+            shooting: Shooting::Single,
+            schedule: RegSchedule::Fixed,
             max_iterations: 100,
             cost_tol: 1e-9,
             reg_init: 1e-3,
@@ -55,6 +97,8 @@ impl Default for DdpOptions {
             regularize_state: true,
             armijo: 0.01,
             alpha_min: 1.0 / 1024.0,
+            accept_increase: 2.0,
+            gap_tol: 1e-9,
             al_updates: 5,
             al_penalty: 5.0,
             al_growth: 8.0,

@@ -17,6 +17,9 @@ pub struct IterationStats {
     pub violation: f64,
     /// Largest switching-constraint violation `|g|` (m).
     pub switching: f64,
+    /// Largest gap entry `max |f(x_k, u_k) - x_(k+1)|` after the iteration
+    /// (multiple shooting; 0 in single shooting).
+    pub gaps: f64,
     /// `max |Q_u|` over the nodes (the control gradient).
     pub grad: f64,
     /// Regularization used by the accepted backward sweep.
@@ -40,12 +43,13 @@ impl IterationStats {
     /// The table's header.
     pub fn header() -> String {
         format!(
-            "{:>5} {:>3} {:>14} {:>10} {:>10} {:>10} {:>9} {:>8} {:>10} {:>10} {:>3} {:>3} {:>9}",
+            "{:>5} {:>3} {:>14} {:>10} {:>10} {:>9} {:>10} {:>9} {:>8} {:>10} {:>10} {:>3} {:>3} {:>9}",
             "iter",
             "al",
             "cost",
             "viol",
             "switch",
+            "gaps",
             "|grad|",
             "reg",
             "step",
@@ -60,12 +64,13 @@ impl IterationStats {
     /// One formatted row.
     pub fn row(&self) -> String {
         format!(
-            "{:>5} {:>3} {:>14.8e} {:>10.3e} {:>10.3e} {:>10.3e} {:>9.2e} {:>8.5} {:>10.3e} {:>10.3e} {:>3} {:>3} {:>9.2}",
+            "{:>5} {:>3} {:>14.8e} {:>10.3e} {:>10.3e} {:>9.2e} {:>10.3e} {:>9.2e} {:>8.5} {:>10.3e} {:>10.3e} {:>3} {:>3} {:>9.2}",
             self.iteration,
             self.outer,
             self.cost,
             self.violation,
             self.switching,
+            self.gaps,
             self.grad,
             self.reg,
             self.alpha,
