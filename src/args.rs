@@ -2,7 +2,7 @@
 //! options, every enumerated option a `ValueEnum` so `--help` lists it.
 
 use clap::{Parser, Subcommand, ValueEnum};
-use rbdgen::ddp_cli::{GaitChoice, ModeChoice};
+use rbdgen::ddp_cli::{GaitChoice, ModeChoice, ScheduleChoice, ShootingChoice};
 use rbdgen_codegen::MimicPolicy;
 use rbdgen_runtime::RootKind;
 use std::path::PathBuf;
@@ -167,6 +167,14 @@ pub(crate) enum Command {
         /// Iterations per augmented-Lagrangian inner solve.
         #[arg(long, default_value_t = 200)]
         max_iterations: usize,
+        /// single (rollouts) or multiple (FDDP: node states with gaps; the
+        /// planar bound then starts from x0 at every node).
+        #[arg(long, value_enum, default_value_t = ShootingChoice::Single)]
+        shooting: ShootingChoice,
+        /// Regularization schedule: fixed (the authors') or tassa (a rate
+        /// that remembers).
+        #[arg(long, value_enum, default_value_t = ScheduleChoice::Fixed)]
+        schedule: ScheduleChoice,
         /// Output directory (default: results/planar_bounding,
         /// results/cheetah_bounding or results/cheetah_crocoddyl).
         #[arg(long)]
@@ -204,6 +212,13 @@ pub(crate) enum Command {
         /// Wiener-noise scale on the states (per sqrt(s)).
         #[arg(long, default_value_t = 0.05)]
         x_noise: f64,
+        /// Shooting of the noisy runs (planar): single or multiple.
+        #[arg(long, value_enum, default_value_t = ShootingChoice::Single)]
+        shooting: ShootingChoice,
+        /// Regularization schedule: fixed (the authors') or tassa (a rate
+        /// that remembers).
+        #[arg(long, value_enum, default_value_t = ScheduleChoice::Fixed)]
+        schedule: ScheduleChoice,
         /// Modes (comma-separated).
         #[arg(
             long,

@@ -78,6 +78,8 @@ pub struct PlanarBench {
     pub x_noise: f64,
     /// The modes compared.
     pub modes: Vec<SecondOrder>,
+    /// The runs' shooting and regularization schedule.
+    pub variant: crate::ddp_cli::Variant,
 }
 
 /// `rbdgen bench-ddp`: the Fig. 3 protocol.
@@ -126,7 +128,8 @@ pub fn bench_planar(b: &PlanarBench, out: &Path) -> Result<(), DdpCliError> {
         );
         for &mode in &b.modes {
             let problem = planar_bounding(Planar::new(), &spec)?;
-            let mut s = DdpSolver::with_guess(problem, options(mode, b.iterations), &gx, &gu)?;
+            let o = b.variant.apply(options(mode, b.iterations));
+            let mut s = DdpSolver::with_guess(problem, o, &gx, &gu)?;
             s.set_multipliers(sigma, &beta);
             let r = s.solve_inner(b.iterations);
             let res = run_result(&s, &r, mode, k);

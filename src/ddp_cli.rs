@@ -18,6 +18,7 @@ use crate::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::problems::planar_bound::{self, BoundingSpec, FRICTION, options};
 use rbdgen_ddp::problems::{crocoddyl_phases, mini_cheetah};
 use rbdgen_ddp::{DdpSolver, IterationStats, SecondOrder, ShootingProblemError, SolveReport};
+use rbdgen_ddp::{DdpOptions, RegSchedule, Shooting};
 use rbdgen_runtime::{ResidualDerivatives, Robot};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -63,6 +64,58 @@ impl From<ModeChoice> for SecondOrder {
             ModeChoice::Mrneac => SecondOrder::Mrneac,
             ModeChoice::Tensor => SecondOrder::Tensor,
             ModeChoice::None => SecondOrder::None,
+        }
+    }
+}
+
+/// Single or multiple shooting (`--shooting`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ShootingChoice {
+    /// Controls only: every trajectory a rollout.
+    Single,
+    /// States and controls (FDDP): gaps between nodes, closed as it iterates.
+    Multiple,
+}
+
+impl From<ShootingChoice> for Shooting {
+    fn from(s: ShootingChoice) -> Shooting {
+        match s {
+            ShootingChoice::Single => Shooting::Single,
+            ShootingChoice::Multiple => Shooting::Multiple,
+        }
+    }
+}
+
+/// The regularization schedule (`--schedule`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ScheduleChoice {
+    /// The seed paper's authors': fixed factors up and down.
+    Fixed,
+    /// Tassa et al. 2012: a rate that remembers.
+    Tassa,
+}
+
+/// The solver variant the command line selects (`--shooting`,
+/// `--schedule`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Variant {
+    /// Single or multiple shooting.
+    pub shooting: ShootingChoice,
+    /// The regularization schedule.
+    pub schedule: ScheduleChoice,
+}
+
+impl Variant {
+    /// `o` with this variant's settings.
+    pub fn apply(self, o: DdpOptions) -> DdpOptions {
+        let schedule = match self.schedule {
+            ScheduleChoice::Fixed => RegSchedule::Fixed,
+            ScheduleChoice::Tassa => RegSchedule::TASSA,
+        };
+        DdpOptions {
+            shooting: self.shooting.into(),
+            schedule,
+            ..o
         }
     }
 }
@@ -246,17 +299,21 @@ fn coordinates<R: Robot>(robot: &R) -> Vec<String> {
 }
 
 /// `rbdgen ddp`: optimizes a gait, prints the table unless quiet, writes
-/// the outputs into `out` (checked for writing first).
+/// the outputs into `out` (checked for writing first). Multiple shooting
+/// starts the planar bound from `x0` at every node with quasi-static
+/// controls (Crocoddyl's warm start), a guess single shooting cannot use.
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     gait: GaitChoice,
     mode: SecondOrder,
     max_iterations: usize,
     out: &Path,
     quiet: bool,
+    variant: Variant,
 ) -> Result<(), DdpCliError> {
     prepare_out(out)?;
     let con = Console::default();
-    let opts = options(mode, max_iterations);
+    let opts = variant.apply(options(mode, max_iterations));
     let job = Job {
         mode,
         out,
@@ -266,7 +323,17 @@ pub fn run(
     match gait {
         GaitChoice::Planar => {
             let coords = coordinates(&Planar::new());
-            let s = planar_bound::planar_solver(Planar::new(), &BoundingSpec::default(), opts)?;
+            let s = match opts.shooting {
+                Shooting::Single => {
+                    planar_bound::planar_solver(Planar::new(), &BoundingSpec::default(), opts)?
+                }
+                Shooting::Multiple => {
+                    let spec = BoundingSpec::default();
+                    let mut p = planar_bound::planar_bounding(Planar::new(), &spec)?;
+                    let (xs, us) = crocoddyl_phases::quasi_static(&mut p);
+                    DdpSolver::with_guess(p, opts, &xs, &us)?
+                }
+            };
             let title = "planar quadruped bounding at 0.5 m/s";
             job.solve_and_write(s, "planar_quadruped", title, coords, |s| {
                 planar_frames(s.states())

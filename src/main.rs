@@ -368,9 +368,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
             max_iterations,
             out,
             quiet,
+            shooting,
+            schedule,
         } => {
             let out = out.unwrap_or_else(|| problem.default_out());
-            rbdgen::ddp_cli::run(problem, mode.into(), max_iterations, &out, quiet)?;
+            let variant = rbdgen::ddp_cli::Variant { shooting, schedule };
+            rbdgen::ddp_cli::run(problem, mode.into(), max_iterations, &out, quiet, variant)?;
         }
         Command::BenchDdp {
             problem,
@@ -383,6 +386,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
             x_noise,
             modes,
             out,
+            shooting,
+            schedule,
         } => {
             let modes: Vec<SecondOrder> = modes.into_iter().map(Into::into).collect();
             if problem == GaitChoice::Planar {
@@ -394,6 +399,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     u_noise,
                     x_noise,
                     modes,
+                    variant: rbdgen::ddp_cli::Variant { shooting, schedule },
                 };
                 rbdgen::ddp_bench::bench_planar(&b, &out)?;
             } else {

@@ -4,13 +4,17 @@
 //! both ways; iLQR's second coefficient is not), a full step closes the
 //! gaps and a step α leaves (1 - α) of them, with zero gaps the iterates
 //! are single shooting's bit for bit, mRNEAc == Tensor across gaps, the
-//! bound converges from x0 at every node with quasi-static controls, and an
-//! iteration allocates nothing.
+//! bound converges from x0 at every node with quasi-static controls (and
+//! so does the Mini Cheetah on Crocoddyl's bounding phases, from
+//! Crocoddyl's warm start), and an iteration allocates nothing.
 
 mod common;
 
+use rbdgen::robots::mini_cheetah::Generated as Cheetah;
 use rbdgen::robots::planar_quadruped::Generated;
-use rbdgen_ddp::problems::crocoddyl_phases::quasi_static;
+use rbdgen_ddp::problems::crocoddyl_phases::{self, quasi_static};
+use rbdgen_ddp::problems::mini_cheetah::physical_checks;
+use rbdgen_ddp::problems::planar_bound::FRICTION;
 use rbdgen_ddp::problems::noisy_guess;
 use rbdgen_ddp::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
 use rbdgen_ddp::{DdpOptions, DdpSolver, SecondOrder, Shooting, Termination};
@@ -210,4 +214,34 @@ fn a_multiple_shooting_iteration_does_not_allocate() {
         });
         assert_eq!(n, 0, "{mode:?} iterations allocated");
     }
+}
+
+#[test]
+fn crocoddyls_phases_converge_from_crocoddyls_warm_start() {
+    // the Mini Cheetah on Crocoddyl's bounding phases (60 running + 2
+    // impact nodes), x0 at every node and quasi-static controls
+    let o = multiple(DdpOptions {
+        max_iterations: 100,
+        ..DdpOptions::default()
+    });
+    let mut s = crocoddyl_phases::solver(Cheetah::new(), o).unwrap();
+    assert!(s.max_gap() > 1e-2, "gaps {:e}", s.max_gap());
+    let r = s.solve();
+    eprintln!("{r:?}");
+    assert_eq!(r.termination, Termination::Converged, "{r:?}");
+    assert!(s.max_gap() <= s.options.gap_tol, "gaps {:e}", s.max_gap());
+    assert!(r.violation < 1e-3, "violation {}", r.violation);
+    assert!(r.switching < 1e-3, "switching {}", r.switching);
+    let xs = s.states().to_vec();
+    let ls = s.forces().to_vec();
+    let (lowest, ratio, normal) = physical_checks(s.problem_mut(), &xs, &ls);
+    // the ground clearance is a soft penalty on these phases: single
+    // shooting's optimum from the same start has a swing foot 6.4 mm below
+    // the ground, this (another local optimum, cost within 0.3 %) 30 mm
+    assert!(lowest > -0.05, "a swing foot {lowest} m below the ground");
+    assert!(ratio <= FRICTION, "friction ratio {ratio}");
+    assert!(normal > 0.0, "a stance foot pulls: {normal} N");
+    // the cost of single shooting's optimum from the same start (`rbdgen ddp
+    // --problem cheetah-crocoddyl`: -29.547), within 1 %
+    assert!((r.cost + 29.547).abs() < 0.3, "cost {}", r.cost);
 }

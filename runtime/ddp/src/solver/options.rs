@@ -31,6 +31,11 @@ pub enum RegSchedule {
     },
 }
 
+impl RegSchedule {
+    /// Tassa's schedule with the factor of his `iLQG` code (1.6).
+    pub const TASSA: RegSchedule = RegSchedule::Tassa { factor: 1.6 };
+}
+
 /// Solver settings. The defaults follow the seed paper's authors' setup.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DdpOptions {
