@@ -10,9 +10,10 @@
 //!    second-order dynamics terms of the chosen [`crate::SecondOrder`] mode; an
 //!    impact node forms `Q_x = P_xᵀ V'_x`, `Q_xx = P_xᵀ V'_xx P_x + Σ V'_x,i
 //!    ∂²P_i` (the last term dropped in `SecondOrder::None`).
-//!    **Regularization** (the authors' schedule): `reg·I` is added to `Q_xx`
-//!    and `Q_uu` after the second-order terms; if `Q_uu + reg·I` is not
-//!    positive definite anywhere, `reg ← reg·increase` and the sweep restarts.
+//!    **Regularization**: `reg·I` is added to `Q_xx` and `Q_uu` after the
+//!    second-order terms; if `Q_uu + reg·I` is not positive definite
+//!    anywhere, `reg` is raised ([`RegSchedule`]: the authors' fixed
+//!    factor, or Tassa's remembering rate) and the sweep restarts.
 //!    Gains: `k = -(Q_uu + reg I)⁻¹ Q_u`, `K = -(Q_uu + reg I)⁻¹ Q_ux`, and
 //!    the value of that (regularized) policy, `V_x = Q_x + Kᵀ Q_u` (the
 //!    closed-loop costate, which the next node's second-order terms contract
@@ -30,11 +31,17 @@
 //!    from `x0` for `α = 1, ½, ¼, …`; a step is accepted when the cost drops
 //!    by at least `armijo · |ΔV(α)|`, `ΔV(α) = α Σ kᵀQ_u + ½ α² Σ kᵀ Q_uu k`
 //!    (the expected reduction). A rollout that fails (singular dynamics,
-//!    non-finite values) counts as a rejection. Accepted: `reg ← max(reg /
-//!    decrease, reg_min)`; no step accepted: `reg ← reg · increase` and the
-//!    backward sweep is redone.
+//!    non-finite values) counts as a rejection. Accepted: `reg` is lowered;
+//!    no step accepted: `reg` is raised and the backward sweep is redone.
+//!    **Multiple shooting** ([`Shooting::Multiple`], `gaps.rs`): the node
+//!    states are kept with their gaps `f̄_k = f(x_k, u_k) - x_(k+1)`, the
+//!    sweep models the value across them, the rollout is `x̂_(k+1) = f(x̂_k,
+//!    û_k) - (1 - α) f̄_k` and a step expected to raise the cost (closing
+//!    gaps) is accepted when it rises by at most `accept_increase` times
+//!    that (Crocoddyl's FDDP); the expected change stays exact to second
+//!    order.
 //! 3. **Stop** when an accepted step changes the cost by less than
-//!    `cost_tol`, at `max_iterations`, or when `reg` exceeds `reg_max` (the
+//!    `cost_tol` (with every gap below `gap_tol`), at `max_iterations`, or when `reg` exceeds `reg_max` (the
 //!    best trajectory so far, the current one, is kept: it is always finite).
 //!
 //! Switching constraints (a landing foot at ground height when its phase
