@@ -171,9 +171,9 @@ pub(crate) enum Command {
         /// planar bound then starts from x0 at every node).
         #[arg(long, value_enum, default_value_t = ShootingChoice::Single)]
         shooting: ShootingChoice,
-        /// Regularization schedule: fixed (the authors') or tassa (a rate
-        /// that remembers).
-        #[arg(long, value_enum, default_value_t = ScheduleChoice::Fixed)]
+        /// Regularization schedule: tassa (a rate that remembers) or fixed
+        /// (the authors' x4 / /20, the schedule before issue 11).
+        #[arg(long, value_enum, default_value_t = ScheduleChoice::Tassa)]
         schedule: ScheduleChoice,
         /// Output directory (default: results/planar_bounding,
         /// results/cheetah_bounding or results/cheetah_crocoddyl).
@@ -215,9 +215,9 @@ pub(crate) enum Command {
         /// Shooting of the noisy runs (planar): single or multiple.
         #[arg(long, value_enum, default_value_t = ShootingChoice::Single)]
         shooting: ShootingChoice,
-        /// Regularization schedule: fixed (the authors') or tassa (a rate
-        /// that remembers).
-        #[arg(long, value_enum, default_value_t = ScheduleChoice::Fixed)]
+        /// Regularization schedule: tassa (a rate that remembers) or fixed
+        /// (the authors' x4 / /20, the schedule before issue 11).
+        #[arg(long, value_enum, default_value_t = ScheduleChoice::Tassa)]
         schedule: ScheduleChoice,
         /// Modes (comma-separated).
         #[arg(

@@ -51,7 +51,7 @@ fn gapped(mode: SecondOrder, regularize_state: bool) -> DdpSolver<Generated> {
         s.iterate().unwrap();
     }
     let (xs, us) = noisy_guess(
-        &s.states().to_vec(),
+        s.states(),
         &s.running_controls(),
         2e-3,
         3,

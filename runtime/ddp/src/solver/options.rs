@@ -36,7 +36,10 @@ impl RegSchedule {
     pub const TASSA: RegSchedule = RegSchedule::Tassa { factor: 1.6 };
 }
 
-/// Solver settings. The defaults follow the seed paper's authors' setup.
+/// Solver settings. The defaults follow the seed paper's authors' setup,
+/// but for the regularization schedule: Tassa's ([`RegSchedule::TASSA`])
+/// needs 30 % fewer backward sweeps on the planar Fig. 3 protocol
+/// (`RegSchedule::Fixed` is the authors').
 #[derive(Clone, Debug, PartialEq)]
 pub struct DdpOptions {
     /// Which second-order dynamics information the backward sweep uses.
@@ -51,9 +54,10 @@ pub struct DdpOptions {
     pub cost_tol: f64,
     /// Initial regularization.
     pub reg_init: f64,
-    /// Factor on failure (non-PD `Q_uu` or no step accepted).
+    /// Factor on failure (non-PD `Q_uu` or no step accepted;
+    /// [`RegSchedule::Fixed`]).
     pub reg_increase: f64,
-    /// Divisor on success.
+    /// Divisor on success ([`RegSchedule::Fixed`]).
     pub reg_decrease: f64,
     /// Smallest regularization.
     pub reg_min: f64,
@@ -91,7 +95,7 @@ impl Default for DdpOptions {
         DdpOptions {
             mode: SecondOrder::Mrneac,
             shooting: Shooting::Single,
-            schedule: RegSchedule::Fixed,
+            schedule: RegSchedule::TASSA,
             max_iterations: 100,
             cost_tol: 1e-9,
             reg_init: 1e-3,
