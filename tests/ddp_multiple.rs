@@ -50,14 +50,7 @@ fn gapped(mode: SecondOrder, regularize_state: bool) -> DdpSolver<Generated> {
     for _ in 0..4 {
         s.iterate().unwrap();
     }
-    let (xs, us) = noisy_guess(
-        s.states(),
-        &s.running_controls(),
-        2e-3,
-        3,
-        2.0,
-        0.05,
-    );
+    let (xs, us) = noisy_guess(s.states(), &s.running_controls(), 2e-3, 3, 2.0, 0.05);
     let p = planar_bounding(Generated::new(), &small()).unwrap();
     let o = DdpOptions {
         regularize_state,
@@ -237,7 +230,7 @@ fn crocoddyls_phases_converge_from_crocoddyls_warm_start() {
     let (lowest, ratio, normal) = physical_checks(s.problem_mut(), &xs, &ls);
     // the ground clearance is a soft penalty on these phases: single
     // shooting's optimum from the same start has a swing foot 6.4 mm below
-    // the ground, this (another local optimum, cost within 0.3 %) 30 mm
+    // the ground, this (another local optimum, cost within 0.4 %) 30 mm
     assert!(lowest > -0.05, "a swing foot {lowest} m below the ground");
     assert!(ratio <= FRICTION, "friction ratio {ratio}");
     assert!(normal > 0.0, "a stance foot pulls: {normal} N");
