@@ -302,7 +302,6 @@ fn coordinates<R: Robot>(robot: &R) -> Vec<String> {
 /// the outputs into `out` (checked for writing first). Multiple shooting
 /// starts the planar bound from `x0` at every node with quasi-static
 /// controls (Crocoddyl's warm start), a guess single shooting cannot use.
-#[allow(clippy::too_many_arguments)]
 pub fn run(
     gait: GaitChoice,
     mode: SecondOrder,
