@@ -12,7 +12,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 /// The functions `rbdgen bench` times, in order.
-pub const FUNCTIONS: [&str; 13] = [
+pub const FUNCTIONS: [&str; 15] = [
     "rnea",
     "crba",
     "rnea_derivatives",
@@ -23,9 +23,11 @@ pub const FUNCTIONS: [&str; 13] = [
     "forward_derivatives",
     "forward_hess",
     "forward_hess_tensor",
+    "forward_hess_tensor_naive",
     "impact",
     "impact_derivatives",
     "impact_hess",
+    "impact_hess_tensor",
 ];
 
 /// Why a benchmark could not run or report.
@@ -246,6 +248,9 @@ pub fn call<R: ResidualDerivatives>(robot: &mut R, x: &mut Buffers, function: &s
         "forward_hess_tensor" => {
             let _ = partials.forward_hess_tensor(robot, gamma_q, gamma_l);
         }
+        "forward_hess_tensor_naive" => {
+            let _ = partials.forward_hess_tensor_naive(robot, gamma_q, gamma_l);
+        }
         "impact" => {
             let _ = partials.dynamics.impact(robot, args.q, v);
         }
@@ -254,6 +259,9 @@ pub fn call<R: ResidualDerivatives>(robot: &mut R, x: &mut Buffers, function: &s
         }
         "impact_hess" => {
             let _ = partials.impact_hess(robot, gamma_q, gamma_l);
+        }
+        "impact_hess_tensor" => {
+            let _ = partials.impact_hess_tensor(robot, gamma_q, gamma_l);
         }
         _ => return None,
     }

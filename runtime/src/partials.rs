@@ -54,6 +54,7 @@ use crate::linalg::gemm_nn_add;
 use nalgebra::{DMatrix, DVector};
 
 mod tensor;
+mod tensor_naive;
 
 /// `γ` has the wrong length.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -124,8 +125,7 @@ pub struct ContactPartials {
     xi_l: DVector<f64>,
     pi: DVector<f64>,
     d: DVector<f64>,
-    tensor: Vec<DMatrix<f64>>,
-    tensor_acc: DMatrix<f64>,
+    tensor: tensor::TensorWork,
     /// Right-hand sides, one per row: forward (3nv rows), impact (2nv rows).
     bt: DMatrix<f64>,
     ct: DMatrix<f64>,
@@ -188,8 +188,7 @@ impl ContactPartials {
             xi_l: DVector::zeros(nc),
             pi: DVector::zeros(nc),
             d: DVector::zeros(nv),
-            tensor: Vec::new(),
-            tensor_acc: DMatrix::zeros(0, 0),
+            tensor: Default::default(),
             bt: DMatrix::zeros(3 * nv, nv),
             ct: DMatrix::zeros(3 * nv, nc),
             bt_imp: DMatrix::zeros(2 * nv, nv),

@@ -360,9 +360,6 @@ pub struct ImpactStep {
     pub impulse_x: DMatrix<f64>,
     /// Contracted `∂²/∂x²` from the last [`ImpactStep::second_order`].
     pub xx: DMatrix<f64>,
-    tensor: Vec<DMatrix<f64>>,
-    unit: DVector<f64>,
-    zero_impulse: DVector<f64>,
 }
 
 impl ImpactStep {
@@ -375,9 +372,6 @@ impl ImpactStep {
             fx: DMatrix::zeros(2 * nv, 2 * nv),
             impulse_x: DMatrix::zeros(nc, 2 * nv),
             xx: DMatrix::zeros(2 * nv, 2 * nv),
-            tensor: Vec::new(),
-            unit: DVector::zeros(0),
-            zero_impulse: DVector::zeros(0),
         }
     }
 
@@ -419,9 +413,9 @@ impl ImpactStep {
     }
 
     /// [`ImpactStep::second_order`] the conventional way (the baseline of
-    /// `SecondOrder::Tensor`): forms the rank-3 tensor `∂²v⁺_i` one output
-    /// component at a time (`nv` unit contractions), then contracts it with
-    /// `γ_v`. The impulse part is contracted directly (DDP never weights it).
+    /// `SecondOrder::Tensor`): the rank-3 tensor `∂²(v⁺, Λ)/∂x²` formed, then
+    /// contracted ([`ContactPartials::impact_hess_tensor`]; allocates its
+    /// tensor on first use).
     pub fn second_order_tensor<R: ResidualDerivatives + ?Sized>(
         &mut self,
         robot: &mut R,
@@ -430,41 +424,9 @@ impl ImpactStep {
     ) -> Result<(), GammaError> {
         let n = self.n;
         check_gamma_x(n, gamma_x)?;
-        let r = self.impulse_x.nrows();
-        if self.tensor.len() != n {
-            // first use allocates the tensor (n slices of 2n × 2n)
-            self.tensor = (0..n).map(|_| DMatrix::zeros(2 * n, 2 * n)).collect();
-            self.unit = DVector::zeros(n);
-            self.zero_impulse = DVector::zeros(r);
-        }
-        for i in 0..n {
-            self.unit.fill(0.0);
-            self.unit[i] = 1.0;
-            self.partials
-                .impact_hess(robot, self.unit.as_slice(), self.zero_impulse.as_slice())?;
-            let p = &self.partials;
-            let t = &mut self.tensor[i];
-            for c in 0..n {
-                for a in 0..n {
-                    t[(a, c)] = p.impact_hess_qq[(a, c)];
-                    t[(a, n + c)] = p.impact_hess_qv[(a, c)];
-                    t[(n + c, a)] = p.impact_hess_qv[(a, c)];
-                }
-            }
-        }
-        // contract: Σ_i γ_v,i T_i (+ the impulse term, through one call)
-        self.unit.fill(0.0);
         self.partials
-            .impact_hess(robot, self.unit.as_slice(), gamma_impulse)?;
+            .impact_hess_tensor(robot, &gamma_x[n..], gamma_impulse)?;
         self.copy_impact_hess();
-        for (i, t) in self.tensor.iter().enumerate() {
-            let g = gamma_x[n + i];
-            if g != 0.0 {
-                for (o, v) in self.xx.iter_mut().zip(t.iter()) {
-                    *o += g * v;
-                }
-            }
-        }
         Ok(())
     }
 
