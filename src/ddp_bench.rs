@@ -421,6 +421,16 @@ pub fn bench_cheetah(
     con.line(&format!(
         "{nodes} nodes; medians of {reps} repetitions at the converged trajectory"
     ));
+    let row = |m: SecondOrder| rows.iter().find(|r| r.mode == mode_name(m));
+    if let (Some(a), Some(b)) = (row(SecondOrder::Mrneac), row(SecondOrder::Tensor)) {
+        let ratio = |x: f64, y: f64| finite("the Tensor / mRNEAc ratio", x / y);
+        con.line(&format!(
+            "Tensor / mRNEAc: backward sweep {:.2}x, one iteration {:.2}x, cold-solve time {:.2}x",
+            ratio(b.backward_ms, a.backward_ms)?,
+            ratio(b.iteration_ms, a.iteration_ms)?,
+            ratio(b.seconds, a.seconds)?
+        ));
+    }
     if let Some((path, fddp, ddp, per_node)) = &anchor {
         con.line(&format!(
             "Crocoddyl anchor ({}): FDDP {fddp:.3} ms/iter, DDP {ddp:.3} ms/iter, calc+calcDiff {per_node:.1} us/node",

@@ -8,8 +8,12 @@
 //! - `first_order`: `ContactPartials::forward` (`q̈, λ` and `∂(q̈, λ)/∂(q, v, τ)`);
 //! - `paper`: `forward` + `forward_hess` (the contracted second order the
 //!   paper's way, from one mRNEAc Hessian at `ξ = K⁻ᵀγ`);
-//! - `tensor`: `forward` + `forward_hess_tensor` (the rank-3 tensor formed in
-//!   full, then contracted);
+//! - `tensor`: `forward` + `forward_hess_tensor` (the conventional route at
+//!   its best: the rank-3 tensor's structurally non-zero blocks, one triangle
+//!   of the symmetric ones, formed with one multi-right-hand-side KKT solve,
+//!   then contracted);
+//! - `tensor_naive`: `forward` + `forward_hess_tensor_naive` (the first
+//!   baseline: all `(3n)²` entries, one KKT solve each);
 //! - `paper_second_order_only`: `forward_hess` alone.
 //!
 //! The paper and tensor results are checked to agree (max relative
@@ -69,6 +73,7 @@ struct Row {
     first_order: f64,
     paper: f64,
     tensor: f64,
+    tensor_naive: f64,
     paper_second_order_only: f64,
     /// Max relative difference paper vs tensor over the four Hessian blocks.
     agreement: f64,
@@ -99,7 +104,7 @@ fn max_rel_diff(a: &[DMatrix<f64>; 4], b: &[DMatrix<f64>; 4]) -> f64 {
 }
 
 /// What is timed, in the order of the CSV columns.
-const KINDS: usize = 4;
+const KINDS: usize = 5;
 
 /// One robot at its study state, ready to time.
 struct Case<R> {
@@ -198,6 +203,12 @@ impl<R: ResidualDerivatives> Timed for Case<R> {
                     p.forward_hess_tensor(robot, black_box(gq), gl).unwrap();
                     black_box(&p.hess_qq);
                 }
+                3 => {
+                    p.forward(robot, black_box(q), v, tau).unwrap();
+                    p.forward_hess_tensor_naive(robot, black_box(gq), gl)
+                        .unwrap();
+                    black_box(&p.hess_qq);
+                }
                 _ => {
                     p.forward_hess(robot, black_box(gq), gl).unwrap();
                     black_box(&p.hess_qq);
@@ -233,12 +244,13 @@ fn time_all(cases: &mut [(Box<dyn Timed>, f64)], o: &Options) -> Vec<Row> {
         .iter()
         .zip(samples)
         .map(|((c, agreement), s)| {
-            let [a, b, t, h] = s.map(median);
+            let [a, b, t, tn, h] = s.map(median);
             Row {
                 n: c.n(),
                 first_order: a,
                 paper: b,
                 tensor: t,
+                tensor_naive: tn,
                 paper_second_order_only: h,
                 agreement: *agreement,
             }
@@ -268,7 +280,7 @@ fn slope(rows: &[Row], col: impl Fn(&Row) -> f64) -> Option<f64> {
 
 type Column = (&'static str, &'static str, fn(&Row) -> f64, RGBColor);
 
-const COLUMNS: [Column; 4] = [
+const COLUMNS: [Column; 5] = [
     (
         "first_order_ns",
         "first order (forward)",
@@ -286,6 +298,12 @@ const COLUMNS: [Column; 4] = [
         "tensor: forward + forward_hess_tensor",
         |r| r.tensor,
         RGBColor(0xd6, 0x27, 0x28),
+    ),
+    (
+        "tensor_naive_ns",
+        "tensor, unstructured: forward + forward_hess_tensor_naive",
+        |r| r.tensor_naive,
+        RGBColor(0xff, 0x7f, 0x0e),
     ),
     (
         "paper_second_order_only_ns",
@@ -412,11 +430,12 @@ fn run() -> Result<(), StudyError> {
 
     println!();
     println!(
-        "{:>4} {:>14} {:>14} {:>14} {:>16} {:>13} {:>13} {:>11}",
+        "{:>4} {:>14} {:>14} {:>14} {:>14} {:>16} {:>13} {:>13} {:>11}",
         "n",
         "first_order_ns",
         "paper_ns",
         "tensor_ns",
+        "naive_ns",
         "paper_2nd_only",
         "tensor/paper",
         "paper/first",
@@ -424,11 +443,12 @@ fn run() -> Result<(), StudyError> {
     );
     for r in &rows {
         println!(
-            "{:>4} {:>14.0} {:>14.0} {:>14.0} {:>16.0} {:>13.2} {:>13.2} {:>11.1e}",
+            "{:>4} {:>14.0} {:>14.0} {:>14.0} {:>14.0} {:>16.0} {:>13.2} {:>13.2} {:>11.1e}",
             r.n,
             r.first_order,
             r.paper,
             r.tensor,
+            r.tensor_naive,
             r.paper_second_order_only,
             r.tensor / r.paper,
             r.paper / r.first_order,

@@ -21,10 +21,13 @@
 //!   the inverse-dynamics rows, `π = -e_k` for the contact rows, whose
 //!   residual is `-a_c`): `n + r` generated `mrneac_hess` calls (for the
 //!   impact, `impact_hess` calls). Each gives the whole `c`-slice at once
-//!   (`qq`, `qv`, `vv` and the mixed `M[c] = [H_qa  H_qλ]`), and the generated
-//!   code is the fastest second-derivative source the crate has; a generated
-//!   full tensor would need a new compiled function (see the report in
-//!   `scaling/README.md`).
+//!   (`qq`, `qv`, `vv` and the mixed `M[c] = [H_qa  H_qλ]`) from the fastest
+//!   second-derivative code the crate compiles. One generated function for
+//!   the whole residual tensor would do less work: on the Mini Cheetah its
+//!   traced program has 190 k operations against 30 × 52 k for the calls
+//!   (`codegen/tests/residual_tensor_ops.rs`), but it is not compiled into
+//!   the robots (36 k outputs per robot); the report of issue 11 quotes what
+//!   that would take off the baseline.
 //! * **Structural zeros.** The forward dynamics are affine in `τ` (it enters
 //!   the KKT right-hand side linearly): `R_qτ = R_vτ = R_ττ = 0` and
 //!   `R_τν = 0`, so the `ττ` block of `P` is zero, and so is `vτ`, because
