@@ -34,7 +34,9 @@
 //!   `v` meets neither `q̈` nor `λ` in a product (`R_vν = 0`), leaving
 //!   `P_vτ = R_vν ν_τ = 0`. Likewise `P_vv = R_vv`. Only `qq`, `qv`, `vv`
 //!   and `qτ` are formed. For the impact map (`z = (q, v⁻)`, linear in
-//!   `v⁻`), only `qq` and `qv⁻`; `v⁻v⁻` is zero.
+//!   `v⁻`), only `qq` and `qv⁻`; `v⁻v⁻` is zero. In the products, a contact
+//!   row's residual (`-a_c`, or `-Jc v⁺` at impact) has no `λ` (`Λ`, `d`), so
+//!   its `H_qλ` block is skipped.
 //! * **Symmetry**: the symmetric `qq` and `vv` blocks are formed and solved
 //!   for one triangle only: `3n² + n` entries of the `(3n)²` (990 of 2 916 on
 //!   the Mini Cheetah), `n(n+1)/2 + n²` for the impact.
@@ -96,14 +98,18 @@ impl Slab {
         }
     }
 
-    /// `t = [A B] ν_z` (`A` n × n, `B` n × r): every block of `z` at once.
-    fn mul_m(&mut self, a: &DMatrix<f64>, b: &DMatrix<f64>) {
-        let (n, r, nz) = (a.nrows(), b.ncols(), self.t.ncols());
-        let ld = n + r;
+    /// `t = [A B] ν_z` (`A` n × n, `B` n × r): every block of `z` at once;
+    /// `B = None` when it is structurally zero.
+    fn mul_m(&mut self, a: &DMatrix<f64>, b: Option<&DMatrix<f64>>) {
+        let (n, nz) = (a.nrows(), self.t.ncols());
+        let ld = self.nu_z.nrows();
         self.t.fill(0.0);
         let (nu, t) = (self.nu_z.as_slice(), self.t.as_mut_slice());
         gemm_nn_add((n, nz, n), 1.0, (a.as_slice(), n), (nu, ld), (t, n));
-        gemm_nn_add((n, nz, r), 1.0, (b.as_slice(), n), (&nu[n..], ld), (t, n));
+        if let Some(b) = b {
+            let r = b.ncols();
+            gemm_nn_add((n, nz, r), 1.0, (b.as_slice(), n), (&nu[n..], ld), (t, n));
+        }
     }
 
     /// `ν_zz = -K⁻¹ P` in one multi-right-hand-side solve, then
@@ -236,7 +242,8 @@ impl ContactPartials {
             }
             self.mrneac_hess_at_multipliers(robot);
             let [hqq, hqv, hvv, hqa, _] = &self.a_nn;
-            s.mul_m(hqa, &self.a_nr);
+            // a contact row's residual -a_c has no λ: its H_qλ is zero
+            s.mul_m(hqa, (c < n).then_some(&self.a_nr));
             let t = std::mem::take(&mut s.t);
             let col = s.column(c);
             // qq (lower), qv, vv (lower), qτ: P = R_zz + M ν_z + (M ν_z)ᵀ
@@ -311,9 +318,10 @@ impl ContactPartials {
                     qimpulse: self.a_nr.as_view_mut(),
                 },
             );
-            // M = [H_qd + H_qu, H_qΛ]; R_qv⁻ = -H_qd (d = v⁺ - v⁻)
+            // M = [H_qd + H_qu, H_qΛ]; R_qv⁻ = -H_qd (d = v⁺ - v⁻); a contact
+            // row's residual -Jc v⁺ has neither d nor Λ: H_qd = H_qΛ = 0
             *hqu += &*hqd;
-            s.mul_m(hqu, &self.a_nr);
+            s.mul_m(hqu, (c < n).then_some(&self.a_nr));
             let t = std::mem::take(&mut s.t);
             let col = s.column(c);
             let e = lower(col, hqq, Some(&t));
