@@ -26,8 +26,9 @@
 //!   the whole residual tensor would do less work: on the Mini Cheetah its
 //!   traced program has 190 k operations against 30 × 52 k for the calls
 //!   (`codegen/tests/residual_tensor_ops.rs`), but it is not compiled into
-//!   the robots (36 k outputs per robot); the report of issue 11 quotes what
-//!   that would take off the baseline.
+//!   the robots (36 k outputs per robot). At mrneac_hess's time per
+//!   operation it would take the Mini Cheetah's baseline from ~1.45 ms to
+//!   ~0.6-0.7 ms (README, "Speed").
 //! * **Structural zeros.** The forward dynamics are affine in `τ` (it enters
 //!   the KKT right-hand side linearly): `R_qτ = R_vτ = R_ττ = 0` and
 //!   `R_τν = 0`, so the `ττ` block of `P` is zero, and so is `vτ`, because
