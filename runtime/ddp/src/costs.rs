@@ -33,10 +33,18 @@
 //! may couple `x` and `u`, and `λ` with itself.
 
 mod barrier;
+mod jet;
 mod quadratic_barrier;
+mod state;
+mod task;
 
 pub use barrier::{FrictionCone, RelaxedBarrier, TorqueLimits};
 pub use quadratic_barrier::{LinearFrictionCone, QuadraticBarrier};
+pub use state::{FreeFlyerStateReg, StateBounds};
+pub use task::{
+    NodeCost, NodeCostSum, NodeKinematics, Reference, StateDerivatives, TaskCurvature,
+    TaskQuantity, TaskTerm,
+};
 
 use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::Axes;
@@ -184,6 +192,34 @@ pub enum CostError {
         /// The coefficient.
         mu: f64,
     },
+    /// A task-space term naming a frame the robot does not have.
+    #[error(
+        "{term}: frame {frame} does not exist, the robot has {frames} frames (its contacts, then the sidecar's frames): look it up with TaskSpace::frame_index"
+    )]
+    UnknownFrame {
+        /// The term.
+        term: &'static str,
+        /// The frame index.
+        frame: usize,
+        /// How many frames the robot has.
+        frames: usize,
+    },
+    /// A term that needs task-space kinematics in a problem built without
+    /// them.
+    #[error(
+        "a task-space term needs the robot's kinematics: build the problem with GaitBuilder::build_with_tasks (a robot implementing TaskSpace)"
+    )]
+    NoKinematics,
+    /// An activation of the wrong size for its residual.
+    #[error("{term}: the activation has {got} entries, the residual {want}")]
+    ActivationSize {
+        /// The term.
+        term: &'static str,
+        /// The activation's entries.
+        got: usize,
+        /// The residual's entries.
+        want: usize,
+    },
     /// A terminal term that reads controls or forces.
     #[error(
         "a terminal cost sees the state only, but this quadratic term selects the {selector}: use Selector::State"
@@ -288,6 +324,10 @@ fn check_len(
 pub trait Activation: Debug + Send + Sync {
     /// `(a_i(r), a_i'(r), a_i''(r))`.
     fn eval(&self, i: usize, r: f64) -> (f64, f64, f64);
+    /// Checks the activation fits a residual of `n` entries.
+    fn check_size(&self, _n: usize) -> Result<(), CostError> {
+        Ok(())
+    }
 }
 
 /// The weighted square `½ w_i r²` (diagonal weights).
@@ -298,6 +338,19 @@ impl Activation for WeightedSquare {
     fn eval(&self, i: usize, r: f64) -> (f64, f64, f64) {
         let w = self.0[i];
         (0.5 * w * r * r, w * r, w)
+    }
+    fn check_size(&self, n: usize) -> Result<(), CostError> {
+        let term = "weighted square";
+        check_len(term, "weights", self.0.len(), n, "residual entry")?;
+        match self.0.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+            None => Ok(()),
+            Some(index) => Err(CostError::BadEntry {
+                term,
+                field: "weights",
+                index,
+                value: self.0[index],
+            }),
+        }
     }
 }
 

@@ -14,15 +14,20 @@
 //! state that ends the phase.
 
 mod error;
+mod modes;
+mod node_costs;
 
 pub use error::ShootingProblemError;
+pub(crate) use node_costs::Slot;
 
-use crate::costs::{CostSum, RunningCost, TerminalCost};
+use modes::{Modes, known_names, landing_rows, swing_rows};
+use node_costs::TaskWork;
+
+use crate::costs::{CostError, CostSum, NodeCost, NodeCostSum, RunningCost, TerminalCost};
 use crate::steps::Integrator;
 use nalgebra::DVector;
 use rbdgen_runtime::ResidualDerivatives;
-use rbdgen_runtime::{Axes, Contact};
-use rbdgen_runtime::{ContactSubset, SubsetError};
+use rbdgen_runtime::{Axes, Contact, ContactSubset, TaskSpace};
 
 /// One phase of a gait: a contact mode held for `knots` steps of `h`.
 #[derive(Debug)]
@@ -41,6 +46,15 @@ pub struct Phase {
     pub cost: Box<dyn RunningCost>,
     /// Terminal cost at the state ending the phase.
     pub terminal: Option<Box<dyn TerminalCost>>,
+    /// Node costs at every running node (integrated, `h ℓ`), which may
+    /// read task-space kinematics and move knot by knot.
+    pub node_cost: NodeCostSum,
+    /// Node costs at the touchdown impact node that starts the phase, on
+    /// the pre-impact state (not integrated; Crocoddyl's impulse-node
+    /// costs). Unused if the phase starts without an impact.
+    pub impact_cost: NodeCostSum,
+    /// Node costs at the state ending the phase (with [`Phase::terminal`]).
+    pub end_cost: NodeCostSum,
 }
 
 impl Phase {
@@ -54,7 +68,28 @@ impl Phase {
             integrator: Integrator::Euler,
             cost: Box::new(CostSum::new()),
             terminal: None,
+            node_cost: NodeCostSum::new(),
+            impact_cost: NodeCostSum::new(),
+            end_cost: NodeCostSum::new(),
         }
+    }
+
+    /// Adds a node cost at every running node (see [`Phase::node_cost`]).
+    pub fn task(mut self, cost: impl NodeCost + 'static) -> Self {
+        self.node_cost.0.push(Box::new(cost));
+        self
+    }
+
+    /// Adds a node cost at the impact node starting the phase.
+    pub fn impact_task(mut self, cost: impl NodeCost + 'static) -> Self {
+        self.impact_cost.0.push(Box::new(cost));
+        self
+    }
+
+    /// Adds a node cost at the state ending the phase.
+    pub fn end_task(mut self, cost: impl NodeCost + 'static) -> Self {
+        self.end_cost.0.push(Box::new(cost));
+        self
     }
 
     /// Sets the running cost.
@@ -111,6 +146,9 @@ pub(crate) struct PhaseInfo {
     pub integrator: Integrator,
     pub cost: Box<dyn RunningCost>,
     pub terminal: Option<Box<dyn TerminalCost>>,
+    pub node_cost: NodeCostSum,
+    pub impact_cost: NodeCostSum,
+    pub end_cost: NodeCostSum,
     /// State index that ends the phase.
     pub end_state: usize,
     /// Switching constraint at `end_state`: the mode whose rows measure it
@@ -183,11 +221,33 @@ impl GaitBuilder {
     }
 
     /// Builds the problem for `robot` (compiled with every contact the gait
-    /// uses) from the initial state `x0 = [q; v]`.
+    /// uses) from the initial state `x0 = [q; v]`. Node costs that read
+    /// task-space kinematics need [`GaitBuilder::build_with_tasks`].
     pub fn build<R: ResidualDerivatives + Clone>(
         self,
         robot: R,
         x0: &[f64],
+    ) -> Result<ShootingProblem<R>, ShootingProblemError> {
+        let task = TaskWork::none(robot.nv());
+        self.build_inner(robot, x0, task)
+    }
+
+    /// [`GaitBuilder::build`] for a robot with task-space kinematics, so
+    /// node costs may read frames and the centre of mass.
+    pub fn build_with_tasks<R: ResidualDerivatives + TaskSpace + Clone>(
+        self,
+        robot: R,
+        x0: &[f64],
+    ) -> Result<ShootingProblem<R>, ShootingProblemError> {
+        let task = TaskWork::of(robot.frames().len(), robot.nv());
+        self.build_inner(robot, x0, task)
+    }
+
+    fn build_inner<R: ResidualDerivatives + Clone>(
+        self,
+        robot: R,
+        x0: &[f64],
+        task: TaskWork<R>,
     ) -> Result<ShootingProblem<R>, ShootingProblemError> {
         if self.phases.is_empty() {
             return Err(ShootingProblemError::NoPhases);
@@ -216,8 +276,19 @@ impl GaitBuilder {
         let initial = self.initial_set(&known, &sets)?;
         let modes = Modes::new(&robot, &known, &sets)?;
         let (ground, clearance) = (self.ground_height, self.clearance);
-        let (nodes, phases) = self.nodes(&known, &sets, &modes, initial, nv, nu)?;
+        let (nodes, phases) = self.nodes(&known, &sets, &modes, initial, (nv, nu), &task)?;
+        let mut knot_of = Vec::with_capacity(nodes.len());
+        for (k, n) in nodes.iter().enumerate() {
+            knot_of.push(match (k.checked_sub(1).map(|j| nodes[j]), n) {
+                (Some(prev @ NodeKind::Running { .. }), NodeKind::Running { .. }) if prev == *n => {
+                    knot_of[k - 1] + 1
+                }
+                _ => 0,
+            });
+        }
         Ok(ShootingProblem {
+            task,
+            knot_of,
             nv,
             nu,
             modes: modes.robots,
@@ -305,8 +376,8 @@ impl GaitBuilder {
         sets: &[Vec<usize>],
         modes: &Modes<R>,
         initial: Vec<usize>,
-        nv: usize,
-        nu: usize,
+        (nv, nu): (usize, usize),
+        task: &TaskWork<R>,
     ) -> Result<(Vec<NodeKind>, Vec<PhaseInfo>), ShootingProblemError> {
         let mut nodes = Vec::new();
         let mut phases: Vec<PhaseInfo> = Vec::new();
@@ -324,6 +395,17 @@ impl GaitBuilder {
                 .map_err(cost_error)?;
             if let Some(t) = &p.terminal {
                 t.check(2 * nv).map_err(cost_error)?;
+            }
+            let frames = task.frames();
+            for (sum, knots) in [
+                (&p.node_cost, p.knots),
+                (&p.impact_cost, 1),
+                (&p.end_cost, 1),
+            ] {
+                if sum.needs_kinematics() && !task.has_task_space() {
+                    return Err(cost_error(CostError::NoKinematics));
+                }
+                sum.check(2 * nv, frames, knots).map_err(cost_error)?;
             }
             let landing: Vec<usize> = set.iter().copied().filter(|k| !prev.contains(k)).collect();
             if !landing.is_empty() {
@@ -351,6 +433,9 @@ impl GaitBuilder {
                 integrator: p.integrator,
                 cost: p.cost,
                 terminal: p.terminal,
+                node_cost: p.node_cost,
+                impact_cost: p.impact_cost,
+                end_cost: p.end_cost,
                 end_state: nodes.len(),
                 switching: None,
             });
@@ -358,82 +443,6 @@ impl GaitBuilder {
         }
         Ok((nodes, phases))
     }
-}
-
-/// One robot per distinct contact mode, the modes' axes, and each phase's
-/// mode.
-struct Modes<R> {
-    robots: Vec<ContactSubset<R>>,
-    axes: Vec<Vec<Axes>>,
-    of_phase: Vec<usize>,
-}
-
-impl<R: ResidualDerivatives + Clone> Modes<R> {
-    fn new(robot: &R, known: &[Contact], sets: &[Vec<usize>]) -> Result<Self, SubsetError> {
-        let mut mode_sets: Vec<Vec<usize>> = Vec::new();
-        let mut modes = Modes {
-            robots: Vec::new(),
-            axes: Vec::new(),
-            of_phase: Vec::new(),
-        };
-        for set in sets {
-            let m = match mode_sets.iter().position(|s| s == set) {
-                Some(m) => m,
-                None => {
-                    let contacts: Vec<Contact> = set.iter().map(|&k| known[k].clone()).collect();
-                    modes.axes.push(contacts.iter().map(|c| c.axes).collect());
-                    modes
-                        .robots
-                        .push(ContactSubset::new(robot.clone(), &contacts)?);
-                    mode_sets.push(set.clone());
-                    mode_sets.len() - 1
-                }
-            };
-            modes.of_phase.push(m);
-        }
-        Ok(modes)
-    }
-}
-
-/// `'a', 'b', …`: the robot's contact names for an error message.
-fn known_names(known: &[Contact]) -> String {
-    known
-        .iter()
-        .map(|c| format!("'{}'", c.name))
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// The z rows, in the mode of `set`, of the `landing` contacts.
-fn landing_rows(known: &[Contact], set: &[usize], landing: &[usize]) -> Vec<usize> {
-    let mut rows = Vec::new();
-    let mut row0 = 0;
-    for &k in set {
-        let axes = known[k].axes;
-        if landing.contains(&k) {
-            if let Some(z) = axes.indices().position(|a| a == 2) {
-                rows.push(row0 + z);
-            }
-        }
-        row0 += axes.count();
-    }
-    rows
-}
-
-/// The z rows, in the robot's full contact rows, of the contacts not in
-/// `set` (the swing feet).
-fn swing_rows(known: &[Contact], set: &[usize]) -> Vec<usize> {
-    let mut swing = Vec::new();
-    let mut row0 = 0;
-    for (k, c) in known.iter().enumerate() {
-        if !set.contains(&k) {
-            if let Some(z) = c.axes.indices().position(|a| a == 2) {
-                swing.push(row0 + z);
-            }
-        }
-        row0 += c.axes.count();
-    }
-    swing
 }
 
 pub(crate) fn check_finite(what: &str, x: &[f64]) -> Result<(), ShootingProblemError> {
@@ -460,6 +469,10 @@ pub struct ShootingProblem<R> {
     pub(crate) x0: DVector<f64>,
     pub(crate) ground: f64,
     pub(crate) clearance: Option<Clearance>,
+    /// Task-space kinematics entry points and scratch.
+    pub(crate) task: TaskWork<R>,
+    /// Each node's knot within its phase (0 at impacts).
+    pub(crate) knot_of: Vec<usize>,
 }
 
 impl<R: ResidualDerivatives> ShootingProblem<R> {

@@ -88,6 +88,9 @@ impl Activation for QuadraticBarrier {
         };
         (0.5 * w * e * e, w * e, w)
     }
+    fn check_size(&self, n: usize) -> Result<(), CostError> {
+        self.check(n)
+    }
 }
 
 /// Crocoddyl's linearized friction cone (`FrictionCone` with

@@ -26,6 +26,7 @@ struct Settings {
 
 /// The nominal at one running node.
 struct At<'a> {
+    k: usize,
     x: &'a [f64],
     u: &'a [f64],
     l: &'a [f64],
@@ -58,6 +59,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             let ok = match &mut self.nodes[k] {
                 NodeWork::Running { phase, work } => {
                     let at = At {
+                        k,
                         x: self.nominal.xs[k].as_slice(),
                         u: self.nominal.us[k].as_slice(),
                         l: self.nominal.ls[k].as_slice(),
@@ -73,7 +75,8 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     )
                 }
                 NodeWork::Impact { phase, work } => {
-                    impact(work, &mut self.problem, *phase, sw, set)
+                    let x = self.nominal.xs[k].as_slice();
+                    impact(work, &mut self.problem, (*phase, k, x), sw, set)
                 }
             };
             if !ok {
@@ -104,10 +107,12 @@ fn running<R: ResidualDerivatives>(
     sw: &mut Sweep,
     set: Settings,
 ) -> bool {
-    let p = &problem.phases[phase];
-    let robot = &mut problem.modes[p.mode];
     // cost derivatives, integrated
     w.l.clear();
+    let second = set.mode != SecondOrder::None;
+    problem.add_node_cost(at.k, at.x, (&mut w.l.lx, &mut w.l.lxx), second);
+    let p = &problem.phases[phase];
+    let robot = &mut problem.modes[p.mode];
     p.cost.add_derivatives(at.x, at.u, at.l, &mut w.l);
     if let Some(c) = problem.clearance {
         let ground = problem.ground;
@@ -252,7 +257,7 @@ fn value_update(w: &mut RunningWork, sw: &mut Sweep) {
 fn impact<R: ResidualDerivatives>(
     w: &mut ImpactWork,
     problem: &mut ShootingProblem<R>,
-    phase: usize,
+    (phase, k, x): (usize, usize, &[f64]),
     sw: &mut Sweep,
     set: Settings,
 ) -> bool {
@@ -275,6 +280,9 @@ fn impact<R: ResidualDerivatives>(
     if set.mode != SecondOrder::None {
         sw.vxx += &step.xx;
     }
+    // the impact node's own costs, on the pre-impact state
+    let second = set.mode != SecondOrder::None;
+    problem.add_node_cost(k, x, (&mut sw.vx, &mut sw.vxx), second);
     if set.reg_state {
         let nx = sw.vxx.nrows();
         for i in 0..nx {

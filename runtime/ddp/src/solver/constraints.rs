@@ -8,7 +8,7 @@
 
 use super::DdpSolver;
 use crate::costs::CostDerivatives;
-use crate::problem::{Clearance, NodeKind, ShootingProblem};
+use crate::problem::{Clearance, NodeKind, ShootingProblem, Slot};
 use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::{MrneacArgs, MrneacHess, ResidualDerivatives, Robot};
 
@@ -292,6 +292,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         if let Some(t) = &self.problem.phases[p].terminal {
             t.add_derivatives(x, vx, vxx);
         }
+        let second = self.options.mode != crate::SecondOrder::None;
+        let at = (Slot::End, p, 0);
+        self.problem.add_node_derivatives(at, x, vx, vxx, second);
         let nv = self.problem.nv;
         let (q, _) = x.split_at(nv);
         let sigma = self.al.sigma;
@@ -319,6 +322,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             Some(t) => t.value(x),
             None => 0.0,
         };
+        c += self.problem.node_value(Slot::End, p, 0, x);
         let q = &x[..self.problem.nv];
         for sw in self.al.switches.iter_mut().filter(|s| s.phase == p) {
             self.problem.modes[sw.mode].contact_positions(q, &mut sw.point.pos);

@@ -99,6 +99,8 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                                 &mut self.al.clearance.pos,
                             );
                     }
+                    let h = self.problem.phases[*phase].h;
+                    cost += h * self.problem.node_cost(k, x.as_slice());
                 }
                 NodeWork::Impact { phase, work: w } => {
                     let p = &self.problem.phases[*phase];
@@ -114,6 +116,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                         xn[nv + i] = w.trial.v_plus[i];
                     }
                     lt[k].copy_from(&w.trial.impulse);
+                    cost += self.problem.node_cost(k, x.as_slice());
                 }
             }
             if let Some(p) = self.terminal_at[k + 1] {
@@ -263,6 +266,13 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                         );
                 }
             }
+        }
+        for k in 0..self.problem.nodes.len() {
+            let h = match self.problem.nodes[k] {
+                NodeKind::Running { phase } => self.problem.phases[phase].h,
+                NodeKind::Impact { .. } => 1.0,
+            };
+            c += h * self.problem.node_cost(k, self.nominal.xs[k].as_slice());
         }
         for k in 0..=self.problem.nodes.len() {
             if let Some(p) = self.terminal_at[k] {

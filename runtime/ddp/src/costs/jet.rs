@@ -1,0 +1,184 @@
+//! Second-order forward-mode numbers over `N` inputs (value, gradient,
+//! Hessian), for the exact derivatives of small closed-form residuals (the
+//! free-flyer's SE(3) logarithm in [`super::FreeFlyerStateReg`]). Plain
+//! arrays: nothing allocates.
+
+use std::ops::{Add, Mul, Sub};
+
+/// `f`, `∇f` and `∇²f` at a point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Jet<const N: usize> {
+    pub v: f64,
+    pub g: [f64; N],
+    pub h: [[f64; N]; N],
+}
+
+impl<const N: usize> Jet<N> {
+    /// A constant.
+    pub fn c(v: f64) -> Self {
+        Jet {
+            v,
+            g: [0.0; N],
+            h: [[0.0; N]; N],
+        }
+    }
+
+    /// Input `i` at value `v`.
+    pub fn var(v: f64, i: usize) -> Self {
+        let mut j = Self::c(v);
+        j.g[i] = 1.0;
+        j
+    }
+
+    /// `φ(self)` for `φ` with value, first and second derivative `(f, d1,
+    /// d2)` at `self.v`.
+    pub fn map(self, (f, d1, d2): (f64, f64, f64)) -> Self {
+        let mut out = Self::c(f);
+        for a in 0..N {
+            out.g[a] = d1 * self.g[a];
+            for b in 0..N {
+                out.h[a][b] = d1 * self.h[a][b] + d2 * self.g[a] * self.g[b];
+            }
+        }
+        out
+    }
+
+    /// `s · self`.
+    pub fn scale(mut self, s: f64) -> Self {
+        self.v *= s;
+        for a in 0..N {
+            self.g[a] *= s;
+            for b in 0..N {
+                self.h[a][b] *= s;
+            }
+        }
+        self
+    }
+
+    pub fn sin(self) -> Self {
+        let (s, c) = self.v.sin_cos();
+        self.map((s, c, -s))
+    }
+
+    pub fn cos(self) -> Self {
+        let (s, c) = self.v.sin_cos();
+        self.map((c, -s, -c))
+    }
+}
+
+impl<const N: usize> Add for Jet<N> {
+    type Output = Self;
+    fn add(mut self, o: Self) -> Self {
+        self.v += o.v;
+        for a in 0..N {
+            self.g[a] += o.g[a];
+            for b in 0..N {
+                self.h[a][b] += o.h[a][b];
+            }
+        }
+        self
+    }
+}
+
+impl<const N: usize> Sub for Jet<N> {
+    type Output = Self;
+    fn sub(self, o: Self) -> Self {
+        self + o.scale(-1.0)
+    }
+}
+
+impl<const N: usize> Mul for Jet<N> {
+    type Output = Self;
+    fn mul(self, o: Self) -> Self {
+        let mut out = Self::c(self.v * o.v);
+        for a in 0..N {
+            out.g[a] = self.g[a] * o.v + self.v * o.g[a];
+            for b in 0..N {
+                out.h[a][b] = self.h[a][b] * o.v
+                    + self.v * o.h[a][b]
+                    + self.g[a] * o.g[b]
+                    + self.g[b] * o.g[a];
+            }
+        }
+        out
+    }
+}
+
+/// `Σ a_i b_i`.
+pub(crate) fn dot<const N: usize>(a: &[Jet<N>; 3], b: &[Jet<N>; 3]) -> Jet<N> {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// `a × b`.
+pub(crate) fn cross<const N: usize>(a: &[Jet<N>; 3], b: &[Jet<N>; 3]) -> [Jet<N>; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// The rotation `R = Rz(yaw) Ry(pitch) Rx(roll)` (intrinsic Z-Y-X, the
+/// fixed convention of the floating root), row-major.
+pub(crate) fn rotation_zyx<const N: usize>(
+    yaw: Jet<N>,
+    pitch: Jet<N>,
+    roll: Jet<N>,
+) -> [[Jet<N>; 3]; 3] {
+    let (cz, sz) = (yaw.cos(), yaw.sin());
+    let (cy, sy) = (pitch.cos(), pitch.sin());
+    let (cx, sx) = (roll.cos(), roll.sin());
+    [
+        [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
+        [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
+        [sy.scale(-1.0), cy * sx, cy * cx],
+    ]
+}
+
+/// `θ / sin θ` as a function of `c = cos θ` with its first and second
+/// derivatives in `c` (smooth at `c = 1`, where a series is used).
+fn theta_over_sin(c: f64) -> (f64, f64, f64) {
+    let u = 1.0 - c;
+    if u < 1e-5 {
+        (
+            1.0 + u / 3.0 + 2.0 * u * u / 15.0 + 2.0 * u * u * u / 35.0,
+            -(1.0 / 3.0 + 4.0 * u / 15.0 + 6.0 * u * u / 35.0),
+            4.0 / 15.0 + 12.0 * u / 35.0,
+        )
+    } else {
+        let w = 1.0 - c * c;
+        let g = c.clamp(-1.0, 1.0).acos() / w.sqrt();
+        let d1 = (c * g - 1.0) / w;
+        (g, d1, (g + 3.0 * c * d1) / w)
+    }
+}
+
+/// `log₃(R)`: the rotation vector `θ a` of a rotation matrix (row-major),
+/// exact with its derivatives for rotations below π.
+pub(crate) fn log3<const N: usize>(r: &[[Jet<N>; 3]; 3]) -> [Jet<N>; 3] {
+    let c = (r[0][0] + r[1][1] + r[2][2] - Jet::c(1.0)).scale(0.5);
+    let g = c.map(theta_over_sin(c.v));
+    let half = |a: Jet<N>, b: Jet<N>| (a - b).scale(0.5);
+    [
+        g * half(r[2][1], r[1][2]),
+        g * half(r[0][2], r[2][0]),
+        g * half(r[1][0], r[0][1]),
+    ]
+}
+
+/// `β(θ²)` of `V⁻¹(ω) = I − ½ ω^ + β ω^²` (the SE(3) logarithm's
+/// translation part), its series in `s = θ²` to `s⁴` with derivatives:
+/// exact to 1e-10 relative for rotations below 1 rad.
+pub(crate) fn beta(s: f64) -> (f64, f64, f64) {
+    let k = [
+        1.0 / 12.0,
+        1.0 / 720.0,
+        1.0 / 30240.0,
+        1.0 / 1209600.0,
+        1.0 / 47900160.0,
+    ];
+    let f = k[0] + s * (k[1] + s * (k[2] + s * (k[3] + s * k[4])));
+    let d1 = k[1] + s * (2.0 * k[2] + s * (3.0 * k[3] + s * 4.0 * k[4]));
+    let d2 = 2.0 * k[2] + s * (6.0 * k[3] + s * 12.0 * k[4]);
+    (f, d1, d2)
+}
