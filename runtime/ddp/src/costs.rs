@@ -37,6 +37,8 @@ mod jet;
 mod quadratic_barrier;
 mod state;
 mod task;
+#[cfg(test)]
+mod task_tests;
 
 pub use barrier::{FrictionCone, RelaxedBarrier, TorqueLimits};
 pub use quadratic_barrier::{LinearFrictionCone, QuadraticBarrier};

@@ -167,18 +167,40 @@ pub(crate) fn log3<const N: usize>(r: &[[Jet<N>; 3]; 3]) -> [Jet<N>; 3] {
 }
 
 /// `β(θ²)` of `V⁻¹(ω) = I − ½ ω^ + β ω^²` (the SE(3) logarithm's
-/// translation part), its series in `s = θ²` to `s⁴` with derivatives:
-/// exact to 1e-10 relative for rotations below 1 rad.
+/// translation part), `β = (1 − (θ/2) cot(θ/2)) / θ²`, with its first and
+/// second derivatives in `s = θ²`: its Bernoulli series to `s⁶` below 1 rad, the closed
+/// form above (exact below 2π).
 pub(crate) fn beta(s: f64) -> (f64, f64, f64) {
-    let k = [
-        1.0 / 12.0,
-        1.0 / 720.0,
-        1.0 / 30240.0,
-        1.0 / 1209600.0,
-        1.0 / 47900160.0,
-    ];
-    let f = k[0] + s * (k[1] + s * (k[2] + s * (k[3] + s * k[4])));
-    let d1 = k[1] + s * (2.0 * k[2] + s * (3.0 * k[3] + s * 4.0 * k[4]));
-    let d2 = 2.0 * k[2] + s * (6.0 * k[3] + s * 12.0 * k[4]);
-    (f, d1, d2)
+    if s < 1.0 {
+        // |B_2n| / (2n)!, n = 1..7
+        let k = [
+            1.0 / 12.0,
+            1.0 / 720.0,
+            1.0 / 30240.0,
+            1.0 / 1209600.0,
+            1.0 / 47900160.0,
+            691.0 / (2730.0 * 479001600.0),
+            7.0 / (6.0 * 87178291200.0),
+        ];
+        let (mut f, mut d1, mut d2) = (0.0, 0.0, 0.0);
+        for (n, &c) in k.iter().enumerate().rev() {
+            let n = n as f64;
+            f = f * s + c;
+            if n >= 1.0 {
+                d1 = d1 * s + n * c;
+            }
+            if n >= 2.0 {
+                d2 = d2 * s + n * (n - 1.0) * c;
+            }
+        }
+        return (f, d1, d2);
+    }
+    let t = s.sqrt();
+    let cot = 1.0 / (0.5 * t).tan();
+    let csc2 = 1.0 + cot * cot;
+    let f = 1.0 / s - cot / (2.0 * t);
+    // derivatives in θ, then in s = θ²
+    let f1 = -2.0 / (s * t) + csc2 / (4.0 * t) + cot / (2.0 * s);
+    let f2 = 6.0 / (s * s) - csc2 * cot / (4.0 * t) - csc2 / (2.0 * s) - cot / (s * t);
+    (f, f1 / (2.0 * t), (f2 - f1 / t) / (4.0 * s))
 }

@@ -134,9 +134,8 @@ impl NodeCost for Quadratic {
 /// rates, then joints). Entries of `r` and `weights`, per half of `x`:
 ///
 /// * `0..3`: the base pose's `log₆(M_ref⁻¹ M)` linear part `V⁻¹(ω) R_refᵀ
-///   (p − p_ref)` (exact to 1e-10 relative for relative rotations below 1
-///   rad: a series), `3..6`: its angular part `ω = log₃(R_refᵀ R)` (exact
-///   below π);
+///   (p − p_ref)`, `3..6`: its angular part `ω = log₃(R_refᵀ R)` (exact for
+///   relative rotations below π);
 /// * `6..nv`: joints, `q − q_ref`;
 /// * `nv..nv+3`: the base's linear velocity in the base frame, `Rᵀ ṗ −
 ///   R_refᵀ ṗ_ref`; `nv+3..nv+6`: its body angular velocity `E(θ) θ̇ −
