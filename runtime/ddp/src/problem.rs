@@ -36,7 +36,9 @@ pub struct Phase {
     pub name: String,
     /// Names of the robot's contacts active in this phase.
     pub contacts: Vec<String>,
-    /// Number of running nodes.
+    /// Number of running nodes (0 is allowed for the last phase when it
+    /// starts with a touchdown: the gait then ends at the post-impact state,
+    /// as Crocoddyl's problems end with an impulse and a terminal model).
     pub knots: usize,
     /// Time step (s).
     pub h: f64,
@@ -306,7 +308,8 @@ impl GaitBuilder {
     fn contact_sets(&self, known: &[Contact]) -> Result<Vec<Vec<usize>>, ShootingProblemError> {
         let mut sets: Vec<Vec<usize>> = Vec::new();
         for (index, p) in self.phases.iter().enumerate() {
-            if p.knots == 0 {
+            // the last phase may be a touchdown alone (checked in `nodes`)
+            if p.knots == 0 && index + 1 < self.phases.len() {
                 return Err(ShootingProblemError::NoKnots {
                     index,
                     name: p.name.clone(),
@@ -416,6 +419,11 @@ impl GaitBuilder {
                     }
                 }
                 nodes.push(NodeKind::Impact { phase: index });
+            } else if p.knots == 0 {
+                return Err(ShootingProblemError::NoKnots {
+                    index,
+                    name: p.name.clone(),
+                });
             }
             for _ in 0..p.knots {
                 nodes.push(NodeKind::Running { phase: index });

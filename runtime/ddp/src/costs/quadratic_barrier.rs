@@ -112,6 +112,10 @@ pub struct LinearFrictionCone {
     pub contacts: Vec<Axes>,
     /// Whether each cone has the unilateral row `−λ_z ≤ 0`.
     pub unilateral: bool,
+    /// The inner pyramid (`μ/√2` on 3D contacts, Crocoddyl's `inner_appr =
+    /// true`, the default) or facets at `μ` itself (`inner_appr = false`,
+    /// what `SimpleQuadrupedalGaitProblem` builds: [`LinearFrictionCone::outer`]).
+    pub inner: bool,
     /// The activation of the facet rows (`ub = 0`, `lb = −∞`).
     pub activation: QuadraticBarrier,
 }
@@ -130,6 +134,7 @@ impl LinearFrictionCone {
             mu,
             contacts: contacts.to_vec(),
             unilateral,
+            inner: true,
             activation: QuadraticBarrier {
                 lower: DVector::from_element(n, f64::NEG_INFINITY),
                 upper: DVector::zeros(n),
@@ -138,6 +143,13 @@ impl LinearFrictionCone {
         };
         cone.check_self()?;
         Ok(cone)
+    }
+
+    /// Facets at `μ` itself, not the inner pyramid (Crocoddyl's
+    /// `FrictionCone(R, mu, 4, inner_appr = false)`).
+    pub fn outer(mut self) -> Self {
+        self.inner = false;
+        self
     }
 
     /// The number of facet rows (residual entries).
@@ -161,7 +173,7 @@ impl LinearFrictionCone {
             let z = axes.indices().position(|a| a == 2).map(|k| row0 + k);
             if let Some(z) = z {
                 let nt = axes.count() - 1;
-                let mu = if nt == 2 {
+                let mu = if nt == 2 && self.inner {
                     self.mu / std::f64::consts::SQRT_2
                 } else {
                     self.mu

@@ -10,7 +10,9 @@ pub enum ShootingProblemError {
     #[error("the gait has no phases: add at least one with GaitBuilder::phase")]
     NoPhases,
     /// A phase with no knots.
-    #[error("phase {index} ('{name}') has no knots: give it at least one running node")]
+    #[error(
+        "phase {index} ('{name}') has no knots: give it at least one running node (only a last phase that starts with a touchdown may have none)"
+    )]
     NoKnots {
         /// Phase index.
         index: usize,

@@ -9,6 +9,8 @@
 //!   physical checks of a solution;
 //! * [`crocoddyl_phases`]: Crocoddyl's ANYmal bounding phase structure on
 //!   the Mini Cheetah with Crocoddyl's quasi-static warm start;
+//! * [`anymal`]: Crocoddyl's own ANYmal bounding, walking and jumping
+//!   problems (`SimpleQuadrupedalGaitProblem`) term by term;
 //! * here: what they share — the robot's mass, a policy simulated through
 //!   a problem's hybrid dynamics, and the Wiener-noise guesses of the
 //!   paper's protocol.
@@ -16,6 +18,7 @@
 //! Where these differ from the authors' code (read from their public
 //! MATLAB) is said in each module's docs.
 
+pub mod anymal;
 pub mod crocoddyl_phases;
 pub mod mini_cheetah;
 pub mod planar_bound;

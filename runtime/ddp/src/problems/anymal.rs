@@ -1,0 +1,563 @@
+//! Crocoddyl's `SimpleQuadrupedalGaitProblem` (crocoddyl 3.2.1,
+//! `crocoddyl/utils/quadruped.py`) rebuilt term by term for ANYmal:
+//! [`bounding`], [`walking`] and [`jumping`] with the example's parameters
+//! ([`GaitSpec::bounding`], [`GaitSpec::walking`], [`JumpSpec::default`]),
+//! and its warm start ([`solver`]: `x0` everywhere, quasi-static controls).
+//! The derivation, node by node, is in `docs/crocoddyl-gaits.md`.
+//!
+//! Every running node (symplectic Euler, `h` = 10 ms, the phase's feet in
+//! contact) pays, times `h`: `comTrack` 1e6 ½‖c − c_ref,k‖² (step phases),
+//! `footTrack` 1e6 ½‖p_f − p_ref,k‖² per swing foot (references per knot),
+//! the friction cone 1e1 (μ = 0.7 facets, `inner_appr = false`, plus `f_z ≥
+//! 0`) per support foot, `stateReg` 1e1 ½ Σ (w_i r_i)² with `w = [0×3,
+//! 500×3, 0.01×12, 10×6, 1×12]` on Crocoddyl's tangent-space residual
+//! ([`FreeFlyerStateReg`]), `ctrlReg` 1e-1 ½‖u‖² and `stateBounds` 1e3 on
+//! the URDF's joint position and velocity limits ([`StateBounds`]). A
+//! touchdown node pays (not times `h`, on the pre-impact state) `footTrack`
+//! 1e7 on the landing feet (the last swing reference) and `stateReg` 1e1
+//! with `w = [1×6, 10×12, 10×18]`. The end state pays the terminal model's
+//! state terms without `h`.
+//!
+//! Differences from Crocoddyl that remain: the impact map makes every foot
+//! of the new mode stick (Crocoddyl's impulse acts on the landing feet
+//! only; the others are already at rest in stance); the contact
+//! constraint has no Baumgarte term until `Phase` has one (Crocoddyl:
+//! `[K_p, K_d] = [0, 50]`); states are integrated in Euler coordinates, so
+//! a trajectory without gaps in ours has O(h²) gaps in Crocoddyl's SE(3)
+//! integration.
+
+use super::crocoddyl_phases::quasi_static;
+use crate::costs::{
+    CostSum, FreeFlyerStateReg, LinearFrictionCone, Quadratic, Reference, Selector, StateBounds,
+    TaskQuantity, TaskTerm,
+};
+use crate::{DdpOptions, DdpSolver, GaitBuilder, Integrator, Phase};
+use crate::{ShootingProblem, ShootingProblemError};
+use rbdgen_runtime::{Axes, ResidualDerivatives, TaskKinematics, TaskSpace};
+
+/// The feet (contact and frame names), in Crocoddyl's argument order.
+pub const FEET: [&str; 4] = ["LF_FOOT", "RF_FOOT", "LH_FOOT", "RH_FOOT"];
+const LF: usize = 0;
+const RF: usize = 1;
+const LH: usize = 2;
+const RH: usize = 3;
+
+/// The SRDF's "standing" joint angles (HAA, HFE, KFE) of the LF, RF, LH,
+/// RH legs, and the base height (m).
+pub const STANDING: [(&str, f64); 13] = [
+    ("LF_HAA", -0.1),
+    ("LF_HFE", 0.7),
+    ("LF_KFE", -1.0),
+    ("RF_HAA", 0.1),
+    ("RF_HFE", 0.7),
+    ("RF_KFE", -1.0),
+    ("LH_HAA", -0.1),
+    ("LH_HFE", -0.7),
+    ("LH_KFE", 1.0),
+    ("RH_HAA", 0.1),
+    ("RH_HFE", -0.7),
+    ("RH_KFE", 1.0),
+    ("root_z", 0.4792),
+];
+
+/// Parameters of a footstep gait (Crocoddyl's `createBoundingProblem` /
+/// `createWalkingProblem` arguments).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GaitSpec {
+    /// Step length (m).
+    pub step_length: f64,
+    /// Step height (m).
+    pub step_height: f64,
+    /// Time step (s).
+    pub h: f64,
+    /// Knots per step phase.
+    pub step_knots: usize,
+    /// Knots per support phase.
+    pub support_knots: usize,
+}
+
+impl GaitSpec {
+    /// `quadrupedal_gaits_fwddyn.py`'s bounding: 0.15 m, 0.1 m, 10 ms,
+    /// 25 and 5 knots.
+    pub fn bounding() -> Self {
+        GaitSpec {
+            step_length: 0.15,
+            step_height: 0.1,
+            h: 1e-2,
+            step_knots: 25,
+            support_knots: 5,
+        }
+    }
+
+    /// Its walking: 0.25 m, 0.15 m, 10 ms, 25 and 2 knots.
+    pub fn walking() -> Self {
+        GaitSpec {
+            step_length: 0.25,
+            step_height: 0.15,
+            h: 1e-2,
+            step_knots: 25,
+            support_knots: 2,
+        }
+    }
+}
+
+/// Parameters of Crocoddyl's `createJumpingProblem`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JumpSpec {
+    /// Jump height (m).
+    pub height: f64,
+    /// Jump displacement (m, world).
+    pub length: [f64; 3],
+    /// Time step (s).
+    pub h: f64,
+    /// Knots on the ground, before and after the flight.
+    pub ground_knots: usize,
+    /// Knots of each half of the flight.
+    pub flying_knots: usize,
+}
+
+impl Default for JumpSpec {
+    /// The example's jump: 0.15 m high, 0.3 m sideways, 10 ms, 10 ground
+    /// and 2 × 20 flying knots.
+    fn default() -> Self {
+        JumpSpec {
+            height: 0.15,
+            length: [0.0, 0.3, 0.0],
+            h: 1e-2,
+            ground_knots: 10,
+            flying_knots: 20,
+        }
+    }
+}
+
+/// ANYmal's SRDF "standing" state for `robot` (zero velocity, base at the
+/// origin, level), found by coordinate name.
+pub fn standing_state<R: TaskSpace>(robot: &R) -> Result<Vec<f64>, ShootingProblemError> {
+    let nv = robot.nv();
+    let mut x = vec![0.0; 2 * nv];
+    for (name, value) in STANDING {
+        let Some(i) = (0..nv).find(|&i| robot.coordinate_name(i) == name) else {
+            return Err(wrong(format!(
+                "the robot has no coordinate `{name}`: ANYmal's joints and a floating root are needed"
+            )));
+        };
+        x[i] = value;
+    }
+    Ok(x)
+}
+
+fn wrong(what: String) -> ShootingProblemError {
+    ShootingProblemError::WrongRobot {
+        problem: "ANYmal gait",
+        what,
+    }
+}
+
+/// What every node of a gait shares: the robot's feet, weights, bounds.
+struct Gait {
+    nv: usize,
+    h: f64,
+    x0: Vec<f64>,
+    /// Frame index of each foot.
+    frames: [usize; 4],
+    /// Foot positions and CoM at `x0`.
+    feet0: [[f64; 3]; 4],
+    com0: [f64; 3],
+    bounds: StateBounds,
+}
+
+impl Gait {
+    fn new<R: TaskSpace>(robot: &mut R, x0: &[f64], h: f64) -> Result<Self, ShootingProblemError> {
+        let nv = robot.nv();
+        if nv < 7 || robot.coordinate_name(0) != "root_x" || robot.coordinate_name(5) != "root_rx" {
+            return Err(wrong(
+                "it needs a floating root (root_x … root_rx first, sidecar `root = \"floating\"`)"
+                    .into(),
+            ));
+        }
+        if x0.len() != 2 * nv {
+            return Err(ShootingProblemError::WrongSize {
+                what: "the initial state x0 = [q; v]".into(),
+                expected: 2 * nv,
+                got: x0.len(),
+            });
+        }
+        let xyz = Axes::parse("xyz").ok();
+        let mut frames = [0; 4];
+        for (k, foot) in FEET.iter().enumerate() {
+            let contact = robot.contacts().iter().find(|c| c.name == *foot);
+            if contact.map(|c| Some(c.axes)) != Some(xyz) {
+                return Err(wrong(format!(
+                    "it needs a contact `{foot}` with axes xyz (ANYmal's sidecar)"
+                )));
+            }
+            frames[k] = robot
+                .frame_index(foot)
+                .ok_or_else(|| wrong(format!("the robot has no frame `{foot}`")))?;
+        }
+        let nf = robot.frames().len();
+        let (mut pos, mut vel, mut com) = (vec![0.0; 3 * nf], vec![0.0; 3 * nf], [0.0; 3]);
+        let mut m = [
+            nalgebra::DMatrix::zeros(3 * nf, nv),
+            nalgebra::DMatrix::zeros(3 * nf, nv),
+            nalgebra::DMatrix::zeros(3, nv),
+        ];
+        let [pd, vd, cd] = &mut m;
+        let (q, v) = x0.split_at(nv);
+        robot.task_kinematics(
+            q,
+            v,
+            TaskKinematics {
+                pos: &mut pos,
+                vel: &mut vel,
+                com: &mut com,
+                pos_dq: pd.as_view_mut(),
+                vel_dq: vd.as_view_mut(),
+                com_dq: cd.as_view_mut(),
+            },
+        );
+        let feet0 = frames.map(|f| [pos[3 * f], pos[3 * f + 1], pos[3 * f + 2]]);
+        let bounds =
+            StateBounds::from_limits(robot.position_limits(), robot.velocity_limits(), 1e3)
+                .map_err(|source| ShootingProblemError::Cost {
+                    index: 0,
+                    name: "state bounds".into(),
+                    source,
+                })?;
+        Ok(Gait {
+            nv,
+            h,
+            x0: x0.to_vec(),
+            frames,
+            feet0,
+            com0: com,
+            bounds,
+        })
+    }
+
+    /// `stateReg` of a running (and the terminal) node: 1e1 · w².
+    fn running_reg(&self) -> FreeFlyerStateReg {
+        let nv = self.nv;
+        let w: Vec<f64> = (0..2 * nv)
+            .map(|i| match i {
+                0..3 => 0.0,
+                3..6 => 500.0,
+                i if i < nv => 0.01,
+                i if i < nv + 6 => 10.0,
+                _ => 1.0,
+            })
+            .map(|w: f64| 1e1 * w * w)
+            .collect();
+        FreeFlyerStateReg::new(&self.x0, &w)
+    }
+
+    /// `stateReg` of an impulse node: 1e1 · w², `w = [1×6, 10×12, 10×18]`.
+    fn impulse_reg(&self) -> FreeFlyerStateReg {
+        let w: Vec<f64> = (0..2 * self.nv)
+            .map(|i| if i < 6 { 1e1 } else { 1e1 * 100.0 })
+            .collect();
+        FreeFlyerStateReg::new(&self.x0, &w)
+    }
+
+    /// A running phase (`createSwingFootModel`) on the `support` feet, with
+    /// an optional CoM path and swing-foot paths.
+    fn running(
+        &self,
+        name: &str,
+        support: &[usize],
+        knots: usize,
+        com: Option<Reference>,
+        swing: Vec<(usize, Reference)>,
+    ) -> Result<Phase, ShootingProblemError> {
+        let names: Vec<&str> = support.iter().map(|&f| FEET[f]).collect();
+        let nu = self.nv - 6;
+        let mut cost = CostSum::new().with(Quadratic::new(
+            Selector::Control,
+            &vec![0.0; nu],
+            &vec![1e-1; nu],
+        ));
+        if !support.is_empty() {
+            let xyz = Axes::parse("xyz").map_err(|e| wrong(e.to_string()))?;
+            let xyz = vec![xyz; support.len()];
+            let cone = LinearFrictionCone::new(0.7, &xyz, 1e1, true)
+                .map_err(|source| ShootingProblemError::Cost {
+                    index: 0,
+                    name: name.into(),
+                    source,
+                })?
+                .outer();
+            cost = cost.with(cone);
+        }
+        cost = cost.with(self.bounds.clone());
+        let mut p = Phase::new(name, &names, knots, self.h)
+            .integrator(Integrator::SymplecticEuler)
+            .cost(cost)
+            .task(self.running_reg());
+        if let Some(c) = com {
+            p = p.task(TaskTerm::new(TaskQuantity::CoM, c, 1e6));
+        }
+        for (f, r) in swing {
+            p = p.task(TaskTerm::new(
+                TaskQuantity::Translation(self.frames[f]),
+                r,
+                1e6,
+            ));
+        }
+        Ok(p)
+    }
+
+    /// The touchdown costs of `phase` (`createImpulseModel`): footTrack 1e7
+    /// on the `landed` feet at their references, and the impulse stateReg.
+    fn touchdown(&self, mut phase: Phase, landed: &[(usize, [f64; 3])]) -> Phase {
+        for &(f, r) in landed {
+            let t = TaskTerm::new(
+                TaskQuantity::Translation(self.frames[f]),
+                Reference::Fixed(r),
+                1e7,
+            );
+            phase = phase.impact_task(t);
+        }
+        phase.impact_task(self.impulse_reg())
+    }
+
+    /// The terminal model's state terms at the phase's end (no `h`).
+    fn terminal(&self, phase: Phase) -> Phase {
+        phase
+            .end_task(self.running_reg())
+            .end_task(self.bounds.clone())
+    }
+
+    /// `createFootstepModels`: a step phase on `support` swinging `swing`
+    /// (feet starting at `feet`, the CoM path from `com`), updating both
+    /// as Crocoddyl does; the step phase and the touchdown references.
+    fn footstep(
+        &self,
+        name: &str,
+        com: &mut [f64; 3],
+        feet: &mut [[f64; 3]; 4],
+        (length, height, knots): (f64, f64, usize),
+        support: &[usize],
+        swing: &[usize],
+    ) -> Result<(Phase, Vec<(usize, [f64; 3])>), ShootingProblemError> {
+        let share = swing.len() as f64 / (support.len() + swing.len()) as f64;
+        let n = knots as f64;
+        let half = n / 2.0;
+        let mut paths: Vec<Vec<[f64; 3]>> = vec![Vec::with_capacity(knots); swing.len()];
+        let mut com_path = Vec::with_capacity(knots);
+        for k in 0..knots {
+            let kf = k as f64;
+            let z = if kf < half {
+                height * kf / half
+            } else if kf == half {
+                height
+            } else {
+                height * (1.0 - (kf - half) / half)
+            };
+            let dx = length * (kf + 1.0) / n;
+            for (path, &f) in paths.iter_mut().zip(swing) {
+                let p = feet[f];
+                path.push([p[0] + dx, p[1], p[2] + z]);
+            }
+            com_path.push([com[0] + dx * share, com[1], com[2]]);
+        }
+        let landed: Vec<(usize, [f64; 3])> = swing
+            .iter()
+            .zip(&paths)
+            .map(|(&f, p)| (f, p[knots - 1]))
+            .collect();
+        let refs = swing
+            .iter()
+            .zip(paths)
+            .map(|(&f, p)| (f, Reference::PerKnot(p)))
+            .collect();
+        let phase = self.running(
+            name,
+            support,
+            knots,
+            Some(Reference::PerKnot(com_path)),
+            refs,
+        )?;
+        com[0] += length * share;
+        for &f in swing {
+            feet[f][0] += length;
+        }
+        Ok((phase, landed))
+    }
+
+    /// The initial CoM reference: the feet's mean in x, y and the CoM's
+    /// height.
+    fn com_ref(&self, feet: &[[f64; 3]; 4]) -> [f64; 3] {
+        let mean = |i: usize| feet.iter().map(|p| p[i]).sum::<f64>() / 4.0;
+        [mean(0), mean(1), self.com0[2]]
+    }
+}
+
+const ALL: [usize; 4] = [LF, RF, LH, RH];
+
+/// Builds the problem of `phases` (touchdown costs already attached).
+fn build<R: ResidualDerivatives + TaskSpace + Clone>(
+    robot: R,
+    x0: &[f64],
+    phases: Vec<Phase>,
+) -> Result<ShootingProblem<R>, ShootingProblemError> {
+    let mut g = GaitBuilder::new()
+        .initial_contacts(&FEET)
+        .without_switching_constraints();
+    for p in phases {
+        g = g.phase(p);
+    }
+    g.build_with_tasks(robot, x0)
+}
+
+/// Crocoddyl's `createBoundingProblem` from `x0`: support, front feet
+/// swing (on the hind pair), their touchdown, support, hind feet swing,
+/// their touchdown, the terminal model (60 running + 2 impact nodes with
+/// [`GaitSpec::bounding`]).
+pub fn bounding<R: ResidualDerivatives + TaskSpace + Clone>(
+    mut robot: R,
+    x0: &[f64],
+    spec: GaitSpec,
+) -> Result<ShootingProblem<R>, ShootingProblemError> {
+    let g = Gait::new(&mut robot, x0, spec.h)?;
+    let mut feet = g.feet0;
+    let mut com = g.com_ref(&feet);
+    let step = (spec.step_length, spec.step_height, spec.step_knots);
+    let support = || g.running("support", &ALL, spec.support_knots, None, Vec::new());
+    let (front, front_down) = g.footstep(
+        "front swing",
+        &mut com,
+        &mut feet,
+        step,
+        &[LH, RH],
+        &[LF, RF],
+    )?;
+    let (hind, hind_down) = g.footstep(
+        "hind swing",
+        &mut com,
+        &mut feet,
+        step,
+        &[LF, RF],
+        &[LH, RH],
+    )?;
+    let end = g.terminal(g.touchdown(
+        g.running("terminal", &ALL, 0, None, Vec::new())?,
+        &hind_down,
+    ));
+    let phases = vec![
+        support()?,
+        front,
+        g.touchdown(support()?, &front_down),
+        hind,
+        end,
+    ];
+    build(robot, x0, phases)
+}
+
+/// Crocoddyl's `createWalkingProblem` on a fresh gait object (its first
+/// two steps half as long): support, RH step, RF step, support, LH step,
+/// LF step, the terminal model (104 running + 4 impact nodes with
+/// [`GaitSpec::walking`]).
+pub fn walking<R: ResidualDerivatives + TaskSpace + Clone>(
+    mut robot: R,
+    x0: &[f64],
+    spec: GaitSpec,
+) -> Result<ShootingProblem<R>, ShootingProblemError> {
+    let g = Gait::new(&mut robot, x0, spec.h)?;
+    let mut feet = g.feet0;
+    let mut com = g.com_ref(&feet);
+    let (l, hgt, n) = (spec.step_length, spec.step_height, spec.step_knots);
+    let support = || g.running("support", &ALL, spec.support_knots, None, Vec::new());
+    let mut phases = vec![support()?];
+    let plan: [(&str, f64, [usize; 3], usize); 4] = [
+        ("RH step", 0.5 * l, [LF, RF, LH], RH),
+        ("RF step", 0.5 * l, [LF, LH, RH], RF),
+        ("LH step", l, [LF, RF, RH], LH),
+        ("LF step", l, [RF, LH, RH], LF),
+    ];
+    let mut landed: Vec<(usize, [f64; 3])> = Vec::new();
+    for (i, (name, len, stance, swing)) in plan.into_iter().enumerate() {
+        if i == 2 {
+            phases.push(g.touchdown(support()?, &landed));
+            landed.clear();
+        }
+        let (p, down) = g.footstep(name, &mut com, &mut feet, (len, hgt, n), &stance, &[swing])?;
+        phases.push(if landed.is_empty() {
+            p
+        } else {
+            g.touchdown(p, &landed)
+        });
+        landed = down;
+    }
+    let end = g.running("terminal", &ALL, 0, None, Vec::new())?;
+    phases.push(g.terminal(g.touchdown(end, &landed)));
+    build(robot, x0, phases)
+}
+
+/// Crocoddyl's `createJumpingProblem`: take-off on four feet, flying up
+/// (a CoM path), flying down, the four-foot touchdown, landed (a fixed CoM
+/// goal), its last model as the terminal one (59 running + 1 impact nodes
+/// with [`JumpSpec::default`]).
+pub fn jumping<R: ResidualDerivatives + TaskSpace + Clone>(
+    mut robot: R,
+    x0: &[f64],
+    spec: JumpSpec,
+) -> Result<ShootingProblem<R>, ShootingProblemError> {
+    let g = Gait::new(&mut robot, x0, spec.h)?;
+    let mut feet = g.feet0;
+    let df = spec.length[2] - feet[RF][2];
+    for p in feet.iter_mut() {
+        p[2] = 0.0;
+    }
+    let com = g.com_ref(&feet);
+    let [jx, jy, jz] = spec.length;
+    let n = spec.flying_knots;
+    let up: Vec<[f64; 3]> = (0..n)
+        .map(|k| {
+            let s = (k + 1) as f64 / n as f64;
+            [
+                com[0] + jx / 2.0 * s,
+                com[1] + jy / 2.0 * s,
+                com[2] + (jz / 2.0 + spec.height) * s,
+            ]
+        })
+        .collect();
+    let landed: Vec<(usize, [f64; 3])> = ALL
+        .iter()
+        .map(|&f| (f, [feet[f][0] + jx, feet[f][1] + jy, feet[f][2] + jz]))
+        .collect();
+    let goal = Reference::Fixed([com[0] + jx, com[1] + jy, com[2] + df]);
+    let ground = spec.ground_knots;
+    if ground < 2 || n == 0 {
+        return Err(wrong(
+            "a jump needs at least 2 ground knots and 1 flying knot".into(),
+        ));
+    }
+    let land = g.running("landed", &ALL, ground - 1, Some(goal.clone()), Vec::new())?;
+    let land = g
+        .terminal(g.touchdown(land, &landed))
+        .end_task(TaskTerm::new(TaskQuantity::CoM, goal, 1e6));
+    let phases = vec![
+        g.running("take-off", &ALL, ground, None, Vec::new())?,
+        g.running(
+            "flying up",
+            &[],
+            n,
+            Some(Reference::PerKnot(up)),
+            Vec::new(),
+        )?,
+        g.running("flying down", &[], n, None, Vec::new())?,
+        land,
+    ];
+    build(robot, x0, phases)
+}
+
+/// A solver on `problem` from Crocoddyl's warm start: every state `x0`,
+/// quasi-static controls (per running node the least-norm `(u, λ)` holding
+/// `x0` at rest in the node's contacts), `DdpSolver::with_guess`.
+pub fn solver<R: ResidualDerivatives>(
+    mut problem: ShootingProblem<R>,
+    options: DdpOptions,
+) -> Result<DdpSolver<R>, ShootingProblemError> {
+    let (xs, us) = quasi_static(&mut problem);
+    DdpSolver::with_guess(problem, options, &xs, &us)
+}
