@@ -308,7 +308,7 @@ impl Gait {
 
     /// The touchdown costs of `phase` (`createImpulseModel`): footTrack 1e7
     /// on the `landed` feet at their references, and the impulse stateReg.
-    fn touchdown(&self, mut phase: Phase, landed: &[(usize, [f64; 3])]) -> Phase {
+    fn touchdown(&self, mut phase: Phase, landed: &[Landing]) -> Phase {
         for &(f, r) in landed {
             let t = TaskTerm::new(
                 TaskQuantity::Translation(self.frames[f]),
@@ -338,7 +338,7 @@ impl Gait {
         (length, height, knots): (f64, f64, usize),
         support: &[usize],
         swing: &[usize],
-    ) -> Result<(Phase, Vec<(usize, [f64; 3])>), ShootingProblemError> {
+    ) -> Result<(Phase, Vec<Landing>), ShootingProblemError> {
         let share = swing.len() as f64 / (support.len() + swing.len()) as f64;
         let n = knots as f64;
         let half = n / 2.0;
@@ -360,7 +360,7 @@ impl Gait {
             }
             com_path.push([com[0] + dx * share, com[1], com[2]]);
         }
-        let landed: Vec<(usize, [f64; 3])> = swing
+        let landed: Vec<Landing> = swing
             .iter()
             .zip(&paths)
             .map(|(&f, p)| (f, p[knots - 1]))
@@ -393,6 +393,9 @@ impl Gait {
 }
 
 const ALL: [usize; 4] = [LF, RF, LH, RH];
+
+/// A foot touching down and its footTrack reference.
+type Landing = (usize, [f64; 3]);
 
 /// Builds the problem of `phases` (touchdown costs already attached).
 fn build<R: ResidualDerivatives + TaskSpace + Clone>(
@@ -474,7 +477,7 @@ pub fn walking<R: ResidualDerivatives + TaskSpace + Clone>(
         ("LH step", l, [LF, RF, RH], LH),
         ("LF step", l, [RF, LH, RH], LF),
     ];
-    let mut landed: Vec<(usize, [f64; 3])> = Vec::new();
+    let mut landed: Vec<Landing> = Vec::new();
     for (i, (name, len, stance, swing)) in plan.into_iter().enumerate() {
         if i == 2 {
             phases.push(g.touchdown(support()?, &landed));
@@ -521,7 +524,7 @@ pub fn jumping<R: ResidualDerivatives + TaskSpace + Clone>(
             ]
         })
         .collect();
-    let landed: Vec<(usize, [f64; 3])> = ALL
+    let landed: Vec<Landing> = ALL
         .iter()
         .map(|&f| (f, [feet[f][0] + jx, feet[f][1] + jy, feet[f][2] + jz]))
         .collect();
