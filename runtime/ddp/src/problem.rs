@@ -13,6 +13,7 @@
 //! constraint that the landing feet are at ground height) is charged at the
 //! state that ends the phase.
 
+mod access;
 mod error;
 mod modes;
 mod node_costs;
@@ -144,6 +145,8 @@ impl NodeKind {
 pub(crate) struct PhaseInfo {
     pub name: String,
     pub mode: usize,
+    /// The mode of the touchdown impact that starts the phase.
+    pub impact_mode: usize,
     pub h: f64,
     pub integrator: Integrator,
     pub cost: Box<dyn RunningCost>,
@@ -168,6 +171,7 @@ pub struct GaitBuilder {
     initial_contacts: Option<Vec<String>>,
     ground_height: f64,
     no_switching: bool,
+    landing_impulses: bool,
     clearance: Option<Clearance>,
 }
 
@@ -213,6 +217,15 @@ impl GaitBuilder {
     /// Keeps swing feet above the ground (see [`Clearance`]).
     pub fn ground_clearance(mut self, weight: f64, margin: f64) -> Self {
         self.clearance = Some(Clearance { weight, margin });
+        self
+    }
+
+    /// Touchdown impacts on the landing feet only, as Crocoddyl's impulse
+    /// models (`ImpulseModelMultiple` of the feet touching down): feet
+    /// already in stance take no impulse. By default every foot of the new
+    /// mode sticks.
+    pub fn impulses_on_landing_feet(mut self) -> Self {
+        self.landing_impulses = true;
         self
     }
 
@@ -276,7 +289,16 @@ impl GaitBuilder {
         let known = robot.contacts().to_vec();
         let sets = self.contact_sets(&known)?;
         let initial = self.initial_set(&known, &sets)?;
-        let modes = Modes::new(&robot, &known, &sets)?;
+        // one mode per phase, then (with landing impulses) one per landing set
+        let mut all_sets = sets.clone();
+        if self.landing_impulses {
+            let mut prev = &initial;
+            for set in &sets {
+                all_sets.push(set.iter().copied().filter(|k| !prev.contains(k)).collect());
+                prev = set;
+            }
+        }
+        let modes = Modes::new(&robot, &known, &all_sets)?;
         let (ground, clearance) = (self.ground_height, self.clearance);
         let (nodes, phases) = self.nodes(&known, &sets, &modes, initial, (nv, nu), &task)?;
         let mut knot_of = Vec::with_capacity(nodes.len());
@@ -288,9 +310,17 @@ impl GaitBuilder {
                 _ => 0,
             });
         }
+        let node_mode = nodes
+            .iter()
+            .map(|n| match *n {
+                NodeKind::Running { phase } => phases[phase].mode,
+                NodeKind::Impact { phase } => phases[phase].impact_mode,
+            })
+            .collect();
         Ok(ShootingProblem {
             task,
             knot_of,
+            node_mode,
             nv,
             nu,
             modes: modes.robots,
@@ -388,6 +418,7 @@ impl GaitBuilder {
         let (no_switching, clearance) = (self.no_switching, self.clearance.is_some());
         for (index, (p, set)) in self.phases.into_iter().zip(sets).enumerate() {
             let mode = modes.of_phase[index];
+            let impact_mode = *modes.of_phase.get(sets.len() + index).unwrap_or(&mode);
             let cost_error = |source| ShootingProblemError::Cost {
                 index,
                 name: p.name.clone(),
@@ -437,6 +468,7 @@ impl GaitBuilder {
                 name: p.name,
                 swing,
                 mode,
+                impact_mode,
                 h: p.h,
                 integrator: p.integrator,
                 cost: p.cost,
@@ -481,90 +513,6 @@ pub struct ShootingProblem<R> {
     pub(crate) task: TaskWork<R>,
     /// Each node's knot within its phase (0 at impacts).
     pub(crate) knot_of: Vec<usize>,
-}
-
-impl<R: ResidualDerivatives> ShootingProblem<R> {
-    /// Coordinates `nv` (states are `2 nv`).
-    pub fn nv(&self) -> usize {
-        self.nv
-    }
-
-    /// Controls per running node.
-    pub fn nu(&self) -> usize {
-        self.nu
-    }
-
-    /// The nodes, in time order.
-    pub fn nodes(&self) -> &[NodeKind] {
-        &self.nodes
-    }
-
-    /// The initial state.
-    pub fn x0(&self) -> &[f64] {
-        self.x0.as_slice()
-    }
-
-    /// Number of phases.
-    pub fn phase_count(&self) -> usize {
-        self.phases.len()
-    }
-
-    /// Name of phase `i`.
-    pub fn phase_name(&self, i: usize) -> &str {
-        &self.phases[i].name
-    }
-
-    /// The contacts active in phase `i`.
-    pub fn phase_contacts(&self, i: usize) -> &[Contact] {
-        use rbdgen_runtime::Robot;
-        self.modes[self.phases[i].mode].contacts()
-    }
-
-    /// Time step of phase `i`.
-    pub fn phase_h(&self, i: usize) -> f64 {
-        self.phases[i].h
-    }
-
-    /// How the running nodes of phase `i` integrate.
-    pub fn phase_integrator(&self, i: usize) -> Integrator {
-        self.phases[i].integrator
-    }
-
-    /// The state index that ends phase `i`.
-    pub fn phase_end(&self, i: usize) -> usize {
-        self.phases[i].end_state
-    }
-
-    /// The ground height of the switching constraints.
-    pub fn ground_height(&self) -> f64 {
-        self.ground
-    }
-
-    /// Time of each state (s): running nodes advance by their phase's `h`,
-    /// impacts are instantaneous.
-    pub fn times(&self) -> Vec<f64> {
-        let mut t = vec![0.0; self.nodes.len() + 1];
-        for (k, n) in self.nodes.iter().enumerate() {
-            t[k + 1] = t[k]
-                + match *n {
-                    NodeKind::Running { phase } => self.phases[phase].h,
-                    NodeKind::Impact { .. } => 0.0,
-                };
-        }
-        t
-    }
-
-    /// The robot of contact mode of phase `i` (its contacts active).
-    pub fn phase_robot(&mut self, i: usize) -> &mut ContactSubset<R> {
-        let m = self.phases[i].mode;
-        &mut self.modes[m]
-    }
-
-    /// Number of contact rows in phase `i`.
-    pub fn phase_rows(&self, i: usize) -> usize {
-        self.mode_axes[self.phases[i].mode]
-            .iter()
-            .map(|a| a.count())
-            .sum()
-    }
+    /// Each node's contact mode (an impact's may be its landing feet only).
+    pub(crate) node_mode: Vec<usize>,
 }

@@ -18,9 +18,8 @@
 //! with `w = [1×6, 10×12, 10×18]`. The end state pays the terminal model's
 //! state terms without `h`.
 //!
-//! Differences from Crocoddyl that remain: the impact map makes every foot
-//! of the new mode stick (Crocoddyl's impulse acts on the landing feet
-//! only; the others are already at rest in stance); the contact
+//! Touchdowns are impulses on the landing feet only, as Crocoddyl's.
+//! Differences from Crocoddyl that remain: the contact
 //! constraint has no Baumgarte term until `Phase` has one (Crocoddyl:
 //! `[K_p, K_d] = [0, 50]`); states are integrated in Euler coordinates, so
 //! a trajectory without gaps in ours has O(h²) gaps in Crocoddyl's SE(3)
@@ -405,6 +404,7 @@ fn build<R: ResidualDerivatives + TaskSpace + Clone>(
 ) -> Result<ShootingProblem<R>, ShootingProblemError> {
     let mut g = GaitBuilder::new()
         .initial_contacts(&FEET)
+        .impulses_on_landing_feet()
         .without_switching_constraints();
     for p in phases {
         g = g.phase(p);

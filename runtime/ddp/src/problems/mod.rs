@@ -75,7 +75,10 @@ pub fn simulate_policy<R: ResidualDerivatives>(
         let phase = node.phase();
         let h = problem.phase_h(phase);
         let integrator = problem.phase_integrator(phase);
-        let robot = problem.phase_robot(phase);
+        let robot = match node {
+            NodeKind::Running { .. } => problem.phase_robot(phase),
+            NodeKind::Impact { .. } => problem.impact_robot(phase),
+        };
         let mut dynamics = ContactDynamics::for_robot(robot);
         let (q, v) = x.split_at(nv);
         match node {

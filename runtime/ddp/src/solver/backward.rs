@@ -85,9 +85,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                         set,
                     )
                 }
-                NodeWork::Impact { phase, work } => {
+                NodeWork::Impact { work, .. } => {
                     let x = self.nominal.xs[k].as_slice();
-                    impact(work, &mut self.problem, (*phase, k, x), sw, set)
+                    impact(work, &mut self.problem, (k, x), sw, set)
                 }
             };
             if !ok {
@@ -290,12 +290,11 @@ fn value_update(w: &mut RunningWork, sw: &mut Sweep) {
 fn impact<R: ResidualDerivatives>(
     w: &mut ImpactWork,
     problem: &mut ShootingProblem<R>,
-    (phase, k, x): (usize, usize, &[f64]),
+    (k, x): (usize, &[f64]),
     sw: &mut Sweep,
     set: Settings,
 ) -> bool {
-    let p = &problem.phases[phase];
-    let robot = &mut problem.modes[p.mode];
+    let robot = &mut problem.modes[problem.node_mode[k]];
     let step = &mut w.step;
     sw.vx.gemv_tr(1.0, &step.fx, &sw.vx_next, 0.0);
     sw.sx.gemv_tr(1.0, &step.fx, &sw.sx_next, 0.0);

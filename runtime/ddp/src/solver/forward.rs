@@ -113,9 +113,8 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     let h = self.problem.phases[*phase].h;
                     cost += h * self.problem.node_cost(k, x.as_slice());
                 }
-                NodeWork::Impact { phase, work: w } => {
-                    let p = &self.problem.phases[*phase];
-                    let robot = &mut self.problem.modes[p.mode];
+                NodeWork::Impact { work: w, .. } => {
+                    let robot = &mut self.problem.modes[self.problem.node_mode[k]];
                     let (q, v) = xt[k].as_slice().split_at(nv);
                     if w.trial.impact(robot, q, v).is_err() {
                         return None;
@@ -148,7 +147,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
     pub(super) fn accept(&mut self) {
         std::mem::swap(&mut self.nominal, &mut self.trial);
         for (k, node) in self.nodes.iter_mut().enumerate() {
-            let robot = &mut self.problem.modes[self.problem.phases[node.phase()].mode];
+            let robot = &mut self.problem.modes[self.problem.node_mode[k]];
             let x = self.nominal.xs[k].as_slice();
             match node {
                 NodeWork::Running { work: w, .. } => {
@@ -189,7 +188,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         for k in 0..self.nodes.len() {
             let phase = self.nodes[k].phase();
             let name = self.problem.phases[phase].name.clone();
-            let robot = &mut self.problem.modes[self.problem.phases[phase].mode];
+            let robot = &mut self.problem.modes[self.problem.node_mode[k]];
             let (q, v) = self.trial.xs[k].as_slice().split_at(nv);
             let res = match &mut self.nodes[k] {
                 NodeWork::Running { work: w, .. } => {
@@ -231,7 +230,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
     pub(super) fn differentiate_guess(&mut self) -> Result<(), ShootingProblemError> {
         for k in 0..self.nodes.len() {
             let phase = self.nodes[k].phase();
-            let robot = &mut self.problem.modes[self.problem.phases[phase].mode];
+            let robot = &mut self.problem.modes[self.problem.node_mode[k]];
             let x = self.nominal.xs[k].as_slice();
             let res = match &mut self.nodes[k] {
                 NodeWork::Running { work: w, .. } => {

@@ -284,7 +284,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     ls.push(DVector::zeros(r));
                 }
                 NodeKind::Impact { phase } => {
-                    let r = problem.phase_rows(phase);
+                    let r = problem.impact_rows(phase);
                     let work = Box::new(ImpactWork {
                         step: ImpactStep::new(nv, r),
                         trial: ContactDynamics::new(nv, r),
