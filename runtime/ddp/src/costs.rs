@@ -206,12 +206,6 @@ pub enum CostError {
         /// How many frames the robot has.
         frames: usize,
     },
-    /// A term that needs task-space kinematics in a problem built without
-    /// them.
-    #[error(
-        "a task-space term needs the robot's kinematics: build the problem with GaitBuilder::build_with_tasks (a robot implementing TaskSpace)"
-    )]
-    NoKinematics,
     /// An activation of the wrong size for its residual.
     #[error("{term}: the activation has {got} entries, the residual {want}")]
     ActivationSize {

@@ -24,11 +24,11 @@ pub(crate) use node_costs::Slot;
 use modes::{Modes, known_names, landing_rows, swing_rows};
 use node_costs::TaskWork;
 
-use crate::costs::{CostError, CostSum, NodeCost, NodeCostSum, RunningCost, TerminalCost};
+use crate::costs::{CostSum, NodeCost, NodeCostSum, RunningCost, TerminalCost};
 use crate::steps::Integrator;
 use nalgebra::DVector;
 use rbdgen_runtime::ResidualDerivatives;
-use rbdgen_runtime::{Axes, Contact, ContactSubset, TaskSpace};
+use rbdgen_runtime::{Axes, Contact, ContactSubset};
 
 /// One phase of a gait: a contact mode held for `knots` steps of `h`.
 #[derive(Debug)]
@@ -236,33 +236,11 @@ impl GaitBuilder {
     }
 
     /// Builds the problem for `robot` (compiled with every contact the gait
-    /// uses) from the initial state `x0 = [q; v]`. Node costs that read
-    /// task-space kinematics need [`GaitBuilder::build_with_tasks`].
+    /// uses) from the initial state `x0 = [q; v]`.
     pub fn build<R: ResidualDerivatives + Clone>(
         self,
         robot: R,
         x0: &[f64],
-    ) -> Result<ShootingProblem<R>, ShootingProblemError> {
-        let task = TaskWork::none(robot.nv());
-        self.build_inner(robot, x0, task)
-    }
-
-    /// [`GaitBuilder::build`] for a robot with task-space kinematics, so
-    /// node costs may read frames and the centre of mass.
-    pub fn build_with_tasks<R: ResidualDerivatives + TaskSpace + Clone>(
-        self,
-        robot: R,
-        x0: &[f64],
-    ) -> Result<ShootingProblem<R>, ShootingProblemError> {
-        let task = TaskWork::of(robot.frames().len(), robot.nv());
-        self.build_inner(robot, x0, task)
-    }
-
-    fn build_inner<R: ResidualDerivatives + Clone>(
-        self,
-        robot: R,
-        x0: &[f64],
-        task: TaskWork<R>,
     ) -> Result<ShootingProblem<R>, ShootingProblemError> {
         if self.phases.is_empty() {
             return Err(ShootingProblemError::NoPhases);
@@ -300,6 +278,7 @@ impl GaitBuilder {
         }
         let modes = Modes::new(&robot, &known, &all_sets)?;
         let (ground, clearance) = (self.ground_height, self.clearance);
+        let task = TaskWork::new(robot.frames().len(), nv);
         let (nodes, phases) = self.nodes(&known, &sets, &modes, initial, (nv, nu), &task)?;
         let mut knot_of = Vec::with_capacity(nodes.len());
         for (k, n) in nodes.iter().enumerate() {
@@ -410,7 +389,7 @@ impl GaitBuilder {
         modes: &Modes<R>,
         initial: Vec<usize>,
         (nv, nu): (usize, usize),
-        task: &TaskWork<R>,
+        task: &TaskWork,
     ) -> Result<(Vec<NodeKind>, Vec<PhaseInfo>), ShootingProblemError> {
         let mut nodes = Vec::new();
         let mut phases: Vec<PhaseInfo> = Vec::new();
@@ -436,9 +415,6 @@ impl GaitBuilder {
                 (&p.impact_cost, 1),
                 (&p.end_cost, 1),
             ] {
-                if sum.needs_kinematics() && !task.has_task_space() {
-                    return Err(cost_error(CostError::NoKinematics));
-                }
                 sum.check(2 * nv, frames, knots).map_err(cost_error)?;
             }
             let landing: Vec<usize> = set.iter().copied().filter(|k| !prev.contains(k)).collect();
@@ -510,7 +486,7 @@ pub struct ShootingProblem<R> {
     pub(crate) ground: f64,
     pub(crate) clearance: Option<Clearance>,
     /// Task-space kinematics entry points and scratch.
-    pub(crate) task: TaskWork<R>,
+    pub(crate) task: TaskWork,
     /// Each node's knot within its phase (0 at impacts).
     pub(crate) knot_of: Vec<usize>,
     /// Each node's contact mode (an impact's may be its landing feet only).

@@ -1,33 +1,13 @@
 //! Node costs in a built problem: the robot's task-space kinematics
-//! evaluated once per node (when a term needs them), the terms' values and
+//! (`TaskSpace`, which every `ResidualDerivatives` robot has) evaluated
+//! once per node (when a term needs them), the terms' values and
 //! derivatives, and the residual curvature through one contracted
 //! `TaskSpace::task_hess` per node (full second-order modes only).
 
 use super::{NodeKind, ShootingProblem};
 use crate::costs::{NodeCost, NodeCostSum, NodeKinematics, StateDerivatives, TaskCurvature};
-use nalgebra::{DMatrix, DMatrixViewMut, DVector};
-use rbdgen_runtime::{Robot, TaskKinematics, TaskSpace, TaskWeights};
-
-/// `TaskSpace::task_kinematics` of the problem's robot type.
-type KinFn<R> = fn(&mut R, &[f64], &[f64], TaskKinematics<'_>);
-/// `TaskSpace::task_hess` of the problem's robot type.
-type HessFn<R> =
-    fn(&mut R, &[f64], &[f64], TaskWeights<'_>, DMatrixViewMut<'_, f64>, DMatrixViewMut<'_, f64>);
-
-fn kin_of<R: TaskSpace>(r: &mut R, q: &[f64], v: &[f64], out: TaskKinematics<'_>) {
-    r.task_kinematics(q, v, out);
-}
-
-fn hess_of<R: TaskSpace>(
-    r: &mut R,
-    q: &[f64],
-    v: &[f64],
-    w: TaskWeights<'_>,
-    qq: DMatrixViewMut<'_, f64>,
-    qv: DMatrixViewMut<'_, f64>,
-) {
-    r.task_hess(q, v, w, qq, qv);
-}
+use nalgebra::{DMatrix, DVector};
+use rbdgen_runtime::{ResidualDerivatives, TaskKinematics, TaskWeights};
 
 /// Which of a phase's node costs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -40,65 +20,33 @@ pub(crate) enum Slot {
     End,
 }
 
-/// The kinematics entry points (when the robot has task space) and the
-/// per-node scratch.
-pub(crate) struct TaskWork<R> {
-    fns: Option<(KinFn<R>, HessFn<R>)>,
+/// The per-node task-space scratch.
+#[derive(Debug)]
+pub(crate) struct TaskWork {
     kin: NodeKinematics,
     curv: TaskCurvature,
     hqq: DMatrix<f64>,
     hqv: DMatrix<f64>,
 }
 
-impl<R> std::fmt::Debug for TaskWork<R> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("TaskWork")
-            .field("task_space", &self.fns.is_some())
-            .field("frames", &self.kin.frames())
-            .finish_non_exhaustive()
-    }
-}
-
-impl<R> TaskWork<R> {
-    /// No task space (`frames = 0`).
-    pub(crate) fn none(nv: usize) -> Self {
+impl TaskWork {
+    /// For `frames` frames and `nv` coordinates.
+    pub(crate) fn new(frames: usize, nv: usize) -> Self {
         TaskWork {
-            fns: None,
-            kin: NodeKinematics::new(0, nv),
-            curv: TaskCurvature::new(0),
+            kin: NodeKinematics::new(frames, nv),
+            curv: TaskCurvature::new(frames),
             hqq: DMatrix::zeros(nv, nv),
             hqv: DMatrix::zeros(nv, nv),
         }
     }
 
-    /// The robot's task space, `frames` frames.
-    pub(crate) fn of(frames: usize, nv: usize) -> Self
-    where
-        R: TaskSpace,
-    {
-        TaskWork {
-            fns: Some((kin_of::<R>, hess_of::<R>)),
-            kin: NodeKinematics::new(frames, nv),
-            curv: TaskCurvature::new(frames),
-            ..Self::none(nv)
-        }
-    }
-
-    /// Frames the kinematics have (0 without task space).
+    /// Frames the kinematics have.
     pub(crate) fn frames(&self) -> usize {
-        if self.fns.is_some() {
-            self.kin.frames()
-        } else {
-            0
-        }
-    }
-
-    pub(crate) fn has_task_space(&self) -> bool {
-        self.fns.is_some()
+        self.kin.frames()
     }
 }
 
-impl<R: Robot> ShootingProblem<R> {
+impl<R: ResidualDerivatives> ShootingProblem<R> {
     fn sum(&self, slot: Slot, phase: usize) -> &NodeCostSum {
         let p = &self.phases[phase];
         match slot {
@@ -119,11 +67,10 @@ impl<R: Robot> ShootingProblem<R> {
         let mode = self.phases[phase].mode;
         let t = &mut self.task;
         t.kin.knot = knot;
-        if let (true, Some((kin, _))) = (need, t.fns) {
+        if need {
             let (q, v) = x.split_at(self.nv);
             let k = &mut t.kin;
-            kin(
-                self.modes[mode].inner_mut(),
+            self.modes[mode].inner_mut().task_kinematics(
                 q,
                 v,
                 TaskKinematics {
@@ -180,9 +127,6 @@ impl<R: Robot> ShootingProblem<R> {
                 second_order,
             },
         );
-        let Some((_, hess)) = t.fns else {
-            return;
-        };
         if !second_order || t.curv.is_zero() {
             return;
         }
@@ -190,8 +134,7 @@ impl<R: Robot> ShootingProblem<R> {
         let (q, v) = x.split_at(nv);
         t.hqq.fill(0.0);
         t.hqv.fill(0.0);
-        hess(
-            self.modes[p.mode].inner_mut(),
+        self.modes[p.mode].inner_mut().task_hess(
             q,
             v,
             TaskWeights {
@@ -212,7 +155,7 @@ impl<R: Robot> ShootingProblem<R> {
     }
 }
 
-impl<R: Robot> ShootingProblem<R> {
+impl<R: ResidualDerivatives> ShootingProblem<R> {
     /// The slot, phase and knot of node `k`'s own costs.
     fn node_slot(&self, k: usize) -> (Slot, usize, usize) {
         match self.nodes[k] {

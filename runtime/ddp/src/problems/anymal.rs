@@ -397,7 +397,7 @@ const ALL: [usize; 4] = [LF, RF, LH, RH];
 type Landing = (usize, [f64; 3]);
 
 /// Builds the problem of `phases` (touchdown costs already attached).
-fn build<R: ResidualDerivatives + TaskSpace + Clone>(
+fn build<R: ResidualDerivatives + Clone>(
     robot: R,
     x0: &[f64],
     phases: Vec<Phase>,
@@ -409,14 +409,14 @@ fn build<R: ResidualDerivatives + TaskSpace + Clone>(
     for p in phases {
         g = g.phase(p);
     }
-    g.build_with_tasks(robot, x0)
+    g.build(robot, x0)
 }
 
 /// Crocoddyl's `createBoundingProblem` from `x0`: support, front feet
 /// swing (on the hind pair), their touchdown, support, hind feet swing,
 /// their touchdown, the terminal model (60 running + 2 impact nodes with
 /// [`GaitSpec::bounding`]).
-pub fn bounding<R: ResidualDerivatives + TaskSpace + Clone>(
+pub fn bounding<R: ResidualDerivatives + Clone>(
     mut robot: R,
     x0: &[f64],
     spec: GaitSpec,
@@ -460,7 +460,7 @@ pub fn bounding<R: ResidualDerivatives + TaskSpace + Clone>(
 /// two steps half as long): support, RH step, RF step, support, LH step,
 /// LF step, the terminal model (104 running + 4 impact nodes with
 /// [`GaitSpec::walking`]).
-pub fn walking<R: ResidualDerivatives + TaskSpace + Clone>(
+pub fn walking<R: ResidualDerivatives + Clone>(
     mut robot: R,
     x0: &[f64],
     spec: GaitSpec,
@@ -500,7 +500,7 @@ pub fn walking<R: ResidualDerivatives + TaskSpace + Clone>(
 /// (a CoM path), flying down, the four-foot touchdown, landed (a fixed CoM
 /// goal), its last model as the terminal one (59 running + 1 impact nodes
 /// with [`JumpSpec::default`]).
-pub fn jumping<R: ResidualDerivatives + TaskSpace + Clone>(
+pub fn jumping<R: ResidualDerivatives + Clone>(
     mut robot: R,
     x0: &[f64],
     spec: JumpSpec,
