@@ -10,7 +10,10 @@
 //!   [`Selector`], barriers as [`RelaxedBarrier`] activations of
 //!   [`TorqueLimits`] and [`FrictionCone`]; Crocoddyl's
 //!   [`QuadraticBarrier`] activating its [`LinearFrictionCone`]) summed in a
-//!   [`CostSum`].
+//!   [`CostSum`]; node costs that see task-space kinematics ([`NodeCost`]:
+//!   [`TaskTerm`] on a frame's position or velocity or the CoM, with
+//!   per-knot [`Reference`]s; [`StateBounds`], [`FreeFlyerStateReg`]) at
+//!   running, touchdown and end nodes.
 //! * [`EulerStep`], [`ImpactStep`]: the nodes' dynamics and their first and
 //!   contracted second derivatives; [`QExpansion`]: one running node's
 //!   Q-function.
@@ -75,8 +78,10 @@ pub mod solver;
 pub mod steps;
 
 pub use costs::{
-    CostDerivatives, CostError, CostSum, FrictionCone, LinearFrictionCone, Quadratic,
-    QuadraticBarrier, RelaxedBarrier, RunningCost, Selector, TerminalCost, TorqueLimits,
+    CostDerivatives, CostError, CostSum, FreeFlyerStateReg, FrictionCone, LinearFrictionCone,
+    NodeCost, NodeCostSum, NodeKinematics, Quadratic, QuadraticBarrier, Reference, RelaxedBarrier,
+    RunningCost, Selector, StateBounds, StateDerivatives, TaskCurvature, TaskQuantity, TaskTerm,
+    TerminalCost, TorqueLimits,
 };
 pub use problem::{Clearance, GaitBuilder, NodeKind, Phase, ShootingProblem, ShootingProblemError};
 pub use qfunction::{QError, QExpansion, SecondOrder};
