@@ -58,6 +58,9 @@ pub struct Phase {
     pub impact_cost: NodeCostSum,
     /// Node costs at the state ending the phase (with [`Phase::terminal`]).
     pub end_cost: NodeCostSum,
+    /// Baumgarte gains `(K_p, K_d)` on every active contact (reference: the
+    /// world origin, as in Crocoddyl's quadruped problems); `None` = none.
+    pub baumgarte: Option<(f64, f64)>,
 }
 
 impl Phase {
@@ -74,6 +77,7 @@ impl Phase {
             node_cost: NodeCostSum::new(),
             impact_cost: NodeCostSum::new(),
             end_cost: NodeCostSum::new(),
+            baumgarte: None,
         }
     }
 
@@ -92,6 +96,14 @@ impl Phase {
     /// Adds a node cost at the state ending the phase.
     pub fn end_task(mut self, cost: impl NodeCost + 'static) -> Self {
         self.end_cost.0.push(Box::new(cost));
+        self
+    }
+
+    /// Baumgarte gains on the running nodes' contact constraint,
+    /// `a_c + kd v_c + kp p = 0` per active contact (Crocoddyl's
+    /// `ContactModel3D` gains `[kp, kd]` with a zero reference).
+    pub fn baumgarte(mut self, kp: f64, kd: f64) -> Self {
+        self.baumgarte = Some((kp, kd));
         self
     }
 
@@ -154,6 +166,8 @@ pub(crate) struct PhaseInfo {
     pub node_cost: NodeCostSum,
     pub impact_cost: NodeCostSum,
     pub end_cost: NodeCostSum,
+    /// Baumgarte gains `(K_p, K_d)` of the running nodes.
+    pub baumgarte: Option<(f64, f64)>,
     /// State index that ends the phase.
     pub end_state: usize,
     /// Switching constraint at `end_state`: the mode whose rows measure it
@@ -331,6 +345,16 @@ impl GaitBuilder {
                     h: p.h,
                 });
             }
+            if let Some((kp, kd)) = p.baumgarte
+                && !(kp.is_finite() && kd.is_finite())
+            {
+                return Err(ShootingProblemError::BadBaumgarte {
+                    index,
+                    name: p.name.clone(),
+                    kp,
+                    kd,
+                });
+            }
             let mut set = Vec::new();
             for c in &p.contacts {
                 let Some(k) = known.iter().position(|k| &k.name == c) else {
@@ -452,6 +476,7 @@ impl GaitBuilder {
                 node_cost: p.node_cost,
                 impact_cost: p.impact_cost,
                 end_cost: p.end_cost,
+                baumgarte: p.baumgarte,
                 end_state: nodes.len(),
                 switching: None,
             });
