@@ -18,12 +18,11 @@
 //! with `w = [1×6, 10×12, 10×18]`. The end state pays the terminal model's
 //! state terms without `h`.
 //!
-//! Touchdowns are impulses on the landing feet only, as Crocoddyl's.
-//! Differences from Crocoddyl that remain: the contact
-//! constraint has no Baumgarte term until `Phase` has one (Crocoddyl:
-//! `[K_p, K_d] = [0, 50]`); states are integrated in Euler coordinates, so
-//! a trajectory without gaps in ours has O(h²) gaps in Crocoddyl's SE(3)
-//! integration.
+//! The contacts carry Crocoddyl's Baumgarte gains `[K_p, K_d] = [0, 50]`;
+//! touchdowns are impulses on the landing feet only, as Crocoddyl's. What
+//! differs: states are integrated in Euler coordinates (the base's Euler
+//! rates, not its local twist), so a trajectory without gaps in ours has
+//! O(h²) gaps in Crocoddyl's SE(3) integration.
 
 use super::crocoddyl_phases::quasi_static;
 use crate::costs::{
@@ -290,6 +289,7 @@ impl Gait {
         cost = cost.with(self.bounds.clone());
         let mut p = Phase::new(name, &names, knots, self.h)
             .integrator(Integrator::SymplecticEuler)
+            .baumgarte(0.0, 50.0)
             .cost(cost)
             .task(self.running_reg());
         if let Some(c) = com {
