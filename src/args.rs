@@ -157,7 +157,8 @@ pub(crate) enum Command {
         /// The problem: planar (the planar quadruped's bound, the seed
         /// paper's Fig. 3), cheetah (the Mini Cheetah's 3D bound) or
         /// cheetah-crocoddyl (Crocoddyl's bounding phases on the Mini
-        /// Cheetah).
+        /// Cheetah), anymal-bounding, anymal-walking, anymal-jumping
+        /// (Crocoddyl's own ANYmal problems, from its warm start).
         #[arg(long, value_enum, default_value_t = GaitChoice::Planar)]
         problem: GaitChoice,
         /// Second-order dynamics information: mrneac (the paper), tensor

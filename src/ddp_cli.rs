@@ -13,10 +13,11 @@
 use crate::ddp_files::{csv, trajectory};
 use crate::ddp_frames::{planar_frames, side_view};
 use crate::figures;
+use crate::robots::anymal::Generated as Anymal;
 use crate::robots::mini_cheetah::Generated as Cheetah;
 use crate::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::problems::planar_bound::{self, BoundingSpec, FRICTION, options};
-use rbdgen_ddp::problems::{crocoddyl_phases, mini_cheetah};
+use rbdgen_ddp::problems::{anymal, crocoddyl_phases, mini_cheetah};
 use rbdgen_ddp::{DdpSolver, IterationStats, SecondOrder, ShootingProblemError, SolveReport};
 use rbdgen_runtime::{ResidualDerivatives, Robot};
 use std::io::Write;
@@ -32,6 +33,12 @@ pub enum GaitChoice {
     Cheetah,
     /// Crocoddyl's ANYmal bounding phase structure on the Mini Cheetah.
     CheetahCrocoddyl,
+    /// Crocoddyl's own ANYmal bounding (`SimpleQuadrupedalGaitProblem`).
+    AnymalBounding,
+    /// Crocoddyl's ANYmal walking.
+    AnymalWalking,
+    /// Crocoddyl's ANYmal jumping.
+    AnymalJumping,
 }
 
 impl GaitChoice {
@@ -41,8 +48,56 @@ impl GaitChoice {
             GaitChoice::Planar => "results/planar_bounding",
             GaitChoice::Cheetah => "results/cheetah_bounding",
             GaitChoice::CheetahCrocoddyl => "results/cheetah_crocoddyl",
+            GaitChoice::AnymalBounding => "results/anymal_bounding",
+            GaitChoice::AnymalWalking => "results/anymal_walking",
+            GaitChoice::AnymalJumping => "results/anymal_jumping",
         })
     }
+
+    /// Whether this is one of Crocoddyl's ANYmal problems.
+    pub fn is_anymal(self) -> bool {
+        matches!(
+            self,
+            GaitChoice::AnymalBounding | GaitChoice::AnymalWalking | GaitChoice::AnymalJumping
+        )
+    }
+}
+
+/// Crocoddyl's ANYmal problem `gait` on the generated ANYmal from
+/// Crocoddyl's warm start (x0 everywhere, quasi-static controls), with
+/// Crocoddyl-like settings (`anymal::options`).
+pub fn anymal_solver(
+    gait: GaitChoice,
+    mode: SecondOrder,
+    max_iterations: usize,
+) -> Result<DdpSolver<Anymal>, ShootingProblemError> {
+    let robot = Anymal::new();
+    let x0 = anymal::standing_state(&robot)?;
+    let problem = match gait {
+        GaitChoice::AnymalWalking => anymal::walking(robot, &x0, anymal::GaitSpec::walking())?,
+        GaitChoice::AnymalJumping => anymal::jumping(robot, &x0, anymal::JumpSpec::default())?,
+        _ => anymal::bounding(robot, &x0, anymal::GaitSpec::bounding())?,
+    };
+    anymal::solver(problem, anymal::options(mode, max_iterations))
+}
+
+/// Side-view stick frames of ANYmal: base to each foot, in the x-z plane.
+fn anymal_frames(s: &mut DdpSolver<Anymal>) -> Vec<Vec<(f64, f64)>> {
+    let xs = s.states().to_vec();
+    let robot = s.problem_mut().phase_robot(0).inner_mut();
+    let mut p = vec![0.0; robot.contact_rows()];
+    xs.iter()
+        .map(|x| {
+            let q = &x.as_slice()[..robot.nv()];
+            robot.contact_positions(q, &mut p);
+            let base = (q[0], q[2]);
+            let mut f = Vec::new();
+            for foot in p.chunks(3) {
+                f.extend([base, (foot[0], foot[2])]);
+            }
+            f
+        })
+        .collect()
 }
 
 /// The second-order dynamics information (`--mode`).
@@ -231,6 +286,10 @@ pub(crate) fn cheetah_solver(
 ) -> Result<DdpSolver<Cheetah>, ShootingProblemError> {
     match gait {
         GaitChoice::CheetahCrocoddyl => crocoddyl_phases::solver(Cheetah::new(), options),
+        g if g.is_anymal() => Err(ShootingProblemError::WrongRobot {
+            problem: "the Mini Cheetah benchmark",
+            what: "the ANYmal problems run with `rbdgen ddp --problem anymal-...`".into(),
+        }),
         _ => mini_cheetah::solver(
             Cheetah::new(),
             &mini_cheetah::CheetahSpec::default(),
@@ -271,6 +330,16 @@ pub fn run(
             job.solve_and_write(s, "planar_quadruped", title, coords, |s| {
                 planar_frames(s.states())
             })?;
+        }
+        g if g.is_anymal() => {
+            let coords = coordinates(&Anymal::new());
+            let s = anymal_solver(g, mode, max_iterations)?;
+            let title = match g {
+                GaitChoice::AnymalWalking => "ANYmal walking (Crocoddyl's problem)",
+                GaitChoice::AnymalJumping => "ANYmal jumping (Crocoddyl's problem)",
+                _ => "ANYmal bounding (Crocoddyl's problem)",
+            };
+            job.solve_and_write(s, "anymal", title, coords, anymal_frames)?;
         }
         _ => {
             let coords = coordinates(&Cheetah::new());

@@ -13,7 +13,7 @@
 //! * a short bound with every kind of node cost (running, touchdown, end):
 //!   the sweep's expected change is the rollout's to second order;
 //! * per-knot references are read at their knot; bad terms and robots get
-//!   typed errors.
+//!   typed errors; an iteration on the generated ANYmal allocates nothing.
 
 mod common;
 
@@ -319,4 +319,27 @@ fn the_gaits_refuse_robots_without_anymals_feet() {
     let x0 = vec![0.0; 2 * robot.nv()];
     let e = anymal::bounding(robot, &x0, GaitSpec::bounding()).unwrap_err();
     assert!(e.to_string().contains("LF_FOOT"), "{e}");
+}
+
+#[test]
+fn an_anymal_iteration_allocates_nothing() {
+    use rbdgen::robots::anymal::Generated;
+    let robot = Generated::new();
+    let x0 = anymal::standing_state(&robot).unwrap();
+    let spec = GaitSpec {
+        step_knots: 4,
+        support_knots: 2,
+        ..GaitSpec::bounding()
+    };
+    for mode in [SecondOrder::Mrneac, SecondOrder::None] {
+        let problem = anymal::bounding(robot.clone(), &x0, spec).unwrap();
+        let mut s = anymal::solver(problem, anymal::options(mode, 10)).unwrap();
+        s.iterate();
+        let n = common::alloc::allocations_in(|| {
+            s.expected_reduction();
+            s.trial_cost(0.5);
+            s.iterate();
+        });
+        assert_eq!(n, 0, "{mode:?} iterations allocated");
+    }
 }

@@ -314,6 +314,7 @@ impl GaitBuilder {
             task,
             knot_of,
             node_mode,
+            cost_curvature: true,
             nv,
             nu,
             modes: modes.robots,
@@ -516,4 +517,7 @@ pub struct ShootingProblem<R> {
     pub(crate) knot_of: Vec<usize>,
     /// Each node's contact mode (an impact's may be its landing feet only).
     pub(crate) node_mode: Vec<usize>,
+    /// Whether the full second-order modes add the node costs' residual
+    /// curvature (see [`ShootingProblem::set_cost_curvature`]).
+    pub(crate) cost_curvature: bool,
 }

@@ -109,6 +109,7 @@ impl<R: ResidualDerivatives> ShootingProblem<R> {
         if !self.prepare(slot, phase, knot, x) {
             return;
         }
+        let second_order = second_order && self.cost_curvature;
         let t = &mut self.task;
         t.curv.clear();
         let p = &self.phases[phase];
@@ -152,6 +153,18 @@ impl<R: ResidualDerivatives> ShootingProblem<R> {
                 lxx[(nv + j, i)] += t.hqv[(i, j)];
             }
         }
+    }
+}
+
+impl<R> ShootingProblem<R> {
+    /// Whether the full second-order modes ([`crate::SecondOrder::Mrneac`],
+    /// `Tensor`) add the node costs' residual curvature `Σ (∂ℓ/∂s) ∇²s`
+    /// (default true: the exact Hessian). False keeps the dynamics'
+    /// second-order terms but treats the costs Gauss–Newton, as Crocoddyl
+    /// does (far from the optimum, large residuals make that curvature
+    /// indefinite).
+    pub fn set_cost_curvature(&mut self, on: bool) {
+        self.cost_curvature = on;
     }
 }
 

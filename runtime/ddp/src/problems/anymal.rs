@@ -29,7 +29,8 @@ use crate::costs::{
     CostSum, FreeFlyerStateReg, LinearFrictionCone, Quadratic, Reference, Selector, StateBounds,
     TaskQuantity, TaskTerm,
 };
-use crate::{DdpOptions, DdpSolver, GaitBuilder, Integrator, Phase};
+use crate::solver::Shooting;
+use crate::{DdpOptions, DdpSolver, GaitBuilder, Integrator, Phase, SecondOrder};
 use crate::{ShootingProblem, ShootingProblemError};
 use rbdgen_runtime::{Axes, ResidualDerivatives, TaskKinematics, TaskSpace};
 
@@ -563,4 +564,19 @@ pub fn solver<R: ResidualDerivatives>(
 ) -> Result<DdpSolver<R>, ShootingProblemError> {
     let (xs, us) = quasi_static(&mut problem);
     DdpSolver::with_guess(problem, options, &xs, &us)
+}
+
+/// Crocoddyl's `SolverFDDP` settings where they have a counterpart:
+/// multiple shooting from the warm start, `th_stop`-like cost tolerance
+/// 1e-9, initial regularization 1e-9, line search `1, ½, …, 2⁻⁹`; mode
+/// `mode`, at most `max_iterations` iterations.
+pub fn options(mode: SecondOrder, max_iterations: usize) -> DdpOptions {
+    DdpOptions {
+        mode,
+        max_iterations,
+        shooting: Shooting::Multiple,
+        reg_init: 1e-9,
+        alpha_min: 1.0 / 512.0,
+        ..DdpOptions::default()
+    }
 }
