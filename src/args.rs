@@ -174,6 +174,11 @@ pub(crate) enum Command {
         /// No per-iteration table.
         #[arg(long)]
         quiet: bool,
+        /// Also write the trajectory in Pinocchio's (Crocoddyl's)
+        /// convention: free-flyer q (x y z qx qy qz qw, joints), base-frame
+        /// twist, u in Pinocchio's joint order (refused for a planar root).
+        #[arg(long, value_name = "FILE.json")]
+        export_pinocchio: Option<PathBuf>,
     },
     /// The seed paper's Fig. 3 protocol: a nominal bound, then K noisy
     /// initial trajectories, a fixed number of iterations each, per mode.

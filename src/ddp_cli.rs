@@ -13,6 +13,7 @@
 use crate::ddp_files::{csv, trajectory};
 use crate::ddp_frames::{planar_frames, side_view};
 use crate::figures;
+use crate::pinocchio_export::{ExportError, PinocchioLayout};
 use crate::robots::mini_cheetah::Generated as Cheetah;
 use crate::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::problems::planar_bound::{self, BoundingSpec, FRICTION, options};
@@ -138,6 +139,9 @@ pub enum DdpCliError {
     /// JSON serialization failed.
     #[error("JSON: {0}")]
     Json(#[from] serde_json::Error),
+    /// `--export-pinocchio` cannot convert this robot or trajectory.
+    #[error("--export-pinocchio: {0}")]
+    Export(#[from] ExportError),
 }
 
 /// `v`, or an error naming `what` if it is not finite.
@@ -216,6 +220,28 @@ pub fn prepare_out(dir: &Path) -> Result<(), DdpCliError> {
     std::fs::remove_file(&probe).map_err(fail)
 }
 
+/// Checks that `file` can be written (creating its folder), leaving no
+/// file behind that was not there.
+fn prepare_file(file: &Path) -> Result<(), DdpCliError> {
+    let fail = |source| DdpCliError::Write {
+        path: file.to_path_buf(),
+        source,
+    };
+    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(fail)?;
+    }
+    let existed = file.exists();
+    std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(file)
+        .map_err(fail)?;
+    if !existed {
+        std::fs::remove_file(file).map_err(fail)?;
+    }
+    Ok(())
+}
+
 pub(crate) fn write(path: &Path, text: &str) -> Result<(), DdpCliError> {
     std::fs::write(path, text).map_err(|source| DdpCliError::Write {
         path: path.to_path_buf(),
@@ -254,7 +280,24 @@ pub fn run(
     out: &Path,
     quiet: bool,
 ) -> Result<(), DdpCliError> {
+    run_with_export(gait, mode, max_iterations, out, quiet, None)
+}
+
+/// [`run`], also writing the trajectory in Pinocchio's convention to
+/// `export` (`--export-pinocchio`; the robot and the file are checked
+/// before any optimization).
+pub fn run_with_export(
+    gait: GaitChoice,
+    mode: SecondOrder,
+    max_iterations: usize,
+    out: &Path,
+    quiet: bool,
+    export: Option<&Path>,
+) -> Result<(), DdpCliError> {
     prepare_out(out)?;
+    if let Some(file) = export {
+        prepare_file(file)?;
+    }
     let con = Console::default();
     let opts = options(mode, max_iterations);
     let job = Job {
@@ -262,6 +305,7 @@ pub fn run(
         out,
         quiet,
         con: con.clone(),
+        export,
     };
     match gait {
         GaitChoice::Planar => {
@@ -295,6 +339,7 @@ struct Job<'a> {
     out: &'a Path,
     quiet: bool,
     con: Console,
+    export: Option<&'a Path>,
 }
 
 impl Job<'_> {
@@ -307,6 +352,10 @@ impl Job<'_> {
         frames: impl Fn(&mut DdpSolver<R>) -> Vec<Vec<(f64, f64)>>,
     ) -> Result<(), DdpCliError> {
         let (con, out, mode) = (&self.con, self.out, self.mode);
+        let layout = match self.export {
+            Some(_) => Some(PinocchioLayout::shipped(robot).expect("a shipped robot")?),
+            None => None,
+        };
         con.line(&format!(
             "{title}: {} nodes ({} phases), mode {}, initial cost {:.6e}",
             s.problem().nodes().len(),
@@ -333,6 +382,19 @@ impl Job<'_> {
         let json = serde_json::to_string_pretty(&t)?;
         write(&out.join("trajectory.json"), &json)?;
         write(&out.join("trajectory.csv"), &csv(&t, nv))?;
+        if let (Some(file), Some(layout)) = (self.export, &layout) {
+            let us: Vec<Vec<f64>> = (t.controls.iter().zip(&t.nodes))
+                .map(|(u, kind)| {
+                    if kind == "impact" {
+                        Vec::new()
+                    } else {
+                        u.clone()
+                    }
+                })
+                .collect();
+            let e = layout.trajectory(robot, &t.states, &us, &t.nodes)?;
+            write(file, &e.to_json()?)?;
+        }
         let costs: Vec<f64> = s.history().iter().map(|h| h.cost).collect();
         let plot = figures::line_plot(
             "Cost per iteration",
@@ -363,6 +425,12 @@ impl Job<'_> {
             ("animation.svg", " (animation; open in a browser)"),
         ] {
             con.line(&format!("wrote {}{what}", out.join(file).display()));
+        }
+        if let Some(file) = self.export {
+            con.line(&format!(
+                "wrote {} (Pinocchio's convention)",
+                file.display()
+            ));
         }
         Ok(())
     }

@@ -368,9 +368,18 @@ fn run(cli: Cli) -> Result<(), CliError> {
             max_iterations,
             out,
             quiet,
+            export_pinocchio,
         } => {
             let out = out.unwrap_or_else(|| problem.default_out());
-            rbdgen::ddp_cli::run(problem, mode.into(), max_iterations, &out, quiet)?;
+            let export = export_pinocchio.as_deref();
+            rbdgen::ddp_cli::run_with_export(
+                problem,
+                mode.into(),
+                max_iterations,
+                &out,
+                quiet,
+                export,
+            )?;
         }
         Command::BenchDdp {
             problem,
