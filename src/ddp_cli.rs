@@ -10,10 +10,11 @@
 //! directory is created and probed for writing before any optimization;
 //! every number printed is finite, or the command fails naming it.
 
+use crate::ddp_anymal::{Anymal, anymal_frames, anymal_solver};
 use crate::ddp_files::{csv, trajectory};
 use crate::ddp_frames::{planar_frames, side_view};
 use crate::figures;
-use crate::robots::anymal::Generated as Anymal;
+use crate::pinocchio_export::{ExportError, PinocchioLayout};
 use crate::robots::mini_cheetah::Generated as Cheetah;
 use crate::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::problems::planar_bound::{self, BoundingSpec, FRICTION, options};
@@ -62,42 +63,6 @@ impl GaitChoice {
             GaitChoice::AnymalBounding | GaitChoice::AnymalWalking | GaitChoice::AnymalJumping
         )
     }
-}
-
-/// Crocoddyl's ANYmal problem `gait` on the generated ANYmal from
-/// Crocoddyl's warm start (x0 everywhere, quasi-static controls), with
-/// `options` (e.g. `anymal::options`: Crocoddyl-like, multiple shooting).
-pub fn anymal_solver(
-    gait: GaitChoice,
-    options: DdpOptions,
-) -> Result<DdpSolver<Anymal>, ShootingProblemError> {
-    let robot = Anymal::new();
-    let x0 = anymal::standing_state(&robot)?;
-    let problem = match gait {
-        GaitChoice::AnymalWalking => anymal::walking(robot, &x0, anymal::GaitSpec::walking())?,
-        GaitChoice::AnymalJumping => anymal::jumping(robot, &x0, anymal::JumpSpec::default())?,
-        _ => anymal::bounding(robot, &x0, anymal::GaitSpec::bounding())?,
-    };
-    anymal::solver(problem, options)
-}
-
-/// Side-view stick frames of ANYmal: base to each foot, in the x-z plane.
-fn anymal_frames(s: &mut DdpSolver<Anymal>) -> Vec<Vec<(f64, f64)>> {
-    let xs = s.states().to_vec();
-    let robot = s.problem_mut().phase_robot(0).inner_mut();
-    let mut p = vec![0.0; robot.contact_rows()];
-    xs.iter()
-        .map(|x| {
-            let q = &x.as_slice()[..robot.nv()];
-            robot.contact_positions(q, &mut p);
-            let base = (q[0], q[2]);
-            let mut f = Vec::new();
-            for foot in p.chunks(3) {
-                f.extend([base, (foot[0], foot[2])]);
-            }
-            f
-        })
-        .collect()
 }
 
 /// The second-order dynamics information (`--mode`).
@@ -245,6 +210,9 @@ pub enum DdpCliError {
     /// JSON serialization failed.
     #[error("JSON: {0}")]
     Json(#[from] serde_json::Error),
+    /// `--export-pinocchio` cannot convert this robot or trajectory.
+    #[error("--export-pinocchio: {0}")]
+    Export(#[from] ExportError),
 }
 
 /// `v`, or an error naming `what` if it is not finite.
@@ -323,6 +291,28 @@ pub fn prepare_out(dir: &Path) -> Result<(), DdpCliError> {
     std::fs::remove_file(&probe).map_err(fail)
 }
 
+/// Checks that `file` can be written (creating its folder), leaving no
+/// file behind that was not there.
+fn prepare_file(file: &Path) -> Result<(), DdpCliError> {
+    let fail = |source| DdpCliError::Write {
+        path: file.to_path_buf(),
+        source,
+    };
+    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(fail)?;
+    }
+    let existed = file.exists();
+    std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(file)
+        .map_err(fail)?;
+    if !existed {
+        std::fs::remove_file(file).map_err(fail)?;
+    }
+    Ok(())
+}
+
 pub(crate) fn write(path: &Path, text: &str) -> Result<(), DdpCliError> {
     std::fs::write(path, text).map_err(|source| DdpCliError::Write {
         path: path.to_path_buf(),
@@ -369,7 +359,26 @@ pub fn run(
     quiet: bool,
     variant: Variant,
 ) -> Result<(), DdpCliError> {
+    run_with_export(gait, mode, max_iterations, out, quiet, variant, None)
+}
+
+/// [`run`], also writing the trajectory in Pinocchio's convention to
+/// `export` (`--export-pinocchio`; the robot and the file are checked
+/// before any optimization).
+#[allow(clippy::too_many_arguments)]
+pub fn run_with_export(
+    gait: GaitChoice,
+    mode: SecondOrder,
+    max_iterations: usize,
+    out: &Path,
+    quiet: bool,
+    variant: Variant,
+    export: Option<&Path>,
+) -> Result<(), DdpCliError> {
     prepare_out(out)?;
+    if let Some(file) = export {
+        prepare_file(file)?;
+    }
     let con = Console::default();
     let opts = variant.apply(options(mode, max_iterations));
     let job = Job {
@@ -377,6 +386,7 @@ pub fn run(
         out,
         quiet,
         con: con.clone(),
+        export,
     };
     match gait {
         GaitChoice::Planar => {
@@ -435,6 +445,7 @@ struct Job<'a> {
     out: &'a Path,
     quiet: bool,
     con: Console,
+    export: Option<&'a Path>,
 }
 
 impl Job<'_> {
@@ -447,6 +458,10 @@ impl Job<'_> {
         frames: impl Fn(&mut DdpSolver<R>) -> Vec<Vec<(f64, f64)>>,
     ) -> Result<(), DdpCliError> {
         let (con, out, mode) = (&self.con, self.out, self.mode);
+        let layout = match self.export {
+            Some(_) => Some(PinocchioLayout::shipped(robot).expect("a shipped robot")?),
+            None => None,
+        };
         con.line(&format!(
             "{title}: {} nodes ({} phases), mode {}, initial cost {:.6e}",
             s.problem().nodes().len(),
@@ -473,6 +488,19 @@ impl Job<'_> {
         let json = serde_json::to_string_pretty(&t)?;
         write(&out.join("trajectory.json"), &json)?;
         write(&out.join("trajectory.csv"), &csv(&t, nv))?;
+        if let (Some(file), Some(layout)) = (self.export, &layout) {
+            let us: Vec<Vec<f64>> = (t.controls.iter().zip(&t.nodes))
+                .map(|(u, kind)| {
+                    if kind == "impact" {
+                        Vec::new()
+                    } else {
+                        u.clone()
+                    }
+                })
+                .collect();
+            let e = layout.trajectory(robot, &t.states, &us, &t.nodes)?;
+            write(file, &e.to_json()?)?;
+        }
         let costs: Vec<f64> = s.history().iter().map(|h| h.cost).collect();
         let plot = figures::line_plot(
             "Cost per iteration",
@@ -503,6 +531,12 @@ impl Job<'_> {
             ("animation.svg", " (animation; open in a browser)"),
         ] {
             con.line(&format!("wrote {}{what}", out.join(file).display()));
+        }
+        if let Some(file) = self.export {
+            con.line(&format!(
+                "wrote {} (Pinocchio's convention)",
+                file.display()
+            ));
         }
         Ok(())
     }

@@ -49,8 +49,10 @@ fn anymal() -> GenericRobot {
 }
 
 fn warm_cost(problem: rbdgen_ddp::ShootingProblem<GenericRobot>) -> f64 {
-    let mut opts = DdpOptions::default();
-    opts.max_iterations = 1;
+    let opts = DdpOptions {
+        max_iterations: 1,
+        ..DdpOptions::default()
+    };
     anymal::solver(problem, opts).unwrap().cost()
 }
 
