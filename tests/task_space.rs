@@ -301,6 +301,9 @@ fn generated_derivatives_match_finite_differences() {
     }
 }
 
+/// One evaluation of both task functions into the given outputs.
+type Eval<'a> = dyn FnMut(TaskKinematics<'_>, &mut DMatrix<f64>, &mut DMatrix<f64>) + 'a;
+
 #[test]
 fn task_space_does_not_allocate() {
     let mut rng = Rng(15);
@@ -312,23 +315,22 @@ fn task_space_does_not_allocate() {
         let w = W::random(t, &mut rng);
         let mut k = kin(&mut g, &q, &v);
         let (mut qq, mut qv) = hess(&mut g, &q, &v, &w);
-        let mut run =
-            |r: &mut dyn FnMut(TaskKinematics<'_>, &mut DMatrix<f64>, &mut DMatrix<f64>)| {
-                allocations_in(|| {
-                    r(
-                        TaskKinematics {
-                            pos: &mut k.pos,
-                            vel: &mut k.vel,
-                            com: &mut k.com,
-                            pos_dq: k.pos_dq.as_view_mut(),
-                            vel_dq: k.vel_dq.as_view_mut(),
-                            com_dq: k.com_dq.as_view_mut(),
-                        },
-                        &mut qq,
-                        &mut qv,
-                    )
-                })
-            };
+        let mut run = |r: &mut Eval<'_>| {
+            allocations_in(|| {
+                r(
+                    TaskKinematics {
+                        pos: &mut k.pos,
+                        vel: &mut k.vel,
+                        com: &mut k.com,
+                        pos_dq: k.pos_dq.as_view_mut(),
+                        vel_dq: k.vel_dq.as_view_mut(),
+                        com_dq: k.com_dq.as_view_mut(),
+                    },
+                    &mut qq,
+                    &mut qv,
+                )
+            })
+        };
         let generic_allocs = run(&mut |out, qq, qv| {
             g.task_kinematics(&q, &v, out);
             g.task_hess(&q, &v, w.view(), qq.as_view_mut(), qv.as_view_mut());
@@ -360,4 +362,23 @@ fn sidecar_frames_follow_the_contacts() {
     assert_eq!(r.frame_index("elbow"), Some(1));
     assert_eq!(r.frames()[2].point, [0.0; 3]);
     check_against_fd(&mut r, "pendubot_3 + frames", &mut Rng(16));
+}
+
+/// The URDF's limits: ur5's `<limit lower upper velocity>`, and none on a
+/// floating root (the Mini Cheetah's root chain).
+#[test]
+fn limits_come_from_the_urdf() {
+    let ur5 = generic("ur5");
+    assert_eq!(ur5.velocity_limits(), &[3.15, 3.15, 3.15, 3.2, 3.2, 3.2]);
+    let pl = ur5.position_limits();
+    assert_eq!(pl[0], (-6.28318530718, 6.28318530718));
+    assert_eq!(pl[2], (-3.14159265359, 3.14159265359));
+    let cheetah = generic("mini_cheetah");
+    for i in 0..6 {
+        assert_eq!(
+            cheetah.position_limits()[i],
+            (f64::NEG_INFINITY, f64::INFINITY)
+        );
+        assert_eq!(cheetah.velocity_limits()[i], f64::INFINITY);
+    }
 }
