@@ -1,5 +1,5 @@
-//! Crocoddyl's `SimpleQuadrupedalGaitProblem` (crocoddyl 3.2.1,
-//! `crocoddyl/utils/quadruped.py`) rebuilt term by term for ANYmal:
+//! Crocoddyl's `SimpleQuadrupedalGaitProblem` (crocoddyl 3.2.1, module
+//! `crocoddyl.utils.quadruped`) rebuilt term by term for ANYmal:
 //! [`bounding`], [`walking`] and [`jumping`] with the example's parameters
 //! ([`GaitSpec::bounding`], [`GaitSpec::walking`], [`JumpSpec::default`]),
 //! and its warm start ([`solver`]: `x0` everywhere, quasi-static controls).
