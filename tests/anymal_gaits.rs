@@ -82,6 +82,23 @@ fn warm_start_costs_are_crocoddyls() {
     ];
     for (name, problem, crocoddyl, nodes) in cases {
         assert_eq!(problem.nodes().len(), nodes, "{name}: node count");
+        // touchdown impulses act on the landing feet only (Crocoddyl's)
+        for (k, n) in problem.nodes().iter().enumerate() {
+            if let rbdgen_ddp::NodeKind::Impact { phase } = *n {
+                let landing = if name == "walking" {
+                    3
+                } else if name == "jumping" {
+                    12
+                } else {
+                    6
+                };
+                assert_eq!(
+                    problem.impact_rows(phase),
+                    landing,
+                    "{name}: impact node {k}"
+                );
+            }
+        }
         let c = warm_cost(problem);
         let rel = (c - crocoddyl).abs() / crocoddyl;
         eprintln!("{name}: warm-start cost {c:.10} vs Crocoddyl {crocoddyl:.10}, rel {rel:.2e}");
