@@ -23,6 +23,15 @@
 //!   [`QuadraticBarrier`] (Crocoddyl's `ActivationModelQuadraticBarrier`,
 //!   `½ w (min(r − lb, 0)² + max(r − ub, 0)²)`) with upper bound 0.
 //!
+//! * [`TaskTerm`]: a frame's position or linear velocity or the centre of
+//!   mass against a reference fixed or per knot ([`Reference`]), a
+//!   [`NodeCost`] that reads the node's task-space kinematics
+//!   ([`NodeKinematics`], evaluated once per node by the solver); with
+//!   [`StateBounds`] and [`FreeFlyerStateReg`] (Crocoddyl's `stateBounds`
+//!   and tangent-space `stateReg`), node costs go on a phase's running
+//!   nodes, its touchdown node or its end state (`Phase::task`,
+//!   `impact_task`, `end_task`; details in `costs/task.rs`).
+//!
 //! [`CostSum`] adds terms. Users write their own by implementing
 //! [`RunningCost`] or [`TerminalCost`] (value and exact first and second
 //! derivatives, added into [`CostDerivatives`]). Switching constraints (a

@@ -82,7 +82,7 @@ impl<R: ResidualDerivatives> ShootingProblem<R> {
     }
 
     /// The robot of the touchdown impact starting phase `i` (the phase's,
-    /// or its landing feet's with [`GaitBuilder::impulses_on_landing_feet`]).
+    /// or its landing feet's with [`crate::GaitBuilder::impulses_on_landing_feet`]).
     pub fn impact_robot(&mut self, i: usize) -> &mut ContactSubset<R> {
         let m = self.phases[i].impact_mode;
         &mut self.modes[m]
