@@ -157,7 +157,8 @@ pub(crate) enum Command {
         /// The problem: planar (the planar quadruped's bound, the seed
         /// paper's Fig. 3), cheetah (the Mini Cheetah's 3D bound) or
         /// cheetah-crocoddyl (Crocoddyl's bounding phases on the Mini
-        /// Cheetah).
+        /// Cheetah), anymal-bounding, anymal-walking, anymal-jumping
+        /// (Crocoddyl's own ANYmal problems, from its warm start).
         #[arg(long, value_enum, default_value_t = GaitChoice::Planar)]
         problem: GaitChoice,
         /// Second-order dynamics information: mrneac (the paper), tensor
@@ -182,6 +183,11 @@ pub(crate) enum Command {
         /// No per-iteration table.
         #[arg(long)]
         quiet: bool,
+        /// Also write the trajectory in Pinocchio's (Crocoddyl's)
+        /// convention: free-flyer q (x y z qx qy qz qw, joints), base-frame
+        /// twist, u in Pinocchio's joint order (refused for a planar root).
+        #[arg(long, value_name = "FILE.json")]
+        export_pinocchio: Option<PathBuf>,
     },
     /// The seed paper's Fig. 3 protocol: a nominal bound, then K noisy
     /// initial trajectories, a fixed number of iterations each, per mode.

@@ -10,13 +10,15 @@
 //! directory is created and probed for writing before any optimization;
 //! every number printed is finite, or the command fails naming it.
 
+use crate::ddp_anymal::{Anymal, anymal_frames, anymal_solver};
 use crate::ddp_files::{csv, trajectory};
 use crate::ddp_frames::{planar_frames, side_view};
 use crate::figures;
+use crate::pinocchio_export::{ExportError, PinocchioLayout};
 use crate::robots::mini_cheetah::Generated as Cheetah;
 use crate::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::problems::planar_bound::{self, BoundingSpec, FRICTION, options};
-use rbdgen_ddp::problems::{crocoddyl_phases, mini_cheetah};
+use rbdgen_ddp::problems::{anymal, crocoddyl_phases, mini_cheetah};
 use rbdgen_ddp::{DdpOptions, RegSchedule, Shooting};
 use rbdgen_ddp::{DdpSolver, IterationStats, SecondOrder, ShootingProblemError, SolveReport};
 use rbdgen_runtime::{ResidualDerivatives, Robot};
@@ -33,6 +35,12 @@ pub enum GaitChoice {
     Cheetah,
     /// Crocoddyl's ANYmal bounding phase structure on the Mini Cheetah.
     CheetahCrocoddyl,
+    /// Crocoddyl's own ANYmal bounding (`SimpleQuadrupedalGaitProblem`).
+    AnymalBounding,
+    /// Crocoddyl's ANYmal walking.
+    AnymalWalking,
+    /// Crocoddyl's ANYmal jumping.
+    AnymalJumping,
 }
 
 impl GaitChoice {
@@ -42,7 +50,18 @@ impl GaitChoice {
             GaitChoice::Planar => "results/planar_bounding",
             GaitChoice::Cheetah => "results/cheetah_bounding",
             GaitChoice::CheetahCrocoddyl => "results/cheetah_crocoddyl",
+            GaitChoice::AnymalBounding => "results/anymal_bounding",
+            GaitChoice::AnymalWalking => "results/anymal_walking",
+            GaitChoice::AnymalJumping => "results/anymal_jumping",
         })
+    }
+
+    /// Whether this is one of Crocoddyl's ANYmal problems.
+    pub fn is_anymal(self) -> bool {
+        matches!(
+            self,
+            GaitChoice::AnymalBounding | GaitChoice::AnymalWalking | GaitChoice::AnymalJumping
+        )
     }
 }
 
@@ -191,6 +210,9 @@ pub enum DdpCliError {
     /// JSON serialization failed.
     #[error("JSON: {0}")]
     Json(#[from] serde_json::Error),
+    /// `--export-pinocchio` cannot convert this robot or trajectory.
+    #[error("--export-pinocchio: {0}")]
+    Export(#[from] ExportError),
 }
 
 /// `v`, or an error naming `what` if it is not finite.
@@ -269,6 +291,28 @@ pub fn prepare_out(dir: &Path) -> Result<(), DdpCliError> {
     std::fs::remove_file(&probe).map_err(fail)
 }
 
+/// Checks that `file` can be written (creating its folder), leaving no
+/// file behind that was not there.
+fn prepare_file(file: &Path) -> Result<(), DdpCliError> {
+    let fail = |source| DdpCliError::Write {
+        path: file.to_path_buf(),
+        source,
+    };
+    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(fail)?;
+    }
+    let existed = file.exists();
+    std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(file)
+        .map_err(fail)?;
+    if !existed {
+        std::fs::remove_file(file).map_err(fail)?;
+    }
+    Ok(())
+}
+
 pub(crate) fn write(path: &Path, text: &str) -> Result<(), DdpCliError> {
     std::fs::write(path, text).map_err(|source| DdpCliError::Write {
         path: path.to_path_buf(),
@@ -284,6 +328,10 @@ pub(crate) fn cheetah_solver(
 ) -> Result<DdpSolver<Cheetah>, ShootingProblemError> {
     match gait {
         GaitChoice::CheetahCrocoddyl => crocoddyl_phases::solver(Cheetah::new(), options),
+        g if g.is_anymal() => Err(ShootingProblemError::WrongRobot {
+            problem: "the Mini Cheetah benchmark",
+            what: "the ANYmal problems run with `rbdgen ddp --problem anymal-...`".into(),
+        }),
         _ => mini_cheetah::solver(
             Cheetah::new(),
             &mini_cheetah::CheetahSpec::default(),
@@ -310,7 +358,26 @@ pub fn run(
     quiet: bool,
     variant: Variant,
 ) -> Result<(), DdpCliError> {
+    run_with_export(gait, mode, max_iterations, out, quiet, variant, None)
+}
+
+/// [`run`], also writing the trajectory in Pinocchio's convention to
+/// `export` (`--export-pinocchio`; the robot and the file are checked
+/// before any optimization).
+#[allow(clippy::too_many_arguments)]
+pub fn run_with_export(
+    gait: GaitChoice,
+    mode: SecondOrder,
+    max_iterations: usize,
+    out: &Path,
+    quiet: bool,
+    variant: Variant,
+    export: Option<&Path>,
+) -> Result<(), DdpCliError> {
     prepare_out(out)?;
+    if let Some(file) = export {
+        prepare_file(file)?;
+    }
     let con = Console::default();
     let opts = variant.apply(options(mode, max_iterations));
     let job = Job {
@@ -318,6 +385,7 @@ pub fn run(
         out,
         quiet,
         con: con.clone(),
+        export,
     };
     match gait {
         GaitChoice::Planar => {
@@ -337,6 +405,21 @@ pub fn run(
             job.solve_and_write(s, "planar_quadruped", title, coords, |s| {
                 planar_frames(s.states())
             })?;
+        }
+        g if g.is_anymal() => {
+            let coords = coordinates(&Anymal::new());
+            // multiple shooting always: Crocoddyl's warm start needs it
+            let o = DdpOptions {
+                schedule: opts.schedule,
+                ..anymal::options(mode, max_iterations)
+            };
+            let s = anymal_solver(g, o)?;
+            let title = match g {
+                GaitChoice::AnymalWalking => "ANYmal walking (Crocoddyl's problem)",
+                GaitChoice::AnymalJumping => "ANYmal jumping (Crocoddyl's problem)",
+                _ => "ANYmal bounding (Crocoddyl's problem)",
+            };
+            job.solve_and_write(s, "anymal", title, coords, anymal_frames)?;
         }
         _ => {
             let coords = coordinates(&Cheetah::new());
@@ -361,6 +444,7 @@ struct Job<'a> {
     out: &'a Path,
     quiet: bool,
     con: Console,
+    export: Option<&'a Path>,
 }
 
 impl Job<'_> {
@@ -373,6 +457,10 @@ impl Job<'_> {
         frames: impl Fn(&mut DdpSolver<R>) -> Vec<Vec<(f64, f64)>>,
     ) -> Result<(), DdpCliError> {
         let (con, out, mode) = (&self.con, self.out, self.mode);
+        let layout = match self.export {
+            Some(_) => Some(PinocchioLayout::shipped(robot).expect("a shipped robot")?),
+            None => None,
+        };
         con.line(&format!(
             "{title}: {} nodes ({} phases), mode {}, initial cost {:.6e}",
             s.problem().nodes().len(),
@@ -399,6 +487,19 @@ impl Job<'_> {
         let json = serde_json::to_string_pretty(&t)?;
         write(&out.join("trajectory.json"), &json)?;
         write(&out.join("trajectory.csv"), &csv(&t, nv))?;
+        if let (Some(file), Some(layout)) = (self.export, &layout) {
+            let us: Vec<Vec<f64>> = (t.controls.iter().zip(&t.nodes))
+                .map(|(u, kind)| {
+                    if kind == "impact" {
+                        Vec::new()
+                    } else {
+                        u.clone()
+                    }
+                })
+                .collect();
+            let e = layout.trajectory(robot, &t.states, &us, &t.nodes)?;
+            write(file, &e.to_json()?)?;
+        }
         let costs: Vec<f64> = s.history().iter().map(|h| h.cost).collect();
         let plot = figures::line_plot(
             "Cost per iteration",
@@ -429,6 +530,12 @@ impl Job<'_> {
             ("animation.svg", " (animation; open in a browser)"),
         ] {
             con.line(&format!("wrote {}{what}", out.join(file).display()));
+        }
+        if let Some(file) = self.export {
+            con.line(&format!(
+                "wrote {} (Pinocchio's convention)",
+                file.display()
+            ));
         }
         Ok(())
     }

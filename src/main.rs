@@ -370,10 +370,20 @@ fn run(cli: Cli) -> Result<(), CliError> {
             quiet,
             shooting,
             schedule,
+            export_pinocchio,
         } => {
             let out = out.unwrap_or_else(|| problem.default_out());
             let variant = rbdgen::ddp_cli::Variant { shooting, schedule };
-            rbdgen::ddp_cli::run(problem, mode.into(), max_iterations, &out, quiet, variant)?;
+            let export = export_pinocchio.as_deref();
+            rbdgen::ddp_cli::run_with_export(
+                problem,
+                mode.into(),
+                max_iterations,
+                &out,
+                quiet,
+                variant,
+                export,
+            )?;
         }
         Command::BenchDdp {
             problem,

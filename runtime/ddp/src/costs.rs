@@ -23,6 +23,15 @@
 //!   [`QuadraticBarrier`] (Crocoddyl's `ActivationModelQuadraticBarrier`,
 //!   `½ w (min(r − lb, 0)² + max(r − ub, 0)²)`) with upper bound 0.
 //!
+//! * [`TaskTerm`]: a frame's position or linear velocity or the centre of
+//!   mass against a reference fixed or per knot ([`Reference`]), a
+//!   [`NodeCost`] that reads the node's task-space kinematics
+//!   ([`NodeKinematics`], evaluated once per node by the solver); with
+//!   [`StateBounds`] and [`FreeFlyerStateReg`] (Crocoddyl's `stateBounds`
+//!   and tangent-space `stateReg`), node costs go on a phase's running
+//!   nodes, its touchdown node or its end state (`Phase::task`,
+//!   `impact_task`, `end_task`; details in `costs/task.rs`).
+//!
 //! [`CostSum`] adds terms. Users write their own by implementing
 //! [`RunningCost`] or [`TerminalCost`] (value and exact first and second
 //! derivatives, added into [`CostDerivatives`]). Switching constraints (a
@@ -33,10 +42,20 @@
 //! may couple `x` and `u`, and `λ` with itself.
 
 mod barrier;
+mod jet;
 mod quadratic_barrier;
+mod state;
+mod task;
+#[cfg(test)]
+mod task_tests;
 
 pub use barrier::{FrictionCone, RelaxedBarrier, TorqueLimits};
 pub use quadratic_barrier::{LinearFrictionCone, QuadraticBarrier};
+pub use state::{FreeFlyerStateReg, StateBounds};
+pub use task::{
+    NodeCost, NodeCostSum, NodeKinematics, Reference, StateDerivatives, TaskCurvature,
+    TaskQuantity, TaskTerm,
+};
 
 use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::Axes;
@@ -184,6 +203,28 @@ pub enum CostError {
         /// The coefficient.
         mu: f64,
     },
+    /// A task-space term naming a frame the robot does not have.
+    #[error(
+        "{term}: frame {frame} does not exist, the robot has {frames} frames (its contacts, then the sidecar's frames): look it up with TaskSpace::frame_index"
+    )]
+    UnknownFrame {
+        /// The term.
+        term: &'static str,
+        /// The frame index.
+        frame: usize,
+        /// How many frames the robot has.
+        frames: usize,
+    },
+    /// An activation of the wrong size for its residual.
+    #[error("{term}: the activation has {got} entries, the residual {want}")]
+    ActivationSize {
+        /// The term.
+        term: &'static str,
+        /// The activation's entries.
+        got: usize,
+        /// The residual's entries.
+        want: usize,
+    },
     /// A terminal term that reads controls or forces.
     #[error(
         "a terminal cost sees the state only, but this quadratic term selects the {selector}: use Selector::State"
@@ -288,6 +329,10 @@ fn check_len(
 pub trait Activation: Debug + Send + Sync {
     /// `(a_i(r), a_i'(r), a_i''(r))`.
     fn eval(&self, i: usize, r: f64) -> (f64, f64, f64);
+    /// Checks the activation fits a residual of `n` entries.
+    fn check_size(&self, _n: usize) -> Result<(), CostError> {
+        Ok(())
+    }
 }
 
 /// The weighted square `½ w_i r²` (diagonal weights).
@@ -298,6 +343,19 @@ impl Activation for WeightedSquare {
     fn eval(&self, i: usize, r: f64) -> (f64, f64, f64) {
         let w = self.0[i];
         (0.5 * w * r * r, w * r, w)
+    }
+    fn check_size(&self, n: usize) -> Result<(), CostError> {
+        let term = "weighted square";
+        check_len(term, "weights", self.0.len(), n, "residual entry")?;
+        match self.0.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+            None => Ok(()),
+            Some(index) => Err(CostError::BadEntry {
+                term,
+                field: "weights",
+                index,
+                value: self.0[index],
+            }),
+        }
     }
 }
 
@@ -439,129 +497,4 @@ impl TerminalCost for Quadratic {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn axes(s: &str) -> Axes {
-        Axes::parse(s).unwrap()
-    }
-
-    /// Central differences of `value` and of the gradient `add_derivatives`
-    /// writes, against the derivatives, at `(x, u, λ)`.
-    fn check_derivatives(term: &dyn RunningCost, x: &[f64], u: &[f64], l: &[f64]) {
-        let h = 1e-6;
-        let mut d = CostDerivatives::new(x.len(), u.len(), l.len());
-        term.add_derivatives(x, u, l, &mut d);
-        let mut all: Vec<f64> = x.iter().chain(u).chain(l).copied().collect();
-        let (nx, nu) = (x.len(), u.len());
-        let split = |v: &[f64]| {
-            (
-                v[..nx].to_vec(),
-                v[nx..nx + nu].to_vec(),
-                v[nx + nu..].to_vec(),
-            )
-        };
-        let grad: Vec<f64> =
-            d.lx.iter()
-                .chain(d.lu.iter())
-                .chain(d.ll.iter())
-                .copied()
-                .collect();
-        for j in 0..all.len() {
-            let x0 = all[j];
-            all[j] = x0 + h;
-            let (a, b, c) = split(&all);
-            let fp = term.value(&a, &b, &c);
-            all[j] = x0 - h;
-            let (a, b, c) = split(&all);
-            let fm = term.value(&a, &b, &c);
-            all[j] = x0;
-            let fd = (fp - fm) / (2.0 * h);
-            assert!(
-                (fd - grad[j]).abs() <= 1e-6 * (1.0 + fd.abs()),
-                "entry {j}: {fd} vs {}",
-                grad[j]
-            );
-        }
-    }
-
-    #[test]
-    fn quadratic_terms_are_the_weighted_squares_of_their_selection() {
-        let (x, u, l) = ([0.3, -0.2], [1.5], [2.0, 9.0]);
-        let t = Quadratic::new(Selector::State, &[0.1, 0.1], &[2.0, 4.0]);
-        let want = 0.5 * 2.0 * 0.2f64.powi(2) + 0.5 * 4.0 * 0.3f64.powi(2);
-        assert!((RunningCost::value(&t, &x, &u, &l) - want).abs() < 1e-15);
-        assert!((TerminalCost::value(&t, &x) - want).abs() < 1e-15);
-        for t in [
-            t,
-            Quadratic::new(Selector::Control, &[1.0], &[0.5]),
-            Quadratic::new(Selector::Force, &[0.0, 10.0], &[0.1, 0.2]),
-        ] {
-            check_derivatives(&t, &x, &u, &l);
-        }
-    }
-
-    #[test]
-    fn barriers_have_exact_derivatives() {
-        let b = RelaxedBarrier {
-            weight: 0.5,
-            delta: 0.1,
-        };
-        // inside, near and beyond the limits, and inside / outside the cone
-        let limits = TorqueLimits::symmetric(3, 2.0, b);
-        check_derivatives(&limits, &[], &[0.5, 1.95, -2.5], &[]);
-        let cone = FrictionCone::new(0.7, &[axes("xyz"), axes("xz")], b);
-        check_derivatives(&cone, &[], &[], &[1.0, -0.5, 4.0, 3.0, 0.05]);
-        assert!(cone.violation(&[], &[], &[1.0, 0.0, 1.0, 0.0, 1.0]) > 0.0);
-    }
-
-    #[test]
-    fn bad_terms_get_typed_errors() {
-        let xz = [axes("xz")];
-        let e = RunningCost::check(&Quadratic::new(Selector::Force, &[0.0], &[1.0]), 4, 2, &xz)
-            .unwrap_err();
-        assert!(
-            matches!(
-                e,
-                CostError::WrongLength {
-                    got: 1,
-                    want: 2,
-                    ..
-                }
-            ),
-            "{e}"
-        );
-        let q = Quadratic::new(Selector::Control, &[0.0, 0.0], &[1.0, -1.0]);
-        let e = RunningCost::check(&q, 4, 2, &xz).unwrap_err();
-        assert!(matches!(e, CostError::BadEntry { index: 1, .. }), "{e}");
-        let e = TerminalCost::check(&Quadratic::new(Selector::Force, &[0.0; 2], &[1.0; 2]), 4)
-            .unwrap_err();
-        assert!(matches!(e, CostError::NotTerminal { .. }), "{e}");
-        let mut t = TorqueLimits::symmetric(
-            2,
-            1.0,
-            RelaxedBarrier {
-                weight: 1.0,
-                delta: 0.1,
-            },
-        );
-        t.lower[1] = 2.0;
-        let e = t.check(4, 2, &xz).unwrap_err();
-        assert!(
-            matches!(e, CostError::InvertedLimits { control: 1, .. }),
-            "{e}"
-        );
-        let bad = RelaxedBarrier {
-            weight: 0.0,
-            delta: 0.1,
-        };
-        let e = FrictionCone::new(0.7, &xz, bad)
-            .check(4, 2, &xz)
-            .unwrap_err();
-        assert!(matches!(e, CostError::BadBarrier { .. }), "{e}");
-        let e = FrictionCone::new(0.7, &[axes("xyz")], bad)
-            .check(4, 2, &xz)
-            .unwrap_err();
-        assert!(matches!(e, CostError::ContactMismatch { .. }), "{e}");
-    }
-}
+mod tests;

@@ -13,16 +13,22 @@
 //! constraint that the landing feet are at ground height) is charged at the
 //! state that ends the phase.
 
+mod access;
 mod error;
+mod modes;
+mod node_costs;
 
 pub use error::ShootingProblemError;
+pub(crate) use node_costs::Slot;
 
-use crate::costs::{CostSum, RunningCost, TerminalCost};
+use modes::{Modes, known_names, landing_rows, swing_rows};
+use node_costs::TaskWork;
+
+use crate::costs::{CostSum, NodeCost, NodeCostSum, RunningCost, TerminalCost};
 use crate::steps::Integrator;
 use nalgebra::DVector;
 use rbdgen_runtime::ResidualDerivatives;
-use rbdgen_runtime::{Axes, Contact};
-use rbdgen_runtime::{ContactSubset, SubsetError};
+use rbdgen_runtime::{Axes, Contact, ContactSubset};
 
 /// One phase of a gait: a contact mode held for `knots` steps of `h`.
 #[derive(Debug)]
@@ -31,7 +37,9 @@ pub struct Phase {
     pub name: String,
     /// Names of the robot's contacts active in this phase.
     pub contacts: Vec<String>,
-    /// Number of running nodes.
+    /// Number of running nodes (0 is allowed for the last phase when it
+    /// starts with a touchdown: the gait then ends at the post-impact state,
+    /// as Crocoddyl's problems end with an impulse and a terminal model).
     pub knots: usize,
     /// Time step (s).
     pub h: f64,
@@ -41,6 +49,15 @@ pub struct Phase {
     pub cost: Box<dyn RunningCost>,
     /// Terminal cost at the state ending the phase.
     pub terminal: Option<Box<dyn TerminalCost>>,
+    /// Node costs at every running node (integrated, `h ℓ`), which may
+    /// read task-space kinematics and move knot by knot.
+    pub node_cost: NodeCostSum,
+    /// Node costs at the touchdown impact node that starts the phase, on
+    /// the pre-impact state (not integrated; Crocoddyl's impulse-node
+    /// costs). Unused if the phase starts without an impact.
+    pub impact_cost: NodeCostSum,
+    /// Node costs at the state ending the phase (with [`Phase::terminal`]).
+    pub end_cost: NodeCostSum,
     /// Baumgarte gains `(K_p, K_d)` on every active contact (reference: the
     /// world origin, as in Crocoddyl's quadruped problems); `None` = none.
     pub baumgarte: Option<(f64, f64)>,
@@ -57,8 +74,29 @@ impl Phase {
             integrator: Integrator::Euler,
             cost: Box::new(CostSum::new()),
             terminal: None,
+            node_cost: NodeCostSum::new(),
+            impact_cost: NodeCostSum::new(),
+            end_cost: NodeCostSum::new(),
             baumgarte: None,
         }
+    }
+
+    /// Adds a node cost at every running node (see [`Phase::node_cost`]).
+    pub fn task(mut self, cost: impl NodeCost + 'static) -> Self {
+        self.node_cost.0.push(Box::new(cost));
+        self
+    }
+
+    /// Adds a node cost at the impact node starting the phase.
+    pub fn impact_task(mut self, cost: impl NodeCost + 'static) -> Self {
+        self.impact_cost.0.push(Box::new(cost));
+        self
+    }
+
+    /// Adds a node cost at the state ending the phase.
+    pub fn end_task(mut self, cost: impl NodeCost + 'static) -> Self {
+        self.end_cost.0.push(Box::new(cost));
+        self
     }
 
     /// Baumgarte gains on the running nodes' contact constraint,
@@ -119,10 +157,15 @@ impl NodeKind {
 pub(crate) struct PhaseInfo {
     pub name: String,
     pub mode: usize,
+    /// The mode of the touchdown impact that starts the phase.
+    pub impact_mode: usize,
     pub h: f64,
     pub integrator: Integrator,
     pub cost: Box<dyn RunningCost>,
     pub terminal: Option<Box<dyn TerminalCost>>,
+    pub node_cost: NodeCostSum,
+    pub impact_cost: NodeCostSum,
+    pub end_cost: NodeCostSum,
     /// Baumgarte gains `(K_p, K_d)` of the running nodes.
     pub baumgarte: Option<(f64, f64)>,
     /// State index that ends the phase.
@@ -142,6 +185,7 @@ pub struct GaitBuilder {
     initial_contacts: Option<Vec<String>>,
     ground_height: f64,
     no_switching: bool,
+    landing_impulses: bool,
     clearance: Option<Clearance>,
 }
 
@@ -190,6 +234,15 @@ impl GaitBuilder {
         self
     }
 
+    /// Touchdown impacts on the landing feet only, as Crocoddyl's impulse
+    /// models (`ImpulseModelMultiple` of the feet touching down): feet
+    /// already in stance take no impulse. By default every foot of the new
+    /// mode sticks.
+    pub fn impulses_on_landing_feet(mut self) -> Self {
+        self.landing_impulses = true;
+        self
+    }
+
     /// Drops the switching constraints (landing feet at ground height).
     pub fn without_switching_constraints(mut self) -> Self {
         self.no_switching = true;
@@ -228,10 +281,40 @@ impl GaitBuilder {
         let known = robot.contacts().to_vec();
         let sets = self.contact_sets(&known)?;
         let initial = self.initial_set(&known, &sets)?;
-        let modes = Modes::new(&robot, &known, &sets)?;
+        // one mode per phase, then (with landing impulses) one per landing set
+        let mut all_sets = sets.clone();
+        if self.landing_impulses {
+            let mut prev = &initial;
+            for set in &sets {
+                all_sets.push(set.iter().copied().filter(|k| !prev.contains(k)).collect());
+                prev = set;
+            }
+        }
+        let modes = Modes::new(&robot, &known, &all_sets)?;
         let (ground, clearance) = (self.ground_height, self.clearance);
-        let (nodes, phases) = self.nodes(&known, &sets, &modes, initial, nv, nu)?;
+        let task = TaskWork::new(robot.frames().len(), nv);
+        let (nodes, phases) = self.nodes(&known, &sets, &modes, initial, (nv, nu), &task)?;
+        let mut knot_of = Vec::with_capacity(nodes.len());
+        for (k, n) in nodes.iter().enumerate() {
+            knot_of.push(match (k.checked_sub(1).map(|j| nodes[j]), n) {
+                (Some(prev @ NodeKind::Running { .. }), NodeKind::Running { .. }) if prev == *n => {
+                    knot_of[k - 1] + 1
+                }
+                _ => 0,
+            });
+        }
+        let node_mode = nodes
+            .iter()
+            .map(|n| match *n {
+                NodeKind::Running { phase } => phases[phase].mode,
+                NodeKind::Impact { phase } => phases[phase].impact_mode,
+            })
+            .collect();
         Ok(ShootingProblem {
+            task,
+            knot_of,
+            node_mode,
+            cost_curvature: true,
             nv,
             nu,
             modes: modes.robots,
@@ -249,7 +332,8 @@ impl GaitBuilder {
     fn contact_sets(&self, known: &[Contact]) -> Result<Vec<Vec<usize>>, ShootingProblemError> {
         let mut sets: Vec<Vec<usize>> = Vec::new();
         for (index, p) in self.phases.iter().enumerate() {
-            if p.knots == 0 {
+            // the last phase may be a touchdown alone (checked in `nodes`)
+            if p.knots == 0 && index + 1 < self.phases.len() {
                 return Err(ShootingProblemError::NoKnots {
                     index,
                     name: p.name.clone(),
@@ -329,8 +413,8 @@ impl GaitBuilder {
         sets: &[Vec<usize>],
         modes: &Modes<R>,
         initial: Vec<usize>,
-        nv: usize,
-        nu: usize,
+        (nv, nu): (usize, usize),
+        task: &TaskWork,
     ) -> Result<(Vec<NodeKind>, Vec<PhaseInfo>), ShootingProblemError> {
         let mut nodes = Vec::new();
         let mut phases: Vec<PhaseInfo> = Vec::new();
@@ -338,6 +422,7 @@ impl GaitBuilder {
         let (no_switching, clearance) = (self.no_switching, self.clearance.is_some());
         for (index, (p, set)) in self.phases.into_iter().zip(sets).enumerate() {
             let mode = modes.of_phase[index];
+            let impact_mode = *modes.of_phase.get(sets.len() + index).unwrap_or(&mode);
             let cost_error = |source| ShootingProblemError::Cost {
                 index,
                 name: p.name.clone(),
@@ -349,6 +434,14 @@ impl GaitBuilder {
             if let Some(t) = &p.terminal {
                 t.check(2 * nv).map_err(cost_error)?;
             }
+            let frames = task.frames();
+            for (sum, knots) in [
+                (&p.node_cost, p.knots),
+                (&p.impact_cost, 1),
+                (&p.end_cost, 1),
+            ] {
+                sum.check(2 * nv, frames, knots).map_err(cost_error)?;
+            }
             let landing: Vec<usize> = set.iter().copied().filter(|k| !prev.contains(k)).collect();
             if !landing.is_empty() {
                 if index > 0 && !no_switching {
@@ -358,6 +451,11 @@ impl GaitBuilder {
                     }
                 }
                 nodes.push(NodeKind::Impact { phase: index });
+            } else if p.knots == 0 {
+                return Err(ShootingProblemError::NoKnots {
+                    index,
+                    name: p.name.clone(),
+                });
             }
             for _ in 0..p.knots {
                 nodes.push(NodeKind::Running { phase: index });
@@ -371,10 +469,14 @@ impl GaitBuilder {
                 name: p.name,
                 swing,
                 mode,
+                impact_mode,
                 h: p.h,
                 integrator: p.integrator,
                 cost: p.cost,
                 terminal: p.terminal,
+                node_cost: p.node_cost,
+                impact_cost: p.impact_cost,
+                end_cost: p.end_cost,
                 baumgarte: p.baumgarte,
                 end_state: nodes.len(),
                 switching: None,
@@ -383,82 +485,6 @@ impl GaitBuilder {
         }
         Ok((nodes, phases))
     }
-}
-
-/// One robot per distinct contact mode, the modes' axes, and each phase's
-/// mode.
-struct Modes<R> {
-    robots: Vec<ContactSubset<R>>,
-    axes: Vec<Vec<Axes>>,
-    of_phase: Vec<usize>,
-}
-
-impl<R: ResidualDerivatives + Clone> Modes<R> {
-    fn new(robot: &R, known: &[Contact], sets: &[Vec<usize>]) -> Result<Self, SubsetError> {
-        let mut mode_sets: Vec<Vec<usize>> = Vec::new();
-        let mut modes = Modes {
-            robots: Vec::new(),
-            axes: Vec::new(),
-            of_phase: Vec::new(),
-        };
-        for set in sets {
-            let m = match mode_sets.iter().position(|s| s == set) {
-                Some(m) => m,
-                None => {
-                    let contacts: Vec<Contact> = set.iter().map(|&k| known[k].clone()).collect();
-                    modes.axes.push(contacts.iter().map(|c| c.axes).collect());
-                    modes
-                        .robots
-                        .push(ContactSubset::new(robot.clone(), &contacts)?);
-                    mode_sets.push(set.clone());
-                    mode_sets.len() - 1
-                }
-            };
-            modes.of_phase.push(m);
-        }
-        Ok(modes)
-    }
-}
-
-/// `'a', 'b', …`: the robot's contact names for an error message.
-fn known_names(known: &[Contact]) -> String {
-    known
-        .iter()
-        .map(|c| format!("'{}'", c.name))
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// The z rows, in the mode of `set`, of the `landing` contacts.
-fn landing_rows(known: &[Contact], set: &[usize], landing: &[usize]) -> Vec<usize> {
-    let mut rows = Vec::new();
-    let mut row0 = 0;
-    for &k in set {
-        let axes = known[k].axes;
-        if landing.contains(&k) {
-            if let Some(z) = axes.indices().position(|a| a == 2) {
-                rows.push(row0 + z);
-            }
-        }
-        row0 += axes.count();
-    }
-    rows
-}
-
-/// The z rows, in the robot's full contact rows, of the contacts not in
-/// `set` (the swing feet).
-fn swing_rows(known: &[Contact], set: &[usize]) -> Vec<usize> {
-    let mut swing = Vec::new();
-    let mut row0 = 0;
-    for (k, c) in known.iter().enumerate() {
-        if !set.contains(&k) {
-            if let Some(z) = c.axes.indices().position(|a| a == 2) {
-                swing.push(row0 + z);
-            }
-        }
-        row0 += c.axes.count();
-    }
-    swing
 }
 
 pub(crate) fn check_finite(what: &str, x: &[f64]) -> Result<(), ShootingProblemError> {
@@ -485,90 +511,13 @@ pub struct ShootingProblem<R> {
     pub(crate) x0: DVector<f64>,
     pub(crate) ground: f64,
     pub(crate) clearance: Option<Clearance>,
-}
-
-impl<R: ResidualDerivatives> ShootingProblem<R> {
-    /// Coordinates `nv` (states are `2 nv`).
-    pub fn nv(&self) -> usize {
-        self.nv
-    }
-
-    /// Controls per running node.
-    pub fn nu(&self) -> usize {
-        self.nu
-    }
-
-    /// The nodes, in time order.
-    pub fn nodes(&self) -> &[NodeKind] {
-        &self.nodes
-    }
-
-    /// The initial state.
-    pub fn x0(&self) -> &[f64] {
-        self.x0.as_slice()
-    }
-
-    /// Number of phases.
-    pub fn phase_count(&self) -> usize {
-        self.phases.len()
-    }
-
-    /// Name of phase `i`.
-    pub fn phase_name(&self, i: usize) -> &str {
-        &self.phases[i].name
-    }
-
-    /// The contacts active in phase `i`.
-    pub fn phase_contacts(&self, i: usize) -> &[Contact] {
-        use rbdgen_runtime::Robot;
-        self.modes[self.phases[i].mode].contacts()
-    }
-
-    /// Time step of phase `i`.
-    pub fn phase_h(&self, i: usize) -> f64 {
-        self.phases[i].h
-    }
-
-    /// How the running nodes of phase `i` integrate.
-    pub fn phase_integrator(&self, i: usize) -> Integrator {
-        self.phases[i].integrator
-    }
-
-    /// The state index that ends phase `i`.
-    pub fn phase_end(&self, i: usize) -> usize {
-        self.phases[i].end_state
-    }
-
-    /// The ground height of the switching constraints.
-    pub fn ground_height(&self) -> f64 {
-        self.ground
-    }
-
-    /// Time of each state (s): running nodes advance by their phase's `h`,
-    /// impacts are instantaneous.
-    pub fn times(&self) -> Vec<f64> {
-        let mut t = vec![0.0; self.nodes.len() + 1];
-        for (k, n) in self.nodes.iter().enumerate() {
-            t[k + 1] = t[k]
-                + match *n {
-                    NodeKind::Running { phase } => self.phases[phase].h,
-                    NodeKind::Impact { .. } => 0.0,
-                };
-        }
-        t
-    }
-
-    /// The robot of contact mode of phase `i` (its contacts active).
-    pub fn phase_robot(&mut self, i: usize) -> &mut ContactSubset<R> {
-        let m = self.phases[i].mode;
-        &mut self.modes[m]
-    }
-
-    /// Number of contact rows in phase `i`.
-    pub fn phase_rows(&self, i: usize) -> usize {
-        self.mode_axes[self.phases[i].mode]
-            .iter()
-            .map(|a| a.count())
-            .sum()
-    }
+    /// Task-space kinematics entry points and scratch.
+    pub(crate) task: TaskWork,
+    /// Each node's knot within its phase (0 at impacts).
+    pub(crate) knot_of: Vec<usize>,
+    /// Each node's contact mode (an impact's may be its landing feet only).
+    pub(crate) node_mode: Vec<usize>,
+    /// Whether the full second-order modes add the node costs' residual
+    /// curvature (see [`ShootingProblem::set_cost_curvature`]).
+    pub(crate) cost_curvature: bool,
 }

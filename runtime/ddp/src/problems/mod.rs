@@ -9,6 +9,8 @@
 //!   physical checks of a solution;
 //! * [`crocoddyl_phases`]: Crocoddyl's ANYmal bounding phase structure on
 //!   the Mini Cheetah with Crocoddyl's quasi-static warm start;
+//! * [`anymal`]: Crocoddyl's own ANYmal bounding, walking and jumping
+//!   problems (`SimpleQuadrupedalGaitProblem`) term by term;
 //! * here: what they share — the robot's mass, a policy simulated through
 //!   a problem's hybrid dynamics, and the Wiener-noise guesses of the
 //!   paper's protocol.
@@ -16,6 +18,7 @@
 //! Where these differ from the authors' code (read from their public
 //! MATLAB) is said in each module's docs.
 
+pub mod anymal;
 pub mod crocoddyl_phases;
 pub mod mini_cheetah;
 pub mod planar_bound;
@@ -72,7 +75,10 @@ pub fn simulate_policy<R: ResidualDerivatives>(
         let phase = node.phase();
         let h = problem.phase_h(phase);
         let integrator = problem.phase_integrator(phase);
-        let robot = problem.phase_robot(phase);
+        let robot = match node {
+            NodeKind::Running { .. } => problem.phase_robot(phase),
+            NodeKind::Impact { .. } => problem.impact_robot(phase),
+        };
         let mut dynamics = ContactDynamics::for_robot(robot);
         let (q, v) = x.split_at(nv);
         match node {
