@@ -296,6 +296,21 @@ pub fn run_with_export(
 ) -> Result<(), DdpCliError> {
     prepare_out(out)?;
     if let Some(file) = export {
+        let own = [
+            "trajectory.json",
+            "trajectory.csv",
+            "cost.svg",
+            "snapshots.svg",
+            "animation.svg",
+        ];
+        if own.iter().any(|f| out.join(f) == file) {
+            return Err(DdpCliError::Write {
+                path: file.to_path_buf(),
+                source: std::io::Error::other(
+                    "the command writes that file itself; export to another name",
+                ),
+            });
+        }
         prepare_file(file)?;
     }
     let con = Console::default();

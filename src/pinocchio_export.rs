@@ -275,8 +275,15 @@ impl PinocchioLayout {
                 u_names.push(coords[i].clone());
             }
         }
-        if controls.len() != actuated.len() {
-            return Err(bad("(actuated)", "list names a root coordinate"));
+        if let Some(&a) = actuated
+            .iter()
+            .find(|&&a| !joints.iter().any(|&(i, _)| i == a))
+        {
+            let name = coords.get(a).map_or("?", |c| c.as_str());
+            return Err(bad(
+                name,
+                "is actuated but is no URDF joint (Pinocchio's u holds joints only)",
+            ));
         }
         let mut q = Vec::new();
         let mut v = Vec::new();

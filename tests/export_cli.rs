@@ -136,4 +136,22 @@ fn an_unwritable_export_file_is_refused_before_optimizing() {
         "{}",
         String::from_utf8_lossy(&out.stdout)
     );
+    // nor may the export overwrite one of the command's own files
+    let own = dir.join("trajectory.json");
+    let out = run(
+        &[
+            "ddp",
+            "--out",
+            d,
+            "--export-pinocchio",
+            own.to_str().unwrap(),
+        ],
+        false,
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("itself"),
+        "{stderr}"
+    );
+    assert!(out.stdout.is_empty() && !own.exists());
 }
