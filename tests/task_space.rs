@@ -367,6 +367,8 @@ fn sidecar_frames_follow_the_contacts() {
 /// The URDF's limits: ur5's `<limit lower upper velocity>`, and none on a
 /// floating root (the Mini Cheetah's root chain).
 #[test]
+// the URDF's own decimal literals, not approximations of π
+#[allow(clippy::approx_constant)]
 fn limits_come_from_the_urdf() {
     let ur5 = generic("ur5");
     assert_eq!(ur5.velocity_limits(), &[3.15, 3.15, 3.15, 3.2, 3.2, 3.2]);
