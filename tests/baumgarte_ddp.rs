@@ -1,8 +1,9 @@
 //! `Phase::baumgarte` through hybrid DDP: the rollout's running nodes obey
 //! the stabilized constraint (checked against `ContactDynamics` with the
 //! same gains), the backward sweep's quadratic model stays exact to second
-//! order along the step (full second order, the paper's way), and
-//! non-finite gains are a typed build error. A short double-stance problem
+//! order along the step (full second order, the paper's way), the tensor
+//! baseline's iterates are mRNEAc's, and non-finite gains are a typed build
+//! error. A short double-stance problem
 //! on the generated planar quadruped.
 
 mod common;
@@ -106,6 +107,29 @@ fn the_sweep_model_with_gains_is_exact_to_second_order() {
     s.update_multipliers();
     let err = common::ddp_model::second_order_model_error(&mut s, "baumgarte mrneac");
     assert!(err < 1e-3, "second-order coefficient off by {err:e}");
+}
+
+#[test]
+fn tensor_iterates_with_gains_are_mrneacs() {
+    let gains = Some((10.0, 30.0));
+    let mut a = solver(gains, SecondOrder::Mrneac);
+    let mut b = solver(gains, SecondOrder::Tensor);
+    let mut plain = solver(None, SecondOrder::Tensor);
+    common::ddp_model::assert_same_iterates(&mut a, &mut b, 4, |a, b, it, _, _| {
+        let scale = a.states().iter().fold(1.0f64, |m, x| m.max(x.amax()));
+        for (k, (xa, xb)) in a.states().iter().zip(b.states()).enumerate() {
+            let e = (xa - xb).amax() / scale;
+            assert!(e <= 1e-8, "iteration {it}, node {k}: states differ by {e:e}");
+        }
+    });
+    // without the gains the iterates are others (the test can fail)
+    for _ in 0..4 {
+        plain.iterate().unwrap();
+    }
+    assert!(
+        (plain.cost() - b.cost()).abs() > 1e-6 * b.cost().abs(),
+        "the gains do not reach the iterates"
+    );
 }
 
 #[test]

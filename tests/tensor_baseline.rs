@@ -4,7 +4,9 @@
 //! unstructured oracle (`forward_hess_tensor_naive`: every entry, one solve
 //! each) and against the paper's contracted way, on random states of the
 //! planar quadruped and the Mini Cheetah (generated code) with every contact,
-//! a subset and none.
+//! a subset and none; and with Baumgarte gains (random `kp`, `kd`,
+//! references) on those and on the generic backend, where the tensor routes
+//! must form the stabilized tensor (no allocation after the first use).
 //!
 //! Tolerances: the three routes are the same numbers by different orders of
 //! floating-point operations on values of order 1-1e3; 1e-11 relative
@@ -15,8 +17,12 @@
 mod common;
 
 use common::Rng;
+use common::alloc::allocations_in;
 use nalgebra::DMatrix;
-use rbdgen_runtime::{Contact, ContactPartials, ContactSubset, ResidualDerivatives, Robot};
+use rbdgen_codegen::{GenericRobot, load};
+use rbdgen_runtime::{
+    Baumgarte, Contact, ContactPartials, ContactSubset, ResidualDerivatives, Robot,
+};
 
 fn blocks(p: &ContactPartials) -> [DMatrix<f64>; 4] {
     [
@@ -146,4 +152,92 @@ fn wrong_gamma_lengths_are_typed_errors() {
         .impact_hess_tensor(&mut robot, &vec![0.0; n], &vec![0.0; r + 2])
         .unwrap_err();
     assert_eq!((e.field, e.expected, e.got), ("impulse", r, r + 2));
+}
+
+/// Random gains, one per active contact of `robot`.
+fn gains(robot: &impl Robot, rng: &mut Rng) -> Vec<Baumgarte> {
+    robot
+        .contacts()
+        .iter()
+        .map(|_| {
+            let r = rng.vec(3, -0.3, 0.3);
+            Baumgarte {
+                kp: rng.range(5.0, 100.0),
+                kd: rng.range(1.0, 50.0),
+                reference: [r[0], r[1], r[2]],
+            }
+        })
+        .collect()
+}
+
+/// With random gains at `states` random states: the structured tensor vs
+/// the oracle and vs the paper's way, the gains visibly change the second
+/// order (so ignoring them fails), and no allocation after the first use.
+fn check_gains<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng, states: usize) {
+    let (n, r) = (robot.nv(), robot.contact_rows());
+    assert!(r > 0, "{name}: gains need contacts");
+    let g = gains(robot, rng);
+    let mut p = ContactPartials::for_robot(robot);
+    p.set_baumgarte(robot, &g).unwrap();
+    let mut plain = ContactPartials::for_robot(robot);
+    for s in 0..states {
+        let what = format!("{name} ({r} rows, gains), state {s}");
+        let q = rng.vec(n, -0.6, 0.6);
+        let v = rng.vec(n, -1.5, 1.5);
+        let tau = rng.vec(n, -8.0, 8.0);
+        let gq = rng.vec(n, -2.0, 2.0);
+        let gl = rng.vec(r, -0.2, 0.2);
+        p.forward(robot, &q, &v, &tau).expect("regular contact set");
+        p.forward_hess(robot, &gq, &gl).unwrap();
+        let paper = blocks(&p);
+        p.forward_hess_tensor_naive(robot, &gq, &gl).unwrap();
+        let naive = blocks(&p);
+        p.hess_qq.fill(f64::NAN);
+        p.hess_qv.fill(f64::NAN);
+        p.forward_hess_tensor(robot, &gq, &gl).unwrap();
+        let tensor = blocks(&p);
+        assert_close(&format!("{what}: tensor vs naive"), &tensor, &naive, 1e-11);
+        assert_close(&format!("{what}: tensor vs paper"), &tensor, &paper, 1e-9);
+        // the gains matter at second order: the plain constraint's
+        // contraction differs by far more than the tolerance
+        plain.forward(robot, &q, &v, &tau).unwrap();
+        plain.forward_hess_tensor(robot, &gq, &gl).unwrap();
+        let off = blocks(&plain)
+            .iter()
+            .zip(&tensor)
+            .map(|(a, b)| (a - b).amax())
+            .fold(0.0, f64::max);
+        let scale = tensor.iter().fold(1.0f64, |m, b| m.max(b.amax()));
+        assert!(off > 1e-4 * scale, "{what}: gains change nothing ({off:e})");
+        let allocs = allocations_in(|| {
+            p.forward(robot, &q, &v, &tau).unwrap();
+            p.forward_hess_tensor(robot, &gq, &gl).unwrap();
+            p.forward_hess_tensor_naive(robot, &gq, &gl).unwrap();
+        });
+        assert_eq!(allocs, 0, "{what}: allocations");
+    }
+}
+
+#[test]
+fn tensor_routes_with_baumgarte_gains_match_the_papers_way() {
+    let mut rng = Rng(41);
+    let mut planar = rbdgen::robots::planar_quadruped::Generated::new();
+    check_gains(&mut planar, "planar_quadruped", &mut rng, 2);
+    let cheetah = rbdgen::robots::mini_cheetah::Generated::new();
+    let all: Vec<Contact> = cheetah.contacts().to_vec();
+    let mut full = cheetah.clone();
+    check_gains(&mut full, "mini_cheetah", &mut rng, 2);
+    let mut some = ContactSubset::new(cheetah, &all[1..3]).unwrap();
+    check_gains(&mut some, "mini_cheetah subset", &mut rng, 1);
+}
+
+#[test]
+fn generic_tensor_routes_with_baumgarte_gains_match_the_papers_way() {
+    let mut rng = Rng(43);
+    for model in ["planar_quadruped", "mini_cheetah"] {
+        let m = load(common::repo(&format!("models/{model}.urdf"))).unwrap();
+        let mut robot = GenericRobot::new(m);
+        robot.prepare_derivatives();
+        check_gains(&mut robot, &format!("generic {model}"), &mut rng, 1);
+    }
 }

@@ -169,9 +169,9 @@ impl EulerStep {
 
     /// Sets Baumgarte gains on the node's contact constraint, one per
     /// active contact of `robot` ([`ContactPartials::set_baumgarte`]); the
-    /// step, its first derivatives and [`EulerStep::second_order`] include
-    /// them (the tensor baseline, [`EulerStep::second_order_tensor`], does
-    /// not yet). A rollout workspace swapped into `partials.dynamics` must
+    /// step, its first derivatives, [`EulerStep::second_order`] and the
+    /// tensor baseline [`EulerStep::second_order_tensor`] include them. A
+    /// rollout workspace swapped into `partials.dynamics` must
     /// carry the same gains ([`rbdgen_runtime::ContactDynamics::set_baumgarte`]).
     pub fn set_baumgarte<R: ResidualDerivatives + ?Sized>(
         &mut self,

@@ -150,4 +150,21 @@ impl ContactPartials {
         *hqq += &b.qq;
         *hqv += &b.qv;
     }
+
+    /// [`ContactPartials::baumgarte_hess`] into the q–q and q–v blocks of
+    /// mRNEAc's Hessian left in `a_nn` (no-op without gains): the tensor
+    /// routes call it per contact row, at `π = -e_k`.
+    pub(super) fn baumgarte_hess_into_a_nn<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+    ) {
+        if self.baumgarte.is_none() {
+            return;
+        }
+        let [hqq, hqv, ..] = &mut self.a_nn;
+        let (mut qq, mut qv) = (std::mem::take(hqq), std::mem::take(hqv));
+        self.baumgarte_hess(robot, &mut qq, &mut qv);
+        self.a_nn[0] = qq;
+        self.a_nn[1] = qv;
+    }
 }

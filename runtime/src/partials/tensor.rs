@@ -29,6 +29,13 @@
 //!   the robots (36 k outputs per robot). At mrneac_hess's time per
 //!   operation it would take the Mini Cheetah's baseline from ~1.45 ms to
 //!   ~0.6-0.7 ms (README, "Speed").
+//! * **Baumgarte gains** ([`ContactPartials::set_baumgarte`]): a contact
+//!   row's residual is then `-(a_c + K_d Jc v + K_p (p - p*))_k`; its slice
+//!   also gets the gain term's own q–q and q–v Hessian (`task_hess` at
+//!   `π = -e_k`, one call per contact row) before the products, so the
+//!   tensor is the stabilized one (the term is linear in `v` and meets
+//!   neither `q̈` nor `λ`: the other blocks and the structure below stand).
+//!   The impact map has no gains.
 //! * **Structural zeros.** The forward dynamics are affine in `τ` (it enters
 //!   the KKT right-hand side linearly): `R_qτ = R_vτ = R_ττ = 0` and
 //!   `R_τν = 0`, so the `ττ` block of `P` is zero, and so is `vτ`, because
@@ -215,8 +222,10 @@ impl ContactPartials {
     /// state), into `hess_*`: the tensor `∂²ν/∂z∂y` is formed (its
     /// structurally non-zero blocks `qq`, `qv`, `vv`, `qτ`, one triangle of
     /// the symmetric ones, all `n + r` components), then contracted with γ.
-    /// See the [module docs](self) for the route. The baseline the paper's
-    /// way is timed against; allocates its tensor on first use only.
+    /// With Baumgarte gains set, each contact row's slice includes the gain
+    /// term's Hessian (the stabilized tensor). See the [module docs](self)
+    /// for the route. The baseline the paper's way is timed against;
+    /// allocates its tensor on first use only.
     pub fn forward_hess_tensor<R: ResidualDerivatives + ?Sized>(
         &mut self,
         robot: &mut R,
@@ -242,6 +251,11 @@ impl ContactPartials {
                 self.pi[c - n] = -1.0;
             }
             self.mrneac_hess_at_multipliers(robot);
+            if c >= n {
+                // the gains' rows -(K_d Jc v + K_p (p - p*))_k: their own
+                // q–q and q–v Hessian at π = -e_k, into this slice
+                self.baumgarte_hess_into_a_nn(robot);
+            }
             let [hqq, hqv, hvv, hqa, _] = &self.a_nn;
             // a contact row's residual -a_c has no λ: its H_qλ is zero
             s.mul_m(hqa, (c < n).then_some(&self.a_nr));

@@ -11,7 +11,9 @@ impl ContactPartials {
     /// The tensor route without its structure: the rank-3 tensor
     /// `∂²ν/∂z∂y` formed in full (each residual component's Hessian from the
     /// generated mRNEAc Hessian at unit multipliers, then `K⁻¹` applied entry
-    /// by entry, `(3n)²` solves), then contracted with γ. A test oracle only;
+    /// by entry, `(3n)²` solves), then contracted with γ; Baumgarte gains
+    /// enter each contact row's slice as in
+    /// [`ContactPartials::forward_hess_tensor`]. A test oracle only;
     /// allocates on first use.
     #[doc(hidden)]
     pub fn forward_hess_tensor_naive<R: ResidualDerivatives + ?Sized>(
@@ -39,6 +41,10 @@ impl ContactPartials {
                 self.pi[c - n] = -1.0;
             }
             self.mrneac_hess_at_multipliers(robot);
+            if c >= n {
+                // Baumgarte gains: the row's own q–q, q–v Hessian at π = -e
+                self.baumgarte_hess_into_a_nn(robot);
+            }
             let [hqq, hqv, hvv, hqa, t2] = &mut self.a_nn;
             let p = &mut self.tensor.naive[c];
             p.fill(0.0);
