@@ -119,7 +119,10 @@ fn tensor_iterates_with_gains_are_mrneacs() {
         let scale = a.states().iter().fold(1.0f64, |m, x| m.max(x.amax()));
         for (k, (xa, xb)) in a.states().iter().zip(b.states()).enumerate() {
             let e = (xa - xb).amax() / scale;
-            assert!(e <= 1e-8, "iteration {it}, node {k}: states differ by {e:e}");
+            assert!(
+                e <= 1e-8,
+                "iteration {it}, node {k}: states differ by {e:e}"
+            );
         }
     });
     // without the gains the iterates are others (the test can fail)

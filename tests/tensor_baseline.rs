@@ -235,7 +235,7 @@ fn tensor_routes_with_baumgarte_gains_match_the_papers_way() {
 fn generic_tensor_routes_with_baumgarte_gains_match_the_papers_way() {
     let mut rng = Rng(43);
     for model in ["planar_quadruped", "mini_cheetah"] {
-        let m = load(common::repo(&format!("models/{model}.urdf"))).unwrap();
+        let m = load(common::repo(format!("models/{model}.urdf"))).unwrap();
         let mut robot = GenericRobot::new(m);
         robot.prepare_derivatives();
         check_gains(&mut robot, &format!("generic {model}"), &mut rng, 1);
