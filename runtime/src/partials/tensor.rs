@@ -224,8 +224,8 @@ impl ContactPartials {
     /// the symmetric ones, all `n + r` components), then contracted with γ.
     /// With Baumgarte gains set, each contact row's slice includes the gain
     /// term's Hessian (the stabilized tensor). The route is documented in
-    /// `runtime/src/partials/tensor.rs`. The baseline the paper's way is timed against;
-    /// allocates its tensor on first use only.
+    /// `runtime/src/partials/tensor.rs`. The baseline the paper's way is
+    /// timed against; allocates its tensor on first use only.
     pub fn forward_hess_tensor<R: ResidualDerivatives + ?Sized>(
         &mut self,
         robot: &mut R,
