@@ -382,6 +382,9 @@ pub fn bench_cheetah(
             fix: "give at most 100000 repetitions per timed part",
         });
     }
+    if gait.is_anymal() {
+        return crate::ddp_anymal::bench_anymal(gait, reps, modes, anchor, out);
+    }
     prepare_out(out)?;
     let anchor = anchor.map(read_anchor).transpose()?;
     let con = Console::default();

@@ -86,6 +86,7 @@ pub use costs::{
 pub use problem::{Clearance, GaitBuilder, NodeKind, Phase, ShootingProblem, ShootingProblemError};
 pub use qfunction::{QError, QExpansion, SecondOrder};
 pub use solver::{
-    DdpOptions, DdpSolver, IterationStats, RegSchedule, Shooting, SolveReport, Termination,
+    DdpOptions, DdpSolver, IterationStats, RegSchedule, SecondOrderGate, Shooting, SolveReport,
+    Termination,
 };
 pub use steps::{EulerStep, ImpactStep, Integrator};

@@ -569,12 +569,16 @@ pub fn solver<R: ResidualDerivatives>(
 /// Crocoddyl's `SolverFDDP` settings where they have a counterpart:
 /// multiple shooting from the warm start, `th_stop`-like cost tolerance
 /// 1e-9, initial regularization 1e-9, line search `1, ½, …, 2⁻⁹`; mode
-/// `mode`, at most `max_iterations` iterations.
+/// `mode`, at most `max_iterations` iterations. The second-order terms only
+/// after a full step that closed the gaps
+/// ([`crate::SecondOrderGate::AfterFullStep`]): from the warm start they
+/// make `Q_uu` indefinite and cost 4–5× the iterations.
 pub fn options(mode: SecondOrder, max_iterations: usize) -> DdpOptions {
     DdpOptions {
         mode,
         max_iterations,
         shooting: Shooting::Multiple,
+        second_order_gate: crate::solver::SecondOrderGate::AfterFullStep,
         reg_init: 1e-9,
         alpha_min: 1.0 / 512.0,
         ..DdpOptions::default()

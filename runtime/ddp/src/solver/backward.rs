@@ -41,7 +41,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
     pub(super) fn backward(&mut self) -> bool {
         let n_nodes = self.nodes.len();
         let set = Settings {
-            mode: self.options.mode,
+            mode: self.sweep_mode,
             reg: self.reg,
             reg_state: self.options.regularize_state,
             gapped: self.gapped(),

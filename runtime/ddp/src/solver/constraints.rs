@@ -292,7 +292,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         if let Some(t) = &self.problem.phases[p].terminal {
             t.add_derivatives(x, vx, vxx);
         }
-        let second = self.options.mode != crate::SecondOrder::None;
+        let second = self.sweep_mode != crate::SecondOrder::None;
         let at = (Slot::End, p, 0);
         self.problem.add_node_derivatives(at, x, vx, vxx, second);
         let nv = self.problem.nv;

@@ -69,14 +69,14 @@ pub use report::{IterationStats, SolveReport, Termination};
 
 use crate::costs::CostDerivatives;
 use crate::problem::{NodeKind, ShootingProblem, ShootingProblemError, check_finite};
-use crate::qfunction::QExpansion;
+use crate::qfunction::{QExpansion, SecondOrder};
 use crate::steps::{EulerStep, ImpactStep};
 use constraints::Constraints;
 use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::{ContactDynamics, ResidualDerivatives, Robot};
 use std::time::Instant;
 
-pub use options::{DdpOptions, RegSchedule, Shooting};
+pub use options::{DdpOptions, RegSchedule, SecondOrderGate, Shooting};
 
 /// The regularization a failure raises a zero regularization to.
 const REG_FLOOR: f64 = 1e-8;
@@ -194,6 +194,10 @@ pub struct DdpSolver<R> {
     max_gap: f64,
     /// The Tassa schedule's rate `Δ`.
     reg_rate: f64,
+    /// The second-order mode of the next sweep ([`SecondOrderGate`]), and
+    /// whether the last accepted step lets the gate open.
+    sweep_mode: SecondOrder,
+    trusted: bool,
 }
 
 impl<R: ResidualDerivatives> std::fmt::Debug for DdpSolver<R> {
@@ -377,6 +381,8 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             gaps,
             max_gap: 0.0,
             reg_rate: 1.0,
+            sweep_mode: SecondOrder::None,
+            trusted: false,
             problem,
         }
     }
@@ -505,6 +511,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
     /// second order in α for full second-order DDP). None if `Q_uu + reg I`
     /// is not positive definite. Updates the gains.
     pub fn expected_reduction(&mut self) -> Option<(f64, f64)> {
+        self.sweep_mode = self.options.mode;
         self.backward().then_some((self.sweep.dv1, self.sweep.dv2))
     }
 
@@ -521,34 +528,13 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         self.rollout(alpha)
     }
 
-    /// The iteration's row of the table, with the fields of a failed
-    /// iteration (no step); an accepted one overwrites cost and step.
-    fn row(&mut self, start: Instant, sweeps: usize, rollouts: usize) -> IterationStats {
-        let (violation, switching) = self.violations();
-        IterationStats {
-            iteration: self.iteration,
-            outer: self.outer,
-            cost: self.cost,
-            violation,
-            switching,
-            gaps: self.max_gap,
-            grad: self.sweep.grad,
-            reg: self.reg,
-            alpha: 0.0,
-            dv_expected: 0.0,
-            dv: 0.0,
-            sweeps,
-            rollouts,
-            seconds: start.elapsed().as_secs_f64(),
-        }
-    }
-
     /// One iteration (see the module docs): backward sweeps until one
     /// succeeds, the line search, and on success the accepted trajectory.
     fn iterate_inner(&mut self) -> Step {
         let start = Instant::now();
         self.iteration += 1;
         let (mut sweeps, mut rollouts) = (0, 0);
+        self.open_gate();
         loop {
             if self.reg > self.options.reg_max {
                 let stats = self.row(start, sweeps, rollouts);
@@ -559,7 +545,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             }
             sweeps += 1;
             if !self.backward() {
-                self.raise_regularization();
+                if !self.fall_back() {
+                    self.raise_regularization();
+                }
                 continue;
             }
             match self.line_search(&mut rollouts) {
@@ -569,6 +557,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     self.accept();
                     self.cost = c;
                     self.first_infeasible = false;
+                    self.trust_step(alpha, expected, old - c);
                     let reg = self.reg;
                     self.lower_regularization();
                     let stats = IterationStats {

@@ -31,6 +31,26 @@ pub enum RegSchedule {
     },
 }
 
+/// When an iteration's backward sweep uses the mode's second-order terms
+/// (dynamics and cost curvature). Whatever the gate, mRNEAc and Tensor take
+/// the same decisions (the same iterates), and a sweep with the terms is
+/// exact to second order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SecondOrderGate {
+    /// Every sweep; a failed one (`Q_uu + reg I` not positive definite)
+    /// raises the regularization.
+    #[default]
+    Always,
+    /// Far from the optimum the exact second-order terms can make the value
+    /// function indefinite (so `Q_uu` upstream) and drive the
+    /// regularization up by orders of magnitude. Here an iteration uses them
+    /// only after a full step (`α = 1`) that left every gap below
+    /// `gap_tol`, and a sweep with them that fails is redone at the same
+    /// regularization without them (Gauss–Newton, for this iteration only)
+    /// before the regularization is raised.
+    AfterFullStep,
+}
+
 impl RegSchedule {
     /// Tassa's schedule with the factor of his `iLQG` code (1.6).
     pub const TASSA: RegSchedule = RegSchedule::Tassa { factor: 1.6 };
@@ -48,6 +68,8 @@ pub struct DdpOptions {
     pub shooting: Shooting,
     /// The regularization schedule.
     pub schedule: RegSchedule,
+    /// When the second-order terms are used ([`SecondOrderGate`]).
+    pub second_order_gate: SecondOrderGate,
     /// Iterations per inner solve.
     pub max_iterations: usize,
     /// Stop when an accepted step changes the cost by less than this.
@@ -96,6 +118,7 @@ impl Default for DdpOptions {
             mode: SecondOrder::Mrneac,
             shooting: Shooting::Single,
             schedule: RegSchedule::TASSA,
+            second_order_gate: SecondOrderGate::Always,
             max_iterations: 100,
             cost_tol: 1e-9,
             reg_init: 1e-3,

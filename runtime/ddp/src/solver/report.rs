@@ -3,6 +3,11 @@
 //! why it stopped ([`Termination`], egg's `StopReason`) and the
 //! [`SolveReport`] of a whole solve.
 
+use super::DdpSolver;
+use crate::qfunction::SecondOrder;
+use rbdgen_runtime::ResidualDerivatives;
+use std::time::Instant;
+
 /// One row of the per-iteration table.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IterationStats {
@@ -35,6 +40,9 @@ pub struct IterationStats {
     pub sweeps: usize,
     /// Rollouts of the line search.
     pub rollouts: usize,
+    /// The last sweep used the second-order terms (see
+    /// [`super::SecondOrderGate`]).
+    pub second_order: bool,
     /// Wall time of the iteration (s).
     pub seconds: f64,
 }
@@ -126,4 +134,29 @@ pub struct SolveReport {
     pub switching: f64,
     /// Wall time (s).
     pub seconds: f64,
+}
+
+impl<R: ResidualDerivatives> DdpSolver<R> {
+    /// The iteration's row of the table, with the fields of a failed
+    /// iteration (no step); an accepted one overwrites cost and step.
+    pub(super) fn row(&mut self, start: Instant, sweeps: usize, rollouts: usize) -> IterationStats {
+        let (violation, switching) = self.violations();
+        IterationStats {
+            iteration: self.iteration,
+            outer: self.outer,
+            cost: self.cost,
+            violation,
+            switching,
+            gaps: self.max_gap,
+            grad: self.sweep.grad,
+            reg: self.reg,
+            alpha: 0.0,
+            dv_expected: 0.0,
+            dv: 0.0,
+            sweeps,
+            rollouts,
+            second_order: self.sweep_mode != SecondOrder::None,
+            seconds: start.elapsed().as_secs_f64(),
+        }
+    }
 }
