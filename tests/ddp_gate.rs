@@ -6,8 +6,8 @@
 //! * a sweep with the second-order terms that fails (an indefinite `Q_uu`)
 //!   is redone without them at the same regularization, where the ungated
 //!   solver raises the regularization;
-//! * mRNEAc and Tensor take the same gate decisions (and iterates while
-//!   it is shut);
+//! * mRNEAc and Tensor take the same gate decisions and the same iterates,
+//!   before and after the gate opens;
 //! * `expected_reduction` keeps the full second-order model, exact to
 //!   second order, whatever the gate did in the iterations before.
 
@@ -160,18 +160,21 @@ fn a_failed_second_order_sweep_falls_back_at_the_same_regularization() {
 
 #[test]
 fn mrneac_and_tensor_take_the_same_gate_decisions() {
-    // The same iterates while the gate is shut, and the same decision to
-    // open it. (After that the Tensor's second-order terms on Baumgarte
-    // contacts are not mRNEAc's yet: the tensor baseline's, not the gate's.)
+    // The same gate decisions and the same iterates, before the gate opens
+    // and after (the tensor baseline carries the Baumgarte gains too).
     let mut a = short_bound(anymal::options(SecondOrder::Mrneac, 30));
     let mut b = short_bound(anymal::options(SecondOrder::Tensor, 30));
+    let mut opened = None;
     for it in 0..12 {
         a.iterate().unwrap();
         b.iterate().unwrap();
         let (x, y) = (a.history()[it], b.history()[it]);
         assert_eq!(x.second_order, y.second_order, "iteration {it}");
         assert_eq!(x.sweeps, y.sweeps, "iteration {it}");
-        if x.second_order {
+        if x.second_order && opened.is_none() {
+            opened = Some(it);
+        }
+        if opened.is_some_and(|o| it >= o + 3) {
             return;
         }
         let scale = x.cost.abs().max(1.0);
