@@ -233,6 +233,11 @@ pub(crate) enum Command {
             default_value = "mrneac,tensor,none"
         )]
         modes: Vec<ModeChoice>,
+        /// ANYmal problems: run Crocoddyl's noise protocol at these Wiener
+        /// scales (N m / sqrt(s), comma-separated; `--runs` realizations,
+        /// at most `--iterations` each) instead of the cold solves.
+        #[arg(long, value_delimiter = ',', num_args = 1..=16)]
+        noise_sigmas: Vec<f64>,
         /// Output directory (default: results/bench_ddp, or
         /// results/bench_cheetah for the Mini Cheetah problems).
         #[arg(long)]

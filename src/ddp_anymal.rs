@@ -8,7 +8,7 @@ use crate::ddp_cli::{Console, DdpCliError, GaitChoice, finite, mode_name, prepar
 pub use crate::robots::anymal::Generated as Anymal;
 use rbdgen_ddp::SecondOrder;
 use rbdgen_ddp::problems::anymal;
-use rbdgen_ddp::{DdpOptions, DdpSolver, ShootingProblemError};
+use rbdgen_ddp::{DdpOptions, DdpSolver, ShootingProblem, ShootingProblemError};
 use rbdgen_runtime::Robot;
 use rbdgen_runtime::util::median;
 use serde::Serialize;
@@ -21,14 +21,19 @@ pub fn anymal_solver(
     gait: GaitChoice,
     options: DdpOptions,
 ) -> Result<DdpSolver<Anymal>, ShootingProblemError> {
+    anymal::solver(anymal_problem(gait)?, options)
+}
+
+/// Crocoddyl's ANYmal problem `gait` on the generated ANYmal (bounding for
+/// any gait that is not walking or jumping).
+pub fn anymal_problem(gait: GaitChoice) -> Result<ShootingProblem<Anymal>, ShootingProblemError> {
     let robot = Anymal::new();
     let x0 = anymal::standing_state(&robot)?;
-    let problem = match gait {
-        GaitChoice::AnymalWalking => anymal::walking(robot, &x0, anymal::GaitSpec::walking())?,
-        GaitChoice::AnymalJumping => anymal::jumping(robot, &x0, anymal::JumpSpec::default())?,
-        _ => anymal::bounding(robot, &x0, anymal::GaitSpec::bounding())?,
-    };
-    anymal::solver(problem, options)
+    match gait {
+        GaitChoice::AnymalWalking => anymal::walking(robot, &x0, anymal::GaitSpec::walking()),
+        GaitChoice::AnymalJumping => anymal::jumping(robot, &x0, anymal::JumpSpec::default()),
+        _ => anymal::bounding(robot, &x0, anymal::GaitSpec::bounding()),
+    }
 }
 
 /// Side-view stick frames of ANYmal: base to each foot, in the x-z plane.

@@ -183,6 +183,16 @@ pub enum DdpCliError {
         /// What to give instead.
         fix: &'static str,
     },
+    /// A real-valued option out of its range.
+    #[error("--{option} {value}: {fix}")]
+    BadValue {
+        /// The option.
+        option: &'static str,
+        /// The value given.
+        value: f64,
+        /// How to fix it.
+        fix: &'static str,
+    },
     /// A number to print is NaN or infinite.
     #[error("{what} is {value}, not a finite number: the result cannot be reported")]
     NotFinite {

@@ -398,9 +398,21 @@ fn run(cli: Cli) -> Result<(), CliError> {
             out,
             shooting,
             schedule,
+            noise_sigmas,
         } => {
             let modes: Vec<SecondOrder> = modes.into_iter().map(Into::into).collect();
-            if problem == GaitChoice::Planar {
+            if problem.is_anymal() && !noise_sigmas.is_empty() {
+                let out = out.unwrap_or_else(|| PathBuf::from("results/bench_cheetah"));
+                let spec = rbdgen::ddp_noise::NoiseSpec {
+                    gait: problem,
+                    sigmas: &noise_sigmas,
+                    runs,
+                    iterations,
+                    seed,
+                    modes: &modes,
+                };
+                rbdgen::ddp_noise::anymal_noise(&spec, &out)?;
+            } else if problem == GaitChoice::Planar {
                 let out = out.unwrap_or_else(|| PathBuf::from("results/bench_ddp"));
                 let b = rbdgen::ddp_bench::PlanarBench {
                     runs,
