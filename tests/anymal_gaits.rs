@@ -18,35 +18,15 @@
 mod common;
 
 use common::ddp_model::model_error;
+use common::fixtures::generic_anymal as anymal;
 use nalgebra::{DMatrix, DVector};
-use rbdgen_codegen::{GenericRobot, LoadOptions, load_with};
+use rbdgen_codegen::GenericRobot;
 use rbdgen_ddp::problems::anymal::{self, FEET, GaitSpec, JumpSpec};
 use rbdgen_ddp::{
     CostError, DdpOptions, DdpSolver, GaitBuilder, NodeCost, NodeKinematics, Phase, Reference,
     SecondOrder, ShootingProblemError, StateDerivatives, TaskCurvature, TaskQuantity, TaskTerm,
 };
-use rbdgen_runtime::{Axes, Contact, Robot, RootKind, TaskKinematics, TaskSpace, TaskWeights};
-
-fn anymal() -> GenericRobot {
-    let model = load_with(
-        common::repo("tests/fixtures/urdf/anymal.urdf"),
-        &LoadOptions {
-            root: Some(RootKind::Floating),
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let contacts = FEET
-        .iter()
-        .map(|f| Contact {
-            name: f.to_string(),
-            link: f.to_string(),
-            point: [0.0; 3],
-            axes: Axes::parse("xyz").unwrap(),
-        })
-        .collect();
-    GenericRobot::with_contacts(model, contacts).unwrap()
-}
+use rbdgen_runtime::{Robot, TaskKinematics, TaskSpace, TaskWeights};
 
 fn warm_cost(problem: rbdgen_ddp::ShootingProblem<GenericRobot>) -> f64 {
     let opts = DdpOptions {

@@ -14,31 +14,10 @@
 mod common;
 
 use common::ddp_model::model_error;
-use rbdgen_codegen::{GenericRobot, LoadOptions, load_with};
-use rbdgen_ddp::problems::anymal::{self, FEET, GaitSpec};
+use common::fixtures::generic_anymal as anymal;
+use rbdgen_codegen::GenericRobot;
+use rbdgen_ddp::problems::anymal::{self, GaitSpec};
 use rbdgen_ddp::{DdpOptions, DdpSolver, IterationStats, SecondOrder, SecondOrderGate, Shooting};
-use rbdgen_runtime::{Axes, Contact, RootKind};
-
-fn anymal() -> GenericRobot {
-    let model = load_with(
-        common::repo("tests/fixtures/urdf/anymal.urdf"),
-        &LoadOptions {
-            root: Some(RootKind::Floating),
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let contacts = FEET
-        .iter()
-        .map(|f| Contact {
-            name: f.to_string(),
-            link: f.to_string(),
-            point: [0.0; 3],
-            axes: Axes::parse("xyz").unwrap(),
-        })
-        .collect();
-    GenericRobot::with_contacts(model, contacts).unwrap()
-}
 
 /// A short bound (2 support, 3 swing knots per step) from Crocoddyl's warm
 /// start (multiple shooting), with `options`.

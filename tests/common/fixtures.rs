@@ -85,3 +85,27 @@ pub fn permutation<S: AsRef<str>>(fixture: &str, ours: &[S], theirs: &[String]) 
         })
         .collect()
 }
+
+/// ANYmal from its example-robot-data URDF fixture on the generic backend:
+/// floating root, the four feet (`anymal::FEET`) as point contacts at the
+/// foot links' origins, xyz.
+pub fn generic_anymal() -> rbdgen_codegen::GenericRobot {
+    let model = load_with(
+        super::repo("tests/fixtures/urdf/anymal.urdf"),
+        &LoadOptions {
+            root: Some(RootKind::Floating),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let contacts = rbdgen_ddp::problems::anymal::FEET
+        .iter()
+        .map(|f| rbdgen_runtime::Contact {
+            name: f.to_string(),
+            link: f.to_string(),
+            point: [0.0; 3],
+            axes: rbdgen_runtime::Axes::parse("xyz").unwrap(),
+        })
+        .collect();
+    rbdgen_codegen::GenericRobot::with_contacts(model, contacts).unwrap()
+}
