@@ -96,24 +96,30 @@ impl CostDerivatives {
 
     /// Sets every entry to zero.
     pub fn clear(&mut self) {
-        self.lx.fill(0.0);
-        self.lu.fill(0.0);
-        self.ll.fill(0.0);
-        self.lxx.fill(0.0);
-        self.lux.fill(0.0);
-        self.luu.fill(0.0);
-        self.lll.fill(0.0);
+        for part in self.parts_mut() {
+            part.fill(0.0);
+        }
     }
 
     /// Multiplies every entry by `s`.
     pub fn scale(&mut self, s: f64) {
-        self.lx *= s;
-        self.lu *= s;
-        self.ll *= s;
-        self.lxx *= s;
-        self.lux *= s;
-        self.luu *= s;
-        self.lll *= s;
+        for part in self.parts_mut() {
+            part.iter_mut().for_each(|v| *v *= s);
+        }
+    }
+
+    /// Every block's entries as one slice each (contiguous storage: the
+    /// fills and scalings vectorize, nalgebra's element iterators do not).
+    fn parts_mut(&mut self) -> [&mut [f64]; 7] {
+        [
+            self.lx.as_mut_slice(),
+            self.lu.as_mut_slice(),
+            self.ll.as_mut_slice(),
+            self.lxx.as_mut_slice(),
+            self.lux.as_mut_slice(),
+            self.luu.as_mut_slice(),
+            self.lll.as_mut_slice(),
+        ]
     }
 }
 

@@ -5,29 +5,41 @@
 
 use std::ops::{Add, Mul, Sub};
 
-/// `f`, `∇f` and `∇²f` at a point.
+/// `f`, `∇f` and `∇²f` at a point, over `N` inputs; `H = N` carries the
+/// Hessian, `H = 0` the gradient alone (Gauss–Newton needs no more). Only
+/// the lower triangle `h[a][b]`, `b ≤ a`, is computed: read it through
+/// [`Jet::hess`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Jet<const N: usize> {
+pub(crate) struct Jet<const N: usize, const H: usize = N> {
     pub v: f64,
     pub g: [f64; N],
-    pub h: [[f64; N]; N],
+    h: [[f64; H]; H],
 }
 
-impl<const N: usize> Jet<N> {
+impl<const N: usize, const H: usize> Jet<N, H> {
     /// A constant.
     pub fn c(v: f64) -> Self {
         Jet {
             v,
             g: [0.0; N],
-            h: [[0.0; N]; N],
+            h: [[0.0; H]; H],
         }
     }
 
-    /// Input `i` at value `v`.
-    pub fn var(v: f64, i: usize) -> Self {
+    /// Input `i` at value `v` for `i < N`, else the constant `v` (`N = 0`:
+    /// values only).
+    pub fn input(v: f64, i: usize) -> Self {
         let mut j = Self::c(v);
-        j.g[i] = 1.0;
+        if let Some(g) = j.g.get_mut(i) {
+            *g = 1.0;
+        }
         j
+    }
+
+    /// `∂²f/∂x_a∂x_b` (zero when the jet carries no Hessian).
+    pub fn hess(&self, a: usize, b: usize) -> f64 {
+        let (a, b) = if a >= b { (a, b) } else { (b, a) };
+        if a < H { self.h[a][b] } else { 0.0 }
     }
 
     /// `φ(self)` for `φ` with value, first and second derivative `(f, d1,
@@ -36,7 +48,9 @@ impl<const N: usize> Jet<N> {
         let mut out = Self::c(f);
         for a in 0..N {
             out.g[a] = d1 * self.g[a];
-            for b in 0..N {
+        }
+        for a in 0..H {
+            for b in 0..=a {
                 out.h[a][b] = d1 * self.h[a][b] + d2 * self.g[a] * self.g[b];
             }
         }
@@ -48,7 +62,9 @@ impl<const N: usize> Jet<N> {
         self.v *= s;
         for a in 0..N {
             self.g[a] *= s;
-            for b in 0..N {
+        }
+        for a in 0..H {
+            for b in 0..=a {
                 self.h[a][b] *= s;
             }
         }
@@ -66,13 +82,15 @@ impl<const N: usize> Jet<N> {
     }
 }
 
-impl<const N: usize> Add for Jet<N> {
+impl<const N: usize, const H: usize> Add for Jet<N, H> {
     type Output = Self;
     fn add(mut self, o: Self) -> Self {
         self.v += o.v;
         for a in 0..N {
             self.g[a] += o.g[a];
-            for b in 0..N {
+        }
+        for a in 0..H {
+            for b in 0..=a {
                 self.h[a][b] += o.h[a][b];
             }
         }
@@ -80,20 +98,31 @@ impl<const N: usize> Add for Jet<N> {
     }
 }
 
-impl<const N: usize> Sub for Jet<N> {
+impl<const N: usize, const H: usize> Sub for Jet<N, H> {
     type Output = Self;
-    fn sub(self, o: Self) -> Self {
-        self + o.scale(-1.0)
+    fn sub(mut self, o: Self) -> Self {
+        self.v -= o.v;
+        for a in 0..N {
+            self.g[a] -= o.g[a];
+        }
+        for a in 0..H {
+            for b in 0..=a {
+                self.h[a][b] -= o.h[a][b];
+            }
+        }
+        self
     }
 }
 
-impl<const N: usize> Mul for Jet<N> {
+impl<const N: usize, const H: usize> Mul for Jet<N, H> {
     type Output = Self;
     fn mul(self, o: Self) -> Self {
         let mut out = Self::c(self.v * o.v);
         for a in 0..N {
             out.g[a] = self.g[a] * o.v + self.v * o.g[a];
-            for b in 0..N {
+        }
+        for a in 0..H {
+            for b in 0..=a {
                 out.h[a][b] = self.h[a][b] * o.v
                     + self.v * o.h[a][b]
                     + self.g[a] * o.g[b]
@@ -105,12 +134,18 @@ impl<const N: usize> Mul for Jet<N> {
 }
 
 /// `Σ a_i b_i`.
-pub(crate) fn dot<const N: usize>(a: &[Jet<N>; 3], b: &[Jet<N>; 3]) -> Jet<N> {
+pub(crate) fn dot<const N: usize, const H: usize>(
+    a: &[Jet<N, H>; 3],
+    b: &[Jet<N, H>; 3],
+) -> Jet<N, H> {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// `a × b`.
-pub(crate) fn cross<const N: usize>(a: &[Jet<N>; 3], b: &[Jet<N>; 3]) -> [Jet<N>; 3] {
+pub(crate) fn cross<const N: usize, const H: usize>(
+    a: &[Jet<N, H>; 3],
+    b: &[Jet<N, H>; 3],
+) -> [Jet<N, H>; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -120,11 +155,11 @@ pub(crate) fn cross<const N: usize>(a: &[Jet<N>; 3], b: &[Jet<N>; 3]) -> [Jet<N>
 
 /// The rotation `R = Rz(yaw) Ry(pitch) Rx(roll)` (intrinsic Z-Y-X, the
 /// fixed convention of the floating root), row-major.
-pub(crate) fn rotation_zyx<const N: usize>(
-    yaw: Jet<N>,
-    pitch: Jet<N>,
-    roll: Jet<N>,
-) -> [[Jet<N>; 3]; 3] {
+pub(crate) fn rotation_zyx<const N: usize, const H: usize>(
+    yaw: Jet<N, H>,
+    pitch: Jet<N, H>,
+    roll: Jet<N, H>,
+) -> [[Jet<N, H>; 3]; 3] {
     let (cz, sz) = (yaw.cos(), yaw.sin());
     let (cy, sy) = (pitch.cos(), pitch.sin());
     let (cx, sx) = (roll.cos(), roll.sin());
@@ -155,10 +190,10 @@ fn theta_over_sin(c: f64) -> (f64, f64, f64) {
 
 /// `log₃(R)`: the rotation vector `θ a` of a rotation matrix (row-major),
 /// exact with its derivatives for rotations below π.
-pub(crate) fn log3<const N: usize>(r: &[[Jet<N>; 3]; 3]) -> [Jet<N>; 3] {
+pub(crate) fn log3<const N: usize, const H: usize>(r: &[[Jet<N, H>; 3]; 3]) -> [Jet<N, H>; 3] {
     let c = (r[0][0] + r[1][1] + r[2][2] - Jet::c(1.0)).scale(0.5);
     let g = c.map(theta_over_sin(c.v));
-    let half = |a: Jet<N>, b: Jet<N>| (a - b).scale(0.5);
+    let half = |a: Jet<N, H>, b: Jet<N, H>| (a - b).scale(0.5);
     [
         g * half(r[2][1], r[1][2]),
         g * half(r[0][2], r[2][0]),

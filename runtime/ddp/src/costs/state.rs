@@ -154,10 +154,6 @@ pub struct FreeFlyerStateReg {
     pub weights: DVector<f64>,
 }
 
-/// The base pose and velocity residuals as jets.
-type Pose = [Jet<6>; 6];
-type Twist = [Jet<9>; 6];
-
 impl FreeFlyerStateReg {
     /// Reference `reference`, weights `weights` (both `2 nv`).
     pub fn new(reference: &[f64], weights: &[f64]) -> Self {
@@ -167,10 +163,11 @@ impl FreeFlyerStateReg {
         }
     }
 
-    /// `log₆(M_ref⁻¹ M)` over inputs `q[0..6]`.
-    fn pose(&self, q: &[f64]) -> Pose {
-        let j = |i| Jet::<6>::var(q[i], i);
-        let rr = rotation_zyx::<1>(
+    /// `log₆(M_ref⁻¹ M)` over inputs `q[0..6]` (`N = 6`), or its value
+    /// alone (`N = 0`); with Hessians when `H = N`.
+    fn pose<const N: usize, const H: usize>(&self, q: &[f64]) -> [Jet<N, H>; 6] {
+        let j = |i| Jet::<N, H>::input(q[i], i);
+        let rr = rotation_zyx::<0, 0>(
             Jet::c(self.reference[3]),
             Jet::c(self.reference[4]),
             Jet::c(self.reference[5]),
@@ -197,21 +194,24 @@ impl FreeFlyerStateReg {
         let wwt = cross(&w, &wt);
         let s = dot(&w, &w);
         let b = s.map(beta(s.v));
-        let lin: [Jet<6>; 3] = std::array::from_fn(|i| t[i] - wt[i].scale(0.5) + b * wwt[i]);
+        let lin: [Jet<N, H>; 3] = std::array::from_fn(|i| t[i] - wt[i].scale(0.5) + b * wwt[i]);
         [lin[0], lin[1], lin[2], w[0], w[1], w[2]]
     }
 
     /// The local twist `[Rᵀ ṗ; E(θ) θ̇]` over inputs (angles, ṗ, rates) at
-    /// `(angles, rates)`, as jets when `jets`, else constants.
-    fn twist(angles: &[f64], pdot: &[f64], rates: &[f64], jets: bool) -> Twist {
-        let j = |v: f64, i: usize| {
-            if jets { Jet::<9>::var(v, i) } else { Jet::c(v) }
-        };
+    /// `(angles, rates)`, as jets (`N = 9`, Hessians when `H = N`) or
+    /// values (`N = 0`).
+    fn twist<const N: usize, const H: usize>(
+        angles: &[f64],
+        pdot: &[f64],
+        rates: &[f64],
+    ) -> [Jet<N, H>; 6] {
+        let j = |v: f64, i: usize| Jet::<N, H>::input(v, i);
         let (yaw, pitch, roll) = (j(angles[0], 0), j(angles[1], 1), j(angles[2], 2));
-        let p: [Jet<9>; 3] = std::array::from_fn(|i| j(pdot[i], 3 + i));
-        let d: [Jet<9>; 3] = std::array::from_fn(|i| j(rates[i], 6 + i));
+        let p: [Jet<N, H>; 3] = std::array::from_fn(|i| j(pdot[i], 3 + i));
+        let d: [Jet<N, H>; 3] = std::array::from_fn(|i| j(rates[i], 6 + i));
         let r = rotation_zyx(yaw, pitch, roll);
-        let lin: [Jet<9>; 3] =
+        let lin: [Jet<N, H>; 3] =
             std::array::from_fn(|a| r[0][a] * p[0] + r[1][a] * p[1] + r[2][a] * p[2]);
         let (sp, cp) = (pitch.sin(), pitch.cos());
         let (sr, cr) = (roll.sin(), roll.cos());
@@ -228,15 +228,15 @@ impl FreeFlyerStateReg {
 
     fn twist_ref(&self, nv: usize) -> [f64; 6] {
         let x = self.reference.as_slice();
-        let t = Self::twist(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6], false);
+        let t = Self::twist::<0, 0>(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6]);
         std::array::from_fn(|i| t[i].v)
     }
 
     /// The value `½ Σ w_i r_i²`.
     fn residual_value(&self, x: &[f64]) -> f64 {
         let nv = x.len() / 2;
-        let pose = self.pose(&x[..6]);
-        let tw = Self::twist(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6], false);
+        let pose = self.pose::<0, 0>(&x[..6]);
+        let tw = Self::twist::<0, 0>(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6]);
         let tr = self.twist_ref(nv);
         let w = &self.weights;
         let mut c = 0.0;
@@ -253,10 +253,11 @@ impl FreeFlyerStateReg {
     }
 }
 
-/// Adds `½ w r²` of one jet residual `r` (inputs at state indices `idx`).
-fn add_jet<const N: usize>(
+/// Adds `½ w r²` of one jet residual `r` (inputs at state indices `idx`):
+/// its Gauss–Newton part, and `w e ∇²r` when `r` carries its Hessian.
+fn add_jet<const N: usize, const H: usize>(
     w: f64,
-    r: &Jet<N>,
+    r: &Jet<N, H>,
     shift: f64,
     idx: &[usize; N],
     d: &mut StateDerivatives<'_>,
@@ -266,10 +267,28 @@ fn add_jet<const N: usize>(
         d.lx[idx[a]] += w * e * r.g[a];
         for b in 0..N {
             let mut h = w * r.g[a] * r.g[b];
-            if d.second_order {
-                h += w * e * r.h[a][b];
+            if H > 0 {
+                h += w * e * r.hess(a, b);
             }
             d.lxx[(idx[a], idx[b])] += h;
+        }
+    }
+}
+
+impl FreeFlyerStateReg {
+    /// The base's pose and twist residuals into `d`, with Hessians when
+    /// `H = 9` (`H = 0`: Gauss–Newton).
+    fn add_base<const H6: usize, const H9: usize>(&self, x: &[f64], d: &mut StateDerivatives<'_>) {
+        let nv = x.len() / 2;
+        let w = &self.weights;
+        let pose = self.pose::<6, H6>(&x[..6]);
+        let pose_idx = [0, 1, 2, 3, 4, 5];
+        let tw = Self::twist::<9, H9>(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6]);
+        let tr = self.twist_ref(nv);
+        let tw_idx = [3, 4, 5, nv, nv + 1, nv + 2, nv + 3, nv + 4, nv + 5];
+        for i in 0..6 {
+            add_jet(w[i], &pose[i], 0.0, &pose_idx, d);
+            add_jet(w[nv + i], &tw[i], tr[i], &tw_idx, d);
         }
     }
 }
@@ -281,14 +300,10 @@ impl NodeCost for FreeFlyerStateReg {
     fn add_derivatives(&self, _k: &NodeKinematics, x: &[f64], d: &mut StateDerivatives<'_>) {
         let nv = x.len() / 2;
         let w = &self.weights;
-        let pose = self.pose(&x[..6]);
-        let pose_idx = [0, 1, 2, 3, 4, 5];
-        let tw = Self::twist(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6], true);
-        let tr = self.twist_ref(nv);
-        let tw_idx = [3, 4, 5, nv, nv + 1, nv + 2, nv + 3, nv + 4, nv + 5];
-        for i in 0..6 {
-            add_jet(w[i], &pose[i], 0.0, &pose_idx, d);
-            add_jet(w[nv + i], &tw[i], tr[i], &tw_idx, d);
+        if d.second_order {
+            self.add_base::<6, 9>(x, d);
+        } else {
+            self.add_base::<0, 0>(x, d);
         }
         for i in (6..nv).chain(nv + 6..2 * nv) {
             d.lx[i] += w[i] * (x[i] - self.reference[i]);

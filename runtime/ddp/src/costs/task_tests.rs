@@ -11,7 +11,7 @@ const NV: usize = 2;
 /// A toy robot with `nv = 2`, one frame and a CoM, as jets over `x = [q;
 /// v]`: `p(q)`, `ṗ = J(q) v`, `c(q)`.
 fn toy(x: &[f64]) -> ([Jet<4>; 3], [Jet<4>; 3], [Jet<4>; 3]) {
-    let j = |i: usize| Jet::<4>::var(x[i], i);
+    let j = |i: usize| Jet::<4>::input(x[i], i);
     let (q0, q1, v0, v1) = (j(0), j(1), j(2), j(3));
     let p = [q0.sin() + q1 * q1, q0.cos() * q1, q0 * q1];
     // ṗ_i = Σ_a ∂p_i/∂q_a v_a, written out
@@ -71,9 +71,9 @@ fn derivatives(
         for i in 0..3 {
             for a in 0..n {
                 for b in 0..n {
-                    lxx[(a, b)] += curv.pos[i] * p[i].h[a][b]
-                        + curv.vel[i] * pd[i].h[a][b]
-                        + curv.com[i] * c[i].h[a][b];
+                    lxx[(a, b)] += curv.pos[i] * p[i].hess(a, b)
+                        + curv.vel[i] * pd[i].hess(a, b)
+                        + curv.com[i] * c[i].hess(a, b);
                 }
             }
         }
@@ -289,6 +289,17 @@ fn free_flyer_regularization_is_crocoddyls_residual() {
             "entry {e}: {got} vs {}",
             want * want
         );
+        // Gauss–Newton (gradient-only jets): the same gradient 2 r ∇r and
+        // the Hessian 2 ∇r ∇rᵀ = g gᵀ / (2 r²)
+        let (g1, h1) = derivatives(&t, &x, 0, true);
+        let (g0, h0) = derivatives(&t, &x, 0, false);
+        assert!((&g1 - &g0).amax() < 1e-12, "entry {e}: gradients differ");
+        assert!(got > 1e-4, "entry {e}: residual too small to test");
+        let gn = &g0 * g0.transpose() / (2.0 * got);
+        assert!((&h0 - &gn).amax() < 1e-9 * (1.0 + gn.amax()), "entry {e}");
+        if e < 14 && !(6..8).contains(&e) {
+            assert!((&h1 - &h0).amax() > 1e-6, "entry {e}: no curvature");
+        }
     }
     let w: Vec<f64> = (0..16).map(|i| 1.0 + i as f64).collect();
     let t = FreeFlyerStateReg::new(&xr, &w);
