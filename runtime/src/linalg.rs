@@ -253,7 +253,8 @@ fn dot(x: &[f64], y: &[f64]) -> f64 {
 /// dimension `lda`), `b` is `k × n` (`ldb`), `out` is `m × n` (`ldo`); each
 /// slice starts at the block's first entry. Register-blocked: `8 × 4`
 /// tiles of `out` are accumulated in registers over all of `k` (the
-/// compiler vectorizes the fixed-size tile), with `4`-, `2`- and `1`-row
+/// compiler vectorizes the fixed-size tile, with fused multiply-adds where
+/// the target has them; larger tiles spill), with `4`-, `2`- and `1`-row
 /// and `1`-column tiles at the edges.
 pub fn gemm_nn_add(
     (m, n, k): (usize, usize, usize),
@@ -306,6 +307,20 @@ fn rows<const NR: usize>(
     }
 }
 
+/// `a b + c`, fused where the target has a fused multiply-add instruction
+/// (elsewhere `f64::mul_add` would be a slow library call).
+#[inline(always)]
+fn fma(a: f64, b: f64, c: f64) -> f64 {
+    #[cfg(any(target_feature = "fma", target_arch = "aarch64"))]
+    {
+        a.mul_add(b, c)
+    }
+    #[cfg(not(any(target_feature = "fma", target_arch = "aarch64")))]
+    {
+        a * b + c
+    }
+}
+
 /// `out[i.., j..] += α a[i.., :] b[:, j..]` for one `MR × NR` tile.
 #[inline(always)]
 fn tile<const MR: usize, const NR: usize>(
@@ -325,7 +340,7 @@ fn tile<const MR: usize, const NR: usize>(
         for (c, accc) in acc.iter_mut().enumerate() {
             let bl = b[l + (j + c) * ldb];
             for r in 0..MR {
-                accc[r] += ac[r] * bl;
+                accc[r] = fma(ac[r], bl, accc[r]);
             }
         }
     }
@@ -374,7 +389,7 @@ mod tests {
     fn block_products_match_nalgebra_on_every_edge_size() {
         // sub-blocks of larger matrices (leading dimensions > rows), every
         // tile remainder, and k = 0
-        for m in 1..14 {
+        for m in (1..14).chain([15, 16, 17, 24, 31, 32, 33, 36, 40]) {
             for n in 1..10 {
                 for k in 0..7 {
                     let (pad_a, pad_b, pad_o) = (3, 2, 5);
