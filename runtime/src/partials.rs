@@ -248,32 +248,56 @@ impl ContactPartials {
         // ν_z = -K⁻¹ r_z: right-hand sides [-∂τ_c/∂z; ∂a_c/∂z] for z = q, v
         // and [I; 0] for τ, one per row, solved together
         let (bt, ct) = (&mut self.bt, &mut self.ct);
-        bt.fill(0.0);
-        for j in 0..n {
-            for i in 0..n {
-                bt[(j, i)] = -tq[(i, j)];
-                bt[(n + j, i)] = -tv[(i, j)];
+        let m = 3 * n;
+        let (b, c) = (bt.as_mut_slice(), ct.as_mut_slice());
+        b.fill(0.0);
+        let (tq, tv) = (tq.as_slice(), tv.as_slice());
+        for i in 0..n {
+            // column i of bt: rows j (q), n + j (v), 2n + i (τ)
+            let col = &mut b[i * m..(i + 1) * m];
+            for j in 0..n {
+                col[j] = -tq[i + j * n];
+                col[n + j] = -tv[i + j * n];
             }
-            bt[(2 * n + j, j)] = 1.0;
-            for k in 0..r {
-                ct[(j, k)] = aq[(k, j)];
-                ct[(n + j, k)] = av[(k, j)];
-                ct[(2 * n + j, k)] = 0.0;
+            col[2 * n + i] = 1.0;
+        }
+        let (aq, av) = (aq.as_slice(), av.as_slice());
+        for k in 0..r {
+            let col = &mut c[k * m..(k + 1) * m];
+            for j in 0..n {
+                col[j] = aq[k + j * r];
+                col[n + j] = av[k + j * r];
+                col[2 * n + j] = 0.0;
             }
         }
         self.baumgarte_first_order(robot, q, v);
         let (bt, ct) = (&mut self.bt, &mut self.ct);
         self.dynamics.solve_kkt_rows_in_place(bt, ct);
-        for j in 0..n {
-            for i in 0..n {
-                self.dqdd_dq[(i, j)] = bt[(j, i)];
-                self.dqdd_dv[(i, j)] = bt[(n + j, i)];
-                self.dqdd_dtau[(i, j)] = bt[(2 * n + j, i)];
+        let (b, c) = (bt.as_slice(), ct.as_slice());
+        let (dq, dv, dt) = (
+            self.dqdd_dq.as_mut_slice(),
+            self.dqdd_dv.as_mut_slice(),
+            self.dqdd_dtau.as_mut_slice(),
+        );
+        for i in 0..n {
+            let col = &b[i * m..(i + 1) * m];
+            for j in 0..n {
+                dq[i + j * n] = col[j];
+                dv[i + j * n] = col[n + j];
+                dt[i + j * n] = col[2 * n + j];
             }
-            for k in 0..r {
-                self.dlambda_dq[(k, j)] = ct[(j, k)];
-                self.dlambda_dv[(k, j)] = ct[(n + j, k)];
-                self.dlambda_dtau[(k, j)] = ct[(2 * n + j, k)];
+        }
+        let (lq, lv, lt) = (
+            self.dlambda_dq.as_mut_slice(),
+            self.dlambda_dv.as_mut_slice(),
+            self.dlambda_dtau.as_mut_slice(),
+        );
+        for k in 0..r {
+            let col = &c[k * m..(k + 1) * m];
+            for j in 0..n {
+                lq[k + j * r] = col[j];
+                lv[k + j * r] = col[n + j];
+                lt[k + j * r] = col[2 * n + j];
             }
         }
     }
