@@ -269,6 +269,7 @@ impl GaitBuilder {
             });
         }
         check_finite("the initial state x0", x0)?;
+        check_integrators(&self.phases, &robot)?;
         if let Some(c) = self.clearance {
             if !(c.weight > 0.0 && c.weight.is_finite() && c.margin >= 0.0 && c.margin.is_finite())
             {
@@ -520,4 +521,29 @@ pub struct ShootingProblem<R> {
     /// Whether the full second-order modes add the node costs' residual
     /// curvature (see [`ShootingProblem::set_cost_curvature`]).
     pub(crate) cost_curvature: bool,
+}
+
+/// [`Integrator::SymplecticSe3`] needs a floating root: the robot's first
+/// six coordinates `root_x, root_y, root_z, root_rz, root_ry, root_rx`.
+fn check_integrators<R: ResidualDerivatives>(
+    phases: &[Phase],
+    robot: &R,
+) -> Result<(), ShootingProblemError> {
+    let chain = rbdgen_runtime::RootKind::Floating.chain();
+    let floating = robot.nv() >= chain.len()
+        && chain
+            .iter()
+            .enumerate()
+            .all(|(i, c)| robot.coordinate_name(i) == c.0);
+    match phases
+        .iter()
+        .enumerate()
+        .find(|(_, p)| p.integrator == Integrator::SymplecticSe3)
+    {
+        Some((index, p)) if !floating => Err(ShootingProblemError::NotFloating {
+            index,
+            name: p.name.clone(),
+        }),
+        _ => Ok(()),
+    }
 }

@@ -80,9 +80,9 @@ impl QExpansion {
 
     /// Expands the node `step` (after [`EulerStep::step`] at `(x, u)`)
     /// with the running cost's derivatives `l` at `(x, u, λ(x, u))` and the
-    /// next value function's `vx`, `vxx`. Either [`Integrator`] of the
-    /// step: the explicit-Euler path's floating-point operations are those
-    /// of the structured products alone (bit-identical iterates).
+    /// next value function's `vx`, `vxx`. Any [`Integrator`] of the step:
+    /// the explicit-Euler path's floating-point operations are those of the
+    /// structured products alone (bit-identical iterates).
     pub fn expand<R: ResidualDerivatives + ?Sized>(
         &mut self,
         robot: &mut R,
@@ -139,13 +139,25 @@ impl QExpansion {
         // Euler: f = T G with T = [[I, hI], [0, I]] and G explicit Euler's f
         // with q rows [I, 0] (x⁺ = T [q; v⁺]), so fᵀ V' f = Gᵀ (Tᵀ V' T) G:
         // the same structured products with c = 0 on Tᵀ V'_xx T (O(nx²)).
+        // SE(3) step: f = Ψ_y G with G's q rows [I, 0] and Ψ_y symplectic
+        // Euler's T but for a 12 × 12 base block, so the same products with
+        // c = 0 on Ψ_yᵀ V'_xx Ψ_y (O(nx² · 12)).
         let h = step.h();
+        let fxu = (step.fx.as_slice(), step.fu.as_slice());
         match step.integrator() {
-            Integrator::Euler => self.gauss_newton(step, vxx.as_slice(), h),
+            Integrator::Euler => self.gauss_newton(fxu, vxx.as_slice(), h),
             Integrator::SymplecticEuler => {
                 congruence_t(vxx, h, &mut self.vt);
                 let vt = std::mem::replace(&mut self.vt, DMatrix::zeros(0, 0));
-                self.gauss_newton(step, vt.as_slice(), 0.0);
+                self.gauss_newton(fxu, vt.as_slice(), 0.0);
+                self.vt = vt;
+            }
+            Integrator::SymplecticSe3 => {
+                let mut vt = std::mem::replace(&mut self.vt, DMatrix::zeros(0, 0));
+                step.lie_congruence(vxx, &mut vt);
+                if let Some((gx, gu)) = step.lie_g() {
+                    self.gauss_newton((gx.as_slice(), gu.as_slice()), vt.as_slice(), 0.0);
+                }
                 self.vt = vt;
             }
         }
@@ -159,23 +171,25 @@ impl QExpansion {
         }
         self.qxx += &step.xx;
         self.qux += &step.ux;
-        // step.uu is structurally zero
+        // step.uu is structurally zero but for the SE(3) step
+        if step.integrator() == Integrator::SymplecticSe3 {
+            self.quu += &step.uu;
+        }
         Ok(())
     }
 
     /// `Q_xx += G_xᵀ V G_x`, `Q_ux += G_uᵀ V G_x`, `Q_uu += G_uᵀ V G_u` for
     /// `V` (`vxx`, nx × nx column-major) and `G` whose q rows are `[I, cI]`
-    /// (x) and `0` (u) and whose v rows are those of `step`'s `f_x`, `f_u`.
+    /// (x) and `0` (u) and whose v rows are those of `fx`, `fu` (nx × nx,
+    /// nx × nu, column-major: a step's `f_x`, `f_u`, or the SE(3) step's `G`).
     /// With F_v = f_x[v, :], F_u = f_u[v, :]: M = V G_x = [V_q, c V_q] +
     /// V_v F_v, G_xᵀ M = [M_q; c M_q] + F_vᵀ M_v, G_uᵀ M = F_uᵀ M_v,
     /// G_uᵀ V G_u = F_uᵀ V_vv F_u (half the dense products' work, no
     /// allocation). Explicit Euler is `c = h` on `V'_xx` itself.
-    fn gauss_newton(&mut self, step: &EulerStep, v: &[f64], c: f64) {
+    fn gauss_newton(&mut self, (fx, fu): (&[f64], &[f64]), v: &[f64], c: f64) {
         let (nx, nu) = (self.qx.len(), self.qu.len());
         let n = nx / 2;
         let m = self.tmp_x.as_mut_slice();
-        let fx = step.fx.as_slice();
-        let fu = step.fu.as_slice();
         for j in 0..n {
             for i in 0..nx {
                 m[i + j * nx] = v[i + j * nx];

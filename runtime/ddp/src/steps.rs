@@ -7,6 +7,8 @@
 //!   `x⁺ = x + h [v; q̈(x, u)]` (the seed paper's eq. 3) or symplectic Euler
 //!   `v⁺ = v + h q̈`, `q⁺ = q + h v⁺` (Crocoddyl's `IntegratedActionModelEuler`),
 //!   chosen by [`Integrator`];
+//!   or, on a floating root, Crocoddyl's Lie-group step on SE(3)
+//!   ([`Integrator::SymplecticSe3`], `steps/se3.rs`, `steps/lie_node.rs`);
 //! * [`ImpactStep`]: a touchdown, `x⁺ = [q; v⁺(q, v⁻)]` with the impulse `Λ`.
 //!
 //! Second order is the paper's way (no tensor): for a costate `γ_x` (DDP's
@@ -15,8 +17,18 @@
 //! `γ_q̈ = h γ_v` (only `q̈` is non-linear in `x⁺`; symplectic Euler's
 //! `q⁺ = q + h v + h² q̈` makes it `γ_q̈ = h γ_v + h² γ_q`), mapped to `(x, u)` blocks:
 //! `xx = [[qq, qv], [qvᵀ, vv]]`, `ux = [(qτ S)ᵀ, 0]`, `uu = 0` (τ enters the
-//! KKT right-hand side linearly).
+//! KKT right-hand side linearly). [`Integrator::SymplecticSe3`] adds the
+//! curvature of its own map `Φ` (and a non-zero `uu`).
 
+mod impact;
+mod jets;
+mod lie_node;
+mod se3;
+
+pub use impact::ImpactStep;
+pub use se3::EULER_SINGULAR_COS;
+
+use lie_node::LieWork;
 use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::DynamicsError;
 use rbdgen_runtime::ResidualDerivatives;
@@ -64,13 +76,37 @@ pub enum Integrator {
     /// position rows gain `h² ∂q̈`, and the second-order contraction weight
     /// on `q̈` becomes `h γ_v + h² γ_q`.
     SymplecticEuler,
+    /// Crocoddyl's `IntegratedActionModelEuler` on a floating root
+    /// (Pinocchio's free-flyer, a Lie group): with `ν = [Rᵀ ṗ; ω_body]` the
+    /// base's local twist and `a = dν/dt`, `ν⁺ = ν + h a`, `M⁺ = M exp6(h
+    /// ν⁺)` (SE(3) exponential), written back in our coordinates: `p⁺`, the
+    /// Z-Y-X angles of `R⁺` on the branch nearest the current ones (never a
+    /// 2π jump), `ṗ⁺ = R⁺ v⁺`, `θ̇⁺ = E(θ⁺)⁻¹ ω⁺`; the joints as
+    /// [`Integrator::SymplecticEuler`]. Only for a floating root (the first
+    /// six coordinates `root_x, root_y, root_z, root_rz, root_ry, root_rx`):
+    /// [`crate::GaitBuilder::build`] refuses it on any other robot
+    /// ([`crate::ShootingProblemError::NotFloating`]). A step whose `R⁺` has
+    /// `|cos(pitch⁺)| <` [`EULER_SINGULAR_COS`] fails with
+    /// [`DynamicsError::SingularMassMatrix`] at `root_ry` (our mass matrix
+    /// is singular there too), never a NaN.
+    SymplecticSe3,
 }
 
 impl Integrator {
     /// `x⁺ = [q⁺; v⁺]` into `out` (length `2 nv`) from `q`, `v`, `q̈` (each
     /// `nv`). The one place either rule is written, so a rollout, a node's
     /// step and a simulated guess take the same floating-point operations.
-    pub fn advance(self, h: f64, q: &[f64], v: &[f64], qdd: &[f64], out: &mut [f64]) {
+    /// Fails only for [`Integrator::SymplecticSe3`] at the Euler singularity
+    /// (`out` then unspecified). Panics if that integrator gets fewer than
+    /// six coordinates (the problem builder refuses such robots).
+    pub fn advance(
+        self,
+        h: f64,
+        q: &[f64],
+        v: &[f64],
+        qdd: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), DynamicsError> {
         let n = q.len();
         let (qn, vn) = out.split_at_mut(n);
         match self {
@@ -86,7 +122,25 @@ impl Integrator {
                     qn[i] = q[i] + h * vn[i];
                 }
             }
+            Integrator::SymplecticSe3 => {
+                let b = se3::base_step(h, q, v, qdd).map_err(singular)?;
+                qn[..6].copy_from_slice(&b[..6]);
+                vn[..6].copy_from_slice(&b[6..]);
+                for i in 6..n {
+                    vn[i] = v[i] + h * qdd[i];
+                    qn[i] = q[i] + h * vn[i];
+                }
+            }
         }
+        Ok(())
+    }
+}
+
+/// The Euler singularity of the next state, as the dynamics report it.
+fn singular(cos_pitch: f64) -> DynamicsError {
+    DynamicsError::SingularMassMatrix {
+        coordinate: "root_ry".into(),
+        pivot: cos_pitch,
     }
 }
 
@@ -123,8 +177,11 @@ pub struct EulerStep {
     pub xx: DMatrix<f64>,
     /// Contracted `∂²/∂u∂x` (nu × 2nv).
     pub ux: DMatrix<f64>,
-    /// Contracted `∂²/∂u²` (nu × nu): structurally zero, kept for the API.
+    /// Contracted `∂²/∂u²` (nu × nu): structurally zero except with
+    /// [`Integrator::SymplecticSe3`] (its SE(3) map is non-linear in `q̈`).
     pub uu: DMatrix<f64>,
+    /// The SE(3) step's factors and scratch ([`Integrator::SymplecticSe3`]).
+    lie: Option<Box<LieWork>>,
 }
 
 impl EulerStep {
@@ -135,7 +192,9 @@ impl EulerStep {
         Self::with_integrator(nv, nc, actuated, h, Integrator::Euler)
     }
 
-    /// [`EulerStep::new`] with the given [`Integrator`].
+    /// [`EulerStep::new`] with the given [`Integrator`]. Panics on an
+    /// actuated index out of range, or for [`Integrator::SymplecticSe3`]
+    /// with fewer than six coordinates.
     pub fn with_integrator(
         nv: usize,
         nc: usize,
@@ -148,6 +207,10 @@ impl EulerStep {
             "actuated index out of range"
         );
         let nu = actuated.len();
+        let lie = (integrator == Integrator::SymplecticSe3).then(|| {
+            assert!(nv >= 6, "the SE(3) step needs a floating root");
+            Box::new(LieWork::new(nv, nu))
+        });
         EulerStep {
             n: nv,
             h,
@@ -164,6 +227,7 @@ impl EulerStep {
             xx: DMatrix::zeros(2 * nv, 2 * nv),
             ux: DMatrix::zeros(nu, 2 * nv),
             uu: DMatrix::zeros(nu, nu),
+            lie,
         }
     }
 
@@ -213,19 +277,32 @@ impl EulerStep {
         self.partials
             .dynamics
             .forward(robot, q, v, self.tau.as_slice())?;
-        self.step_solved(robot, x, u);
-        Ok(())
+        self.solved(robot, x, u)
     }
 
     /// [`EulerStep::step`] when `self.partials.dynamics` already holds the
     /// forward dynamics solved at `(x, u)` (a rollout's workspace swapped
-    /// in): computes `x⁺` and the first derivatives only.
+    /// in): computes `x⁺` and the first derivatives only. With
+    /// [`Integrator::SymplecticSe3`] at the Euler singularity (which a
+    /// rollout's [`Integrator::advance`] at the same `(x, u)` has already
+    /// refused) `x⁺` is NaN: use [`EulerStep::step`] for a typed error.
     pub fn step_solved<R: ResidualDerivatives + ?Sized>(
         &mut self,
         robot: &mut R,
         x: &[f64],
         u: &[f64],
     ) {
+        if self.solved(robot, x, u).is_err() {
+            self.x_next.fill(f64::NAN);
+        }
+    }
+
+    fn solved<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+        x: &[f64],
+        u: &[f64],
+    ) -> Result<(), DynamicsError> {
         let n = self.n;
         assert_eq!(x.len(), 2 * n, "x must be [q; v]");
         assert_eq!(
@@ -239,12 +316,23 @@ impl EulerStep {
         let h = self.h;
         let qdd = p.dynamics.qdd.as_slice();
         self.integrator
-            .advance(h, q, v, qdd, self.x_next.as_mut_slice());
+            .advance(h, q, v, qdd, self.x_next.as_mut_slice())?;
+        if self.integrator == Integrator::SymplecticSe3 {
+            self.lie_first_order(q, v);
+            let p = &self.partials;
+            hstack(&mut self.lambda_x, 0, (&p.dlambda_dq, &p.dlambda_dv), 1.0);
+            for (k, &a) in self.actuated.iter().enumerate() {
+                for r in 0..p.dlambda_dtau.nrows() {
+                    self.lambda_u[(r, k)] = p.dlambda_dtau[(r, a)];
+                }
+            }
+            return Ok(());
+        }
         // explicit Euler: q rows [I, hI], v rows [h ∂q̈ + [0, I]];
         // symplectic: the q rows gain h² ∂q̈ (q⁺ = q + h v + h² q̈)
         let h2 = match self.integrator {
             Integrator::Euler => None,
-            Integrator::SymplecticEuler => Some(h * h),
+            _ => Some(h * h),
         };
         self.fx.fill(0.0);
         hstack(&mut self.fx, n, (&p.dqdd_dq, &p.dqdd_dv), h);
@@ -271,6 +359,7 @@ impl EulerStep {
             }
         }
         hstack(&mut self.lambda_x, 0, (&p.dlambda_dq, &p.dlambda_dv), 1.0);
+        Ok(())
     }
 
     /// `Σ γ_x,i ∂²x⁺_i + Σ γ_λ,k ∂²λ_k` at the last [`EulerStep::step`], into
@@ -317,6 +406,7 @@ impl EulerStep {
                     self.gamma_qdd[i] = h * gamma_x[n + i] + h2 * gamma_x[i];
                 }
             }
+            Integrator::SymplecticSe3 => self.lie_gamma_qdd(gamma_x),
         }
         if tensor {
             self.partials
@@ -355,121 +445,9 @@ impl EulerStep {
         // the v columns of ux and all of uu are structurally zero
         ux[n * nu..].fill(0.0);
         self.uu.fill(0.0);
-        Ok(())
-    }
-}
-
-/// A touchdown node `x⁺ = [q; v⁺(q, v⁻)]` with impulse `Λ`.
-/// Allocation-free after [`ImpactStep::new`].
-#[derive(Clone, Debug)]
-pub struct ImpactStep {
-    n: usize,
-    /// The impact map and its partials at the last [`ImpactStep::step`].
-    pub partials: ContactPartials,
-    /// `x⁺`.
-    pub x_next: DVector<f64>,
-    /// `∂x⁺/∂x`.
-    pub fx: DMatrix<f64>,
-    /// `∂Λ/∂x` (rows × 2nv).
-    pub impulse_x: DMatrix<f64>,
-    /// Contracted `∂²/∂x²` from the last [`ImpactStep::second_order`].
-    pub xx: DMatrix<f64>,
-}
-
-impl ImpactStep {
-    /// A touchdown for `nv` coordinates and `nc` rows of the landing contacts.
-    pub fn new(nv: usize, nc: usize) -> Self {
-        ImpactStep {
-            n: nv,
-            partials: ContactPartials::new(nv, nc),
-            x_next: DVector::zeros(2 * nv),
-            fx: DMatrix::zeros(2 * nv, 2 * nv),
-            impulse_x: DMatrix::zeros(nc, 2 * nv),
-            xx: DMatrix::zeros(2 * nv, 2 * nv),
+        if self.integrator == Integrator::SymplecticSe3 {
+            self.lie_curvature(gamma_x);
         }
-    }
-
-    /// Applies the impact map at `x = [q; v⁻]` and computes `∂x⁺/∂x`.
-    pub fn step<R: ResidualDerivatives + ?Sized>(
-        &mut self,
-        robot: &mut R,
-        x: &[f64],
-    ) -> Result<(), DynamicsError> {
-        let n = self.n;
-        assert_eq!(x.len(), 2 * n, "x must be [q; v]");
-        let (q, v) = x.split_at(n);
-        self.partials.dynamics.impact(robot, q, v)?;
-        self.step_solved(robot, x);
-        Ok(())
-    }
-
-    /// [`ImpactStep::step`] when `self.partials.dynamics` already holds the
-    /// impact map solved at `x` (a rollout's workspace swapped in).
-    pub fn step_solved<R: ResidualDerivatives + ?Sized>(&mut self, robot: &mut R, x: &[f64]) {
-        let n = self.n;
-        assert_eq!(x.len(), 2 * n, "x must be [q; v]");
-        let (q, v) = x.split_at(n);
-        self.partials.impact_solved(robot, q, v);
-        let p = &self.partials;
-        self.fx.fill(0.0);
-        for (i, &qi) in q.iter().enumerate() {
-            self.x_next[i] = qi;
-            self.x_next[n + i] = p.dynamics.v_plus[i];
-            self.fx[(i, i)] = 1.0;
-        }
-        hstack(&mut self.fx, n, (&p.dvplus_dq, &p.dvplus_dvminus), 1.0);
-        hstack(
-            &mut self.impulse_x,
-            0,
-            (&p.dimpulse_dq, &p.dimpulse_dvminus),
-            1.0,
-        );
-    }
-
-    /// [`ImpactStep::second_order`] the conventional way (the baseline of
-    /// `SecondOrder::Tensor`): the rank-3 tensor `∂²(v⁺, Λ)/∂x²` formed, then
-    /// contracted ([`ContactPartials::impact_hess_tensor`]; allocates its
-    /// tensor on first use).
-    pub fn second_order_tensor<R: ResidualDerivatives + ?Sized>(
-        &mut self,
-        robot: &mut R,
-        gamma_x: &[f64],
-        gamma_impulse: &[f64],
-    ) -> Result<(), GammaError> {
-        let n = self.n;
-        check_gamma_x(n, gamma_x)?;
-        self.partials
-            .impact_hess_tensor(robot, &gamma_x[n..], gamma_impulse)?;
-        self.copy_impact_hess();
-        Ok(())
-    }
-
-    /// `xx` from the partials' last impact Hessian (`v⁻v⁻` is zero).
-    fn copy_impact_hess(&mut self) {
-        let (n, p) = (self.n, &self.partials);
-        self.xx.fill(0.0);
-        for j in 0..n {
-            for i in 0..n {
-                self.xx[(i, j)] = p.impact_hess_qq[(i, j)];
-                self.xx[(i, n + j)] = p.impact_hess_qv[(i, j)];
-                self.xx[(n + j, i)] = p.impact_hess_qv[(i, j)];
-            }
-        }
-    }
-
-    /// `Σ γ_x,i ∂²x⁺_i + Σ γ_Λ,k ∂²Λ_k` at the last [`ImpactStep::step`].
-    pub fn second_order<R: ResidualDerivatives + ?Sized>(
-        &mut self,
-        robot: &mut R,
-        gamma_x: &[f64],
-        gamma_impulse: &[f64],
-    ) -> Result<(), GammaError> {
-        let n = self.n;
-        check_gamma_x(n, gamma_x)?;
-        // only v⁺ is non-linear in x
-        self.partials
-            .impact_hess(robot, &gamma_x[n..], gamma_impulse)?;
-        self.copy_impact_hess();
         Ok(())
     }
 }

@@ -43,6 +43,16 @@ pub enum ShootingProblemError {
         /// The velocity gain.
         kd: f64,
     },
+    /// [`crate::Integrator::SymplecticSe3`] on a robot without a floating root.
+    #[error(
+        "phase {index} ('{name}') integrates on SE(3) (Integrator::SymplecticSe3), but the robot's root is not floating (its first six coordinates must be root_x, root_y, root_z, root_rz, root_ry, root_rx): use Integrator::SymplecticEuler, or a floating root in the sidecar"
+    )]
+    NotFloating {
+        /// Phase index.
+        index: usize,
+        /// Phase name.
+        name: String,
+    },
     /// A contact name the robot does not have.
     #[error(
         "phase {index} ('{name}') activates contact '{contact}', which the robot does not have (its contacts: {known}); use one of those names or add the contact to the robot's sidecar"

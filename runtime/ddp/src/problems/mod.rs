@@ -88,8 +88,11 @@ pub fn simulate_policy<R: ResidualDerivatives>(
                 for (k, &i) in robot.actuated().iter().enumerate() {
                     tau[i] = u[k];
                 }
-                if dynamics.forward(robot, q, v, &tau).is_ok() {
-                    integrator.advance(h, q, v, dynamics.qdd.as_slice(), &mut next);
+                if dynamics.forward(robot, q, v, &tau).is_ok()
+                    && integrator
+                        .advance(h, q, v, dynamics.qdd.as_slice(), &mut next)
+                        .is_ok()
+                {
                     x.copy_from_slice(&next);
                 }
                 us.push(u);

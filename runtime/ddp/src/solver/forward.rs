@@ -93,7 +93,12 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     let (x, xn) = (&lo[k], &mut hi[0]);
                     let (q, v) = x.as_slice().split_at(nv);
                     let qdd = w.trial.qdd.as_slice();
-                    p.integrator.advance(p.h, q, v, qdd, xn.as_mut_slice());
+                    if p.integrator
+                        .advance(p.h, q, v, qdd, xn.as_mut_slice())
+                        .is_err()
+                    {
+                        return None;
+                    }
                     if gapped {
                         xn.axpy(alpha - 1.0, &self.gaps[k], 1.0);
                     }

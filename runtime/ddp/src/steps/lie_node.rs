@@ -1,0 +1,351 @@
+//! [`Integrator::SymplecticSe3`] inside an [`EulerStep`]: its first
+//! derivatives, the weight on `q̈`'s second derivatives, the curvature of
+//! its own map and the congruence the Q-expansion uses.
+//!
+//! With `y = (q, w)`, `w` the velocities after the step in the map's own
+//! coordinates (`ν⁺` for the base, `v⁺` for the joints), the node is
+//! `x⁺ = Ψ(q, w)` and `w = W(x, u)`: `f_x = Ψ_y G_x`, `f_u = Ψ_y G_u`, where
+//! `G`'s q rows are `[I, 0]` (x) and `0` (u), and `Ψ_y` is symplectic
+//! Euler's `T = [[I, hI], [0, I]]` on the joints with a dense 12 × 12 block
+//! `B` on the base (`(q_b, ν⁺) → (q⁺_b, v⁺_b)`). The base's `ν⁺ =
+//! N(θ, ṗ, θ̇, p̈, θ̈)` is linear in `q̈`, so for a costate `γ`, with `μ =
+//! Ψ_yᵀ γ` on `w`:
+//!
+//! ```text
+//! Σ γ_i ∂²x⁺_i = Σ_j γ_q̈,j ∂²q̈_j + Y₉ᵀ (Σ γ_i Ψ_i'') Y₉ + Y₁₅ᵀ (Σ μ_k N_k'') Y₁₅
+//! γ_q̈ = [N_q̈ᵀ μ_b; h γ_v + h² γ_q (joints)]
+//! ```
+//!
+//! `Y₉`, `Y₁₅` the Jacobians of Ψ's and N's inputs in `(x, u)`. Everything
+//! is preallocated in [`LieWork`] (nothing allocates per step).
+
+use super::jets::{Dual, Jet};
+use super::se3::{nu_plus, psi};
+use super::{EulerStep, Integrator};
+use nalgebra::DMatrix;
+
+/// The factors of the last SE(3) step and the scratch of its second order.
+#[derive(Clone, Debug)]
+pub(crate) struct LieWork {
+    /// Inputs of N: `[θ; ṗ; θ̇; p̈; θ̈]`.
+    y: [f64; 15],
+    /// Inputs of Ψ: `[θ; ν⁺]`.
+    z: [f64; 9],
+    /// `∂ν⁺/∂y`.
+    n: [[f64; 15]; 6],
+    /// `B = ∂(p⁺, θ⁺, ṗ⁺, θ̇⁺)/∂(p, θ, v⁺, ω⁺)`.
+    b: [[f64; 12]; 12],
+    /// `μ_b = B_{:, ν⁺}ᵀ γ` of the last second order.
+    mu: [f64; 6],
+    /// `G_x` (its w rows; the q rows stay zero).
+    gx: DMatrix<f64>,
+    /// `G_u` (its w rows).
+    gu: DMatrix<f64>,
+    yx: Vec<f64>,
+    yu: Vec<f64>,
+    hy: Vec<f64>,
+    hyu: Vec<f64>,
+    hess: [[f64; 15]; 15],
+    rows: DMatrix<f64>,
+}
+
+impl LieWork {
+    pub(super) fn new(nv: usize, nu: usize) -> Self {
+        let nx = 2 * nv;
+        LieWork {
+            y: [0.0; 15],
+            z: [0.0; 9],
+            n: [[0.0; 15]; 6],
+            b: [[0.0; 12]; 12],
+            mu: [0.0; 6],
+            gx: DMatrix::zeros(nx, nx),
+            gu: DMatrix::zeros(nx, nu),
+            yx: vec![0.0; 15 * nx],
+            yu: vec![0.0; 15 * nu],
+            hy: vec![0.0; 15 * nx],
+            hyu: vec![0.0; 15 * nu],
+            hess: [[0.0; 15]; 15],
+            rows: DMatrix::zeros(12, nx),
+        }
+    }
+}
+
+/// Base index `k < 12` (`q_b` then `v_b`) in the state.
+fn full(k: usize, n: usize) -> usize {
+    if k < 6 { k } else { n + k - 6 }
+}
+
+impl EulerStep {
+    /// `G_x`, `G_u` of the last SE(3) step (`None` for the other rules).
+    pub(crate) fn lie_g(&self) -> Option<(&DMatrix<f64>, &DMatrix<f64>)> {
+        self.lie.as_deref().map(|w| (&w.gx, &w.gu))
+    }
+
+    /// `fx`, `fu` of the SE(3) step at `(q, v)` (the dynamics solved there).
+    pub(super) fn lie_first_order(&mut self, q: &[f64], v: &[f64]) {
+        let (n, h, nx) = (self.n, self.h, 2 * self.n);
+        let Some(w) = self.lie.as_deref_mut() else {
+            return;
+        };
+        let p = &self.partials;
+        let qdd = p.dynamics.qdd.as_slice();
+        w.y = std::array::from_fn(|i| match i {
+            0..3 => q[3 + i],
+            3..9 => v[i - 3],
+            _ => qdd[i - 9],
+        });
+        let nu = nu_plus(h, &std::array::from_fn(|i| Dual::<15>::var(w.y[i], i)));
+        w.z = std::array::from_fn(|i| if i < 3 { q[3 + i] } else { nu[i - 3].v });
+        for (row, d) in w.n.iter_mut().zip(&nu) {
+            *row = d.g;
+        }
+        let Ok(o) = psi(h, &std::array::from_fn(|i| Dual::<9>::var(w.z[i], i))) else {
+            return; // unreachable: `advance` at the same values succeeded
+        };
+        for (r, (row, d)) in w.b.iter_mut().zip(&o).enumerate() {
+            row.fill(0.0);
+            if r < 3 {
+                row[r] = 1.0;
+            }
+            row[3..].copy_from_slice(&d.g);
+        }
+        // G: joints v + h q̈, base ν⁺ through N
+        let (dq, dv, dt) = (&p.dqdd_dq, &p.dqdd_dv, &p.dqdd_dtau);
+        let (gx, gu) = (&mut w.gx, &mut w.gu);
+        for j in 6..n {
+            for c in 0..n {
+                gx[(n + j, c)] = h * dq[(j, c)];
+                gx[(n + j, n + c)] = h * dv[(j, c)];
+            }
+            gx[(n + j, n + j)] += 1.0;
+            for (l, &a) in self.actuated.iter().enumerate() {
+                gu[(n + j, l)] = h * dt[(j, a)];
+            }
+        }
+        for (k, nk) in w.n.iter().enumerate() {
+            for c in 0..n {
+                let (mut sq, mut sv) = (0.0, 0.0);
+                for i in 0..6 {
+                    sq += nk[9 + i] * dq[(i, c)];
+                    sv += nk[9 + i] * dv[(i, c)];
+                }
+                gx[(n + k, c)] = sq;
+                gx[(n + k, n + c)] = sv;
+            }
+            for i in 0..3 {
+                gx[(n + k, 3 + i)] += nk[i];
+            }
+            for i in 0..6 {
+                gx[(n + k, n + i)] += nk[3 + i];
+            }
+            for (l, &a) in self.actuated.iter().enumerate() {
+                gu[(n + k, l)] = (0..6).map(|i| nk[9 + i] * dt[(i, a)]).sum();
+            }
+        }
+        // f = Ψ_y G
+        let (fx, fu) = (&mut self.fx, &mut self.fu);
+        fx.fill(0.0);
+        fu.fill(0.0);
+        let nu_ = fu.ncols();
+        for j in 6..n {
+            for c in 0..nx {
+                fx[(j, c)] = h * gx[(n + j, c)];
+                fx[(n + j, c)] = gx[(n + j, c)];
+            }
+            fx[(j, j)] += 1.0;
+            for l in 0..nu_ {
+                fu[(j, l)] = h * gu[(n + j, l)];
+                fu[(n + j, l)] = gu[(n + j, l)];
+            }
+        }
+        for (r, br) in w.b.iter().enumerate() {
+            let rr = full(r, n);
+            for (cc, &bb) in br.iter().enumerate().take(6) {
+                fx[(rr, cc)] += bb;
+            }
+            for (cc, &bb) in br.iter().enumerate().skip(6) {
+                let src = n + cc - 6;
+                for c in 0..nx {
+                    fx[(rr, c)] += bb * gx[(src, c)];
+                }
+                for l in 0..nu_ {
+                    fu[(rr, l)] += bb * gu[(src, l)];
+                }
+            }
+        }
+    }
+
+    /// `γ_q̈ = Φ_q̈ᵀ γ` of the SE(3) step into `gamma_qdd` (and `μ_b`).
+    pub(super) fn lie_gamma_qdd(&mut self, gamma_x: &[f64]) {
+        let (n, h) = (self.n, self.h);
+        let h2 = h * h;
+        for i in 6..n {
+            self.gamma_qdd[i] = h * gamma_x[n + i] + h2 * gamma_x[i];
+        }
+        let Some(w) = self.lie.as_deref_mut() else {
+            return;
+        };
+        for k in 0..6 {
+            w.mu[k] = (0..12).map(|r| w.b[r][6 + k] * gamma_x[full(r, n)]).sum();
+        }
+        for i in 0..6 {
+            self.gamma_qdd[i] = (0..6).map(|k| w.n[k][9 + i] * w.mu[k]).sum();
+        }
+    }
+
+    /// Adds the curvature of the SE(3) map to `xx`, `ux`, `uu` (after
+    /// [`EulerStep::lie_gamma_qdd`] with the same `gamma_x`).
+    pub(super) fn lie_curvature(&mut self, gamma_x: &[f64]) {
+        if self.integrator != Integrator::SymplecticSe3 {
+            return;
+        }
+        let (n, h, nx) = (self.n, self.h, 2 * self.n);
+        let Some(w) = self.lie.as_deref_mut() else {
+            return;
+        };
+        let nu = self.actuated.len();
+        // Ψ's curvature over [θ; ν⁺]
+        let Ok(o) = psi(h, &std::array::from_fn(|i| Jet::<9>::var(w.z[i], i))) else {
+            return; // unreachable: the step at the same values succeeded
+        };
+        for row in w.hess.iter_mut() {
+            row.fill(0.0);
+        }
+        for (r, d) in o.iter().enumerate() {
+            let g = gamma_x[full(r, n)];
+            for a in 0..9 {
+                for b in 0..9 {
+                    w.hess[a][b] += g * d.h[a][b];
+                }
+            }
+        }
+        w.yx.fill(0.0);
+        w.yu.fill(0.0);
+        for i in 0..9 {
+            if i < 3 {
+                w.yx[i * nx + 3 + i] = 1.0;
+            } else {
+                for c in 0..nx {
+                    w.yx[i * nx + c] = w.gx[(n + i - 3, c)];
+                }
+                for l in 0..nu {
+                    w.yu[i * nu + l] = w.gu[(n + i - 3, l)];
+                }
+            }
+        }
+        add_congruence(9, w, (&mut self.xx, &mut self.ux, &mut self.uu));
+        // N's curvature over [θ; ṗ; θ̇; p̈; θ̈], weighted by μ_b
+        let nup = nu_plus(h, &std::array::from_fn(|i| Jet::<15>::var(w.y[i], i)));
+        for row in w.hess.iter_mut() {
+            row.fill(0.0);
+        }
+        for (k, d) in nup.iter().enumerate() {
+            let m = w.mu[k];
+            for a in 0..15 {
+                for b in 0..15 {
+                    w.hess[a][b] += m * d.h[a][b];
+                }
+            }
+        }
+        w.yx.fill(0.0);
+        w.yu.fill(0.0);
+        let p = &self.partials;
+        for i in 0..15 {
+            match i {
+                0..3 => w.yx[i * nx + 3 + i] = 1.0,
+                3..9 => w.yx[i * nx + n + i - 3] = 1.0,
+                _ => {
+                    let j = i - 9;
+                    for c in 0..n {
+                        w.yx[i * nx + c] = p.dqdd_dq[(j, c)];
+                        w.yx[i * nx + n + c] = p.dqdd_dv[(j, c)];
+                    }
+                    for (l, &a) in self.actuated.iter().enumerate() {
+                        w.yu[i * nu + l] = p.dqdd_dtau[(j, a)];
+                    }
+                }
+            }
+        }
+        add_congruence(15, w, (&mut self.xx, &mut self.ux, &mut self.uu));
+    }
+
+    /// `out = Ψ_yᵀ v Ψ_y` (`v` nx × nx) for the Q-expansion's `fᵀ V' f =
+    /// Gᵀ (Ψ_yᵀ V' Ψ_y) G` (O(nx² · 12)).
+    pub(crate) fn lie_congruence(&mut self, v: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+        let (n, h, nx) = (self.n, self.h, 2 * self.n);
+        let Some(w) = self.lie.as_deref_mut() else {
+            return;
+        };
+        // columns: X = v Ψ_y
+        for j in 6..n {
+            for i in 0..nx {
+                out[(i, j)] = v[(i, j)];
+                out[(i, n + j)] = h * v[(i, j)] + v[(i, n + j)];
+            }
+        }
+        for cc in 0..12 {
+            let col = full(cc, n);
+            for i in 0..nx {
+                out[(i, col)] = (0..12).map(|r| v[(i, full(r, n))] * w.b[r][cc]).sum();
+            }
+        }
+        // rows: Ψ_yᵀ X
+        for c in 0..nx {
+            for j in 6..n {
+                let xq = out[(j, c)];
+                out[(n + j, c)] += h * xq;
+            }
+            for cc in 0..12 {
+                w.rows[(cc, c)] = (0..12).map(|r| w.b[r][cc] * out[(full(r, n), c)]).sum();
+            }
+            for cc in 0..12 {
+                out[(full(cc, n), c)] = w.rows[(cc, c)];
+            }
+        }
+    }
+}
+
+/// `xx += Yxᵀ H Yx`, `ux += Yuᵀ H Yx`, `uu += Yuᵀ H Yu` for the first `m`
+/// rows/columns of `w.hess` and `Y` in `w.yx` (m × nx), `w.yu` (m × nu),
+/// row-major.
+fn add_congruence(
+    m: usize,
+    w: &mut LieWork,
+    (xx, ux, uu): (&mut DMatrix<f64>, &mut DMatrix<f64>, &mut DMatrix<f64>),
+) {
+    let (nx, nu) = (xx.nrows(), uu.nrows());
+    for i in 0..m {
+        for c in 0..nx {
+            w.hy[i * nx + c] = (0..m).map(|j| w.hess[i][j] * w.yx[j * nx + c]).sum();
+        }
+        for l in 0..nu {
+            w.hyu[i * nu + l] = (0..m).map(|j| w.hess[i][j] * w.yu[j * nu + l]).sum();
+        }
+    }
+    let (xs, us, uus) = (xx.as_mut_slice(), ux.as_mut_slice(), uu.as_mut_slice());
+    for c in 0..nx {
+        for a in 0..nx {
+            let mut s = 0.0;
+            for i in 0..m {
+                s += w.yx[i * nx + a] * w.hy[i * nx + c];
+            }
+            xs[a + c * nx] += s;
+        }
+        for l in 0..nu {
+            let mut s = 0.0;
+            for i in 0..m {
+                s += w.yu[i * nu + l] * w.hy[i * nx + c];
+            }
+            us[l + c * nu] += s;
+        }
+    }
+    for l2 in 0..nu {
+        for l in 0..nu {
+            let mut s = 0.0;
+            for i in 0..m {
+                s += w.yu[i * nu + l] * w.hyu[i * nu + l2];
+            }
+            uus[l + l2 * nu] += s;
+        }
+    }
+}
