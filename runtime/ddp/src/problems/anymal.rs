@@ -5,7 +5,8 @@
 //! and its warm start ([`solver`]: `x0` everywhere, quasi-static controls).
 //! The derivation, node by node, is in `docs/crocoddyl-gaits.md`.
 //!
-//! Every running node (symplectic Euler, `h` = 10 ms, the phase's feet in
+//! Every running node (Crocoddyl's symplectic Euler on SE(3),
+//! [`Integrator::SymplecticSe3`], `h` = 10 ms, the phase's feet in
 //! contact) pays, times `h`: `comTrack` 1e6 ½‖c − c_ref,k‖² (step phases),
 //! `footTrack` 1e6 ½‖p_f − p_ref,k‖² per swing foot (references per knot),
 //! the friction cone 1e1 (μ = 0.7 facets, `inner_appr = false`, plus `f_z ≥
@@ -19,10 +20,11 @@
 //! state terms without `h`.
 //!
 //! The contacts carry Crocoddyl's Baumgarte gains `[K_p, K_d] = [0, 50]`;
-//! touchdowns are impulses on the landing feet only, as Crocoddyl's. What
-//! differs: states are integrated in Euler coordinates (the base's Euler
-//! rates, not its local twist), so a trajectory without gaps in ours has
-//! O(h²) gaps in Crocoddyl's SE(3) integration.
+//! touchdowns are impulses on the landing feet only, as Crocoddyl's. The
+//! states are ours (Z-Y-X Euler angles and rates) but the running nodes
+//! integrate them exactly as Crocoddyl integrates its free-flyer (`ν⁺ = ν +
+//! h a`, `M⁺ = M exp6(h ν⁺)`), so a trajectory without gaps in ours has
+//! none in Crocoddyl's either (up to rounding and the solver's tolerance).
 
 use super::crocoddyl_phases::quasi_static;
 use crate::costs::{
@@ -289,7 +291,7 @@ impl Gait {
         }
         cost = cost.with(self.bounds.clone());
         let mut p = Phase::new(name, &names, knots, self.h)
-            .integrator(Integrator::SymplecticEuler)
+            .integrator(Integrator::SymplecticSe3)
             .baumgarte(0.0, 50.0)
             .cost(cost)
             .task(self.running_reg());
