@@ -144,7 +144,8 @@ fn mrneac_and_tensor_take_the_same_gate_decisions() {
     let mut a = short_bound(anymal::options(SecondOrder::Mrneac, 30));
     let mut b = short_bound(anymal::options(SecondOrder::Tensor, 30));
     let mut opened = None;
-    for it in 0..12 {
+    // on SE(3) nodes the gate opens at iteration 10 (Euler-angle nodes: by 9)
+    for it in 0..16 {
         a.iterate().unwrap();
         b.iterate().unwrap();
         let (x, y) = (a.history()[it], b.history()[it]);
@@ -164,7 +165,7 @@ fn mrneac_and_tensor_take_the_same_gate_decisions() {
             y.cost
         );
     }
-    panic!("the gate never opened in 12 iterations");
+    panic!("the gate never opened in 16 iterations");
 }
 
 #[test]
