@@ -5,7 +5,7 @@
 //!   matrices, the twist's time derivative by finite differences in time,
 //!   `exp6` by the series of the 4 × 4 twist matrix) and against
 //!   Pinocchio's `pin.integrate` (tests/fixtures/lie/se3_step.json, from
-//!   tests/fixtures/make_lie_fixture.py);
+//!   tests/fixtures/lie/make_lie_fixture.py);
 //! * `f_x`, `f_u`, `λ_x`, `λ_u` against central differences, the
 //!   contracted second order (mRNEAc and tensor, `uu` included) against
 //!   differences of `γᵀ f_x`;

@@ -5,6 +5,9 @@
 //! same bit for bit whichever number computes it. Plain arrays: nothing
 //! allocates.
 
+// a product's derivative is a sum; triangles are walked by index
+#![allow(clippy::suspicious_arithmetic_impl, clippy::needless_range_loop)]
+
 use std::ops::{Add, Mul, Sub};
 
 /// A scalar the step is written over: `f64`, [`Dual`] or [`Jet`].
