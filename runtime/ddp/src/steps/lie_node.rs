@@ -19,7 +19,7 @@
 //! `Y₉`, `Y₁₅` the Jacobians of Ψ's and N's inputs in `(x, u)`. Everything
 //! is preallocated in [`LieWork`] (nothing allocates per step).
 
-use super::jets::{Dual, Jet};
+use super::jets::{Dual, Jet, Real};
 use super::se3::{nu_plus, psi};
 use super::{EulerStep, Integrator};
 use nalgebra::DMatrix;
@@ -46,6 +46,8 @@ pub(crate) struct LieWork {
     hy: Vec<f64>,
     hyu: Vec<f64>,
     hess: [[f64; 15]; 15],
+    /// Which rows of `Y` are unit rows of x (and where).
+    unit: [Option<usize>; 15],
     rows: DMatrix<f64>,
 }
 
@@ -65,6 +67,7 @@ impl LieWork {
             hy: vec![0.0; 15 * nx],
             hyu: vec![0.0; 15 * nu],
             hess: [[0.0; 15]; 15],
+            unit: [None; 15],
             rows: DMatrix::zeros(12, nx),
         }
     }
@@ -219,12 +222,9 @@ impl EulerStep {
                 }
             }
         }
-        w.yx.fill(0.0);
-        w.yu.fill(0.0);
         for i in 0..9 {
-            if i < 3 {
-                w.yx[i * nx + 3 + i] = 1.0;
-            } else {
+            w.unit[i] = (i < 3).then_some(3 + i);
+            if i >= 3 {
                 for c in 0..nx {
                     w.yx[i * nx + c] = w.gx[(n + i - 3, c)];
                 }
@@ -234,26 +234,49 @@ impl EulerStep {
             }
         }
         add_congruence(9, w, (&mut self.xx, &mut self.ux, &mut self.uu));
-        // N's curvature over [θ; ṗ; θ̇; p̈; θ̈], weighted by μ_b
-        let nup = nu_plus(h, &std::array::from_fn(|i| Jet::<15>::var(w.y[i], i)));
+        // N's curvature over [θ; ṗ; θ̇; p̈; θ̈], weighted by μ_b: N = N0(θ, ṗ,
+        // θ̇) + h M(θ) q̈_b, so Jet<9> over the first nine inputs (q̈_b held)
+        // and the θ–q̈_b block h ∂(M(θ)ᵀ μ)/∂θ by Dual<3>; the rest is zero
+        let y9: [Jet<9>; 15] = std::array::from_fn(|i| {
+            if i < 9 {
+                Jet::var(w.y[i], i)
+            } else {
+                Jet::c(w.y[i])
+            }
+        });
+        let n9 = nu_plus(h, &y9);
         for row in w.hess.iter_mut() {
             row.fill(0.0);
         }
-        for (k, d) in nup.iter().enumerate() {
+        for (k, d) in n9.iter().enumerate() {
             let m = w.mu[k];
-            for a in 0..15 {
-                for b in 0..15 {
+            for a in 0..9 {
+                for b in 0..9 {
                     w.hess[a][b] += m * d.h[a][b];
                 }
             }
         }
-        w.yx.fill(0.0);
-        w.yu.fill(0.0);
+        for j in 0..6 {
+            let yj: [Dual<3>; 15] = std::array::from_fn(|i| match i {
+                0..3 => Dual::var(w.y[i], i),
+                _ => Dual::c(if i == 9 + j { 1.0 } else { 0.0 }),
+            });
+            let mj = nu_plus(h, &yj);
+            for i in 0..3 {
+                let d: f64 = (0..6).map(|k| w.mu[k] * mj[k].g[i]).sum();
+                w.hess[i][9 + j] = d;
+                w.hess[9 + j][i] = d;
+            }
+        }
         let p = &self.partials;
         for i in 0..15 {
+            w.unit[i] = match i {
+                0..3 => Some(3 + i),
+                3..9 => Some(n + i - 3),
+                _ => None,
+            };
             match i {
-                0..3 => w.yx[i * nx + 3 + i] = 1.0,
-                3..9 => w.yx[i * nx + n + i - 3] = 1.0,
+                0..9 => {}
                 _ => {
                     let j = i - 9;
                     for c in 0..n {
@@ -306,46 +329,60 @@ impl EulerStep {
 }
 
 /// `xx += Yxᵀ H Yx`, `ux += Yuᵀ H Yx`, `uu += Yuᵀ H Yu` for the first `m`
-/// rows/columns of `w.hess` and `Y` in `w.yx` (m × nx), `w.yu` (m × nu),
-/// row-major.
+/// rows/columns of `w.hess` and `Y`'s rows: `w.unit[i]` (`Some(j)`: the
+/// unit row `e_j` in x, zero in u) or dense in `w.yx` (m × nx) and `w.yu`
+/// (m × nu), row-major.
 fn add_congruence(
     m: usize,
     w: &mut LieWork,
     (xx, ux, uu): (&mut DMatrix<f64>, &mut DMatrix<f64>, &mut DMatrix<f64>),
 ) {
     let (nx, nu) = (xx.nrows(), uu.nrows());
+    // T = H Yx, TU = H Yu
+    w.hy[..m * nx].fill(0.0);
+    w.hyu[..m * nu].fill(0.0);
     for i in 0..m {
-        for c in 0..nx {
-            w.hy[i * nx + c] = (0..m).map(|j| w.hess[i][j] * w.yx[j * nx + c]).sum();
-        }
-        for l in 0..nu {
-            w.hyu[i * nu + l] = (0..m).map(|j| w.hess[i][j] * w.yu[j * nu + l]).sum();
+        for j in 0..m {
+            let hij = w.hess[i][j];
+            if hij == 0.0 {
+                continue;
+            }
+            match w.unit[j] {
+                Some(c) => w.hy[i * nx + c] += hij,
+                None => {
+                    let (t, y) = (&mut w.hy[i * nx..(i + 1) * nx], &w.yx[j * nx..(j + 1) * nx]);
+                    t.iter_mut().zip(y).for_each(|(t, y)| *t += hij * y);
+                    let (t, y) = (
+                        &mut w.hyu[i * nu..(i + 1) * nu],
+                        &w.yu[j * nu..(j + 1) * nu],
+                    );
+                    t.iter_mut().zip(y).for_each(|(t, y)| *t += hij * y);
+                }
+            }
         }
     }
     let (xs, us, uus) = (xx.as_mut_slice(), ux.as_mut_slice(), uu.as_mut_slice());
-    for c in 0..nx {
-        for a in 0..nx {
-            let mut s = 0.0;
-            for i in 0..m {
-                s += w.yx[i * nx + a] * w.hy[i * nx + c];
+    for i in 0..m {
+        let t = &w.hy[i * nx..(i + 1) * nx];
+        match w.unit[i] {
+            Some(a) => {
+                for (c, &tc) in t.iter().enumerate() {
+                    xs[a + c * nx] += tc;
+                }
             }
-            xs[a + c * nx] += s;
-        }
-        for l in 0..nu {
-            let mut s = 0.0;
-            for i in 0..m {
-                s += w.yu[i * nu + l] * w.hy[i * nx + c];
+            None => {
+                let (yx, yu) = (&w.yx[i * nx..(i + 1) * nx], &w.yu[i * nu..(i + 1) * nu]);
+                for (c, &tc) in t.iter().enumerate() {
+                    let col = &mut xs[c * nx..(c + 1) * nx];
+                    col.iter_mut().zip(yx).for_each(|(o, y)| *o += y * tc);
+                    let col = &mut us[c * nu..(c + 1) * nu];
+                    col.iter_mut().zip(yu).for_each(|(o, y)| *o += y * tc);
+                }
+                for (l2, &tu) in w.hyu[i * nu..(i + 1) * nu].iter().enumerate() {
+                    let col = &mut uus[l2 * nu..(l2 + 1) * nu];
+                    col.iter_mut().zip(yu).for_each(|(o, y)| *o += y * tu);
+                }
             }
-            us[l + c * nu] += s;
-        }
-    }
-    for l2 in 0..nu {
-        for l in 0..nu {
-            let mut s = 0.0;
-            for i in 0..m {
-                s += w.yu[i * nu + l] * w.hyu[i * nu + l2];
-            }
-            uus[l + l2 * nu] += s;
         }
     }
 }
