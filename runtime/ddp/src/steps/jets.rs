@@ -1,6 +1,6 @@
 //! Forward-mode numbers for the SE(3) step ([`super::se3`]): the [`Real`]
 //! scalar trait over `f64`, first-order [`Dual`] and second-order [`Jet`]
-//! numbers (value, gradient, symmetric Hessian). The values of every
+//! numbers (value, gradient, the Hessian's upper triangle). The values of every
 //! operation are the `f64` operations themselves, so a step's value is the
 //! same bit for bit whichever number computes it. Plain arrays: nothing
 //! allocates.
@@ -149,17 +149,20 @@ impl<const N: usize> Real for Dual<N> {
     }
 }
 
-/// Second-order forward-mode numbers over `N` inputs: value, gradient,
-/// Hessian (kept exactly symmetric: the upper triangle is computed, then
-/// mirrored).
+/// Second-order forward-mode numbers over `N` inputs: value, gradient and
+/// the Hessian's upper triangle, row by row (`P = N (N + 1) / 2` entries;
+/// [`Jet::hess`] reads it).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Jet<const N: usize> {
+pub(crate) struct Jet<const N: usize, const P: usize> {
     pub v: f64,
     pub g: [f64; N],
-    pub h: [[f64; N]; N],
+    h: [f64; P],
 }
 
-impl<const N: usize> Jet<N> {
+/// A jet over nine inputs.
+pub(crate) type Jet9 = Jet<9, 45>;
+
+impl<const N: usize, const P: usize> Jet<N, P> {
     /// Input `i` at value `v`.
     pub fn var(v: f64, i: usize) -> Self {
         let mut j = Self::c(v);
@@ -167,57 +170,68 @@ impl<const N: usize> Jet<N> {
         j
     }
 
-    /// `h[a][b] = f(a, b)` for `a ≤ b`, mirrored.
-    fn sym(v: f64, g: [f64; N], f: impl Fn(usize, usize) -> f64) -> Self {
-        let mut h = [[0.0; N]; N];
-        for a in 0..N {
-            for b in a..N {
-                let x = f(a, b);
-                h[a][b] = x;
-                h[b][a] = x;
-            }
-        }
-        Jet { v, g, h }
+    /// `∂²/∂a∂b`.
+    pub fn hess(&self, a: usize, b: usize) -> f64 {
+        let (a, b) = if a <= b { (a, b) } else { (b, a) };
+        // row a starts after Σ_(r<a) (N − r) = a (2N + 1 − a) / 2 entries
+        self.h[a * (2 * N + 1 - a) / 2 + b - a]
     }
 }
 
-impl<const N: usize> Add for Jet<N> {
+impl<const N: usize, const P: usize> Add for Jet<N, P> {
     type Output = Self;
     fn add(mut self, o: Self) -> Self {
         self.v += o.v;
         for a in 0..N {
             self.g[a] += o.g[a];
-            for b in 0..N {
-                self.h[a][b] += o.h[a][b];
-            }
+        }
+        for k in 0..P {
+            self.h[k] += o.h[k];
         }
         self
     }
 }
 
-impl<const N: usize> Sub for Jet<N> {
+impl<const N: usize, const P: usize> Sub for Jet<N, P> {
     type Output = Self;
-    fn sub(self, o: Self) -> Self {
-        self + o.scale(-1.0)
+    fn sub(mut self, o: Self) -> Self {
+        self.v -= o.v;
+        for a in 0..N {
+            self.g[a] -= o.g[a];
+        }
+        for k in 0..P {
+            self.h[k] -= o.h[k];
+        }
+        self
     }
 }
 
-impl<const N: usize> Mul for Jet<N> {
+impl<const N: usize, const P: usize> Mul for Jet<N, P> {
     type Output = Self;
     fn mul(self, o: Self) -> Self {
         let g = std::array::from_fn(|a| self.g[a] * o.v + self.v * o.g[a]);
-        Jet::sym(self.v * o.v, g, |a, b| {
-            self.h[a][b] * o.v + self.v * o.h[a][b] + self.g[a] * o.g[b] + self.g[b] * o.g[a]
-        })
+        let mut h = [0.0; P];
+        let mut k = 0;
+        for a in 0..N {
+            for b in a..N {
+                h[k] = self.h[k] * o.v + self.v * o.h[k] + self.g[a] * o.g[b] + self.g[b] * o.g[a];
+                k += 1;
+            }
+        }
+        Jet {
+            v: self.v * o.v,
+            g,
+            h,
+        }
     }
 }
 
-impl<const N: usize> Real for Jet<N> {
+impl<const N: usize, const P: usize> Real for Jet<N, P> {
     fn c(v: f64) -> Self {
         Jet {
             v,
             g: [0.0; N],
-            h: [[0.0; N]; N],
+            h: [0.0; P],
         }
     }
     fn val(&self) -> f64 {
@@ -227,25 +241,39 @@ impl<const N: usize> Real for Jet<N> {
         self.v *= s;
         for a in 0..N {
             self.g[a] *= s;
-            for b in 0..N {
-                self.h[a][b] *= s;
-            }
+        }
+        for k in 0..P {
+            self.h[k] *= s;
         }
         self
     }
     fn map(self, (f, d1, d2): (f64, f64, f64)) -> Self {
         let g = std::array::from_fn(|a| d1 * self.g[a]);
-        Jet::sym(f, g, |a, b| d1 * self.h[a][b] + d2 * self.g[a] * self.g[b])
+        let mut h = [0.0; P];
+        let mut k = 0;
+        for a in 0..N {
+            for b in a..N {
+                h[k] = d1 * self.h[k] + d2 * self.g[a] * self.g[b];
+                k += 1;
+            }
+        }
+        Jet { v: f, g, h }
     }
     fn map2(a: Self, b: Self, f: f64, d1: (f64, f64), d2: (f64, f64, f64)) -> Self {
         let g = std::array::from_fn(|i| d1.0 * a.g[i] + d1.1 * b.g[i]);
-        Jet::sym(f, g, |i, j| {
-            d1.0 * a.h[i][j]
-                + d1.1 * b.h[i][j]
-                + d2.0 * a.g[i] * a.g[j]
-                + d2.1 * (a.g[i] * b.g[j] + b.g[i] * a.g[j])
-                + d2.2 * b.g[i] * b.g[j]
-        })
+        let mut h = [0.0; P];
+        let mut k = 0;
+        for i in 0..N {
+            for j in i..N {
+                h[k] = d1.0 * a.h[k]
+                    + d1.1 * b.h[k]
+                    + d2.0 * a.g[i] * a.g[j]
+                    + d2.1 * (a.g[i] * b.g[j] + b.g[i] * a.g[j])
+                    + d2.2 * b.g[i] * b.g[j];
+                k += 1;
+            }
+        }
+        Jet { v: f, g, h }
     }
 }
 
@@ -262,7 +290,7 @@ mod tests {
                 - (x.sin() * y.cos()).scale(0.5)
         }
         let (x, y) = (0.7, -1.3);
-        let j = f(Jet::<2>::var(x, 0), Jet::<2>::var(y, 1));
+        let j = f(Jet::<2, 3>::var(x, 0), Jet::<2, 3>::var(y, 1));
         let d = f(Dual::<2>::var(x, 0), Dual::<2>::var(y, 1));
         assert_eq!(j.v, f(x, y));
         assert_eq!(d.v, f(x, y));
@@ -279,8 +307,8 @@ mod tests {
         let (gxp, gxm) = (grad(x + e, y), grad(x - e, y));
         let (gyp, gym) = (grad(x, y + e), grad(x, y - e));
         for i in 0..2 {
-            assert!((j.h[i][0] - (gxp[i] - gxm[i]) / (2.0 * e)).abs() < 1e-7);
-            assert!((j.h[i][1] - (gyp[i] - gym[i]) / (2.0 * e)).abs() < 1e-7);
+            assert!((j.hess(i, 0) - (gxp[i] - gxm[i]) / (2.0 * e)).abs() < 1e-7);
+            assert!((j.hess(i, 1) - (gyp[i] - gym[i]) / (2.0 * e)).abs() < 1e-7);
         }
     }
 }

@@ -19,7 +19,7 @@
 //! `Y₉`, `Y₁₅` the Jacobians of Ψ's and N's inputs in `(x, u)`. Everything
 //! is preallocated in [`LieWork`] (nothing allocates per step).
 
-use super::jets::{Dual, Jet, Real};
+use super::jets::{Dual, Jet9, Real};
 use super::se3::{nu_plus, psi};
 use super::{EulerStep, Integrator};
 use nalgebra::DMatrix;
@@ -112,69 +112,77 @@ impl EulerStep {
             }
             row[3..].copy_from_slice(&d.g);
         }
-        // G: joints v + h q̈, base ν⁺ through N
-        let (dq, dv, dt) = (&p.dqdd_dq, &p.dqdd_dv, &p.dqdd_dtau);
-        let (gx, gu) = (&mut w.gx, &mut w.gu);
+        // G: joints v + h q̈, base ν⁺ = N(θ, ṗ, θ̇, q̈_b) (column by column)
+        let (dq, dv, dt) = (
+            p.dqdd_dq.as_slice(),
+            p.dqdd_dv.as_slice(),
+            p.dqdd_dtau.as_slice(),
+        );
+        let gx = w.gx.as_mut_slice();
+        for c in 0..nx {
+            let src = if c < n {
+                &dq[c * n..]
+            } else {
+                &dv[(c - n) * n..]
+            };
+            let col = &mut gx[c * nx + n..(c + 1) * nx];
+            for j in 6..n {
+                col[j] = h * src[j];
+            }
+            for (k, nk) in w.n.iter().enumerate() {
+                col[k] = (0..6).map(|i| nk[9 + i] * src[i]).sum();
+            }
+        }
         for j in 6..n {
-            for c in 0..n {
-                gx[(n + j, c)] = h * dq[(j, c)];
-                gx[(n + j, n + c)] = h * dv[(j, c)];
-            }
-            gx[(n + j, n + j)] += 1.0;
-            for (l, &a) in self.actuated.iter().enumerate() {
-                gu[(n + j, l)] = h * dt[(j, a)];
-            }
+            gx[(n + j) * nx + n + j] += 1.0;
         }
         for (k, nk) in w.n.iter().enumerate() {
-            for c in 0..n {
-                let (mut sq, mut sv) = (0.0, 0.0);
-                for i in 0..6 {
-                    sq += nk[9 + i] * dq[(i, c)];
-                    sv += nk[9 + i] * dv[(i, c)];
-                }
-                gx[(n + k, c)] = sq;
-                gx[(n + k, n + c)] = sv;
-            }
             for i in 0..3 {
-                gx[(n + k, 3 + i)] += nk[i];
+                gx[(3 + i) * nx + n + k] += nk[i];
             }
             for i in 0..6 {
-                gx[(n + k, n + i)] += nk[3 + i];
-            }
-            for (l, &a) in self.actuated.iter().enumerate() {
-                gu[(n + k, l)] = (0..6).map(|i| nk[9 + i] * dt[(i, a)]).sum();
+                gx[(n + i) * nx + n + k] += nk[3 + i];
             }
         }
-        // f = Ψ_y G
-        let (fx, fu) = (&mut self.fx, &mut self.fu);
-        fx.fill(0.0);
-        fu.fill(0.0);
-        let nu_ = fu.ncols();
-        for j in 6..n {
-            for c in 0..nx {
-                fx[(j, c)] = h * gx[(n + j, c)];
-                fx[(n + j, c)] = gx[(n + j, c)];
+        let gu = w.gu.as_mut_slice();
+        for (l, &a) in self.actuated.iter().enumerate() {
+            let src = &dt[a * n..(a + 1) * n];
+            let col = &mut gu[l * nx + n..(l + 1) * nx];
+            for j in 6..n {
+                col[j] = h * src[j];
             }
-            fx[(j, j)] += 1.0;
-            for l in 0..nu_ {
-                fu[(j, l)] = h * gu[(n + j, l)];
-                fu[(n + j, l)] = gu[(n + j, l)];
+            for (k, nk) in w.n.iter().enumerate() {
+                col[k] = (0..6).map(|i| nk[9 + i] * src[i]).sum();
             }
         }
-        for (r, br) in w.b.iter().enumerate() {
-            let rr = full(r, n);
-            for (cc, &bb) in br.iter().enumerate().take(6) {
-                fx[(rr, cc)] += bb;
+        // f = Ψ_y G, column by column: joints T's rows, the base B's
+        let (fx, fu) = (self.fx.as_mut_slice(), self.fu.as_mut_slice());
+        let b = &w.b;
+        let psi_col = |g: &[f64], out: &mut [f64], unit: Option<usize>| {
+            // g: a column of G (its w rows at n..), out: the column of f
+            for j in 6..n {
+                out[j] = h * g[n + j];
+                out[n + j] = g[n + j];
             }
-            for (cc, &bb) in br.iter().enumerate().skip(6) {
-                let src = n + cc - 6;
-                for c in 0..nx {
-                    fx[(rr, c)] += bb * gx[(src, c)];
+            for (r, br) in b.iter().enumerate() {
+                let mut s: f64 = (6..12).map(|cc| br[cc] * g[n + cc - 6]).sum();
+                if let Some(c) = unit {
+                    s += br[c];
                 }
-                for l in 0..nu_ {
-                    fu[(rr, l)] += bb * gu[(src, l)];
-                }
+                out[full(r, n)] = s;
             }
+        };
+        for c in 0..nx {
+            let out = &mut fx[c * nx..(c + 1) * nx];
+            let g = &w.gx.as_slice()[c * nx..(c + 1) * nx];
+            psi_col(g, out, (c < 6).then_some(c));
+            if (6..n).contains(&c) {
+                out[c] += 1.0;
+            }
+        }
+        for l in 0..fu.len() / nx {
+            let out = &mut fu[l * nx..(l + 1) * nx];
+            psi_col(&w.gu.as_slice()[l * nx..(l + 1) * nx], out, None);
         }
     }
 
@@ -208,7 +216,7 @@ impl EulerStep {
         };
         let nu = self.actuated.len();
         // Ψ's curvature over [θ; ν⁺]
-        let Ok(o) = psi(h, &std::array::from_fn(|i| Jet::<9>::var(w.z[i], i))) else {
+        let Ok(o) = psi(h, &std::array::from_fn(|i| Jet9::var(w.z[i], i))) else {
             return; // unreachable: the step at the same values succeeded
         };
         for row in w.hess.iter_mut() {
@@ -218,7 +226,7 @@ impl EulerStep {
             let g = gamma_x[full(r, n)];
             for a in 0..9 {
                 for b in 0..9 {
-                    w.hess[a][b] += g * d.h[a][b];
+                    w.hess[a][b] += g * d.hess(a, b);
                 }
             }
         }
@@ -237,11 +245,11 @@ impl EulerStep {
         // N's curvature over [θ; ṗ; θ̇; p̈; θ̈], weighted by μ_b: N = N0(θ, ṗ,
         // θ̇) + h M(θ) q̈_b, so Jet<9> over the first nine inputs (q̈_b held)
         // and the θ–q̈_b block h ∂(M(θ)ᵀ μ)/∂θ by Dual<3>; the rest is zero
-        let y9: [Jet<9>; 15] = std::array::from_fn(|i| {
+        let y9: [Jet9; 15] = std::array::from_fn(|i| {
             if i < 9 {
-                Jet::var(w.y[i], i)
+                Jet9::var(w.y[i], i)
             } else {
-                Jet::c(w.y[i])
+                Jet9::c(w.y[i])
             }
         });
         let n9 = nu_plus(h, &y9);
@@ -252,7 +260,7 @@ impl EulerStep {
             let m = w.mu[k];
             for a in 0..9 {
                 for b in 0..9 {
-                    w.hess[a][b] += m * d.h[a][b];
+                    w.hess[a][b] += m * d.hess(a, b);
                 }
             }
         }
