@@ -19,7 +19,7 @@ use common::{Rng, fd_jacobian, rel_err};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Rotation3, Vector3};
 use rbdgen::robots::{mini_cheetah, planar_quadruped};
 use rbdgen_ddp::{EulerStep, GaitBuilder, Integrator, Phase, ShootingProblemError};
-use rbdgen_runtime::{DynamicsError, ResidualDerivatives, Robot};
+use rbdgen_runtime::{DynamicsError, Robot};
 use std::f64::consts::PI;
 
 const SE3: Integrator = Integrator::SymplecticSe3;
@@ -196,7 +196,18 @@ fn angles_stay_on_the_branch_nearest_the_current_ones() {
     // yaw just below π turning up, roll just above −π turning down, pitch
     // beyond π/2: the next angles continue, never a 2π jump or a flip
     let b = [
-        0.0, 0.0, 0.0, 3.14, 2.0, -3.14, 0.0, 0.0, 0.0, 2.0, 0.3, -2.0,
+        0.0,
+        0.0,
+        0.0,
+        PI - 0.002,
+        2.0,
+        0.002 - PI,
+        0.0,
+        0.0,
+        0.0,
+        2.0,
+        0.3,
+        -2.0,
     ];
     let x = ours(0.01, &b, &[0.0; 6]).unwrap();
     assert!(x[3] > std::f64::consts::PI, "yaw {}", x[3]);
