@@ -48,7 +48,6 @@ pub(crate) struct LieWork {
     hess: [[f64; 15]; 15],
     /// Which rows of `Y` are unit rows of x (and where).
     unit: [Option<usize>; 15],
-    rows: DMatrix<f64>,
 }
 
 impl LieWork {
@@ -68,7 +67,6 @@ impl LieWork {
             hyu: vec![0.0; 15 * nu],
             hess: [[0.0; 15]; 15],
             unit: [None; 15],
-            rows: DMatrix::zeros(12, nx),
         }
     }
 }
@@ -302,35 +300,48 @@ impl EulerStep {
 
     /// `out = Ψ_yᵀ v Ψ_y` (`v` nx × nx) for the Q-expansion's `fᵀ V' f =
     /// Gᵀ (Ψ_yᵀ V' Ψ_y) G` (O(nx² · 12)).
-    pub(crate) fn lie_congruence(&mut self, v: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    pub(crate) fn lie_congruence(&self, v: &DMatrix<f64>, out: &mut DMatrix<f64>) {
         let (n, h, nx) = (self.n, self.h, 2 * self.n);
-        let Some(w) = self.lie.as_deref_mut() else {
+        let Some(w) = self.lie.as_deref() else {
             return;
         };
+        let (vs, os) = (v.as_slice(), out.as_mut_slice());
+        let col = |j: usize| j * nx..(j + 1) * nx;
         // columns: X = v Ψ_y
         for j in 6..n {
-            for i in 0..nx {
-                out[(i, j)] = v[(i, j)];
-                out[(i, n + j)] = h * v[(i, j)] + v[(i, n + j)];
+            os[col(j)].copy_from_slice(&vs[col(j)]);
+            let (vq, vv) = (&vs[col(j)], &vs[col(n + j)]);
+            for ((o, a), b) in os[col(n + j)].iter_mut().zip(vq).zip(vv) {
+                *o = h * a + b;
             }
         }
         for cc in 0..12 {
-            let col = full(cc, n);
-            for i in 0..nx {
-                out[(i, col)] = (0..12).map(|r| v[(i, full(r, n))] * w.b[r][cc]).sum();
+            let o = &mut os[col(full(cc, n))];
+            o.fill(0.0);
+            for (r, br) in w.b.iter().enumerate() {
+                let bb = br[cc];
+                if bb != 0.0 {
+                    o.iter_mut()
+                        .zip(&vs[col(full(r, n))])
+                        .for_each(|(o, x)| *o += bb * x);
+                }
             }
         }
-        // rows: Ψ_yᵀ X
+        // rows: Ψ_yᵀ X, column by column
         for c in 0..nx {
+            let o = &mut os[col(c)];
             for j in 6..n {
-                let xq = out[(j, c)];
-                out[(n + j, c)] += h * xq;
+                o[n + j] += h * o[j];
             }
-            for cc in 0..12 {
-                w.rows[(cc, c)] = (0..12).map(|r| w.b[r][cc] * out[(full(r, n), c)]).sum();
+            let mut t = [0.0; 12];
+            for (r, br) in w.b.iter().enumerate() {
+                let x = o[full(r, n)];
+                for (t, &bb) in t.iter_mut().zip(br) {
+                    *t += bb * x;
+                }
             }
-            for cc in 0..12 {
-                out[(full(cc, n), c)] = w.rows[(cc, c)];
+            for (cc, &t) in t.iter().enumerate() {
+                o[full(cc, n)] = t;
             }
         }
     }
