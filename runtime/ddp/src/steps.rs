@@ -5,10 +5,10 @@
 //! * [`EulerStep`]: a running node through the contact dynamics of the
 //!   robot's active contacts, with `λ(x, u)` for the cost: explicit Euler
 //!   `x⁺ = x + h [v; q̈(x, u)]` (the seed paper's eq. 3) or symplectic Euler
-//!   `v⁺ = v + h q̈`, `q⁺ = q + h v⁺` (Crocoddyl's `IntegratedActionModelEuler`),
-//!   chosen by [`Integrator`];
-//!   or, on a floating root, Crocoddyl's Lie-group step on SE(3)
-//!   ([`Integrator::SymplecticSe3`], `steps/se3.rs`, `steps/lie_node.rs`);
+//!   `v⁺ = v + h q̈`, `q⁺ = q + h v⁺` on our coordinates, or, on a floating
+//!   root, Crocoddyl's `IntegratedActionModelEuler` itself (symplectic Euler
+//!   on SE(3), [`Integrator::SymplecticSe3`]: `steps/se3.rs`,
+//!   `steps/lie_node.rs`), chosen by [`Integrator`];
 //! * [`ImpactStep`]: a touchdown, `x⁺ = [q; v⁺(q, v⁻)]` with the impulse `Λ`.
 //!
 //! Second order is the paper's way (no tensor): for a costate `γ_x` (DDP's
@@ -72,7 +72,8 @@ pub enum Integrator {
     #[default]
     Euler,
     /// Symplectic (semi-implicit) Euler, `v⁺ = v + h q̈`, `q⁺ = q + h v⁺ =
-    /// q + h v + h² q̈` (Crocoddyl's `IntegratedActionModelEuler`): the
+    /// q + h v + h² q̈` (Crocoddyl's `IntegratedActionModelEuler` on a
+    /// vector space; for its free-flyer see [`Integrator::SymplecticSe3`]): the
     /// position rows gain `h² ∂q̈`, and the second-order contraction weight
     /// on `q̈` becomes `h γ_v + h² γ_q`.
     SymplecticEuler,
@@ -144,9 +145,9 @@ fn singular(cos_pitch: f64) -> DynamicsError {
     }
 }
 
-/// A running node `x⁺ = f(x, u)`: `x + h [v; q̈(x, u)]` (explicit Euler) or
-/// its symplectic variant, per [`Integrator`]. Allocation-free after
-/// [`EulerStep::new`].
+/// A running node `x⁺ = f(x, u)`: `x + h [v; q̈(x, u)]` (explicit Euler),
+/// its symplectic variant, or the SE(3) step, per [`Integrator`].
+/// Allocation-free after [`EulerStep::new`].
 ///
 /// One type for both rules, not a sibling type: they share the contact
 /// dynamics, their partials, `λ` and the contracted Hessian, and differ only
