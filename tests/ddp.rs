@@ -1,8 +1,8 @@
 //! Hybrid DDP: the impact node's Q-function against finite differences, the
 //! whole backward sweep's quadratic model against the true cost along the
 //! step, mRNEAc == Tensor iterates, generated == generic iterates, bad
-//! problem definitions, robustness to bad guesses, and allocation-free
-//! iterations.
+//! problem definitions, robustness to bad guesses, allocation-free
+//! iterations, and the stop on the sweep's predicted change.
 
 mod common;
 
@@ -378,4 +378,37 @@ fn a_singular_contact_set_is_reported_with_its_node() {
         msg.contains("node 0") && msg.contains("'double'") && msg.contains("rank deficient"),
         "{msg}"
     );
+}
+
+#[test]
+fn a_converged_solve_stops_without_searching_among_rounding_errors() {
+    let opts = options(SecondOrder::Mrneac, 100);
+    let tol = opts.cost_tol;
+    let mut s = solver(Generated::new(), opts);
+    s.solve();
+    // at the optimum of the current multipliers the sweep predicts less
+    // than cost_tol: one iteration, no rollout, the trajectory unchanged
+    let mut stationary = false;
+    for _ in 0..3 {
+        let before = s.cost();
+        let r = s.solve_inner(100);
+        assert_eq!(r.termination, rbdgen_ddp::Termination::Converged);
+        let last = s.history().last().unwrap().clone();
+        if r.iterations == 1 && last.rollouts == 0 {
+            assert!(last.dv_expected.abs() < tol, "{:e}", last.dv_expected);
+            assert_eq!(last.alpha, 0.0);
+            assert_eq!(s.cost(), before);
+            assert_eq!(r.converged_at, Some(1));
+            stationary = true;
+            break;
+        }
+    }
+    assert!(
+        stationary,
+        "the solve never stopped on the sweep's prediction"
+    );
+    // a fixed number of iterations (the Fig. 3 protocol) runs them all
+    let r = s.run_iterations(3);
+    assert_eq!(r.iterations, 3);
+    assert!(s.history().iter().rev().take(3).all(|h| h.rollouts > 0));
 }

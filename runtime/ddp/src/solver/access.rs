@@ -1,8 +1,9 @@
 //! The solver's accessors: the problem, the current trajectory, gains,
-//! cost, history and regularization.
+//! cost, history and regularization; and the parts of an iteration, one at
+//! a time, for benchmarks.
 
 use super::{DdpSolver, IterationStats, NodeWork};
-use crate::problem::ShootingProblem;
+use crate::problem::{ShootingProblem, ShootingProblemError};
 use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::ResidualDerivatives;
 
@@ -76,5 +77,28 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
     /// Sets the regularization the next backward sweep uses.
     pub fn set_regularization(&mut self, reg: f64) {
         self.reg = reg;
+    }
+
+    /// The expected-reduction model of a backward sweep at the current
+    /// trajectory and regularization: `(Σ kᵀQ_u, ½ Σ kᵀQ_uu k)`, so a step
+    /// `α` is expected to change the cost by `α dv1 + α² dv2` (exact to
+    /// second order in α for full second-order DDP). None if `Q_uu + reg I`
+    /// is not positive definite. Updates the gains.
+    pub fn expected_reduction(&mut self) -> Option<(f64, f64)> {
+        self.sweep_mode = self.options.mode;
+        self.backward().then_some((self.sweep.dv1, self.sweep.dv2))
+    }
+
+    /// Solves the dynamics and computes the first derivatives of every node
+    /// at the current trajectory (what an accepted step does; exposed for
+    /// benchmarks: Crocoddyl's `calc` + `calcDiff`).
+    pub fn linearize(&mut self) -> Result<(), ShootingProblemError> {
+        self.differentiate_guess()
+    }
+
+    /// The cost of the rollout with step `α` and the current gains, without
+    /// accepting it (None if the rollout fails).
+    pub fn trial_cost(&mut self, alpha: f64) -> Option<f64> {
+        self.rollout(alpha)
     }
 }

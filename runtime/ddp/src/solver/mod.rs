@@ -198,6 +198,9 @@ pub struct DdpSolver<R> {
     /// whether the last accepted step lets the gate open.
     sweep_mode: SecondOrder,
     trusted: bool,
+    /// A solve that stops at convergence also stops when the model predicts
+    /// less than `cost_tol` (`Step::Stationary`).
+    stop_when_stationary: bool,
 }
 
 impl<R: ResidualDerivatives> std::fmt::Debug for DdpSolver<R> {
@@ -383,6 +386,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             reg_rate: 1.0,
             sweep_mode: SecondOrder::None,
             trusted: false,
+            stop_when_stationary: false,
             problem,
         }
     }
@@ -463,6 +467,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         let mut done = 0;
         for it in 0..iterations {
             done = it + 1;
+            self.stop_when_stationary = stop_at_convergence;
             match self.iterate_inner() {
                 Step::Accepted { change } => {
                     let feasible = self.max_gap <= self.options.gap_tol;
@@ -472,6 +477,10 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                             break;
                         }
                     }
+                }
+                Step::Stationary => {
+                    converged_at.get_or_insert(it + 1);
+                    break;
                 }
                 Step::Failed => {
                     termination = Termination::RegularizationLimit;
@@ -499,33 +508,11 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
     /// accepted trajectory. `Some(cost decrease)` if a step was accepted,
     /// `None` if the regularization limit was hit (trajectory unchanged).
     pub fn iterate(&mut self) -> Option<f64> {
+        self.stop_when_stationary = false;
         match self.iterate_inner() {
             Step::Accepted { change } => Some(change),
-            Step::Failed => None,
+            Step::Stationary | Step::Failed => None,
         }
-    }
-
-    /// The expected-reduction model of a backward sweep at the current
-    /// trajectory and regularization: `(Σ kᵀQ_u, ½ Σ kᵀQ_uu k)`, so a step
-    /// `α` is expected to change the cost by `α dv1 + α² dv2` (exact to
-    /// second order in α for full second-order DDP). None if `Q_uu + reg I`
-    /// is not positive definite. Updates the gains.
-    pub fn expected_reduction(&mut self) -> Option<(f64, f64)> {
-        self.sweep_mode = self.options.mode;
-        self.backward().then_some((self.sweep.dv1, self.sweep.dv2))
-    }
-
-    /// Solves the dynamics and computes the first derivatives of every node
-    /// at the current trajectory (what an accepted step does; exposed for
-    /// benchmarks: Crocoddyl's `calc` + `calcDiff`).
-    pub fn linearize(&mut self) -> Result<(), ShootingProblemError> {
-        self.differentiate_guess()
-    }
-
-    /// The cost of the rollout with step `α` and the current gains, without
-    /// accepting it (None if the rollout fails).
-    pub fn trial_cost(&mut self, alpha: f64) -> Option<f64> {
-        self.rollout(alpha)
     }
 
     /// One iteration (see the module docs): backward sweeps until one
@@ -549,6 +536,18 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                     self.raise_regularization();
                 }
                 continue;
+            }
+            // the model predicts less than `cost_tol` on a feasible
+            // trajectory: stationary, no line search among rounding errors
+            let full = -(self.sweep.dv1 + self.sweep.dv2);
+            let feasible = self.max_gap <= self.options.gap_tol;
+            if self.stop_when_stationary && feasible && full.abs() < self.options.cost_tol {
+                let stats = IterationStats {
+                    dv_expected: full,
+                    ..self.row(start, sweeps, rollouts)
+                };
+                self.record(stats);
+                return Step::Stationary;
             }
             match self.line_search(&mut rollouts) {
                 Some((alpha, c)) => {
@@ -579,6 +578,11 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
 
 /// The outcome of one iteration.
 enum Step {
-    Accepted { change: f64 },
+    Accepted {
+        change: f64,
+    },
+    /// The sweep's model predicts a change below `cost_tol` on a feasible
+    /// trajectory (only when stopping at convergence): nothing to do.
+    Stationary,
     Failed,
 }

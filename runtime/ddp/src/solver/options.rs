@@ -72,7 +72,8 @@ pub struct DdpOptions {
     pub second_order_gate: SecondOrderGate,
     /// Iterations per inner solve.
     pub max_iterations: usize,
-    /// Stop when an accepted step changes the cost by less than this.
+    /// Stop when an accepted step changes the cost by less than this, or a
+    /// solve's backward sweep predicts a full step would (gaps closed).
     pub cost_tol: f64,
     /// Initial regularization.
     pub reg_init: f64,

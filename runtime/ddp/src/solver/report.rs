@@ -94,7 +94,9 @@ impl IterationStats {
 /// Why a solve ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Termination {
-    /// An accepted step changed the cost by less than `cost_tol`.
+    /// An accepted step changed the cost by less than `cost_tol`, or (in a
+    /// solve) the backward sweep predicted a full step would, with every
+    /// gap closed.
     Converged,
     /// `max_iterations` reached.
     MaxIterations,
@@ -124,7 +126,8 @@ pub struct SolveReport {
     /// Iterations run.
     pub iterations: usize,
     /// First iteration whose accepted step changed the cost by less than
-    /// `cost_tol` (None if never).
+    /// `cost_tol`, or whose sweep predicted so ([`Termination::Converged`];
+    /// None if never).
     pub converged_at: Option<usize>,
     /// Final cost.
     pub cost: f64,
