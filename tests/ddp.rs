@@ -393,7 +393,7 @@ fn a_converged_solve_stops_without_searching_among_rounding_errors() {
         let before = s.cost();
         let r = s.solve_inner(100);
         assert_eq!(r.termination, rbdgen_ddp::Termination::Converged);
-        let last = s.history().last().unwrap().clone();
+        let last = *s.history().last().unwrap();
         if r.iterations == 1 && last.rollouts == 0 {
             assert!(last.dv_expected.abs() < tol, "{:e}", last.dv_expected);
             assert_eq!(last.alpha, 0.0);
