@@ -312,7 +312,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 g.source.len()
             );
             for ((f, c), (_, stmts)) in g.counts.iter().zip(&g.statements) {
-                summary.push_str(&format!("  {:<18} {c}, {stmts} statements\n", f.name()));
+                summary.push_str(&format!(
+                    "  {:<18} {c}, {stmts} statements ({} folded, {} shared while tracing)\n",
+                    f.name(),
+                    c.folded,
+                    c.shared
+                ));
             }
             match out {
                 Some(path) => {

@@ -64,6 +64,14 @@ pub struct Graph {
     /// The nodes, operands before users.
     pub nodes: Vec<Node>,
     map: HashMap<Node, NodeId>,
+    /// Operations requested that folded away (a constant, an operand, or a
+    /// rewrite onto existing nodes: `x * 0`, `c + (1 - c)` is not one).
+    pub folded: usize,
+    /// Operations requested that an existing node already computed (CSE).
+    pub shared: usize,
+    depth: u32,
+    created: usize,
+    hits: usize,
 }
 
 impl Graph {
@@ -98,13 +106,34 @@ impl Graph {
     }
 
     fn intern(&mut self, n: Node) -> NodeId {
+        let op = !matches!(n, Node::Const(_) | Node::Input(_));
         if let Some(&id) = self.map.get(&n) {
+            self.hits += usize::from(op);
             return id;
         }
+        self.created += usize::from(op);
         let id = NodeId(u32::try_from(self.nodes.len()).expect("IR over 4G nodes"));
         self.nodes.push(n);
         self.map.insert(n, id);
         id
+    }
+
+    /// Runs one requested operation `f`, counting it in [`Graph::folded`]
+    /// or [`Graph::shared`] when it creates no node (outermost request
+    /// only: the rewrites call each other).
+    fn counted(&mut self, f: impl FnOnce(&mut Self) -> NodeId) -> NodeId {
+        let (created, hits) = (self.created, self.hits);
+        self.depth += 1;
+        let r = f(self);
+        self.depth -= 1;
+        if self.depth == 0 && self.created == created {
+            if self.hits > hits {
+                self.shared += 1;
+            } else {
+                self.folded += 1;
+            }
+        }
+        r
     }
 
     /// The constant `x` (`-0.0` is stored as `0.0`).
@@ -124,6 +153,10 @@ impl Graph {
 
     /// `a + b`, folded.
     pub fn add(&mut self, a: NodeId, b: NodeId) -> NodeId {
+        self.counted(|g| g.add_raw(a, b))
+    }
+
+    fn add_raw(&mut self, a: NodeId, b: NodeId) -> NodeId {
         match (self.as_const(a), self.as_const(b)) {
             (Some(x), Some(y)) => return self.constant(x + y),
             (Some(0.0), None) => return b,
@@ -142,6 +175,10 @@ impl Graph {
 
     /// `a - b`, folded.
     pub fn sub(&mut self, a: NodeId, b: NodeId) -> NodeId {
+        self.counted(|g| g.sub_raw(a, b))
+    }
+
+    fn sub_raw(&mut self, a: NodeId, b: NodeId) -> NodeId {
         if a == b {
             return self.constant(0.0);
         }
@@ -164,6 +201,10 @@ impl Graph {
 
     /// `a * b`, folded.
     pub fn mul(&mut self, a: NodeId, b: NodeId) -> NodeId {
+        self.counted(|g| g.mul_raw(a, b))
+    }
+
+    fn mul_raw(&mut self, a: NodeId, b: NodeId) -> NodeId {
         let (a, b) = if self.as_const(a).is_some() {
             (b, a)
         } else {
@@ -207,6 +248,10 @@ impl Graph {
 
     /// `-a`, folded.
     pub fn neg(&mut self, a: NodeId) -> NodeId {
+        self.counted(|g| g.neg_raw(a))
+    }
+
+    fn neg_raw(&mut self, a: NodeId) -> NodeId {
         match self.node(a) {
             Node::Const(b) => self.constant(-f64::from_bits(b)),
             Node::Neg(x) => x,
@@ -217,6 +262,10 @@ impl Graph {
 
     /// `sin a`, folded.
     pub fn sin(&mut self, a: NodeId) -> NodeId {
+        self.counted(|g| g.sin_raw(a))
+    }
+
+    fn sin_raw(&mut self, a: NodeId) -> NodeId {
         match self.as_const(a) {
             Some(x) => self.constant(x.sin()),
             None => self.intern(Node::Sin(a)),
@@ -225,6 +274,10 @@ impl Graph {
 
     /// `cos a`, folded.
     pub fn cos(&mut self, a: NodeId) -> NodeId {
+        self.counted(|g| g.cos_raw(a))
+    }
+
+    fn cos_raw(&mut self, a: NodeId) -> NodeId {
         match self.as_const(a) {
             Some(x) => self.constant(x.cos()),
             None => self.intern(Node::Cos(a)),
@@ -393,6 +446,8 @@ mod tests {
             .filter(|n| matches!(n, Node::Mul(..)))
             .count();
         assert_eq!(muls, 1, "{:?}", g.nodes);
+        // folded: x * 1, + 0, -(-x), x - x, 2 * 3; shared: x * y
+        assert_eq!((g.folded, g.shared), (5, 1));
     }
 
     #[test]
@@ -405,5 +460,38 @@ mod tests {
         let mut vals = Vec::new();
         g.eval_all(&[3.0], &mut vals);
         assert_eq!(vals[out.0.0.index()], -6.0);
+    }
+
+    #[test]
+    fn axis_angle_folds_on_coordinate_axes() {
+        use crate::dynamics::spatial::axis_angle;
+        // about z: the diagonal is [c, c, 1], the z row and column constant
+        let (r, g) = trace(|| axis_angle([0.0, 0.0, 1.0], Sym::input(0)));
+        assert_eq!(g.as_const(r[2][2].0), Some(1.0));
+        for (row, z) in r.iter().take(2).zip(&r[2]) {
+            assert_eq!(g.as_const(z.0), Some(0.0));
+            assert_eq!(g.as_const(row[2].0), Some(0.0));
+        }
+        assert_eq!(r[0][0], r[1][1]);
+        assert!(
+            matches!(g.node(r[0][0].0), Node::Cos(_)),
+            "{:?}",
+            g.node(r[0][0].0)
+        );
+        // any unit axis: Rodrigues' rotation, orthonormal, about the axis
+        let n = (0.3f64 * 0.3 + 0.5 * 0.5 + 0.8 * 0.8).sqrt();
+        let a = [0.3 / n, -0.5 / n, 0.8 / n];
+        let t = 0.7f64;
+        let r = axis_angle(a, t);
+        let (s, c) = t.sin_cos();
+        let k = [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]];
+        for i in 0..3 {
+            for j in 0..3 {
+                let kk: f64 = (0..3).map(|l| k[i][l] * k[l][j]).sum();
+                let id = if i == j { 1.0 } else { 0.0 };
+                let want = id + s * k[i][j] + (1.0 - c) * kk;
+                assert!((r[i][j] - want).abs() < 1e-15, "{i} {j}");
+            }
+        }
     }
 }

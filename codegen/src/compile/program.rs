@@ -56,6 +56,10 @@ pub struct OpCounts {
     pub neg: usize,
     /// Sines and cosines.
     pub trig: usize,
+    /// Operations folded away while tracing ([`Graph::folded`]).
+    pub folded: usize,
+    /// Operations shared with an equal one while tracing ([`Graph::shared`]).
+    pub shared: usize,
 }
 
 impl OpCounts {
@@ -88,6 +92,10 @@ pub struct Program {
     pub instrs: Vec<Instr>,
     /// The outputs.
     pub outputs: Vec<Operand>,
+    /// Operations of the traced graph that folded away ([`Graph::folded`]).
+    pub folded: usize,
+    /// Operations of the traced graph that CSE shared ([`Graph::shared`]).
+    pub shared: usize,
 }
 
 impl Program {
@@ -133,12 +141,18 @@ impl Program {
             n_inputs,
             instrs,
             outputs,
+            folded: g.folded,
+            shared: g.shared,
         }
     }
 
     /// Operation counts.
     pub fn counts(&self) -> OpCounts {
-        let mut c = OpCounts::default();
+        let mut c = OpCounts {
+            folded: self.folded,
+            shared: self.shared,
+            ..OpCounts::default()
+        };
         for i in &self.instrs {
             match i.op {
                 Op::Add | Op::Sub => c.add += 1,

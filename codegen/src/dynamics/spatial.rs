@@ -336,22 +336,14 @@ pub fn axis_angle<S: Scalar>(axis: [f64; 3], angle: S) -> M3<S> {
     let (s, c) = (angle.sin(), angle.cos());
     let one_c = S::constant(1.0) - c;
     let [x, y, z] = v3_const::<S>(axis);
+    // the diagonal `c + a²(1 - c)` as `a² + (1 - a²) c`: the same for a
+    // unit axis, and it folds to `1` / `c` on a coordinate axis, where
+    // `c + (1 - c)` does not fold
+    let d = |a: f64| S::constant(a * a) + S::constant(1.0 - a * a) * c;
     [
-        [
-            c + x * x * one_c,
-            x * y * one_c - z * s,
-            x * z * one_c + y * s,
-        ],
-        [
-            y * x * one_c + z * s,
-            c + y * y * one_c,
-            y * z * one_c - x * s,
-        ],
-        [
-            z * x * one_c - y * s,
-            z * y * one_c + x * s,
-            c + z * z * one_c,
-        ],
+        [d(axis[0]), x * y * one_c - z * s, x * z * one_c + y * s],
+        [y * x * one_c + z * s, d(axis[1]), y * z * one_c - x * s],
+        [z * x * one_c - y * s, z * y * one_c + x * s, d(axis[2])],
     ]
 }
 
