@@ -200,15 +200,7 @@ fn task_terms_match_finite_differences_on_anymal() {
 /// A short bound (2 support, 3 swing knots per step) from its quasi-static
 /// controls rolled out: every kind of node cost is in the sweep.
 fn short_bound() -> DdpSolver<GenericRobot> {
-    let robot = anymal();
-    let x0 = anymal::standing_state(&robot).unwrap();
-    let spec = GaitSpec {
-        step_knots: 3,
-        support_knots: 2,
-        ..GaitSpec::bounding()
-    };
-    let mut problem = anymal::bounding(robot, &x0, spec).unwrap();
-    let (_, us) = rbdgen_ddp::problems::crocoddyl_phases::quasi_static(&mut problem);
+    let (problem, us) = common::fixtures::short_anymal_bound_controls();
     DdpSolver::new(problem, DdpOptions::default(), &us).unwrap()
 }
 

@@ -89,15 +89,7 @@ fn a_failed_second_order_sweep_falls_back_at_the_same_regularization() {
     // single shooting from the quasi-static controls rolled out: no gaps,
     // and after the first full step the second-order terms far from the
     // optimum make some Q_uu indefinite at a tiny regularization
-    let robot = anymal();
-    let x0 = anymal::standing_state(&robot).unwrap();
-    let spec = GaitSpec {
-        step_knots: 3,
-        support_knots: 2,
-        ..GaitSpec::bounding()
-    };
-    let mut problem = anymal::bounding(robot, &x0, spec).unwrap();
-    let (_, us) = rbdgen_ddp::problems::crocoddyl_phases::quasi_static(&mut problem);
+    let (problem, us) = common::fixtures::short_anymal_bound_controls();
     let o = DdpOptions {
         shooting: Shooting::Single,
         ..anymal::options(SecondOrder::Mrneac, 30)

@@ -14,12 +14,11 @@
 mod common;
 
 use common::ddp_model::{assert_same_iterates, model_error};
-use common::fixtures::generic_anymal;
 use common::{Rng, rel_err};
 use nalgebra::{DMatrix, DVector};
 use rbdgen::robots::mini_cheetah;
 use rbdgen_codegen::GenericRobot;
-use rbdgen_ddp::problems::anymal::{self, GaitSpec};
+use rbdgen_ddp::problems::anymal;
 use rbdgen_ddp::{
     CostDerivatives, CostSum, DdpOptions, DdpSolver, EulerStep, Integrator, NodeKind, QExpansion,
     Quadratic, RunningCost, SecondOrder, Selector,
@@ -187,14 +186,7 @@ fn se3_expansion_matches_the_true_q_function() {
 }
 
 fn short_bound(mode: SecondOrder) -> DdpSolver<GenericRobot> {
-    let robot = generic_anymal();
-    let x0 = anymal::standing_state(&robot).unwrap();
-    let spec = GaitSpec {
-        step_knots: 3,
-        support_knots: 2,
-        ..GaitSpec::bounding()
-    };
-    let problem = anymal::bounding(robot, &x0, spec).unwrap();
+    let problem = common::fixtures::short_anymal_bound();
     anymal::solver(problem, anymal::options(mode, 40)).unwrap()
 }
 
@@ -268,15 +260,7 @@ fn anymal_short_bound_follows_the_se3_rule() {
 fn the_se3_sweep_model_is_exact_to_second_order() {
     // single shooting from the rolled-out quasi-static controls, full
     // second order: α dv1 + α² dv2 is the rollout's change to O(α³)
-    let robot = generic_anymal();
-    let x0 = anymal::standing_state(&robot).unwrap();
-    let spec = GaitSpec {
-        step_knots: 3,
-        support_knots: 2,
-        ..GaitSpec::bounding()
-    };
-    let mut problem = anymal::bounding(robot, &x0, spec).unwrap();
-    let (_, us) = rbdgen_ddp::problems::crocoddyl_phases::quasi_static(&mut problem);
+    let (problem, us) = common::fixtures::short_anymal_bound_controls();
     let mut s = DdpSolver::new(problem, DdpOptions::default(), &us).unwrap();
     s.options.regularize_state = false;
     s.options.mode = SecondOrder::Mrneac;

@@ -109,3 +109,28 @@ pub fn generic_anymal() -> rbdgen_codegen::GenericRobot {
         .collect();
     rbdgen_codegen::GenericRobot::with_contacts(model, contacts).unwrap()
 }
+
+/// Crocoddyl's ANYmal bound shortened to 3 step and 2 support knots on
+/// [`generic_anymal`], from the standing state.
+pub fn short_anymal_bound() -> rbdgen_ddp::ShootingProblem<rbdgen_codegen::GenericRobot> {
+    use rbdgen_ddp::problems::anymal::{self, GaitSpec};
+    let robot = generic_anymal();
+    let x0 = anymal::standing_state(&robot).unwrap();
+    let spec = GaitSpec {
+        step_knots: 3,
+        support_knots: 2,
+        ..GaitSpec::bounding()
+    };
+    anymal::bounding(robot, &x0, spec).unwrap()
+}
+
+/// [`short_anymal_bound`] and its quasi-static controls (to roll out:
+/// single shooting).
+pub fn short_anymal_bound_controls() -> (
+    rbdgen_ddp::ShootingProblem<rbdgen_codegen::GenericRobot>,
+    Vec<nalgebra::DVector<f64>>,
+) {
+    let mut problem = short_anymal_bound();
+    let (_, us) = rbdgen_ddp::problems::crocoddyl_phases::quasi_static(&mut problem);
+    (problem, us)
+}
