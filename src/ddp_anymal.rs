@@ -97,29 +97,16 @@ fn time_median(reps: usize, mut f: impl FnMut()) -> f64 {
 /// Crocoddyl FDDP's median solve time (ms), iterations and cost from an
 /// anchor JSON (`scripts/crocoddyl_eval.py --solve --json`).
 fn read_fddp(path: &Path) -> Result<(f64, f64, f64), DdpCliError> {
-    let fail = |message: String| DdpCliError::Anchor {
-        path: path.to_path_buf(),
-        message,
-    };
-    let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
-    let v: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| fail(format!("not JSON: {e}")))?;
-    let get = |key: &str| {
-        v.get("solve_FDDP")
-            .and_then(|x| x.get(key))
-            .and_then(|x| x.as_f64())
-            .filter(|x| x.is_finite() && *x > 0.0)
-            .ok_or_else(|| {
-                fail(format!(
-                    "no positive number solve_FDDP.{key} (expected crocoddyl_eval.py --solve --json)"
-                ))
-            })
-    };
-    Ok((
-        get("time_ms_median")?,
-        get("iters_median")?,
-        get("cost_median")?,
-    ))
+    let [t, it, c] = crate::ddp_bench::anchor_numbers(
+        path,
+        [
+            ("solve_FDDP", "time_ms_median"),
+            ("solve_FDDP", "iters_median"),
+            ("solve_FDDP", "cost_median"),
+        ],
+        "crocoddyl_eval.py --solve --json",
+    )?;
+    Ok((t, it, c))
 }
 
 /// `rbdgen bench-ddp --problem anymal-*`: `reps` cold solves per mode from

@@ -464,6 +464,25 @@ pub fn bench_cheetah(
 /// The anchor's FDDP and DDP ms per iteration and calc+calcDiff µs per
 /// node, read before any timing runs.
 fn read_anchor(path: &Path) -> Result<(PathBuf, f64, f64, f64), DdpCliError> {
+    let [fddp, ddp, calc] = anchor_numbers(
+        path,
+        [
+            ("solve_FDDP", "time_per_iter_ms_median"),
+            ("solve_DDP", "time_per_iter_ms_median"),
+            ("calc_calcDiff", "both_us_per_knot_median"),
+        ],
+        "bench_bounding.py --json",
+    )?;
+    Ok((path.to_path_buf(), fddp, ddp, calc))
+}
+
+/// The positive finite numbers `a.b` of an anchor JSON (written by
+/// `producer`), in the order of `keys`.
+pub(crate) fn anchor_numbers<const K: usize>(
+    path: &Path,
+    keys: [(&str, &str); K],
+    producer: &str,
+) -> Result<[f64; K], DdpCliError> {
     let fail = |message: String| DdpCliError::Anchor {
         path: path.to_path_buf(),
         message,
@@ -471,21 +490,18 @@ fn read_anchor(path: &Path) -> Result<(PathBuf, f64, f64, f64), DdpCliError> {
     let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
     let v: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| fail(format!("not JSON: {e}")))?;
-    let get = |a: &str, b: &str| {
-        v.get(a)
+    let mut out = [0.0; K];
+    for (o, (a, b)) in out.iter_mut().zip(keys) {
+        *o = v
+            .get(a)
             .and_then(|x| x.get(b))
             .and_then(|x| x.as_f64())
             .filter(|x| x.is_finite() && *x > 0.0)
             .ok_or_else(|| {
                 fail(format!(
-                    "no positive number {a}.{b} (expected the output of bench_bounding.py --json)"
+                    "no positive number {a}.{b} (expected the output of {producer})"
                 ))
-            })
-    };
-    Ok((
-        path.to_path_buf(),
-        get("solve_FDDP", "time_per_iter_ms_median")?,
-        get("solve_DDP", "time_per_iter_ms_median")?,
-        get("calc_calcDiff", "both_us_per_knot_median")?,
-    ))
+            })?;
+    }
+    Ok(out)
 }

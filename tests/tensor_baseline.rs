@@ -44,29 +44,61 @@ fn assert_close(what: &str, got: &[DMatrix<f64>], want: &[DMatrix<f64>], tol: f6
     }
 }
 
+/// A random state, its multipliers, and the tensor route's blocks.
+struct State {
+    q: Vec<f64>,
+    v: Vec<f64>,
+    tau: Vec<f64>,
+    gq: Vec<f64>,
+    gl: Vec<f64>,
+    tensor: [DMatrix<f64>; 4],
+}
+
+/// At a random state of `robot`: the contracted second order the paper's
+/// way, through the naive tensor and through the structured tensor (its
+/// outputs filled with NaN first: they must be overwritten), the tensor
+/// equal to both.
+fn three_routes<R: ResidualDerivatives>(
+    robot: &mut R,
+    p: &mut ContactPartials,
+    rng: &mut Rng,
+    what: &str,
+) -> State {
+    let (n, r) = (robot.nv(), robot.contact_rows());
+    let q = rng.vec(n, -0.6, 0.6);
+    let v = rng.vec(n, -1.5, 1.5);
+    let tau = rng.vec(n, -8.0, 8.0);
+    let gq = rng.vec(n, -2.0, 2.0);
+    let gl = rng.vec(r, -0.2, 0.2);
+    p.forward(robot, &q, &v, &tau).expect("regular contact set");
+    p.forward_hess(robot, &gq, &gl).unwrap();
+    let paper = blocks(p);
+    p.forward_hess_tensor_naive(robot, &gq, &gl).unwrap();
+    let naive = blocks(p);
+    p.hess_qq.fill(f64::NAN);
+    p.hess_qv.fill(f64::NAN);
+    p.hess_qtau.fill(f64::NAN);
+    p.forward_hess_tensor(robot, &gq, &gl).unwrap();
+    let tensor = blocks(p);
+    assert_close(&format!("{what}: tensor vs naive"), &tensor, &naive, 1e-11);
+    assert_close(&format!("{what}: tensor vs paper"), &tensor, &paper, 1e-9);
+    State {
+        q,
+        v,
+        tau,
+        gq,
+        gl,
+        tensor,
+    }
+}
+
 /// Every route at `states` random states of `robot`.
 fn check<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng, states: usize) {
     let (n, r) = (robot.nv(), robot.contact_rows());
     let mut p = ContactPartials::for_robot(robot);
     for s in 0..states {
         let what = format!("{name} ({r} rows), state {s}");
-        let q = rng.vec(n, -0.6, 0.6);
-        let v = rng.vec(n, -1.5, 1.5);
-        let tau = rng.vec(n, -8.0, 8.0);
-        let gq = rng.vec(n, -2.0, 2.0);
-        let gl = rng.vec(r, -0.2, 0.2);
-        p.forward(robot, &q, &v, &tau).expect("regular contact set");
-        p.forward_hess(robot, &gq, &gl).unwrap();
-        let paper = blocks(&p);
-        p.forward_hess_tensor_naive(robot, &gq, &gl).unwrap();
-        let naive = blocks(&p);
-        // garbage in the outputs must be overwritten
-        p.hess_qq.fill(f64::NAN);
-        p.hess_qtau.fill(f64::NAN);
-        p.forward_hess_tensor(robot, &gq, &gl).unwrap();
-        let tensor = blocks(&p);
-        assert_close(&format!("{what}: tensor vs naive"), &tensor, &naive, 1e-11);
-        assert_close(&format!("{what}: tensor vs paper"), &tensor, &paper, 1e-9);
+        let State { q, v, gq, gl, .. } = three_routes(robot, &mut p, rng, &what);
         if r == 0 {
             continue;
         }
@@ -174,7 +206,7 @@ fn gains(robot: &impl Robot, rng: &mut Rng) -> Vec<Baumgarte> {
 /// the oracle and vs the paper's way, the gains visibly change the second
 /// order (so ignoring them fails), and no allocation after the first use.
 fn check_gains<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng, states: usize) {
-    let (n, r) = (robot.nv(), robot.contact_rows());
+    let r = robot.contact_rows();
     assert!(r > 0, "{name}: gains need contacts");
     let g = gains(robot, rng);
     let mut p = ContactPartials::for_robot(robot);
@@ -182,22 +214,14 @@ fn check_gains<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rng,
     let mut plain = ContactPartials::for_robot(robot);
     for s in 0..states {
         let what = format!("{name} ({r} rows, gains), state {s}");
-        let q = rng.vec(n, -0.6, 0.6);
-        let v = rng.vec(n, -1.5, 1.5);
-        let tau = rng.vec(n, -8.0, 8.0);
-        let gq = rng.vec(n, -2.0, 2.0);
-        let gl = rng.vec(r, -0.2, 0.2);
-        p.forward(robot, &q, &v, &tau).expect("regular contact set");
-        p.forward_hess(robot, &gq, &gl).unwrap();
-        let paper = blocks(&p);
-        p.forward_hess_tensor_naive(robot, &gq, &gl).unwrap();
-        let naive = blocks(&p);
-        p.hess_qq.fill(f64::NAN);
-        p.hess_qv.fill(f64::NAN);
-        p.forward_hess_tensor(robot, &gq, &gl).unwrap();
-        let tensor = blocks(&p);
-        assert_close(&format!("{what}: tensor vs naive"), &tensor, &naive, 1e-11);
-        assert_close(&format!("{what}: tensor vs paper"), &tensor, &paper, 1e-9);
+        let State {
+            q,
+            v,
+            tau,
+            gq,
+            gl,
+            tensor,
+        } = three_routes(robot, &mut p, rng, &what);
         // the gains matter at second order: the plain constraint's
         // contraction differs by far more than the tolerance
         plain.forward(robot, &q, &v, &tau).unwrap();

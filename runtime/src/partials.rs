@@ -312,6 +312,31 @@ impl ContactPartials {
         self.pi.neg_mut();
     }
 
+    /// The impact residual's Hessian at the last impact state with
+    /// `(μ, π) = (xi_q, pi)`, into `a_nn[..3]` (qq, qd, qu) and `a_nr` (qΛ).
+    pub(crate) fn impact_hess_at_multipliers<R: ResidualDerivatives + ?Sized>(
+        &mut self,
+        robot: &mut R,
+    ) {
+        let [hqq, hqd, hqu, ..] = &mut self.a_nn;
+        robot.impact_hess(
+            ImpactArgs {
+                q: self.q.as_slice(),
+                d: self.d.as_slice(),
+                u: self.dynamics.v_plus.as_slice(),
+                impulse: self.dynamics.impulse.as_slice(),
+                mu: self.xi_q.as_slice(),
+                pi: self.pi.as_slice(),
+            },
+            ImpactHess {
+                qq: hqq.as_view_mut(),
+                qd: hqd.as_view_mut(),
+                qu: hqu.as_view_mut(),
+                qimpulse: self.a_nr.as_view_mut(),
+            },
+        );
+    }
+
     /// mRNEAc's Hessian at the last forward state with `(μ, π) = (xi_q, pi)`,
     /// into `a_nn[..4]` (qq, qv, vv, qa) and `a_nr` (qλ).
     fn mrneac_hess_at_multipliers<R: ResidualDerivatives + ?Sized>(&mut self, robot: &mut R) {
@@ -480,23 +505,8 @@ impl ContactPartials {
             "one per contact row",
         )?;
         self.xi(gamma_v, gamma_impulse);
+        self.impact_hess_at_multipliers(robot);
         let [hqq, hqd, hqu, t2, _] = &mut self.a_nn;
-        robot.impact_hess(
-            ImpactArgs {
-                q: self.q.as_slice(),
-                d: self.d.as_slice(),
-                u: self.dynamics.v_plus.as_slice(),
-                impulse: self.dynamics.impulse.as_slice(),
-                mu: self.xi_q.as_slice(),
-                pi: self.pi.as_slice(),
-            },
-            ImpactHess {
-                qq: hqq.as_view_mut(),
-                qd: hqd.as_view_mut(),
-                qu: hqu.as_view_mut(),
-                qimpulse: self.a_nr.as_view_mut(),
-            },
-        );
         let n = self.nv;
         // M = [H_qd + H_qu, H_qΛ]
         for j in 0..n {

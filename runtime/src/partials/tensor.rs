@@ -61,7 +61,7 @@
 //! triangles and the zero blocks, one solve each) is kept as the test oracle.
 
 use super::{ContactPartials, GammaError, gamma_check};
-use crate::derivatives::{ImpactArgs, ImpactHess, ResidualDerivatives};
+use crate::derivatives::ResidualDerivatives;
 use crate::linalg::gemm_nn_add;
 use nalgebra::DMatrix;
 
@@ -316,23 +316,8 @@ impl ContactPartials {
             } else {
                 self.pi[c - n] = -1.0;
             }
+            self.impact_hess_at_multipliers(robot);
             let [hqq, hqd, hqu, ..] = &mut self.a_nn;
-            robot.impact_hess(
-                ImpactArgs {
-                    q: self.q.as_slice(),
-                    d: self.d.as_slice(),
-                    u: self.dynamics.v_plus.as_slice(),
-                    impulse: self.dynamics.impulse.as_slice(),
-                    mu: self.xi_q.as_slice(),
-                    pi: self.pi.as_slice(),
-                },
-                ImpactHess {
-                    qq: hqq.as_view_mut(),
-                    qd: hqd.as_view_mut(),
-                    qu: hqu.as_view_mut(),
-                    qimpulse: self.a_nr.as_view_mut(),
-                },
-            );
             // M = [H_qd + H_qu, H_qΛ]; R_qv⁻ = -H_qd (d = v⁺ - v⁻); a contact
             // row's residual -Jc v⁺ has neither d nor Λ: H_qd = H_qΛ = 0
             *hqu += &*hqd;
