@@ -1,4 +1,4 @@
-//! The generic backend's [`Derivatives`] against Pinocchio 4.1 fixtures
+//! The generic backend's derivative traits against Pinocchio 4.1 fixtures
 //! (tests/fixtures/pinocchio/*.json, written by tests/fixtures/make_fixtures.py):
 //!
 //! - `rnea_derivatives` vs `rnea_dq` / `rnea_dv` (`pin.computeRNEADerivatives`), 1e-9;
@@ -15,7 +15,9 @@ mod common;
 use nalgebra::DMatrix;
 use rbdgen::eval::contacts_of;
 use rbdgen_codegen::GenericRobot;
-use rbdgen_runtime::{Derivatives, MrneacArgs, MrneacGrad, MrneacHess, Robot};
+use rbdgen_runtime::{
+    MrneacArgs, MrneacDerivatives, MrneacGrad, MrneacHess, RneaDerivatives, Robot,
+};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 

@@ -17,7 +17,9 @@ use nalgebra::DMatrix;
 use rbdgen::robots::MODELS;
 use rbdgen::with_robot;
 use rbdgen_codegen::{GenericRobot, load};
-use rbdgen_runtime::{Derivatives, MrneacArgs, MrneacGrad, MrneacHess, Robot};
+use rbdgen_runtime::{
+    Derivatives, MrneacArgs, MrneacDerivatives, MrneacGrad, MrneacHess, RneaDerivatives, Robot,
+};
 
 const SAME: f64 = 1e-12;
 const FD_TOL: f64 = 1e-6;

@@ -9,8 +9,32 @@
 //! ```
 //! and in the crate: `rbdgen_runtime::include_robot!(my_robot);` (the URDF's
 //! file stem), which defines `pub mod my_robot`.
+//!
+//! By default every function is compiled and the robot implements every
+//! runtime trait. [`Builder::functions`] compiles fewer: the primal
+//! functions behind `Robot` always, plus the ones named, so an embedder who
+//! needs only the RNEA derivatives does not compile the Hessians:
+//!
+//! ```no_run
+//! use rbdgen_codegen::{Builder, Function};
+//! // the robot implements Robot and RneaDerivatives, nothing else
+//! Builder::new()
+//!     .models_dir("models")
+//!     .functions([Function::RneaDerivatives])
+//!     .compile()
+//!     .expect("valid models and selection");
+//! // the same by name (e.g. from a config file or the CLI):
+//! let set: rbdgen_codegen::FunctionSet = "rnea,rnea_derivatives".parse().expect("known names");
+//! Builder::new().models_dir("models").function_set(set);
+//! ```
+//!
+//! A selection that holds part of a trait (`mrneac_grad` without
+//! `mrneac_hess`, or a residual function without `Derivatives` and
+//! `TaskSpace`) fails [`Builder::compile`] with [`BuildError::Functions`]
+//! naming the missing functions; [`FunctionSet::complete`] adds them.
 
-use crate::emit::{self, Generated};
+use crate::compile::functions::Function;
+use crate::emit::{self, FunctionSet, Generated, SelectionError};
 use crate::model::error::ModelError;
 use crate::urdf::{LoadOptions, load_with};
 use std::collections::HashMap;
@@ -62,6 +86,10 @@ pub enum BuildError {
         /// The second URDF.
         second: PathBuf,
     },
+    /// The function selection holds part of a trait (the message names the
+    /// missing functions and the fix).
+    #[error("Builder::functions: {0}")]
+    Functions(#[from] SelectionError),
     /// No output directory: not run from a build script and none given.
     #[error(
         "no output directory: OUT_DIR is not set (not in a build script?); call Builder::out_dir"
@@ -77,6 +105,7 @@ pub struct Builder {
     out_dir: Option<PathBuf>,
     rerun: bool,
     options: LoadOptions,
+    functions: FunctionSet,
 }
 
 impl Default for Builder {
@@ -96,6 +125,7 @@ impl Builder {
             out_dir: None,
             rerun: true,
             options: LoadOptions::default(),
+            functions: FunctionSet::all(),
         }
     }
 
@@ -126,6 +156,22 @@ impl Builder {
     /// Load options (root override, mimic policy) applied to every model.
     pub fn load_options(mut self, options: LoadOptions) -> Self {
         self.options = options;
+        self
+    }
+
+    /// Compiles only the primal functions behind `Robot` (always) and
+    /// `functions`, for every model: each generated robot implements exactly
+    /// the runtime traits whose functions are all selected (see the module
+    /// docs; [`Builder::compile`] refuses part of a trait). Default: every
+    /// function.
+    pub fn functions(self, functions: impl IntoIterator<Item = Function>) -> Self {
+        self.function_set(FunctionSet::new(functions))
+    }
+
+    /// Compiles the functions of `set` (e.g. parsed from names:
+    /// `"rnea,rnea_derivatives".parse()`); see [`Builder::functions`].
+    pub fn function_set(mut self, set: FunctionSet) -> Self {
+        self.functions = set;
         self
     }
 
@@ -168,8 +214,10 @@ impl Builder {
     }
 
     /// Loads, validates and generates every model. All invalid models are
-    /// reported together; nothing is written for them.
+    /// reported together; nothing is written for them. A function selection
+    /// that holds part of a trait fails first, before any model is read.
     pub fn compile(self) -> Result<Vec<BuiltRobot>, BuildError> {
+        self.functions.check()?;
         let out = match &self.out_dir {
             Some(d) => d.clone(),
             None => PathBuf::from(std::env::var_os("OUT_DIR").ok_or(BuildError::NoOutDir)?)
@@ -204,7 +252,7 @@ impl Builder {
                     continue;
                 }
             };
-            let generated = emit::generate(&model);
+            let generated = emit::generate_with(&model, &self.functions)?;
             let path = out.join(format!("{name}.rs"));
             write_if_changed(&path, &generated.source)?;
             built.push(BuiltRobot {

@@ -22,8 +22,9 @@
 //! # API Boundary
 //! [`load`]/[`load_with`]/[`load_str`] → [`Model`]; [`GenericRobot`] (the
 //! runtime's `Robot`/`Derivatives` traits over a loaded model);
-//! [`emit::generate`] → [`emit::Generated`]; [`Builder`] (and
-//! [`module_name`]) for `build.rs`. The stage modules are public for tests
+//! [`emit::generate`] / [`emit::generate_with`] → [`emit::Generated`];
+//! [`Builder`] (and [`module_name`]; [`Builder::functions`] with
+//! [`Function`] / [`FunctionSet`] to compile a subset) for `build.rs`. The stage modules are public for tests
 //! and tools; the crate is a build-dependency of robot crates, never linked
 //! into them.
 //!
@@ -45,9 +46,11 @@ pub mod model;
 pub mod urdf;
 
 pub use builder::{BuildError, Builder, BuiltRobot, module_name};
+pub use compile::functions::Function;
 pub use compile::{ad, functions, ir, program};
 pub use dynamics::generic::{ContactError, GenericRobot};
 pub use dynamics::{algo, pendubot, scalar, spatial};
+pub use emit::{FunctionSet, RuntimeTrait, SelectionError};
 pub use model::Model;
 pub use model::error::{Diagnostic, DiagnosticKind, ModelError};
 pub use model::sidecar::{MimicPolicy, Sidecar, parse_sidecar, read_sidecar, sidecar_path};

@@ -37,3 +37,28 @@ rbdgen_runtime::include_robot!(
     /// joints, contact, actuation) tries to inject code: its names are data.
     hostile
 );
+
+rbdgen_runtime::include_robot!(
+    /// The same two-link arm (`robots/rnea_only/two_link_arm_rnea.urdf`, a
+    /// copy) compiled with `Builder::functions([Function::RneaDerivatives])`:
+    /// it implements `Robot` and `RneaDerivatives` only; the mRNEAc, task and
+    /// residual derivatives are not compiled.
+    two_link_arm_rnea
+);
+
+/// `∂tau/∂q` of any robot with RNEA derivatives, e.g. the subset
+/// [`two_link_arm_rnea`]: the bound an embedder writes against.
+pub fn rnea_dq<R: rbdgen_runtime::RneaDerivatives>(
+    robot: &mut R,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+) -> nalgebra::DMatrix<f64> {
+    let n = robot.nv();
+    let (mut dq, mut dv) = (
+        nalgebra::DMatrix::zeros(n, n),
+        nalgebra::DMatrix::zeros(n, n),
+    );
+    robot.rnea_derivatives(q, v, a, dq.as_view_mut(), dv.as_view_mut());
+    dq
+}

@@ -13,7 +13,7 @@ use rbdgen_embed_example::gravity_torque;
 use rbdgen_embed_example::two_link_arm::{
     self, COORDINATES, ContactVector, Generated, NC, NV, ROBOT_NAME, ROOT, SHOULDER, SLIDE, Vector,
 };
-use rbdgen_runtime::{Derivatives, GRAVITY, Robot};
+use rbdgen_runtime::{GRAVITY, RneaDerivatives, Robot};
 use std::path::PathBuf;
 
 const SAME: f64 = 1e-11;

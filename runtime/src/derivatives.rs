@@ -1,6 +1,11 @@
 //! First- and second-order derivatives a robot provides: RNEA derivatives and
 //! the gradient and contracted Hessian of mRNEAc.
 //!
+//! The traits follow what can be compiled apart (rbdgen-codegen's
+//! `Builder::functions`): [`RneaDerivatives`] and [`MrneacDerivatives`] are
+//! implemented separately, [`Derivatives`] is their union (blanket impl), and
+//! [`ResidualDerivatives`] needs both and [`TaskSpace`].
+//!
 //! Generated robots implement these with unrolled straight-line code; the
 //! generic backend interprets the same intermediate representation, so both
 //! backends compute the same operations.
@@ -61,9 +66,10 @@ pub struct MrneacHess<'a> {
     pub qlambda: DMatrixViewMut<'a, f64>,
 }
 
-/// Derivatives of the dynamics, on top of [`Robot`]. Every method is
-/// allocation-free for generated robots.
-pub trait Derivatives: Robot {
+/// The RNEA derivatives, on top of [`Robot`]: what an embedder that needs
+/// `∂tau/∂q`, `∂tau/∂v` alone compiles (`Builder::functions` in
+/// rbdgen-codegen). Allocation-free for generated robots.
+pub trait RneaDerivatives: Robot {
     /// `∂tau/∂q` and `∂tau/∂v` of `tau = RNEA(q, v, a)` (Pinocchio's
     /// `computeRNEADerivatives`), rows tau, columns coordinates.
     fn rnea_derivatives(
@@ -74,13 +80,24 @@ pub trait Derivatives: Robot {
         dq: DMatrixViewMut<'_, f64>,
         dv: DMatrixViewMut<'_, f64>,
     );
+}
 
+/// The first and contracted second derivatives of mRNEAc, on top of
+/// [`Robot`]. Allocation-free for generated robots.
+pub trait MrneacDerivatives: Robot {
     /// The value and gradient of mRNEAc, in one reverse sweep.
     fn mrneac_grad(&mut self, args: MrneacArgs<'_>, grad: MrneacGrad<'_>) -> f64;
 
     /// The Hessian blocks of mRNEAc (forward-over-reverse), O(n²).
     fn mrneac_hess(&mut self, args: MrneacArgs<'_>, hess: MrneacHess<'_>);
 }
+
+/// Every derivative of the dynamics: [`RneaDerivatives`] and
+/// [`MrneacDerivatives`] together, implemented for every robot that has both
+/// (a blanket impl; implement the two parts, never this).
+pub trait Derivatives: RneaDerivatives + MrneacDerivatives {}
+
+impl<R: RneaDerivatives + MrneacDerivatives + ?Sized> Derivatives for R {}
 
 /// Jacobians of the contact inverse-dynamics residual, the pieces of the
 /// forward-dynamics partials: `tau_c = RNEA(q, v, a) - Jcᵀ lambda` and the

@@ -5,8 +5,11 @@
 //! * [`Robot`] is the trait every robot implements: RNEA, the mass matrix,
 //!   contact Jacobians and drift, and mRNEAc, on plain slices and matrix views
 //!   so that fixed-size (generated) and run-time-sized (generic) robots share it.
-//! * [`Derivatives`] / [`ResidualDerivatives`]: the generated first- and
-//!   second-order sweeps of mRNEAc and the contact residuals; [`TaskSpace`]
+//! * [`RneaDerivatives`], [`MrneacDerivatives`] (together [`Derivatives`],
+//!   a blanket impl) and [`ResidualDerivatives`]: the generated RNEA
+//!   derivatives, first- and second-order sweeps of mRNEAc and the contact
+//!   residuals, split so that a robot compiled with a subset of its functions
+//!   implements exactly the traits it has; [`TaskSpace`]
 //!   (a supertrait of [`ResidualDerivatives`]): frame points and the centre
 //!   of mass with exact first and contracted second derivatives.
 //! * [`ContactDynamics`] solves the KKT system of the fixed conventions
@@ -27,7 +30,8 @@
 //!
 //! # API Boundary
 //!
-//! The traits ([`Robot`], [`Derivatives`], [`TaskSpace`], [`ResidualDerivatives`]) are the
+//! The traits ([`Robot`], [`RneaDerivatives`], [`MrneacDerivatives`], [`TaskSpace`],
+//! [`ResidualDerivatives`]) are the
 //! boundary generated code is written against: generated modules call
 //! nothing else, and changing a trait changes every generated robot.
 //! Everything else is a client of the traits.
@@ -51,7 +55,7 @@ pub mod util;
 pub use contact::{Baumgarte, BaumgarteError, ContactDynamics, DynamicsError};
 pub use derivatives::{
     ContactIdJacobians, Derivatives, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs,
-    MrneacGrad, MrneacHess, ResidualDerivatives,
+    MrneacDerivatives, MrneacGrad, MrneacHess, ResidualDerivatives, RneaDerivatives,
 };
 pub use partials::{ContactPartials, GammaError};
 pub use robot::{Axes, AxesError, Contact, GRAVITY, Robot, RootKind, contact_rows};

@@ -7,8 +7,8 @@
 //! row with zero force and zero multiplier contributes nothing to mRNEAc.
 
 use crate::derivatives::{
-    ContactIdJacobians, Derivatives, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs,
-    MrneacGrad, MrneacHess, ResidualDerivatives,
+    ContactIdJacobians, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs, MrneacDerivatives,
+    MrneacGrad, MrneacHess, ResidualDerivatives, RneaDerivatives,
 };
 use crate::robot::{Contact, Robot};
 use crate::task::{Frame, TaskKinematics, TaskSpace, TaskWeights};
@@ -188,7 +188,7 @@ impl<R: Robot> Robot for ContactSubset<R> {
     }
 }
 
-impl<R: Derivatives> Derivatives for ContactSubset<R> {
+impl<R: RneaDerivatives> RneaDerivatives for ContactSubset<R> {
     fn rnea_derivatives(
         &mut self,
         q: &[f64],
@@ -199,7 +199,9 @@ impl<R: Derivatives> Derivatives for ContactSubset<R> {
     ) {
         self.inner.rnea_derivatives(q, v, a, dq, dv)
     }
+}
 
+impl<R: MrneacDerivatives> MrneacDerivatives for ContactSubset<R> {
     fn mrneac_grad(&mut self, args: MrneacArgs<'_>, grad: MrneacGrad<'_>) -> f64 {
         self.scatter(args.lambda, args.pi);
         let full = MrneacArgs {

@@ -7,9 +7,9 @@ use crate::dynamics::algo::{self, ContactRow, Workspace};
 use crate::model::Model;
 use nalgebra::DMatrixViewMut;
 use rbdgen_runtime::{
-    Contact, ContactIdJacobians, Derivatives, Frame, ImpactArgs, ImpactHess, ImpactJacobians,
-    MrneacArgs, MrneacGrad, MrneacHess, ResidualDerivatives, Robot, TaskKinematics, TaskSpace,
-    TaskWeights, contact_rows,
+    Contact, ContactIdJacobians, Frame, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs,
+    MrneacDerivatives, MrneacGrad, MrneacHess, ResidualDerivatives, RneaDerivatives, Robot,
+    TaskKinematics, TaskSpace, TaskWeights, contact_rows,
 };
 
 /// A contact that names a link the model does not have.
@@ -332,7 +332,7 @@ fn output_into(p: &Interpreter, offset: usize, mut dst: DMatrixViewMut<'_, f64>)
     }
 }
 
-impl Derivatives for GenericRobot {
+impl RneaDerivatives for GenericRobot {
     fn rnea_derivatives(
         &mut self,
         q: &[f64],
@@ -360,7 +360,9 @@ impl Derivatives for GenericRobot {
         output_into(p, 0, dq);
         output_into(p, n * n, dv);
     }
+}
 
+impl MrneacDerivatives for GenericRobot {
     fn mrneac_grad(&mut self, args: MrneacArgs<'_>, grad: MrneacGrad<'_>) -> f64 {
         let n = self.model.nv();
         let r = self.contact_rows();

@@ -5,29 +5,75 @@
 //! text ([`doc_text`]) or sanitized identifiers ([`names`](super::names)).
 
 use super::names::{camel, doc_text, unique_consts};
+use super::select::{FunctionSet, RuntimeTrait};
 use super::task_api;
+use crate::compile::functions::Function;
 use crate::model::Model;
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
 /// The whole API of `model`'s module: `n` coordinates, `r` contact rows,
-/// a scratch array of `nw` values.
-pub(super) fn api(model: &Model, n: usize, r: usize, nw: usize) -> TokenStream {
+/// a scratch array of `nw` values, the items of the functions in `set`.
+pub(super) fn api(model: &Model, n: usize, r: usize, nw: usize, set: &FunctionSet) -> TokenStream {
     let ty = format_ident!("{}", camel(&model.name));
-    let mut ts = consts(model, n, r, nw);
+    let mut ts = consts(model, n, r, nw, set);
     ts.extend(task_api::consts(model));
-    ts.extend(types());
-    ts.extend(robot_type(model, &ty, n, r));
-    ts.extend(inherent_impl(&ty));
+    ts.extend(types(set));
+    ts.extend(robot_type(model, &ty, n, r, set));
+    ts.extend(inherent_impl(&ty, set));
     ts.extend(robot_impl(&ty));
-    ts.extend(derivatives_impl(&ty));
-    ts.extend(residual_impl(&ty));
-    ts.extend(task_api::task_impl(&ty));
+    if set.implements(RuntimeTrait::RneaDerivatives) {
+        ts.extend(rnea_derivatives_impl(&ty));
+    }
+    if set.implements(RuntimeTrait::MrneacDerivatives) {
+        ts.extend(mrneac_derivatives_impl(&ty));
+    }
+    if set.implements(RuntimeTrait::ResidualDerivatives) {
+        ts.extend(residual_impl(&ty));
+    }
+    if set.implements(RuntimeTrait::TaskSpace) {
+        ts.extend(task_api::task_impl(&ty));
+    }
     ts
 }
 
+/// The runtime items the module imports: those its impls use.
+fn imports(set: &FunctionSet) -> TokenStream {
+    let (mrneac, task, residual) = (
+        set.implements(RuntimeTrait::MrneacDerivatives),
+        set.implements(RuntimeTrait::TaskSpace),
+        set.implements(RuntimeTrait::ResidualDerivatives),
+    );
+    let names = [
+        ("Axes", true),
+        ("Contact", true),
+        ("ContactIdJacobians", residual),
+        ("Frame", task),
+        ("ImpactArgs", residual),
+        ("ImpactHess", residual),
+        ("ImpactJacobians", residual),
+        ("MrneacArgs", mrneac),
+        ("MrneacDerivatives", mrneac),
+        ("MrneacGrad", mrneac),
+        ("MrneacHess", mrneac),
+        ("ResidualDerivatives", residual),
+        ("Robot", true),
+        ("TaskKinematics", task),
+        ("TaskSpace", task),
+        ("TaskWeights", task),
+    ];
+    let idents = names
+        .iter()
+        .filter(|(_, used)| *used)
+        .map(|(name, _)| format_ident!("{}", name));
+    quote! {
+        use rbdgen_runtime::nalgebra::{DMatrixViewMut, SMatrix, SVector};
+        use rbdgen_runtime::{#(#idents),*};
+    }
+}
+
 /// `use`s, sizes, names, parents, actuation, coordinate indices, contacts.
-fn consts(model: &Model, n: usize, r: usize, nw: usize) -> TokenStream {
+fn consts(model: &Model, n: usize, r: usize, nw: usize, set: &FunctionSet) -> TokenStream {
     let name_lit = Literal::string(&model.name);
     let coord_names: Vec<Literal> = model
         .bodies
@@ -84,9 +130,9 @@ fn consts(model: &Model, n: usize, r: usize, nw: usize) -> TokenStream {
     let nv = Literal::usize_unsuffixed(n);
     let ncr = Literal::usize_unsuffixed(r);
     let nwl = Literal::usize_unsuffixed(nw);
+    let imports = imports(set);
     quote! {
-        use rbdgen_runtime::nalgebra::{DMatrixViewMut, SMatrix, SVector};
-        use rbdgen_runtime::{Axes, Contact, ContactIdJacobians, Derivatives, Frame, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs, MrneacGrad, MrneacHess, ResidualDerivatives, Robot, TaskKinematics, TaskSpace, TaskWeights};
+        #imports
 
         /// The robot's name (URDF `<robot name>`).
         pub const ROBOT_NAME: &str = #name_lit;
@@ -114,8 +160,8 @@ fn consts(model: &Model, n: usize, r: usize, nw: usize) -> TokenStream {
 }
 
 /// Vector and matrix aliases and the derivative result structs.
-fn types() -> TokenStream {
-    quote! {
+fn types(set: &FunctionSet) -> TokenStream {
+    let mut ts = quote! {
         /// A coordinate-sized vector.
         pub type Vector = SVector<f64, NV>;
         /// A contact-row-sized vector.
@@ -124,7 +170,9 @@ fn types() -> TokenStream {
         pub type Matrix = SMatrix<f64, NV, NV>;
         /// The contact Jacobian's shape.
         pub type ContactMatrix = SMatrix<f64, NC, NV>;
-
+    };
+    if set.contains(Function::RneaDerivatives) {
+        ts.extend(quote! {
         /// `∂tau/∂q` and `∂tau/∂v`.
         #[derive(Clone, Debug, PartialEq)]
         pub struct RneaDerivatives {
@@ -133,7 +181,10 @@ fn types() -> TokenStream {
             /// `∂tau/∂v`.
             pub dv: Matrix,
         }
-
+        });
+    }
+    if set.contains(Function::MrneacGrad) {
+        ts.extend(quote! {
         /// mRNEAc's value and gradient.
         #[derive(Clone, Debug, PartialEq)]
         pub struct MrneacGradient {
@@ -148,7 +199,10 @@ fn types() -> TokenStream {
             /// `∂s/∂lambda`.
             pub lambda: ContactVector,
         }
-
+        });
+    }
+    if set.contains(Function::MrneacHess) {
+        ts.extend(quote! {
         /// mRNEAc's Hessian blocks.
         #[derive(Clone, Debug, PartialEq)]
         pub struct MrneacHessian {
@@ -163,12 +217,20 @@ fn types() -> TokenStream {
             /// `∂²s/∂q∂lambda` (rows q).
             pub qlambda: SMatrix<f64, NV, NC>,
         }
+        });
     }
+    ts
 }
 
 /// The robot struct, its `Default`, the `Generated` alias and the private
 /// helpers the methods share.
-fn robot_type(model: &Model, ty: &proc_macro2::Ident, n: usize, r: usize) -> TokenStream {
+fn robot_type(
+    model: &Model,
+    ty: &proc_macro2::Ident,
+    n: usize,
+    r: usize,
+    set: &FunctionSet,
+) -> TokenStream {
     let doc = format!(
         "The robot '{}' ({} coordinates, {} root, {} contact rows), compiled by rbdgen.",
         doc_text(&model.name),
@@ -176,6 +238,11 @@ fn robot_type(model: &Model, ty: &proc_macro2::Ident, n: usize, r: usize) -> Tok
         model.root.as_str(),
         r
     );
+    let frames_field = if set.implements(RuntimeTrait::TaskSpace) {
+        quote! { frames: Vec<Frame>, }
+    } else {
+        quote! {}
+    };
     quote! {
         #[doc = #doc]
         ///
@@ -185,7 +252,7 @@ fn robot_type(model: &Model, ty: &proc_macro2::Ident, n: usize, r: usize) -> Tok
         pub struct #ty {
             w: Box<[f64; NW]>,
             contacts: Vec<Contact>,
-            frames: Vec<Frame>,
+            #frames_field
         }
 
         impl Default for #ty {
@@ -235,9 +302,19 @@ fn robot_type(model: &Model, ty: &proc_macro2::Ident, n: usize, r: usize) -> Tok
 }
 
 /// The fixed-size nalgebra methods.
-fn inherent_impl(ty: &proc_macro2::Ident) -> TokenStream {
-    quote! {
-        impl #ty {
+fn inherent_impl(ty: &proc_macro2::Ident, set: &FunctionSet) -> TokenStream {
+    let frames = if set.implements(RuntimeTrait::TaskSpace) {
+        quote! {
+                let frames = FRAMES
+                    .iter()
+                    .map(|&(name, link, point)| Frame { name: name.to_string(), link: link.to_string(), point })
+                    .collect();
+                Self { w: Box::new([0.0; NW]), contacts, frames }
+        }
+    } else {
+        quote! { Self { w: Box::new([0.0; NW]), contacts } }
+    };
+    let mut methods = quote! {
             /// The robot with its scratch space.
             pub fn new() -> Self {
                 let contacts = CONTACTS
@@ -249,11 +326,7 @@ fn inherent_impl(ty: &proc_macro2::Ident) -> TokenStream {
                         axes: Axes::parse(axes).expect("generated axes are valid"),
                     })
                     .collect();
-                let frames = FRAMES
-                    .iter()
-                    .map(|&(name, link, point)| Frame { name: name.to_string(), link: link.to_string(), point })
-                    .collect();
-                Self { w: Box::new([0.0; NW]), contacts, frames }
+                #frames
             }
 
             /// `tau = RNEA(q, v, a)`.
@@ -281,7 +354,9 @@ fn inherent_impl(ty: &proc_macro2::Ident) -> TokenStream {
                 let y = contact_jacobian_impl::run(&x, &mut self.w);
                 ContactMatrix::from_column_slice(&y)
             }
-
+    };
+    if set.contains(Function::RneaDerivatives) {
+        methods.extend(quote! {
             /// `∂tau/∂q`, `∂tau/∂v`.
             pub fn rnea_derivatives_fixed(&mut self, q: &Vector, v: &Vector, a: &Vector) -> RneaDerivatives {
                 let mut x = [0.0; rnea_derivatives_impl::NI];
@@ -294,7 +369,10 @@ fn inherent_impl(ty: &proc_macro2::Ident) -> TokenStream {
                     dv: Matrix::from_column_slice(&y[NV * NV..]),
                 }
             }
-
+        });
+    }
+    if set.contains(Function::MrneacGrad) {
+        methods.extend(quote! {
             /// mRNEAc's value and gradient.
             pub fn mrneac_grad_fixed(&mut self, q: &Vector, v: &Vector, a: &Vector, lambda: &ContactVector, mu: &Vector, pi: &ContactVector) -> MrneacGradient {
                 let mut x = [0.0; mrneac_grad_impl::NI];
@@ -308,7 +386,10 @@ fn inherent_impl(ty: &proc_macro2::Ident) -> TokenStream {
                     lambda: ContactVector::from_column_slice(&y[1 + 3 * NV..]),
                 }
             }
-
+        });
+    }
+    if set.contains(Function::MrneacHess) {
+        methods.extend(quote! {
             /// mRNEAc's Hessian blocks.
             pub fn mrneac_hess_fixed(&mut self, q: &Vector, v: &Vector, a: &Vector, lambda: &ContactVector, mu: &Vector, pi: &ContactVector) -> MrneacHessian {
                 let mut x = [0.0; mrneac_hess_impl::NI];
@@ -323,6 +404,11 @@ fn inherent_impl(ty: &proc_macro2::Ident) -> TokenStream {
                     qlambda: SMatrix::<f64, NV, NC>::from_column_slice(&y[4 * nn..]),
                 }
             }
+        });
+    }
+    quote! {
+        impl #ty {
+            #methods
         }
     }
 }
@@ -396,10 +482,11 @@ fn robot_impl(ty: &proc_macro2::Ident) -> TokenStream {
     }
 }
 
-/// `impl Derivatives`.
-fn derivatives_impl(ty: &proc_macro2::Ident) -> TokenStream {
+/// `impl RneaDerivatives` (by path: the module's `RneaDerivatives` is the
+/// fixed-size result struct).
+fn rnea_derivatives_impl(ty: &proc_macro2::Ident) -> TokenStream {
     quote! {
-        impl Derivatives for #ty {
+        impl rbdgen_runtime::RneaDerivatives for #ty {
             fn rnea_derivatives(&mut self, q: &[f64], v: &[f64], a: &[f64], dq: DMatrixViewMut<'_, f64>, dv: DMatrixViewMut<'_, f64>) {
                 let mut x = [0.0; rnea_derivatives_impl::NI];
                 x[..NV].copy_from_slice(q);
@@ -409,6 +496,14 @@ fn derivatives_impl(ty: &proc_macro2::Ident) -> TokenStream {
                 to_view(&y[..NV * NV], dq);
                 to_view(&y[NV * NV..], dv);
             }
+        }
+    }
+}
+
+/// `impl MrneacDerivatives`.
+fn mrneac_derivatives_impl(ty: &proc_macro2::Ident) -> TokenStream {
+    quote! {
+        impl MrneacDerivatives for #ty {
             fn mrneac_grad(&mut self, args: MrneacArgs<'_>, grad: MrneacGrad<'_>) -> f64 {
                 let mut x = [0.0; mrneac_grad_impl::NI];
                 mrneac_inputs(&mut x, args.q, args.v, args.a, args.lambda, args.mu, args.pi);

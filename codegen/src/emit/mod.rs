@@ -1,6 +1,7 @@
 //! Emission: programs → Rust source for one robot module ([`generate`]).
 //! `api` builds the public items, `bodies` the straight-line code,
-//! [`names`] every identifier and comment text taken from the model.
+//! [`names`] every identifier and comment text taken from the model,
+//! [`select`] which functions (and so which runtime traits) a module has.
 //!
 //! The public items (constants, the robot struct, its fixed-size nalgebra API
 //! and the runtime trait impls) are built with `quote` and pretty-printed;
@@ -19,10 +20,12 @@ use std::fmt::Write;
 mod api;
 mod bodies;
 pub mod names;
+pub mod select;
 mod task_api;
 
 pub use bodies::CHUNK;
 pub use names::{camel, doc_text, module_ident, sanitize};
+pub use select::{FunctionSet, RuntimeTrait, SelectionError, TraitGap};
 
 /// The generated module of one robot.
 #[derive(Clone, Debug)]
@@ -30,18 +33,33 @@ pub struct Generated {
     /// Rust source of the module body (items only: `include!` it inside a
     /// `mod`).
     pub source: String,
-    /// Operation counts per function.
+    /// Operation counts per emitted function.
     pub counts: Vec<(Function, OpCounts)>,
-    /// Statements emitted per function.
+    /// Statements emitted per emitted function.
     pub statements: Vec<(Function, usize)>,
+    /// The functions emitted.
+    pub functions: FunctionSet,
 }
 
-/// Generates the module for `model` with its sidecar contacts.
+/// Generates the module for `model` with its sidecar contacts and every
+/// function ([`generate_with`] of [`FunctionSet::all`]).
 ///
 /// # Panics
 /// On a model the loader would have refused (a contact on a link the model
 /// does not have, or no coordinates): build models with [`crate::load`].
 pub fn generate(model: &Model) -> Generated {
+    generate_with(model, &FunctionSet::all()).expect("every function is a valid selection")
+}
+
+/// Generates the module for `model` with the functions of `functions` only:
+/// an unselected function has no body, no scratch and no trait impl, and
+/// the module implements exactly the runtime traits the set completes.
+/// Refuses a set that selects part of a trait ([`FunctionSet::check`]).
+///
+/// # Panics
+/// As [`generate`].
+pub fn generate_with(model: &Model, functions: &FunctionSet) -> Result<Generated, SelectionError> {
+    functions.check()?;
     let rows = algo::resolve_contacts(model, &model.contacts)
         .expect("the loader checked the sidecar's contact links");
     let n = model.nv();
@@ -50,7 +68,7 @@ pub fn generate(model: &Model) -> Generated {
     let mut counts = Vec::new();
     let mut statements = Vec::new();
     let mut nw = 1usize;
-    for f in Function::ALL {
+    for f in functions.iter() {
         let p = functions::build(model, &rows, f);
         counts.push((f, p.counts()));
         let (text, stmts, w) = bodies::emit_program(f.name(), &p);
@@ -58,7 +76,7 @@ pub fn generate(model: &Model) -> Generated {
         nw = nw.max(w);
         bodies.push_str(&text);
     }
-    let api = api::api(model, n, r, nw);
+    let api = api::api(model, n, r, nw, functions);
     let file: syn::File = syn::parse2(api).expect("generated API parses");
     let mut source = String::new();
     let _ = writeln!(
@@ -70,12 +88,26 @@ pub fn generate(model: &Model) -> Generated {
     for (f, c) in &counts {
         let _ = writeln!(source, "// {:18} {}", f.name(), c);
     }
+    if !functions.is_all() {
+        let traits: Vec<&str> = RuntimeTrait::ALL
+            .into_iter()
+            .filter(|&t| functions.implements(t))
+            .map(RuntimeTrait::name)
+            .collect();
+        let _ = writeln!(
+            source,
+            "//\n// A subset (Builder::functions): implements {}.\n// Not emitted: {}.",
+            traits.join(", "),
+            functions.missing()
+        );
+    }
     source.push('\n');
     source.push_str(&prettyplease::unparse(&file));
     source.push_str(&bodies);
-    Generated {
+    Ok(Generated {
         source,
         counts,
         statements,
-    }
+        functions: *functions,
+    })
 }
