@@ -3,7 +3,7 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use rbdgen::ddp_cli::{GaitChoice, ModeChoice, ScheduleChoice, ShootingChoice};
-use rbdgen_codegen::MimicPolicy;
+use rbdgen_codegen::{FunctionSet, MimicPolicy};
 use rbdgen_runtime::RootKind;
 use std::path::PathBuf;
 
@@ -116,6 +116,12 @@ pub(crate) enum Command {
         /// Write the module to this file instead of standard output.
         #[arg(long, short)]
         out: Option<PathBuf>,
+        /// Compile only these functions (comma-separated names, e.g.
+        /// `rnea,rnea_derivatives`; `all` by default) besides the primal
+        /// ones behind `Robot`, which are always compiled; a function whose
+        /// trait needs others is refused naming them.
+        #[arg(long, value_parser = parse_functions, default_value = "all")]
+        functions: FunctionSet,
     },
     /// Times every function of a generated robot and of the generic backend
     /// on the same model (median ns per call, side by side).
@@ -252,4 +258,12 @@ pub(crate) enum Command {
         #[arg(long, short, default_value = "models")]
         out_dir: PathBuf,
     },
+}
+
+/// `--functions`: known names whose traits are complete (the error names the
+/// valid functions, or the missing ones and the fix).
+fn parse_functions(s: &str) -> Result<FunctionSet, String> {
+    let set: FunctionSet = s.parse().map_err(|e| format!("{e}"))?;
+    set.check().map_err(|e| e.to_string())?;
+    Ok(set)
 }

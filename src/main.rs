@@ -97,6 +97,10 @@ enum CliError {
         got: usize,
         max: usize,
     },
+    /// A `--functions` selection that holds part of a trait (clap checks it
+    /// first; kept typed all the same).
+    #[error("error: --functions: {0}")]
+    Functions(#[from] rbdgen_codegen::SelectionError),
     /// Generated code with a non-finite constant.
     #[error(
         "error: {}: the generated code has a non-finite constant (line {line}): a mass, length or inertia of the model is too large; reduce it",
@@ -286,7 +290,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
             .map_err(eval_err)?;
             emit(&checked_json("eval", &out, pretty)?)?;
         }
-        Command::Gen { model, out } => {
+        Command::Gen {
+            model,
+            out,
+            functions,
+        } => {
             let m = load(&model)?;
             if m.nv() == 0 {
                 return Err(CliError::NoCoordinates { path: model.urdf });
@@ -299,7 +307,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     max,
                 });
             }
-            let g = rbdgen_codegen::emit::generate(&m);
+            let g = rbdgen_codegen::emit::generate_with(&m, &functions)?;
             if let Some(line) = rbdgen::finite::non_finite_literal(&g.source) {
                 return Err(CliError::GeneratedNotFinite {
                     path: model.urdf,
@@ -318,6 +326,15 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     c.folded,
                     c.shared
                 ));
+            }
+            let total: usize = g.counts.iter().map(|(_, c)| c.total()).sum();
+            summary.push_str(&format!(
+                "  {:<18} {total} ops in {} functions\n",
+                "total",
+                g.counts.len()
+            ));
+            if !functions.is_all() {
+                summary.push_str(&format!("  not emitted: {}\n", functions.missing()));
             }
             match out {
                 Some(path) => {

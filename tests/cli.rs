@@ -349,12 +349,56 @@ fn gen_prints_the_module_with_operation_counts() {
     let o = rbdgen(&["gen", "models/pendubot_4.urdf"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let src = stdout(&o);
-    assert!(src.contains("pub struct Pendubot4") && src.contains("impl Derivatives for"));
+    assert!(src.contains("pub struct Pendubot4") && src.contains("impl MrneacDerivatives for"));
     assert!(src.contains("pub const JOINT_1: usize = 0;"));
     let summary = stderr(&o);
     assert!(
         summary.contains("mrneac_hess") && summary.contains("ops"),
         "{summary}"
+    );
+}
+
+#[test]
+fn gen_functions_compiles_a_subset_and_names_valid_and_missing_functions() {
+    let o = rbdgen(&[
+        "gen",
+        "models/pendubot_4.urdf",
+        "--functions",
+        "rnea,rnea_derivatives",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let src = stdout(&o);
+    assert!(src.contains("impl rbdgen_runtime::RneaDerivatives for"));
+    assert!(!src.contains("mod mrneac_hess_impl") && !src.contains("impl MrneacDerivatives"));
+    let summary = stderr(&o);
+    assert!(
+        summary.contains("not emitted: mrneac_grad, mrneac_hess,")
+            && !summary.contains("  mrneac_hess "),
+        "{summary}"
+    );
+    let o = rbdgen(&[
+        "gen",
+        "models/pendubot_4.urdf",
+        "--functions",
+        "rnea,hessian",
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("unknown function 'hessian'; valid: rnea, bias,") && e.contains("task_hess"),
+        "{e}"
+    );
+    let o = rbdgen(&[
+        "gen",
+        "models/pendubot_4.urdf",
+        "--functions",
+        "impact_hess",
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("impact_hess of trait ResidualDerivatives needs rnea_derivatives,"),
+        "{e}"
     );
 }
 

@@ -88,7 +88,9 @@ pub enum BuildError {
     },
     /// The function selection holds part of a trait (the message names the
     /// missing functions and the fix).
-    #[error("Builder::functions: {0}")]
+    #[error(
+        "Builder::functions: {0} (or pass FunctionSet::complete of the selection to Builder::function_set)"
+    )]
     Functions(#[from] SelectionError),
     /// No output directory: not run from a build script and none given.
     #[error(

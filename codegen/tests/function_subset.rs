@@ -125,8 +125,8 @@ fn part_of_a_trait_is_refused_with_the_fix_and_nothing_is_written() {
         "Builder::functions: contact_id_derivatives of trait ResidualDerivatives needs \
          mrneac_grad, mrneac_hess, impact_derivatives, impact_hess, task_kinematics, task_hess: \
          add mrneac_grad, mrneac_hess, impact_derivatives, impact_hess, task_kinematics, \
-         task_hess to the selection (or call FunctionSet::complete), or drop \
-         contact_id_derivatives"
+         task_hess to the selection, or drop contact_id_derivatives (or pass \
+         FunctionSet::complete of the selection to Builder::function_set)"
     );
     assert!(!out.exists(), "nothing is written for a refused selection");
 

@@ -123,7 +123,7 @@ pub enum SelectionError {
     },
     /// Selected functions whose traits need functions that were not selected.
     #[error(
-        "{}: add {} to the selection (or call FunctionSet::complete), or drop {}",
+        "{}: add {} to the selection, or drop {}",
         .gaps.iter().map(|g| format!("{} of trait {} needs {}", g.selected, g.runtime_trait, g.missing)).collect::<Vec<_>>().join("; "),
         .missing,
         .selected
@@ -405,7 +405,7 @@ mod tests {
         assert_eq!(
             msg,
             "mrneac_grad of trait MrneacDerivatives needs mrneac_hess: add mrneac_hess to the \
-             selection (or call FunctionSet::complete), or drop mrneac_grad"
+             selection, or drop mrneac_grad"
         );
         let c = s.complete();
         assert_eq!(c.check(), Ok(()));
