@@ -76,7 +76,7 @@ fn the_subset_implements_exactly_robot_and_rnea_derivatives() {
         full.len()
     );
     assert!(!sub.contains("mrneac_hess_impl"));
-    assert!(two_link_arm_rnea::NW <= two_link_arm::NW);
+    const { assert!(two_link_arm_rnea::NW <= two_link_arm::NW) };
 }
 
 #[test]
