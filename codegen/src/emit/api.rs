@@ -173,50 +173,50 @@ fn types(set: &FunctionSet) -> TokenStream {
     };
     if set.contains(Function::RneaDerivatives) {
         ts.extend(quote! {
-        /// `∂tau/∂q` and `∂tau/∂v`.
-        #[derive(Clone, Debug, PartialEq)]
-        pub struct RneaDerivatives {
-            /// `∂tau/∂q`.
-            pub dq: Matrix,
-            /// `∂tau/∂v`.
-            pub dv: Matrix,
-        }
+            /// `∂tau/∂q` and `∂tau/∂v`.
+            #[derive(Clone, Debug, PartialEq)]
+            pub struct RneaDerivatives {
+                /// `∂tau/∂q`.
+                pub dq: Matrix,
+                /// `∂tau/∂v`.
+                pub dv: Matrix,
+            }
         });
     }
     if set.contains(Function::MrneacGrad) {
         ts.extend(quote! {
-        /// mRNEAc's value and gradient.
-        #[derive(Clone, Debug, PartialEq)]
-        pub struct MrneacGradient {
-            /// The value.
-            pub s: f64,
-            /// `∂s/∂q`.
-            pub q: Vector,
-            /// `∂s/∂v`.
-            pub v: Vector,
-            /// `∂s/∂a`.
-            pub a: Vector,
-            /// `∂s/∂lambda`.
-            pub lambda: ContactVector,
-        }
+            /// mRNEAc's value and gradient.
+            #[derive(Clone, Debug, PartialEq)]
+            pub struct MrneacGradient {
+                /// The value.
+                pub s: f64,
+                /// `∂s/∂q`.
+                pub q: Vector,
+                /// `∂s/∂v`.
+                pub v: Vector,
+                /// `∂s/∂a`.
+                pub a: Vector,
+                /// `∂s/∂lambda`.
+                pub lambda: ContactVector,
+            }
         });
     }
     if set.contains(Function::MrneacHess) {
         ts.extend(quote! {
-        /// mRNEAc's Hessian blocks.
-        #[derive(Clone, Debug, PartialEq)]
-        pub struct MrneacHessian {
-            /// `∂²s/∂q²`.
-            pub qq: Matrix,
-            /// `∂²s/∂q∂v` (rows q).
-            pub qv: Matrix,
-            /// `∂²s/∂v²`.
-            pub vv: Matrix,
-            /// `∂²s/∂q∂a` (rows q).
-            pub qa: Matrix,
-            /// `∂²s/∂q∂lambda` (rows q).
-            pub qlambda: SMatrix<f64, NV, NC>,
-        }
+            /// mRNEAc's Hessian blocks.
+            #[derive(Clone, Debug, PartialEq)]
+            pub struct MrneacHessian {
+                /// `∂²s/∂q²`.
+                pub qq: Matrix,
+                /// `∂²s/∂q∂v` (rows q).
+                pub qv: Matrix,
+                /// `∂²s/∂v²`.
+                pub vv: Matrix,
+                /// `∂²s/∂q∂a` (rows q).
+                pub qa: Matrix,
+                /// `∂²s/∂q∂lambda` (rows q).
+                pub qlambda: SMatrix<f64, NV, NC>,
+            }
         });
     }
     ts
@@ -357,53 +357,53 @@ fn inherent_impl(ty: &proc_macro2::Ident, set: &FunctionSet) -> TokenStream {
     };
     if set.contains(Function::RneaDerivatives) {
         methods.extend(quote! {
-            /// `∂tau/∂q`, `∂tau/∂v`.
-            pub fn rnea_derivatives_fixed(&mut self, q: &Vector, v: &Vector, a: &Vector) -> RneaDerivatives {
-                let mut x = [0.0; rnea_derivatives_impl::NI];
-                x[..NV].copy_from_slice(q.as_slice());
-                x[NV..2 * NV].copy_from_slice(v.as_slice());
-                x[2 * NV..].copy_from_slice(a.as_slice());
-                let y = rnea_derivatives_impl::run(&x, &mut self.w);
-                RneaDerivatives {
-                    dq: Matrix::from_column_slice(&y[..NV * NV]),
-                    dv: Matrix::from_column_slice(&y[NV * NV..]),
+                /// `∂tau/∂q`, `∂tau/∂v`.
+                pub fn rnea_derivatives_fixed(&mut self, q: &Vector, v: &Vector, a: &Vector) -> RneaDerivatives {
+                    let mut x = [0.0; rnea_derivatives_impl::NI];
+                    x[..NV].copy_from_slice(q.as_slice());
+                    x[NV..2 * NV].copy_from_slice(v.as_slice());
+                    x[2 * NV..].copy_from_slice(a.as_slice());
+                    let y = rnea_derivatives_impl::run(&x, &mut self.w);
+                    RneaDerivatives {
+                        dq: Matrix::from_column_slice(&y[..NV * NV]),
+                        dv: Matrix::from_column_slice(&y[NV * NV..]),
+                    }
                 }
-            }
         });
     }
     if set.contains(Function::MrneacGrad) {
         methods.extend(quote! {
-            /// mRNEAc's value and gradient.
-            pub fn mrneac_grad_fixed(&mut self, q: &Vector, v: &Vector, a: &Vector, lambda: &ContactVector, mu: &Vector, pi: &ContactVector) -> MrneacGradient {
-                let mut x = [0.0; mrneac_grad_impl::NI];
-                mrneac_inputs(&mut x, q.as_slice(), v.as_slice(), a.as_slice(), lambda.as_slice(), mu.as_slice(), pi.as_slice());
-                let y = mrneac_grad_impl::run(&x, &mut self.w);
-                MrneacGradient {
-                    s: y[0],
-                    q: Vector::from_column_slice(&y[1..1 + NV]),
-                    v: Vector::from_column_slice(&y[1 + NV..1 + 2 * NV]),
-                    a: Vector::from_column_slice(&y[1 + 2 * NV..1 + 3 * NV]),
-                    lambda: ContactVector::from_column_slice(&y[1 + 3 * NV..]),
+                /// mRNEAc's value and gradient.
+                pub fn mrneac_grad_fixed(&mut self, q: &Vector, v: &Vector, a: &Vector, lambda: &ContactVector, mu: &Vector, pi: &ContactVector) -> MrneacGradient {
+                    let mut x = [0.0; mrneac_grad_impl::NI];
+                    mrneac_inputs(&mut x, q.as_slice(), v.as_slice(), a.as_slice(), lambda.as_slice(), mu.as_slice(), pi.as_slice());
+                    let y = mrneac_grad_impl::run(&x, &mut self.w);
+                    MrneacGradient {
+                        s: y[0],
+                        q: Vector::from_column_slice(&y[1..1 + NV]),
+                        v: Vector::from_column_slice(&y[1 + NV..1 + 2 * NV]),
+                        a: Vector::from_column_slice(&y[1 + 2 * NV..1 + 3 * NV]),
+                        lambda: ContactVector::from_column_slice(&y[1 + 3 * NV..]),
+                    }
                 }
-            }
         });
     }
     if set.contains(Function::MrneacHess) {
         methods.extend(quote! {
-            /// mRNEAc's Hessian blocks.
-            pub fn mrneac_hess_fixed(&mut self, q: &Vector, v: &Vector, a: &Vector, lambda: &ContactVector, mu: &Vector, pi: &ContactVector) -> MrneacHessian {
-                let mut x = [0.0; mrneac_hess_impl::NI];
-                mrneac_inputs(&mut x, q.as_slice(), v.as_slice(), a.as_slice(), lambda.as_slice(), mu.as_slice(), pi.as_slice());
-                let y = mrneac_hess_impl::run(&x, &mut self.w);
-                let nn = NV * NV;
-                MrneacHessian {
-                    qq: Matrix::from_column_slice(&y[..nn]),
-                    qv: Matrix::from_column_slice(&y[nn..2 * nn]),
-                    vv: Matrix::from_column_slice(&y[2 * nn..3 * nn]),
-                    qa: Matrix::from_column_slice(&y[3 * nn..4 * nn]),
-                    qlambda: SMatrix::<f64, NV, NC>::from_column_slice(&y[4 * nn..]),
+                /// mRNEAc's Hessian blocks.
+                pub fn mrneac_hess_fixed(&mut self, q: &Vector, v: &Vector, a: &Vector, lambda: &ContactVector, mu: &Vector, pi: &ContactVector) -> MrneacHessian {
+                    let mut x = [0.0; mrneac_hess_impl::NI];
+                    mrneac_inputs(&mut x, q.as_slice(), v.as_slice(), a.as_slice(), lambda.as_slice(), mu.as_slice(), pi.as_slice());
+                    let y = mrneac_hess_impl::run(&x, &mut self.w);
+                    let nn = NV * NV;
+                    MrneacHessian {
+                        qq: Matrix::from_column_slice(&y[..nn]),
+                        qv: Matrix::from_column_slice(&y[nn..2 * nn]),
+                        vv: Matrix::from_column_slice(&y[2 * nn..3 * nn]),
+                        qa: Matrix::from_column_slice(&y[3 * nn..4 * nn]),
+                        qlambda: SMatrix::<f64, NV, NC>::from_column_slice(&y[4 * nn..]),
+                    }
                 }
-            }
         });
     }
     quote! {
