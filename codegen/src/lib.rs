@@ -47,7 +47,7 @@ pub mod urdf;
 
 pub use builder::{BuildError, Builder, BuiltRobot, module_name};
 pub use compile::functions::Function;
-pub use compile::{ad, functions, ir, program};
+pub use compile::{ad, functions, ir, lanes, program};
 pub use dynamics::generic::{ContactError, GenericRobot};
 pub use dynamics::{algo, pendubot, scalar, spatial};
 pub use emit::{FunctionSet, RuntimeTrait, SelectionError};

@@ -45,6 +45,7 @@ pub use nalgebra;
 
 mod contact;
 mod derivatives;
+pub mod lanes;
 pub mod linalg;
 mod partials;
 mod robot;

@@ -310,7 +310,7 @@ fn rows<const NR: usize>(
 /// `a b + c`, fused where the target has a fused multiply-add instruction
 /// (elsewhere `f64::mul_add` would be a slow library call).
 #[inline(always)]
-fn fma(a: f64, b: f64, c: f64) -> f64 {
+pub(crate) fn fma(a: f64, b: f64, c: f64) -> f64 {
     #[cfg(any(target_feature = "fma", target_arch = "aarch64"))]
     {
         a.mul_add(b, c)

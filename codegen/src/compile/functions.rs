@@ -7,7 +7,8 @@
 //! the concatenation of the listed blocks, matrices column-major.
 
 use crate::compile::ad;
-use crate::compile::ir::{NodeId, Sym, trace};
+use crate::compile::ir::{Graph, NodeId, Sym, trace};
+use crate::compile::lanes::{self, Elem, LaneGraph, LaneProgram};
 use crate::compile::program::Program;
 use crate::dynamics::algo::{self, ContactRow, Workspace};
 use crate::model::Model;
@@ -185,6 +186,50 @@ impl Function {
 /// checks this).
 pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
     if matches!(f, Function::TaskKinematics | Function::TaskHess) {
+        return task_program(model, contacts, f);
+    }
+    let (g, _, ni, outs) = trace_function(model, contacts, f, false);
+    let outs: Vec<NodeId> = outs
+        .iter()
+        .map(|e| match e {
+            Elem::Scalar(x) => *x,
+            Elem::Lane(..) => unreachable!("no lanes without a lane graph"),
+        })
+        .collect();
+    Program::extract(&g, ni, &outs)
+}
+
+/// [`build`] with forward mode over lane vectors ([`lanes`]): the same
+/// function as straight-line code over scalars and `W`-lane vectors, for
+/// the emitter. Functions without forward mode have no vectors.
+pub fn build_lanes(model: &Model, contacts: &[ContactRow], f: Function) -> LaneProgram {
+    if matches!(f, Function::TaskKinematics | Function::TaskHess) {
+        return LaneProgram::scalar_only(task_program(model, contacts, f));
+    }
+    let (g, lg, ni, outs) = trace_function(model, contacts, f, true);
+    let lg = lg.unwrap_or_default();
+    LaneProgram::extract(&g, &lg, ni, &outs)
+}
+
+/// Forward mode with either engine: scalar tangents ([`ad::forward`]) or
+/// lane vectors ([`lanes::forward`]) when `lg` is given.
+fn forward_any(
+    g: &mut Graph,
+    lg: &mut Option<LaneGraph>,
+    seeds: &[(NodeId, u16)],
+    targets: &[NodeId],
+) -> Vec<lanes::LaneTangent> {
+    match lg {
+        Some(lg) => lanes::forward(g, lg, seeds, targets),
+        None => ad::forward(g, seeds, targets)
+            .into_iter()
+            .map(|t| t.into_iter().map(|(l, x)| (l, Elem::Scalar(x))).collect())
+            .collect(),
+    }
+}
+
+fn task_program(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
+    {
         let sites: Vec<_> = contacts
             .iter()
             .map(|c| c.site)
@@ -194,14 +239,25 @@ pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
                     .expect("the loader checked the frames' links")
             }))
             .collect();
-        return crate::compile::task::build(model, &sites, f);
+        crate::compile::task::build(model, &sites, f)
     }
+}
+
+/// Traces `f` (not a task function): the graph, the lane graph (with
+/// `lanes`), the input count and the outputs.
+fn trace_function(
+    model: &Model,
+    contacts: &[ContactRow],
+    f: Function,
+    lanes: bool,
+) -> (Graph, Option<LaneGraph>, usize, Vec<Elem>) {
+    let mut lg = lanes.then(LaneGraph::new);
     let n = model.nv();
     let r: usize = contacts.iter().map(|c| c.axes.count()).sum();
     let ni: usize = f.inputs(n, r).iter().map(|x| x.1).sum();
     match f {
         Function::ContactIdDerivatives | Function::ImpactDerivatives | Function::ImpactHess => {
-            return residual_function(model, contacts, f, n, r);
+            return residual_function(model, contacts, f, n, r, lg);
         }
         _ => {}
     }
@@ -271,18 +327,20 @@ pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
             x.into_iter().map(|s| s.0).collect::<Vec<NodeId>>(),
         )
     });
-    let outputs: Vec<NodeId> = match f {
+    let outputs: Vec<Elem> = match f {
         Function::RneaDerivatives => {
-            // forward mode: lanes 0..n are q, n..2n are v
-            let seeds: Vec<(NodeId, u16)> = (0..2 * n).map(|k| (ins[k], k as u16)).collect();
-            let tans = ad::forward(&mut g, &seeds, &outs);
-            let zero = g.constant(0.0);
+            // forward mode: q and v lanes of each coordinate side by side
+            let lay = Layout::new(model, 2);
+            let seeds: Vec<(NodeId, u16)> = (0..2 * n)
+                .map(|k| (ins[k], lay.lane(k % n, k / n)))
+                .collect();
+            let tans = forward_any(&mut g, &mut lg, &seeds, &outs);
+            let zero = Elem::Scalar(g.constant(0.0));
             let mut o = vec![zero; 2 * n * n];
             for (i, t) in tans.iter().enumerate() {
                 for &(lane, node) in t {
-                    let lane = lane as usize;
                     // column-major: dq[(i, j)] at i + n j; dv after n*n
-                    let (block, j) = if lane < n { (0, lane) } else { (1, lane - n) };
+                    let (block, j) = lay.coord(lane);
                     o[block * n * n + i + n * j] = node;
                 }
             }
@@ -293,16 +351,14 @@ pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
             let wrt: Vec<NodeId> = ins[..3 * n + r].to_vec();
             let grad = ad::reverse(&mut g, s, &wrt);
             if f == Function::MrneacGrad {
-                let mut o = vec![s];
-                o.extend_from_slice(&grad);
-                o
+                std::iter::once(s).chain(grad).map(Elem::Scalar).collect()
             } else {
-                hessian_blocks(&mut g, n, r, &ins, &grad)
+                hessian_blocks(model, &mut g, &mut lg, n, r, &ins, &grad)
             }
         }
-        _ => outs,
+        _ => outs.into_iter().map(Elem::Scalar).collect(),
     };
-    Program::extract(&g, ni, &outputs)
+    (g, lg, ni, outputs)
 }
 
 /// The contact and impact residual functions. Both residuals are the
@@ -316,7 +372,8 @@ fn residual_function(
     f: Function,
     n: usize,
     r: usize,
-) -> Program {
+    mut lg: Option<LaneGraph>,
+) -> (Graph, Option<LaneGraph>, usize, Vec<Elem>) {
     // trace inputs: [q, v|d, a|u, lambda|impulse, mu, pi]
     let nt = 4 * n + 2 * r;
     let (ins_s, mut g) = trace(|| {
@@ -344,8 +401,9 @@ fn residual_function(
         (s.0, x.into_iter().map(|s| s.0).collect::<Vec<NodeId>>())
     });
     let (s, ins) = ins_s;
-    let zero = g.constant(0.0);
-    let q_seeds: Vec<(NodeId, u16)> = (0..n).map(|k| (ins[k], k as u16)).collect();
+    let zero = Elem::Scalar(g.constant(0.0));
+    let lay1 = Layout::new(model, 1);
+    let q_seeds: Vec<(NodeId, u16)> = (0..n).map(|k| (ins[k], lay1.lane(k, 0))).collect();
     let (outputs, n_inputs) = match f {
         Function::ContactIdDerivatives | Function::ImpactDerivatives => {
             let res = ad::reverse(&mut g, s, &ins[3 * n + r..]);
@@ -354,14 +412,17 @@ fn residual_function(
             } else {
                 n
             };
-            let seeds: Vec<(NodeId, u16)> = (0..lanes).map(|k| (ins[k], k as u16)).collect();
-            let tans = ad::forward(&mut g, &seeds, &res);
+            let lay = Layout::new(model, lanes / n);
+            let seeds: Vec<(NodeId, u16)> = (0..lanes)
+                .map(|k| (ins[k], lay.lane(k % n, k / n)))
+                .collect();
+            let tans = forward_any(&mut g, &mut lg, &seeds, &res);
             let blocks = lanes / n;
             // [d r1/dq, (d r1/dv,) d r2/dq, (d r2/dv)], column-major
             let mut o = vec![zero; blocks * (n * n + r * n)];
             for (i, t) in tans.iter().enumerate() {
                 for &(lane, node) in t {
-                    let (lb, j) = ((lane as usize) / n, (lane as usize) % n);
+                    let (lb, j) = lay.coord(lane);
                     let idx = if i < n {
                         lb * n * n + i + n * j
                     } else {
@@ -374,10 +435,10 @@ fn residual_function(
         }
         _ => {
             let grad = ad::reverse(&mut g, s, &ins[..3 * n + r]);
-            let tq = ad::forward(&mut g, &q_seeds, &grad);
-            let dense = |t: &ad::Tangent, lane: usize| {
+            let tq = forward_any(&mut g, &mut lg, &q_seeds, &grad);
+            let dense = |t: &lanes::LaneTangent, k: usize| {
                 t.iter()
-                    .find(|e| e.0 as usize == lane)
+                    .find(|e| e.0 == lay1.lane(k, 0))
                     .map_or(zero, |e| e.1)
             };
             let mut o = vec![zero; 3 * n * n + n * r];
@@ -397,44 +458,96 @@ fn residual_function(
             (o, nt)
         }
     };
-    let p = Program::extract(&g, n_inputs, &outputs);
-    assert!(
-        p.instrs
+    if lg.is_none() {
+        let scalars: Vec<NodeId> = outputs
             .iter()
-            .flat_map(|i| [i.a, i.b])
-            .chain(p.outputs.iter().copied())
-            .all(|o| !matches!(o, crate::compile::program::Operand::Input(k) if k as usize >= n_inputs)),
-        "residual Jacobian depends on the multipliers"
-    );
-    p
+            .map(|e| match e {
+                Elem::Scalar(x) => *x,
+                Elem::Lane(..) => unreachable!("no lanes without a lane graph"),
+            })
+            .collect();
+        let p = Program::extract(&g, n_inputs, &scalars);
+        assert!(
+            p.instrs
+                .iter()
+                .flat_map(|i| [i.a, i.b])
+                .chain(p.outputs.iter().copied())
+                .all(|o| !matches!(o, crate::compile::program::Operand::Input(k) if k as usize >= n_inputs)),
+            "residual Jacobian depends on the multipliers"
+        );
+    }
+    (g, lg, n_inputs, outputs)
+}
+
+/// Where each coordinate's forward-mode lanes sit: `per` lanes per
+/// coordinate (its q lane, then its v lane), side by side in body order,
+/// each branch of the tree starting a new block of [`lanes::W`] so that a
+/// subtree's lanes share vector blocks (the lane numbers are free: only the
+/// outputs' placement reads them).
+struct Layout {
+    first: Vec<u16>,
+    coord: std::collections::HashMap<u16, (usize, usize)>,
+}
+
+impl Layout {
+    fn new(model: &Model, per: usize) -> Layout {
+        let mut first = Vec::with_capacity(model.nv());
+        let mut coord = std::collections::HashMap::new();
+        let mut next = 0usize;
+        for (i, b) in model.bodies.iter().enumerate() {
+            if i > 0 && b.parent != Some(i - 1) {
+                next = next.div_ceil(lanes::W) * lanes::W;
+            }
+            let l = u16::try_from(next).expect("fewer than 2^16 tangent lanes");
+            first.push(l);
+            for w in 0..per {
+                coord.insert(l + w as u16, (w, i));
+            }
+            next += per;
+        }
+        Layout { first, coord }
+    }
+
+    /// The lane of coordinate `k`'s tangent `which` (0: q, 1: v).
+    fn lane(&self, k: usize, which: usize) -> u16 {
+        self.first[k] + which as u16
+    }
+
+    /// `(which, coordinate)` of a lane.
+    fn coord(&self, lane: u16) -> (usize, usize) {
+        self.coord[&lane]
+    }
 }
 
 fn hessian_blocks(
-    g: &mut crate::compile::ir::Graph,
+    model: &Model,
+    g: &mut Graph,
+    lg: &mut Option<LaneGraph>,
     n: usize,
     r: usize,
     ins: &[NodeId],
     grad: &[NodeId],
-) -> Vec<NodeId> {
-    let zero = g.constant(0.0);
+) -> Vec<Elem> {
+    let zero = Elem::Scalar(g.constant(0.0));
     let gq = &grad[..n];
     let gv = &grad[n..2 * n];
     let ga = &grad[2 * n..3 * n];
     let gl = &grad[3 * n..3 * n + r];
     // q lanes over the whole gradient (rows of qq, and qv, qa, qlambda by
     // symmetry); qq's lower triangle is taken from the upper one
-    let q_seeds: Vec<(NodeId, u16)> = (0..n).map(|k| (ins[k], k as u16)).collect();
+    let lay = Layout::new(model, 1);
+    let q_seeds: Vec<(NodeId, u16)> = (0..n).map(|k| (ins[k], lay.lane(k, 0))).collect();
     let mut targets: Vec<NodeId> = Vec::new();
     targets.extend_from_slice(gq);
     targets.extend_from_slice(gv);
     targets.extend_from_slice(ga);
     targets.extend_from_slice(gl);
-    let tq = ad::forward(g, &q_seeds, &targets);
-    let v_seeds: Vec<(NodeId, u16)> = (0..n).map(|k| (ins[n + k], k as u16)).collect();
-    let tv = ad::forward(g, &v_seeds, gv);
-    let dense = |t: &ad::Tangent, lane: usize| {
+    let tq = forward_any(g, lg, &q_seeds, &targets);
+    let v_seeds: Vec<(NodeId, u16)> = (0..n).map(|k| (ins[n + k], lay.lane(k, 0))).collect();
+    let tv = forward_any(g, lg, &v_seeds, gv);
+    let dense = |t: &lanes::LaneTangent, k: usize| {
         t.iter()
-            .find(|e| e.0 as usize == lane)
+            .find(|e| e.0 == lay.lane(k, 0))
             .map_or(zero, |e| e.1)
     };
     let mut out = vec![zero; 4 * n * n + n * r];

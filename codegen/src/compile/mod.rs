@@ -6,5 +6,6 @@
 pub mod ad;
 pub mod functions;
 pub mod ir;
+pub mod lanes;
 pub mod program;
 pub mod task;

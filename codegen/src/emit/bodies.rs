@@ -4,7 +4,8 @@
 //! values inlined into their user's expression (to [`MAX_DEPTH`] levels),
 //! `a*b+c` as fused multiply-add. No name from the model reaches this text.
 
-use crate::compile::program::{Op, Operand, Program};
+use crate::compile::lanes::{LaneOut, LaneProgram, VInstr, W};
+use crate::compile::program::{Op, Operand};
 use std::fmt::Write;
 
 /// Statements per emitted chunk function.
@@ -21,37 +22,42 @@ pub(super) fn lit(x: f64) -> String {
     if x < 0.0 { format!("({s})") } else { s }
 }
 
-/// Emits `mod NAME_impl { chunks..., run }`; returns (text, statements, scratch size).
-pub(super) fn emit_program(name: &str, p: &Program) -> (String, usize, usize) {
-    let m = p.instrs.len();
+/// Emits `mod NAME_impl { chunks..., run }`; returns (text, statements,
+/// scratch size in `f64`s).
+pub(super) fn emit_program(name: &str, p: &LaneProgram) -> (String, usize, usize) {
+    let ms = p.scalar.instrs.len();
+    let m = ms + p.vinstrs.len();
+    let nodes = Nodes { p, ms };
     let mut uses = vec![0u32; m];
-    for i in &p.instrs {
-        for o in [i.a, i.b].iter().take(arity(i.op)) {
-            if let Operand::Reg(r) = o {
-                uses[*r as usize] += 1;
-            }
-        }
+    for k in 0..m {
+        nodes.deps(k, &mut |r| uses[r] += 1);
     }
-    let mut out_of: Vec<Vec<usize>> = vec![Vec::new(); m];
+    // outputs: scalars by register, vector lanes by (output, lane)
+    let mut out_of: Vec<Vec<(usize, u8)>> = vec![Vec::new(); m];
     for (k, o) in p.outputs.iter().enumerate() {
-        if let Operand::Reg(r) = o {
-            out_of[*r as usize].push(k);
-            uses[*r as usize] += 1;
+        let r = match *o {
+            LaneOut::Scalar(Operand::Reg(r)) => (r as usize, 0),
+            LaneOut::Lane(v, l) => (ms + v as usize, l),
+            LaneOut::Scalar(_) => continue,
+        };
+        if out_of[r.0].is_empty() {
+            uses[r.0] += 1;
         }
+        out_of[r.0].push((k, r.1));
     }
+    // scalar operands the vector code and the outputs read are the scalar
+    // part's outputs; they count as uses through `deps` above
     // depth of the inlined tree rooted at each node; materialize when shared,
     // an output, or too deep
     let mut depth = vec![0u32; m];
     let mut mat = vec![false; m];
-    for (k, i) in p.instrs.iter().enumerate() {
+    for k in 0..m {
         let mut d = 0;
-        for o in [i.a, i.b].iter().take(arity(i.op)) {
-            if let Operand::Reg(r) = o
-                && !mat[*r as usize]
-            {
-                d = d.max(depth[*r as usize] + 1);
+        nodes.deps(k, &mut |r| {
+            if !mat[r] {
+                d = d.max(depth[r] + 1);
             }
-        }
+        });
         depth[k] = d;
         mat[k] = uses[k] != 1 || !out_of[k].is_empty() || d >= MAX_DEPTH;
     }
@@ -62,29 +68,24 @@ pub(super) fn emit_program(name: &str, p: &Program) -> (String, usize, usize) {
         chunk_of[k] = s / CHUNK;
         local[k] = (s % CHUNK) as u32;
     }
-    // which materialized values are used in another chunk
+    // which materialized values are used in another chunk: scratch slots
+    // (one f64 for a scalar, LANES for a vector)
     let mut slot = vec![u32::MAX; m];
     let mut nslots = 0u32;
-    fn leaves(p: &Program, mat: &[bool], k: usize, f: &mut impl FnMut(usize)) {
-        let i = &p.instrs[k];
-        for o in [i.a, i.b].iter().take(arity(i.op)) {
-            if let Operand::Reg(r) = o {
-                let r = *r as usize;
-                if mat[r] { f(r) } else { leaves(p, mat, r, f) }
-            }
-        }
+    fn leaves(nodes: &Nodes, mat: &[bool], k: usize, f: &mut impl FnMut(usize)) {
+        nodes.deps(k, &mut |r| if mat[r] { f(r) } else { leaves(nodes, mat, r, f) });
     }
     for &k in &order {
         let c = chunk_of[k];
-        leaves(p, &mat, k, &mut |r| {
+        leaves(&nodes, &mat, k, &mut |r| {
             if chunk_of[r] != c && slot[r] == u32::MAX {
                 slot[r] = nslots;
-                nslots += 1;
+                nslots += if r < ms { 1 } else { W as u32 };
             }
         });
     }
     let ctx = Ctx {
-        p,
+        nodes,
         mat: &mat,
         chunk_of: &chunk_of,
         local: &local,
@@ -96,7 +97,10 @@ pub(super) fn emit_program(name: &str, p: &Program) -> (String, usize, usize) {
         text,
         "\n#[allow(clippy::all, unused_parens, unused_variables, unused_imports, unused_mut)]\n#[rustfmt::skip]\nmod {name}_impl {{\nuse super::fma as m;"
     );
-    let _ = writeln!(text, "pub(super) const NI: usize = {};", p.n_inputs);
+    if !p.vinstrs.is_empty() {
+        text.push_str("use rbdgen_runtime::lanes::{vpack as vp,vmul as vm,vfma as vf,vfnma as vn,vadd as va,vsub as vs,vneg as vg,vld as vl,vst,vlanes as vx};\n");
+    }
+    let _ = writeln!(text, "pub(super) const NI: usize = {};", p.scalar.n_inputs);
     let _ = writeln!(text, "pub(super) const NO: usize = {};", p.outputs.len());
     let mut buf = String::new();
     for c in 0..nchunks {
@@ -107,16 +111,26 @@ pub(super) fn emit_program(name: &str, p: &Program) -> (String, usize, usize) {
         for &k in &order[c * CHUNK..((c + 1) * CHUNK).min(order.len())] {
             buf.clear();
             ctx.expr(c, k, true, &mut buf);
-            // a value other chunks read lives in the scratch array only
-            let name = if slot[k] != u32::MAX {
+            let name = if k < ms && slot[k] != u32::MAX {
+                // a scalar other chunks read lives in the scratch array only
                 let _ = write!(text, "w[{}]={buf};", slot[k]);
                 format!("w[{}]", slot[k])
             } else {
                 let _ = write!(text, "let t{}={buf};", local[k]);
+                if slot[k] != u32::MAX {
+                    let _ = write!(text, "vst(w,{},t{});", slot[k], local[k]);
+                }
                 format!("t{}", local[k])
             };
-            for &o in &out_of[k] {
-                let _ = write!(text, "y[{o}]={name};");
+            if k < ms {
+                for &(o, _) in &out_of[k] {
+                    let _ = write!(text, "y[{o}]={name};");
+                }
+            } else if !out_of[k].is_empty() {
+                let _ = write!(text, "let a=vx({name});");
+                for &(o, l) in &out_of[k] {
+                    let _ = write!(text, "y[{o}]=a[{l}];");
+                }
             }
             text.push('\n');
         }
@@ -131,18 +145,56 @@ pub(super) fn emit_program(name: &str, p: &Program) -> (String, usize, usize) {
     }
     for (k, o) in p.outputs.iter().enumerate() {
         match o {
-            Operand::Const(v) if *v == 0.0 => {}
-            Operand::Const(v) => {
+            LaneOut::Scalar(Operand::Const(v)) if *v == 0.0 => {}
+            LaneOut::Scalar(Operand::Const(v)) => {
                 let _ = writeln!(text, "y[{k}]={};", lit(*v));
             }
-            Operand::Input(i) => {
+            LaneOut::Scalar(Operand::Input(i)) => {
                 let _ = writeln!(text, "y[{k}]=x[{i}];");
             }
-            Operand::Reg(_) => {}
+            LaneOut::Scalar(Operand::Reg(_)) | LaneOut::Lane(..) => {}
         }
     }
     text.push_str("y\n}\n}\n");
     (text, order.len(), nslots as usize)
+}
+
+/// The nodes of a lane program in one index space: scalar instructions
+/// `0..ms`, then vector instructions.
+#[derive(Clone, Copy)]
+struct Nodes<'a> {
+    p: &'a LaneProgram,
+    ms: usize,
+}
+
+impl Nodes<'_> {
+    /// Calls `f` with every node `k` reads (with repetition).
+    fn deps(&self, k: usize, f: &mut impl FnMut(usize)) {
+        let mut reg = |o: &Operand| {
+            if let Operand::Reg(r) = o {
+                f(*r as usize)
+            }
+        };
+        if k < self.ms {
+            let i = &self.p.scalar.instrs[k];
+            for o in [i.a, i.b].iter().take(arity(i.op)) {
+                reg(o);
+            }
+            return;
+        }
+        match self.p.vinstrs[k - self.ms] {
+            VInstr::Pack(e) => e.iter().for_each(reg),
+            VInstr::Scale(s, a) => {
+                reg(&s);
+                f(self.ms + a as usize);
+            }
+            VInstr::Add(a, b) | VInstr::Sub(a, b) => {
+                f(self.ms + a as usize);
+                f(self.ms + b as usize);
+            }
+            VInstr::Neg(a) => f(self.ms + a as usize),
+        }
+    }
 }
 
 fn arity(op: Op) -> usize {
@@ -154,7 +206,7 @@ fn arity(op: Op) -> usize {
 
 /// What expression emission needs to know about every instruction.
 struct Ctx<'a> {
-    p: &'a Program,
+    nodes: Nodes<'a>,
     mat: &'a [bool],
     chunk_of: &'a [usize],
     local: &'a [u32],
@@ -166,7 +218,7 @@ impl Ctx<'_> {
     fn inlined_mul(&self, o: Operand) -> Option<(Operand, Operand)> {
         match o {
             Operand::Reg(r) if !self.mat[r as usize] => {
-                let i = self.p.instrs[r as usize];
+                let i = self.nodes.p.scalar.instrs[r as usize];
                 (i.op == Op::Mul).then_some((i.a, i.b))
             }
             _ => None,
@@ -179,19 +231,7 @@ impl Ctx<'_> {
             Operand::Input(i) => {
                 let _ = write!(out, "x[{i}]");
             }
-            Operand::Reg(r) => {
-                let r = r as usize;
-                if self.mat[r] {
-                    if self.slot[r] == u32::MAX {
-                        debug_assert_eq!(self.chunk_of[r], chunk);
-                        let _ = write!(out, "t{}", self.local[r]);
-                    } else {
-                        let _ = write!(out, "w[{}]", self.slot[r]);
-                    }
-                } else {
-                    self.expr(chunk, r, false, out);
-                }
-            }
+            Operand::Reg(r) => self.reg(chunk, r as usize, out),
         }
     }
 
@@ -220,8 +260,74 @@ impl Ctx<'_> {
         out.push(')');
     }
 
+    /// Node `r` as an operand: its name, its scratch slot or its inlined
+    /// expression.
+    fn reg(&self, chunk: usize, r: usize, out: &mut String) {
+        if !self.mat[r] {
+            return self.expr(chunk, r, false, out);
+        }
+        let vector = r >= self.nodes.ms;
+        if self.slot[r] == u32::MAX || (vector && self.chunk_of[r] == chunk) {
+            debug_assert_eq!(self.chunk_of[r], chunk);
+            let _ = write!(out, "t{}", self.local[r]);
+        } else if vector {
+            let _ = write!(out, "vl(w,{})", self.slot[r]);
+        } else {
+            let _ = write!(out, "w[{}]", self.slot[r]);
+        }
+    }
+
+    /// Vector node `k` (`k >= ms`).
+    fn vexpr(&self, chunk: usize, k: usize, out: &mut String) {
+        let ms = self.nodes.ms;
+        // an inlined `s * v` operand: (s, v)
+        let scaled = |v: u32| match self.nodes.p.vinstrs[v as usize] {
+            VInstr::Scale(s, a) if !self.mat[ms + v as usize] => Some((s, a)),
+            _ => None,
+        };
+        let call = |name: &str, args: &[&dyn Fn(&mut String)], out: &mut String| {
+            out.push_str(name);
+            out.push('(');
+            for (k, a) in args.iter().enumerate() {
+                if k > 0 {
+                    out.push(',');
+                }
+                a(out);
+            }
+            out.push(')');
+        };
+        let v = |a: u32| move |out: &mut String| self.reg(chunk, ms + a as usize, out);
+        let s = |o: Operand| move |out: &mut String| self.operand(chunk, o, out);
+        match self.nodes.p.vinstrs[k - ms] {
+            VInstr::Pack(e) => {
+                out.push_str("vp([");
+                for (j, o) in e.iter().enumerate() {
+                    if j > 0 {
+                        out.push(',');
+                    }
+                    self.operand(chunk, *o, out);
+                }
+                out.push_str("])");
+            }
+            VInstr::Scale(c, a) => call("vm", &[&s(c), &v(a)], out),
+            VInstr::Add(a, b) => match (scaled(a), scaled(b)) {
+                (Some((c, x)), _) => call("vf", &[&s(c), &v(x), &v(b)], out),
+                (None, Some((c, x))) => call("vf", &[&s(c), &v(x), &v(a)], out),
+                (None, None) => call("va", &[&v(a), &v(b)], out),
+            },
+            VInstr::Sub(a, b) => match scaled(b) {
+                Some((c, x)) => call("vn", &[&s(c), &v(x), &v(a)], out),
+                None => call("vs", &[&v(a), &v(b)], out),
+            },
+            VInstr::Neg(a) => call("vg", &[&v(a)], out),
+        }
+    }
+
     fn expr(&self, chunk: usize, k: usize, top: bool, out: &mut String) {
-        let i = self.p.instrs[k];
+        if k >= self.nodes.ms {
+            return self.vexpr(chunk, k, out);
+        }
+        let i = self.nodes.p.scalar.instrs[k];
         match i.op {
             Op::Add => {
                 if let Some(ab) = self.inlined_mul(i.a) {

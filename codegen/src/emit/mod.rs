@@ -69,8 +69,8 @@ pub fn generate_with(model: &Model, functions: &FunctionSet) -> Result<Generated
     let mut statements = Vec::new();
     let mut nw = 1usize;
     for f in functions.iter() {
-        let p = functions::build(model, &rows, f);
-        counts.push((f, p.counts()));
+        counts.push((f, functions::build(model, &rows, f).counts()));
+        let p = functions::build_lanes(model, &rows, f);
         let (text, stmts, w) = bodies::emit_program(f.name(), &p);
         statements.push((f, stmts));
         nw = nw.max(w);
