@@ -122,6 +122,10 @@ pub(crate) enum Command {
         /// trait needs others is refused naming them.
         #[arg(long, value_parser = parse_functions, default_value = "all")]
         functions: FunctionSet,
+        /// Vectorize the derivative code across this many tangent lanes
+        /// (`auto`: 8 where this build has AVX-512F, else 4; `off`: scalar).
+        #[arg(long, value_enum, default_value_t = LanesChoice::Auto)]
+        lanes: LanesChoice,
     },
     /// Times every function of a generated robot and of the generic backend
     /// on the same model (median ns per call, side by side).
@@ -266,4 +270,30 @@ fn parse_functions(s: &str) -> Result<FunctionSet, String> {
     let set: FunctionSet = s.parse().map_err(|e| format!("{e}"))?;
     set.check().map_err(|e| e.to_string())?;
     Ok(set)
+}
+
+/// `rbdgen gen --lanes`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LanesChoice {
+    /// Scalar code only.
+    Off,
+    /// Four lanes per vector.
+    #[value(name = "4")]
+    Four,
+    /// Eight lanes per vector.
+    #[value(name = "8")]
+    Eight,
+    /// Eight where this build has AVX-512F, else four.
+    Auto,
+}
+
+impl From<LanesChoice> for rbdgen_codegen::LaneWidth {
+    fn from(c: LanesChoice) -> Self {
+        match c {
+            LanesChoice::Off => rbdgen_codegen::LaneWidth::Off,
+            LanesChoice::Four => rbdgen_codegen::LaneWidth::Four,
+            LanesChoice::Eight => rbdgen_codegen::LaneWidth::Eight,
+            LanesChoice::Auto => rbdgen_codegen::LaneWidth::Auto,
+        }
+    }
 }

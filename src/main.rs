@@ -294,6 +294,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             model,
             out,
             functions,
+            lanes,
         } => {
             let m = load(&model)?;
             if m.nv() == 0 {
@@ -307,7 +308,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     max,
                 });
             }
-            let g = rbdgen_codegen::emit::generate_with(&m, &functions)?;
+            let g = rbdgen_codegen::emit::generate_opts(&m, &functions, lanes.into())?;
             if let Some(line) = rbdgen::finite::non_finite_literal(&g.source) {
                 return Err(CliError::GeneratedNotFinite {
                     path: model.urdf,
@@ -319,9 +320,10 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 model.urdf.display(),
                 g.source.len()
             );
-            for ((f, c), (_, stmts)) in g.counts.iter().zip(&g.statements) {
+            for (((f, c), (_, stmts)), (_, e)) in g.counts.iter().zip(&g.statements).zip(&g.emitted)
+            {
                 summary.push_str(&format!(
-                    "  {:<18} {c}, {stmts} statements ({} folded, {} shared while tracing)\n",
+                    "  {:<18} {c}, {stmts} statements ({} folded, {} shared while tracing); {e}\n",
                     f.name(),
                     c.folded,
                     c.shared

@@ -34,6 +34,7 @@
 //! naming the missing functions; [`FunctionSet::complete`] adds them.
 
 use crate::compile::functions::Function;
+use crate::compile::lanes::LaneWidth;
 use crate::emit::{self, FunctionSet, Generated, SelectionError};
 use crate::model::error::ModelError;
 use crate::urdf::{LoadOptions, load_with};
@@ -97,6 +98,9 @@ pub enum BuildError {
         "no output directory: OUT_DIR is not set (not in a build script?); call Builder::out_dir"
     )]
     NoOutDir,
+    /// `RBDGEN_LANES` holds something other than `off`, `4`, `8` or `auto`.
+    #[error("RBDGEN_LANES is {0:?}; set it to off, 4, 8 or auto (or unset it)")]
+    LanesEnv(String),
 }
 
 /// Generates robot modules from URDFs (+ sidecars) into `OUT_DIR/rbdgen/`.
@@ -108,6 +112,7 @@ pub struct Builder {
     rerun: bool,
     options: LoadOptions,
     functions: FunctionSet,
+    lanes: LaneWidth,
 }
 
 impl Default for Builder {
@@ -128,6 +133,7 @@ impl Builder {
             rerun: true,
             options: LoadOptions::default(),
             functions: FunctionSet::all(),
+            lanes: LaneWidth::Auto,
         }
     }
 
@@ -177,6 +183,34 @@ impl Builder {
         self
     }
 
+    /// How the derivative code is vectorized across tangent lanes (default
+    /// [`LaneWidth::Auto`]: eight lanes where the target has AVX-512F, four
+    /// elsewhere; [`LaneWidth::Off`] for scalar code). With `Auto`, the
+    /// environment variable `RBDGEN_LANES` (`off`, `4`, `8`, `auto`)
+    /// decides instead, so one build can be compared with another without
+    /// editing build scripts.
+    pub fn lanes(mut self, lanes: LaneWidth) -> Self {
+        self.lanes = lanes;
+        self
+    }
+
+    /// The width to emit: the one set, or with `Auto` the environment's.
+    fn lane_width(&self) -> Result<LaneWidth, BuildError> {
+        if self.lanes != LaneWidth::Auto {
+            return Ok(self.lanes);
+        }
+        match std::env::var("RBDGEN_LANES") {
+            Err(_) => Ok(LaneWidth::Auto),
+            Ok(v) => match v.trim() {
+                "off" => Ok(LaneWidth::Off),
+                "4" => Ok(LaneWidth::Four),
+                "8" => Ok(LaneWidth::Eight),
+                "auto" | "" => Ok(LaneWidth::Auto),
+                _ => Err(BuildError::LanesEnv(v)),
+            },
+        }
+    }
+
     /// The URDFs this builder would compile, sorted.
     pub fn urdfs(&self) -> Result<Vec<PathBuf>, BuildError> {
         let mut all = self.urdfs.clone();
@@ -220,6 +254,7 @@ impl Builder {
     /// that holds part of a trait fails first, before any model is read.
     pub fn compile(self) -> Result<Vec<BuiltRobot>, BuildError> {
         self.functions.check()?;
+        let lanes = self.lane_width()?;
         let out = match &self.out_dir {
             Some(d) => d.clone(),
             None => PathBuf::from(std::env::var_os("OUT_DIR").ok_or(BuildError::NoOutDir)?)
@@ -233,6 +268,7 @@ impl Builder {
         let mut built = Vec::new();
         let urdfs = self.urdfs()?;
         if self.rerun {
+            println!("cargo:rerun-if-env-changed=RBDGEN_LANES");
             for path in self.rerun_paths_of(&urdfs) {
                 println!("cargo:rerun-if-changed={}", path.display());
             }
@@ -254,7 +290,7 @@ impl Builder {
                     continue;
                 }
             };
-            let generated = emit::generate_with(&model, &self.functions)?;
+            let generated = emit::generate_opts(&model, &self.functions, lanes)?;
             let path = out.join(format!("{name}.rs"));
             write_if_changed(&path, &generated.source)?;
             built.push(BuiltRobot {

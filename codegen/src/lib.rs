@@ -47,6 +47,7 @@ pub mod urdf;
 
 pub use builder::{BuildError, Builder, BuiltRobot, module_name};
 pub use compile::functions::Function;
+pub use compile::lanes::LaneWidth;
 pub use compile::{ad, functions, ir, lanes, program};
 pub use dynamics::generic::{ContactError, GenericRobot};
 pub use dynamics::{algo, pendubot, scalar, spatial};

@@ -9,7 +9,13 @@ use rbdgen_runtime::util::SplitMix64;
 
 fn models() -> Vec<(String, Model)> {
     let mut out = Vec::new();
-    for name in ["mini_cheetah", "anymal", "planar_quadruped", "pendubot_4", "ur5"] {
+    for name in [
+        "mini_cheetah",
+        "anymal",
+        "planar_quadruped",
+        "pendubot_4",
+        "ur5",
+    ] {
         let path = format!("{}/../models/{name}.urdf", env!("CARGO_MANIFEST_DIR"));
         out.push((name.to_string(), load(&path).expect("shipped model loads")));
     }
@@ -27,9 +33,9 @@ fn lane_programs_equal_scalar_programs() {
     let mut rng = SplitMix64::new(7);
     for (name, model) in models() {
         let rows = resolve_contacts(&model, &model.contacts).unwrap();
-        for f in Function::ALL {
+        for (f, width) in Function::ALL.into_iter().flat_map(|f| [(f, 4), (f, 8)]) {
             let scalar = build(&model, &rows, f);
-            let lanes = build_lanes(&model, &rows, f);
+            let lanes = build_lanes(&model, &rows, f, width);
             assert_eq!(lanes.outputs.len(), scalar.outputs.len(), "{name} {f:?}");
             let mut it = scalar.compile();
             for _ in 0..3 {
@@ -45,14 +51,14 @@ fn lane_programs_equal_scalar_programs() {
                     let want = it.output(k);
                     assert!(
                         (g - want).abs() <= 1e-12 * scale,
-                        "{name} {f:?} output {k}: lanes {g}, scalar {want}"
+                        "{name} {f:?} output {k}: {width} lanes {g}, scalar {want}"
                     );
                 }
             }
             let (s, v) = lanes.ops();
             if !lanes.vinstrs.is_empty() {
                 println!(
-                    "{name} {:>24}: scalar program {:>6} ops, lane program {s:>6} scalar + {v:>6} vector",
+                    "{name} {:>24}: scalar program {:>6} ops, {width}-lane program {s:>6} scalar + {v:>6} vector",
                     f.name(),
                     scalar.instrs.len()
                 );
@@ -67,13 +73,33 @@ fn lane_program_stats() {
     use rbdgen_codegen::lanes::VInstr;
     for (name, model) in models() {
         let rows = resolve_contacts(&model, &model.contacts).unwrap();
-        for f in [Function::RneaDerivatives, Function::MrneacHess, Function::ContactIdDerivatives] {
-            let l = build_lanes(&model, &rows, f);
+        for f in [
+            Function::RneaDerivatives,
+            Function::MrneacHess,
+            Function::ContactIdDerivatives,
+        ] {
+            let l = build_lanes(&model, &rows, f, 8);
             let mut k = [0usize; 5];
             for i in &l.vinstrs {
-                k[match i { VInstr::Pack(_) => 0, VInstr::Scale(..) => 1, VInstr::Add(..) => 2, VInstr::Sub(..) => 3, VInstr::Neg(_) => 4 }] += 1;
+                k[match i {
+                    VInstr::Pack(_) => 0,
+                    VInstr::Scale(..) => 1,
+                    VInstr::Add(..) => 2,
+                    VInstr::Sub(..) => 3,
+                    VInstr::Neg(_) => 4,
+                }] += 1;
             }
-            println!("{name} {}: scalar {} vector {} [pack {} scale {} add {} sub {} neg {}]", f.name(), l.scalar.instrs.len(), l.vinstrs.len(), k[0], k[1], k[2], k[3], k[4]);
+            println!(
+                "{name} {}: scalar {} vector {} [pack {} scale {} add {} sub {} neg {}]",
+                f.name(),
+                l.scalar.instrs.len(),
+                l.vinstrs.len(),
+                k[0],
+                k[1],
+                k[2],
+                k[3],
+                k[4]
+            );
         }
     }
 }

@@ -188,7 +188,7 @@ pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
     if matches!(f, Function::TaskKinematics | Function::TaskHess) {
         return task_program(model, contacts, f);
     }
-    let (g, _, ni, outs) = trace_function(model, contacts, f, false);
+    let (g, _, ni, outs) = trace_function(model, contacts, f, None);
     let outs: Vec<NodeId> = outs
         .iter()
         .map(|e| match e {
@@ -199,15 +199,24 @@ pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
     Program::extract(&g, ni, &outs)
 }
 
-/// [`build`] with forward mode over lane vectors ([`lanes`]): the same
-/// function as straight-line code over scalars and `W`-lane vectors, for
-/// the emitter. Functions without forward mode have no vectors.
-pub fn build_lanes(model: &Model, contacts: &[ContactRow], f: Function) -> LaneProgram {
+/// [`build`] with forward mode over lane vectors ([`lanes`]) of `width`
+/// lanes (4 or 8): the same function as straight-line code over scalars
+/// and vectors, for the emitter. Functions without forward mode have no
+/// vectors.
+///
+/// # Panics
+/// As [`build`], and unless `width` is 4 or 8.
+pub fn build_lanes(
+    model: &Model,
+    contacts: &[ContactRow],
+    f: Function,
+    width: usize,
+) -> LaneProgram {
     if matches!(f, Function::TaskKinematics | Function::TaskHess) {
         return LaneProgram::scalar_only(task_program(model, contacts, f));
     }
-    let (g, lg, ni, outs) = trace_function(model, contacts, f, true);
-    let lg = lg.unwrap_or_default();
+    let (g, lg, ni, outs) = trace_function(model, contacts, f, Some(width));
+    let lg = lg.expect("traced with a lane graph");
     LaneProgram::extract(&g, &lg, ni, &outs)
 }
 
@@ -244,14 +253,14 @@ fn task_program(model: &Model, contacts: &[ContactRow], f: Function) -> Program 
 }
 
 /// Traces `f` (not a task function): the graph, the lane graph (with
-/// `lanes`), the input count and the outputs.
+/// `lanes`, its width), the input count and the outputs.
 fn trace_function(
     model: &Model,
     contacts: &[ContactRow],
     f: Function,
-    lanes: bool,
+    lanes: Option<usize>,
 ) -> (Graph, Option<LaneGraph>, usize, Vec<Elem>) {
-    let mut lg = lanes.then(LaneGraph::new);
+    let mut lg = lanes.map(LaneGraph::new);
     let n = model.nv();
     let r: usize = contacts.iter().map(|c| c.axes.count()).sum();
     let ni: usize = f.inputs(n, r).iter().map(|x| x.1).sum();
@@ -330,7 +339,7 @@ fn trace_function(
     let outputs: Vec<Elem> = match f {
         Function::RneaDerivatives => {
             // forward mode: q and v lanes of each coordinate side by side
-            let lay = Layout::new(model, 2);
+            let lay = Layout::new(model, 2, &lg);
             let seeds: Vec<(NodeId, u16)> = (0..2 * n)
                 .map(|k| (ins[k], lay.lane(k % n, k / n)))
                 .collect();
@@ -402,7 +411,7 @@ fn residual_function(
     });
     let (s, ins) = ins_s;
     let zero = Elem::Scalar(g.constant(0.0));
-    let lay1 = Layout::new(model, 1);
+    let lay1 = Layout::new(model, 1, &lg);
     let q_seeds: Vec<(NodeId, u16)> = (0..n).map(|k| (ins[k], lay1.lane(k, 0))).collect();
     let (outputs, n_inputs) = match f {
         Function::ContactIdDerivatives | Function::ImpactDerivatives => {
@@ -412,7 +421,7 @@ fn residual_function(
             } else {
                 n
             };
-            let lay = Layout::new(model, lanes / n);
+            let lay = Layout::new(model, lanes / n, &lg);
             let seeds: Vec<(NodeId, u16)> = (0..lanes)
                 .map(|k| (ins[k], lay.lane(k % n, k / n)))
                 .collect();
@@ -481,7 +490,8 @@ fn residual_function(
 
 /// Where each coordinate's forward-mode lanes sit: `per` lanes per
 /// coordinate (its q lane, then its v lane), side by side in body order,
-/// each branch of the tree starting a new block of [`lanes::W`] so that a
+/// each branch of the tree starting a new block of the lane graph's width
+/// (4 without one) so that a
 /// subtree's lanes share vector blocks (the lane numbers are free: only the
 /// outputs' placement reads them).
 struct Layout {
@@ -490,13 +500,14 @@ struct Layout {
 }
 
 impl Layout {
-    fn new(model: &Model, per: usize) -> Layout {
+    fn new(model: &Model, per: usize, lg: &Option<LaneGraph>) -> Layout {
+        let width = lg.as_ref().map_or(4, |l| l.width);
         let mut first = Vec::with_capacity(model.nv());
         let mut coord = std::collections::HashMap::new();
         let mut next = 0usize;
         for (i, b) in model.bodies.iter().enumerate() {
             if i > 0 && b.parent != Some(i - 1) {
-                next = next.div_ceil(lanes::W) * lanes::W;
+                next = next.div_ceil(width) * width;
             }
             let l = u16::try_from(next).expect("fewer than 2^16 tangent lanes");
             first.push(l);
@@ -535,7 +546,7 @@ fn hessian_blocks(
     let gl = &grad[3 * n..3 * n + r];
     // q lanes over the whole gradient (rows of qq, and qv, qa, qlambda by
     // symmetry); qq's lower triangle is taken from the upper one
-    let lay = Layout::new(model, 1);
+    let lay = Layout::new(model, 1, lg);
     let q_seeds: Vec<(NodeId, u16)> = (0..n).map(|k| (ins[k], lay.lane(k, 0))).collect();
     let mut targets: Vec<NodeId> = Vec::new();
     targets.extend_from_slice(gq);

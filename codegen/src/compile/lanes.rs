@@ -1,11 +1,11 @@
 //! Lane-vectorized forward mode: the tangents of [`ad::forward`], computed
-//! [`W`] lanes at a time.
+//! four or eight lanes at a time ([`LaneGraph::width`]).
 //!
 //! Forward mode runs the same rule in every tangent lane: `d(ab) = b da +
 //! a db` with the primal `a`, `b` shared. Lanes are grouped in blocks of
-//! `W` (lane `l` in block `l / W`); a node's block holding one live lane
-//! stays a scalar in the primal [`Graph`] (folding as before), a block
-//! holding more becomes one node of a [`LaneGraph`], a vector of `W`
+//! `width` (lane `l` in block `l / width`); a node's block holding one live
+//! lane stays a scalar in the primal [`Graph`] (folding as before), a block
+//! holding more becomes one node of a [`LaneGraph`], a vector of `width`
 //! lanes. Every vector operation is linear in tangents (scale by a primal
 //! scalar, add, subtract, negate, pack scalars), so the lane graph never
 //! multiplies two vectors. [`LaneProgram`] cuts the scalar and vector code
@@ -18,18 +18,19 @@ use crate::compile::ir::{Graph, Node, NodeId};
 use crate::compile::program::{Operand, Program};
 use std::collections::HashMap;
 
-/// Lanes per vector (`rbdgen_runtime::lanes::LANES`).
-pub const W: usize = 4;
+/// The widest lane vector (`rbdgen_runtime::lanes::w8`).
+pub const MAX_W: usize = 8;
 
 /// A lane-graph node id.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct VId(pub u32);
 
-/// A vector of `W` lanes.
+/// A vector of [`LaneGraph::width`] lanes (array entries past the width
+/// are the constant zero).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum VNode {
     /// Lane `k` is scalar node `k`.
-    Pack([NodeId; W]),
+    Pack([NodeId; MAX_W]),
     /// `s * v`.
     Scale(NodeId, VId),
     /// `a + b`.
@@ -41,8 +42,10 @@ pub enum VNode {
 }
 
 /// The hash-consed vector nodes, beside a primal [`Graph`].
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct LaneGraph {
+    /// Lanes per vector: 4 or 8.
+    pub width: usize,
     /// The nodes, operands before users.
     pub nodes: Vec<VNode>,
     /// Which lanes of each node may be nonzero (bit `k`: lane `k`).
@@ -72,9 +75,18 @@ enum Block {
 }
 
 impl LaneGraph {
-    /// An empty lane graph.
-    pub fn new() -> Self {
-        Self::default()
+    /// An empty lane graph of `width` lanes per vector.
+    ///
+    /// # Panics
+    /// Unless `width` is 4 or 8 (the vectors of `rbdgen_runtime::lanes`).
+    pub fn new(width: usize) -> Self {
+        assert!(width == 4 || width == 8, "lane width {width} is not 4 or 8");
+        LaneGraph {
+            width,
+            nodes: Vec::new(),
+            masks: Vec::new(),
+            map: HashMap::new(),
+        }
     }
 
     fn intern(&mut self, n: VNode, mask: u8) -> VId {
@@ -88,10 +100,10 @@ impl LaneGraph {
         id
     }
 
-    fn constants(&self, g: &Graph, v: VId) -> Option<[f64; W]> {
+    fn constants(&self, g: &Graph, v: VId) -> Option<[f64; MAX_W]> {
         match self.nodes[v.0 as usize] {
             VNode::Pack(e) => {
-                let mut c = [0.0; W];
+                let mut c = [0.0; MAX_W];
                 for (k, x) in e.iter().enumerate() {
                     c[k] = g.as_const(*x)?;
                 }
@@ -101,7 +113,7 @@ impl LaneGraph {
         }
     }
 
-    fn pack(&mut self, g: &mut Graph, e: [NodeId; W]) -> Option<VId> {
+    fn pack(&mut self, g: &mut Graph, e: [NodeId; MAX_W]) -> Option<VId> {
         let mut mask = 0u8;
         for (k, x) in e.iter().enumerate() {
             if !g.is_zero(*x) {
@@ -111,7 +123,7 @@ impl LaneGraph {
         (mask != 0).then(|| self.intern(VNode::Pack(e), mask))
     }
 
-    fn const_pack(&mut self, g: &mut Graph, c: [f64; W]) -> Option<VId> {
+    fn const_pack(&mut self, g: &mut Graph, c: [f64; MAX_W]) -> Option<VId> {
         let e = c.map(|x| g.constant(x));
         self.pack(g, e)
     }
@@ -150,7 +162,8 @@ impl LaneGraph {
     /// `a + b` or `a - b`; `None` when it is zero.
     fn add_sub(&mut self, g: &mut Graph, a: VId, b: VId, minus: bool) -> Option<VId> {
         if let (Some(x), Some(y)) = (self.constants(g, a), self.constants(g, b)) {
-            let c: [f64; W] = std::array::from_fn(|k| if minus { x[k] - y[k] } else { x[k] + y[k] });
+            let c: [f64; MAX_W] =
+                std::array::from_fn(|k| if minus { x[k] - y[k] } else { x[k] + y[k] });
             return self.const_pack(g, c);
         }
         if minus && a == b {
@@ -172,7 +185,7 @@ impl LaneGraph {
             Block::Vec(v) => Some(v),
             Block::One(k, x) => {
                 let z = g.constant(0.0);
-                let mut e = [z; W];
+                let mut e = [z; MAX_W];
                 e[k as usize] = x;
                 self.pack(g, e)
             }
@@ -294,7 +307,8 @@ pub fn forward(
     let one = g.constant(1.0);
     for &(node, lane) in seeds {
         if node.index() < n {
-            let seed = vec![(lane / W as u16, Block::One((lane as usize % W) as u8, one))];
+            let w = lg.width as u16;
+            let seed = vec![(lane / w, Block::One((lane % w) as u8, one))];
             let t = std::mem::take(&mut tan[node.index()]);
             tan[node.index()] = combine(g, lg, (None, &t), (None, &seed), false);
         }
@@ -338,12 +352,12 @@ pub fn forward(
         .map(|t| {
             let mut out = LaneTangent::new();
             for (b, blk) in &tan[t.index()] {
-                let base = b * W as u16;
+                let base = b * lg.width as u16;
                 match *blk {
                     Block::One(k, x) => out.push((base + k as u16, Elem::Scalar(x))),
                     Block::Vec(v) => {
                         let m = lg.masks[v.0 as usize];
-                        for k in 0..W {
+                        for k in 0..lg.width {
                             if m & (1 << k) != 0 {
                                 out.push((base + k as u16, Elem::Lane(v, k as u8)));
                             }
@@ -361,7 +375,7 @@ pub fn forward(
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum VInstr {
     /// Lanes from scalars.
-    Pack([Operand; W]),
+    Pack([Operand; MAX_W]),
     /// `s * v`.
     Scale(Operand, u32),
     /// `a + b`.
@@ -386,6 +400,8 @@ pub enum LaneOut {
 /// outputs read), then the vector instructions.
 #[derive(Clone, Debug)]
 pub struct LaneProgram {
+    /// Lanes per vector (4 or 8; any when there are no vectors).
+    pub width: usize,
     /// The scalar instructions; `outputs` are the operands referred to by
     /// `scalar_refs`.
     pub scalar: Program,
@@ -400,6 +416,7 @@ impl LaneProgram {
     pub fn scalar_only(p: Program) -> LaneProgram {
         let outputs = p.outputs.iter().map(|o| LaneOut::Scalar(*o)).collect();
         LaneProgram {
+            width: 4,
             scalar: p,
             vinstrs: Vec::new(),
             outputs,
@@ -479,6 +496,7 @@ impl LaneProgram {
             })
             .collect();
         LaneProgram {
+            width: lg.width,
             scalar,
             vinstrs,
             outputs,
@@ -494,7 +512,9 @@ impl LaneProgram {
     pub fn eval(&self, inputs: &[f64]) -> Vec<f64> {
         let mut it = self.scalar.compile();
         it.run(inputs);
-        let s: Vec<f64> = (0..self.scalar.outputs.len()).map(|k| it.output(k)).collect();
+        let s: Vec<f64> = (0..self.scalar.outputs.len())
+            .map(|k| it.output(k))
+            .collect();
         // a scalar operand's value: every operand the vectors and outputs
         // read is one of the scalar program's outputs
         let pos: HashMap<(u8, u64), usize> = self
@@ -505,7 +525,7 @@ impl LaneProgram {
             .map(|(k, o)| (key(o), k))
             .collect();
         let val = |o: &Operand| s[pos[&key(o)]];
-        let mut v: Vec<[f64; W]> = Vec::with_capacity(self.vinstrs.len());
+        let mut v: Vec<[f64; MAX_W]> = Vec::with_capacity(self.vinstrs.len());
         for i in &self.vinstrs {
             let r = match *i {
                 VInstr::Pack(e) => e.map(|o| val(&o)),
@@ -534,5 +554,80 @@ fn key(o: &Operand) -> (u8, u64) {
         Operand::Const(x) => (0, x.to_bits()),
         Operand::Input(k) => (1, k as u64),
         Operand::Reg(r) => (2, r as u64),
+    }
+}
+
+/// How the emitted derivative code is vectorized across tangent lanes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LaneWidth {
+    /// Scalar code only (one statement per lane).
+    Off,
+    /// Four lanes per vector (one AVX register; two SSE2 or NEON ones).
+    Four,
+    /// Eight lanes per vector (one AVX-512 register, else two of four).
+    Eight,
+    /// Eight where the compilation target has AVX-512F, four elsewhere: in a
+    /// build script the target's features (`CARGO_CFG_TARGET_FEATURE`),
+    /// elsewhere those this generator was compiled with.
+    #[default]
+    Auto,
+}
+
+impl LaneWidth {
+    /// Lanes per vector, `None` for scalar code.
+    pub fn lanes(self) -> Option<usize> {
+        match self {
+            LaneWidth::Off => None,
+            LaneWidth::Four => Some(4),
+            LaneWidth::Eight => Some(8),
+            LaneWidth::Auto => {
+                let avx512 = match std::env::var("CARGO_CFG_TARGET_FEATURE") {
+                    Ok(list) => list.split(',').any(|f| f == "avx512f"),
+                    Err(_) => cfg!(target_feature = "avx512f"),
+                };
+                Some(if avx512 { 8 } else { 4 })
+            }
+        }
+    }
+}
+
+/// The operations one emitted function performs: scalar ones and vector
+/// ones (each `width` lanes wide).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EmittedOps {
+    /// Scalar operations.
+    pub scalar: usize,
+    /// Vector operations (packs included).
+    pub vector: usize,
+    /// Lanes per vector (0: no vectors).
+    pub width: usize,
+}
+
+impl LaneProgram {
+    /// The operations the emitted code performs.
+    pub fn emitted(&self) -> EmittedOps {
+        EmittedOps {
+            scalar: self.scalar.instrs.len(),
+            vector: self.vinstrs.len(),
+            width: if self.vinstrs.is_empty() {
+                0
+            } else {
+                self.width
+            },
+        }
+    }
+}
+
+impl std::fmt::Display for EmittedOps {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.width == 0 {
+            write!(f, "{} scalar ops emitted", self.scalar)
+        } else {
+            write!(
+                f,
+                "{} scalar + {} {}-lane vector ops emitted",
+                self.scalar, self.vector, self.width
+            )
+        }
     }
 }

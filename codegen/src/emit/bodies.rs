@@ -4,7 +4,7 @@
 //! values inlined into their user's expression (to [`MAX_DEPTH`] levels),
 //! `a*b+c` as fused multiply-add. No name from the model reaches this text.
 
-use crate::compile::lanes::{LaneOut, LaneProgram, VInstr, W};
+use crate::compile::lanes::{LaneOut, LaneProgram, VInstr};
 use crate::compile::program::{Op, Operand};
 use std::fmt::Write;
 
@@ -73,14 +73,20 @@ pub(super) fn emit_program(name: &str, p: &LaneProgram) -> (String, usize, usize
     let mut slot = vec![u32::MAX; m];
     let mut nslots = 0u32;
     fn leaves(nodes: &Nodes, mat: &[bool], k: usize, f: &mut impl FnMut(usize)) {
-        nodes.deps(k, &mut |r| if mat[r] { f(r) } else { leaves(nodes, mat, r, f) });
+        nodes.deps(k, &mut |r| {
+            if mat[r] {
+                f(r)
+            } else {
+                leaves(nodes, mat, r, f)
+            }
+        });
     }
     for &k in &order {
         let c = chunk_of[k];
         leaves(&nodes, &mat, k, &mut |r| {
             if chunk_of[r] != c && slot[r] == u32::MAX {
                 slot[r] = nslots;
-                nslots += if r < ms { 1 } else { W as u32 };
+                nslots += if r < ms { 1 } else { p.width as u32 };
             }
         });
     }
@@ -98,7 +104,11 @@ pub(super) fn emit_program(name: &str, p: &LaneProgram) -> (String, usize, usize
         "\n#[allow(clippy::all, unused_parens, unused_variables, unused_imports, unused_mut)]\n#[rustfmt::skip]\nmod {name}_impl {{\nuse super::fma as m;"
     );
     if !p.vinstrs.is_empty() {
-        text.push_str("use rbdgen_runtime::lanes::{vpack as vp,vmul as vm,vfma as vf,vfnma as vn,vadd as va,vsub as vs,vneg as vg,vld as vl,vst,vlanes as vx};\n");
+        let _ = writeln!(
+            text,
+            "use rbdgen_runtime::lanes::w{}::{{vpack as vp,vmul as vm,vfma as vf,vfnma as vn,vadd as va,vsub as vs,vneg as vg,vld as vl,vst,vlanes as vx}};",
+            p.width
+        );
     }
     let _ = writeln!(text, "pub(super) const NI: usize = {};", p.scalar.n_inputs);
     let _ = writeln!(text, "pub(super) const NO: usize = {};", p.outputs.len());
@@ -301,7 +311,7 @@ impl Ctx<'_> {
         match self.nodes.p.vinstrs[k - ms] {
             VInstr::Pack(e) => {
                 out.push_str("vp([");
-                for (j, o) in e.iter().enumerate() {
+                for (j, o) in e[..self.nodes.p.width].iter().enumerate() {
                     if j > 0 {
                         out.push(',');
                     }

@@ -12,6 +12,7 @@
 //! their user's expression; each function's chunks sit in their own module.
 
 use crate::compile::functions::{self, Function};
+use crate::compile::lanes::{EmittedOps, LaneProgram, LaneWidth};
 use crate::compile::program::OpCounts;
 use crate::dynamics::algo;
 use crate::model::Model;
@@ -37,6 +38,9 @@ pub struct Generated {
     pub counts: Vec<(Function, OpCounts)>,
     /// Statements emitted per emitted function.
     pub statements: Vec<(Function, usize)>,
+    /// Operations the emitted code performs per function (scalar, and
+    /// vector across tangent lanes).
+    pub emitted: Vec<(Function, EmittedOps)>,
     /// The functions emitted.
     pub functions: FunctionSet,
 }
@@ -59,6 +63,19 @@ pub fn generate(model: &Model) -> Generated {
 /// # Panics
 /// As [`generate`].
 pub fn generate_with(model: &Model, functions: &FunctionSet) -> Result<Generated, SelectionError> {
+    generate_opts(model, functions, LaneWidth::Auto)
+}
+
+/// [`generate_with`], with the derivative code vectorized across `lanes`
+/// tangent lanes ([`LaneWidth`]).
+///
+/// # Panics
+/// As [`generate`].
+pub fn generate_opts(
+    model: &Model,
+    functions: &FunctionSet,
+    lanes: LaneWidth,
+) -> Result<Generated, SelectionError> {
     functions.check()?;
     let rows = algo::resolve_contacts(model, &model.contacts)
         .expect("the loader checked the sidecar's contact links");
@@ -67,10 +84,15 @@ pub fn generate_with(model: &Model, functions: &FunctionSet) -> Result<Generated
     let mut bodies = String::new();
     let mut counts = Vec::new();
     let mut statements = Vec::new();
+    let mut emitted = Vec::new();
     let mut nw = 1usize;
     for f in functions.iter() {
         counts.push((f, functions::build(model, &rows, f).counts()));
-        let p = functions::build_lanes(model, &rows, f);
+        let p = match lanes.lanes() {
+            Some(w) => functions::build_lanes(model, &rows, f, w),
+            None => LaneProgram::scalar_only(functions::build(model, &rows, f)),
+        };
+        emitted.push((f, p.emitted()));
         let (text, stmts, w) = bodies::emit_program(f.name(), &p);
         statements.push((f, stmts));
         nw = nw.max(w);
@@ -85,8 +107,8 @@ pub fn generate_with(model: &Model, functions: &FunctionSet) -> Result<Generated
         env!("CARGO_PKG_VERSION"),
         doc_text(&model.name)
     );
-    for (f, c) in &counts {
-        let _ = writeln!(source, "// {:18} {}", f.name(), c);
+    for ((f, c), (_, e)) in counts.iter().zip(&emitted) {
+        let _ = writeln!(source, "// {:18} {c}; {e}", f.name());
     }
     if !functions.is_all() {
         let traits: Vec<&str> = RuntimeTrait::ALL
@@ -108,6 +130,7 @@ pub fn generate_with(model: &Model, functions: &FunctionSet) -> Result<Generated
         source,
         counts,
         statements,
+        emitted,
         functions: *functions,
     })
 }
