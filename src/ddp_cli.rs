@@ -273,12 +273,12 @@ impl Console {
     /// closed pipe.
     pub fn finish(&self) -> Result<(), DdpCliError> {
         let mut st = self.0.lock().unwrap_or_else(|e| e.into_inner());
-        if !st.closed {
-            if let Err(e) = std::io::stdout().lock().flush() {
-                st.closed = true;
-                if e.kind() != std::io::ErrorKind::BrokenPipe {
-                    st.error = Some(e);
-                }
+        if !st.closed
+            && let Err(e) = std::io::stdout().lock().flush()
+        {
+            st.closed = true;
+            if e.kind() != std::io::ErrorKind::BrokenPipe {
+                st.error = Some(e);
             }
         }
         match st.error.take() {

@@ -270,14 +270,13 @@ impl GaitBuilder {
         }
         check_finite("the initial state x0", x0)?;
         check_integrators(&self.phases, &robot)?;
-        if let Some(c) = self.clearance {
-            if !(c.weight > 0.0 && c.weight.is_finite() && c.margin >= 0.0 && c.margin.is_finite())
-            {
-                return Err(ShootingProblemError::BadClearance {
-                    weight: c.weight,
-                    margin: c.margin,
-                });
-            }
+        if let Some(c) = self.clearance
+            && !(c.weight > 0.0 && c.weight.is_finite() && c.margin >= 0.0 && c.margin.is_finite())
+        {
+            return Err(ShootingProblemError::BadClearance {
+                weight: c.weight,
+                margin: c.margin,
+            });
         }
         let known = robot.contacts().to_vec();
         let sets = self.contact_sets(&known)?;

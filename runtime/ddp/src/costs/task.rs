@@ -337,14 +337,14 @@ impl<A: Activation> NodeCost for TaskTerm<A> {
 
     fn check(&self, _nx: usize, frames: usize, knots: usize) -> Result<(), CostError> {
         let term = self.quantity.name();
-        if let TaskQuantity::Translation(f) | TaskQuantity::Velocity(f) = self.quantity {
-            if f >= frames {
-                return Err(CostError::UnknownFrame {
-                    term,
-                    frame: f,
-                    frames,
-                });
-            }
+        if let TaskQuantity::Translation(f) | TaskQuantity::Velocity(f) = self.quantity
+            && f >= frames
+        {
+            return Err(CostError::UnknownFrame {
+                term,
+                frame: f,
+                frames,
+            });
         }
         self.activation.check_size(3)?;
         self.reference.check(term, knots)

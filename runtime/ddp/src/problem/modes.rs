@@ -57,10 +57,10 @@ pub(super) fn landing_rows(known: &[Contact], set: &[usize], landing: &[usize]) 
     let mut row0 = 0;
     for &k in set {
         let axes = known[k].axes;
-        if landing.contains(&k) {
-            if let Some(z) = axes.indices().position(|a| a == 2) {
-                rows.push(row0 + z);
-            }
+        if landing.contains(&k)
+            && let Some(z) = axes.indices().position(|a| a == 2)
+        {
+            rows.push(row0 + z);
         }
         row0 += axes.count();
     }
@@ -73,10 +73,10 @@ pub(super) fn swing_rows(known: &[Contact], set: &[usize]) -> Vec<usize> {
     let mut swing = Vec::new();
     let mut row0 = 0;
     for (k, c) in known.iter().enumerate() {
-        if !set.contains(&k) {
-            if let Some(z) = c.axes.indices().position(|a| a == 2) {
-                swing.push(row0 + z);
-            }
+        if !set.contains(&k)
+            && let Some(z) = c.axes.indices().position(|a| a == 2)
+        {
+            swing.push(row0 + z);
         }
         row0 += c.axes.count();
     }

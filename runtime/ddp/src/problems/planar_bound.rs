@@ -151,10 +151,10 @@ fn back_foot_height<R: Robot>(robot: &mut R, q0: &[f64]) -> Result<f64, Shooting
     // the back foot's z row: the rows of the contacts before it, then its z
     let mut row0 = 0;
     for c in robot.contacts() {
-        if c.name == "back_foot" {
-            if let Some(z) = c.axes.indices().position(|a| a == 2) {
-                return Ok(p[row0 + z]);
-            }
+        if c.name == "back_foot"
+            && let Some(z) = c.axes.indices().position(|a| a == 2)
+        {
+            return Ok(p[row0 + z]);
         }
         row0 += c.axes.count();
     }

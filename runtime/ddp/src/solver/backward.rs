@@ -93,18 +93,18 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             if !ok {
                 return false;
             }
-            if let Some(p) = self.terminal_at[k] {
-                if k > 0 {
-                    if set.gapped {
-                        self.sweep.gap_v.copy_from(&self.sweep.vx);
-                    }
-                    self.add_terminal(p, k);
-                    if set.gapped {
-                        // the terminal gradient enters W_x too
-                        let sw = &mut self.sweep;
-                        sw.wx += &sw.vx;
-                        sw.wx -= &sw.gap_v;
-                    }
+            if let Some(p) = self.terminal_at[k]
+                && k > 0
+            {
+                if set.gapped {
+                    self.sweep.gap_v.copy_from(&self.sweep.vx);
+                }
+                self.add_terminal(p, k);
+                if set.gapped {
+                    // the terminal gradient enters W_x too
+                    let sw = &mut self.sweep;
+                    sw.wx += &sw.vx;
+                    sw.wx -= &sw.gap_v;
                 }
             }
             if !self.sweep.vx.iter().all(|v| v.is_finite()) {

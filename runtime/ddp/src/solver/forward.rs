@@ -45,11 +45,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             }
             alpha *= 0.5;
         }
-        if infeasible {
-            if let Some((a, _)) = best {
-                // redo the best rollout so the trial buffers hold it
-                let _ = self.rollout(a);
-            }
+        if infeasible && let Some((a, _)) = best {
+            // redo the best rollout so the trial buffers hold it
+            let _ = self.rollout(a);
         }
         best
     }
