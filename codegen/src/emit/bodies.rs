@@ -1,5 +1,6 @@
 //! The straight-line bodies: one `mod NAME_impl` per compiled function, its
-//! statements in `#[inline(never)]` chunks of at most [`CHUNK`] statements,
+//! statements in `#[inline(never)]` chunks of at most [`CHUNK`] statements
+//! (in unoptimized builds a vector statement counting as its lane count),
 //! values crossing chunks in the caller-owned scratch array, single-use
 //! values inlined into their user's expression (to [`MAX_DEPTH`] levels),
 //! `a*b+c` as fused multiply-add. No name from the model reaches this text.
@@ -64,10 +65,23 @@ pub(super) fn emit_program(name: &str, p: &LaneProgram) -> (String, usize, usize
     let order: Vec<usize> = (0..m).filter(|&k| mat[k]).collect();
     let mut chunk_of = vec![usize::MAX; m];
     let mut local = vec![0u32; m];
+    // chunks of at most CHUNK statement weights; in unoptimized builds a
+    // vector statement weighs its lane count (its temporaries are that much
+    // wider), which bounds their stack frames as scalar chunks are bounded
+    let vector_weight = if optimized() { 1 } else { p.width };
+    let mut starts = vec![0usize];
+    let mut used = 0usize;
     for (s, &k) in order.iter().enumerate() {
-        chunk_of[k] = s / CHUNK;
-        local[k] = (s % CHUNK) as u32;
+        let weight = if k < ms { 1 } else { vector_weight };
+        if used + weight > CHUNK && used > 0 {
+            starts.push(s);
+            used = 0;
+        }
+        used += weight;
+        chunk_of[k] = starts.len() - 1;
+        local[k] = (s - starts[starts.len() - 1]) as u32;
     }
+    starts.push(order.len());
     // which materialized values are used in another chunk: scratch slots
     // (one f64 for a scalar, LANES for a vector)
     let mut slot = vec![u32::MAX; m];
@@ -97,7 +111,7 @@ pub(super) fn emit_program(name: &str, p: &LaneProgram) -> (String, usize, usize
         local: &local,
         slot: &slot,
     };
-    let nchunks = order.len().div_ceil(CHUNK);
+    let nchunks = if order.is_empty() { 0 } else { starts.len() - 1 };
     let mut text = String::new();
     let _ = writeln!(
         text,
@@ -118,7 +132,7 @@ pub(super) fn emit_program(name: &str, p: &LaneProgram) -> (String, usize, usize
             text,
             "#[inline(never)]\nfn c{c}(x: &[f64; NI], y: &mut [f64; NO], w: &mut [f64; super::NW]) {{"
         );
-        for &k in &order[c * CHUNK..((c + 1) * CHUNK).min(order.len())] {
+        for &k in &order[starts[c]..starts[c + 1]] {
             buf.clear();
             ctx.expr(c, k, true, &mut buf);
             let name = if k < ms && slot[k] != u32::MAX {
@@ -167,6 +181,12 @@ pub(super) fn emit_program(name: &str, p: &LaneProgram) -> (String, usize, usize
     }
     text.push_str("y\n}\n}\n");
     (text, order.len(), nslots as usize)
+}
+
+/// Whether the code is compiled with optimizations: cargo's `OPT_LEVEL` of
+/// the build script's target (outside a build script: assumed not).
+fn optimized() -> bool {
+    std::env::var("OPT_LEVEL").is_ok_and(|l| l != "0")
 }
 
 /// The nodes of a lane program in one index space: scalar instructions
