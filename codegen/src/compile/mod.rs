@@ -6,6 +6,7 @@
 pub mod ad;
 pub mod functions;
 pub mod ir;
+pub mod lane_program;
 pub mod lanes;
 pub mod program;
 pub mod task;

@@ -111,7 +111,11 @@ pub(super) fn emit_program(name: &str, p: &LaneProgram) -> (String, usize, usize
         local: &local,
         slot: &slot,
     };
-    let nchunks = if order.is_empty() { 0 } else { starts.len() - 1 };
+    let nchunks = if order.is_empty() {
+        0
+    } else {
+        starts.len() - 1
+    };
     let mut text = String::new();
     let _ = writeln!(
         text,
