@@ -2,6 +2,10 @@
 //! [`Program`]s: primal dynamics, and their first and second derivatives by
 //! AD on the IR.
 //!
+//! The derivative functions with an analytical route (the world-frame
+//! recursions of [`crate::dynamics::rnea_derivs`]) are traced both ways and
+//! the program with fewer operations is kept ([`Route`]).
+//!
 //! Layouts (shared by the generated code and the interpreted generic
 //! backend): inputs are the concatenation of the listed vectors; outputs are
 //! the concatenation of the listed blocks, matrices column-major.
@@ -10,6 +14,7 @@ use crate::compile::ad;
 use crate::compile::ir::{NodeId, Sym, trace};
 use crate::compile::program::Program;
 use crate::dynamics::algo::{self, ContactRow, Workspace};
+use crate::dynamics::rnea_derivs::{self, WorldWorkspace};
 use crate::model::Model;
 
 /// A compiled function.
@@ -176,14 +181,60 @@ impl Function {
     }
 }
 
-/// Traces `f` for `model` with `contacts` active into a program. The task
-/// functions' frames are `contacts` (all three axes) then the model's
-/// extra frames ([`Model::frames`]).
+/// How a derivative function is traced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Route {
+    /// The primal algorithm traced, then AD on the IR.
+    Ad,
+    /// The world-frame analytical derivatives traced
+    /// ([`crate::dynamics::rnea_derivs`]); only for the functions of
+    /// [`Function::has_analytic_route`].
+    Analytic,
+}
+
+impl Function {
+    /// Whether `f` can be traced by [`Route::Analytic`].
+    pub fn has_analytic_route(self) -> bool {
+        matches!(
+            self,
+            Function::RneaDerivatives
+                | Function::ContactIdDerivatives
+                | Function::ImpactDerivatives
+        )
+    }
+}
+
+/// Traces `f` for `model` with `contacts` active into a program: for the
+/// functions with an analytical route, whichever of [`Route::Ad`] and
+/// [`Route::Analytic`] gives fewer operations. The task functions' frames
+/// are `contacts` (all three axes) then the model's extra frames
+/// ([`Model::frames`]).
 ///
 /// # Panics
 /// When a model frame names a link the model does not have (the loader
 /// checks this).
 pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
+    if f.has_analytic_route() {
+        let an = build_route(model, contacts, f, Route::Analytic);
+        let ad = build_route(model, contacts, f, Route::Ad);
+        return if an.counts().total() <= ad.counts().total() {
+            an
+        } else {
+            ad
+        };
+    }
+    build_route(model, contacts, f, Route::Ad)
+}
+
+/// Traces `f` by `route` ([`Route::Analytic`] falls back to [`Route::Ad`]
+/// for a function without an analytical route); see [`build`].
+///
+/// # Panics
+/// As [`build`].
+pub fn build_route(model: &Model, contacts: &[ContactRow], f: Function, route: Route) -> Program {
+    if route == Route::Analytic && f.has_analytic_route() {
+        return analytic_function(model, contacts, f);
+    }
     if matches!(f, Function::TaskKinematics | Function::TaskHess) {
         let sites: Vec<_> = contacts
             .iter()
@@ -303,6 +354,54 @@ pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
         _ => outs,
     };
     Program::extract(&g, ni, &outputs)
+}
+
+/// `f` traced through the analytical recursions.
+fn analytic_function(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
+    let n = model.nv();
+    let r: usize = contacts.iter().map(|c| c.axes.count()).sum();
+    let ni: usize = f.inputs(n, r).iter().map(|x| x.1).sum();
+    let (outs, g) = trace(|| {
+        let x: Vec<Sym> = (0..ni).map(Sym::input).collect();
+        let mut ws = WorldWorkspace::<Sym>::new(model);
+        let zero = <Sym as crate::Scalar>::zero();
+        let (q, second, third) = (&x[..n], &x[n..2 * n], &x[2 * n..3 * n]);
+        let mut o = vec![zero; 2 * n * n];
+        let (tq, tv) = o.split_at_mut(n * n);
+        match f {
+            Function::RneaDerivatives => {
+                rnea_derivs::rnea_derivatives(model, &mut ws, q, second, third, tq, tv);
+            }
+            Function::ContactIdDerivatives => {
+                let mut acc = vec![zero; 2 * r * n];
+                let (aq, av) = acc.split_at_mut(r * n);
+                let lam = &x[3 * n..];
+                rnea_derivs::contact_id_derivatives(
+                    model,
+                    &mut ws,
+                    q,
+                    second,
+                    third,
+                    contacts,
+                    lam,
+                    [tq, tv, aq, av],
+                );
+                o.extend_from_slice(&acc);
+            }
+            Function::ImpactDerivatives => {
+                let mut vel = vec![zero; r * n];
+                let imp = &x[3 * n..];
+                rnea_derivs::impact_derivatives(
+                    model, &mut ws, q, second, third, contacts, imp, tq, &mut vel,
+                );
+                o.truncate(n * n);
+                o.extend_from_slice(&vel);
+            }
+            _ => unreachable!("no analytical route"),
+        }
+        o.into_iter().map(|s| s.0).collect::<Vec<NodeId>>()
+    });
+    Program::extract(&g, ni, &outs)
 }
 
 /// The contact and impact residual functions. Both residuals are the

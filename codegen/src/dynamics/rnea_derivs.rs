@@ -1,0 +1,500 @@
+//! World-frame analytical derivatives of inverse dynamics (Carpentier &
+//! Mansard, "Analytical derivatives of rigid body dynamics algorithms", RSS
+//! 2018), written once over any [`Scalar`] for this crate's 1-DoF joints:
+//! `∂τ/∂q`, `∂τ/∂v` of `τ = RNEA(q, v, a) - Jcᵀ λ`, and the q- and
+//! v-Jacobians of the contact points' accelerations `Jc a + Jċ v` and
+//! velocities `Jc u`.
+//!
+//! Every spatial quantity is in world coordinates about the world origin,
+//! so subtree sums need no transforms. With `S_k` joint `k`'s world motion
+//! axis, `λ(k)` its parent and `j ⪰ k` a body in `k`'s subtree:
+//! - `v_j = Σ_{m⪯j} S_m q̇_m`, `a_j = a_0 + Σ_{m⪯j} (S_m q̈_m + d_m q̇_m)`
+//!   with `a_0 = +g ẑ` (gravity as a base acceleration, as [`crate::algo::rnea`]);
+//! - `d_k = v_λ(k) × S_k`, `e_k = a_λ(k) × S_k + v_λ(k) × d_k`;
+//! - `∂v_j/∂q_k = S_k × v_j + d_k`, `∂a_j/∂q_k = S_k × a_j + e_k + d_k × v_j`,
+//!   `∂v_j/∂q̇_k = S_k`, `∂a_j/∂q̇_k = 2 d_k + S_k × v_j`: the subtree moves
+//!   rigidly (`S_k ×`) plus a part that is the same for the whole subtree.
+//!
+//! A body force `f_j = I_j a_j + v_j ×* I_j v_j` then varies as `S_k ×* f_j`
+//! (rigid) plus `I_j δa + İ_j δv + δv ×* h_j` (`İ_j = v_j ×* I_j - I_j v_j ×`
+//! the inertia's rate, `h_j = I_j v_j`). With the subtree sums `I^C`, `İ^C`,
+//! `H^C`, `F^C` and `τ_i = S_iᵀ F^C_i`, the rigid parts cancel against
+//! `∂S_i/∂q_k = S_k × S_i` for `k ⪯ i`, leaving
+//! - `∂τ_i/∂q_k = u_i·e_k + w_i·d_k`, `∂τ_i/∂q̇_k = 2 u_i·d_k + w_i·S_k` for
+//!   `k ⪯ i`, with `u_i = I^C_i S_i`, `w_i = İ^C_i S_i - S_i ×* H^C_i`;
+//! - `∂τ_i/∂q_k = S_i·(S_k ×* F^C_k + I^C_k e_k + İ^C_k d_k + d_k ×* H^C_k)`,
+//!   `∂τ_i/∂q̇_k = S_i·(2 I^C_k d_k + İ^C_k S_k + S_k ×* H^C_k)` for `i ≺ k`.
+//!
+//! A contact force `λ` (world, constant) at a moving point `p` does not
+//! rotate with the body: its spatial force `(p × λ, λ)` varies as `S_k ×*`
+//! of itself minus `(p × (ω_k × λ), ω_k × λ)`, which enters through the
+//! subtree sums `σ = Σ p·λ`, `P = Σ λ pᵀ`, `Λ = Σ λ`.
+
+use crate::dynamics::algo::{ContactRow, Workspace, kinematics};
+use crate::dynamics::scalar::Scalar;
+use crate::dynamics::spatial::{
+    Force, Inertia, M3, Motion, Placement, V3, add, cross, dot, mat_t_vec, mat_vec, scale, sub,
+    v3_const, v3_zero,
+};
+use crate::model::{JointKind, Model};
+use rbdgen_runtime::GRAVITY;
+
+/// The rate of a world-frame spatial inertia under its body's motion (the
+/// mass does not change): first-moment rate `h` and rotational rate `i`
+/// (symmetric), so `İ x = (i ω + h × ν, -h × ω)` for `x = (ω, ν)`.
+#[derive(Clone, Copy, Debug)]
+pub struct InertiaRate<S> {
+    /// Rate of the first moment `m c`.
+    pub h: V3<S>,
+    /// Rate of the rotational inertia about the origin (symmetric).
+    pub i: M3<S>,
+}
+
+impl<S: Scalar> InertiaRate<S> {
+    /// The zero rate.
+    pub fn zero() -> Self {
+        InertiaRate {
+            h: v3_zero(),
+            i: [v3_zero(); 3],
+        }
+    }
+
+    /// `v ×* I - I v×` for the world inertia `inertia` moving with `v`.
+    pub fn of(inertia: &Inertia<S>, v: Motion<S>) -> Self {
+        let (w, nu, c1) = (v.w, v.v, inertia.h);
+        let h = add(scale(inertia.m, nu), cross(w, c1));
+        // m = [ω]× Ī, column j = ω × Ī_j (Ī symmetric); rate = m + mᵀ
+        // - (c1 νᵀ + ν c1ᵀ) + 2 (ν·c1) 1
+        let cols = [
+            cross(w, inertia.i[0]),
+            cross(w, inertia.i[1]),
+            cross(w, inertia.i[2]),
+        ];
+        let nc = dot(nu, c1);
+        let mut i = [v3_zero(); 3];
+        for r in 0..3 {
+            for c in r..3 {
+                let e = if r == c {
+                    let two = S::constant(2.0);
+                    two * (cols[r][r] + nc - c1[r] * nu[r])
+                } else {
+                    (cols[c][r] + cols[r][c]) - (c1[r] * nu[c] + nu[r] * c1[c])
+                };
+                i[r][c] = e;
+                i[c][r] = e;
+            }
+        }
+        InertiaRate { h, i }
+    }
+
+    /// `self + o`.
+    pub fn add(&self, o: &Self) -> Self {
+        let mut i = self.i;
+        for (row, orow) in i.iter_mut().zip(&o.i) {
+            *row = add(*row, *orow);
+        }
+        InertiaRate {
+            h: add(self.h, o.h),
+            i,
+        }
+    }
+
+    /// `İ x`.
+    pub fn apply(&self, x: Motion<S>) -> Force<S> {
+        Force {
+            n: add(mat_vec(&self.i, x.w), cross(self.h, x.v)),
+            f: cross(x.w, self.h),
+        }
+    }
+}
+
+/// A body inertia (body frame) in world coordinates at placement `x`, its
+/// rotational part computed on one triangle.
+fn world_inertia<S: Scalar>(c: &Inertia<f64>, x: &Placement<S>) -> Inertia<S> {
+    let body = Inertia::<S>::constant(c);
+    let h = mat_vec(&x.r, body.h);
+    // a = R I, then (a Rᵀ)[r][c] = a_r · R_c on the upper triangle
+    let a: M3<S> = [
+        mat_t_vec(&body.i, x.r[0]),
+        mat_t_vec(&body.i, x.r[1]),
+        mat_t_vec(&body.i, x.r[2]),
+    ];
+    let p = x.p;
+    let diag = (dot(h, p) + dot(h, p)) + body.m * dot(p, p);
+    let mut i = [v3_zero(); 3];
+    for r in 0..3 {
+        for cc in r..3 {
+            let mut e = dot(a[r], x.r[cc]) - (h[r] * p[cc] + p[r] * h[cc]) - body.m * p[r] * p[cc];
+            if r == cc {
+                e += diag;
+            }
+            i[r][cc] = e;
+            i[cc][r] = e;
+        }
+    }
+    Inertia {
+        m: body.m,
+        h: add(h, scale(body.m, p)),
+        i,
+    }
+}
+
+/// The world-frame quantities of one evaluation, one entry per body
+/// (after [`contact_id_derivatives`] or [`rnea_derivatives`] ran, the
+/// composites hold subtree sums).
+#[derive(Clone, Debug)]
+pub struct WorldWorkspace<S> {
+    /// Placements (forward kinematics).
+    pub kin: Workspace<S>,
+    /// World joint axes `S_i`.
+    pub s: Vec<Motion<S>>,
+    /// World body velocities.
+    pub v: Vec<Motion<S>>,
+    /// World body accelerations (gravity offset included when enabled).
+    pub a: Vec<Motion<S>>,
+    /// `d_i = v_λ(i) × S_i`.
+    pub d: Vec<Motion<S>>,
+    /// `e_i = a_λ(i) × S_i + v_λ(i) × d_i`.
+    pub e: Vec<Motion<S>>,
+    /// Subtree inertias.
+    pub ic: Vec<Inertia<S>>,
+    /// Subtree inertia rates.
+    pub idot: Vec<InertiaRate<S>>,
+    /// Subtree momenta.
+    pub hc: Vec<Force<S>>,
+    /// Subtree forces (contact forces subtracted).
+    pub fc: Vec<Force<S>>,
+    /// Subtree sums of `p·λ` over contacts.
+    pub sigma: Vec<S>,
+    /// Subtree sums of `λ pᵀ` over contacts.
+    pub pl: Vec<M3<S>>,
+    /// Subtree sums of `λ` over contacts.
+    pub lam: Vec<V3<S>>,
+}
+
+impl<S: Scalar> WorldWorkspace<S> {
+    /// A workspace for `model`.
+    pub fn new(model: &Model) -> Self {
+        let n = model.nv();
+        WorldWorkspace {
+            kin: Workspace::new(model),
+            s: vec![Motion::zero(); n],
+            v: vec![Motion::zero(); n],
+            a: vec![Motion::zero(); n],
+            d: vec![Motion::zero(); n],
+            e: vec![Motion::zero(); n],
+            ic: vec![Inertia::zero(); n],
+            idot: vec![InertiaRate::zero(); n],
+            hc: vec![Force::zero(); n],
+            fc: vec![Force::zero(); n],
+            sigma: vec![S::zero(); n],
+            pl: vec![[v3_zero(); 3]; n],
+            lam: vec![v3_zero(); n],
+        }
+    }
+}
+
+/// A contact's world force vector from its rows' entries.
+fn world_rows<S: Scalar>(c: &ContactRow, x: &[S]) -> V3<S> {
+    let mut w = v3_zero::<S>();
+    for (k, ax) in c.axes.indices().enumerate() {
+        w[ax] = x[k];
+    }
+    w
+}
+
+/// `m` at point `p`: the linear velocity (or acceleration) of `p`.
+fn at<S: Scalar>(m: &Motion<S>, p: V3<S>) -> V3<S> {
+    add(m.v, cross(m.w, p))
+}
+
+/// Velocities, accelerations, `d`, `e` and the per-body terms (world).
+fn forward<S: Scalar>(
+    model: &Model,
+    ws: &mut WorldWorkspace<S>,
+    q: &[S],
+    v: &[S],
+    a: &[S],
+    gravity: bool,
+) {
+    let n = model.nv();
+    assert_eq!(q.len(), n, "q has the wrong length");
+    assert_eq!(v.len(), n, "v has the wrong length");
+    assert_eq!(a.len(), n, "a has the wrong length");
+    kinematics(model, &mut ws.kin, q);
+    for (i, b) in model.bodies.iter().enumerate() {
+        let x = ws.kin.x_world[i];
+        let axis = mat_vec(&x.r, v3_const(b.joint.axis()));
+        let s = match b.joint {
+            JointKind::Revolute { .. } => Motion {
+                w: axis,
+                v: cross(x.p, axis),
+            },
+            JointKind::Prismatic { .. } => Motion {
+                w: v3_zero(),
+                v: axis,
+            },
+        };
+        let (vp, ap) = match b.parent {
+            Some(p) => (ws.v[p], ws.a[p]),
+            None => {
+                let g = if gravity { GRAVITY } else { 0.0 };
+                let a0 = Motion {
+                    w: v3_zero(),
+                    v: v3_const([0.0, 0.0, g]),
+                };
+                (Motion::zero(), a0)
+            }
+        };
+        let d = vp.cross_motion(s);
+        let e = ap.cross_motion(s) + vp.cross_motion(d);
+        let vi = vp + s.scale(v[i]);
+        let ai = ap + d.scale(v[i]) + s.scale(a[i]);
+        let inertia = world_inertia(&b.inertia, &x);
+        let h = inertia.apply(vi);
+        ws.fc[i] = inertia.apply(ai) + vi.cross_force(h);
+        ws.hc[i] = h;
+        ws.idot[i] = InertiaRate::of(&inertia, vi);
+        ws.ic[i] = inertia;
+        ws.s[i] = s;
+        ws.v[i] = vi;
+        ws.a[i] = ai;
+        ws.d[i] = d;
+        ws.e[i] = e;
+        ws.sigma[i] = S::zero();
+        ws.pl[i] = [v3_zero(); 3];
+        ws.lam[i] = v3_zero();
+    }
+}
+
+/// Subtracts the contact forces and records their sums on the bodies.
+fn add_contacts<S: Scalar>(ws: &mut WorldWorkspace<S>, contacts: &[ContactRow], lambda: &[S]) {
+    let rows: usize = contacts.iter().map(|c| c.axes.count()).sum();
+    assert_eq!(lambda.len(), rows, "lambda has the wrong length");
+    let mut row0 = 0;
+    for c in contacts {
+        let m = c.axes.count();
+        if let Some(b) = c.site.body {
+            let l = world_rows(c, &lambda[row0..row0 + m]);
+            let p = ws.kin.x_world[b].act_point(v3_const(c.site.point));
+            ws.fc[b] = ws.fc[b]
+                - Force {
+                    n: cross(p, l),
+                    f: l,
+                };
+            ws.sigma[b] += dot(p, l);
+            for (r, row) in ws.pl[b].iter_mut().enumerate() {
+                *row = add(*row, scale(l[r], p));
+            }
+            ws.lam[b] = add(ws.lam[b], l);
+        }
+        row0 += m;
+    }
+}
+
+/// Subtree sums, leaves first.
+fn accumulate<S: Scalar>(model: &Model, ws: &mut WorldWorkspace<S>) {
+    for i in (0..model.nv()).rev() {
+        if let Some(p) = model.bodies[i].parent {
+            ws.ic[p] = ws.ic[p].add(&ws.ic[i]);
+            ws.idot[p] = ws.idot[p].add(&ws.idot[i]);
+            ws.hc[p] = ws.hc[p] + ws.hc[i];
+            ws.fc[p] = ws.fc[p] + ws.fc[i];
+            let si = ws.sigma[i];
+            ws.sigma[p] += si;
+            let pli = ws.pl[i];
+            for (row, r) in ws.pl[p].iter_mut().zip(pli) {
+                *row = add(*row, r);
+            }
+            ws.lam[p] = add(ws.lam[p], ws.lam[i]);
+        }
+    }
+}
+
+/// `a·f` for a force-like `a` and motion-like `m`.
+fn pair<S: Scalar>(f: &Force<S>, m: &Motion<S>) -> S {
+    m.dot_force(*f)
+}
+
+/// The torque Jacobians from the accumulated workspace.
+fn torque_jacobians<S: Scalar>(model: &Model, ws: &WorldWorkspace<S>, dq: &mut [S], dv: &mut [S]) {
+    let n = model.nv();
+    assert_eq!(dq.len(), n * n, "dtau/dq has the wrong size");
+    assert_eq!(dv.len(), n * n, "dtau/dv has the wrong size");
+    dq.iter_mut().for_each(|x| *x = S::zero());
+    dv.iter_mut().for_each(|x| *x = S::zero());
+    let two = S::constant(2.0);
+    // column k, rows i ⪯ k: S_i · (the subtree-of-k force variations)
+    for k in 0..n {
+        let (s, d, e) = (ws.s[k], ws.d[k], ws.e[k]);
+        let (ic, idot, hc) = (&ws.ic[k], &ws.idot[k], ws.hc[k]);
+        let w = s.w;
+        let contact = Force {
+            n: sub(scale(ws.sigma[k], w), mat_vec(&ws.pl[k], w)),
+            f: cross(w, ws.lam[k]),
+        };
+        let fq =
+            s.cross_force(ws.fc[k]) + ic.apply(e) + idot.apply(d) + d.cross_force(hc) + contact;
+        let id = ic.apply(d);
+        let fv = Force {
+            n: scale(two, id.n),
+            f: scale(two, id.f),
+        } + idot.apply(s)
+            + s.cross_force(hc);
+        let mut j = Some(k);
+        while let Some(i) = j {
+            dq[i + n * k] = pair(&fq, &ws.s[i]);
+            dv[i + n * k] = pair(&fv, &ws.s[i]);
+            j = model.bodies[i].parent;
+        }
+    }
+    // row i, columns k ≺ i: u_i · e_k + w_i · d_k (+ contact term)
+    for i in 0..n {
+        let s = ws.s[i];
+        let u = ws.ic[i].apply(s);
+        let u2 = Force {
+            n: scale(two, u.n),
+            f: scale(two, u.f),
+        };
+        let hs = s.cross_force(ws.hc[i]);
+        let w = ws.idot[i].apply(s) - hs;
+        let z = add(
+            sub(scale(ws.sigma[i], s.w), mat_t_vec(&ws.pl[i], s.w)),
+            cross(ws.lam[i], s.v),
+        );
+        let mut j = model.bodies[i].parent;
+        while let Some(k) = j {
+            dq[i + n * k] = pair(&u, &ws.e[k]) + pair(&w, &ws.d[k]) + dot(z, ws.s[k].w);
+            dv[i + n * k] = pair(&u2, &ws.d[k]) + pair(&w, &ws.s[k]);
+            j = model.bodies[k].parent;
+        }
+    }
+}
+
+/// `∂τ/∂q`, `∂τ/∂v` of `τ = RNEA(q, v, a)`, column-major `nv × nv`
+/// (`dq[i + nv j] = ∂τ_i/∂q_j`).
+pub fn rnea_derivatives<S: Scalar>(
+    model: &Model,
+    ws: &mut WorldWorkspace<S>,
+    q: &[S],
+    v: &[S],
+    a: &[S],
+    dq: &mut [S],
+    dv: &mut [S],
+) {
+    forward(model, ws, q, v, a, true);
+    accumulate(model, ws);
+    torque_jacobians(model, ws, dq, dv);
+}
+
+/// The contact inverse-dynamics residual's Jacobians: `∂τ_c/∂q`, `∂τ_c/∂v`
+/// (`nv × nv`) of `τ_c = RNEA(q, v, a) - Jcᵀ λ` and `∂a_c/∂q`, `∂a_c/∂v`
+/// (`rows × nv`) of `a_c = Jc a + Jċ v`, all column-major.
+#[allow(clippy::too_many_arguments)]
+pub fn contact_id_derivatives<S: Scalar>(
+    model: &Model,
+    ws: &mut WorldWorkspace<S>,
+    q: &[S],
+    v: &[S],
+    a: &[S],
+    contacts: &[ContactRow],
+    lambda: &[S],
+    out: [&mut [S]; 4],
+) {
+    let [dtq, dtv, daq, dav] = out;
+    forward(model, ws, q, v, a, true);
+    add_contacts(ws, contacts, lambda);
+    accumulate(model, ws);
+    torque_jacobians(model, ws, dtq, dtv);
+    contact_acceleration_jacobians(model, ws, contacts, daq, dav);
+}
+
+/// The impact residual's q-Jacobians: `∂(H d - Jcᵀ Λ)/∂q` (`nv × nv`) and
+/// `∂(Jc u)/∂q` (`rows × nv`), column-major.
+#[allow(clippy::too_many_arguments)]
+pub fn impact_derivatives<S: Scalar>(
+    model: &Model,
+    ws: &mut WorldWorkspace<S>,
+    q: &[S],
+    d: &[S],
+    u: &[S],
+    contacts: &[ContactRow],
+    impulse: &[S],
+    dtau_dq: &mut [S],
+    dvel_dq: &mut [S],
+) {
+    let n = model.nv();
+    let zero = vec![S::zero(); n];
+    let mut unused = vec![S::zero(); n * n];
+    forward(model, ws, q, &zero, d, false);
+    add_contacts(ws, contacts, impulse);
+    accumulate(model, ws);
+    torque_jacobians(model, ws, dtau_dq, &mut unused);
+    // the contact points' velocities with v = u
+    assert_eq!(u.len(), n, "u has the wrong length");
+    for (i, b) in model.bodies.iter().enumerate() {
+        let vp = b.parent.map_or(Motion::zero(), |p| ws.v[p]);
+        ws.d[i] = vp.cross_motion(ws.s[i]);
+        ws.v[i] = vp + ws.s[i].scale(u[i]);
+    }
+    let rows: usize = contacts.iter().map(|c| c.axes.count()).sum();
+    assert_eq!(dvel_dq.len(), rows * n, "dvel/dq has the wrong size");
+    dvel_dq.iter_mut().for_each(|x| *x = S::zero());
+    let mut row0 = 0;
+    for c in contacts {
+        if let Some(b) = c.site.body {
+            let p = ws.kin.x_world[b].act_point(v3_const(c.site.point));
+            let pd = at(&ws.v[b], p);
+            let mut j = Some(b);
+            while let Some(k) = j {
+                let col = add(cross(ws.s[k].w, pd), at(&ws.d[k], p));
+                for (m, ax) in c.axes.indices().enumerate() {
+                    dvel_dq[row0 + m + rows * k] = col[ax];
+                }
+                j = model.bodies[k].parent;
+            }
+        }
+        row0 += c.axes.count();
+    }
+}
+
+/// `∂a_c/∂q`, `∂a_c/∂v` of the contact points' classical accelerations
+/// (after the forward pass): with `ṗ` and `p̈` the point's velocity and
+/// acceleration (gravity offset included), `∂p̈/∂q_k = ω_k × p̈ + e_k(p) +
+/// 2 d_k.ω × ṗ` and `∂p̈/∂q̇_k = 2 (d_k(p) + ω_k × ṗ)` for `k ⪯ body`.
+fn contact_acceleration_jacobians<S: Scalar>(
+    model: &Model,
+    ws: &WorldWorkspace<S>,
+    contacts: &[ContactRow],
+    daq: &mut [S],
+    dav: &mut [S],
+) {
+    let n = model.nv();
+    let rows: usize = contacts.iter().map(|c| c.axes.count()).sum();
+    assert_eq!(daq.len(), rows * n, "dacc/dq has the wrong size");
+    assert_eq!(dav.len(), rows * n, "dacc/dv has the wrong size");
+    daq.iter_mut().for_each(|x| *x = S::zero());
+    dav.iter_mut().for_each(|x| *x = S::zero());
+    let two = S::constant(2.0);
+    let mut row0 = 0;
+    for c in contacts {
+        if let Some(b) = c.site.body {
+            let p = ws.kin.x_world[b].act_point(v3_const(c.site.point));
+            let (vb, ab) = (&ws.v[b], &ws.a[b]);
+            let pd = at(vb, p);
+            let pdd = add(at(ab, p), cross(vb.w, pd));
+            let mut j = Some(b);
+            while let Some(k) = j {
+                let (s, d, e) = (&ws.s[k], &ws.d[k], &ws.e[k]);
+                let cq = add(add(cross(s.w, pdd), at(e, p)), scale(two, cross(d.w, pd)));
+                let cv = scale(two, add(at(d, p), cross(s.w, pd)));
+                for (m, ax) in c.axes.indices().enumerate() {
+                    daq[row0 + m + rows * k] = cq[ax];
+                    dav[row0 + m + rows * k] = cv[ax];
+                }
+                j = model.bodies[k].parent;
+            }
+        }
+        row0 += c.axes.count();
+    }
+}
