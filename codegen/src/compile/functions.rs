@@ -14,7 +14,7 @@ use crate::compile::ad;
 use crate::compile::ir::{NodeId, Sym, trace};
 use crate::compile::program::Program;
 use crate::dynamics::algo::{self, ContactRow, Workspace};
-use crate::dynamics::rnea_derivs::{self, WorldWorkspace};
+use crate::dynamics::rnea_derivs::{self, Residual};
 use crate::model::Model;
 
 /// A compiled function.
@@ -186,9 +186,8 @@ impl Function {
 pub enum Route {
     /// The primal algorithm traced, then AD on the IR.
     Ad,
-    /// The world-frame analytical derivatives traced
-    /// ([`crate::dynamics::rnea_derivs`]); only for the functions of
-    /// [`Function::has_analytic_route`].
+    /// The world-frame analytical derivatives traced (only the functions
+    /// of [`Function::has_analytic_route`]).
     Analytic,
 }
 
@@ -215,13 +214,9 @@ impl Function {
 /// checks this).
 pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
     if f.has_analytic_route() {
-        let an = build_route(model, contacts, f, Route::Analytic);
-        let ad = build_route(model, contacts, f, Route::Ad);
-        return if an.counts().total() <= ad.counts().total() {
-            an
-        } else {
-            ad
-        };
+        let routes = [Route::Analytic, Route::Ad].map(|r| build_route(model, contacts, f, r));
+        let best = routes.into_iter().min_by_key(|p| p.counts().total());
+        return best.expect("two routes");
     }
     build_route(model, contacts, f, Route::Ad)
 }
@@ -358,47 +353,16 @@ pub fn build_route(model: &Model, contacts: &[ContactRow], f: Function, route: R
 
 /// `f` traced through the analytical recursions.
 fn analytic_function(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
-    let n = model.nv();
     let r: usize = contacts.iter().map(|c| c.axes.count()).sum();
-    let ni: usize = f.inputs(n, r).iter().map(|x| x.1).sum();
+    let ni: usize = f.inputs(model.nv(), r).iter().map(|x| x.1).sum();
+    let which = match f {
+        Function::RneaDerivatives => Residual::Rnea,
+        Function::ContactIdDerivatives => Residual::ContactId,
+        _ => Residual::Impact,
+    };
     let (outs, g) = trace(|| {
         let x: Vec<Sym> = (0..ni).map(Sym::input).collect();
-        let mut ws = WorldWorkspace::<Sym>::new(model);
-        let zero = <Sym as crate::Scalar>::zero();
-        let (q, second, third) = (&x[..n], &x[n..2 * n], &x[2 * n..3 * n]);
-        let mut o = vec![zero; 2 * n * n];
-        let (tq, tv) = o.split_at_mut(n * n);
-        match f {
-            Function::RneaDerivatives => {
-                rnea_derivs::rnea_derivatives(model, &mut ws, q, second, third, tq, tv);
-            }
-            Function::ContactIdDerivatives => {
-                let mut acc = vec![zero; 2 * r * n];
-                let (aq, av) = acc.split_at_mut(r * n);
-                let lam = &x[3 * n..];
-                rnea_derivs::contact_id_derivatives(
-                    model,
-                    &mut ws,
-                    q,
-                    second,
-                    third,
-                    contacts,
-                    lam,
-                    [tq, tv, aq, av],
-                );
-                o.extend_from_slice(&acc);
-            }
-            Function::ImpactDerivatives => {
-                let mut vel = vec![zero; r * n];
-                let imp = &x[3 * n..];
-                rnea_derivs::impact_derivatives(
-                    model, &mut ws, q, second, third, contacts, imp, tq, &mut vel,
-                );
-                o.truncate(n * n);
-                o.extend_from_slice(&vel);
-            }
-            _ => unreachable!("no analytical route"),
-        }
+        let o = rnea_derivs::jacobian_blocks(model, contacts, which, &x);
         o.into_iter().map(|s| s.0).collect::<Vec<NodeId>>()
     });
     Program::extract(&g, ni, &outs)

@@ -30,11 +30,15 @@
 //! of itself minus `(p × (ω_k × λ), ω_k × λ)`, which enters through the
 //! subtree sums `σ = Σ p·λ`, `P = Σ λ pᵀ`, `Λ = Σ λ`.
 
+mod points;
+
+pub use points::impact_derivatives;
+
 use crate::dynamics::algo::{ContactRow, Workspace, kinematics};
 use crate::dynamics::scalar::Scalar;
 use crate::dynamics::spatial::{
-    Force, Inertia, M3, Motion, Placement, V3, add, cross, dot, mat_t_vec, mat_vec, scale, sub,
-    v3_const, v3_zero,
+    Force, IDENTITY3, Inertia, M3, Motion, Placement, V3, add, cross, dot, mat_t_vec, mat_vec,
+    scale, sub, v3_const, v3_zero,
 };
 use crate::model::{JointKind, Model};
 use rbdgen_runtime::GRAVITY;
@@ -108,34 +112,88 @@ impl<S: Scalar> InertiaRate<S> {
     }
 }
 
-/// A body inertia (body frame) in world coordinates at placement `x`, its
-/// rotational part computed on one triangle.
-fn world_inertia<S: Scalar>(c: &Inertia<f64>, x: &Placement<S>) -> Inertia<S> {
-    let body = Inertia::<S>::constant(c);
-    let h = mat_vec(&x.r, body.h);
-    // a = R I, then (a Rᵀ)[r][c] = a_r · R_c on the upper triangle
-    let a: M3<S> = [
-        mat_t_vec(&body.i, x.r[0]),
-        mat_t_vec(&body.i, x.r[1]),
-        mat_t_vec(&body.i, x.r[2]),
-    ];
-    let p = x.p;
-    let diag = (dot(h, p) + dot(h, p)) + body.m * dot(p, p);
-    let mut i = [v3_zero(); 3];
-    for r in 0..3 {
-        for cc in r..3 {
-            let mut e = dot(a[r], x.r[cc]) - (h[r] * p[cc] + p[r] * h[cc]) - body.m * p[r] * p[cc];
-            if r == cc {
-                e += diag;
+/// A body inertia split for cheap rotation: mass `m`, centre of mass `c`
+/// (body frame) and the rotational inertia about `c` as `α 1 + Σ β_k e_k
+/// e_kᵀ` over two principal axes `e_k` (the third eigenvalue is `α`).
+struct InertiaForm {
+    m: f64,
+    c: [f64; 3],
+    alpha: f64,
+    terms: [(f64, [f64; 3]); 2],
+}
+
+impl InertiaForm {
+    fn new(b: &Inertia<f64>) -> Self {
+        let m = b.m;
+        let c = if m != 0.0 {
+            b.h.map(|x| x / m)
+        } else {
+            [0.0; 3]
+        };
+        let cc = dot(c, c);
+        let mut ic = b.i;
+        for (r, row) in ic.iter_mut().enumerate() {
+            for (k, e) in row.iter_mut().enumerate() {
+                let id = if r == k { cc } else { 0.0 };
+                *e -= m * (id - c[r] * c[k]);
             }
-            i[r][cc] = e;
-            i[cc][r] = e;
+        }
+        let diagonal = (0..3).all(|r| (0..3).all(|k| r == k || ic[r][k] == 0.0));
+        let (vals, vecs) = if diagonal {
+            ([ic[0][0], ic[1][1], ic[2][2]], IDENTITY3)
+        } else {
+            let e =
+                nalgebra::Matrix3::from_fn(|r, k| 0.5 * (ic[r][k] + ic[k][r])).symmetric_eigen();
+            let col = |k: usize| {
+                [
+                    e.eigenvectors[(0, k)],
+                    e.eigenvectors[(1, k)],
+                    e.eigenvectors[(2, k)],
+                ]
+            };
+            (
+                [e.eigenvalues[0], e.eigenvalues[1], e.eigenvalues[2]],
+                [col(0), col(1), col(2)],
+            )
+        };
+        // α: the eigenvalue repeated most often (a rod or a sphere drops terms)
+        let reps = |k: usize| vals.iter().filter(|v| **v == vals[k]).count();
+        let a = (0..3).max_by_key(|&k| (reps(k), 3 - k)).unwrap_or(0);
+        let (k1, k2) = ((a + 1) % 3, (a + 2) % 3);
+        InertiaForm {
+            m,
+            c,
+            alpha: vals[a],
+            terms: [
+                (vals[k1] - vals[a], vecs[k1]),
+                (vals[k2] - vals[a], vecs[k2]),
+            ],
         }
     }
-    Inertia {
-        m: body.m,
-        h: add(h, scale(body.m, p)),
-        i,
+
+    /// The inertia in world coordinates at placement `x`:
+    /// `α 1 + Σ β_k (R e_k)(R e_k)ᵀ + m ((c_w·c_w) 1 - c_w c_wᵀ)`, one triangle.
+    fn world<S: Scalar>(&self, x: &Placement<S>) -> Inertia<S> {
+        let m = S::constant(self.m);
+        let cw = x.act_point(v3_const(self.c));
+        let h = scale(m, cw);
+        let us = self.terms.map(|(beta, e)| {
+            let u = mat_vec(&x.r, v3_const(e));
+            (scale(S::constant(beta), u), u)
+        });
+        let diag = S::constant(self.alpha) + dot(h, cw);
+        let mut i = [v3_zero(); 3];
+        for r in 0..3 {
+            for k in r..3 {
+                let mut e = us[0].0[r] * us[0].1[k] + us[1].0[r] * us[1].1[k] - h[r] * cw[k];
+                if r == k {
+                    e += diag;
+                }
+                i[r][k] = e;
+                i[k][r] = e;
+            }
+        }
+        Inertia { m, h, i }
     }
 }
 
@@ -250,7 +308,7 @@ fn forward<S: Scalar>(
         let e = ap.cross_motion(s) + vp.cross_motion(d);
         let vi = vp + s.scale(v[i]);
         let ai = ap + d.scale(v[i]) + s.scale(a[i]);
-        let inertia = world_inertia(&b.inertia, &x);
+        let inertia = InertiaForm::new(&b.inertia).world(&x);
         let h = inertia.apply(vi);
         ws.fc[i] = inertia.apply(ai) + vi.cross_force(h);
         ws.hc[i] = h;
@@ -406,95 +464,59 @@ pub fn contact_id_derivatives<S: Scalar>(
     add_contacts(ws, contacts, lambda);
     accumulate(model, ws);
     torque_jacobians(model, ws, dtq, dtv);
-    contact_acceleration_jacobians(model, ws, contacts, daq, dav);
+    points::contact_acceleration_jacobians(model, ws, contacts, daq, dav);
 }
 
-/// The impact residual's q-Jacobians: `∂(H d - Jcᵀ Λ)/∂q` (`nv × nv`) and
-/// `∂(Jc u)/∂q` (`rows × nv`), column-major.
-#[allow(clippy::too_many_arguments)]
-pub fn impact_derivatives<S: Scalar>(
-    model: &Model,
-    ws: &mut WorldWorkspace<S>,
-    q: &[S],
-    d: &[S],
-    u: &[S],
-    contacts: &[ContactRow],
-    impulse: &[S],
-    dtau_dq: &mut [S],
-    dvel_dq: &mut [S],
-) {
-    let n = model.nv();
-    let zero = vec![S::zero(); n];
-    let mut unused = vec![S::zero(); n * n];
-    forward(model, ws, q, &zero, d, false);
-    add_contacts(ws, contacts, impulse);
-    accumulate(model, ws);
-    torque_jacobians(model, ws, dtau_dq, &mut unused);
-    // the contact points' velocities with v = u
-    assert_eq!(u.len(), n, "u has the wrong length");
-    for (i, b) in model.bodies.iter().enumerate() {
-        let vp = b.parent.map_or(Motion::zero(), |p| ws.v[p]);
-        ws.d[i] = vp.cross_motion(ws.s[i]);
-        ws.v[i] = vp + ws.s[i].scale(u[i]);
-    }
-    let rows: usize = contacts.iter().map(|c| c.axes.count()).sum();
-    assert_eq!(dvel_dq.len(), rows * n, "dvel/dq has the wrong size");
-    dvel_dq.iter_mut().for_each(|x| *x = S::zero());
-    let mut row0 = 0;
-    for c in contacts {
-        if let Some(b) = c.site.body {
-            let p = ws.kin.x_world[b].act_point(v3_const(c.site.point));
-            let pd = at(&ws.v[b], p);
-            let mut j = Some(b);
-            while let Some(k) = j {
-                let col = add(cross(ws.s[k].w, pd), at(&ws.d[k], p));
-                for (m, ax) in c.axes.indices().enumerate() {
-                    dvel_dq[row0 + m + rows * k] = col[ax];
-                }
-                j = model.bodies[k].parent;
-            }
-        }
-        row0 += c.axes.count();
-    }
+/// Which residual's Jacobians [`jacobian_blocks`] computes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Residual {
+    /// `x = [q, v, a]` → `[∂τ/∂q, ∂τ/∂v]` ([`rnea_derivatives`]).
+    Rnea,
+    /// `x = [q, v, a, λ]` → `[∂τ_c/∂q, ∂τ_c/∂v, ∂a_c/∂q, ∂a_c/∂v]`
+    /// ([`contact_id_derivatives`]).
+    ContactId,
+    /// `x = [q, d, u, Λ]` → `[∂(H d - Jcᵀ Λ)/∂q, ∂(Jc u)/∂q]`
+    /// ([`impact_derivatives`]).
+    Impact,
 }
 
-/// `∂a_c/∂q`, `∂a_c/∂v` of the contact points' classical accelerations
-/// (after the forward pass): with `ṗ` and `p̈` the point's velocity and
-/// acceleration (gravity offset included), `∂p̈/∂q_k = ω_k × p̈ + e_k(p) +
-/// 2 d_k.ω × ṗ` and `∂p̈/∂q̇_k = 2 (d_k(p) + ω_k × ṗ)` for `k ⪯ body`.
-fn contact_acceleration_jacobians<S: Scalar>(
+/// The Jacobian blocks of `which` at `x`, concatenated column-major blocks
+/// (the layouts of the compiled functions).
+///
+/// # Panics
+/// If `x` is shorter than `3 nv` plus the contact rows (for
+/// [`Residual::Rnea`], exactly `3 nv`).
+pub fn jacobian_blocks<S: Scalar>(
     model: &Model,
-    ws: &WorldWorkspace<S>,
     contacts: &[ContactRow],
-    daq: &mut [S],
-    dav: &mut [S],
-) {
+    which: Residual,
+    x: &[S],
+) -> Vec<S> {
     let n = model.nv();
-    let rows: usize = contacts.iter().map(|c| c.axes.count()).sum();
-    assert_eq!(daq.len(), rows * n, "dacc/dq has the wrong size");
-    assert_eq!(dav.len(), rows * n, "dacc/dv has the wrong size");
-    daq.iter_mut().for_each(|x| *x = S::zero());
-    dav.iter_mut().for_each(|x| *x = S::zero());
-    let two = S::constant(2.0);
-    let mut row0 = 0;
-    for c in contacts {
-        if let Some(b) = c.site.body {
-            let p = ws.kin.x_world[b].act_point(v3_const(c.site.point));
-            let (vb, ab) = (&ws.v[b], &ws.a[b]);
-            let pd = at(vb, p);
-            let pdd = add(at(ab, p), cross(vb.w, pd));
-            let mut j = Some(b);
-            while let Some(k) = j {
-                let (s, d, e) = (&ws.s[k], &ws.d[k], &ws.e[k]);
-                let cq = add(add(cross(s.w, pdd), at(e, p)), scale(two, cross(d.w, pd)));
-                let cv = scale(two, add(at(d, p), cross(s.w, pd)));
-                for (m, ax) in c.axes.indices().enumerate() {
-                    daq[row0 + m + rows * k] = cq[ax];
-                    dav[row0 + m + rows * k] = cv[ax];
-                }
-                j = model.bodies[k].parent;
-            }
+    let r: usize = contacts.iter().map(|c| c.axes.count()).sum();
+    let mut ws = WorldWorkspace::new(model);
+    let (q, second, third) = (&x[..n], &x[n..2 * n], &x[2 * n..3 * n]);
+    let mut o = vec![S::zero(); 2 * n * n];
+    let (tq, tv) = o.split_at_mut(n * n);
+    match which {
+        Residual::Rnea => rnea_derivatives(model, &mut ws, q, second, third, tq, tv),
+        Residual::ContactId => {
+            let mut acc = vec![S::zero(); 2 * r * n];
+            let (aq, av) = acc.split_at_mut(r * n);
+            let lam = &x[3 * n..];
+            let out = [tq, tv, aq, av];
+            contact_id_derivatives(model, &mut ws, q, second, third, contacts, lam, out);
+            o.extend_from_slice(&acc);
         }
-        row0 += c.axes.count();
+        Residual::Impact => {
+            let mut vel = vec![S::zero(); r * n];
+            let imp = &x[3 * n..];
+            impact_derivatives(
+                model, &mut ws, q, second, third, contacts, imp, tq, &mut vel,
+            );
+            o.truncate(n * n);
+            o.extend_from_slice(&vel);
+        }
     }
+    o
 }
