@@ -391,8 +391,15 @@ fn torque_jacobians<S: Scalar>(model: &Model, ws: &WorldWorkspace<S>, dq: &mut [
             n: sub(scale(ws.sigma[k], w), mat_vec(&ws.pl[k], w)),
             f: cross(w, ws.lam[k]),
         };
-        let fq =
-            s.cross_force(ws.fc[k]) + ic.apply(e) + idot.apply(d) + d.cross_force(hc) + contact;
+        // İ d + d ×* H in one: (ī d.ω + d.ω × H.n + (ḣ - H.f) × d.ν, d.ω × (ḣ + H.f))
+        let bd = Force {
+            n: add(
+                add(mat_vec(&idot.i, d.w), cross(d.w, hc.n)),
+                cross(sub(idot.h, hc.f), d.v),
+            ),
+            f: cross(d.w, add(idot.h, hc.f)),
+        };
+        let fq = s.cross_force(ws.fc[k]) + ic.apply(e) + bd + contact;
         let id = ic.apply(d);
         let fv = Force {
             n: scale(two, id.n),
