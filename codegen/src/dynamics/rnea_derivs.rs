@@ -266,6 +266,32 @@ fn at<S: Scalar>(m: &Motion<S>, p: V3<S>) -> V3<S> {
     add(m.v, cross(m.w, p))
 }
 
+/// How many leading bodies form a chain of massless prismatic joints that
+/// every other body descends from and no contact sits on (a floating or
+/// planar root's translations). They only translate the rest of the tree,
+/// and every formula here is covariant, so the pass may run in world axes
+/// about the base's origin: kinematics with those coordinates at zero,
+/// where the root's rotation axes have no linear part.
+fn translation_prefix(model: &Model, contacts: &[ContactRow]) -> usize {
+    let b = &model.bodies;
+    let mut t = 0;
+    while t < b.len()
+        && matches!(b[t].joint, JointKind::Prismatic { .. })
+        && b[t].parent == t.checked_sub(1)
+        && b[t].inertia.m == 0.0
+        && b[t].inertia.h == [0.0; 3]
+        && b[t].inertia.i == [[0.0; 3]; 3]
+        && !contacts.iter().any(|c| c.site.body == Some(t))
+        // body t's only child is t + 1 (and the root is the only root)
+        && b.iter().enumerate().all(|(j, bj)| {
+            j == t + 1 || j == 0 || (bj.parent != Some(t) && bj.parent.is_some())
+        })
+    {
+        t += 1;
+    }
+    t
+}
+
 /// Velocities, accelerations, `d`, `e` and the per-body terms (world).
 fn forward<S: Scalar>(
     model: &Model,
@@ -273,13 +299,19 @@ fn forward<S: Scalar>(
     q: &[S],
     v: &[S],
     a: &[S],
+    contacts: &[ContactRow],
     gravity: bool,
 ) {
     let n = model.nv();
     assert_eq!(q.len(), n, "q has the wrong length");
     assert_eq!(v.len(), n, "v has the wrong length");
     assert_eq!(a.len(), n, "a has the wrong length");
-    kinematics(model, &mut ws.kin, q);
+    // about the floating base's origin: the leading translations zeroed
+    let t = translation_prefix(model, contacts);
+    let qk: Vec<S> = (0..n)
+        .map(|i| if i < t { S::zero() } else { q[i] })
+        .collect();
+    kinematics(model, &mut ws.kin, &qk);
     for (i, b) in model.bodies.iter().enumerate() {
         let x = ws.kin.x_world[i];
         let axis = mat_vec(&x.r, v3_const(b.joint.axis()));
@@ -447,7 +479,7 @@ pub fn rnea_derivatives<S: Scalar>(
     dq: &mut [S],
     dv: &mut [S],
 ) {
-    forward(model, ws, q, v, a, true);
+    forward(model, ws, q, v, a, &[], true);
     accumulate(model, ws);
     torque_jacobians(model, ws, dq, dv);
 }
@@ -467,7 +499,7 @@ pub fn contact_id_derivatives<S: Scalar>(
     out: [&mut [S]; 4],
 ) {
     let [dtq, dtv, daq, dav] = out;
-    forward(model, ws, q, v, a, true);
+    forward(model, ws, q, v, a, contacts, true);
     add_contacts(ws, contacts, lambda);
     accumulate(model, ws);
     torque_jacobians(model, ws, dtq, dtv);

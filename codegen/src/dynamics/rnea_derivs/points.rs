@@ -26,7 +26,7 @@ pub fn impact_derivatives<S: Scalar>(
     let n = model.nv();
     let zero = vec![S::zero(); n];
     let mut unused = vec![S::zero(); n * n];
-    forward(model, ws, q, &zero, d, false);
+    forward(model, ws, q, &zero, d, contacts, false);
     add_contacts(ws, contacts, impulse);
     accumulate(model, ws);
     torque_jacobians(model, ws, dtau_dq, &mut unused);
