@@ -5,8 +5,11 @@
 //! v-Jacobians of the contact points' accelerations `Jc a + Jċ v` and
 //! velocities `Jc u`.
 //!
-//! Every spatial quantity is in world coordinates about the world origin,
-//! so subtree sums need no transforms. With `S_k` joint `k`'s world motion
+//! Every spatial quantity is in one inertial frame, so subtree sums need no
+//! transforms; the formulas are covariant, and the pass runs in the frame
+//! of a floating root's base (world axes about the world origin written
+//! below; gravity and contact forces are rotated in, the contact points'
+//! Jacobians back to world axes). With `S_k` joint `k`'s world motion
 //! axis, `λ(k)` its parent and `j ⪰ k` a body in `k`'s subtree:
 //! - `v_j = Σ_{m⪯j} S_m q̇_m`, `a_j = a_0 + Σ_{m⪯j} (S_m q̈_m + d_m q̇_m)`
 //!   with `a_0 = +g ẑ` (gravity as a base acceleration, as [`crate::algo::rnea`]);
@@ -37,8 +40,8 @@ pub use points::impact_derivatives;
 use crate::dynamics::algo::{ContactRow, Workspace, kinematics};
 use crate::dynamics::scalar::Scalar;
 use crate::dynamics::spatial::{
-    Force, IDENTITY3, Inertia, M3, Motion, Placement, V3, add, cross, dot, mat_t_vec, mat_vec,
-    scale, sub, v3_const, v3_zero,
+    Force, IDENTITY3, Inertia, M3, Motion, Placement, V3, add, cross, dot, m3_const, mat_t_vec,
+    mat_vec, scale, sub, v3_const, v3_zero,
 };
 use crate::model::{JointKind, Model};
 use rbdgen_runtime::GRAVITY;
@@ -197,13 +200,16 @@ impl InertiaForm {
     }
 }
 
-/// The world-frame quantities of one evaluation, one entry per body
+/// The quantities of one evaluation in the pass's frame, one entry per body
 /// (after [`contact_id_derivatives`] or [`rnea_derivatives`] ran, the
 /// composites hold subtree sums).
 #[derive(Clone, Debug)]
 pub struct WorldWorkspace<S> {
-    /// Placements (forward kinematics).
+    /// Placements in the pass's frame (`x_world`; see `frame`).
     pub kin: Workspace<S>,
+    /// The pass's frame: its axes in world coordinates (the identity, or
+    /// the floating base's rotation; its origin is then the base's).
+    pub frame: M3<S>,
     /// World joint axes `S_i`.
     pub s: Vec<Motion<S>>,
     /// World body velocities.
@@ -236,6 +242,7 @@ impl<S: Scalar> WorldWorkspace<S> {
         let n = model.nv();
         WorldWorkspace {
             kin: Workspace::new(model),
+            frame: m3_const(&IDENTITY3),
             s: vec![Motion::zero(); n],
             v: vec![Motion::zero(); n],
             a: vec![Motion::zero(); n],
@@ -266,30 +273,50 @@ fn at<S: Scalar>(m: &Motion<S>, p: V3<S>) -> V3<S> {
     add(m.v, cross(m.w, p))
 }
 
-/// How many leading bodies form a chain of massless prismatic joints that
-/// every other body descends from and no contact sits on (a floating or
-/// planar root's translations). They only translate the rest of the tree,
-/// and every formula here is covariant, so the pass may run in world axes
-/// about the base's origin: kinematics with those coordinates at zero,
-/// where the root's rotation axes have no linear part.
-fn translation_prefix(model: &Model, contacts: &[ContactRow]) -> usize {
+/// The body whose frame the pass runs in: the last of the leading chain
+/// (each body the only child of the one before, the first the only body on
+/// the world) whose earlier members are massless and carry no contact; a
+/// floating root's base. Every formula here is covariant under a rigid
+/// change of frame, and in the base's frame the legs' placements do not
+/// depend on the root's coordinates. `None` (world frame) when several
+/// bodies hang from the world.
+fn base_body(model: &Model, contacts: &[ContactRow]) -> Option<usize> {
     let b = &model.bodies;
-    let mut t = 0;
-    while t < b.len()
-        && matches!(b[t].joint, JointKind::Prismatic { .. })
-        && b[t].parent == t.checked_sub(1)
-        && b[t].inertia.m == 0.0
-        && b[t].inertia.h == [0.0; 3]
-        && b[t].inertia.i == [[0.0; 3]; 3]
-        && !contacts.iter().any(|c| c.site.body == Some(t))
-        // body t's only child is t + 1 (and the root is the only root)
-        && b.iter().enumerate().all(|(j, bj)| {
-            j == t + 1 || j == 0 || (bj.parent != Some(t) && bj.parent.is_some())
-        })
-    {
-        t += 1;
+    if b.is_empty() || b.iter().skip(1).any(|x| x.parent.is_none()) {
+        return None;
     }
-    t
+    let massless = |j: usize| {
+        let i = &b[j].inertia;
+        i.m == 0.0
+            && i.h == [0.0; 3]
+            && i.i == [[0.0; 3]; 3]
+            && !contacts.iter().any(|c| c.site.body == Some(j))
+    };
+    let only_child = |j: usize| {
+        b.iter()
+            .enumerate()
+            .all(|(k, bk)| bk.parent != Some(j) || k == j + 1)
+    };
+    let mut m = 0;
+    while m + 1 < b.len() && massless(m) && only_child(m) && b[m + 1].parent == Some(m) {
+        m += 1;
+    }
+    Some(m)
+}
+
+/// Joint `b`'s axis as a motion in the frame where its body sits at `x`.
+fn axis_motion<S: Scalar>(b: &crate::model::Body, x: &Placement<S>) -> Motion<S> {
+    let axis = mat_vec(&x.r, v3_const(b.joint.axis()));
+    match b.joint {
+        JointKind::Revolute { .. } => Motion {
+            w: axis,
+            v: cross(x.p, axis),
+        },
+        JointKind::Prismatic { .. } => Motion {
+            w: v3_zero(),
+            v: axis,
+        },
+    }
 }
 
 /// Velocities, accelerations, `d`, `e` and the per-body terms (world).
@@ -306,35 +333,42 @@ fn forward<S: Scalar>(
     assert_eq!(q.len(), n, "q has the wrong length");
     assert_eq!(v.len(), n, "v has the wrong length");
     assert_eq!(a.len(), n, "a has the wrong length");
-    // about the floating base's origin: the leading translations zeroed
-    let t = translation_prefix(model, contacts);
-    let qk: Vec<S> = (0..n)
-        .map(|i| if i < t { S::zero() } else { q[i] })
-        .collect();
-    kinematics(model, &mut ws.kin, &qk);
+    kinematics(model, &mut ws.kin, q);
+    let g = if gravity { GRAVITY } else { 0.0 };
+    let mut a0 = Motion {
+        w: v3_zero(),
+        v: v3_const([0.0, 0.0, g]),
+    };
+    ws.frame = m3_const(&IDENTITY3);
+    let base = base_body(model, contacts).unwrap_or(0);
+    let xm = ws.kin.x_world[base];
+    let lead = if base_body(model, contacts).is_some() {
+        // the chain's axes and gravity into the base's frame, placements
+        // relative to the base
+        let lead: Vec<Motion<S>> = (0..base)
+            .map(|j| xm.motion_to_child(axis_motion(&model.bodies[j], &ws.kin.x_world[j])))
+            .collect();
+        ws.frame = xm.r;
+        a0 = xm.motion_to_child(a0);
+        for j in 0..=base {
+            ws.kin.x_world[j] = Placement::identity();
+        }
+        for i in base + 1..n {
+            let p = model.bodies[i]
+                .parent
+                .expect("bodies below the base have parents");
+            ws.kin.x_world[i] = ws.kin.x_world[p].compose(&ws.kin.x_up[i]);
+        }
+        lead
+    } else {
+        Vec::new()
+    };
     for (i, b) in model.bodies.iter().enumerate() {
         let x = ws.kin.x_world[i];
-        let axis = mat_vec(&x.r, v3_const(b.joint.axis()));
-        let s = match b.joint {
-            JointKind::Revolute { .. } => Motion {
-                w: axis,
-                v: cross(x.p, axis),
-            },
-            JointKind::Prismatic { .. } => Motion {
-                w: v3_zero(),
-                v: axis,
-            },
-        };
+        let s = lead.get(i).copied().unwrap_or_else(|| axis_motion(b, &x));
         let (vp, ap) = match b.parent {
             Some(p) => (ws.v[p], ws.a[p]),
-            None => {
-                let g = if gravity { GRAVITY } else { 0.0 };
-                let a0 = Motion {
-                    w: v3_zero(),
-                    v: v3_const([0.0, 0.0, g]),
-                };
-                (Motion::zero(), a0)
-            }
+            None => (Motion::zero(), a0),
         };
         let d = vp.cross_motion(s);
         let e = ap.cross_motion(s) + vp.cross_motion(d);
@@ -365,7 +399,7 @@ fn add_contacts<S: Scalar>(ws: &mut WorldWorkspace<S>, contacts: &[ContactRow], 
     for c in contacts {
         let m = c.axes.count();
         if let Some(b) = c.site.body {
-            let l = world_rows(c, &lambda[row0..row0 + m]);
+            let l = mat_t_vec(&ws.frame, world_rows(c, &lambda[row0..row0 + m]));
             let p = ws.kin.x_world[b].act_point(v3_const(c.site.point));
             ws.fc[b] = ws.fc[b]
                 - Force {

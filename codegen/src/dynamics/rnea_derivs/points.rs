@@ -6,7 +6,7 @@
 use super::{WorldWorkspace, accumulate, add_contacts, at, forward, torque_jacobians};
 use crate::dynamics::algo::ContactRow;
 use crate::dynamics::scalar::Scalar;
-use crate::dynamics::spatial::{Motion, add, cross, scale, v3_const};
+use crate::dynamics::spatial::{Motion, add, cross, mat_vec, scale, v3_const};
 use crate::model::Model;
 
 /// The impact residual's q-Jacobians: `∂(H d - Jcᵀ Λ)/∂q` (`nv × nv`) and
@@ -47,7 +47,7 @@ pub fn impact_derivatives<S: Scalar>(
             let pd = at(&ws.v[b], p);
             let mut j = Some(b);
             while let Some(k) = j {
-                let col = add(cross(ws.s[k].w, pd), at(&ws.d[k], p));
+                let col = mat_vec(&ws.frame, add(cross(ws.s[k].w, pd), at(&ws.d[k], p)));
                 for (m, ax) in c.axes.indices().enumerate() {
                     dvel_dq[row0 + m + rows * k] = col[ax];
                 }
@@ -88,6 +88,8 @@ pub(super) fn contact_acceleration_jacobians<S: Scalar>(
                 let (s, d, e) = (&ws.s[k], &ws.d[k], &ws.e[k]);
                 let cq = add(add(cross(s.w, pdd), at(e, p)), scale(two, cross(d.w, pd)));
                 let cv = scale(two, add(at(d, p), cross(s.w, pd)));
+                // back to world axes
+                let (cq, cv) = (mat_vec(&ws.frame, cq), mat_vec(&ws.frame, cv));
                 for (m, ax) in c.axes.indices().enumerate() {
                     daq[row0 + m + rows * k] = cq[ax];
                     dav[row0 + m + rows * k] = cv[ax];
