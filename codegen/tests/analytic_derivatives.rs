@@ -30,6 +30,11 @@ fn models() -> Vec<Model> {
     .iter()
     .map(|m| load(dir.join(format!("{m}.urdf"))).expect("shipped model loads"))
     .collect();
+    // two arms on a fixed base: several bodies on the world (the pass stays
+    // in world axes), a tilted joint axis, a contact on each tip
+    let file = std::path::Path::new("two_arms.urdf");
+    let sc = parse_sidecar(TWO_ARMS_SIDECAR, file).expect("two-arm sidecar");
+    out.push(load_str(TWO_ARMS_URDF, file, &sc, None).expect("two-arm model loads"));
     for n in [2, 3, 6] {
         let file = std::path::Path::new("pendubot.urdf");
         let sc = parse_sidecar(&pendubot_sidecar(n), file).expect("pendubot sidecar");
@@ -37,6 +42,61 @@ fn models() -> Vec<Model> {
     }
     out
 }
+
+const TWO_ARMS_URDF: &str = r#"<?xml version="1.0"?>
+<robot name="two_arms">
+  <link name="base"/>
+  <joint name="a1" type="revolute">
+    <parent link="base"/><child link="a1_link"/>
+    <origin xyz="0.1 0.2 0.3" rpy="0.3 -0.2 0.1"/><axis xyz="0 0.6 0.8"/>
+    <limit lower="-3" upper="3" effort="10" velocity="10"/>
+  </joint>
+  <link name="a1_link">
+    <inertial><origin xyz="0.1 0 0.4" rpy="0.2 0.1 0"/><mass value="1.3"/>
+      <inertia ixx="0.05" ixy="0.01" ixz="0" iyy="0.06" iyz="0.002" izz="0.02"/></inertial>
+  </link>
+  <joint name="a2" type="prismatic">
+    <parent link="a1_link"/><child link="a2_link"/>
+    <origin xyz="0 0 0.8" rpy="0 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="-1" upper="1" effort="10" velocity="10"/>
+  </joint>
+  <link name="a2_link">
+    <inertial><origin xyz="0 0.1 0.3" rpy="0 0 0"/><mass value="0.7"/>
+      <inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.01"/></inertial>
+  </link>
+  <joint name="b1" type="revolute">
+    <parent link="base"/><child link="b1_link"/>
+    <origin xyz="-0.2 0 0.1" rpy="0 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="-3" upper="3" effort="10" velocity="10"/>
+  </joint>
+  <link name="b1_link">
+    <inertial><origin xyz="0 0 0.5" rpy="0 0 0"/><mass value="1"/>
+      <inertia ixx="0.08" ixy="0" ixz="0" iyy="0.08" iyz="0" izz="0.001"/></inertial>
+  </link>
+  <joint name="b2" type="revolute">
+    <parent link="b1_link"/><child link="b2_link"/>
+    <origin xyz="0 0 1" rpy="0 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="10" velocity="10"/>
+  </joint>
+  <link name="b2_link">
+    <inertial><origin xyz="0 0 0.5" rpy="0 0 0"/><mass value="1"/>
+      <inertia ixx="0.08" ixy="0" ixz="0" iyy="0.08" iyz="0" izz="0.001"/></inertial>
+  </link>
+</robot>
+"#;
+
+const TWO_ARMS_SIDECAR: &str = r#"root = "fixed"
+[[contacts]]
+name = "a_tip"
+link = "a2_link"
+point = [0.0, 0.1, 0.6]
+axes = "xyz"
+[[contacts]]
+name = "b_tip"
+link = "b2_link"
+point = [0.0, 0.0, 1.0]
+axes = "xz"
+"#;
 
 fn rows(model: &Model) -> Vec<ContactRow> {
     resolve_contacts(model, &model.contacts).expect("model contacts resolve")
