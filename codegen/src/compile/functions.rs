@@ -2,6 +2,10 @@
 //! [`Program`]s: primal dynamics, and their first and second derivatives by
 //! AD on the IR.
 //!
+//! The derivative functions with an analytical route (the world-frame
+//! recursions of [`crate::dynamics::rnea_derivs`]) are traced both ways and
+//! the program with fewer operations is kept ([`Route`]).
+//!
 //! Layouts (shared by the generated code and the interpreted generic
 //! backend): inputs are the concatenation of the listed vectors; outputs are
 //! the concatenation of the listed blocks, matrices column-major.
@@ -11,6 +15,7 @@ use crate::compile::ir::{Graph, NodeId, Sym, trace};
 use crate::compile::lanes::{self, Elem, LaneGraph, LaneProgram};
 use crate::compile::program::Program;
 use crate::dynamics::algo::{self, ContactRow, Workspace};
+use crate::dynamics::rnea_derivs::{self, Residual};
 use crate::model::Model;
 
 /// A compiled function.
@@ -177,14 +182,55 @@ impl Function {
     }
 }
 
-/// Traces `f` for `model` with `contacts` active into a program. The task
-/// functions' frames are `contacts` (all three axes) then the model's
-/// extra frames ([`Model::frames`]).
+/// How a derivative function is traced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Route {
+    /// The primal algorithm traced, then AD on the IR.
+    Ad,
+    /// The world-frame analytical derivatives traced (only the functions
+    /// of [`Function::has_analytic_route`]).
+    Analytic,
+}
+
+impl Function {
+    /// Whether `f` can be traced by [`Route::Analytic`].
+    pub fn has_analytic_route(self) -> bool {
+        matches!(
+            self,
+            Function::RneaDerivatives
+                | Function::ContactIdDerivatives
+                | Function::ImpactDerivatives
+        )
+    }
+}
+
+/// Traces `f` for `model` with `contacts` active into a program: for the
+/// functions with an analytical route, whichever of [`Route::Ad`] and
+/// [`Route::Analytic`] gives fewer operations. The task functions' frames
+/// are `contacts` (all three axes) then the model's extra frames
+/// ([`Model::frames`]).
 ///
 /// # Panics
 /// When a model frame names a link the model does not have (the loader
 /// checks this).
 pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
+    if f.has_analytic_route() {
+        let routes = [Route::Analytic, Route::Ad].map(|r| build_route(model, contacts, f, r));
+        let best = routes.into_iter().min_by_key(|p| p.counts().total());
+        return best.expect("two routes");
+    }
+    build_route(model, contacts, f, Route::Ad)
+}
+
+/// Traces `f` by `route` ([`Route::Analytic`] falls back to [`Route::Ad`]
+/// for a function without an analytical route); see [`build`].
+///
+/// # Panics
+/// As [`build`].
+pub fn build_route(model: &Model, contacts: &[ContactRow], f: Function, route: Route) -> Program {
+    if route == Route::Analytic && f.has_analytic_route() {
+        return analytic_function(model, contacts, f);
+    }
     if matches!(f, Function::TaskKinematics | Function::TaskHess) {
         return task_program(model, contacts, f);
     }
@@ -368,6 +414,23 @@ fn trace_function(
         _ => outs.into_iter().map(Elem::Scalar).collect(),
     };
     (g, lg, ni, outputs)
+}
+
+/// `f` traced through the analytical recursions.
+fn analytic_function(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
+    let r: usize = contacts.iter().map(|c| c.axes.count()).sum();
+    let ni: usize = f.inputs(model.nv(), r).iter().map(|x| x.1).sum();
+    let which = match f {
+        Function::RneaDerivatives => Residual::Rnea,
+        Function::ContactIdDerivatives => Residual::ContactId,
+        _ => Residual::Impact,
+    };
+    let (outs, g) = trace(|| {
+        let x: Vec<Sym> = (0..ni).map(Sym::input).collect();
+        let o = rnea_derivs::jacobian_blocks(model, contacts, which, &x);
+        o.into_iter().map(|s| s.0).collect::<Vec<NodeId>>()
+    });
+    Program::extract(&g, ni, &outs)
 }
 
 /// The contact and impact residual functions. Both residuals are the
