@@ -66,14 +66,15 @@ fn a_subset_module_is_smaller_and_has_no_other_function() {
     // same as in the full module (bodies are emitted per function)
     let emitted: Vec<Function> = sub.counts.iter().map(|(f, _)| *f).collect();
     assert_eq!(emitted, set.iter().collect::<Vec<_>>());
-    for ((f, c), (g, s)) in sub.counts.iter().zip(&sub.statements) {
+    for (((f, c), (g, s)), (_, e)) in sub.counts.iter().zip(&sub.statements).zip(&sub.emitted) {
         assert_eq!(f, g);
         let (_, want) = full.counts.iter().find(|(h, _)| h == f).expect("in full");
         assert_eq!(c, want, "{}", f.name());
         let (_, stmts) = full.statements.iter().find(|(h, _)| h == f).unwrap();
         assert_eq!(s, stmts, "{}", f.name());
         assert!(
-            sub.source.contains(&format!("// {:18} {c}\n", f.name())),
+            sub.source
+                .contains(&format!("// {:18} {c}; {e}\n", f.name())),
             "header of {}",
             f.name()
         );

@@ -3,7 +3,7 @@
 //! outputs at random states, on every shipped model and on pendubots.
 
 use rbdgen_codegen::algo::resolve_contacts;
-use rbdgen_codegen::functions::{Function, build, build_lanes};
+use rbdgen_codegen::functions::{Function, build, build_lanes, build_lanes_always};
 use rbdgen_codegen::{Model, load, load_str, parse_sidecar, pendubot};
 use rbdgen_runtime::util::SplitMix64;
 
@@ -35,7 +35,7 @@ fn lane_programs_equal_scalar_programs() {
         let rows = resolve_contacts(&model, &model.contacts).unwrap();
         for (f, width) in Function::ALL.into_iter().flat_map(|f| [(f, 4), (f, 8)]) {
             let scalar = build(&model, &rows, f);
-            let lanes = build_lanes(&model, &rows, f, width);
+            let lanes = build_lanes_always(&model, &rows, f, width);
             assert_eq!(lanes.outputs.len(), scalar.outputs.len(), "{name} {f:?}");
             let mut it = scalar.compile();
             for _ in 0..3 {
@@ -54,6 +54,17 @@ fn lane_programs_equal_scalar_programs() {
                         "{name} {f:?} output {k}: {width} lanes {g}, scalar {want}"
                     );
                 }
+            }
+            // the emitter's choice is one of the two, so it computes the same
+            let chosen = build_lanes(&model, &rows, f, width);
+            let x: Vec<f64> = (0..scalar.n_inputs).map(|_| rng.uniform()).collect();
+            it.run(&x);
+            for (k, g) in chosen.eval(&x).iter().enumerate() {
+                let want = it.output(k);
+                assert!(
+                    (g - want).abs() <= 1e-12 * want.abs().max(1.0),
+                    "{name} {f:?} output {k}: chosen program {g}, scalar {want}"
+                );
             }
             let (s, v) = lanes.ops();
             if !lanes.vinstrs.is_empty() {
@@ -78,7 +89,7 @@ fn lane_program_stats() {
             Function::MrneacHess,
             Function::ContactIdDerivatives,
         ] {
-            let l = build_lanes(&model, &rows, f, 8);
+            let l = build_lanes_always(&model, &rows, f, 8);
             let mut k = [0usize; 5];
             for i in &l.vinstrs {
                 k[match i {

@@ -10,3 +10,4 @@ pub mod lane_program;
 pub mod lanes;
 pub mod program;
 pub mod task;
+mod trace;
