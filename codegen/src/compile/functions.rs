@@ -13,7 +13,7 @@
 use crate::compile::ir::NodeId;
 use crate::compile::lanes::{Elem, LaneProgram};
 use crate::compile::program::Program;
-use crate::compile::trace::{analytic_function, task_program, trace_function};
+use crate::compile::trace::{analytic_function, trace_function};
 use crate::dynamics::algo::ContactRow;
 use crate::model::Model;
 
@@ -230,9 +230,6 @@ pub fn build_route(model: &Model, contacts: &[ContactRow], f: Function, route: R
     if route == Route::Analytic && f.has_analytic_route() {
         return analytic_function(model, contacts, f);
     }
-    if matches!(f, Function::TaskKinematics | Function::TaskHess) {
-        return task_program(model, contacts, f);
-    }
     let (g, _, ni, outs) = trace_function(model, contacts, f, None);
     let outs: Vec<NodeId> = outs
         .iter()
@@ -265,9 +262,6 @@ pub fn build_lanes(
     width: usize,
 ) -> LaneProgram {
     let scalar = build(model, contacts, f);
-    if matches!(f, Function::TaskKinematics | Function::TaskHess) {
-        return LaneProgram::scalar_only(scalar);
-    }
     let (g, lg, ni, outs) = trace_function(model, contacts, f, Some(width));
     let lg = lg.expect("traced with a lane graph");
     let lanes = LaneProgram::extract(&g, &lg, ni, &outs);
@@ -290,9 +284,6 @@ pub fn build_lanes_always(
     f: Function,
     width: usize,
 ) -> LaneProgram {
-    if matches!(f, Function::TaskKinematics | Function::TaskHess) {
-        return LaneProgram::scalar_only(task_program(model, contacts, f));
-    }
     let (g, lg, ni, outs) = trace_function(model, contacts, f, Some(width));
     let lg = lg.expect("traced with a lane graph");
     LaneProgram::extract(&g, &lg, ni, &outs)

@@ -6,18 +6,25 @@
 
 use crate::compile::ad;
 use crate::compile::functions::Function;
-use crate::compile::ir::{Graph, NodeId, Sym, trace};
-use crate::compile::program::Program;
+use crate::compile::ir::{Graph, NodeId, Sym};
+use crate::compile::lanes::{Elem, LaneGraph, LaneTangent};
+use crate::compile::trace::{Layout, forward_any};
 use crate::dynamics::algo::Workspace;
 use crate::dynamics::task::task_kinematics;
 use crate::model::{ContactSite, Model};
 
-/// Traces `f` (a task function) for the frame points `sites`.
-pub(crate) fn build(model: &Model, sites: &[ContactSite], f: Function) -> Program {
+/// Traces `f` (a task function) for the frame points `sites`: the graph,
+/// the lane graph (when given), the input count and the outputs.
+pub(crate) fn trace(
+    model: &Model,
+    sites: &[ContactSite],
+    f: Function,
+    mut lg: Option<LaneGraph>,
+) -> (Graph, Option<LaneGraph>, usize, Vec<Elem>) {
     let n = model.nv();
     let t = 3 * sites.len();
     let ni: usize = f.inputs(n, t).iter().map(|x| x.1).sum();
-    let ((vals, s, ins), mut g) = trace(|| {
+    let ((vals, s, ins), mut g) = crate::compile::ir::trace(|| {
         let x: Vec<Sym> = (0..ni).map(Sym::input).collect();
         let mut ws = Workspace::<Sym>::new(model);
         let zero = <Sym as crate::Scalar>::zero();
@@ -50,25 +57,32 @@ pub(crate) fn build(model: &Model, sites: &[ContactSite], f: Function) -> Progra
         let vals: Vec<NodeId> = pos.iter().chain(&vel).chain(&com).map(|s| s.0).collect();
         (vals, s, x.iter().map(|s| s.0).collect::<Vec<NodeId>>())
     });
-    let q_seeds: Vec<(NodeId, u16)> = (0..n).map(|k| (ins[k], k as u16)).collect();
+    let lay = Layout::new(model, 1, &lg);
+    let q_seeds: Vec<(NodeId, u16)> = (0..n).map(|k| (ins[k], lay.lane(k, 0))).collect();
     let outputs = match s {
-        None => jacobians(&mut g, n, &q_seeds, vals),
-        Some(s) => hessian(&mut g, n, &q_seeds, s, &ins[..2 * n]),
+        None => jacobians(&mut g, &mut lg, (n, &lay), &q_seeds, vals),
+        Some(s) => hessian(&mut g, &mut lg, (n, &lay), &q_seeds, s, &ins[..2 * n]),
     };
-    Program::extract(&g, ni, &outputs)
+    (g, lg, ni, outputs)
 }
 
 /// `[pos, vel, com, pos_dq, vel_dq, com_dq]`, matrices column-major.
-fn jacobians(g: &mut Graph, n: usize, q_seeds: &[(NodeId, u16)], vals: Vec<NodeId>) -> Vec<NodeId> {
+fn jacobians(
+    g: &mut Graph,
+    lg: &mut Option<LaneGraph>,
+    (n, lay): (usize, &Layout),
+    q_seeds: &[(NodeId, u16)],
+    vals: Vec<NodeId>,
+) -> Vec<Elem> {
     let m = vals.len();
-    let tans = ad::forward(g, q_seeds, &vals);
-    let zero = g.constant(0.0);
-    let mut o = vals;
+    let tans = forward_any(g, lg, q_seeds, &vals);
+    let zero = Elem::Scalar(g.constant(0.0));
+    let mut o: Vec<Elem> = vals.into_iter().map(Elem::Scalar).collect();
     o.resize(m + m * n, zero);
     let t = (m - 3) / 2;
     for (i, tan) in tans.iter().enumerate() {
         for &(lane, node) in tan {
-            let j = lane as usize;
+            let j = lay.coord(lane).1;
             // rows of pos_dq, vel_dq: t each; com_dq: 3
             let idx = if i < t {
                 m + i + t * j
@@ -87,17 +101,18 @@ fn jacobians(g: &mut Graph, n: usize, q_seeds: &[(NodeId, u16)], vals: Vec<NodeI
 /// then q lanes over it (qq's lower triangle mirrored from the upper).
 fn hessian(
     g: &mut Graph,
-    n: usize,
+    lg: &mut Option<LaneGraph>,
+    (n, lay): (usize, &Layout),
     q_seeds: &[(NodeId, u16)],
     s: NodeId,
     qv: &[NodeId],
-) -> Vec<NodeId> {
+) -> Vec<Elem> {
     let grad = ad::reverse(g, s, qv);
-    let tq = ad::forward(g, q_seeds, &grad);
-    let zero = g.constant(0.0);
-    let dense = |t: &ad::Tangent, lane: usize| {
+    let tq = forward_any(g, lg, q_seeds, &grad);
+    let zero = Elem::Scalar(g.constant(0.0));
+    let dense = |t: &LaneTangent, k: usize| {
         t.iter()
-            .find(|e| e.0 as usize == lane)
+            .find(|e| e.0 == lay.lane(k, 0))
             .map_or(zero, |e| e.1)
     };
     let mut o = vec![zero; 2 * n * n];

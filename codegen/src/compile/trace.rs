@@ -14,7 +14,7 @@ use crate::model::Model;
 
 /// Forward mode with either engine: scalar tangents ([`ad::forward`]) or
 /// lane vectors ([`lanes::forward`]) when `lg` is given.
-fn forward_any(
+pub(crate) fn forward_any(
     g: &mut Graph,
     lg: &mut Option<LaneGraph>,
     seeds: &[(NodeId, u16)],
@@ -29,8 +29,17 @@ fn forward_any(
     }
 }
 
-pub(super) fn task_program(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
-    {
+/// Traces `f`: the graph, the lane graph (with `lanes`, its width), the
+/// input count and the outputs. The task functions' frames are `contacts`
+/// (all three axes) then the model's extra frames ([`Model::frames`]).
+pub(super) fn trace_function(
+    model: &Model,
+    contacts: &[ContactRow],
+    f: Function,
+    lanes: Option<usize>,
+) -> (Graph, Option<LaneGraph>, usize, Vec<Elem>) {
+    let mut lg = lanes.map(LaneGraph::new);
+    if matches!(f, Function::TaskKinematics | Function::TaskHess) {
         let sites: Vec<_> = contacts
             .iter()
             .map(|c| c.site)
@@ -40,19 +49,8 @@ pub(super) fn task_program(model: &Model, contacts: &[ContactRow], f: Function) 
                     .expect("the loader checked the frames' links")
             }))
             .collect();
-        crate::compile::task::build(model, &sites, f)
+        return crate::compile::task::trace(model, &sites, f, lg);
     }
-}
-
-/// Traces `f` (not a task function): the graph, the lane graph (with
-/// `lanes`, its width), the input count and the outputs.
-pub(super) fn trace_function(
-    model: &Model,
-    contacts: &[ContactRow],
-    f: Function,
-    lanes: Option<usize>,
-) -> (Graph, Option<LaneGraph>, usize, Vec<Elem>) {
-    let mut lg = lanes.map(LaneGraph::new);
     let n = model.nv();
     let r: usize = contacts.iter().map(|c| c.axes.count()).sum();
     let ni: usize = f.inputs(n, r).iter().map(|x| x.1).sum();
@@ -110,7 +108,7 @@ pub(super) fn trace_function(
             | Function::ImpactHess
             | Function::TaskKinematics
             | Function::TaskHess => {
-                unreachable!("traced by residual_function / task::build")
+                unreachable!("traced by residual_function / task::trace")
             }
             Function::Mrneac | Function::MrneacGrad | Function::MrneacHess => {
                 let v = &rest[..n];
@@ -303,13 +301,13 @@ fn residual_function(
 /// (4 without one) so that a
 /// subtree's lanes share vector blocks (the lane numbers are free: only the
 /// outputs' placement reads them).
-struct Layout {
+pub(crate) struct Layout {
     first: Vec<u16>,
     coord: std::collections::HashMap<u16, (usize, usize)>,
 }
 
 impl Layout {
-    fn new(model: &Model, per: usize, lg: &Option<LaneGraph>) -> Layout {
+    pub(crate) fn new(model: &Model, per: usize, lg: &Option<LaneGraph>) -> Layout {
         let width = lg.as_ref().map_or(4, |l| l.width);
         let mut first = Vec::with_capacity(model.nv());
         let mut coord = std::collections::HashMap::new();
@@ -329,12 +327,12 @@ impl Layout {
     }
 
     /// The lane of coordinate `k`'s tangent `which` (0: q, 1: v).
-    fn lane(&self, k: usize, which: usize) -> u16 {
+    pub(crate) fn lane(&self, k: usize, which: usize) -> u16 {
         self.first[k] + which as u16
     }
 
     /// `(which, coordinate)` of a lane.
-    fn coord(&self, lane: u16) -> (usize, usize) {
+    pub(crate) fn coord(&self, lane: u16) -> (usize, usize) {
         self.coord[&lane]
     }
 }
