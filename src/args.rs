@@ -123,7 +123,8 @@ pub(crate) enum Command {
         #[arg(long, value_parser = parse_functions, default_value = "all")]
         functions: FunctionSet,
         /// Vectorize the derivative code across this many tangent lanes
-        /// (`auto`: 8 where this build has AVX-512F, else 4; `off`: scalar).
+        /// (`auto`: 8 where this build has AVX-512F, 4 with AVX and FMA, else
+        /// scalar; `off`: scalar).
         #[arg(long, value_enum, default_value_t = LanesChoice::Auto)]
         lanes: LanesChoice,
     },
@@ -283,7 +284,7 @@ pub enum LanesChoice {
     /// Eight lanes per vector.
     #[value(name = "8")]
     Eight,
-    /// Eight where this build has AVX-512F, else four.
+    /// Eight where this build has AVX-512F, four with AVX and FMA, else off.
     Auto,
 }
 

@@ -204,9 +204,11 @@ pub enum LaneWidth {
     Four,
     /// Eight lanes per vector (one AVX-512 register, else two of four).
     Eight,
-    /// Eight where the compilation target has AVX-512F, four elsewhere: in a
-    /// build script the target's features (`CARGO_CFG_TARGET_FEATURE`),
-    /// elsewhere those this generator was compiled with.
+    /// Eight where the compilation target has AVX-512F, four where it has
+    /// AVX and FMA, scalar code elsewhere (measured on x86-64 without AVX:
+    /// the array fallback is slower than scalar code): in a build script
+    /// the target's features (`CARGO_CFG_TARGET_FEATURE`), elsewhere those
+    /// this generator was compiled with.
     #[default]
     Auto,
 }
@@ -219,11 +221,21 @@ impl LaneWidth {
             LaneWidth::Four => Some(4),
             LaneWidth::Eight => Some(8),
             LaneWidth::Auto => {
-                let avx512 = match std::env::var("CARGO_CFG_TARGET_FEATURE") {
-                    Ok(list) => list.split(',').any(|f| f == "avx512f"),
-                    Err(_) => cfg!(target_feature = "avx512f"),
+                let has = |feature: &str| match std::env::var("CARGO_CFG_TARGET_FEATURE") {
+                    Ok(list) => list.split(',').any(|f| f == feature),
+                    Err(_) => match feature {
+                        "avx512f" => cfg!(target_feature = "avx512f"),
+                        "avx" => cfg!(target_feature = "avx"),
+                        _ => cfg!(target_feature = "fma"),
+                    },
                 };
-                Some(if avx512 { 8 } else { 4 })
+                if has("avx512f") {
+                    Some(8)
+                } else if has("avx") && has("fma") {
+                    Some(4)
+                } else {
+                    None
+                }
             }
         }
     }
