@@ -102,14 +102,8 @@ fn combine(
     }
 }
 
-/// Forward-mode tangents of `targets`, seeded by `seeds` (`(node, lane)`:
-/// `d node / d lane = 1`). Returns one sparse tangent per target.
-pub fn forward(g: &mut Graph, seeds: &[(NodeId, u16)], targets: &[NodeId]) -> Vec<Tangent> {
-    let Some(top) = targets.iter().map(|t| t.index()).max() else {
-        return Vec::new();
-    };
-    let n = top + 1;
-    // the cone of the targets
+/// Which of the first `n` nodes `targets` depend on (the targets included).
+pub(crate) fn cone(g: &Graph, targets: &[NodeId], n: usize) -> Vec<bool> {
     let mut need = vec![false; n];
     for t in targets {
         need[t.index()] = true;
@@ -121,6 +115,17 @@ pub fn forward(g: &mut Graph, seeds: &[(NodeId, u16)], targets: &[NodeId]) -> Ve
             }
         }
     }
+    need
+}
+
+/// Forward-mode tangents of `targets`, seeded by `seeds` (`(node, lane)`:
+/// `d node / d lane = 1`). Returns one sparse tangent per target.
+pub fn forward(g: &mut Graph, seeds: &[(NodeId, u16)], targets: &[NodeId]) -> Vec<Tangent> {
+    let Some(top) = targets.iter().map(|t| t.index()).max() else {
+        return Vec::new();
+    };
+    let n = top + 1;
+    let need = cone(g, targets, n);
     let mut tan: Vec<Tangent> = vec![Vec::new(); n];
     for &(node, lane) in seeds {
         if node.index() < n {

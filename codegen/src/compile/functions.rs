@@ -10,10 +10,9 @@
 //! backend): inputs are the concatenation of the listed vectors; outputs are
 //! the concatenation of the listed blocks, matrices column-major.
 
-use crate::compile::ir::NodeId;
-use crate::compile::lanes::{Elem, LaneProgram};
+use crate::compile::lanes::LaneProgram;
 use crate::compile::program::Program;
-use crate::compile::trace::{analytic_function, trace_function};
+use crate::compile::trace::{analytic_function, scalars, trace_function};
 use crate::dynamics::algo::ContactRow;
 use crate::model::Model;
 
@@ -231,14 +230,7 @@ pub fn build_route(model: &Model, contacts: &[ContactRow], f: Function, route: R
         return analytic_function(model, contacts, f);
     }
     let (g, _, ni, outs) = trace_function(model, contacts, f, None);
-    let outs: Vec<NodeId> = outs
-        .iter()
-        .map(|e| match e {
-            Elem::Scalar(x) => *x,
-            Elem::Lane(..) => unreachable!("no lanes without a lane graph"),
-        })
-        .collect();
-    Program::extract(&g, ni, &outs)
+    Program::extract(&g, ni, &scalars(&outs))
 }
 
 /// What a vector operation of the emitted code costs against a scalar one

@@ -293,17 +293,7 @@ pub fn forward(
         return Vec::new();
     };
     let n = top + 1;
-    let mut need = vec![false; n];
-    for t in targets {
-        need[t.index()] = true;
-    }
-    for i in (0..n).rev() {
-        if need[i] {
-            for o in g.nodes[i].operands() {
-                need[o.index()] = true;
-            }
-        }
-    }
+    let need = crate::compile::ad::cone(g, targets, n);
     let mut tan: Vec<Tan> = vec![Vec::new(); n];
     let one = g.constant(1.0);
     for &(node, lane) in seeds {

@@ -110,11 +110,7 @@ fn hessian(
     let grad = ad::reverse(g, s, qv);
     let tq = forward_any(g, lg, q_seeds, &grad);
     let zero = Elem::Scalar(g.constant(0.0));
-    let dense = |t: &LaneTangent, k: usize| {
-        t.iter()
-            .find(|e| e.0 == lay.lane(k, 0))
-            .map_or(zero, |e| e.1)
-    };
+    let dense = |t: &LaneTangent, k: usize| lay.entry(t, k, zero);
     let mut o = vec![zero; 2 * n * n];
     for j in 0..n {
         for i in 0..n {

@@ -6,11 +6,21 @@
 use crate::compile::ad;
 use crate::compile::functions::Function;
 use crate::compile::ir::{Graph, NodeId, Sym, trace};
-use crate::compile::lanes::{self, Elem, LaneGraph};
+use crate::compile::lanes::{self, Elem, LaneGraph, LaneTangent};
 use crate::compile::program::Program;
 use crate::dynamics::algo::{self, ContactRow, Workspace};
 use crate::dynamics::rnea_derivs::{self, Residual};
 use crate::model::Model;
+
+/// The outputs of a trace without a lane graph, as scalar nodes.
+pub(super) fn scalars(outs: &[Elem]) -> Vec<NodeId> {
+    outs.iter()
+        .map(|e| match e {
+            Elem::Scalar(x) => *x,
+            Elem::Lane(..) => unreachable!("no lanes without a lane graph"),
+        })
+        .collect()
+}
 
 /// Forward mode with either engine: scalar tangents ([`ad::forward`]) or
 /// lane vectors ([`lanes::forward`]) when `lg` is given.
@@ -252,11 +262,7 @@ fn residual_function(
         _ => {
             let grad = ad::reverse(&mut g, s, &ins[..3 * n + r]);
             let tq = forward_any(&mut g, &mut lg, &q_seeds, &grad);
-            let dense = |t: &lanes::LaneTangent, k: usize| {
-                t.iter()
-                    .find(|e| e.0 == lay1.lane(k, 0))
-                    .map_or(zero, |e| e.1)
-            };
+            let dense = |t: &LaneTangent, k: usize| lay1.entry(t, k, zero);
             let mut o = vec![zero; 3 * n * n + n * r];
             for j in 0..n {
                 for i in 0..n {
@@ -275,14 +281,7 @@ fn residual_function(
         }
     };
     if lg.is_none() {
-        let scalars: Vec<NodeId> = outputs
-            .iter()
-            .map(|e| match e {
-                Elem::Scalar(x) => *x,
-                Elem::Lane(..) => unreachable!("no lanes without a lane graph"),
-            })
-            .collect();
-        let p = Program::extract(&g, n_inputs, &scalars);
+        let p = Program::extract(&g, n_inputs, &scalars(&outputs));
         assert!(
             p.instrs
                 .iter()
@@ -331,6 +330,12 @@ impl Layout {
         self.first[k] + which as u16
     }
 
+    /// Coordinate `k`'s (first) lane of tangent `t`, `zero` when absent.
+    pub(crate) fn entry(&self, t: &LaneTangent, k: usize, zero: Elem) -> Elem {
+        let lane = self.lane(k, 0);
+        t.iter().find(|e| e.0 == lane).map_or(zero, |e| e.1)
+    }
+
     /// `(which, coordinate)` of a lane.
     pub(crate) fn coord(&self, lane: u16) -> (usize, usize) {
         self.coord[&lane]
@@ -363,11 +368,7 @@ fn hessian_blocks(
     let tq = forward_any(g, lg, &q_seeds, &targets);
     let v_seeds: Vec<(NodeId, u16)> = (0..n).map(|k| (ins[n + k], lay.lane(k, 0))).collect();
     let tv = forward_any(g, lg, &v_seeds, gv);
-    let dense = |t: &lanes::LaneTangent, k: usize| {
-        t.iter()
-            .find(|e| e.0 == lay.lane(k, 0))
-            .map_or(zero, |e| e.1)
-    };
+    let dense = |t: &LaneTangent, k: usize| lay.entry(t, k, zero);
     let mut out = vec![zero; 4 * n * n + n * r];
     // qq[(i, j)] = d(gq_i)/dq_j, upper triangle computed, mirrored
     for j in 0..n {
