@@ -253,10 +253,15 @@ pub fn build_lanes(
     f: Function,
     width: usize,
 ) -> LaneProgram {
-    let scalar = build(model, contacts, f);
-    let (g, lg, ni, outs) = trace_function(model, contacts, f, Some(width));
-    let lg = lg.expect("traced with a lane graph");
-    let lanes = LaneProgram::extract(&g, &lg, ni, &outs);
+    cheaper(
+        build(model, contacts, f),
+        build_lanes_always(model, contacts, f, width),
+    )
+}
+
+/// `scalar` or `lanes` (the same function), whichever is cheaper to run
+/// ([`VECTOR_COST`]).
+pub fn cheaper(scalar: Program, lanes: LaneProgram) -> LaneProgram {
     let e = lanes.emitted();
     if (scalar.instrs.len() as f64) <= e.scalar as f64 + VECTOR_COST * e.vector as f64 {
         LaneProgram::scalar_only(scalar)

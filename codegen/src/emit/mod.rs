@@ -87,10 +87,13 @@ pub fn generate_opts(
     let mut emitted = Vec::new();
     let mut nw = 1usize;
     for f in functions.iter() {
-        counts.push((f, functions::build(model, &rows, f).counts()));
+        let scalar = functions::build(model, &rows, f);
+        counts.push((f, scalar.counts()));
         let p = match lanes.lanes() {
-            Some(w) => functions::build_lanes(model, &rows, f, w),
-            None => LaneProgram::scalar_only(functions::build(model, &rows, f)),
+            Some(w) => {
+                functions::cheaper(scalar, functions::build_lanes_always(model, &rows, f, w))
+            }
+            None => LaneProgram::scalar_only(scalar),
         };
         emitted.push((f, p.emitted()));
         let (text, stmts, w) = bodies::emit_program(f.name(), &p);
