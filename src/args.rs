@@ -77,6 +77,9 @@ pub(crate) enum Command {
     Info {
         #[command(flatten)]
         model: ModelArgs,
+        /// Print one JSON object (`format` 1) instead of the text table.
+        #[arg(long)]
+        json: bool,
     },
     /// Evaluates RNEA, the mass matrix, contact Jacobian/drift, mRNEAc, the
     /// forward contact dynamics and the impact map at a state, with their

@@ -204,9 +204,6 @@ pub fn bench_anymal(
                 r.iterations / iters
             ));
         }
-        con.line(
-            "  targets: mrneac <= 1/3 (0.333) and <= FDDP's iterations, none (iLQR) <= 1/5 (0.200)",
-        );
     }
     let file = out.join("bench_anymal.json");
     write(&file, &serde_json::to_string_pretty(&rows)?)?;

@@ -262,13 +262,13 @@ fn ratios(con: &Console, med: &[Medians]) -> Result<(), DdpCliError> {
     let get = |m: SecondOrder| med.iter().find(|x| x.0 == m).copied();
     if let (Some(a), Some(b)) = (get(SecondOrder::Mrneac), get(SecondOrder::Tensor)) {
         con.line(&format!(
-            "Tensor / mRNEAc total time: {:.2}x (target >= 10x; paper 5.7x)",
+            "Tensor / mRNEAc total time: {:.2}x",
             finite("the Tensor / mRNEAc time ratio", b.1 / a.1)?
         ));
     }
     if let (Some(a), Some(b)) = (get(SecondOrder::Mrneac), get(SecondOrder::None)) {
         con.line(&format!(
-            "mRNEAc / iLQR time per iteration: {:.2}x (target <= 1.3x; paper ~3.3x)",
+            "mRNEAc / iLQR time per iteration: {:.2}x",
             finite("the mRNEAc / iLQR time-per-iteration ratio", a.2 / b.2)?
         ));
         let conv = |m: Option<f64>| m.map_or("- (no run converged)".into(), |m| format!("{m:.1}"));
@@ -450,7 +450,6 @@ pub fn bench_cheetah(
                 finite("the anchor ratio", r.iteration_ms / fddp)?
             ));
         }
-        con.line("  targets: mrneac <= 1/3 (0.333), none (iLQR) <= 1/5 (0.200)");
     }
     let json = serde_json::to_string_pretty(&rows)?;
     write(&out.join("bench_cheetah.json"), &json)?;

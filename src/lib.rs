@@ -58,6 +58,7 @@ pub mod eval;
 pub mod figures;
 pub mod finite;
 pub mod info;
+pub mod info_json;
 pub mod pinocchio_export;
 pub mod state_file;
 

@@ -252,11 +252,20 @@ fn note(s: &str) {
 
 fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
-        Command::Info { model } => {
-            let text = rbdgen::info::info(&load(&model)?).map_err(|e| CliError::NotFinite {
+        Command::Info { model, json } => {
+            let model = load(&model)?;
+            let not_finite = |e: rbdgen::finite::NotFinite| CliError::NotFinite {
                 what: "info",
                 path: e.0,
-            })?;
+            };
+            let text = if json {
+                let doc = rbdgen::info_json::info_json(&model).map_err(not_finite)?;
+                let mut text = serde_json::to_string_pretty(&doc)?;
+                text.push('\n');
+                text
+            } else {
+                rbdgen::info::info(&model).map_err(not_finite)?
+            };
             emit(&text)?;
         }
         Command::Eval {
