@@ -544,6 +544,7 @@ impl Job<'_> {
             &out.join("animation.svg"),
             &figures::stick_animation(&frames, &times, ground),
         )?;
+        crate::player::write_player(&s, robot, title, out)?;
         for (file, what) in [
             ("trajectory.json", ""),
             ("trajectory.csv", ""),
@@ -553,6 +554,7 @@ impl Job<'_> {
                 " (stick-figure snapshots, like the paper's Fig. 1)",
             ),
             ("animation.svg", " (animation; open in a browser)"),
+            ("player.html", " (3D player; open in a browser)"),
         ] {
             con.line(&format!("wrote {}{what}", out.join(file).display()));
         }

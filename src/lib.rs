@@ -59,6 +59,7 @@ pub mod figures;
 pub mod finite;
 pub mod info;
 pub mod pinocchio_export;
+pub mod player;
 pub mod state_file;
 
 /// The models shipped in `models/` (URDF + sidecar), validated by build.rs.
