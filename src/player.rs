@@ -152,11 +152,26 @@ enum Shape {
     Cyl { m: [f64; 12], r: f64, l: f64 },
 }
 
+/// A shape and its own colour (`None`: the body's).
+#[derive(Serialize)]
+struct DrawnShape {
+    #[serde(flatten)]
+    shape: Shape,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    col: Option<&'static str>,
+}
+
+impl DrawnShape {
+    fn own(shape: Shape) -> Self {
+        DrawnShape { shape, col: None }
+    }
+}
+
 #[derive(Serialize)]
 struct DrawnBody {
     name: String,
     color: &'static str,
-    shapes: Vec<Shape>,
+    shapes: Vec<DrawnShape>,
 }
 
 #[derive(Serialize)]
@@ -374,7 +389,11 @@ const LEFT: &str = "#f28e2b";
 const RIGHT: &str = "#e0622a";
 const VISUAL: &str = "#8c9bb0";
 
-/// The drawn bodies (indices) and their shapes in body frames.
+/// The drawn bodies (indices) and their shapes in body frames: a body
+/// with two or more children is a trunk box over their joints; any other
+/// body has capsules to its children's joints and its contact points (a
+/// leaf without either: to its farthest fixed link), a joint sphere, feet;
+/// the URDF's primitive visuals are drawn besides, in their own colour.
 fn shapes(
     model: &Model,
     ws: &Workspace<f64>,
@@ -383,18 +402,11 @@ fn shapes(
 ) -> (Vec<usize>, Vec<DrawnBody>) {
     let r = (0.03 * scale).clamp(0.003, 0.2);
     let n = model.nv();
-    // attachment points per body: children's joints, fixed links, contacts
-    let mut points: Vec<Vec<[f64; 3]>> = vec![Vec::new(); n];
-    let mut children = vec![0usize; n];
+    let long = |p: &[f64; 3]| p.iter().map(|x| x * x).sum::<f64>().sqrt() > 1e-6;
+    let mut joints: Vec<Vec<[f64; 3]>> = vec![Vec::new(); n];
     for b in &model.bodies {
         if let Some(p) = b.parent {
-            points[p].push(b.x_tree.p);
-            children[p] += 1;
-        }
-    }
-    for l in &model.links {
-        if let Some(b) = l.body {
-            points[b].push(l.placement.p);
+            joints[p].push(b.x_tree.p);
         }
     }
     let mut feet: Vec<Vec<[f64; 3]>> = vec![Vec::new(); n];
@@ -402,7 +414,6 @@ fn shapes(
         if let Some(s) = model.contact_site(c)
             && let Some(b) = s.body
         {
-            points[b].push(s.point);
             feet[b].push(s.point);
         }
     }
@@ -429,44 +440,65 @@ fn shapes(
             },
         });
     }
-    let long = |p: &[f64; 3]| p.iter().map(|x| x * x).sum::<f64>().sqrt() > 1e-6;
-    let root_y = ws.x_world.first().map_or(0.0, |x| x.p[1]);
+    // left / right of the trunk (the first body with two children)
+    let trunk_frame = (0..n)
+        .find(|&i| joints[i].len() >= 2)
+        .map_or(Placement::identity(), |i| ws.x_world[i]);
+    let lateral = |p: [f64; 3]| {
+        let d = [0, 1, 2].map(|k| p[k] - trunk_frame.p[k]);
+        (0..3).map(|k| trunk_frame.r[k][1] * d[k]).sum::<f64>()
+    };
     let (mut drawn, mut out) = (Vec::new(), Vec::new());
     for (i, b) in model.bodies.iter().enumerate() {
-        let pts: Vec<[f64; 3]> = points[i].iter().copied().filter(long).collect();
-        let mut s = std::mem::take(&mut vis[i]);
-        let trunk = children[i] >= 2 && s.is_empty();
-        let has_visual = !s.is_empty();
+        let trunk = joints[i].len() >= 2;
+        let mut s: Vec<DrawnShape> = Vec::new();
+        let mut ends: Vec<[f64; 3]> = joints[i]
+            .iter()
+            .chain(&feet[i])
+            .copied()
+            .filter(long)
+            .collect();
+        if ends.is_empty() {
+            let far = model
+                .links
+                .iter()
+                .filter(|l| l.body == Some(i))
+                .map(|l| l.placement.p)
+                .max_by(|a, b| norm2(a).total_cmp(&norm2(b)));
+            ends.extend(far.filter(long));
+        }
         if trunk {
-            s.push(trunk_box(&pts, scale));
+            s.push(DrawnShape::own(trunk_box(&joints[i], scale)));
         } else {
-            for &p in &pts {
-                s.push(Shape::Capsule {
+            for &p in &ends {
+                s.push(DrawnShape::own(Shape::Capsule {
                     a: [0.0; 3],
                     b: p,
                     r,
-                });
+                }));
+            }
+            if b.parent.is_some() && !ends.is_empty() {
+                let c = [0.0; 3];
+                s.push(DrawnShape::own(Shape::Sphere { c, r: 1.5 * r }));
             }
         }
+        for &c in &feet[i] {
+            s.push(DrawnShape::own(Shape::Sphere { c, r: 1.4 * r }));
+        }
+        s.extend(
+            std::mem::take(&mut vis[i])
+                .into_iter()
+                .map(|shape| DrawnShape {
+                    shape,
+                    col: Some(VISUAL),
+                }),
+        );
         if s.is_empty() {
             continue;
         }
-        let moving_joint = b.parent.is_some() && !trunk;
-        if moving_joint && !pts.is_empty() {
-            s.push(Shape::Sphere {
-                c: [0.0; 3],
-                r: 1.5 * r,
-            });
-        }
-        for &p in &feet[i] {
-            s.push(Shape::Sphere { c: p, r: 1.4 * r });
-        }
-        let y = ws.x_world[i].p[1] - root_y;
         let color = if trunk {
             TRUNK
-        } else if has_visual {
-            VISUAL
-        } else if y > 1e-6 {
+        } else if lateral(ws.x_world[i].p) > 1e-6 {
             LEFT
         } else {
             RIGHT
@@ -479,6 +511,10 @@ fn shapes(
         });
     }
     (drawn, out)
+}
+
+fn norm2(p: &[f64; 3]) -> f64 {
+    p.iter().map(|x| x * x).sum()
 }
 
 /// The trunk: a box over the body origin and its attachment points, padded.

@@ -46,7 +46,7 @@
     const cam = {
       az: (num("az", -62) * Math.PI) / 180,
       el: (num("el", 18) * Math.PI) / 180,
-      dist: num("dist", 2.4 * S),
+      dist: num("dist", 2.0 * S),
       target: [0, 0, 0],
     };
     const LIGHT = norm([-0.35, -0.55, 0.76]);
@@ -180,33 +180,43 @@
       return [proj(a), proj(b)];
     }
     function fillPoly(g, pts) {
-      if (pts.length < 3) return;
+      if (pts.length < 3) return false;
       g.beginPath();
       g.moveTo(pts[0][0], pts[0][1]);
       for (let i = 1; i < pts.length; i++) g.lineTo(pts[i][0], pts[i][1]);
       g.closePath();
       g.fill();
+      return true;
     }
 
     // ---------- scene ----------
-    // faces of a box / cylinder in its shape frame: [corners, outward normal]
+    // faces of a box / cylinder in its shape frame: [corners, outward normal];
+    // a box's sides are cut into near-square tiles, so that the painter's
+    // order (by tile centre) holds next to the joints at their edges
     function boxFaces(h) {
       const f = [];
+      const small = Math.max(Math.min(h[0], h[1], h[2]), 1e-6);
       for (let ax = 0; ax < 3; ax++) {
         for (const sgn of [-1, 1]) {
           const u = (ax + 1) % 3;
           const v = (ax + 2) % 3;
-          const corners = [];
-          for (const [a, b] of [[-1, -1], [1, -1], [1, 1], [-1, 1]]) {
-            const p = [0, 0, 0];
-            p[ax] = sgn * h[ax];
-            p[u] = a * h[u];
-            p[v] = b * h[v];
-            corners.push(p);
-          }
+          const nu = Math.min(8, Math.max(1, Math.round(h[u] / small)));
+          const nv = Math.min(8, Math.max(1, Math.round(h[v] / small)));
           const n = [0, 0, 0];
           n[ax] = sgn;
-          f.push([corners, n]);
+          for (let i = 0; i < nu; i++) {
+            for (let j = 0; j < nv; j++) {
+              const corners = [];
+              for (const [a, b] of [[i, j], [i + 1, j], [i + 1, j + 1], [i, j + 1]]) {
+                const p = [0, 0, 0];
+                p[ax] = sgn * h[ax];
+                p[u] = (2 * a / nu - 1) * h[u];
+                p[v] = (2 * b / nv - 1) * h[v];
+                corners.push(p);
+              }
+              f.push([corners, n, nu * nv > 1]);
+            }
+          }
         }
       }
       return f;
@@ -248,7 +258,7 @@
       for (let i = 0; i < NB; i++) {
         const m = bodyPose(pose, i);
         const body = D.bodies[i];
-        body.shapes.forEach((s, j) => addShape(items, shadows, m, s, meshes[i][j], body.color));
+        body.shapes.forEach((s, j) => addShape(items, shadows, m, s, meshes[i][j], s.col || body.color));
       }
       drawShadows(shadows);
       items.sort((a, b) => b.z - a.z);
@@ -331,7 +341,7 @@
         const cc = toCam(c);
         if (cc[2] < NEAR) return;
         items.push({
-          z: cc[2] - s.r,
+          z: cc[2] - 0.25 * s.r,
           draw() {
             const p = proj(cc);
             const r = (focal * s.r) / cc[2];
@@ -347,7 +357,7 @@
       } else if (faces) {
         const mm = compose(m, s.m);
         const poly = [];
-        for (const [corners, n] of faces) {
+        for (const [corners, n, tile] of faces) {
           const wc = corners.map((p) => apply(mm, p));
           const wn = rotate(mm, n);
           poly.push(wc);
@@ -360,10 +370,10 @@
             z: cs.reduce((acc, c) => acc + c[2], 0) / cs.length,
             draw() {
               ctx.fillStyle = fill;
-              fillPoly(ctx, clipPoly(cs));
-              ctx.strokeStyle = shade(color, 0.45);
-              ctx.lineWidth = 0.7;
-              ctx.stroke();
+              // tiles: their own colour as the outline closes the seams
+              ctx.strokeStyle = tile ? fill : shade(color, 0.45);
+              ctx.lineWidth = tile ? 0.8 : 0.7;
+              if (fillPoly(ctx, clipPoly(cs))) ctx.stroke();
             },
           });
         }
@@ -421,7 +431,7 @@
 
     function drawForces(list) {
       if (!list) return;
-      const per = (0.7 * S) / Math.max(D.weight, 1e-9);
+      const per = (1.1 * S) / Math.max(D.weight, 1e-9);
       for (const f of list) {
         const p = [f[1], f[2], f[3]];
         const v = [f[4], f[5], f[6]];
@@ -447,7 +457,10 @@
           ctx.closePath();
           ctx.fill();
         }
-        ctx.font = "11px system-ui, sans-serif";
+        ctx.font = "600 11px system-ui, sans-serif";
+        ctx.lineWidth = 3;
+        ctx.strokeStyle = "rgba(255,255,255,0.85)";
+        ctx.strokeText(mag.toFixed(0) + " N", b[0] + 6, b[1] - 4);
         ctx.fillStyle = "#17643a";
         ctx.fillText(mag.toFixed(0) + " N", b[0] + 6, b[1] - 4);
       }
