@@ -86,6 +86,71 @@ fn the_page_is_self_contained_and_its_data_consistent() {
     }
 }
 
+#[test]
+fn the_feet_are_where_the_generated_robot_puts_them() {
+    use rbdgen_runtime::Robot;
+    let opts = options(SecondOrder::Mrneac, 1);
+    let s = mini_cheetah::solver(Cheetah::new(), &CheetahSpec::default(), opts).unwrap();
+    let d = data(&shipped_player(&s, "mini_cheetah", "t").unwrap());
+    let mut robot = Cheetah::new();
+    let names: Vec<String> = robot.contacts().iter().map(|c| c.name.clone()).collect();
+    let mut p = vec![0.0; robot.contact_rows()];
+    let mut checked = 0;
+    for (k, forces) in d["forces"].as_array().unwrap().iter().enumerate() {
+        robot.contact_positions(&s.states()[k].as_slice()[..18], &mut p);
+        for f in forces.as_array().unwrap() {
+            let name = &d["contacts"][f[0].as_f64().unwrap() as usize];
+            let c = names.iter().position(|n| n == name).unwrap();
+            for i in 0..3 {
+                let e = (f[1 + i].as_f64().unwrap() - p[3 * c + i]).abs();
+                assert!(e < 2e-5, "frame {k}, {name}, axis {i}: {e}");
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 100, "{checked} contact points");
+}
+
+#[test]
+fn rbdgen_ddp_writes_the_player_beside_the_trajectory() {
+    let dir = std::env::temp_dir().join(format!("rbdgen-player-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_rbdgen"))
+        .args(["ddp", "--max-iterations", "1", "--quiet", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("player.html"));
+    let page = std::fs::read_to_string(dir.join("player.html")).unwrap();
+    let traj: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("trajectory.json")).unwrap())
+            .unwrap();
+    let d = data(&page);
+    let (a, b) = (
+        d["times"].as_array().unwrap(),
+        traj["times"].as_array().unwrap(),
+    );
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(b) {
+        assert!((x.as_f64().unwrap() - y.as_f64().unwrap()).abs() < 1e-5);
+    }
+    // the trunk's height follows the states' root_z (planar: q[1])
+    let states = traj["states"].as_array().unwrap();
+    let nb = d["bodies"].as_array().unwrap().len();
+    assert_eq!(d["bodies"][0]["name"], "body");
+    for (pose, x) in d["poses"].as_array().unwrap().iter().zip(states) {
+        assert_eq!(pose.as_array().unwrap().len(), 12 * nb);
+        let z = pose[11].as_f64().unwrap();
+        assert!((z - x[1].as_f64().unwrap()).abs() < 1e-4, "{z} vs {}", x[1]);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 fn one_node(q: Vec<f64>, time: f64) -> PlayerNode {
     PlayerNode {
         time,
