@@ -31,7 +31,7 @@ const SCRIPT: &str = include_str!("player/player.js");
 /// At most this many frames (states) are written.
 pub const MAX_FRAMES: usize = 100_000;
 /// At most this many body placements (frames × drawn bodies) are written.
-pub const MAX_PLACEMENTS: usize = 4_000_000;
+pub const MAX_PLACEMENTS: usize = 1_000_000;
 /// At most this many contact arrows per frame.
 pub const MAX_CONTACTS: usize = 256;
 

@@ -37,15 +37,20 @@ fn cheetah_page() -> String {
     shipped_player(&s, "mini_cheetah", "Mini Cheetah 3D bound (warm start)").unwrap()
 }
 
-/// The JSON between the data element's tags.
-fn data(page: &str) -> serde_json::Value {
+/// The text between the data element's tags.
+fn data_text(page: &str) -> &str {
     let start = page
         .find(r#"<script id="data" type="application/json">"#)
         .unwrap();
     let rest = &page[start..];
     let open = rest.find('>').unwrap() + 1;
     let close = rest.find("</script>").unwrap();
-    serde_json::from_str(&rest[open..close]).unwrap()
+    &rest[open..close]
+}
+
+/// The page's data.
+fn data(page: &str) -> serde_json::Value {
+    serde_json::from_str(data_text(page)).unwrap()
 }
 
 #[test]
@@ -200,6 +205,12 @@ fn bad_input_is_a_named_error_and_names_cannot_end_the_script() {
         input(&back, "x"),
         Err(PlayerError::Decreasing { node: 1, .. })
     ));
+    let mut far = ok.clone();
+    far.q[0] = 1e300;
+    far.contacts[0].position[0] = 1e300;
+    let far = input(&[far], "far").unwrap();
+    let text = data_text(&far);
+    assert!(!text.contains("null") && text.contains("e+300"), "{text}");
     let page = input(&[ok], "</script><script>alert(1)</script> /*SCRIPT*/").unwrap();
     assert_eq!(
         page.matches("</script>").count(),

@@ -281,7 +281,7 @@
     function drawGround() {
       const g = D.ground;
       const step = S < 1.5 ? 0.1 : S < 6 ? 0.5 : 1;
-      const R = Math.ceil((2.2 * Math.max(S, 0.5) + cam.dist) / step) * step;
+      const R = Math.ceil((6 * Math.max(S, 0.5) + 2 * cam.dist) / step) * step;
       const cx = Math.round(cam.target[0] / step) * step;
       const cy = Math.round(cam.target[1] / step) * step;
       const quad = [[cx - R, cy - R, g], [cx + R, cy - R, g], [cx + R, cy + R, g], [cx - R, cy + R, g]];

@@ -47,8 +47,11 @@ pub(crate) struct DrawnBody {
 }
 
 /// `x` rounded to 1e-5 (positions to 10 µm, rotations to 1e-5): the page
-/// stays small and every number short.
+/// stays small and every number short; a number too large to scale is kept.
 pub(crate) fn round(x: f64) -> f64 {
+    if !(x * 1e5).is_finite() {
+        return x;
+    }
     let r = (x * 1e5).round() / 1e5;
     if r == 0.0 { 0.0 } else { r }
 }
