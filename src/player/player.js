@@ -431,25 +431,30 @@
 
     function drawForces(list) {
       if (!list) return;
-      const per = (1.1 * S) / Math.max(D.weight, 1e-9);
+      // the body weight is 0.35 robot sizes long; beyond it the length grows
+      // with the logarithm (the label gives the magnitude)
+      const W0 = Math.max(D.weight, 1e-9);
       for (const f of list) {
         const p = [f[1], f[2], f[3]];
         const v = [f[4], f[5], f[6]];
         const mag = Math.hypot(v[0], v[1], v[2]);
-        if (mag * per < 1e-4) continue;
+        const r = mag / W0;
+        const len = 0.35 * S * (r <= 1 ? r : 1 + Math.log(r));
+        if (len < 1e-4) continue;
+        const per = len / mag;
         const q = [p[0] + per * v[0], p[1] + per * v[1], p[2] + per * v[2]];
         const s = clipSeg(toCam(p), toCam(q));
         if (!s) continue;
         const [a, b] = s;
-        const len = Math.hypot(b[0] - a[0], b[1] - a[1]);
+        const px = Math.hypot(b[0] - a[0], b[1] - a[1]);
         ctx.strokeStyle = ctx.fillStyle = "#1f9d55";
         ctx.lineWidth = 3;
         ctx.lineCap = "round";
         stroke(a, b);
-        if (len > 4) {
-          const ux = (b[0] - a[0]) / len;
-          const uy = (b[1] - a[1]) / len;
-          const hl = Math.min(12, 0.4 * len);
+        if (px > 4) {
+          const ux = (b[0] - a[0]) / px;
+          const uy = (b[1] - a[1]) / px;
+          const hl = Math.min(12, 0.4 * px);
           ctx.beginPath();
           ctx.moveTo(b[0] + ux * 2, b[1] + uy * 2);
           ctx.lineTo(b[0] - ux * hl - uy * hl * 0.5, b[1] - uy * hl + ux * hl * 0.5);
@@ -475,7 +480,7 @@
       const ph = D.phases[D.phase[k]] || "";
       ctx.fillText("t = " + t.toFixed(3) + " s   phase: " + ph + (D.impact[k] ? " (touchdown impact)" : ""), 14, 44);
       ctx.fillStyle = "#5b6676";
-      ctx.fillText("drag: orbit   wheel: zoom   green: contact forces", 14, 62);
+      ctx.fillText("drag: orbit   wheel: zoom   space: play/pause   green: contact forces (log length above the body weight)", 14, 62);
       const x0 = 14;
       const x1 = W - 14;
       const y = H - 84;
