@@ -4,16 +4,19 @@
 //!
 //! The robot is drawn from its kinematic tree: every body's world placement
 //! per node comes from forward kinematics on the codegen [`Model`] in `f64`
-//! ([`rbdgen_codegen::algo::kinematics`]); capsules join a body's origin to
-//! its children's joints, its fixed links and its contact points, a body
-//! with two or more children (the trunk) is a box over them, and the URDF's
-//! primitive `<visual>` boxes, cylinders and spheres are drawn where it has
-//! them (meshes are not: [`visual`]). The page (`player/player.js`, a
+//! ([`rbdgen_codegen::algo::kinematics`]); a body with two or more children
+//! (the trunk) is a box over their joints, any other body a capsule from its
+//! origin to each child's joint and contact point (a leaf with neither: to
+//! its farthest fixed link) with a joint sphere, feet are spheres, and the
+//! URDF's primitive `<visual>` boxes, cylinders and spheres are drawn where
+//! it has them (meshes are not: [`visual`]). The page (`player/player.js`, a
 //! canvas-2D perspective renderer with the painter's algorithm) adds the
-//! ground grid, contact forces as arrows, a time slider, play/pause, speed,
-//! the time and phase, and an orbit camera. URL parameters: `?t=SECONDS`
-//! sets the time, `paused=1` starts paused; the status element
-//! (`#status`) carries `data-status="ok"` (or the error) and `data-t`.
+//! ground grid and shadows, contact forces as arrows, a phase timeline, a
+//! time slider, play/pause, speed, the time and phase, and an orbit camera.
+//! URL parameters: `?t=SECONDS` sets the time, `paused=1` starts paused,
+//! `az`, `el` (degrees) and `dist` (m) place the camera; the status element
+//! (`#status`) carries `data-status="ok"` (or the error), `data-t`,
+//! `data-frame` and `data-phase`.
 
 mod scene;
 pub mod visual;
