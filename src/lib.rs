@@ -60,6 +60,7 @@ pub mod finite;
 pub mod info;
 pub mod info_json;
 pub mod pinocchio_export;
+pub mod player;
 pub mod state_file;
 
 /// The models shipped in `models/` (URDF + sidecar), validated by build.rs.
