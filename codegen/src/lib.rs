@@ -53,7 +53,9 @@ pub use dynamics::generic::{ContactError, GenericRobot};
 pub use dynamics::{algo, pendubot, scalar, spatial};
 pub use emit::{FunctionSet, RuntimeTrait, SelectionError};
 pub use model::Model;
-pub use model::error::{Diagnostic, DiagnosticKind, ModelError};
-pub use model::sidecar::{MimicPolicy, Sidecar, parse_sidecar, read_sidecar, sidecar_path};
+pub use model::error::{Diagnostic, DiagnosticKind, ModelError, Warning};
+pub use model::sidecar::{
+    Armature, InertiaPolicy, MimicPolicy, Sidecar, parse_sidecar, read_sidecar, sidecar_path,
+};
 pub use scalar::Scalar;
 pub use urdf::{LoadOptions, SidecarSource, load, load_str, load_with};

@@ -27,6 +27,12 @@ pub fn gravity_torque(shoulder: f64, slide: f64) -> [f64; NV] {
 }
 
 rbdgen_runtime::include_robot!(
+    /// The two-link arm on a floating root with rotor inertia
+    /// (`robots/armature_arm.toml`'s `[armature]`).
+    armature_arm
+);
+
+rbdgen_runtime::include_robot!(
     /// The one-link pendulum of `robots/type.urdf` (no sidecar): a file stem
     /// that is a Rust keyword gets the module name `type_`.
     type_

@@ -31,7 +31,7 @@ const CONTACT_TOL: f64 = 1e-10;
 pub enum DynamicsError {
     /// `H(q)` is not positive definite at this configuration.
     #[error(
-        "the mass matrix is singular at this configuration (pivot {pivot:e} at coordinate '{coordinate}'): check that every coordinate moves some mass, and that a floating root is not at its Euler-angle singularity (root_ry = ±π/2)"
+        "the mass matrix is singular at this configuration (pivot {pivot:e} at coordinate '{coordinate}'), so forward dynamics, the impact map and DDP cannot invert it: if joint '{coordinate}' moves no mass (a model loaded with massless = \"allow\"), give its links mass, give it an armature in the sidecar, or make it fixed; if it is a floating root's, move it away from the Euler-angle singularity (root_ry = ±π/2)"
     )]
     SingularMassMatrix {
         /// The coordinate whose pivot failed.

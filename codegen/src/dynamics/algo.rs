@@ -186,6 +186,7 @@ pub(crate) fn forward_pass<S: Scalar>(
 }
 
 /// Inverse dynamics: `tau = H(q) qdd + C(q, qd)`; `qdd = None` gives `C`.
+/// `H` includes the armature (`tau += armature .* qdd`, as Pinocchio).
 pub fn rnea<S: Scalar>(
     model: &Model,
     ws: &mut Workspace<S>,
@@ -205,6 +206,11 @@ pub fn rnea<S: Scalar>(
     for i in (0..model.nv()).rev() {
         let b = &model.bodies[i];
         tau[i] = project(&b.joint, &ws.f[i]);
+        if let Some(qdd) = qdd
+            && b.armature != 0.0
+        {
+            tau[i] += S::constant(b.armature) * qdd[i];
+        }
         if let Some(p) = b.parent {
             let fp = ws.x_up[i].force_to_parent(ws.f[i]);
             ws.f[p] = ws.f[p] + fp;
@@ -232,6 +238,9 @@ pub fn crba<S: Scalar>(model: &Model, ws: &mut Workspace<S>, q: &[S], h: &mut [S
         let bi = &model.bodies[i];
         let mut f = ws.ic[i].apply(subspace(&bi.joint));
         h[i + n * i] = project(&bi.joint, &f);
+        if bi.armature != 0.0 {
+            h[i + n * i] += S::constant(bi.armature);
+        }
         let mut j = i;
         while let Some(p) = model.bodies[j].parent {
             f = ws.x_up[j].force_to_parent(f);
@@ -429,8 +438,11 @@ pub fn mrneac_with_gravity<S: Scalar>(
         }
         row0 += c.axes.count();
     }
-    for i in 0..model.nv() {
+    for (i, b) in model.bodies.iter().enumerate() {
         s += ws.w[i].dot_force(ws.f[i]);
+        if b.armature != 0.0 {
+            s += mu[i] * S::constant(b.armature) * qdd[i];
+        }
     }
     s
 }

@@ -61,6 +61,27 @@ impl fmt::Display for Diagnostic {
     }
 }
 
+/// Something the loader accepted but changed or could not check, in one file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Warning {
+    /// The file (URDF or sidecar).
+    pub file: PathBuf,
+    /// 1-based line of the element, when known.
+    pub line: Option<u32>,
+    /// What was accepted and what it means.
+    pub message: String,
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "warning: {}", self.file.display())?;
+        if let Some(l) = self.line {
+            write!(f, ":{l}")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
 /// The kinds of problem, each with the element it concerns and a fix.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum DiagnosticKind {
@@ -294,6 +315,42 @@ pub enum DiagnosticKind {
     SidecarMimic {
         /// The value given.
         given: String,
+    },
+    /// The sidecar's inertia policy is unknown.
+    #[error(
+        "inertia = \"{given}\" is not an inertia policy; use \"strict\" (refuse non-physical tensors), \"keep\" (use them as given) or \"project\" (nearest positive semi-definite tensor)"
+    )]
+    SidecarInertia {
+        /// The value given.
+        given: String,
+    },
+    /// The sidecar's massless-subtree policy is unknown.
+    #[error(
+        "massless = \"{given}\" is not a policy; use \"reject\" (refuse joints that move no mass) or \"allow\" (load them: inverse dynamics work, what inverts the mass matrix refuses)"
+    )]
+    SidecarMassless {
+        /// The value given.
+        given: String,
+    },
+    /// An armature that is negative, not finite or out of range.
+    #[error(
+        "armature of '{joint}' is {value:e}; give a finite rotor inertia in [0, 1e12] (kg m^2, or kg on a prismatic joint; '*' is the default for every actuated joint)"
+    )]
+    SidecarArmature {
+        /// The joint (`*` for the default).
+        joint: String,
+        /// The value given.
+        value: f64,
+    },
+    /// The sidecar's armature names a joint that is not a coordinate.
+    #[error(
+        "[armature] names joint '{joint}', which is not a coordinate of this model (coordinates: {known}); use a coordinate name, or \"*\" for every actuated joint"
+    )]
+    UnknownArmatureJoint {
+        /// The name.
+        joint: String,
+        /// The coordinate names, comma-separated.
+        known: String,
     },
     /// A contact names a link the URDF does not have.
     #[error(

@@ -8,6 +8,7 @@ pub mod error;
 pub mod sidecar;
 
 use crate::dynamics::spatial::{Inertia, Placement};
+use error::Warning;
 use rbdgen_runtime::{Contact, Frame, RootKind};
 
 /// The kind and axis of a body's joint.
@@ -57,6 +58,8 @@ pub struct Body {
     pub effort: Option<f64>,
     /// Velocity limit (bound on `|v|`), if the URDF gives a finite positive one.
     pub velocity: Option<f64>,
+    /// Rotor inertia added to `H`'s diagonal (Pinocchio's `armature`), 0 if none.
+    pub armature: f64,
 }
 
 /// A URDF link's frame: the body it was merged into and where it sits there.
@@ -96,6 +99,12 @@ pub struct Model {
     pub contacts: Vec<Contact>,
     /// The sidecar's extra task-space frames (`[[frames]]`, may be empty).
     pub frames: Vec<Frame>,
+    /// Coordinates that move no mass (`H` is singular; loaded only with the
+    /// sidecar's `massless = "allow"`), in coordinate order.
+    pub singular: Vec<usize>,
+    /// What the loader accepted with a warning (non-physical inertias kept or
+    /// projected, coordinates that move no mass).
+    pub warnings: Vec<Warning>,
 }
 
 impl Model {

@@ -19,6 +19,30 @@
 //!
 //! An optional `mimic = "independent"` loads `<mimic>` joints as independent
 //! coordinates (Pinocchio's default); the default `"reject"` refuses them.
+//!
+//! Rotor inertia (Pinocchio's `model.armature`: `H += diag(armature)`, so
+//! `tau += armature .* a`), in kg·m² (kg on a prismatic joint), either for
+//! every actuated joint or per coordinate:
+//!
+//! ```toml
+//! armature = 0.01                       # every actuated joint
+//! # or
+//! [armature]
+//! "*" = 0.01                            # every actuated joint not named below
+//! fr_knee = 0.02                        # any coordinate, root_* included
+//! ```
+//!
+//! `inertia = "strict" | "keep" | "project"` (default `"strict"`): what to do
+//! with an `<inertia>` that is not positive semi-definite: refuse it, keep it
+//! as given (Pinocchio's behaviour), or replace it by the nearest positive
+//! semi-definite tensor (negative eigenvalues clipped to 0); the last two
+//! warn, naming the link and the smallest eigenvalue.
+//!
+//! `massless = "reject" | "allow"` (default `"reject"`): a coordinate whose
+//! subtree carries no mass (and that has no armature) makes `H` singular.
+//! `"allow"` loads it with a warning ([`crate::Model::singular`] lists
+//! them): inverse dynamics and their derivatives work, the functions that
+//! invert `H` (forward dynamics, the impact map, DDP) refuse, naming it.
 
 use crate::model::error::{Diagnostic, DiagnosticKind};
 use crate::urdf::validate::{LENGTH_MAX, range_rule};
@@ -37,6 +61,18 @@ struct RawSidecar {
     contacts: Vec<RawContact>,
     #[serde(default)]
     frames: Vec<RawFrame>,
+    armature: Option<RawArmature>,
+    inertia: Option<String>,
+    massless: Option<String>,
+}
+
+/// `armature = 0.01` (every actuated joint) or a `[armature]` table of
+/// joint names (`"*"`: every actuated joint not named).
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum RawArmature {
+    All(f64),
+    Table(std::collections::BTreeMap<String, f64>),
 }
 
 #[derive(Debug, Deserialize)]
@@ -81,6 +117,55 @@ impl MimicPolicy {
     }
 }
 
+/// What to do with a rotational inertia that is not positive semi-definite.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum InertiaPolicy {
+    /// Refuse it with [`DiagnosticKind::BadInertia`] (the default).
+    #[default]
+    Strict,
+    /// Keep it as given, with a warning (what Pinocchio does).
+    Keep,
+    /// Replace it by the nearest positive semi-definite tensor (negative
+    /// eigenvalues clipped to zero), with a warning.
+    Project,
+}
+
+impl InertiaPolicy {
+    /// Parses `"strict"` / `"keep"` / `"project"`.
+    pub fn parse(s: &str) -> Option<InertiaPolicy> {
+        match s {
+            "strict" => Some(InertiaPolicy::Strict),
+            "keep" => Some(InertiaPolicy::Keep),
+            "project" => Some(InertiaPolicy::Project),
+            _ => None,
+        }
+    }
+}
+
+/// Rotor inertias (Pinocchio's `model.armature`), added to `H`'s diagonal.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Armature {
+    /// For every actuated joint not in `joints` (`armature = x` or `"*" = x`).
+    pub default: Option<f64>,
+    /// Per coordinate, by name (URDF joint or root-chain name).
+    pub joints: Vec<(String, f64)>,
+}
+
+impl Armature {
+    /// The armature of coordinate `name` (`actuated`: whether `S` selects it).
+    pub fn of(&self, name: &str, actuated: bool) -> f64 {
+        self.joints
+            .iter()
+            .find(|(j, _)| j == name)
+            .map(|(_, a)| *a)
+            .or(if actuated { self.default } else { None })
+            .unwrap_or(0.0)
+    }
+}
+
+/// Largest armature accepted, in kg·m² (or kg on a prismatic joint).
+pub const ARMATURE_MAX: f64 = 1e12;
+
 /// A parsed sidecar. Link and joint names are checked later, against the URDF.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sidecar {
@@ -100,6 +185,14 @@ pub struct Sidecar {
     pub frames: Vec<Frame>,
     /// 1-based line of each frame's table.
     pub frame_lines: Vec<Option<u32>>,
+    /// Rotor inertias.
+    pub armature: Armature,
+    /// 1-based line of the `armature` key or table.
+    pub armature_line: Option<u32>,
+    /// What to do with a non-physical inertia tensor.
+    pub inertia: InertiaPolicy,
+    /// Whether coordinates that move no mass are loaded (`massless = "allow"`).
+    pub allow_massless: bool,
 }
 
 impl Default for Sidecar {
@@ -113,6 +206,10 @@ impl Default for Sidecar {
             contact_lines: Vec::new(),
             frames: Vec::new(),
             frame_lines: Vec::new(),
+            armature: Armature::default(),
+            armature_line: None,
+            inertia: InertiaPolicy::Strict,
+            allow_massless: false,
         }
     }
 }
@@ -191,6 +288,59 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Diagnostic>
             MimicPolicy::Reject
         }),
     };
+    let inertia = match raw.inertia.as_deref() {
+        None => InertiaPolicy::Strict,
+        Some(m) => InertiaPolicy::parse(m).unwrap_or_else(|| {
+            problems.push(problem(
+                find_line(text, "inertia"),
+                DiagnosticKind::SidecarInertia { given: m.into() },
+            ));
+            InertiaPolicy::Strict
+        }),
+    };
+    let allow_massless = match raw.massless.as_deref() {
+        None | Some("reject") => false,
+        Some("allow") => true,
+        Some(m) => {
+            problems.push(problem(
+                find_line(text, "massless"),
+                DiagnosticKind::SidecarMassless { given: m.into() },
+            ));
+            false
+        }
+    };
+    let armature_line =
+        find_line(text, "armature").or_else(|| tables(text, "[armature]").first().copied());
+    let mut armature = Armature::default();
+    let mut check_armature = |joint: &str, value: f64| {
+        // NaN fails the range too; subnormals are refused as in the URDF
+        if !(0.0..=ARMATURE_MAX).contains(&value) || (value != 0.0 && value < f64::MIN_POSITIVE) {
+            problems.push(problem(
+                armature_line,
+                DiagnosticKind::SidecarArmature {
+                    joint: joint.into(),
+                    value,
+                },
+            ));
+        }
+    };
+    match raw.armature {
+        None => {}
+        Some(RawArmature::All(a)) => {
+            check_armature("*", a);
+            armature.default = Some(a);
+        }
+        Some(RawArmature::Table(t)) => {
+            for (j, a) in t {
+                check_armature(&j, a);
+                if j == "*" {
+                    armature.default = Some(a);
+                } else {
+                    armature.joints.push((j, a));
+                }
+            }
+        }
+    }
     let table_lines = tables(text, "[[contacts]]");
     let mut contacts: Vec<Contact> = Vec::new();
     let mut contact_lines = Vec::new();
@@ -298,6 +448,10 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Diagnostic>
         contact_lines,
         frames,
         frame_lines,
+        armature,
+        armature_line,
+        inertia,
+        allow_massless,
     })
 }
 

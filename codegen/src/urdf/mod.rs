@@ -149,7 +149,7 @@ pub fn load_str(
     }
     // 2. blank what dynamics never reads, keeping line numbers; urdf-rs
     let stripped = precheck::strip(&doc, text);
-    let robot = urdf_rs::read_from_string(&stripped).map_err(|e| {
+    let mut robot = urdf_rs::read_from_string(&stripped).map_err(|e| {
         ModelError::single(err(
             None,
             DiagnosticKind::Urdf {
@@ -162,18 +162,31 @@ pub fn load_str(
         file,
         lines: &lines,
         problems: Vec::new(),
+        warnings: Vec::new(),
+        projected: Vec::new(),
     };
-    let model = validate::validate(&robot, sidecar, &mut ck).and_then(|root| {
+    let root = validate::validate(&robot, sidecar, &mut ck).map(str::to_string);
+    for (name, t) in std::mem::take(&mut ck.projected) {
+        if let Some(l) = robot.links.iter_mut().find(|l| l.name == name) {
+            let it = &mut l.inertial.inertia;
+            (it.ixx, it.ixy, it.ixz) = (t[0][0], t[0][1], t[0][2]);
+            (it.iyy, it.iyz, it.izz) = (t[1][1], t[1][2], t[2][2]);
+        }
+    }
+    let model = root.and_then(|root| {
         tree::build(
             &robot,
-            root,
+            &root,
             root_override.unwrap_or(sidecar.root),
             sidecar,
             &mut ck,
         )
     });
     match model {
-        Some(m) if ck.problems.is_empty() => Ok(m),
+        Some(mut m) if ck.problems.is_empty() => {
+            m.warnings = std::mem::take(&mut ck.warnings);
+            Ok(m)
+        }
         _ => Err(ModelError {
             problems: ck.problems,
         }),

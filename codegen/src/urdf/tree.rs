@@ -75,9 +75,12 @@ pub(super) fn build(
         links,
         contacts: sidecar.contacts.clone(),
         frames: sidecar.frames.clone(),
+        singular: Vec::new(),
+        warnings: Vec::new(),
     };
+    let mut model = model;
     if !overflow && model.nv() > 0 {
-        singular_mass(&model, ck);
+        model.singular = singular_mass(&model, sidecar.allow_massless, ck);
     }
     ck.problems.is_empty().then_some(model)
 }
@@ -104,6 +107,7 @@ fn root_chain(root_kind: RootKind, root_name: &str) -> Vec<Body> {
             limits: None,
             effort: None,
             velocity: None,
+            armature: 0.0,
         });
     }
     if let Some(b) = bodies.last_mut() {
@@ -179,6 +183,7 @@ fn moving_body(j: &urdf_rs::Joint, parent: Option<usize>, x_tree: Placement<f64>
         limits,
         effort: (lim.effort.is_finite() && lim.effort > 0.0).then_some(lim.effort),
         velocity: (lim.velocity.is_finite() && lim.velocity > 0.0).then_some(lim.velocity),
+        armature: 0.0,
     }
 }
 
@@ -283,6 +288,22 @@ fn apply_sidecar(
             b.actuated = a;
         }
     }
+    for (j, _) in &sidecar.armature.joints {
+        if !bodies.iter().any(|b| &b.joint_name == j) {
+            let known: Vec<&str> = bodies.iter().map(|b| b.joint_name.as_str()).collect();
+            ck.problems.push(Diagnostic {
+                file: sidecar.file.clone(),
+                line: sidecar.armature_line,
+                kind: DiagnosticKind::UnknownArmatureJoint {
+                    joint: j.clone(),
+                    known: known.join(", "),
+                },
+            });
+        }
+    }
+    for b in bodies.iter_mut() {
+        b.armature = sidecar.armature.of(&b.joint_name, b.actuated);
+    }
     for (k, f) in sidecar.frames.iter().enumerate() {
         if !frames.contains_key(f.link.as_str()) {
             ck.problems.push(Diagnostic {
@@ -309,17 +330,22 @@ fn apply_sidecar(
     }
 }
 
-/// Reports coordinates that move no mass (`H` would be singular), or a mass
-/// matrix that overflows.
-fn singular_mass(model: &Model, ck: &mut Checker<'_>) {
+/// Reports coordinates that move no mass (`H` would be singular; with
+/// `allow`, a warning each, and returns them), or a mass matrix that
+/// overflows.
+fn singular_mass(model: &Model, allow: bool, ck: &mut Checker<'_>) -> Vec<usize> {
     match massless_coordinates(model) {
-        Some(joints) => {
-            for joint in joints {
-                ck.push(
-                    ck.lines.joint(&joint),
-                    DiagnosticKind::SingularMass { joint },
-                );
+        Some(coords) => {
+            for &i in &coords {
+                let joint = model.bodies[i].joint_name.clone();
+                let line = ck.lines.joint(&joint);
+                if allow {
+                    ck.warn(line, format!("joint '{joint}' moves no mass (the links below it carry no mass, or no inertia about its axis), so the mass matrix is singular; inverse dynamics and their derivatives work, forward dynamics, the impact map and DDP refuse (massless = \"allow\"; give it an armature to make H invertible)"));
+                } else {
+                    ck.push(line, DiagnosticKind::SingularMass { joint });
+                }
             }
+            return coords;
         }
         None => ck.push(
             None,
@@ -329,12 +355,13 @@ fn singular_mass(model: &Model, ck: &mut Checker<'_>) {
             },
         ),
     }
+    Vec::new()
 }
 
 /// Coordinates whose diagonal mass-matrix entry vanishes at two different
 /// configurations (zero and a fixed generic one); `None` if the mass matrix
 /// overflows there.
-fn massless_coordinates(model: &Model) -> Option<Vec<String>> {
+fn massless_coordinates(model: &Model) -> Option<Vec<usize>> {
     let n = model.nv();
     let mut ws = Workspace::<f64>::new(model);
     let mut h = vec![0.0; n * n];
@@ -356,10 +383,5 @@ fn massless_coordinates(model: &Model) -> Option<Vec<String>> {
             }
         }
     }
-    Some(
-        (0..n)
-            .filter(|&i| zero_everywhere[i])
-            .map(|i| model.bodies[i].joint_name.clone())
-            .collect(),
-    )
+    Some((0..n).filter(|&i| zero_everywhere[i]).collect())
 }

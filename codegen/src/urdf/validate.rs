@@ -4,8 +4,8 @@
 //! reported, each with the element's line and a fix.
 
 use super::precheck::ElementLines;
-use crate::model::error::{Diagnostic, DiagnosticKind};
-use crate::model::sidecar::{MimicPolicy, Sidecar};
+use crate::model::error::{Diagnostic, DiagnosticKind, Warning};
+use crate::model::sidecar::{InertiaPolicy, MimicPolicy, Sidecar};
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -111,9 +111,20 @@ pub(super) struct Checker<'a> {
     pub(super) file: &'a Path,
     pub(super) lines: &'a ElementLines,
     pub(super) problems: Vec<Diagnostic>,
+    pub(super) warnings: Vec<Warning>,
+    /// Links whose rotational inertia is replaced (`inertia = "project"`).
+    pub(super) projected: Vec<(String, [[f64; 3]; 3])>,
 }
 
 impl Checker<'_> {
+    pub(super) fn warn(&mut self, line: Option<u32>, message: String) {
+        self.warnings.push(Warning {
+            file: self.file.to_path_buf(),
+            line,
+            message,
+        });
+    }
+
     pub(super) fn push(&mut self, line: Option<u32>, kind: DiagnosticKind) {
         self.problems.push(Diagnostic {
             file: self.file.to_path_buf(),
@@ -161,7 +172,7 @@ pub(super) fn validate<'r>(
     }
     let link_index = names(robot, ck);
     for l in &robot.links {
-        link_numbers(l, ck);
+        link_numbers(l, sidecar.inertia, ck);
     }
     for j in &robot.joints {
         joint(j, &link_index, sidecar, ck);
@@ -203,7 +214,7 @@ fn names<'r>(robot: &'r urdf_rs::Robot, ck: &mut Checker<'_>) -> HashMap<&'r str
 }
 
 /// A link's `<inertial>`: finite, in range, a physical inertia.
-fn link_numbers(l: &urdf_rs::Link, ck: &mut Checker<'_>) {
+fn link_numbers(l: &urdf_rs::Link, policy: InertiaPolicy, ck: &mut Checker<'_>) {
     let el = format!("link '{}' <inertial>", l.name);
     let line = ck.lines.link(&l.name);
     let inl = &l.inertial;
@@ -258,19 +269,44 @@ fn link_numbers(l: &urdf_rs::Link, ck: &mut Checker<'_>) {
     let m = nalgebra::Matrix3::new(
         it.ixx, it.ixy, it.ixz, it.ixy, it.iyy, it.iyz, it.ixz, it.iyz, it.izz,
     );
-    let min = m.symmetric_eigenvalues().min();
+    let eig = m.symmetric_eigen();
+    let min = eig.eigenvalues.min();
     let scale = vals.iter().fold(0.0f64, |a, x| a.max(x.abs()));
     // Relative tolerance for round-off on a real tensor, plus an absolute
     // floor (kg·m²) so noise on a negligible tensor (iCub: -2.4e-35 on an
     // all-but-zero inertia) is accepted. See `DiagnosticKind::BadInertia`.
     if min < -(INERTIA_PSD_REL_TOL * scale + INERTIA_PSD_ABS_TOL) {
-        ck.push(
-            line,
-            DiagnosticKind::BadInertia {
-                link: l.name.clone(),
-                min_eigenvalue: min,
-            },
+        let what = format!(
+            "link '{}' has an <inertia> that is not positive semi-definite (smallest eigenvalue {min:e} kg m^2, largest |entry| {scale:e})",
+            l.name
         );
+        match policy {
+            InertiaPolicy::Strict => ck.push(
+                line,
+                DiagnosticKind::BadInertia {
+                    link: l.name.clone(),
+                    min_eigenvalue: min,
+                },
+            ),
+            InertiaPolicy::Keep => {
+                ck.warn(line, format!("{what}; kept as given (inertia = \"keep\")"))
+            }
+            InertiaPolicy::Project => {
+                let mut d = eig.eigenvalues;
+                d.iter_mut().for_each(|x| *x = x.max(0.0));
+                let p = eig.eigenvectors
+                    * nalgebra::Matrix3::from_diagonal(&d)
+                    * eig.eigenvectors.transpose();
+                let sym = |i: usize, j: usize| 0.5 * (p[(i, j)] + p[(j, i)]);
+                let t = [0, 1, 2].map(|i| [0, 1, 2].map(|j| sym(i, j)));
+                let change = (p - m).abs().max();
+                ck.warn(
+                    line,
+                    format!("{what}; replaced by the nearest positive semi-definite tensor (negative eigenvalues set to 0, largest entry change {change:e}; inertia = \"project\")"),
+                );
+                ck.projected.push((l.name.clone(), t));
+            }
+        }
     }
 }
 
