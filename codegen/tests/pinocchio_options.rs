@@ -1,10 +1,14 @@
-//! The sidecar options (armature, inertia policy, massless subtrees) against
-//! Pinocchio 4.1 (`tests/fixtures/options/*.json`, written by
-//! `tests/fixtures/make_option_fixtures.py`): RNEA, the mass matrix and the
-//! RNEA derivatives (the analytical recursions in `f64`, and on models of at
-//! most 20 coordinates also the generic backend's compiled program), 1e-9
-//! relative (max-norm per field), coordinates matched by name; and the
-//! coordinates whose subtree carries no mass.
+//! The sidecar options (armature, inertia policy, massless subtrees, coupled
+//! mimic joints) against Pinocchio 4.1 (`tests/fixtures/options/*.json`,
+//! written by `tests/fixtures/make_option_fixtures.py`): RNEA, the mass
+//! matrix and the RNEA derivatives (the analytical recursions in `f64`, and
+//! on models of at most 20 coordinates or with coupled mimic joints the
+//! generic backend's compiled program: AD), 1e-9 relative (max-norm per
+//! field), coordinates matched by name; and the coordinates whose subtree
+//! carries no mass. Pinocchio 4.1 has no RNEA derivatives with mimic joints:
+//! those fixtures' derivatives are Richardson differences of its RNEA
+//! (`"derivatives": "differences"`, agreeing to 1e-8 at two step sizes),
+//! compared to 1e-7.
 
 use rbdgen_codegen::algo::{self, Workspace};
 use rbdgen_codegen::dynamics::rnea_derivs::{self, WorldWorkspace};
@@ -15,6 +19,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 const TOL: f64 = 1e-9;
+/// Derivatives against differences of Pinocchio's RNEA.
+const DIFF_TOL: f64 = 1e-7;
 
 #[derive(Deserialize)]
 struct Fixture {
@@ -22,6 +28,8 @@ struct Fixture {
     urdf: String,
     root: String,
     sidecar: BTreeMap<String, serde_json::Value>,
+    #[serde(default)]
+    derivatives: Option<String>,
     cases: Vec<Case>,
 }
 
@@ -104,8 +112,15 @@ fn check(path: &Path, failures: &mut Vec<String>) {
     let fx: Fixture = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     let m = model(&fx);
     let n = m.nv();
-    let names: Vec<&str> = m.bodies.iter().map(|b| b.joint_name.as_str()).collect();
-    let mut generic = (n <= 20).then(|| GenericRobot::new(m.clone()));
+    let names: Vec<&str> = (0..n)
+        .map(|i| m.coordinate(i).joint_name.as_str())
+        .collect();
+    let mut generic = (n <= 20 || m.has_mimic()).then(|| GenericRobot::new(m.clone()));
+    let dtol = if fx.derivatives.as_deref() == Some("differences") {
+        DIFF_TOL
+    } else {
+        TOL
+    };
     for (k, case) in fx.cases.iter().enumerate() {
         let e = &case.expected;
         let index: BTreeMap<&str, usize> = e
@@ -129,7 +144,12 @@ fn check(path: &Path, failures: &mut Vec<String>) {
         };
         let mut fail = |field: &str, got: &[f64], want: &[f64]| {
             let err = rel_err(got, want);
-            if err.is_nan() || err > TOL {
+            let tol = if field.starts_with("rnea_d") {
+                dtol
+            } else {
+                TOL
+            };
+            if err.is_nan() || err > tol {
                 failures.push(format!(
                     "{} case {k}: {field} relative error {err:e}",
                     fx.name
@@ -144,11 +164,13 @@ fn check(path: &Path, failures: &mut Vec<String>) {
         let mut h = vec![0.0; n * n];
         algo::crba(&m, &mut ws, &q, &mut h);
         fail("mass_matrix", &h, &mat(&e.mass_matrix));
-        let mut wws = WorldWorkspace::<f64>::new(&m);
-        let (mut dq, mut dv) = (vec![0.0; n * n], vec![0.0; n * n]);
-        rnea_derivs::rnea_derivatives(&m, &mut wws, &q, &v, &a, &mut dq, &mut dv);
-        fail("rnea_dq (analytical)", &dq, &mat(&e.rnea_dq));
-        fail("rnea_dv (analytical)", &dv, &mat(&e.rnea_dv));
+        if !m.has_mimic() {
+            let mut wws = WorldWorkspace::<f64>::new(&m);
+            let (mut dq, mut dv) = (vec![0.0; n * n], vec![0.0; n * n]);
+            rnea_derivs::rnea_derivatives(&m, &mut wws, &q, &v, &a, &mut dq, &mut dv);
+            fail("rnea_dq (analytical)", &dq, &mat(&e.rnea_dq));
+            fail("rnea_dv (analytical)", &dv, &mat(&e.rnea_dv));
+        }
         if let Some(g) = generic.as_mut() {
             let mut tg = vec![0.0; n];
             g.rnea(&q, &v, &a, &mut tg);
@@ -181,7 +203,7 @@ fn check(path: &Path, failures: &mut Vec<String>) {
 fn option_fixtures_match_pinocchio() {
     let paths = paths();
     assert!(
-        paths.len() >= 8,
+        paths.len() >= 18,
         "expected the committed fixtures, found {}",
         paths.len()
     );

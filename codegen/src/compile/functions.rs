@@ -212,7 +212,8 @@ impl Function {
 /// When a model frame names a link the model does not have (the loader
 /// checks this).
 pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
-    if f.has_analytic_route() {
+    // the analytical recursions know no coupled mimic joints: AD only
+    if f.has_analytic_route() && !model.has_mimic() {
         let routes = [Route::Analytic, Route::Ad].map(|r| build_route(model, contacts, f, r));
         let best = routes.into_iter().min_by_key(|p| p.counts().total());
         return best.expect("two routes");
@@ -221,12 +222,13 @@ pub fn build(model: &Model, contacts: &[ContactRow], f: Function) -> Program {
 }
 
 /// Traces `f` by `route` ([`Route::Analytic`] falls back to [`Route::Ad`]
-/// for a function without an analytical route); see [`build`].
+/// for a function without an analytical route, and for a model with
+/// coupled mimic joints); see [`build`].
 ///
 /// # Panics
 /// As [`build`].
 pub fn build_route(model: &Model, contacts: &[ContactRow], f: Function, route: Route) -> Program {
-    if route == Route::Analytic && f.has_analytic_route() {
+    if route == Route::Analytic && f.has_analytic_route() && !model.has_mimic() {
         return analytic_function(model, contacts, f);
     }
     let (g, _, ni, outs) = trace_function(model, contacts, f, None);

@@ -311,7 +311,7 @@ impl Layout {
         let mut first = Vec::with_capacity(model.nv());
         let mut coord = std::collections::HashMap::new();
         let mut next = 0usize;
-        for (i, b) in model.bodies.iter().enumerate() {
+        for (i, b) in model.coordinate_bodies().iter().enumerate() {
             if i > 0 && b.parent != Some(i - 1) {
                 next = next.div_ceil(width) * width;
             }

@@ -77,7 +77,7 @@ pub struct Workspace<S> {
 impl<S: Scalar> Workspace<S> {
     /// A workspace for `model`.
     pub fn new(model: &Model) -> Self {
-        let n = model.nv();
+        let n = model.nb();
         Workspace {
             x_up: vec![Placement::identity(); n],
             x_world: vec![Placement::identity(); n],
@@ -126,6 +126,40 @@ fn joint_placement<S: Scalar>(j: &JointKind, q: S) -> Placement<S> {
     }
 }
 
+/// Body `b`'s value of a coordinate vector `x` (`q` with `offset`, else a
+/// velocity, acceleration or multiplier): its own coordinate's, or for a
+/// coupled mimic joint `multiplier · x_leader (+ offset)`.
+fn body_value<S: Scalar>(model: &Model, b: usize, x: &[S], offset: bool) -> S {
+    if !model.has_mimic() {
+        return x[b];
+    }
+    let c = &model.coupling[b];
+    if !c.mimic {
+        return x[c.coordinate];
+    }
+    let y = S::constant(c.multiplier) * x[c.coordinate];
+    if offset && c.offset != 0.0 {
+        y + S::constant(c.offset)
+    } else {
+        y
+    }
+}
+
+/// Adds body `b`'s generalized force `f` to its coordinate's (times the
+/// multiplier for a coupled mimic joint): `τ_leader += multiplier · τ_mimic`.
+fn project_onto<S: Scalar>(model: &Model, b: usize, f: S, out: &mut [S]) {
+    if !model.has_mimic() {
+        out[b] = f;
+        return;
+    }
+    let c = &model.coupling[b];
+    if c.mimic {
+        out[c.coordinate] += S::constant(c.multiplier) * f;
+    } else {
+        out[c.coordinate] += f;
+    }
+}
+
 /// Gravity as a fictitious base acceleration: `a_0 = -a_g = +9.81 ẑ`.
 fn gravity_offset<S: Scalar>() -> Motion<S> {
     Motion {
@@ -139,7 +173,7 @@ pub fn kinematics<S: Scalar>(model: &Model, ws: &mut Workspace<S>, q: &[S]) {
     assert_eq!(q.len(), model.nv(), "q has the wrong length");
     for (i, b) in model.bodies.iter().enumerate() {
         let xt = Placement::constant(&b.x_tree);
-        ws.x_up[i] = xt.compose(&joint_placement(&b.joint, q[i]));
+        ws.x_up[i] = xt.compose(&joint_placement(&b.joint, body_value(model, i, q, true)));
         ws.x_world[i] = match b.parent {
             Some(p) => ws.x_world[p].compose(&ws.x_up[i]),
             None => ws.x_up[i],
@@ -174,11 +208,11 @@ pub(crate) fn forward_pass<S: Scalar>(
                 (Motion::zero(), ws.x_up[i].motion_to_child(a0))
             }
         };
-        let vj = s.scale(qd[i]);
+        let vj = s.scale(body_value(model, i, qd, false));
         let v = vp + vj;
         let mut a = ap + v.cross_motion(vj);
         if let Some(qdd) = qdd {
-            a = a + s.scale(qdd[i]);
+            a = a + s.scale(body_value(model, i, qdd, false));
         }
         ws.v[i] = v;
         ws.a[i] = a;
@@ -203,14 +237,18 @@ pub fn rnea<S: Scalar>(
         let iv = inertia.apply(ws.v[i]);
         ws.f[i] = inertia.apply(ws.a[i]) + ws.v[i].cross_force(iv);
     }
-    for i in (0..model.nv()).rev() {
+    if model.has_mimic() {
+        tau.iter_mut().for_each(|t| *t = S::zero());
+    }
+    for i in (0..model.nb()).rev() {
         let b = &model.bodies[i];
-        tau[i] = project(&b.joint, &ws.f[i]);
+        let mut t = project(&b.joint, &ws.f[i]);
         if let Some(qdd) = qdd
             && b.armature != 0.0
         {
-            tau[i] += S::constant(b.armature) * qdd[i];
+            t += S::constant(b.armature) * body_value(model, i, qdd, false);
         }
+        project_onto(model, i, t, tau);
         if let Some(p) = b.parent {
             let fp = ws.x_up[i].force_to_parent(ws.f[i]);
             ws.f[p] = ws.f[p] + fp;
@@ -223,6 +261,9 @@ pub fn rnea<S: Scalar>(
 pub fn crba<S: Scalar>(model: &Model, ws: &mut Workspace<S>, q: &[S], h: &mut [S]) {
     let n = model.nv();
     assert_eq!(h.len(), n * n, "H has the wrong size");
+    if model.has_mimic() {
+        return crba_coupled(model, ws, q, h);
+    }
     kinematics(model, ws, q);
     h.iter_mut().for_each(|e| *e = S::zero());
     for (i, b) in model.bodies.iter().enumerate() {
@@ -248,6 +289,49 @@ pub fn crba<S: Scalar>(model: &Model, ws: &mut Workspace<S>, q: &[S], h: &mut [S
             let hij = project(&model.bodies[j].joint, &f);
             h[i + n * j] = hij;
             h[j + n * i] = hij;
+        }
+    }
+}
+
+/// [`crba`] with coupled mimic joints: `H = Gᵀ H_bodies G` (`G` maps the
+/// coordinates to every body's joint rate), accumulated pair by pair.
+fn crba_coupled<S: Scalar>(model: &Model, ws: &mut Workspace<S>, q: &[S], h: &mut [S]) {
+    let (n, nb) = (model.nv(), model.nb());
+    kinematics(model, ws, q);
+    h.iter_mut().for_each(|e| *e = S::zero());
+    for (i, b) in model.bodies.iter().enumerate() {
+        ws.ic[i] = Inertia::constant(&b.inertia);
+    }
+    for i in (0..nb).rev() {
+        if let Some(p) = model.bodies[i].parent {
+            let ip = ws.ic[i].to_parent(&ws.x_up[i]);
+            ws.ic[p] = ws.ic[p].add(&ip);
+        }
+    }
+    let weight = |b: usize| {
+        let c = &model.coupling[b];
+        (c.coordinate, c.multiplier)
+    };
+    for i in 0..nb {
+        let bi = &model.bodies[i];
+        let (ci, mi) = weight(i);
+        let mut f = ws.ic[i].apply(subspace(&bi.joint));
+        let hii = project(&bi.joint, &f);
+        let add = |h: &mut [S], r: usize, c: usize, w: f64, x: S| {
+            h[r + n * c] += if w == 1.0 { x } else { S::constant(w) * x };
+        };
+        add(h, ci, ci, mi * mi, hii);
+        if bi.armature != 0.0 {
+            h[ci + n * ci] += S::constant(bi.armature);
+        }
+        let mut j = i;
+        while let Some(p) = model.bodies[j].parent {
+            f = ws.x_up[j].force_to_parent(f);
+            j = p;
+            let hij = project(&model.bodies[j].joint, &f);
+            let (cj, mj) = weight(j);
+            add(h, ci, cj, mi * mj, hij);
+            add(h, cj, ci, mi * mj, hij);
         }
     }
 }
@@ -286,8 +370,21 @@ pub fn contact_jacobian<S: Scalar>(
                     JointKind::Revolute { .. } => cross(axis_w, sub(pw, x.p)),
                     JointKind::Prismatic { .. } => axis_w,
                 };
-                for (k, ax) in c.axes.indices().enumerate() {
-                    jac[row0 + k + rows * jj] = col[ax];
+                if model.has_mimic() {
+                    // column of the body's coordinate, times its multiplier
+                    let cp = &model.coupling[jj];
+                    for (k, ax) in c.axes.indices().enumerate() {
+                        let e = &mut jac[row0 + k + rows * cp.coordinate];
+                        *e += if cp.mimic {
+                            S::constant(cp.multiplier) * col[ax]
+                        } else {
+                            col[ax]
+                        };
+                    }
+                } else {
+                    for (k, ax) in c.axes.indices().enumerate() {
+                        jac[row0 + k + rows * jj] = col[ax];
+                    }
                 }
                 j = b.parent;
             }
@@ -401,7 +498,7 @@ pub fn mrneac_with_gravity<S: Scalar>(
     forward_pass(model, ws, qd, Some(qdd), gravity);
     let mut s = S::zero();
     for (i, b) in model.bodies.iter().enumerate() {
-        let sw = subspace::<S>(&b.joint).scale(mu[i]);
+        let sw = subspace::<S>(&b.joint).scale(body_value(model, i, mu, false));
         ws.w[i] = match b.parent {
             Some(p) => ws.x_up[i].motion_to_child(ws.w[p]) + sw,
             None => sw,
@@ -441,7 +538,9 @@ pub fn mrneac_with_gravity<S: Scalar>(
     for (i, b) in model.bodies.iter().enumerate() {
         s += ws.w[i].dot_force(ws.f[i]);
         if b.armature != 0.0 {
-            s += mu[i] * S::constant(b.armature) * qdd[i];
+            // armature sits on coordinates' own bodies only
+            let c = model.coupling[i].coordinate;
+            s += mu[c] * S::constant(b.armature) * qdd[c];
         }
     }
     s

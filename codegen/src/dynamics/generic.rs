@@ -41,6 +41,7 @@ pub struct GenericRobot {
     frames: Vec<Frame>,
     position_limits: Vec<(f64, f64)>,
     velocity_limits: Vec<f64>,
+    parents: Vec<Option<usize>>,
 }
 
 /// Interpreted derivative programs, traced on first use for the current
@@ -69,7 +70,7 @@ impl GenericRobot {
     /// The robot with `contacts` active instead of the sidecar's.
     pub fn with_contacts(model: Model, contacts: Vec<Contact>) -> Result<Self, ContactError> {
         let actuated = (0..model.nv())
-            .filter(|&i| model.bodies[i].actuated)
+            .filter(|&i| model.coordinate(i).actuated)
             .collect();
         let mut r = GenericRobot {
             ws: Workspace::new(&model),
@@ -77,6 +78,7 @@ impl GenericRobot {
             frames: Vec::new(),
             position_limits: model.position_limits(),
             velocity_limits: model.velocity_limits(),
+            parents: model.coordinate_parents(),
             model,
             contacts: Vec::new(),
             rows: Vec::new(),
@@ -423,13 +425,13 @@ impl Robot for GenericRobot {
         self.model.nv()
     }
     fn coordinate_name(&self, i: usize) -> &str {
-        &self.model.bodies[i].joint_name
+        &self.model.coordinate(i).joint_name
     }
     fn contacts(&self) -> &[Contact] {
         &self.contacts
     }
     fn parent(&self, i: usize) -> Option<usize> {
-        self.model.bodies[i].parent
+        self.parents[i]
     }
     fn actuated(&self) -> &[usize] {
         &self.actuated

@@ -238,7 +238,15 @@ pub struct WorldWorkspace<S> {
 
 impl<S: Scalar> WorldWorkspace<S> {
     /// A workspace for `model`.
+    ///
+    /// # Panics
+    /// For a model with coupled mimic joints, which the analytical
+    /// recursions do not support (`functions::build` takes AD for those).
     pub fn new(model: &Model) -> Self {
+        assert!(
+            !model.has_mimic(),
+            "the analytical derivatives do not support coupled mimic joints"
+        );
         let n = model.nv();
         WorldWorkspace {
             kin: Workspace::new(model),

@@ -75,14 +75,14 @@ fn imports(set: &FunctionSet) -> TokenStream {
 /// `use`s, sizes, names, parents, actuation, coordinate indices, contacts.
 fn consts(model: &Model, n: usize, r: usize, nw: usize, set: &FunctionSet) -> TokenStream {
     let name_lit = Literal::string(&model.name);
-    let coord_names: Vec<Literal> = model
-        .bodies
+    // one per coordinate (coupled mimic joints have none)
+    let bodies = model.coordinate_bodies();
+    let coord_names: Vec<Literal> = bodies
         .iter()
         .map(|b| Literal::string(&b.joint_name))
         .collect();
-    let idx_consts = unique_consts(model.bodies.iter().map(|b| b.joint_name.clone()));
-    let idx_docs: Vec<String> = model
-        .bodies
+    let idx_consts = unique_consts(bodies.iter().map(|b| b.joint_name.clone()));
+    let idx_docs: Vec<String> = bodies
         .iter()
         .map(|b| {
             format!(
@@ -93,16 +93,14 @@ fn consts(model: &Model, n: usize, r: usize, nw: usize, set: &FunctionSet) -> To
         })
         .collect();
     let idx_vals: Vec<Literal> = (0..n).map(Literal::usize_unsuffixed).collect();
-    let actuated: Vec<Literal> = model
-        .bodies
+    let actuated: Vec<Literal> = bodies
         .iter()
         .enumerate()
         .filter(|(_, b)| b.actuated)
         .map(|(i, _)| Literal::usize_unsuffixed(i))
         .collect();
     let na = Literal::usize_unsuffixed(actuated.len());
-    let parents: Vec<TokenStream> = model
-        .bodies
+    let parents: Vec<TokenStream> = bodies
         .iter()
         .map(|b| match b.parent {
             Some(p) => {

@@ -135,7 +135,7 @@ pub enum DiagnosticKind {
     },
     /// A `<mimic>` joint.
     #[error(
-        "joint '{joint}' mimics joint '{mimicked}'; rbdgen does not support <mimic> (coupled coordinates): remove the <mimic> element to make it an independent coordinate, or make the joint fixed"
+        "joint '{joint}' mimics joint '{mimicked}'; <mimic> joints are refused by default: set mimic = \"coupled\" in the sidecar (the joint follows '{mimicked}') or mimic = \"independent\" (its own coordinate), or remove the <mimic> element, or make the joint fixed"
     )]
     Mimic {
         /// The mimicking joint.
@@ -311,7 +311,9 @@ pub enum DiagnosticKind {
         given: String,
     },
     /// The sidecar's mimic policy is unknown.
-    #[error("mimic = \"{given}\" is not a mimic policy; use \"reject\" or \"independent\"")]
+    #[error(
+        "mimic = \"{given}\" is not a mimic policy; use \"reject\", \"independent\" or \"coupled\""
+    )]
     SidecarMimic {
         /// The value given.
         given: String,
@@ -351,6 +353,16 @@ pub enum DiagnosticKind {
         joint: String,
         /// The coordinate names, comma-separated.
         known: String,
+    },
+    /// A coupled `<mimic>` that cannot be resolved.
+    #[error("joint '{joint}' <mimic joint=\"{leader}\">: {message}")]
+    BadMimic {
+        /// The mimic joint.
+        joint: String,
+        /// The joint it names.
+        leader: String,
+        /// What is wrong and the fix.
+        message: String,
     },
     /// A contact names a link the URDF does not have.
     #[error(

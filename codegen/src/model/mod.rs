@@ -62,6 +62,22 @@ pub struct Body {
     pub armature: f64,
 }
 
+/// How a body's joint value follows a coordinate: `q_b = multiplier · q_c +
+/// offset`, `v_b = multiplier · v_c`, `a_b = multiplier · a_c` (a coupled
+/// `<mimic>` joint; `multiplier = 1`, `offset = 0` for the coordinate's own
+/// body).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coupling {
+    /// The coordinate driving the body.
+    pub coordinate: usize,
+    /// `<mimic multiplier>` (1 for an independent joint).
+    pub multiplier: f64,
+    /// `<mimic offset>` (0 for an independent joint).
+    pub offset: f64,
+    /// Whether the body's joint is a coupled mimic joint.
+    pub mimic: bool,
+}
+
 /// A URDF link's frame: the body it was merged into and where it sits there.
 #[derive(Clone, Debug)]
 pub struct LinkFrame {
@@ -85,14 +101,26 @@ pub struct ContactSite {
 }
 
 /// A loaded robot: the tree, its link frames, the sidecar's contacts.
+///
+/// Without coupled mimic joints there is one body per coordinate (body `i`
+/// is coordinate `i`). With them (sidecar `mimic = "coupled"`) a mimic
+/// joint's body follows its leader's coordinate ([`Model::coupling`]) and
+/// has none of its own: the coordinates are the independent joints
+/// ([`Model::coords`]), and the algorithms expand `q, v, a` to every body at
+/// their start and project torques (`τ_leader += multiplier · τ_mimic`) and
+/// Jacobian columns onto the coordinates at their end.
 #[derive(Clone, Debug)]
 pub struct Model {
     /// Robot name (URDF `<robot name>`, or the file stem).
     pub name: String,
     /// How the root is attached.
     pub root: RootKind,
-    /// Bodies, one per coordinate, parents before children.
+    /// Bodies, one per moving joint, parents before children.
     pub bodies: Vec<Body>,
+    /// The body of each coordinate, increasing (every body without mimics).
+    pub coords: Vec<usize>,
+    /// Per body, the coordinate driving it.
+    pub coupling: Vec<Coupling>,
     /// Every URDF link's frame, in URDF order.
     pub links: Vec<LinkFrame>,
     /// Contacts declared by the sidecar (may be empty).
@@ -110,12 +138,102 @@ pub struct Model {
 impl Model {
     /// Number of coordinates.
     pub fn nv(&self) -> usize {
+        self.coords.len()
+    }
+
+    /// Number of bodies (`nv` plus the coupled mimic joints).
+    pub fn nb(&self) -> usize {
         self.bodies.len()
+    }
+
+    /// Whether some body is a coupled mimic joint (`nb > nv`).
+    pub fn has_mimic(&self) -> bool {
+        self.bodies.len() != self.coords.len()
+    }
+
+    /// The body of coordinate `i` (its joint's name is the coordinate's).
+    pub fn coordinate(&self, i: usize) -> &Body {
+        &self.bodies[self.coords[i]]
+    }
+
+    /// The coordinates' bodies with their parents as coordinate indices
+    /// ([`Model::coordinate_parents`]): what a coordinate-indexed consumer
+    /// (the emitter's constants, `Robot::parent`) reads. The bodies
+    /// themselves without mimic joints.
+    pub fn coordinate_bodies(&self) -> Vec<Body> {
+        if !self.has_mimic() {
+            return self.bodies.clone();
+        }
+        let parents = self.coordinate_parents();
+        (0..self.nv())
+            .map(|i| Body {
+                parent: parents[i],
+                ..self.coordinate(i).clone()
+            })
+            .collect()
+    }
+
+    /// A parent per coordinate such that `H`'s nonzeros below the diagonal
+    /// lie at ancestors (the tree-sparse factorization's requirement): the
+    /// nearest coordinate ancestor's body when coupling keeps that pattern,
+    /// else the chain `i - 1` (a dense factorization). The bodies' parents
+    /// without mimic joints.
+    pub fn coordinate_parents(&self) -> Vec<Option<usize>> {
+        if !self.has_mimic() {
+            return self.bodies.iter().map(|b| b.parent).collect();
+        }
+        let n = self.nv();
+        let mut coord_of_body = vec![None; self.nb()];
+        for (i, &b) in self.coords.iter().enumerate() {
+            coord_of_body[b] = Some(i);
+        }
+        let tree: Vec<Option<usize>> = self
+            .coords
+            .iter()
+            .map(|&b| {
+                let mut p = self.bodies[b].parent;
+                while let Some(k) = p {
+                    if let Some(c) = coord_of_body[k] {
+                        return Some(c);
+                    }
+                    p = self.bodies[k].parent;
+                }
+                None
+            })
+            .collect();
+        let mut members: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for (b, c) in self.coupling.iter().enumerate() {
+            members[c.coordinate].push(b);
+        }
+        let related = |a: usize, b: usize| self.is_ancestor(a, b) || self.is_ancestor(b, a);
+        let tree_ancestor = |i: usize, j: usize| {
+            let mut cur = Some(j);
+            while let Some(k) = cur {
+                if k == i {
+                    return true;
+                }
+                cur = tree[k];
+            }
+            false
+        };
+        for j in 0..n {
+            for i in 0..j {
+                let coupled = members[i]
+                    .iter()
+                    .any(|&a| members[j].iter().any(|&b| related(a, b)));
+                if coupled && !tree_ancestor(i, j) {
+                    return (0..n).map(|i| i.checked_sub(1)).collect();
+                }
+            }
+        }
+        tree
     }
 
     /// Index of the coordinate named `name`.
     pub fn coordinate_index(&self, name: &str) -> Option<usize> {
-        self.bodies.iter().position(|b| b.joint_name == name)
+        self.coords
+            .iter()
+            .position(|&b| self.bodies[b].joint_name == name)
     }
 
     /// The frame of link `name`.
@@ -169,8 +287,9 @@ impl Model {
 
     /// Position limits `(lower, upper)` per coordinate (infinite where none).
     pub fn position_limits(&self) -> Vec<(f64, f64)> {
-        self.bodies
+        self.coords
             .iter()
+            .map(|&b| &self.bodies[b])
             .map(|b| {
                 b.limits
                     .map_or((f64::NEG_INFINITY, f64::INFINITY), |[l, u]| (l, u))
@@ -180,9 +299,9 @@ impl Model {
 
     /// Velocity limits per coordinate (infinite where none).
     pub fn velocity_limits(&self) -> Vec<f64> {
-        self.bodies
+        self.coords
             .iter()
-            .map(|b| b.velocity.unwrap_or(f64::INFINITY))
+            .map(|&b| self.bodies[b].velocity.unwrap_or(f64::INFINITY))
             .collect()
     }
 

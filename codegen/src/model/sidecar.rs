@@ -18,7 +18,10 @@
 //! [`MAX_FRAMES`] frames.
 //!
 //! An optional `mimic = "independent"` loads `<mimic>` joints as independent
-//! coordinates (Pinocchio's default); the default `"reject"` refuses them.
+//! coordinates (Pinocchio's default); `mimic = "coupled"` makes each follow
+//! its leader (`q = multiplier · q_leader + offset`, no coordinate of its
+//! own, its torque projected onto the leader: Pinocchio's `mimic=True`); the
+//! default `"reject"` refuses them.
 //!
 //! Rotor inertia (Pinocchio's `model.armature`: `H += diag(armature)`, so
 //! `tau += armature .* a`), in kg·m² (kg on a prismatic joint), either for
@@ -104,14 +107,19 @@ pub enum MimicPolicy {
     /// Load them as independent coordinates, ignoring the coupling
     /// (what Pinocchio's URDF parser does by default).
     Independent,
+    /// Couple them to their leader: `q = multiplier · q_leader + offset`,
+    /// no coordinate of their own, torques projected onto the leader
+    /// (Pinocchio's `buildModelFromUrdf(..., mimic=True)`).
+    Coupled,
 }
 
 impl MimicPolicy {
-    /// Parses `"reject"` / `"independent"`.
+    /// Parses `"reject"` / `"independent"` / `"coupled"`.
     pub fn parse(s: &str) -> Option<MimicPolicy> {
         match s {
             "reject" => Some(MimicPolicy::Reject),
             "independent" => Some(MimicPolicy::Independent),
+            "coupled" => Some(MimicPolicy::Coupled),
             _ => None,
         }
     }

@@ -15,6 +15,7 @@ use crate::model::sidecar::{MimicPolicy, Sidecar, read_sidecar, sidecar_path};
 use rbdgen_runtime::RootKind;
 use std::path::{Path, PathBuf};
 
+pub mod mimic;
 pub mod precheck;
 mod tree;
 pub mod validate;

@@ -67,11 +67,14 @@ pub(super) fn build(
     }
     let (links, overflow) = place_inertias(robot, &frames, &mut bodies, ck);
     coordinates(&bodies, root_kind, ck);
-    apply_sidecar(&mut bodies, root_kind, sidecar, &frames, ck);
+    let (coords, coupling) = super::mimic::couple(robot, &mut bodies, sidecar.mimic, ck);
+    apply_sidecar(&mut bodies, &coupling, root_kind, sidecar, &frames, ck);
     let model = Model {
         name: robot.name.clone(),
         root: root_kind,
         bodies,
+        coords,
+        coupling,
         links,
         contacts: sidecar.contacts.clone(),
         frames: sidecar.frames.clone(),
@@ -253,6 +256,7 @@ fn coordinates(bodies: &[Body], root_kind: RootKind, ck: &mut Checker<'_>) {
 /// The sidecar's actuated joints and contact links, checked against the tree.
 fn apply_sidecar(
     bodies: &mut [Body],
+    coupling: &[crate::model::Coupling],
     root_kind: RootKind,
     sidecar: &Sidecar,
     frames: &Frames<'_>,
@@ -262,7 +266,9 @@ fn apply_sidecar(
     if let Some(act) = &sidecar.actuated {
         let mut index: HashMap<&str, usize> = HashMap::new();
         for (i, b) in bodies.iter().enumerate().skip(n_root) {
-            index.entry(b.joint_name.as_str()).or_insert(i);
+            if !coupling[i].mimic {
+                index.entry(b.joint_name.as_str()).or_insert(i);
+            }
         }
         let mut actuated = vec![false; bodies.len()];
         for name in act {
@@ -271,7 +277,9 @@ fn apply_sidecar(
                 None => {
                     let known: Vec<&str> = bodies[n_root..]
                         .iter()
-                        .map(|b| b.joint_name.as_str())
+                        .zip(&coupling[n_root..])
+                        .filter(|(_, c)| !c.mimic)
+                        .map(|(b, _)| b.joint_name.as_str())
                         .collect();
                     ck.problems.push(Diagnostic {
                         file: sidecar.file.clone(),
@@ -289,8 +297,14 @@ fn apply_sidecar(
         }
     }
     for (j, _) in &sidecar.armature.joints {
-        if !bodies.iter().any(|b| &b.joint_name == j) {
-            let known: Vec<&str> = bodies.iter().map(|b| b.joint_name.as_str()).collect();
+        let coordinate = |(b, c): &(&Body, &crate::model::Coupling)| !c.mimic && &b.joint_name == j;
+        if !bodies.iter().zip(coupling).any(|x| coordinate(&x)) {
+            let known: Vec<&str> = bodies
+                .iter()
+                .zip(coupling)
+                .filter(|(_, c)| !c.mimic)
+                .map(|(b, _)| b.joint_name.as_str())
+                .collect();
             ck.problems.push(Diagnostic {
                 file: sidecar.file.clone(),
                 line: sidecar.armature_line,
@@ -301,8 +315,12 @@ fn apply_sidecar(
             });
         }
     }
-    for b in bodies.iter_mut() {
-        b.armature = sidecar.armature.of(&b.joint_name, b.actuated);
+    for (b, c) in bodies.iter_mut().zip(coupling) {
+        b.armature = if c.mimic {
+            0.0
+        } else {
+            sidecar.armature.of(&b.joint_name, b.actuated)
+        };
     }
     for (k, f) in sidecar.frames.iter().enumerate() {
         if !frames.contains_key(f.link.as_str()) {
@@ -337,7 +355,7 @@ fn singular_mass(model: &Model, allow: bool, ck: &mut Checker<'_>) -> Vec<usize>
     match massless_coordinates(model) {
         Some(coords) => {
             for &i in &coords {
-                let joint = model.bodies[i].joint_name.clone();
+                let joint = model.coordinate(i).joint_name.clone();
                 let line = ck.lines.joint(&joint);
                 if allow {
                     ck.warn(line, format!("joint '{joint}' moves no mass (the links below it carry no mass, or no inertia about its axis), so the mass matrix is singular; inverse dynamics and their derivatives work, forward dynamics, the impact map and DDP refuse (massless = \"allow\"; give it an armature to make H invertible)"));
