@@ -290,6 +290,12 @@ impl Builder {
                     continue;
                 }
             };
+            if self.rerun {
+                // accepted with a warning (sidecar inertia / massless options)
+                for w in &model.warnings {
+                    println!("cargo:warning={w}");
+                }
+            }
             let generated = emit::generate_opts(&model, &self.functions, lanes)?;
             let path = out.join(format!("{name}.rs"));
             write_if_changed(&path, &generated.source)?;

@@ -187,3 +187,102 @@ fn armature_forms_and_their_errors() {
     let e = load(&text, "massless = \"yes\"").unwrap_err();
     assert!(e.to_string().contains("\"allow\""), "{e}");
 }
+
+/// `base → a` (a coordinate), `base → m` (mimics `a`) `→ c` (a coordinate):
+/// `H[a][c] ≠ 0` although `a` is not an ancestor of `c`.
+fn cross_branch_mimic(mimic: &str) -> String {
+    let link = |n: &str| {
+        format!(
+            r#"<link name="{n}"><inertial><origin xyz="0.1 0.02 0"/><mass value="1.0"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.015"/></inertial></link>"#
+        )
+    };
+    let joint = |n: &str, p: &str, c: &str, extra: &str| {
+        format!(
+            r#"<joint name="{n}" type="revolute"><parent link="{p}"/><child link="{c}"/>
+      <origin xyz="0.2 0 0.1" rpy="0.3 0 0"/><axis xyz="0 1 0"/>
+      <limit lower="-3" upper="3" effort="10" velocity="10"/>{extra}</joint>"#
+        )
+    };
+    format!(
+        "<robot name=\"cross\"><link name=\"base\"/>{}{}{}{}{}{}</robot>",
+        link("la"),
+        joint("a", "base", "la", ""),
+        link("lm"),
+        joint("m", "base", "lm", mimic),
+        link("lc"),
+        joint("c", "lm", "lc", ""),
+    )
+}
+
+#[test]
+fn a_mimic_on_another_branch_gets_a_dense_factorization() {
+    let text = cross_branch_mimic(r#"<mimic joint="a" multiplier="-0.7" offset="0.3"/>"#);
+    let m = load(&text, "mimic = \"coupled\"").unwrap();
+    assert_eq!((m.nv(), m.nb()), (2, 3));
+    assert_eq!(m.coordinate_parents(), [None, Some(0)], "the chain");
+    let mut g = GenericRobot::new(m.clone());
+    let (q, v, tau) = ([0.4, -0.3], [0.5, 0.8], [1.0, -2.0]);
+    let h = h_of(&m, &q);
+    assert!(h[2].abs() > 1e-3, "a and c are coupled through m");
+    let mut cd = ContactDynamics::for_robot(&g);
+    cd.forward(&mut g, &q, &v, &tau).unwrap();
+    // H qdd + C = tau
+    let mut lhs = [0.0; 2];
+    g.rnea(&q, &v, cd.qdd.as_slice(), &mut lhs);
+    assert!(
+        (lhs[0] - tau[0]).abs() < 1e-12 && (lhs[1] - tau[1]).abs() < 1e-12,
+        "{lhs:?}"
+    );
+}
+
+#[test]
+fn mimic_problems_name_the_joint() {
+    let bad = |mimic: &str, sidecar: &str| {
+        load(&cross_branch_mimic(mimic), sidecar)
+            .unwrap_err()
+            .to_string()
+    };
+    let e = bad(r#"<mimic joint="nope"/>"#, "mimic = \"coupled\"");
+    assert!(
+        e.contains("joint 'm' <mimic joint=\"nope\">") && e.contains("not a moving joint"),
+        "{e}"
+    );
+    let e = bad(
+        r#"<mimic joint="a" multiplier="1e9"/>"#,
+        "mimic = \"coupled\"",
+    );
+    assert!(e.contains("multiplier 1e9"), "{e}");
+    let e = bad(r#"<mimic joint="a"/>"#, "");
+    assert!(
+        e.contains("mimic = \"coupled\""),
+        "the default refusal names the option: {e}"
+    );
+    let e = bad(
+        r#"<mimic joint="a"/>"#,
+        "mimic = \"coupled\"\nactuated = [\"m\"]",
+    );
+    assert!(
+        e.contains("actuated joint 'm'") && e.contains("coordinates: a, c"),
+        "{e}"
+    );
+    let e = bad(
+        r#"<mimic joint="a"/>"#,
+        "mimic = \"coupled\"\n[armature]\nm = 0.1",
+    );
+    assert!(e.contains("[armature] names joint 'm'"), "{e}");
+    // a cycle: m mimics c, which mimics m
+    let text = cross_branch_mimic(r#"<mimic joint="c"/>"#).replace(
+        "<child link=\"lc\"/>",
+        "<child link=\"lc\"/><mimic joint=\"m\"/>",
+    );
+    let e = load(&text, "mimic = \"coupled\"").unwrap_err().to_string();
+    assert!(e.contains("cycle"), "{e}");
+    // independent: three coordinates
+    let m = load(
+        &cross_branch_mimic(r#"<mimic joint="a"/>"#),
+        "mimic = \"independent\"",
+    )
+    .unwrap();
+    assert_eq!((m.nv(), m.nb()), (3, 3));
+}

@@ -33,6 +33,12 @@ rbdgen_runtime::include_robot!(
 );
 
 rbdgen_runtime::include_robot!(
+    /// A wrist with coupled `<mimic>` joints (`robots/mimic_gripper.toml`:
+    /// `mimic = "coupled"`): the coordinates are its independent joints.
+    mimic_gripper
+);
+
+rbdgen_runtime::include_robot!(
     /// The one-link pendulum of `robots/type.urdf` (no sidecar): a file stem
     /// that is a Rust keyword gets the module name `type_`.
     type_

@@ -1,20 +1,30 @@
-//! A robot with rotor inertia (`robots/armature_arm.toml`: floating root,
+//! The sidecar options on embedded robots.
+//!
+//! Rotor inertia (`robots/armature_arm.toml`: floating root,
 //! `[armature]`): the generated code against the generic backend on every
 //! function, the armature's own terms against the same model without it
 //! (`H - H₀ = diag(armature)`, `τ - τ₀ = armature .* a`), the derivatives
 //! against central differences, and the contact dynamics' KKT residual.
 //!
+//! Coupled mimic joints (`robots/mimic_gripper.toml`: `mimic = "coupled"`,
+//! multipliers -1 and 0.5, offsets, an independent joint below a mimic
+//! joint): generated == generic on every function, and both equal the same
+//! URDF loaded with independent mimic joints through the coupling `G`
+//! (`τ = Gᵀ τ(Gq + o, Gv, Ga)`, `H = Gᵀ H G`, `Jc G`, `∂τ/∂q = Gᵀ ∂τ G`).
+//!
 //! Tolerances: generated vs generic run the same operations, 1e-11 max-norm
-//! relative; the armature terms are exact up to rounding, 1e-12; central
-//! differences with step 1e-6 are O(1e-10) accurate, 1e-6 relative.
+//! relative; the armature and coupling identities are exact up to rounding,
+//! 1e-12; central differences with step 1e-6 are O(1e-10) accurate, 1e-6
+//! relative.
 
 use nalgebra::DMatrix;
-use rbdgen_codegen::{GenericRobot, load};
+use rbdgen_codegen::{GenericRobot, LoadOptions, MimicPolicy, load, load_with};
 use rbdgen_embed_example::armature_arm::Generated;
+use rbdgen_embed_example::mimic_gripper;
 use rbdgen_runtime::util::SplitMix64 as Rng;
 use rbdgen_runtime::{
     ContactDynamics, ContactIdJacobians, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs,
-    MrneacGrad, MrneacHess, ResidualDerivatives, Robot,
+    MrneacGrad, MrneacHess, ResidualDerivatives, RneaDerivatives, Robot,
 };
 use std::path::PathBuf;
 
@@ -26,6 +36,18 @@ const STEP: f64 = 1e-6;
 fn model() -> rbdgen_codegen::Model {
     load(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/armature_arm.urdf"))
         .expect("robots/armature_arm.urdf loads")
+}
+
+fn gripper(mimic: Option<MimicPolicy>) -> rbdgen_codegen::Model {
+    let opts = LoadOptions {
+        mimic,
+        ..Default::default()
+    };
+    load_with(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/mimic_gripper.urdf"),
+        &opts,
+    )
+    .expect("robots/mimic_gripper.urdf loads")
 }
 
 fn rel_err(got: &[f64], want: &[f64]) -> f64 {
@@ -341,4 +363,165 @@ fn contact_dynamics_use_the_armature() {
     r.contact_jacobian(&s.q, jc.as_view_mut());
     let rhs = nalgebra::DVector::from_column_slice(&s.a) + jc.transpose() * &cd.lambda;
     check("H qdd + C = tau + Jcᵀ λ", &lhs, rhs.as_slice(), 1e-10);
+}
+
+#[test]
+fn the_gripper_couples_its_mimic_joints() {
+    let m = gripper(None);
+    let names: Vec<&str> = (0..m.nv())
+        .map(|i| m.coordinate(i).joint_name.as_str())
+        .collect();
+    assert_eq!(&names[6..], ["wrist", "finger_left", "tip"]);
+    assert_eq!((m.nv(), m.nb()), (9, 11));
+    assert_eq!(mimic_gripper::NV, 9);
+    assert_eq!(mimic_gripper::COORDINATES, names.as_slice());
+    let body = |n: &str| m.bodies.iter().position(|b| b.joint_name == n).unwrap();
+    let c = m.coupling[body("finger_right")];
+    assert_eq!(
+        (c.coordinate, c.multiplier, c.offset, c.mimic),
+        (7, -1.0, 0.01, true)
+    );
+    let c = m.coupling[body("thumb")];
+    assert_eq!(
+        (c.coordinate, c.multiplier, c.offset, c.mimic),
+        (6, 0.5, 0.2, true)
+    );
+    let arm: Vec<f64> = (0..m.nv()).map(|i| m.coordinate(i).armature).collect();
+    assert_eq!(&arm[6..], [0.01; 3]);
+    // the tip (below the mimicking thumb) couples to the wrist's subtree:
+    // its parent in the coordinates' tree is the wrist or the dense chain
+    let g = GenericRobot::new(m);
+    assert!(
+        matches!(g.parent(8), Some(6) | Some(7)),
+        "{:?}",
+        g.parent(8)
+    );
+}
+
+#[test]
+fn the_generated_gripper_matches_the_generic_backend() {
+    let mut g = GenericRobot::new(gripper(None));
+    let mut gen_ = mimic_gripper::Generated::new();
+    let (n, r) = (g.nv(), g.contact_rows());
+    assert_eq!((gen_.nv(), gen_.contact_rows()), (n, r));
+    let mut rng = Rng(0x6e1_cc);
+    for _ in 0..4 {
+        let s = state(&mut rng, n, r);
+        let want = outputs(&mut g, &s);
+        let got = outputs(&mut gen_, &s);
+        for ((name, w), (_, x)) in want.iter().zip(&got) {
+            check(name, x, w, SAME);
+        }
+    }
+}
+
+#[test]
+fn coupling_is_the_independent_model_through_g() {
+    let mut coupled = gripper(None);
+    let mut free = gripper(Some(MimicPolicy::Independent));
+    coupled.bodies.iter_mut().for_each(|b| b.armature = 0.0);
+    free.bodies.iter_mut().for_each(|b| b.armature = 0.0);
+    let (n, nb) = (coupled.nv(), coupled.nb());
+    assert_eq!(free.nv(), nb);
+    let mut gm = DMatrix::<f64>::zeros(nb, n);
+    let mut off = vec![0.0; nb];
+    for (b, c) in coupled.coupling.iter().enumerate() {
+        gm[(b, c.coordinate)] = c.multiplier;
+        off[b] = c.offset;
+    }
+    let mut c = GenericRobot::new(coupled);
+    let mut f = GenericRobot::new(free);
+    let r = c.contact_rows();
+    let expand = |x: &[f64], o: bool| -> Vec<f64> {
+        let y = &gm * nalgebra::DVector::from_column_slice(x);
+        y.iter()
+            .zip(&off)
+            .map(|(y, o2)| if o { y + o2 } else { *y })
+            .collect()
+    };
+    let mut rng = Rng(31);
+    for _ in 0..4 {
+        let s = state(&mut rng, n, r);
+        let (qf, vf, af, muf) = (
+            expand(&s.q, true),
+            expand(&s.v, false),
+            expand(&s.a, false),
+            expand(&s.mu, false),
+        );
+        let mut t = vec![0.0; n];
+        c.rnea(&s.q, &s.v, &s.a, &mut t);
+        let mut tf = vec![0.0; nb];
+        f.rnea(&qf, &vf, &af, &mut tf);
+        let want = gm.transpose() * nalgebra::DVector::from_column_slice(&tf);
+        check("rnea = Gᵀ rnea(Gq + o)", &t, want.as_slice(), EXACT);
+        let (mut h, mut hf) = (DMatrix::zeros(n, n), DMatrix::zeros(nb, nb));
+        c.mass_matrix(&s.q, h.as_view_mut());
+        f.mass_matrix(&qf, hf.as_view_mut());
+        check(
+            "H = Gᵀ H G",
+            h.as_slice(),
+            (gm.transpose() * &hf * &gm).as_slice(),
+            EXACT,
+        );
+        let (mut j, mut jf) = (DMatrix::zeros(r, n), DMatrix::zeros(r, nb));
+        c.contact_jacobian(&s.q, j.as_view_mut());
+        f.contact_jacobian(&qf, jf.as_view_mut());
+        check("Jc = Jc G", j.as_slice(), (&jf * &gm).as_slice(), EXACT);
+        let (mut d, mut df) = (vec![0.0; r], vec![0.0; r]);
+        c.contact_drift(&s.q, &s.v, &mut d);
+        f.contact_drift(&qf, &vf, &mut df);
+        check("drift", &d, &df, EXACT);
+        let sc = c.mrneac(&s.q, &s.v, &s.a, &s.lambda, &s.mu, &s.pi);
+        let sf = f.mrneac(&qf, &vf, &af, &s.lambda, &muf, &s.pi);
+        check("mrneac", &[sc], &[sf], EXACT);
+        let (mut dq, mut dv) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+        c.rnea_derivatives(&s.q, &s.v, &s.a, dq.as_view_mut(), dv.as_view_mut());
+        let (mut dqf, mut dvf) = (DMatrix::zeros(nb, nb), DMatrix::zeros(nb, nb));
+        f.rnea_derivatives(&qf, &vf, &af, dqf.as_view_mut(), dvf.as_view_mut());
+        check(
+            "dq = Gᵀ dq G",
+            dq.as_slice(),
+            (gm.transpose() * &dqf * &gm).as_slice(),
+            EXACT,
+        );
+        check(
+            "dv = Gᵀ dv G",
+            dv.as_slice(),
+            (gm.transpose() * &dvf * &gm).as_slice(),
+            EXACT,
+        );
+    }
+}
+
+#[test]
+fn gripper_derivatives_match_finite_differences() {
+    let mut r = mimic_gripper::Generated::new();
+    let (n, nc) = (r.nv(), r.contact_rows());
+    let mut rng = Rng(78);
+    let s = state(&mut rng, n, nc);
+    let o = outputs(&mut r, &s);
+    let get = |k: &str| o.iter().find(|x| x.0 == k).unwrap().1.clone();
+    let grad = get("mrneac_grad");
+    let mut rr = mimic_gripper::Generated::new();
+    let sq = fd(&s.q, |q| {
+        vec![rr.mrneac(q, &s.v, &s.a, &s.lambda, &s.mu, &s.pi)]
+    });
+    check("mrneac_grad q", &grad[1..1 + n], &sq, FD);
+    let rnea_q = fd(&s.q, |q| {
+        let mut t = vec![0.0; n];
+        rr.rnea(q, &s.v, &s.a, &mut t);
+        t
+    });
+    check("rnea_dq", &get("rnea_dq"), &rnea_q, FD);
+    let cid = get("contact_id_derivatives");
+    let acc_q = fd(&s.q, |q| {
+        let mut jc = DMatrix::zeros(nc, n);
+        rr.contact_jacobian(q, jc.as_view_mut());
+        let mut d = vec![0.0; nc];
+        rr.contact_drift(q, &s.v, &mut d);
+        let acc = jc * nalgebra::DVector::from_column_slice(&s.a)
+            + nalgebra::DVector::from_column_slice(&d);
+        acc.as_slice().to_vec()
+    });
+    check("dacc_dq", &cid[2 * n * n..2 * n * n + nc * n], &acc_q, FD);
 }
