@@ -404,7 +404,7 @@ fn the_generated_gripper_matches_the_generic_backend() {
     let mut gen_ = mimic_gripper::Generated::new();
     let (n, r) = (g.nv(), g.contact_rows());
     assert_eq!((gen_.nv(), gen_.contact_rows()), (n, r));
-    let mut rng = Rng(0x6e1_cc);
+    let mut rng = Rng(0x0006_e1cc);
     for _ in 0..4 {
         let s = state(&mut rng, n, r);
         let want = outputs(&mut g, &s);
