@@ -24,7 +24,8 @@ use rbdgen_embed_example::mimic_gripper;
 use rbdgen_runtime::util::SplitMix64 as Rng;
 use rbdgen_runtime::{
     ContactDynamics, ContactIdJacobians, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs,
-    MrneacGrad, MrneacHess, ResidualDerivatives, RneaDerivatives, Robot,
+    MrneacGrad, MrneacHess, ResidualDerivatives, RneaDerivatives, Robot, TaskKinematics, TaskSpace,
+    TaskWeights,
 };
 use std::path::PathBuf;
 
@@ -208,7 +209,54 @@ fn outputs<R: ResidualDerivatives>(r: &mut R, s: &State) -> Vec<(&'static str, V
         "impact_hess",
         ih.iter().flat_map(|b| b.as_slice().to_vec()).collect(),
     ));
+    let (pos, vel, com, dq) = task(r, &s.q, &s.v);
+    out.push(("task_kinematics", [pos, vel, com, dq].concat()));
+    let t = 3 * r.frames().len();
+    let (wp, wv) = (vec![0.3; t], vec![-0.2; t]);
+    let (mut qq, mut qv) = (m(n, n), m(n, n));
+    r.task_hess(
+        &s.q,
+        &s.v,
+        TaskWeights {
+            pos: &wp,
+            vel: &wv,
+            com: &[0.5, -0.1, 0.2],
+        },
+        qq.as_view_mut(),
+        qv.as_view_mut(),
+    );
+    out.push(("task_hess", [qq.as_slice(), qv.as_slice()].concat()));
     out
+}
+
+/// `task_kinematics`: frame positions, velocities, centre of mass, and
+/// their q-Jacobians (pos, vel, com blocks, column-major).
+fn task<R: ResidualDerivatives>(
+    r: &mut R,
+    q: &[f64],
+    v: &[f64],
+) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+    let (n, t) = (r.nv(), 3 * r.frames().len());
+    let (mut pos, mut vel, mut com) = (vec![0.0; t], vec![0.0; t], [0.0; 3]);
+    let (mut pq, mut vq, mut cq) = (
+        DMatrix::zeros(t, n),
+        DMatrix::zeros(t, n),
+        DMatrix::zeros(3, n),
+    );
+    r.task_kinematics(
+        q,
+        v,
+        TaskKinematics {
+            pos: &mut pos,
+            vel: &mut vel,
+            com: &mut com,
+            pos_dq: pq.as_view_mut(),
+            vel_dq: vq.as_view_mut(),
+            com_dq: cq.as_view_mut(),
+        },
+    );
+    let dq = [pq.as_slice(), vq.as_slice(), cq.as_slice()].concat();
+    (pos, vel, com.to_vec(), dq)
 }
 
 #[test]
@@ -524,4 +572,18 @@ fn gripper_derivatives_match_finite_differences() {
         acc.as_slice().to_vec()
     });
     check("dacc_dq", &cid[2 * n * n..2 * n * n + nc * n], &acc_q, FD);
+    // the frames (one on the mimicking finger) and the centre of mass
+    let (_, _, _, dq) = task(&mut rr, &s.q, &s.v);
+    let t = 3 * rr.frames().len();
+    for (k, (name, len)) in [("pos_dq", t), ("vel_dq", t), ("com_dq", 3)]
+        .into_iter()
+        .enumerate()
+    {
+        let want = fd(&s.q, |q| {
+            let (p, v, c, _) = task(&mut rr, q, &s.v);
+            [p, v, c][k].clone()
+        });
+        let start = k * t * n;
+        check(name, &dq[start..start + len * n], &want, FD);
+    }
 }
