@@ -131,6 +131,11 @@ fn massless_joint_loads_with_allow_and_forward_dynamics_refuse() {
         }
         other => panic!("expected a singular mass matrix, got {other:?}"),
     }
+    let refused = cd.impact(&mut g, &q, &v);
+    assert!(
+        matches!(&refused, Err(DynamicsError::SingularMassMatrix { coordinate, .. }) if coordinate == "hand_joint"),
+        "the impact map inverts H too: {refused:?}"
+    );
     // an armature on the massless joint makes H invertible
     let m = load(
         &text,
