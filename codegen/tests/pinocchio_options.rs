@@ -144,6 +144,9 @@ fn check(path: &Path, failures: &mut Vec<String>) {
         };
         let mut fail = |field: &str, got: &[f64], want: &[f64]| {
             let err = rel_err(got, want);
+            if std::env::var("FIXTURE_VERBOSE").is_ok() {
+                eprintln!("{} {k} {field} {err:e}", fx.name);
+            }
             let tol = if field.starts_with("rnea_d") {
                 dtol
             } else {
