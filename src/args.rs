@@ -33,6 +33,7 @@ impl From<RootArg> for RootKind {
 pub(crate) enum MimicArg {
     Reject,
     Independent,
+    Coupled,
 }
 
 impl From<MimicArg> for MimicPolicy {
@@ -40,6 +41,7 @@ impl From<MimicArg> for MimicPolicy {
         match m {
             MimicArg::Reject => MimicPolicy::Reject,
             MimicArg::Independent => MimicPolicy::Independent,
+            MimicArg::Coupled => MimicPolicy::Coupled,
         }
     }
 }

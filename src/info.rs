@@ -53,7 +53,7 @@ pub fn info(model: &Model) -> Result<String, NotFinite> {
         s,
         "\ncoordinates (index, name, joint, axis, parent body, actuated, limits):"
     );
-    for (i, b) in model.bodies.iter().enumerate() {
+    for (i, b) in (0..model.nv()).map(|i| (i, model.coordinate(i))) {
         let (kind, axis) = match b.joint {
             JointKind::Revolute { axis } => ("revolute", axis),
             JointKind::Prismatic { axis } => ("prismatic", axis),
@@ -77,6 +77,32 @@ pub fn info(model: &Model) -> Result<String, NotFinite> {
             parent,
             if b.actuated { "actuated" } else { "passive " },
         );
+    }
+    let mimics: Vec<_> = model
+        .coupling
+        .iter()
+        .zip(&model.bodies)
+        .filter(|(c, _)| c.mimic)
+        .collect();
+    if !mimics.is_empty() {
+        let _ = writeln!(
+            s,
+            "\ncoupled mimic joints (name, q = multiplier * q[coordinate] + offset):"
+        );
+        for (c, b) in mimics {
+            fin(
+                &|| format!("mimic '{}'", b.joint_name),
+                &[c.multiplier, c.offset],
+            );
+            let _ = writeln!(
+                s,
+                "  {:<28} {} * q[{}] + {}",
+                b.joint_name,
+                short(c.multiplier),
+                c.coordinate,
+                short(c.offset)
+            );
+        }
     }
     let _ = writeln!(
         s,
@@ -115,6 +141,12 @@ pub fn info(model: &Model) -> Result<String, NotFinite> {
             fmt_v3(c.point),
             c.axes
         );
+    }
+    if !model.warnings.is_empty() {
+        let _ = writeln!(s, "\nwarnings:");
+        for w in &model.warnings {
+            let _ = writeln!(s, "  {w}");
+        }
     }
     match bad {
         Some(what) => Err(NotFinite(what)),

@@ -237,16 +237,10 @@ pub struct WorldWorkspace<S> {
 }
 
 impl<S: Scalar> WorldWorkspace<S> {
-    /// A workspace for `model`.
-    ///
-    /// # Panics
-    /// For a model with coupled mimic joints, which the analytical
-    /// recursions do not support (`functions::build` takes AD for those).
+    /// A workspace for `model`. Panics with coupled mimic joints (no
+    /// analytical route for those: `functions::build` takes AD).
     pub fn new(model: &Model) -> Self {
-        assert!(
-            !model.has_mimic(),
-            "the analytical derivatives do not support coupled mimic joints"
-        );
+        assert!(!model.has_mimic(), "no analytical route with mimic joints");
         let n = model.nv();
         WorldWorkspace {
             kin: Workspace::new(model),
