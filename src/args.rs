@@ -67,8 +67,9 @@ pub(crate) struct ModelArgs {
     /// Sidecar file to use instead of the one beside the URDF.
     #[arg(long)]
     pub(crate) sidecar: Option<PathBuf>,
-    /// `<mimic>` joints: `reject` (default) or `independent` (load them as
-    /// free coordinates, as Pinocchio does), overriding the sidecar.
+    /// `<mimic>` joints: `reject` (default), `independent` (load them as
+    /// free coordinates, as Pinocchio does) or `coupled` (they follow their
+    /// leader, as Pinocchio's mimic=True), overriding the sidecar.
     #[arg(long, value_enum)]
     pub(crate) mimic: Option<MimicArg>,
 }
@@ -93,7 +94,7 @@ pub(crate) enum Command {
         /// Sidecar file to use instead of the one beside the URDF.
         #[arg(long, conflicts_with = "robot")]
         sidecar: Option<PathBuf>,
-        /// `<mimic>` joints: `reject` (default) or `independent`.
+        /// `<mimic>` joints: `reject` (default), `independent` or `coupled`.
         #[arg(long, value_enum, conflicts_with = "robot")]
         mimic: Option<MimicArg>,
         /// Evaluate with the generated robot NAME compiled from models/
