@@ -237,8 +237,10 @@ pub struct WorldWorkspace<S> {
 }
 
 impl<S: Scalar> WorldWorkspace<S> {
-    /// A workspace for `model`.
+    /// A workspace for `model`. Panics with coupled mimic joints (no
+    /// analytical route for those: `functions::build` takes AD).
     pub fn new(model: &Model) -> Self {
+        assert!(!model.has_mimic(), "no analytical route with mimic joints");
         let n = model.nv();
         WorldWorkspace {
             kin: Workspace::new(model),

@@ -67,17 +67,23 @@ pub(super) fn build(
     }
     let (links, overflow) = place_inertias(robot, &frames, &mut bodies, ck);
     coordinates(&bodies, root_kind, ck);
-    apply_sidecar(&mut bodies, root_kind, sidecar, &frames, ck);
+    let (coords, coupling) = super::mimic::couple(robot, &mut bodies, sidecar.mimic, ck);
+    apply_sidecar(&mut bodies, &coupling, root_kind, sidecar, &frames, ck);
     let model = Model {
         name: robot.name.clone(),
         root: root_kind,
         bodies,
+        coords,
+        coupling,
         links,
         contacts: sidecar.contacts.clone(),
         frames: sidecar.frames.clone(),
+        singular: Vec::new(),
+        warnings: Vec::new(),
     };
+    let mut model = model;
     if !overflow && model.nv() > 0 {
-        singular_mass(&model, ck);
+        model.singular = singular_mass(&model, sidecar.allow_massless, ck);
     }
     ck.problems.is_empty().then_some(model)
 }
@@ -104,6 +110,7 @@ fn root_chain(root_kind: RootKind, root_name: &str) -> Vec<Body> {
             limits: None,
             effort: None,
             velocity: None,
+            armature: 0.0,
         });
     }
     if let Some(b) = bodies.last_mut() {
@@ -179,6 +186,7 @@ fn moving_body(j: &urdf_rs::Joint, parent: Option<usize>, x_tree: Placement<f64>
         limits,
         effort: (lim.effort.is_finite() && lim.effort > 0.0).then_some(lim.effort),
         velocity: (lim.velocity.is_finite() && lim.velocity > 0.0).then_some(lim.velocity),
+        armature: 0.0,
     }
 }
 
@@ -248,6 +256,7 @@ fn coordinates(bodies: &[Body], root_kind: RootKind, ck: &mut Checker<'_>) {
 /// The sidecar's actuated joints and contact links, checked against the tree.
 fn apply_sidecar(
     bodies: &mut [Body],
+    coupling: &[crate::model::Coupling],
     root_kind: RootKind,
     sidecar: &Sidecar,
     frames: &Frames<'_>,
@@ -257,7 +266,9 @@ fn apply_sidecar(
     if let Some(act) = &sidecar.actuated {
         let mut index: HashMap<&str, usize> = HashMap::new();
         for (i, b) in bodies.iter().enumerate().skip(n_root) {
-            index.entry(b.joint_name.as_str()).or_insert(i);
+            if !coupling[i].mimic {
+                index.entry(b.joint_name.as_str()).or_insert(i);
+            }
         }
         let mut actuated = vec![false; bodies.len()];
         for name in act {
@@ -266,7 +277,9 @@ fn apply_sidecar(
                 None => {
                     let known: Vec<&str> = bodies[n_root..]
                         .iter()
-                        .map(|b| b.joint_name.as_str())
+                        .zip(&coupling[n_root..])
+                        .filter(|(_, c)| !c.mimic)
+                        .map(|(b, _)| b.joint_name.as_str())
                         .collect();
                     ck.problems.push(Diagnostic {
                         file: sidecar.file.clone(),
@@ -282,6 +295,32 @@ fn apply_sidecar(
         for (b, a) in bodies.iter_mut().zip(actuated).skip(n_root) {
             b.actuated = a;
         }
+    }
+    for (j, _) in &sidecar.armature.joints {
+        let coordinate = |(b, c): &(&Body, &crate::model::Coupling)| !c.mimic && &b.joint_name == j;
+        if !bodies.iter().zip(coupling).any(|x| coordinate(&x)) {
+            let known: Vec<&str> = bodies
+                .iter()
+                .zip(coupling)
+                .filter(|(_, c)| !c.mimic)
+                .map(|(b, _)| b.joint_name.as_str())
+                .collect();
+            ck.problems.push(Diagnostic {
+                file: sidecar.file.clone(),
+                line: sidecar.armature_line,
+                kind: DiagnosticKind::UnknownArmatureJoint {
+                    joint: j.clone(),
+                    known: known.join(", "),
+                },
+            });
+        }
+    }
+    for (b, c) in bodies.iter_mut().zip(coupling) {
+        b.armature = if c.mimic {
+            0.0
+        } else {
+            sidecar.armature.of(&b.joint_name, b.actuated)
+        };
     }
     for (k, f) in sidecar.frames.iter().enumerate() {
         if !frames.contains_key(f.link.as_str()) {
@@ -309,17 +348,22 @@ fn apply_sidecar(
     }
 }
 
-/// Reports coordinates that move no mass (`H` would be singular), or a mass
-/// matrix that overflows.
-fn singular_mass(model: &Model, ck: &mut Checker<'_>) {
+/// Reports coordinates that move no mass (`H` would be singular; with
+/// `allow`, a warning each, and returns them), or a mass matrix that
+/// overflows.
+fn singular_mass(model: &Model, allow: bool, ck: &mut Checker<'_>) -> Vec<usize> {
     match massless_coordinates(model) {
-        Some(joints) => {
-            for joint in joints {
-                ck.push(
-                    ck.lines.joint(&joint),
-                    DiagnosticKind::SingularMass { joint },
-                );
+        Some(coords) => {
+            for &i in &coords {
+                let joint = model.coordinate(i).joint_name.clone();
+                let line = ck.lines.joint(&joint);
+                if allow {
+                    ck.warn(line, format!("joint '{joint}' moves no mass (the links below it carry no mass, or no inertia about its axis), so the mass matrix is singular; inverse dynamics and their derivatives work, forward dynamics, the impact map and DDP refuse (massless = \"allow\"; give it an armature to make H invertible)"));
+                } else {
+                    ck.push(line, DiagnosticKind::SingularMass { joint });
+                }
             }
+            return coords;
         }
         None => ck.push(
             None,
@@ -329,12 +373,13 @@ fn singular_mass(model: &Model, ck: &mut Checker<'_>) {
             },
         ),
     }
+    Vec::new()
 }
 
 /// Coordinates whose diagonal mass-matrix entry vanishes at two different
 /// configurations (zero and a fixed generic one); `None` if the mass matrix
 /// overflows there.
-fn massless_coordinates(model: &Model) -> Option<Vec<String>> {
+fn massless_coordinates(model: &Model) -> Option<Vec<usize>> {
     let n = model.nv();
     let mut ws = Workspace::<f64>::new(model);
     let mut h = vec![0.0; n * n];
@@ -356,10 +401,5 @@ fn massless_coordinates(model: &Model) -> Option<Vec<String>> {
             }
         }
     }
-    Some(
-        (0..n)
-            .filter(|&i| zero_everywhere[i])
-            .map(|i| model.bodies[i].joint_name.clone())
-            .collect(),
-    )
+    Some((0..n).filter(|&i| zero_everywhere[i]).collect())
 }
