@@ -31,6 +31,24 @@ pub struct InfoJson<'a> {
     pub contacts: Vec<ContactJson<'a>>,
     /// The sidecar's extra task-space frames.
     pub frames: Vec<FrameJson<'a>>,
+    /// Coupled mimic joints (`mimic = "coupled"`); empty otherwise.
+    pub mimic: Vec<MimicJson<'a>>,
+    /// What the loader accepted with a warning (kept or projected
+    /// inertias, massless subtrees).
+    pub warnings: Vec<String>,
+}
+
+/// A coupled mimic joint of [`InfoJson`]: `q = multiplier * q[coordinate] + offset`.
+#[derive(Serialize)]
+pub struct MimicJson<'a> {
+    /// The mimic joint's name.
+    pub name: &'a str,
+    /// The coordinate it follows.
+    pub coordinate: usize,
+    /// Its multiplier.
+    pub multiplier: f64,
+    /// Its offset.
+    pub offset: f64,
 }
 
 /// A coordinate of [`InfoJson`].
@@ -54,6 +72,8 @@ pub struct Coordinate<'a> {
     pub effort: Option<f64>,
     /// Velocity limit, or null.
     pub velocity: Option<f64>,
+    /// Rotor inertia added to the mass matrix's diagonal (kg·m² or kg).
+    pub armature: f64,
 }
 
 /// A body of [`InfoJson`].
@@ -115,7 +135,7 @@ pub fn info_json(model: &Model) -> Result<InfoJson<'_>, NotFinite> {
     let total_mass = model.total_mass();
     check(&|| "total mass".into(), &[total_mass])?;
     let mut coordinates = Vec::with_capacity(model.nv());
-    for (index, b) in model.bodies.iter().enumerate() {
+    for (index, b) in (0..model.nv()).map(|i| (i, model.coordinate(i))) {
         let (joint, axis) = match b.joint {
             JointKind::Revolute { axis } => ("revolute", axis),
             JointKind::Prismatic { axis } => ("prismatic", axis),
@@ -125,6 +145,7 @@ pub fn info_json(model: &Model) -> Result<InfoJson<'_>, NotFinite> {
         check(&what("limits"), &b.limits.unwrap_or_default())?;
         check(&what("effort limit"), &[b.effort.unwrap_or_default()])?;
         check(&what("velocity limit"), &[b.velocity.unwrap_or_default()])?;
+        check(&what("armature"), &[b.armature])?;
         coordinates.push(Coordinate {
             index,
             name: &b.joint_name,
@@ -135,6 +156,7 @@ pub fn info_json(model: &Model) -> Result<InfoJson<'_>, NotFinite> {
             limits: b.limits,
             effort: b.effort,
             velocity: b.velocity,
+            armature: b.armature,
         });
     }
     let mut bodies = Vec::with_capacity(model.bodies.len());
@@ -181,6 +203,16 @@ pub fn info_json(model: &Model) -> Result<InfoJson<'_>, NotFinite> {
             point: f.point,
         });
     }
+    let mut mimic = Vec::new();
+    for (c, b) in model.coupling.iter().zip(&model.bodies).filter(|(c, _)| c.mimic) {
+        check(&|| format!("mimic '{}'", b.joint_name), &[c.multiplier, c.offset])?;
+        mimic.push(MimicJson {
+            name: &b.joint_name,
+            coordinate: c.coordinate,
+            multiplier: c.multiplier,
+            offset: c.offset,
+        });
+    }
     Ok(InfoJson {
         format: 1,
         robot: &model.name,
@@ -192,5 +224,7 @@ pub fn info_json(model: &Model) -> Result<InfoJson<'_>, NotFinite> {
         links,
         contacts,
         frames,
+        mimic,
+        warnings: model.warnings.iter().map(ToString::to_string).collect(),
     })
 }

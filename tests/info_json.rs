@@ -33,7 +33,8 @@ fn info_json_matches_the_loaded_model_for_every_shipped_model() {
         assert_eq!(doc["nv"], model.nv());
         let coords = doc["coordinates"].as_array().unwrap();
         assert_eq!(coords.len(), model.nv(), "{name}");
-        for (i, (c, b)) in coords.iter().zip(&model.bodies).enumerate() {
+        for (i, c) in coords.iter().enumerate() {
+            let b = model.coordinate(i);
             assert_eq!(c["index"], i);
             assert_eq!(c["name"], b.joint_name.as_str());
             assert_eq!(c["actuated"], b.actuated);
@@ -77,4 +78,34 @@ fn info_json_body_masses_sum_to_the_total() {
     let total = doc["total_mass"].as_f64().unwrap();
     // links fixed to the world carry mass no body does; the Mini Cheetah has none
     assert!((bodies - total).abs() <= 1e-9 * total, "{bodies} vs {total}");
+}
+
+#[test]
+fn info_json_lists_coupled_mimic_joints_and_armature() {
+    let doc = info_json("embed/robots/mimic_gripper.urdf");
+    let model = load(common::repo("embed/robots/mimic_gripper.urdf")).expect("loads");
+    assert!(model.has_mimic());
+    assert_eq!(doc["nv"], model.nv());
+    let coords = doc["coordinates"].as_array().unwrap();
+    assert_eq!(coords.len(), model.nv());
+    let mimic = doc["mimic"].as_array().unwrap();
+    let expected: Vec<_> = model
+        .coupling
+        .iter()
+        .zip(&model.bodies)
+        .filter(|(c, _)| c.mimic)
+        .collect();
+    assert!(!expected.is_empty());
+    assert_eq!(mimic.len(), expected.len());
+    for (m, (c, b)) in mimic.iter().zip(expected) {
+        assert_eq!(m["name"], b.joint_name.as_str());
+        assert_eq!(m["coordinate"], c.coordinate);
+        assert_eq!(m["multiplier"].as_f64(), Some(c.multiplier));
+        assert_eq!(m["offset"].as_f64(), Some(c.offset));
+        // a mimic joint is not a coordinate
+        assert!(coords.iter().all(|x| x["name"] != b.joint_name.as_str()));
+    }
+    for (i, c) in coords.iter().enumerate() {
+        assert_eq!(c["armature"].as_f64(), Some(model.coordinate(i).armature));
+    }
 }
