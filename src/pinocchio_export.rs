@@ -77,6 +77,16 @@ pub enum ExportError {
         /// What is wrong with it.
         problem: &'static str,
     },
+    /// The robot has coupled mimic joints, which the export does not map.
+    #[error(
+        "robot '{robot}': joint '{joint}' is a coupled mimic joint; the Pinocchio export maps independent joints only: load the robot with mimic = \"independent\" in its sidecar to export it"
+    )]
+    Mimic {
+        /// The robot.
+        robot: String,
+        /// The first coupled mimic joint.
+        joint: String,
+    },
     /// A state or control has the wrong length.
     #[error("{what} has {got} entries, expected {expected}")]
     Length {
@@ -314,6 +324,17 @@ impl PinocchioLayout {
     pub fn shipped(name: &str) -> Option<Result<PinocchioLayout, ExportError>> {
         let m = crate::robots::find(name)?;
         let model = crate::robots::model(m);
+        if let Some(b) = model
+            .coupling
+            .iter()
+            .zip(&model.bodies)
+            .find_map(|(c, b)| c.mimic.then_some(b))
+        {
+            return Some(Err(ExportError::Mimic {
+                robot: name.into(),
+                joint: b.joint_name.clone(),
+            }));
+        }
         let coords: Vec<String> = model.bodies.iter().map(|b| b.joint_name.clone()).collect();
         let actuated: Vec<usize> = (0..model.nv())
             .filter(|&i| model.bodies[i].actuated)
