@@ -5,6 +5,7 @@
 //! against Crocoddyl FDDP's (`scripts/crocoddyl_eval.py --solve --json`).
 
 use crate::ddp_cli::{Console, DdpCliError, GaitChoice, finite, mode_name, prepare_out, write};
+use crate::ddp_frames::{Side, Stick};
 pub use crate::robots::anymal::Generated as Anymal;
 use rbdgen_ddp::SecondOrder;
 use rbdgen_ddp::problems::anymal;
@@ -37,18 +38,28 @@ pub fn anymal_problem(gait: GaitChoice) -> Result<ShootingProblem<Anymal>, Shoot
 }
 
 /// Side-view stick frames of ANYmal: base to each foot, in the x-z plane.
-pub fn anymal_frames(s: &mut DdpSolver<Anymal>) -> Vec<Vec<(f64, f64)>> {
+pub fn anymal_frames(s: &mut DdpSolver<Anymal>) -> Vec<Stick> {
     let xs = s.states().to_vec();
     let robot = s.problem_mut().phase_robot(0).inner_mut();
+    let names: Vec<String> = robot.contacts().iter().map(|c| c.name.clone()).collect();
     let mut p = vec![0.0; robot.contact_rows()];
     xs.iter()
         .map(|x| {
             let q = &x.as_slice()[..robot.nv()];
             robot.contact_positions(q, &mut p);
             let base = (q[0], q[2]);
-            let mut f = Vec::new();
-            for foot in p.chunks(3) {
-                f.extend([base, (foot[0], foot[2])]);
+            let mut f = Stick {
+                lines: Vec::new(),
+                feet: Vec::new(),
+            };
+            for (foot, name) in p.chunks(3).zip(&names) {
+                let side = if name.starts_with('L') {
+                    Side::Left
+                } else {
+                    Side::Right
+                };
+                f.lines.push((side, vec![base, (foot[0], foot[2])]));
+                f.feet.push((name.clone(), (foot[0], foot[2])));
             }
             f
         })

@@ -159,16 +159,18 @@ pub fn bench_planar(b: &PlanarBench, out: &Path) -> Result<(), DdpCliError> {
             (mode_name(m), t.map(|r| r.seconds).collect())
         })
         .collect();
-    let plot = figures::strip_plot(
-        "Time per run (50 iterations), planar bounding",
-        "seconds",
+    figures::bench::strip(
+        &out.join("bench_ddp.png"),
+        &format!(
+            "Time per run ({} iterations), planar bounding",
+            b.iterations
+        ),
         &series,
-    );
-    write(&out.join("bench_ddp.svg"), &plot)?;
+    )?;
     con.line(&format!("wrote {}", out.join("bench_ddp.json").display()));
     con.line(&format!(
         "wrote {} (timing comparison like the paper's Fig. 3)",
-        out.join("bench_ddp.svg").display()
+        out.join("bench_ddp.png").display()
     ));
     con.finish()
 }

@@ -11,9 +11,9 @@
 //! every number printed is finite, or the command fails naming it.
 
 use crate::ddp_anymal::{Anymal, anymal_frames, anymal_solver};
-use crate::ddp_files::{csv, trajectory};
-use crate::ddp_frames::{planar_frames, side_view};
-use crate::figures;
+use crate::ddp_files::Run;
+use crate::ddp_frames::{Stick, planar_frames, side_view};
+use crate::ddp_output::{RUN_FILES, write_run_files};
 use crate::pinocchio_export::{ExportError, PinocchioLayout};
 use crate::robots::mini_cheetah::Generated as Cheetah;
 use crate::robots::planar_quadruped::Generated as Planar;
@@ -386,14 +386,7 @@ pub fn run_with_export(
 ) -> Result<(), DdpCliError> {
     prepare_out(out)?;
     if let Some(file) = export {
-        let own = [
-            "trajectory.json",
-            "trajectory.csv",
-            "cost.svg",
-            "snapshots.svg",
-            "animation.svg",
-        ];
-        if own.iter().any(|f| out.join(f) == file) {
+        if RUN_FILES.iter().any(|f| out.join(f.0) == file) {
             return Err(DdpCliError::Write {
                 path: file.to_path_buf(),
                 source: std::io::Error::other(
@@ -479,7 +472,7 @@ impl Job<'_> {
         robot: &str,
         title: &str,
         coords: Vec<String>,
-        frames: impl Fn(&mut DdpSolver<R>) -> Vec<Vec<(f64, f64)>>,
+        frames: impl Fn(&mut DdpSolver<R>) -> Vec<Stick>,
     ) -> Result<(), DdpCliError> {
         let (con, out, mode) = (&self.con, self.out, self.mode);
         let layout = match self.export {
@@ -506,61 +499,15 @@ impl Job<'_> {
             let (lowest, ratio, normal) = mini_cheetah::physical_checks(s.problem_mut(), &xs, &ls);
             con.line(&physical_line(lowest, ratio, normal)?);
         }
-        let nv = coords.len();
-        let mut t = trajectory(&s, robot, mode_name(mode), report.termination.describe());
-        t.coordinates = coords;
-        let json = serde_json::to_string_pretty(&t)?;
-        write(&out.join("trajectory.json"), &json)?;
-        write(&out.join("trajectory.csv"), &csv(&t, nv))?;
-        if let (Some(file), Some(layout)) = (self.export, &layout) {
-            let us: Vec<Vec<f64>> = (t.controls.iter().zip(&t.nodes))
-                .map(|(u, kind)| {
-                    if kind == "impact" {
-                        Vec::new()
-                    } else {
-                        u.clone()
-                    }
-                })
-                .collect();
-            let e = layout.trajectory(robot, &t.states, &us, &t.nodes)?;
-            write(file, &e.to_json()?)?;
-        }
-        let costs: Vec<f64> = s.history().iter().map(|h| h.cost).collect();
-        let plot = figures::line_plot(
-            "Cost per iteration",
-            "iteration",
-            "cost",
-            &[(mode_name(mode), &costs)],
-            true,
-        );
-        write(&out.join("cost.svg"), &plot)?;
+        let termination = report.termination.describe();
+        let mut run = Run::collect(&mut s, robot, title, mode_name(mode), termination);
+        run.coordinates = coords;
+        run.torque_limits = crate::ddp_output::torque_limits(&run);
+        run.friction = Some(FRICTION);
         let frames = frames(&mut s);
-        let (ground, times) = (s.problem().ground_height(), s.problem().times());
-        write(
-            &out.join("snapshots.svg"),
-            &figures::stick_snapshots(&frames, 12, ground),
-        )?;
-        write(
-            &out.join("animation.svg"),
-            &figures::stick_animation(&frames, &times, ground),
-        )?;
-        for (file, what) in [
-            ("trajectory.json", ""),
-            ("trajectory.csv", ""),
-            ("cost.svg", " (cost vs iteration)"),
-            (
-                "snapshots.svg",
-                " (stick-figure snapshots, like the paper's Fig. 1)",
-            ),
-            ("animation.svg", " (animation; open in a browser)"),
-        ] {
-            con.line(&format!("wrote {}{what}", out.join(file).display()));
-        }
-        if let Some(file) = self.export {
-            con.line(&format!(
-                "wrote {} (Pinocchio's convention)",
-                file.display()
-            ));
+        let export = self.export.zip(layout.as_ref());
+        for (file, what) in write_run_files(out, &run, &frames, export)? {
+            con.line(&format!("wrote {}{what}", file.display()));
         }
         Ok(())
     }

@@ -54,6 +54,7 @@ pub mod ddp_cli;
 pub mod ddp_files;
 pub mod ddp_frames;
 pub mod ddp_noise;
+pub mod ddp_output;
 pub mod eval;
 pub mod figures;
 pub mod finite;

@@ -57,9 +57,11 @@ fn ddp_with_a_closed_stdout_writes_its_files_and_ends_quietly() {
         for f in [
             "trajectory.json",
             "trajectory.csv",
-            "cost.svg",
-            "snapshots.svg",
-            "animation.svg",
+            "joints.png",
+            "torques.png",
+            "forces.png",
+            "convergence.png",
+            "motion.png",
         ] {
             assert!(dir.join(f).is_file(), "{name}: {f} not written");
         }
@@ -85,7 +87,11 @@ fn bench_ddp_with_a_closed_stdout_writes_its_files_and_ends_quietly() {
     let out = with_closed_stdout(&args);
     assert_quiet_success("bench-ddp", &out);
     assert!(dir.join("bench_ddp.json").is_file());
-    assert!(dir.join("bench_ddp.svg").is_file());
+    let png = std::fs::read(dir.join("bench_ddp.png")).unwrap();
+    assert!(
+        png.starts_with(b"\x89PNG\r\n\x1a\n"),
+        "bench_ddp.png is not a PNG"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -57,7 +57,7 @@ fn a_floating_root_exports_pinocchio_states_even_with_a_closed_stdout() {
         e["u"].as_array().unwrap(),
         e["nodes"].as_array().unwrap(),
     );
-    assert_eq!(q.len(), t["states"].as_array().unwrap().len());
+    assert_eq!(q.len(), t["time"].as_array().unwrap().len());
     assert_eq!((v.len(), u.len()), (q.len(), nodes.len()));
     // the Mini Cheetah's joints are continuous: Pinocchio stores cos, sin
     assert_eq!(e["names"]["q"].as_array().unwrap().len(), 7 + 2 * 12);

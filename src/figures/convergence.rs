@@ -1,0 +1,103 @@
+//! The solver's convergence per iteration (from its `IterationStats`):
+//! cost, control gradient, regularization, step length, constraint
+//! violations and the expected and actual decrease, with the
+//! augmented-Lagrangian updates marked.
+
+use super::{COLORS, FigureError, Line, Panel, png};
+use rbdgen_ddp::IterationStats;
+use std::path::Path;
+
+/// `convergence.png`: six panels over the iterations of `history`.
+pub fn convergence(
+    file: &Path,
+    title: &str,
+    history: &[IterationStats],
+) -> Result<(), FigureError> {
+    let it: Vec<f64> = history.iter().map(|h| h.iteration as f64).collect();
+    let x = (
+        it.first().copied().unwrap_or(0.0).min(1.0),
+        it.last().copied().unwrap_or(1.0).max(2.0),
+    );
+    let series = |f: &dyn Fn(&IterationStats) -> f64| -> Vec<(f64, f64)> {
+        it.iter().zip(history).map(|(&i, h)| (i, f(h))).collect()
+    };
+    // the first iteration of each augmented-Lagrangian update after the first
+    let marks: Vec<f64> = history
+        .windows(2)
+        .filter(|w| w[1].outer != w[0].outer)
+        .map(|w| w[1].iteration as f64 - 0.5)
+        .collect();
+    let panel = |title: &str, y: &str, log: bool, lines: Vec<Line>| Panel {
+        title: title.into(),
+        x_desc: "iteration".into(),
+        y_desc: y.into(),
+        x,
+        lines,
+        log_y: log,
+        marks: marks.clone(),
+        marks_label: Some("AL multiplier update".into()),
+        integer_x: true,
+        ..Panel::default()
+    };
+    let mut step = Line::solid("step α", COLORS[0], series(&|h| h.alpha));
+    step.markers = true;
+    let panels = [
+        panel(
+            "cost (merit: costs + barriers + AL terms)",
+            "cost (–)",
+            true,
+            vec![Line::solid("cost", COLORS[0], series(&|h| h.cost))],
+        ),
+        panel(
+            "control gradient",
+            "max |Q_u| (–)",
+            true,
+            vec![Line::solid("|grad|", COLORS[0], series(&|h| h.grad))],
+        ),
+        panel(
+            "regularization",
+            "μ (–)",
+            true,
+            vec![Line::solid("regularization", COLORS[0], series(&|h| h.reg))],
+        ),
+        Panel {
+            include_y: vec![0.0, 1.0],
+            ..panel("accepted step length", "α (–)", false, vec![step])
+        },
+        panel(
+            "constraint violation",
+            "violation (N, N·m or m)",
+            true,
+            vec![
+                Line::solid(
+                    "inequality (torque, friction)",
+                    COLORS[0],
+                    series(&|h| h.violation),
+                ),
+                Line::solid("switching |g| (m)", COLORS[1], series(&|h| h.switching)),
+                Line::solid("gaps max|f(x,u) − x⁺|", COLORS[2], series(&|h| h.gaps)),
+            ],
+        ),
+        panel(
+            "decrease per iteration",
+            "cost decrease (–)",
+            true,
+            vec![
+                Line::solid("expected −ΔV(α)", COLORS[0], series(&|h| h.dv_expected)),
+                Line::solid("actual", COLORS[1], series(&|h| h.dv)),
+            ],
+        ),
+    ];
+    png(file, (1500, 1000), |root| {
+        let (top, rest) = root.split_vertically(40);
+        let style = plotters::style::TextStyle::from((super::FAMILY, 20).into_font());
+        top.draw_text(&format!("Convergence: {title}"), &style, (16, 10))
+            .map_err(super::err)?;
+        for (p, area) in panels.iter().zip(rest.split_evenly((2, 3)).iter()) {
+            p.draw(area, None)?;
+        }
+        Ok(())
+    })
+}
+
+use plotters::style::IntoFont;
