@@ -126,8 +126,9 @@ fn per_contact(
 }
 
 impl Run {
-    /// Collects the solver's trajectory. `torque_limits` and `friction` are
-    /// the problem's (for the figures), `title` its description.
+    /// Collects the solver's trajectory (`title`: the problem's
+    /// description); the caller fills in `torque_limits` and `friction`,
+    /// which only the figures use.
     pub fn collect<R: ResidualDerivatives + Clone>(
         s: &mut DdpSolver<R>,
         robot: &str,

@@ -43,7 +43,7 @@ pub fn convergence(
     step.markers = true;
     let panels = [
         panel(
-            "cost (merit: costs + barriers + AL terms)",
+            "cost (costs + barriers + AL terms)",
             "cost (–)",
             true,
             vec![Line::solid("cost", COLORS[0], series(&|h| h.cost))],
@@ -61,7 +61,7 @@ pub fn convergence(
             vec![Line::solid("regularization", COLORS[0], series(&|h| h.reg))],
         ),
         Panel {
-            include_y: vec![0.0, 1.0],
+            y_fixed: Some((0.0, 1.05)),
             ..panel("accepted step length", "α (–)", false, vec![step])
         },
         panel(
@@ -88,12 +88,12 @@ pub fn convergence(
             ],
         ),
     ];
-    png(file, (1500, 1000), |root| {
+    png(file, (1500, 1250), |root| {
         let (top, rest) = root.split_vertically(40);
         let style = plotters::style::TextStyle::from((super::FAMILY, 20).into_font());
         top.draw_text(&format!("Convergence: {title}"), &style, (16, 10))
             .map_err(super::err)?;
-        for (p, area) in panels.iter().zip(rest.split_evenly((2, 3)).iter()) {
+        for (p, area) in panels.iter().zip(rest.split_evenly((3, 2)).iter()) {
             p.draw(area, None)?;
         }
         Ok(())

@@ -114,24 +114,29 @@ pub(crate) fn steps(time: &[f64], values: impl Iterator<Item = Option<f64>>) -> 
     out
 }
 
-/// Dashed limit lines per joint `(name, colour, (lower, upper))`: one
-/// black pair for limits every joint shares, else one pair per joint in
-/// its colour.
+/// Dashed limit lines per joint `(name, colour, (lower, upper))`: joints
+/// sharing a pair of limits get one black pair labelled with its value, a
+/// joint with limits of its own a pair in its colour.
 fn limit_lines(limits: &[(&str, RGBColor, (f64, f64))], unit: &str, t1: f64, out: &mut Vec<Line>) {
-    let Some(first) = limits.first() else { return };
-    let shared = limits.iter().all(|l| l.2 == first.2);
-    if shared && limits.len() > 1 {
-        let (lo, hi) = first.2;
-        let text = if lo == -hi {
-            format!("limit ±{} {unit}", hi)
-        } else {
-            format!("limits [{lo}, {hi}] {unit}")
-        };
-        limit_pair(text, BLACK, first.2, t1, out);
-        return;
+    let mut pairs: Vec<(f64, f64)> = Vec::new();
+    for l in limits {
+        if !pairs.contains(&l.2) {
+            pairs.push(l.2);
+        }
     }
-    for (name, c, lim) in limits {
-        limit_pair(format!("{name} limits"), *c, *lim, t1, out);
+    for pair in pairs {
+        let with: Vec<_> = limits.iter().filter(|l| l.2 == pair).collect();
+        if let [(name, c, _)] = with[..] {
+            limit_pair(format!("{name} limits"), *c, pair, t1, out);
+        } else {
+            let (lo, hi) = pair;
+            let text = if lo == -hi {
+                format!("limit ±{hi} {unit}")
+            } else {
+                format!("limits [{lo}, {hi}] {unit}")
+            };
+            limit_pair(text, BLACK, pair, t1, out);
+        }
     }
 }
 

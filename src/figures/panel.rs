@@ -67,10 +67,12 @@ pub struct Panel {
     pub integer_x: bool,
     /// y values the range must include (e.g. 0).
     pub include_y: Vec<f64>,
+    /// A fixed linear y range instead of the data's.
+    pub y_fixed: Option<(f64, f64)>,
 }
 
 /// Width (px) of the legend column right of a panel's chart.
-const LEGEND: i32 = 190;
+const LEGEND: i32 = 240;
 
 /// Legend entries (name, colour, dashed) in a column beside the chart.
 fn draw_legend<DB: DrawingBackend>(
@@ -148,7 +150,10 @@ impl Panel {
                 (a.min(y), b.max(y))
             });
         let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
-        let (ylo, yhi, yt, ystep) = if log {
+        let (ylo, yhi, yt, ystep) = if let Some((a, b)) = self.y_fixed {
+            let (t, step) = ticks(a, b, 5);
+            (a, b, t, step)
+        } else if log {
             let (a, b, t) = log_range(lo, hi);
             (a, b, t, 1.0)
         } else {
