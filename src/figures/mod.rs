@@ -264,14 +264,24 @@ impl plotters::coord::ranged1d::Ranged for Ticked {
 /// them, and the step.
 pub fn ticks(lo: f64, hi: f64, target: usize) -> (Vec<f64>, f64) {
     let step = nice_step((hi - lo).abs(), target);
-    let first = (lo / step).ceil();
+    let first = (lo / step - 1e-9).ceil();
     let mut t = Vec::new();
     let mut i = first;
-    while i * step <= hi + 1e-9 * step && t.len() < 1000 {
-        t.push(i * step);
+    while times(i, step) <= hi + 1e-9 * step && t.len() < 1000 {
+        t.push(times(i, step));
         i += 1.0;
     }
     (t, step)
+}
+
+/// `k · step` without the rounding noise of a decimal step (`-3 · 0.05` is
+/// `-3 / 20 = -0.15`, not `-0.15000000000000002`).
+fn times(k: f64, step: f64) -> f64 {
+    if step < 1.0 {
+        k / (1.0 / step).round()
+    } else {
+        k * step
+    }
 }
 
 /// A 1, 2 or 5 × 10ᵏ step dividing `span` into about `target` parts.
@@ -306,7 +316,10 @@ pub fn nice_range(lo: f64, hi: f64, target: usize) -> (f64, f64, Vec<f64>, f64) 
         (lo - d, hi + d)
     };
     let step = nice_step(hi - lo, target);
-    let (lo, hi) = ((lo / step).floor() * step, (hi / step).ceil() * step);
+    let (lo, hi) = (
+        times((lo / step).floor(), step),
+        times((hi / step).ceil(), step),
+    );
     let (t, step) = ticks(lo, hi, ((hi - lo) / step).round() as usize);
     (lo, hi, t, step)
 }
@@ -386,4 +399,39 @@ pub fn log_range(lo: f64, hi: f64) -> (f64, f64, Vec<f64>) {
         k += every as f64;
     }
     (a, b, t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn steps_are_one_two_or_five_times_a_power_of_ten() {
+        assert_eq!(nice_step(171.1, 5), 50.0);
+        assert_eq!(nice_step(0.318, 8), 0.05);
+        assert_eq!(nice_step(3.0, 3), 1.0);
+        assert!((nice_step(1.7e-4, 5) - 5e-5).abs() < 1e-18);
+        let (t, step) = ticks(0.0, 171.1, 5);
+        assert_eq!((t, step), (vec![0.0, 50.0, 100.0, 150.0], 50.0));
+        let (lo, hi, t, _) = nice_range(-0.13, 0.021, 5);
+        assert_eq!((lo, hi), (-0.15, 0.05));
+        assert_eq!(t.len(), 5);
+    }
+
+    #[test]
+    fn labels_read_as_a_person_writes_them() {
+        // floating-point noise never shows
+        assert_eq!(label(0.1 + 0.2, 0.05), "0.30");
+        assert_eq!(label(-1e-17, 0.05), "0");
+        assert_eq!(label(150.0, 50.0), "150");
+        assert_eq!(label(2e5, 1e5), "2×10⁵");
+        assert_eq!(label(1e6, 5e5), "10⁶");
+        assert_eq!(log_label(-4.0), "10⁻⁴");
+        assert_eq!(log_label(2f64.log10()), "2");
+        assert_eq!(log_label(-2.0), "0.01");
+        assert_eq!(log_label(5.0 + 5f64.log10()), "5×10⁵");
+        let (a, b, t) = log_range(1.0, 2.2);
+        assert_eq!((a, b), (1.0, 3.0));
+        assert_eq!(t.len(), 7, "two decades: 1, 2, 5 in each, and the top");
+    }
 }
