@@ -51,6 +51,8 @@ pub fn anymal_frames(s: &mut DdpSolver<Anymal>) -> Vec<Stick> {
             let mut f = Stick {
                 lines: Vec::new(),
                 feet: Vec::new(),
+                front: Vec::new(),
+                front_feet: Vec::new(),
             };
             for (foot, name) in p.chunks(3).zip(&names) {
                 let side = if name.starts_with('L') {

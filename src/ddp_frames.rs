@@ -24,6 +24,10 @@ pub struct Stick {
     pub lines: Vec<(Side, Vec<(f64, f64)>)>,
     /// The feet: contact name and position.
     pub feet: Vec<(String, (f64, f64))>,
+    /// The front view `(y, z)` (m), empty for a planar robot.
+    pub front: Vec<(Side, Vec<(f64, f64)>)>,
+    /// The feet in the front view.
+    pub front_feet: Vec<(String, (f64, f64))>,
 }
 
 /// Stick figures per state of the planar quadruped: the body, each leg
@@ -61,12 +65,14 @@ pub fn planar_frames(xs: &[DVector<f64>]) -> Vec<Stick> {
                 (Side::Right, vec![hip(0.19), knee(0.19, x[3]), ff]),
             ],
             feet: vec![("back_foot".into(), fb), ("front_foot".into(), ff)],
+            front: Vec::new(),
+            front_feet: Vec::new(),
         });
     }
     out
 }
 
-/// Side-view stick figures of the Mini Cheetah per state, both sides:
+/// Stick figures of the Mini Cheetah per state, side and front views, both sides:
 /// the body (hind hip to front hip), each leg hip - knee - foot, the right
 /// legs as [`Side::Right`], the left ones as [`Side::Left`]. Hips and knees
 /// from the body pose and the model's leg offsets (drawing only); feet
@@ -102,9 +108,12 @@ pub fn side_view<R: Robot>(robot: &mut R, xs: &[DVector<f64>]) -> Vec<Stick> {
             [h[0] + a[0] + b[0], h[1] + a[1] + b[1], h[2] + a[2] + b[2]]
         };
         let (hh, hf) = (hip(-0.19, -1.0), hip(0.19, -1.0));
+        let (fr, fl) = (hip(0.19, -1.0), hip(0.19, 1.0));
         let mut stick = Stick {
             lines: vec![(Side::Body, vec![(hh[0], hh[2]), (hf[0], hf[2])])],
             feet: Vec::new(),
+            front: vec![(Side::Body, vec![(fr[1], fr[2]), (fl[1], fl[2])])],
+            front_feet: Vec::new(),
         };
         for (leg, dx, sy, name) in legs {
             let (h, k) = (hip(dx, sy), knee(dx, sy, leg));
@@ -115,6 +124,11 @@ pub fn side_view<R: Robot>(robot: &mut R, xs: &[DVector<f64>]) -> Vec<Stick> {
                 .lines
                 .push((side, vec![(h[0], h[2]), (k[0], k[2]), toe]));
             stick.feet.push((name.to_string(), toe));
+            let toe_y = (p[3 * f + 1], p[3 * f + 2]);
+            stick
+                .front
+                .push((side, vec![(h[1], h[2]), (k[1], k[2]), toe_y]));
+            stick.front_feet.push((name.to_string(), toe_y));
         }
         out.push(stick);
     }

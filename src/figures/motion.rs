@@ -32,7 +32,11 @@ pub fn motion(file: &Path, run: &Run, frames: &[Stick], count: usize) -> Result<
         .into_iter()
         .filter(|&k| k < frames.len())
         .collect();
-    let cols = 4usize;
+    let cols = if frames.iter().any(|s| !s.front.is_empty()) {
+        3
+    } else {
+        4
+    };
     let rows = ks.len().div_ceil(cols).max(1);
     // one window size for all: the widest figure around its own centre
     let pts = |s: &Stick| s.lines.iter().flat_map(|l| l.1.clone()).collect::<Vec<_>>();
@@ -51,7 +55,8 @@ pub fn motion(file: &Path, run: &Run, frames: &[Stick], count: usize) -> Result<
     }
     let half_w = half_w * 1.25;
     let (zlo, zhi) = (zlo - 0.05, zhi + 0.08);
-    let (pw, ph) = (360u32, 360u32);
+    let has_front = frames.iter().any(|s| !s.front.is_empty());
+    let (pw, ph) = (if has_front { 560u32 } else { 360 }, 360u32);
     let head = 40u32;
     let has_left = frames
         .iter()
@@ -65,7 +70,7 @@ pub fn motion(file: &Path, run: &Run, frames: &[Stick], count: usize) -> Result<
         };
         let style = TextStyle::from((FAMILY, 18).into_font());
         top.draw_text(
-            &format!("{}: snapshots (side view). {key}", run.title),
+            &format!("{}: snapshots. {key}", run.title),
             &style,
             (12, 10),
         )
@@ -73,70 +78,130 @@ pub fn motion(file: &Path, run: &Run, frames: &[Stick], count: usize) -> Result<
         let cells = rest.split_evenly((rows, cols));
         for (&k, area) in ks.iter().zip(&cells) {
             let s = &frames[k];
+            let title = format!("t = {:.3} s, {}", run.time[k], run.phase[k]);
+            let active = &run.active[k];
             let p = pts(s);
             let cx = p.iter().map(|q| q.0).sum::<f64>() / p.len().max(1) as f64;
-            // equal scale: the window's aspect follows the panel's plot area
-            let plot_w = pw as f64 - 70.0;
-            let plot_h = ph as f64 - 80.0;
-            let span_x = (2.0 * half_w).max((zhi - zlo) * plot_w / plot_h);
-            let span_z = span_x * plot_h / plot_w;
-            let (x0, x1) = (cx - span_x / 2.0, cx + span_x / 2.0);
-            let (z0, z1) = (zlo, zlo + span_z);
-            let (xt, xs) = ticks(x0, x1, 4);
-            let (zt, zs) = ticks(z0, z1, 4);
-            let xs = xs.max(nice_step(span_x, 4));
-            let xfmt = |v: &f64| label(*v, xs);
-            let zfmt = |v: &f64| label(*v, zs);
-            let title = format!("t = {:.3} s, {}", run.time[k], run.phase[k]);
-            let mut chart = ChartBuilder::on(area)
-                .caption(title, (FAMILY, 15))
-                .margin(6)
-                .x_label_area_size(36)
-                .y_label_area_size(52)
-                .build_cartesian_2d(Ticked::new(x0, x1, xt), Ticked::new(z0, z1, zt))
-                .map_err(err)?;
-            chart
-                .configure_mesh()
-                .x_desc("x (m)")
-                .y_desc("z (m)")
-                .x_label_formatter(&xfmt)
-                .y_label_formatter(&zfmt)
-                .label_style((FAMILY, 12))
-                .axis_desc_style((FAMILY, 13))
-                .bold_line_style(BLACK.mix(0.1))
-                .light_line_style(TRANSPARENT)
-                .draw()
-                .map_err(err)?;
-            let ground = Rectangle::new(
-                [(x0, z0), (x1, run.ground)],
-                RGBColor(200, 200, 200).filled(),
-            );
-            chart.draw_series([ground]).map_err(err)?;
-            // left legs first (behind), then the trunk, then the right legs
-            for side in [Side::Left, Side::Body, Side::Right] {
-                let (c, w) = match side {
-                    Side::Left => (COLORS[1], 3),
-                    Side::Body => (BLACK, 5),
-                    Side::Right => (COLORS[0], 3),
+            let z = (zlo, zhi);
+            if s.front.is_empty() {
+                let v = View {
+                    lines: &s.lines,
+                    feet: &s.feet,
+                    centre: cx,
+                    half: half_w,
+                    z,
                 };
-                for (_, line) in s.lines.iter().filter(|l| l.0 == side) {
-                    chart
-                        .draw_series(LineSeries::new(line.clone(), c.stroke_width(w)))
-                        .map_err(err)?;
-                }
-            }
-            for (name, q) in &s.feet {
-                let on = run.active[k].contains(name);
-                let style = if on {
-                    RGBColor(200, 0, 0).filled()
-                } else {
-                    RGBColor(200, 0, 0).stroke_width(2)
+                v.draw(area, &title, "x (m)", active, run.ground)?;
+            } else {
+                let w = area.dim_in_pixel().0 as i32;
+                let (side, front) = area.split_horizontally(w * 3 / 5);
+                let v = View {
+                    lines: &s.lines,
+                    feet: &s.feet,
+                    centre: cx,
+                    half: half_w,
+                    z,
                 };
-                chart
-                    .draw_series([Circle::new(*q, 5, style)])
-                    .map_err(err)?;
+                v.draw(&side, &title, "x (m)", active, run.ground)?;
+                let fp: Vec<f64> = s
+                    .front
+                    .iter()
+                    .flat_map(|l| l.1.iter().map(|q| q.0))
+                    .collect();
+                let cy = fp.iter().sum::<f64>() / fp.len().max(1) as f64;
+                let v = View {
+                    lines: &s.front,
+                    feet: &s.front_feet,
+                    centre: cy,
+                    half: 0.2,
+                    z,
+                };
+                v.draw(&front, "front view", "y (m)", active, run.ground)?;
             }
         }
         Ok(())
     })
+}
+
+/// One projection of a stick figure at one scale on both axes.
+struct View<'a> {
+    lines: &'a [(Side, Vec<(f64, f64)>)],
+    feet: &'a [(String, (f64, f64))],
+    /// Horizontal centre and smallest half-width of the window (m).
+    centre: f64,
+    half: f64,
+    /// Vertical range (m).
+    z: (f64, f64),
+}
+
+impl View<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+        title: &str,
+        x_desc: &str,
+        active: &[String],
+        ground: f64,
+    ) -> Result<(), String> {
+        let (pw, ph) = area.dim_in_pixel();
+        // equal scale: the window's aspect follows the plot area's
+        let plot_w = (pw as f64 - 70.0).max(10.0);
+        let plot_h = (ph as f64 - 80.0).max(10.0);
+        let (zlo, zhi) = self.z;
+        let span_x = (2.0 * self.half).max((zhi - zlo) * plot_w / plot_h);
+        let span_z = span_x * plot_h / plot_w;
+        let (x0, x1) = (self.centre - span_x / 2.0, self.centre + span_x / 2.0);
+        let (z0, z1) = (zlo, zlo + span_z);
+        let target = if pw < 300 { 2 } else { 4 };
+        let (xt, xs) = ticks(x0, x1, target);
+        let (zt, zs) = ticks(z0, z1, 4);
+        let xs = xs.max(nice_step(span_x, target));
+        let xfmt = |v: &f64| label(*v, xs);
+        let zfmt = |v: &f64| label(*v, zs);
+        let mut chart = ChartBuilder::on(area)
+            .caption(title, (FAMILY, 15))
+            .margin(6)
+            .x_label_area_size(36)
+            .y_label_area_size(52)
+            .build_cartesian_2d(Ticked::new(x0, x1, xt), Ticked::new(z0, z1, zt))
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc("z (m)")
+            .x_label_formatter(&xfmt)
+            .y_label_formatter(&zfmt)
+            .label_style((FAMILY, 12))
+            .axis_desc_style((FAMILY, 13))
+            .bold_line_style(BLACK.mix(0.1))
+            .light_line_style(TRANSPARENT)
+            .draw()
+            .map_err(err)?;
+        let soil = Rectangle::new([(x0, z0), (x1, ground)], RGBColor(200, 200, 200).filled());
+        chart.draw_series([soil]).map_err(err)?;
+        // left legs first (behind), then the trunk, then the right legs
+        for side in [Side::Left, Side::Body, Side::Right] {
+            let (c, w) = match side {
+                Side::Left => (COLORS[1], 3),
+                Side::Body => (BLACK, 5),
+                Side::Right => (COLORS[0], 3),
+            };
+            for (_, line) in self.lines.iter().filter(|l| l.0 == side) {
+                chart
+                    .draw_series(LineSeries::new(line.clone(), c.stroke_width(w)))
+                    .map_err(err)?;
+            }
+        }
+        for (name, q) in self.feet {
+            let style = if active.contains(name) {
+                RGBColor(200, 0, 0).filled()
+            } else {
+                RGBColor(200, 0, 0).stroke_width(2)
+            };
+            chart
+                .draw_series([Circle::new(*q, 5, style)])
+                .map_err(err)?;
+        }
+        Ok(())
+    }
 }
