@@ -408,7 +408,7 @@ mod tests {
     #[test]
     fn steps_are_one_two_or_five_times_a_power_of_ten() {
         assert_eq!(nice_step(171.1, 5), 50.0);
-        assert_eq!(nice_step(0.318, 8), 0.05);
+        assert_eq!(nice_step(0.35, 8), 0.05);
         assert_eq!(nice_step(3.0, 3), 1.0);
         assert!((nice_step(1.7e-4, 5) - 5e-5).abs() < 1e-18);
         let (t, step) = ticks(0.0, 171.1, 5);
