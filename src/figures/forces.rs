@@ -16,7 +16,7 @@ pub fn forces(file: &Path, run: &Run) -> Result<(), FigureError> {
     let t1 = phases.end;
     png(file, (w, head + rows as u32 * row), |root| {
         let (top, rest) = root.split_vertically(head);
-        phases.draw_diagram(&top, 86)?;
+        phases.draw_diagrams(&top, cols)?;
         let cells = rest.split_evenly((rows, cols));
         for (i, (c, area)) in run.contacts.iter().zip(&cells).enumerate() {
             let normal: Vec<Option<f64>> = run

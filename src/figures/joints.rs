@@ -166,7 +166,7 @@ pub fn joints(file: &Path, run: &Run, groups: &[JointGroup]) -> Result<(), Figur
     let t1 = phases.end;
     png(file, (w, head + rows * row), |root| {
         let (top, rest) = root.split_vertically(head);
-        phases.draw_diagram(&top, 86)?;
+        phases.draw_diagrams(&top, 2)?;
         let cells = rest.split_evenly((rows as usize, 2));
         for (g, pair) in groups.iter().zip(cells.chunks(2)) {
             let labels: Vec<&String> = g.coords.iter().map(|&i| &run.coordinates[i]).collect();
@@ -200,7 +200,11 @@ pub fn joints(file: &Path, run: &Run, groups: &[JointGroup]) -> Result<(), Figur
                     .into_iter()
                     .filter(|l| l.2.0.is_finite() || l.2.1.is_finite())
                     .collect();
-                let note = if finite.is_empty() {
+                let base = g
+                    .coords
+                    .iter()
+                    .all(|&i| run.coordinates[i].starts_with("root_"));
+                let note = if finite.is_empty() && !base {
                     " (no URDF limits)"
                 } else {
                     ""
@@ -235,7 +239,7 @@ pub fn torques(file: &Path, run: &Run, groups: &[JointGroup]) -> Result<(), Figu
     let t1 = phases.end;
     png(file, (w, head + rows as u32 * row), |root| {
         let (top, rest) = root.split_vertically(head);
-        phases.draw_diagram(&top, 86)?;
+        phases.draw_diagrams(&top, cols)?;
         let cells = rest.split_evenly((rows, cols));
         for (g, area) in groups.iter().zip(&cells) {
             let mut lines = Vec::new();

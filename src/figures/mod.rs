@@ -151,6 +151,22 @@ impl Phases {
         }
     }
 
+    /// The gait diagram above each of `cols` columns of panels, its time
+    /// axis aligned with theirs (same label area, margins and legend
+    /// column as [`Panel`]).
+    pub fn draw_diagrams<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+        cols: usize,
+    ) -> Result<(), String> {
+        for a in area.split_evenly((1, cols.max(1))) {
+            let w = a.dim_in_pixel().0 as i32;
+            let (a, _) = a.split_horizontally(w - panel::LEGEND);
+            self.draw_diagram(&a, panel::Y_LABELS)?;
+        }
+        Ok(())
+    }
+
     /// Height (px) of the gait diagram drawn by [`Phases::draw_diagram`].
     pub fn diagram_height(&self) -> u32 {
         70 + 22 * self.contacts.len() as u32
@@ -173,8 +189,8 @@ impl Phases {
         };
         let xfmt = |v: &f64| label(*v, step);
         let mut chart = ChartBuilder::on(area)
-            .margin_left(8)
-            .margin_right(24)
+            .margin_left(6)
+            .margin_right(20)
             .margin_top(34)
             .x_label_area_size(22)
             .y_label_area_size(y_label_area)
@@ -208,12 +224,12 @@ impl Phases {
         let (px0, px1) = (px.start - origin, px.end - origin);
         let scale = (px1 - px0) as f64 / self.end.max(1e-9);
         let mut right = i32::MIN;
+        let style = TextStyle::from((FAMILY, 13).into_font()).color(&BLACK);
         for (t0, t1, _, name, _) in &self.bands {
             let width = ((t1 - t0) * scale) as i32;
-            let text = (name.chars().count() as i32) * 8;
+            let text = area.estimate_text_size(name, &style).map_err(err)?.0 as i32;
             let left = px0 + (t0 * scale) as i32 + (width - text) / 2;
-            if text < width + 40 && left > right + 6 {
-                let style = TextStyle::from((FAMILY, 14).into_font()).color(&BLACK);
+            if text < width + 30 && left > right + 4 {
                 area.draw_text(name, &style, (left, 12)).map_err(err)?;
                 right = left + text;
             }

@@ -72,7 +72,10 @@ pub struct Panel {
 }
 
 /// Width (px) of the legend column right of a panel's chart.
-const LEGEND: i32 = 240;
+pub(crate) const LEGEND: i32 = 240;
+
+/// Width (px) of the y labels and description left of a chart.
+pub(crate) const Y_LABELS: u32 = 78;
 
 /// Legend entries (name, colour, dashed) in a column beside the chart.
 fn draw_legend<DB: DrawingBackend>(
@@ -209,7 +212,7 @@ impl Panel {
             .margin(6)
             .margin_right(20)
             .x_label_area_size(42)
-            .y_label_area_size(78)
+            .y_label_area_size(Y_LABELS)
             .build_cartesian_2d(Ticked::new(x0, x1, xt), Ticked::new(ylo, yhi, yt))
             .map_err(err)?;
         if let Some(p) = phases {
