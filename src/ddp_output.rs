@@ -82,7 +82,7 @@ pub fn torque_limits(run: &Run) -> Option<(Vec<(f64, f64)>, String)> {
 /// shows, in order. `frames` are the stick figures per node.
 ///
 /// This is the one place a run's files are written: a new kind of output
-/// (e.g. a `player.html`) goes here.
+/// (e.g. a `player.html`) goes here, and its name into [`RUN_FILES`].
 pub fn write_run_files(
     out: &Path,
     run: &Run,
