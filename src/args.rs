@@ -172,23 +172,31 @@ pub(crate) enum Command {
         /// (Crocoddyl's own ANYmal problems, from its warm start).
         #[arg(long, value_enum, default_value_t = GaitChoice::Planar)]
         problem: GaitChoice,
+        /// A robot of models/ to optimize with --gait (instead of --problem).
+        #[arg(long, requires = "gait", conflicts_with = "problem")]
+        robot: Option<String>,
+        /// A gait file (docs/gait-file.md, examples/gaits/) for --robot; its
+        /// solver options apply unless given here.
+        #[arg(long, value_name = "GAIT.toml", requires = "robot")]
+        gait: Option<PathBuf>,
         /// Second-order dynamics information: mrneac (the paper), tensor
-        /// (the baseline) or none (iLQR).
-        #[arg(long, value_enum, default_value_t = ModeChoice::Mrneac)]
-        mode: ModeChoice,
-        /// Iterations per augmented-Lagrangian inner solve.
-        #[arg(long, default_value_t = 200)]
-        max_iterations: usize,
+        /// (the baseline) or none (iLQR) [default: mrneac].
+        #[arg(long, value_enum)]
+        mode: Option<ModeChoice>,
+        /// Iterations per augmented-Lagrangian inner solve [default: 200].
+        #[arg(long)]
+        max_iterations: Option<usize>,
         /// single (rollouts) or multiple (FDDP: node states with gaps; the
-        /// planar bound then starts from x0 at every node).
-        #[arg(long, value_enum, default_value_t = ShootingChoice::Single)]
-        shooting: ShootingChoice,
+        /// planar bound then starts from x0 at every node) [default: single].
+        #[arg(long, value_enum)]
+        shooting: Option<ShootingChoice>,
         /// Regularization schedule: tassa (a rate that remembers) or fixed
-        /// (the authors' x4 / /20, the schedule before issue 11).
-        #[arg(long, value_enum, default_value_t = ScheduleChoice::Tassa)]
-        schedule: ScheduleChoice,
+        /// (the authors' x4 / /20, the schedule before issue 11) [default: tassa].
+        #[arg(long, value_enum)]
+        schedule: Option<ScheduleChoice>,
         /// Output directory (default: results/planar_bounding,
-        /// results/cheetah_bounding or results/cheetah_crocoddyl).
+        /// results/cheetah_bounding or results/cheetah_crocoddyl; with
+        /// --gait, results/<the gait file's stem>).
         #[arg(long)]
         out: Option<PathBuf>,
         /// No per-iteration table.

@@ -303,7 +303,7 @@ pub fn prepare_out(dir: &Path) -> Result<(), DdpCliError> {
 
 /// Checks that `file` can be written (creating its folder), leaving no
 /// file behind that was not there.
-fn prepare_file(file: &Path) -> Result<(), DdpCliError> {
+pub(crate) fn prepare_file(file: &Path) -> Result<(), DdpCliError> {
     let fail = |source| DdpCliError::Write {
         path: file.to_path_buf(),
         source,
@@ -464,16 +464,16 @@ pub fn run_with_export(
 }
 
 /// One `rbdgen ddp` run's settings and output.
-struct Job<'a> {
-    mode: SecondOrder,
-    out: &'a Path,
-    quiet: bool,
-    con: Console,
-    export: Option<&'a Path>,
+pub(crate) struct Job<'a> {
+    pub(crate) mode: SecondOrder,
+    pub(crate) out: &'a Path,
+    pub(crate) quiet: bool,
+    pub(crate) con: Console,
+    pub(crate) export: Option<&'a Path>,
 }
 
 impl Job<'_> {
-    fn solve_and_write<R: ResidualDerivatives + Clone>(
+    pub(crate) fn solve_and_write<R: ResidualDerivatives + Clone>(
         &self,
         mut s: DdpSolver<R>,
         robot: &str,

@@ -53,6 +53,7 @@ pub mod ddp_bench;
 pub mod ddp_cli;
 pub mod ddp_files;
 pub mod ddp_frames;
+pub mod ddp_gait;
 pub mod ddp_noise;
 pub mod eval;
 pub mod figures;

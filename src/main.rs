@@ -11,7 +11,7 @@ mod args;
 
 use args::{Cli, Command, ModelArgs};
 use clap::Parser;
-use rbdgen::ddp_cli::GaitChoice;
+use rbdgen::ddp_cli::{GaitChoice, ModeChoice, ScheduleChoice, ShootingChoice};
 use rbdgen::eval::{EvalError, evaluate, evaluate_generated, parse_state};
 use rbdgen_codegen::{LoadOptions, Model, ModelError, SidecarSource, load_with};
 use rbdgen_ddp::SecondOrder;
@@ -116,6 +116,9 @@ enum CliError {
     /// The optimizer's commands (`ddp`, `bench-ddp`).
     #[error("error: {0}")]
     Ddp(#[from] rbdgen::ddp_cli::DdpCliError),
+    /// `ddp --robot --gait`.
+    #[error("error: {0}")]
+    Gait(#[from] rbdgen::ddp_gait::GaitCliError),
 }
 
 /// `limit` in MiB, for messages.
@@ -388,6 +391,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
         }
         Command::Ddp {
             problem,
+            robot,
+            gait,
             mode,
             max_iterations,
             out,
@@ -396,6 +401,26 @@ fn run(cli: Cli) -> Result<(), CliError> {
             schedule,
             export_pinocchio,
         } => {
+            if let (Some(robot), Some(gait)) = (robot.as_deref(), gait.as_deref()) {
+                let run = rbdgen::ddp_gait::GaitRun {
+                    robot,
+                    gait,
+                    mode: mode.map(Into::into),
+                    max_iterations,
+                    shooting,
+                    schedule,
+                    out,
+                    quiet,
+                    export: export_pinocchio.as_deref(),
+                };
+                return Ok(rbdgen::ddp_gait::run(&run)?);
+            }
+            let (mode, max_iterations) = (
+                mode.unwrap_or(ModeChoice::Mrneac),
+                max_iterations.unwrap_or(200),
+            );
+            let shooting = shooting.unwrap_or(ShootingChoice::Single);
+            let schedule = schedule.unwrap_or(ScheduleChoice::Tassa);
             let out = out.unwrap_or_else(|| problem.default_out());
             let variant = rbdgen::ddp_cli::Variant { shooting, schedule };
             let export = export_pinocchio.as_deref();

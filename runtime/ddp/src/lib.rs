@@ -71,6 +71,7 @@
 //! documentation.
 
 pub mod costs;
+pub mod gait_file;
 pub mod problem;
 pub mod problems;
 pub mod qfunction;

@@ -1,0 +1,761 @@
+//! From a parsed gait file and a robot to a [`GaitProblem`]: every name
+//! resolved against the robot (coordinates, actuated joints, contacts,
+//! frames), every size and number checked with the key's line, then the
+//! phases and their costs handed to [`GaitBuilder`].
+
+use super::error::{GaitFileError, did_you_mean, line_of};
+use super::schema::{Coords, ForceReference, IntegratorSpec, QuantitySpec, TaskNode, Weights};
+use super::{Defaults, GaitFile, GaitProblem, Limits, MAX_KNOTS_PER_PHASE, MAX_NODES, MAX_PHASES};
+use super::{MAX_ITERATIONS, MAX_STEP, MAX_TASKS_PER_PHASE, WarmStartPlan};
+use crate::problems::total_mass;
+use crate::{CostSum, FrictionCone, GaitBuilder, Integrator, Phase, Quadratic, Reference};
+use crate::{RelaxedBarrier, Selector, TaskQuantity, TaskTerm, TorqueLimits};
+use nalgebra::DVector;
+use rbdgen_runtime::{Axes, GRAVITY, ResidualDerivatives, Robot};
+use std::ops::Range;
+
+/// Names the build resolves against.
+struct Names {
+    coords: Vec<String>,
+    actuated: Vec<String>,
+    contacts: Vec<String>,
+    frames: Vec<String>,
+}
+
+impl GaitFile {
+    /// A located error at `span`.
+    pub(super) fn err(
+        &self,
+        span: Range<usize>,
+        key: impl Into<String>,
+        message: impl Into<String>,
+        fix: impl Into<String>,
+    ) -> GaitFileError {
+        GaitFileError::Invalid {
+            path: self.path.clone(),
+            line: line_of(&self.text, span.start),
+            key: key.into(),
+            message: message.into(),
+            fix: fix.into(),
+        }
+    }
+
+    fn coords(
+        &self,
+        c: &toml::Spanned<Coords>,
+        names: &[String],
+        base: &mut [f64],
+        key: &str,
+    ) -> Result<(), GaitFileError> {
+        match c.get_ref() {
+            Coords::List(v) => {
+                if v.len() != names.len() {
+                    return Err(self.err(
+                        c.span(),
+                        key,
+                        format!("{} numbers given, the robot has {}", v.len(), names.len()),
+                        format!(
+                            "give {} numbers ({}) or a table by name",
+                            names.len(),
+                            names.join(", ")
+                        ),
+                    ));
+                }
+                base.copy_from_slice(v);
+            }
+            Coords::Named(m) => {
+                for (name, &value) in m {
+                    let i = self.name_index(c.span(), key, name, names, "coordinate")?;
+                    base[i] = value;
+                }
+            }
+        }
+        self.finite(c.span(), key, base)
+    }
+
+    fn weights(
+        &self,
+        w: &toml::Spanned<Weights>,
+        names: &[String],
+        key: &str,
+    ) -> Result<Vec<f64>, GaitFileError> {
+        let out = match w.get_ref() {
+            Weights::All(v) => vec![*v; names.len()],
+            Weights::List(v) => {
+                if v.len() != names.len() {
+                    return Err(self.err(
+                        w.span(),
+                        key,
+                        format!("{} numbers given for {} entries", v.len(), names.len()),
+                        format!(
+                            "give one number, {} numbers ({}) or a table by name",
+                            names.len(),
+                            names.join(", ")
+                        ),
+                    ));
+                }
+                v.clone()
+            }
+            Weights::Named(m) => {
+                let mut out = vec![m.get("default").copied().unwrap_or(0.0); names.len()];
+                for (name, &value) in m.iter().filter(|(n, _)| *n != "default") {
+                    out[self.name_index(w.span(), key, name, names, "name")?] = value;
+                }
+                out
+            }
+        };
+        if let Some(v) = out.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+            return Err(self.err(
+                w.span(),
+                key,
+                format!("weight {v} is negative or not finite"),
+                "give finite weights >= 0",
+            ));
+        }
+        Ok(out)
+    }
+
+    fn name_index(
+        &self,
+        span: Range<usize>,
+        key: &str,
+        name: &str,
+        names: &[String],
+        what: &str,
+    ) -> Result<usize, GaitFileError> {
+        names.iter().position(|n| n == name).ok_or_else(|| {
+            let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+            let fix = match did_you_mean(name, &refs) {
+                Some(m) => format!("did you mean `{m}`?"),
+                None => "use one of them".into(),
+            };
+            self.err(
+                span,
+                key,
+                format!(
+                    "unknown {what} `{name}`; the robot's are {}",
+                    names.join(", ")
+                ),
+                fix,
+            )
+        })
+    }
+
+    fn finite(&self, span: Range<usize>, key: &str, v: &[f64]) -> Result<(), GaitFileError> {
+        match v.iter().position(|x| !x.is_finite()) {
+            Some(i) => Err(self.err(
+                span,
+                key,
+                format!("entry {i} is {}", v[i]),
+                "give finite numbers",
+            )),
+            None => Ok(()),
+        }
+    }
+
+    fn positive(&self, s: &toml::Spanned<f64>, key: &str, max: f64) -> Result<f64, GaitFileError> {
+        let v = *s.get_ref();
+        if v > 0.0 && v <= max {
+            Ok(v)
+        } else {
+            Err(self.err(
+                s.span(),
+                key,
+                format!("{v} is not in (0, {max}]"),
+                format!("give a number > 0 and <= {max}"),
+            ))
+        }
+    }
+
+    fn count(
+        &self,
+        s: &toml::Spanned<i64>,
+        key: &str,
+        min: i64,
+        max: usize,
+    ) -> Result<usize, GaitFileError> {
+        let v = *s.get_ref();
+        if v >= min && v as u64 <= max as u64 {
+            Ok(v as usize)
+        } else {
+            Err(self.err(
+                s.span(),
+                key,
+                format!("{v} is out of range"),
+                format!("give an integer from {min} to {max}"),
+            ))
+        }
+    }
+
+    fn contact_list(
+        &self,
+        list: &[toml::Spanned<String>],
+        names: &Names,
+        key: &str,
+    ) -> Result<Vec<usize>, GaitFileError> {
+        let mut out: Vec<usize> = Vec::new();
+        for c in list {
+            let i = self.name_index(c.span(), key, c.get_ref(), &names.contacts, "contact")?;
+            if out.contains(&i) {
+                return Err(self.err(
+                    c.span(),
+                    key,
+                    format!("contact `{}` is listed twice", c.get_ref()),
+                    "list each contact once",
+                ));
+            }
+            out.push(i);
+        }
+        Ok(out)
+    }
+
+    /// Builds the problem on `robot` (see [`GaitFile`]).
+    pub(super) fn build_problem<R: ResidualDerivatives + Clone>(
+        &self,
+        mut robot: R,
+        defaults: &Defaults,
+    ) -> Result<GaitProblem<R>, GaitFileError> {
+        let s = &self.spec;
+        if *s.format.get_ref() != 1 {
+            return Err(self.err(
+                s.format.span(),
+                "format",
+                format!("format {} is not known", s.format.get_ref()),
+                "write `format = 1` (this version reads format 1)",
+            ));
+        }
+        let nv = robot.nv();
+        let names = Names {
+            coords: (0..nv)
+                .map(|i| robot.coordinate_name(i).to_string())
+                .collect(),
+            actuated: robot
+                .actuated()
+                .iter()
+                .map(|&i| robot.coordinate_name(i).to_string())
+                .collect(),
+            contacts: robot.contacts().iter().map(|c| c.name.clone()).collect(),
+            frames: robot.frames().iter().map(|f| f.name.clone()).collect(),
+        };
+        let nu = names.actuated.len();
+        let Some(phases) = s.phases.as_ref() else {
+            return Err(self.err(
+                0..0,
+                "phases",
+                "no phases",
+                "add at least one [[phases]] table",
+            ));
+        };
+        if phases.get_ref().is_empty() {
+            return Err(self.err(
+                phases.span(),
+                "phases",
+                "the phase list is empty",
+                "add at least one [[phases]] table",
+            ));
+        }
+        if phases.get_ref().len() > MAX_PHASES {
+            return Err(self.err(
+                phases.span(),
+                "phases",
+                format!(
+                    "{} phases, over the limit of {MAX_PHASES} (MAX_PHASES)",
+                    phases.get_ref().len()
+                ),
+                "split the motion into shorter problems",
+            ));
+        }
+        // the initial state
+        let mut x0 = vec![0.0; 2 * nv];
+        let init = &s.initial;
+        match (&init.q, &init.state) {
+            (Some(q), None) => self.coords(q, &names.coords, &mut x0[..nv], "initial.q")?,
+            (None, Some(file)) => {
+                let x = super::state::read(self, file, &names.coords)?;
+                x0.copy_from_slice(&x);
+            }
+            (Some(q), Some(_)) => {
+                return Err(self.err(
+                    q.span(),
+                    "initial.q",
+                    "both `q` and `state` are given",
+                    "keep one of them",
+                ));
+            }
+            (None, None) => {
+                return Err(self.err(
+                    0..0,
+                    "initial",
+                    "no initial configuration",
+                    "give initial.q = [...] or initial.state = \"file.json\"",
+                ));
+            }
+        }
+        if let Some(v) = &init.v {
+            self.coords(v, &names.coords, &mut x0[nv..], "initial.v")?;
+        }
+        // phases: sizes, contacts, the node count
+        let mut prev: Option<Vec<usize>> = match &init.contacts {
+            Some(c) => Some(self.contact_list(c, &names, "initial.contacts")?),
+            None => None,
+        };
+        let mut sets = Vec::new();
+        let mut nodes = 0usize;
+        let last = phases.get_ref().len() - 1;
+        for (i, p) in phases.get_ref().iter().enumerate() {
+            let key = |k: &str| format!("phases[{i}].{k}");
+            let set = self.contact_list(&p.contacts, &names, &key("contacts"))?;
+            let knots = self.count(&p.knots, &key("knots"), 0, MAX_KNOTS_PER_PHASE)?;
+            self.positive(&p.h, &key("h"), MAX_STEP)?;
+            let before = prev.clone().unwrap_or_else(|| set.clone());
+            let touchdown = set.iter().any(|c| !before.contains(c));
+            if knots == 0 && i < last {
+                return Err(self.err(
+                    p.knots.span(),
+                    key("knots"),
+                    "a phase with 0 knots before the last",
+                    "give knots >= 1 (only the last phase may have 0 knots: a final touchdown)",
+                ));
+            }
+            if knots == 0 && !touchdown {
+                return Err(self.err(p.knots.span(), key("knots"), "the last phase has 0 knots but adds no contact, so there is no touchdown for it to end with", "give knots >= 1, or make the phase add a contact"));
+            }
+            if p.tasks.len() > MAX_TASKS_PER_PHASE {
+                return Err(self.err(
+                    p.knots.span(),
+                    key("tasks"),
+                    format!("{} task terms, over {MAX_TASKS_PER_PHASE}", p.tasks.len()),
+                    "merge or drop task terms",
+                ));
+            }
+            nodes += knots + usize::from(touchdown);
+            if nodes > MAX_NODES {
+                return Err(self.err(
+                    p.knots.span(),
+                    key("knots"),
+                    format!(
+                        "the gait reaches {nodes} nodes, over the limit of {MAX_NODES} (MAX_NODES)"
+                    ),
+                    "use fewer knots or a larger time step",
+                ));
+            }
+            prev = Some(set.clone());
+            sets.push(set);
+        }
+        // ground
+        let g = &s.ground;
+        let ground = match (&g.height, &g.at) {
+            (Some(h), None) => {
+                self.finite(h.span(), "ground.height", &[*h.get_ref()])?;
+                *h.get_ref()
+            }
+            (None, Some(at)) => {
+                let idx = self.contact_list(at, &names, "ground.at")?;
+                if idx.is_empty() {
+                    return Err(self.err(
+                        0..0,
+                        "ground.at",
+                        "no contact given",
+                        "name at least one contact, or give ground.height",
+                    ));
+                }
+                self.contacts_height(&mut robot, &x0[..nv], &idx, at[0].span())?
+            }
+            (None, None) => 0.0,
+            (Some(h), Some(_)) => {
+                return Err(self.err(
+                    h.span(),
+                    "ground.height",
+                    "both `height` and `at` are given",
+                    "keep one of them",
+                ));
+            }
+        };
+        // references and weights
+        let mut x_ref = x0.clone();
+        let r = &s.reference;
+        if let Some(q) = &r.q {
+            self.coords(q, &names.coords, &mut x_ref[..nv], "reference.q")?;
+        }
+        if let Some(v) = &r.v {
+            self.coords(v, &names.coords, &mut x_ref[nv..], "reference.v")?;
+        }
+        let root_x = names.coords.iter().position(|n| n == "root_x");
+        let speed = match &r.forward_speed {
+            Some(sp) => {
+                self.finite(sp.span(), "reference.forward_speed", &[*sp.get_ref()])?;
+                if root_x.is_none() {
+                    return Err(self.err(
+                        sp.span(),
+                        "reference.forward_speed",
+                        "the robot has no `root_x` coordinate",
+                        "remove it, or give the robot a planar or floating root",
+                    ));
+                }
+                Some(*sp.get_ref())
+            }
+            None => None,
+        };
+        let c = &s.costs;
+        let wx = match &c.state {
+            Some(st) => {
+                let mut w = self.weights(&st.q, &names.coords, "costs.state.q")?;
+                w.extend(self.weights(&st.v, &names.coords, "costs.state.v")?);
+                Some(w)
+            }
+            None => None,
+        };
+        let wt = match &c.terminal {
+            Some(t) => {
+                let base = wx.clone().unwrap_or_else(|| vec![0.0; 2 * nv]);
+                let mut w = match &t.q {
+                    Some(q) => self.weights(q, &names.coords, "costs.terminal.q")?,
+                    None => base[..nv].to_vec(),
+                };
+                w.extend(match &t.v {
+                    Some(v) => self.weights(v, &names.coords, "costs.terminal.v")?,
+                    None => base[nv..].to_vec(),
+                });
+                Some(w)
+            }
+            None => None,
+        };
+        let wu = match &c.control {
+            Some(u) => Some(self.weights(&u.weight, &names.actuated, "costs.control.weight")?),
+            None => None,
+        };
+        let barrier = |b: &super::schema::BarrierSpec, key: &str| {
+            if b.weight > 0.0 && b.weight.is_finite() && b.delta > 0.0 && b.delta.is_finite() {
+                Ok(RelaxedBarrier {
+                    weight: b.weight,
+                    delta: b.delta,
+                })
+            } else {
+                Err(self.err(
+                    0..0,
+                    key,
+                    format!("weight {} and delta {}", b.weight, b.delta),
+                    "give a weight and a delta > 0",
+                ))
+            }
+        };
+        let mut limits = Limits {
+            lower: vec![f64::NEG_INFINITY; nu],
+            upper: vec![f64::INFINITY; nu],
+        };
+        let torque = match &c.torque_limits {
+            Some(t) => {
+                let upper = match (&t.limit, &defaults.effort_limits) {
+                    (Some(l), _) => self.weights(l, &names.actuated, "costs.torque_limits.limit")?,
+                    (None, Some(e)) if e.len() == nu && e.iter().all(|v| v.is_finite() && *v > 0.0) => e.clone(),
+                    _ => return Err(self.err(0..0, "costs.torque_limits.limit", "the robot's URDF gives no (positive) effort limits for every actuated joint", "give limit = a number or a table by joint name")),
+                };
+                if let Some(v) = upper.iter().find(|v| **v <= 0.0) {
+                    let span = t.limit.as_ref().map_or(0..0, |l| l.span());
+                    return Err(self.err(
+                        span,
+                        "costs.torque_limits.limit",
+                        format!("limit {v} is not positive"),
+                        "give limits > 0",
+                    ));
+                }
+                limits.lower = upper.iter().map(|u| -u).collect();
+                limits.upper = upper;
+                let b = barrier(&t.barrier, "costs.torque_limits.barrier")?;
+                Some(TorqueLimits {
+                    lower: DVector::from_vec(limits.lower.clone()),
+                    upper: DVector::from_vec(limits.upper.clone()),
+                    barrier: b,
+                })
+            }
+            None => None,
+        };
+        let force = match &c.force {
+            Some(f) => {
+                let w = *f.weight.get_ref();
+                if !(w >= 0.0 && w.is_finite()) {
+                    return Err(self.err(
+                        f.weight.span(),
+                        "costs.force.weight",
+                        format!("weight {w}"),
+                        "give a finite weight >= 0",
+                    ));
+                }
+                Some((w, f.reference))
+            }
+            None => None,
+        };
+        let friction = match &c.friction {
+            Some(f) => Some((
+                self.positive(&f.mu, "costs.friction.mu", 1e3)?,
+                barrier(&f.barrier, "costs.friction.barrier")?,
+            )),
+            None => None,
+        };
+        let needs_mass = matches!(force, Some((_, ForceReference::Weight)))
+            || s.warm_start.kind == super::schema::WarmKind::GravityPd;
+        let mass = if needs_mass {
+            total_mass(&mut robot).map_err(|e| GaitFileError::Problem {
+                path: self.path.clone(),
+                source: e,
+            })?
+        } else {
+            0.0
+        };
+        // the builder
+        let mut gb = GaitBuilder::new().ground_height(ground);
+        if let Some(c) = &init.contacts {
+            let refs: Vec<&str> = c.iter().map(|s| s.get_ref().as_str()).collect();
+            gb = gb.initial_contacts(&refs);
+        }
+        if let Some(cl) = &g.clearance {
+            let v = cl.get_ref();
+            if !(v.weight > 0.0 && v.weight.is_finite() && v.margin >= 0.0 && v.margin.is_finite())
+            {
+                return Err(self.err(
+                    cl.span(),
+                    "ground.clearance",
+                    format!("weight {} and margin {}", v.weight, v.margin),
+                    "give a weight > 0 and a margin >= 0",
+                ));
+            }
+            gb = gb.ground_clearance(v.weight, v.margin);
+        }
+        if !g.switching {
+            gb = gb.without_switching_constraints();
+        }
+        if g.landing_impulses {
+            gb = gb.impulses_on_landing_feet();
+        }
+        let axes_of: Vec<Axes> = robot.contacts().iter().map(|c| c.axes).collect();
+        let mut x_ref_k = x_ref.clone();
+        let mut t = 0.0;
+        for (i, p) in phases.get_ref().iter().enumerate() {
+            let key = |k: &str| format!("phases[{i}].{k}");
+            let knots = *p.knots.get_ref() as usize;
+            let h = *p.h.get_ref();
+            t += knots as f64 * h;
+            if let (Some(sp), Some(ix)) = (speed, root_x) {
+                x_ref_k[ix] = x0[ix] + sp * t;
+            }
+            let mut sorted = sets[i].clone();
+            sorted.sort_unstable();
+            let axes: Vec<Axes> = sorted.iter().map(|&k| axes_of[k]).collect();
+            let rows: usize = axes.iter().map(|a| a.count()).sum();
+            let mut cost = CostSum::new();
+            if let Some(w) = &wx {
+                cost = cost.with(Quadratic::new(Selector::State, &x_ref_k, w));
+            }
+            if let Some(w) = &wu {
+                cost = cost.with(Quadratic::new(Selector::Control, &vec![0.0; nu], w));
+            }
+            if let Some(tl) = &torque {
+                cost = cost.with(tl.clone());
+            }
+            if rows > 0 {
+                if let Some((w, reference)) = force {
+                    let mut lref = vec![0.0; rows];
+                    if reference == ForceReference::Weight {
+                        let share = mass * GRAVITY / sorted.len() as f64;
+                        let mut row = 0;
+                        for a in &axes {
+                            for ax in a.indices() {
+                                if ax == 2 {
+                                    lref[row] = share;
+                                }
+                                row += 1;
+                            }
+                        }
+                    }
+                    cost = cost.with(Quadratic::new(Selector::Force, &lref, &vec![w; rows]));
+                }
+                if let Some((mu, b)) = friction {
+                    cost = cost.with(FrictionCone::new(mu, &axes, b));
+                }
+            }
+            let listed: Vec<&str> = p.contacts.iter().map(|c| c.get_ref().as_str()).collect();
+            let name = p.name.clone().unwrap_or_else(|| format!("phase {i}"));
+            let mut phase = Phase::new(&name, &listed, knots, h).cost(cost);
+            phase = phase.integrator(match p.integrator {
+                None | Some(IntegratorSpec::Euler) => Integrator::Euler,
+                Some(IntegratorSpec::Symplectic) => Integrator::SymplecticEuler,
+                Some(IntegratorSpec::SymplecticSe3) => Integrator::SymplecticSe3,
+            });
+            if let Some(w) = &wt {
+                let scale = match &p.terminal_scale {
+                    Some(sc) => self.positive(sc, &key("terminal_scale"), 1e12)?,
+                    None => 1.0,
+                };
+                let w: Vec<f64> = w.iter().map(|v| v * scale).collect();
+                phase = phase.terminal(Quadratic::new(Selector::State, &x_ref_k, &w));
+            }
+            if let Some(b) = &p.baumgarte {
+                match b.get_ref().as_slice() {
+                    &[kp, kd] if kp.is_finite() && kd.is_finite() => {
+                        phase = phase.baumgarte(kp, kd)
+                    }
+                    _ => {
+                        return Err(self.err(
+                            b.span(),
+                            key("baumgarte"),
+                            "not two finite numbers",
+                            "give baumgarte = [kp, kd]",
+                        ));
+                    }
+                }
+            }
+            for (j, task) in p.tasks.iter().enumerate() {
+                let tk = |k: &str| format!("phases[{i}].tasks[{j}].{k}");
+                let target: [f64; 3] = match task.target.get_ref().as_slice() {
+                    &[a, b, c] if [a, b, c].iter().all(|v| v.is_finite()) => [a, b, c],
+                    v => {
+                        return Err(self.err(
+                            task.target.span(),
+                            tk("target"),
+                            format!("{} numbers (or not finite)", v.len()),
+                            "give target = [x, y, z] in metres, world axes",
+                        ));
+                    }
+                };
+                let w = *task.weight.get_ref();
+                if !(w >= 0.0 && w.is_finite()) {
+                    return Err(self.err(
+                        task.weight.span(),
+                        tk("weight"),
+                        format!("weight {w}"),
+                        "give a finite weight >= 0",
+                    ));
+                }
+                let frame = |f: &Option<toml::Spanned<String>>| match f {
+                    Some(f) => {
+                        self.name_index(f.span(), &tk("frame"), f.get_ref(), &names.frames, "frame")
+                    }
+                    None => Err(self.err(
+                        task.target.span(),
+                        tk("frame"),
+                        "no frame given",
+                        format!("give frame = one of {}", names.frames.join(", ")),
+                    )),
+                };
+                let quantity = match task.quantity {
+                    QuantitySpec::Position => TaskQuantity::Translation(frame(&task.frame)?),
+                    QuantitySpec::Velocity => TaskQuantity::Velocity(frame(&task.frame)?),
+                    QuantitySpec::Com => TaskQuantity::CoM,
+                };
+                let term = TaskTerm::new(quantity, Reference::Fixed(target), w);
+                phase = match task.node {
+                    TaskNode::Running => phase.task(term),
+                    TaskNode::Impact => phase.impact_task(term),
+                    TaskNode::End => phase.end_task(term),
+                };
+            }
+            gb = gb.phase(phase);
+        }
+        let options = self.options(&names)?;
+        let warm = self.warm_plan(&limits)?;
+        let problem = gb.build(robot, &x0).map_err(|e| GaitFileError::Problem {
+            path: self.path.clone(),
+            source: e,
+        })?;
+        Ok(GaitProblem {
+            problem,
+            options,
+            warm,
+            limits,
+            mass,
+        })
+    }
+
+    /// Mean world z of the contacts `idx` (robot order) at `q`.
+    fn contacts_height<R: Robot>(
+        &self,
+        robot: &mut R,
+        q: &[f64],
+        idx: &[usize],
+        span: Range<usize>,
+    ) -> Result<f64, GaitFileError> {
+        let mut p = vec![0.0; robot.contact_rows()];
+        robot.contact_positions(q, &mut p);
+        let (mut sum, mut n, mut row0) = (0.0, 0usize, 0usize);
+        for (k, c) in robot.contacts().iter().enumerate() {
+            if idx.contains(&k) {
+                let Some(z) = c.axes.indices().position(|a| a == 2) else {
+                    return Err(self.err(
+                        span,
+                        "ground.at",
+                        format!("contact `{}` has no z axis", c.name),
+                        "name contacts with a z axis, or give ground.height",
+                    ));
+                };
+                sum += p[row0 + z];
+                n += 1;
+            }
+            row0 += c.axes.count();
+        }
+        Ok(sum / n as f64)
+    }
+
+    fn options(&self, _names: &Names) -> Result<crate::DdpOptions, GaitFileError> {
+        use super::schema::{GateSpec, ModeSpec, ScheduleSpec, ShootingSpec};
+        let sv = &self.spec.solver;
+        let mut o = crate::DdpOptions::default();
+        if let Some(m) = sv.mode {
+            o.mode = match m {
+                ModeSpec::Mrneac => crate::SecondOrder::Mrneac,
+                ModeSpec::Tensor => crate::SecondOrder::Tensor,
+                ModeSpec::None => crate::SecondOrder::None,
+            };
+        }
+        if let Some(sh) = sv.shooting {
+            o.shooting = match sh {
+                ShootingSpec::Single => crate::Shooting::Single,
+                ShootingSpec::Multiple => crate::Shooting::Multiple,
+            };
+        }
+        if let Some(sc) = sv.schedule {
+            o.schedule = match sc {
+                ScheduleSpec::Tassa => crate::RegSchedule::TASSA,
+                ScheduleSpec::Fixed => crate::RegSchedule::Fixed,
+            };
+        }
+        if let Some(g) = sv.second_order_gate {
+            o.second_order_gate = match g {
+                GateSpec::Always => crate::SecondOrderGate::Always,
+                GateSpec::AfterFullStep => crate::SecondOrderGate::AfterFullStep,
+            };
+        }
+        if let Some(n) = &sv.max_iterations {
+            o.max_iterations = self.count(n, "solver.max_iterations", 0, MAX_ITERATIONS)?;
+        }
+        if let Some(n) = &sv.al_updates {
+            o.al_updates = self.count(n, "solver.al_updates", 0, 1000)?;
+        }
+        if let Some(v) = &sv.cost_tol {
+            o.cost_tol = self.positive(v, "solver.cost_tol", 1e6)?;
+        }
+        if let Some(v) = &sv.reg_init {
+            o.reg_init = self.positive(v, "solver.reg_init", 1e10)?;
+        }
+        Ok(o)
+    }
+
+    fn warm_plan(&self, limits: &Limits) -> Result<WarmStartPlan, GaitFileError> {
+        let w = &self.spec.warm_start;
+        let gain = |g: &Option<toml::Spanned<f64>>, key: &str| match g {
+            Some(v) if v.get_ref().is_finite() && *v.get_ref() >= 0.0 => Ok(*v.get_ref()),
+            Some(v) => Err(self.err(
+                v.span(),
+                key,
+                format!("gain {}", v.get_ref()),
+                "give a finite gain >= 0",
+            )),
+            None => Ok(0.0),
+        };
+        let _ = limits;
+        Ok(WarmStartPlan {
+            kind: w.kind,
+            kp: gain(&w.kp, "warm_start.kp")?,
+            kd: gain(&w.kd, "warm_start.kd")?,
+        })
+    }
+}

@@ -1,0 +1,230 @@
+//! `rbdgen ddp --robot NAME --gait GAIT.toml`: glue only. The gait file is
+//! read, checked and built into a problem by the library
+//! (`rbdgen_ddp::gait_file`); this module picks the generated robot, adds
+//! what only the CLI knows (the URDF's effort limits), applies the command
+//! line's overrides and hands the solver to `ddp_cli`'s solve-and-write
+//! path (same table, files and output contract as `--problem`).
+
+use crate::ddp_cli::{
+    Console, DdpCliError, Job, ScheduleChoice, ShootingChoice, Variant, prepare_file, prepare_out,
+};
+use crate::ddp_frames::{planar_frames, side_view};
+use nalgebra::DVector;
+use rbdgen_ddp::gait_file::{self, Defaults, GaitFile, GaitFileError, physical_checks};
+use rbdgen_ddp::{DdpSolver, SecondOrder};
+use rbdgen_runtime::ResidualDerivatives;
+use std::path::{Path, PathBuf};
+
+/// One `rbdgen ddp --robot --gait` run.
+#[derive(Clone, Debug)]
+pub struct GaitRun<'a> {
+    /// The shipped robot (a model in `models/`).
+    pub robot: &'a str,
+    /// The gait file.
+    pub gait: &'a Path,
+    /// `--mode`, overriding the file's `solver.mode`.
+    pub mode: Option<SecondOrder>,
+    /// `--max-iterations`, overriding the file's.
+    pub max_iterations: Option<usize>,
+    /// `--shooting`, overriding the file's.
+    pub shooting: Option<ShootingChoice>,
+    /// `--schedule`, overriding the file's.
+    pub schedule: Option<ScheduleChoice>,
+    /// `--out` (default `results/<gait file stem>`).
+    pub out: Option<PathBuf>,
+    /// No per-iteration table.
+    pub quiet: bool,
+    /// `--export-pinocchio`.
+    pub export: Option<&'a Path>,
+}
+
+/// Why `rbdgen ddp --robot --gait` failed.
+#[derive(Debug, thiserror::Error)]
+pub enum GaitCliError {
+    /// No shipped robot has that name.
+    #[error(
+        "--robot {name}: no such robot; the shipped robots are {known}; fix: use one of them, or add NAME.urdf (+ NAME.toml) to models/ and rebuild"
+    )]
+    UnknownRobot {
+        /// The name given.
+        name: String,
+        /// The shipped robots.
+        known: String,
+    },
+    /// The gait file is invalid.
+    #[error(transparent)]
+    Gait(#[from] GaitFileError),
+    /// Solving or writing failed.
+    #[error(transparent)]
+    Cli(#[from] DdpCliError),
+}
+
+/// What the CLI knows of a shipped robot beyond its traits: the URDF's
+/// effort limits of the actuated joints (`None` unless every one has one).
+pub fn defaults(robot: &str) -> Defaults {
+    let Some(m) = crate::robots::find(robot) else {
+        return Defaults::default();
+    };
+    let model = crate::robots::model(m);
+    let efforts: Option<Vec<f64>> = model
+        .bodies
+        .iter()
+        .filter(|b| b.actuated)
+        .map(|b| b.effort.filter(|e| *e > 0.0))
+        .collect();
+    Defaults {
+        effort_limits: efforts,
+    }
+}
+
+/// Runs the gait file on the robot: reads and builds it (every error
+/// before any directory is made), then solves and writes like `--problem`.
+pub fn run(r: &GaitRun<'_>) -> Result<(), GaitCliError> {
+    if crate::robots::find(r.robot).is_none() {
+        return Err(GaitCliError::UnknownRobot {
+            name: r.robot.to_string(),
+            known: crate::robots::names(),
+        });
+    }
+    let file = gait_file::load(r.gait)?;
+    file.expect_robot(r.robot)?;
+    let out = r.out.clone().unwrap_or_else(|| {
+        let stem = r
+            .gait
+            .file_stem()
+            .map_or("gait".into(), |s| s.to_string_lossy().into_owned());
+        PathBuf::from("results").join(stem)
+    });
+    with_robot!(r.robot, |robot| run_on(robot, &file, r, &out)).unwrap_or_else(|| {
+        Err(GaitCliError::UnknownRobot {
+            name: r.robot.to_string(),
+            known: crate::robots::names(),
+        })
+    })
+}
+
+fn run_on<R: ResidualDerivatives + Clone>(
+    robot: R,
+    file: &GaitFile,
+    r: &GaitRun<'_>,
+    out: &Path,
+) -> Result<(), GaitCliError> {
+    let coords: Vec<String> = (0..robot.nv())
+        .map(|i| robot.coordinate_name(i).to_string())
+        .collect();
+    let mut gait = file.build(robot, &defaults(r.robot))?;
+    let o = &mut gait.options;
+    if let Some(m) = r.mode {
+        o.mode = m;
+    }
+    if let Some(n) = r.max_iterations {
+        o.max_iterations = n;
+    }
+    if r.shooting.is_some() || r.schedule.is_some() {
+        let v = Variant {
+            shooting: r.shooting.unwrap_or(match o.shooting {
+                rbdgen_ddp::Shooting::Single => ShootingChoice::Single,
+                rbdgen_ddp::Shooting::Multiple => ShootingChoice::Multiple,
+            }),
+            schedule: r.schedule.unwrap_or(match o.schedule {
+                rbdgen_ddp::RegSchedule::Fixed => ScheduleChoice::Fixed,
+                _ => ScheduleChoice::Tassa,
+            }),
+        };
+        *o = v.apply(o.clone());
+    }
+    prepare_out(out)?;
+    if let Some(f) = r.export {
+        prepare_file(f)?;
+    }
+    let mode = gait.options.mode;
+    let con = Console::default();
+    let job = Job {
+        mode,
+        out,
+        quiet: r.quiet,
+        con: con.clone(),
+        export: r.export,
+    };
+    let solver = gait.solver().map_err(DdpCliError::from)?;
+    let name = r.robot;
+    let printer = con.clone();
+    job.solve_and_write(solver, name, &file.title(), coords, |s| {
+        if name != "mini_cheetah" {
+            printer.line(&checks_line(s));
+        }
+        frames(name, s)
+    })?;
+    Ok(con.finish()?)
+}
+
+/// The physical checks of the solution, as one line.
+fn checks_line<R: ResidualDerivatives + Clone>(s: &mut DdpSolver<R>) -> String {
+    let (xs, ls) = (s.states().to_vec(), s.forces().to_vec());
+    let c = physical_checks(s.problem_mut(), &xs, &ls);
+    let lowest = if c.lowest_swing.is_finite() {
+        format!(
+            "lowest swing foot {:+.3} mm above the ground",
+            c.lowest_swing * 1e3
+        )
+    } else {
+        "no swing foot".into()
+    };
+    let normal = if c.min_normal.is_finite() {
+        format!("smallest normal force {:.2} N", c.min_normal)
+    } else {
+        "no stance force".into()
+    };
+    let ratio = if c.friction_ratio.is_finite() {
+        format!("{:.3}", c.friction_ratio)
+    } else {
+        "unbounded (a tangential force with no normal force)".into()
+    };
+    format!(
+        "physical checks: {lowest}, largest |tangential| / normal force {ratio}, {normal}{}",
+        if c.finite { "" } else { ", NOT FINITE" }
+    )
+}
+
+/// Stick-figure points: the planar quadruped's and the Mini Cheetah's own
+/// drawings, else the base and each contact point in side view (x, z),
+/// legs drawn from the base to each foot.
+fn frames<R: ResidualDerivatives + Clone>(
+    name: &str,
+    s: &mut DdpSolver<R>,
+) -> Vec<Vec<(f64, f64)>> {
+    let xs: Vec<DVector<f64>> = s.states().to_vec();
+    let mut full = s.problem_mut().phase_robot(0).inner().clone();
+    match name {
+        "planar_quadruped" => return planar_frames(&xs),
+        "mini_cheetah" => return side_view(&mut full, &xs),
+        _ => {}
+    }
+    let nv = full.nv();
+    let find = |c: &str| (0..nv).find(|&i| full.coordinate_name(i) == c);
+    let (ix, iz) = (find("root_x"), find("root_z"));
+    let mut p = vec![0.0; full.contact_rows()];
+    let layout: Vec<(usize, Option<usize>, Option<usize>)> = full
+        .contacts()
+        .iter()
+        .scan(0, |row0, c| {
+            let pos = |a: usize| c.axes.indices().position(|b| b == a).map(|i| *row0 + i);
+            let r = (*row0, pos(0), pos(2));
+            *row0 += c.axes.count();
+            Some(r)
+        })
+        .collect();
+    xs.iter()
+        .map(|x| {
+            let q = &x.as_slice()[..nv];
+            full.contact_positions(q, &mut p);
+            let base = (ix.map_or(0.0, |i| q[i]), iz.map_or(0.0, |i| q[i]));
+            let mut pts = vec![base];
+            for &(_, px, pz) in &layout {
+                pts.push((px.map_or(base.0, |i| p[i]), pz.map_or(base.1, |i| p[i])));
+                pts.push(base);
+            }
+            pts
+        })
+        .collect()
+}
