@@ -108,8 +108,8 @@ impl GaitFile {
             return Err(self.err(
                 w.span(),
                 key,
-                format!("weight {v} is negative or not finite"),
-                "give finite weights >= 0",
+                format!("{v} is negative or not finite"),
+                "give finite numbers >= 0",
             ));
         }
         Ok(out)

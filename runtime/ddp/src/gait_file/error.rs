@@ -100,7 +100,8 @@ pub(crate) fn key_path(text: &str, offset: usize) -> String {
     let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
     let mut counts: std::collections::HashMap<String, usize> = Default::default();
     let mut table = String::new();
-    for line in text[..start].lines() {
+    let end = text[start..].find('\n').map_or(text.len(), |i| start + i);
+    for line in text[..end].lines() {
         let t = line.trim();
         if let Some(name) = t.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
             let name = name.trim().to_string();
@@ -189,7 +190,13 @@ pub(crate) fn from_toml(path: &std::path::Path, text: &str, e: &toml::de::Error)
     let fix = if let Some(rest) = message.strip_prefix("unknown field ") {
         let given = backticked.first().copied().unwrap_or("");
         let expected: Vec<&str> = backticked.iter().skip(1).copied().collect();
-        if !key.ends_with(given) {
+        let start = text[..offset.min(text.len())].rfind('\n').map_or(0, |i| i + 1);
+        let here = text[start..].lines().next().unwrap_or("").trim();
+        if here.starts_with('[') {
+            // a misspelt table: the header names it
+            let name = here.trim_start_matches('[').split(']').next().unwrap_or("");
+            key = name.trim().to_string();
+        } else if !key.ends_with(given) {
             key = format!("{key}.{given}");
         }
         let _ = rest;
@@ -208,14 +215,18 @@ pub(crate) fn from_toml(path: &std::path::Path, text: &str, e: &toml::de::Error)
             None => format!("use one of {}", expected.join(", ")),
         }
     } else if message.starts_with("missing field") {
+        let field = backticked.first().copied().unwrap_or("");
+        key = if key == "(top level)" { field.to_string() } else { format!("{key}.{field}") };
         format!(
             "add {} (docs/gait-file.md lists every key)",
             backticked.first().copied().unwrap_or("it")
         )
     } else if message.contains("did not match any variant") {
         "give a number, a list of numbers, or a table of numbers by name (docs/gait-file.md)".into()
+    } else if message.starts_with("invalid type") || message.starts_with("invalid value") {
+        "give the type docs/gait-file.md lists for this key".into()
     } else {
-        "see docs/gait-file.md for the key's type".into()
+        "correct the TOML syntax of this line (https://toml.io)".into()
     };
     GaitFileError::Invalid {
         path: path.to_path_buf(),

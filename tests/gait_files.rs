@@ -1,0 +1,117 @@
+//! Gait files build the same problems as the Rust constructors: the
+//! shipped `examples/gaits/planar_bound.toml` and `cheetah_bound.toml`
+//! against `planar_bound::planar_solver` and `mini_cheetah::solver` — the
+//! same nodes and phases, the same warm start, initial cost, cost
+//! derivatives (the first backward sweep's expected change and gains) and
+//! the same iterates (to 1e-9) — and a gait for a robot no one wrote Rust
+//! for (solo12) optimizes to a physical bound.
+
+use nalgebra::DVector;
+use rbdgen::ddp_gait::defaults;
+use rbdgen::robots::mini_cheetah::Generated as Cheetah;
+use rbdgen::robots::planar_quadruped::Generated as Planar;
+use rbdgen::robots::solo12::Generated as Solo12;
+use rbdgen_ddp::gait_file::{self, physical_checks};
+use rbdgen_ddp::problems::{mini_cheetah, planar_bound};
+use rbdgen_ddp::{DdpOptions, DdpSolver};
+use rbdgen_runtime::ResidualDerivatives;
+use std::path::Path;
+
+fn from_file<R: ResidualDerivatives + Clone>(robot: R, name: &str, file: &str) -> DdpSolver<R> {
+    let g = gait_file::load(Path::new(file)).unwrap_or_else(|e| panic!("{e}"));
+    g.expect_robot(name).unwrap();
+    g.build(robot, &defaults(name))
+        .unwrap_or_else(|e| panic!("{e}"))
+        .solver()
+        .unwrap()
+}
+
+fn close(a: &[DVector<f64>], b: &[DVector<f64>], tol: f64, what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}: lengths");
+    for (k, (x, y)) in a.iter().zip(b).enumerate() {
+        let scale = 1.0 + x.amax().max(y.amax());
+        assert!((x - y).amax() <= tol * scale, "{what}[{k}]: {} vs {}", x, y);
+    }
+}
+
+/// Same structure, warm start, cost, first sweep and `iterations` iterates.
+fn same_solver<R: ResidualDerivatives + Clone>(
+    a: &mut DdpSolver<R>,
+    b: &mut DdpSolver<R>,
+    iterations: usize,
+) {
+    assert_eq!(a.problem().nodes(), b.problem().nodes());
+    assert_eq!(a.problem().phase_count(), b.problem().phase_count());
+    for i in 0..a.problem().phase_count() {
+        assert_eq!(a.problem().phase_name(i), b.problem().phase_name(i));
+        assert_eq!(a.problem().phase_h(i), b.problem().phase_h(i));
+        assert_eq!(a.problem().phase_contacts(i), b.problem().phase_contacts(i));
+    }
+    assert_eq!(a.problem().x0(), b.problem().x0());
+    assert_eq!(a.problem().ground_height(), b.problem().ground_height());
+    // the warm start and the cost at it, to the bit
+    assert_eq!(a.controls(), b.controls());
+    assert_eq!(a.states(), b.states());
+    assert_eq!(a.cost(), b.cost());
+    // cost and dynamics derivatives at the warm start: the backward sweep's
+    // expected change and feedforward gains
+    a.linearize().unwrap();
+    b.linearize().unwrap();
+    let (ea, eb) = (a.expected_reduction(), b.expected_reduction());
+    let (ea, eb) = (ea.expect("a sweep"), eb.expect("a sweep"));
+    assert!((ea.0 - eb.0).abs() <= 1e-9 * ea.0.abs().max(1.0), "{ea:?} vs {eb:?}");
+    assert!((ea.1 - eb.1).abs() <= 1e-9 * ea.1.abs().max(1.0), "{ea:?} vs {eb:?}");
+    for k in [0, a.problem().nodes().len() / 2] {
+        if let (Some((ka, _)), Some((kb, _))) = (a.gains(k), b.gains(k)) {
+            close(std::slice::from_ref(ka), std::slice::from_ref(kb), 1e-9, "gains");
+        }
+    }
+    for it in 0..iterations {
+        let (ca, cb) = (a.iterate(), b.iterate());
+        match (ca, cb) {
+            (Some(x), Some(y)) => assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "iteration {it}: {x} vs {y}"),
+            (x, y) => assert_eq!(x.is_some(), y.is_some(), "iteration {it}"),
+        }
+        close(a.states(), b.states(), 1e-9, "states");
+        close(a.controls(), b.controls(), 1e-9, "controls");
+    }
+}
+
+#[test]
+fn planar_bound_file_is_the_constructor() {
+    let opts = DdpOptions {
+        max_iterations: 200,
+        ..DdpOptions::default()
+    };
+    let mut rust = planar_bound::planar_solver(Planar::new(), &Default::default(), opts).unwrap();
+    let mut file = from_file(Planar::new(), "planar_quadruped", "examples/gaits/planar_bound.toml");
+    assert_eq!(file.problem().nodes().len(), 318);
+    same_solver(&mut rust, &mut file, 3);
+}
+
+#[test]
+fn cheetah_bound_file_is_the_constructor() {
+    let opts = DdpOptions {
+        max_iterations: 200,
+        ..DdpOptions::default()
+    };
+    let mut rust = mini_cheetah::solver(Cheetah::new(), &Default::default(), opts).unwrap();
+    let mut file = from_file(Cheetah::new(), "mini_cheetah", "examples/gaits/cheetah_bound.toml");
+    assert_eq!(file.problem().nodes().len(), 319);
+    same_solver(&mut rust, &mut file, 1);
+}
+
+#[test]
+fn solo12_bound_from_a_file_is_physical() {
+    let mut s = from_file(Solo12::new(), "solo12", "examples/gaits/solo12_bound.toml");
+    let initial = s.cost();
+    let report = s.solve();
+    assert!(report.cost < initial, "{} -> {}", initial, report.cost);
+    let (xs, ls) = (s.states().to_vec(), s.forces().to_vec());
+    let c = physical_checks(s.problem_mut(), &xs, &ls);
+    // feet above the ground (1 mm tolerance), forces pushing and inside the
+    // mu = 0.7 pyramid, everything finite, landings on the ground
+    assert!(c.pass(0.7, 1e-3), "{c:?}");
+    assert!(c.lowest_swing.is_finite() && c.min_normal > 0.0, "{c:?}");
+    assert!(report.switching < 5e-3, "switching violation {}", report.switching);
+}
