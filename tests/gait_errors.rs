@@ -63,7 +63,10 @@ fn every_broken_file_names_its_key_line_and_fix() {
             assert!(e.key().is_none(), "{name}: {shown}");
         } else {
             assert_eq!(e.key(), Some(key.as_str()), "{name}: {shown}");
-            assert!(shown.contains(&format!(":{line}: {key}: ")), "{name}: {shown}");
+            assert!(
+                shown.contains(&format!(":{line}: {key}: ")),
+                "{name}: {shown}"
+            );
         }
         assert!(shown.contains("fix"), "{name}: {shown}");
     }
@@ -76,7 +79,10 @@ fn misspellings_get_a_did_you_mean_and_contacts_the_known_names() {
     assert!(shown("typo_phase_key.toml").contains("did you mean `knots`"));
     assert!(shown("unknown_warm_start.toml").contains("did you mean `pd`"));
     let c = shown("unknown_contact.toml");
-    assert!(c.contains("`toe_xx`") && c.contains("front_foot, back_foot"), "{c}");
+    assert!(
+        c.contains("`toe_xx`") && c.contains("front_foot, back_foot"),
+        "{c}"
+    );
     let q = shown("initial_q_size.toml");
     assert!(q.contains("5 numbers given, the robot has 7"), "{q}");
 }

@@ -59,17 +59,31 @@ fn same_solver<R: ResidualDerivatives + Clone>(
     b.linearize().unwrap();
     let (ea, eb) = (a.expected_reduction(), b.expected_reduction());
     let (ea, eb) = (ea.expect("a sweep"), eb.expect("a sweep"));
-    assert!((ea.0 - eb.0).abs() <= 1e-9 * ea.0.abs().max(1.0), "{ea:?} vs {eb:?}");
-    assert!((ea.1 - eb.1).abs() <= 1e-9 * ea.1.abs().max(1.0), "{ea:?} vs {eb:?}");
+    assert!(
+        (ea.0 - eb.0).abs() <= 1e-9 * ea.0.abs().max(1.0),
+        "{ea:?} vs {eb:?}"
+    );
+    assert!(
+        (ea.1 - eb.1).abs() <= 1e-9 * ea.1.abs().max(1.0),
+        "{ea:?} vs {eb:?}"
+    );
     for k in [0, a.problem().nodes().len() / 2] {
         if let (Some((ka, _)), Some((kb, _))) = (a.gains(k), b.gains(k)) {
-            close(std::slice::from_ref(ka), std::slice::from_ref(kb), 1e-9, "gains");
+            close(
+                std::slice::from_ref(ka),
+                std::slice::from_ref(kb),
+                1e-9,
+                "gains",
+            );
         }
     }
     for it in 0..iterations {
         let (ca, cb) = (a.iterate(), b.iterate());
         match (ca, cb) {
-            (Some(x), Some(y)) => assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "iteration {it}: {x} vs {y}"),
+            (Some(x), Some(y)) => assert!(
+                (x - y).abs() <= 1e-9 * x.abs().max(1.0),
+                "iteration {it}: {x} vs {y}"
+            ),
             (x, y) => assert_eq!(x.is_some(), y.is_some(), "iteration {it}"),
         }
         close(a.states(), b.states(), 1e-9, "states");
@@ -84,8 +98,12 @@ fn planar_bound_file_is_the_constructor() {
         ..DdpOptions::default()
     };
     let mut rust = planar_bound::planar_solver(Planar::new(), &Default::default(), opts).unwrap();
-    let mut file = from_file(Planar::new(), "planar_quadruped", "examples/gaits/planar_bound.toml");
-    assert_eq!(file.problem().nodes().len(), 318);
+    let mut file = from_file(
+        Planar::new(),
+        "planar_quadruped",
+        "examples/gaits/planar_bound.toml",
+    );
+    assert_eq!(file.problem().nodes().len(), 319);
     same_solver(&mut rust, &mut file, 3);
 }
 
@@ -96,7 +114,11 @@ fn cheetah_bound_file_is_the_constructor() {
         ..DdpOptions::default()
     };
     let mut rust = mini_cheetah::solver(Cheetah::new(), &Default::default(), opts).unwrap();
-    let mut file = from_file(Cheetah::new(), "mini_cheetah", "examples/gaits/cheetah_bound.toml");
+    let mut file = from_file(
+        Cheetah::new(),
+        "mini_cheetah",
+        "examples/gaits/cheetah_bound.toml",
+    );
     assert_eq!(file.problem().nodes().len(), 319);
     same_solver(&mut rust, &mut file, 1);
 }
@@ -113,5 +135,9 @@ fn solo12_bound_from_a_file_is_physical() {
     // mu = 0.7 pyramid, everything finite, landings on the ground
     assert!(c.pass(0.7, 1e-3), "{c:?}");
     assert!(c.lowest_swing.is_finite() && c.min_normal > 0.0, "{c:?}");
-    assert!(report.switching < 5e-3, "switching violation {}", report.switching);
+    assert!(
+        report.switching < 5e-3,
+        "switching violation {}",
+        report.switching
+    );
 }

@@ -190,7 +190,9 @@ pub(crate) fn from_toml(path: &std::path::Path, text: &str, e: &toml::de::Error)
     let fix = if let Some(rest) = message.strip_prefix("unknown field ") {
         let given = backticked.first().copied().unwrap_or("");
         let expected: Vec<&str> = backticked.iter().skip(1).copied().collect();
-        let start = text[..offset.min(text.len())].rfind('\n').map_or(0, |i| i + 1);
+        let start = text[..offset.min(text.len())]
+            .rfind('\n')
+            .map_or(0, |i| i + 1);
         let here = text[start..].lines().next().unwrap_or("").trim();
         if here.starts_with('[') {
             // a misspelt table: the header names it
@@ -216,7 +218,11 @@ pub(crate) fn from_toml(path: &std::path::Path, text: &str, e: &toml::de::Error)
         }
     } else if message.starts_with("missing field") {
         let field = backticked.first().copied().unwrap_or("");
-        key = if key == "(top level)" { field.to_string() } else { format!("{key}.{field}") };
+        key = if key == "(top level)" {
+            field.to_string()
+        } else {
+            format!("{key}.{field}")
+        };
         format!(
             "add {} (docs/gait-file.md lists every key)",
             backticked.first().copied().unwrap_or("it")

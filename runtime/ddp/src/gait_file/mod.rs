@@ -23,6 +23,7 @@
 mod build;
 mod checks;
 mod error;
+mod resolve;
 pub mod schema;
 mod state;
 
