@@ -57,26 +57,40 @@ fn same_solver<R: ResidualDerivatives + Clone>(
     // expected change and feedforward gains
     a.linearize().unwrap();
     b.linearize().unwrap();
-    let (ea, eb) = (a.expected_reduction(), b.expected_reduction());
-    let (ea, eb) = (ea.expect("a sweep"), eb.expect("a sweep"));
-    assert!(
-        (ea.0 - eb.0).abs() <= 1e-9 * ea.0.abs().max(1.0),
-        "{ea:?} vs {eb:?}"
-    );
-    assert!(
-        (ea.1 - eb.1).abs() <= 1e-9 * ea.1.abs().max(1.0),
-        "{ea:?} vs {eb:?}"
-    );
-    for k in [0, a.problem().nodes().len() / 2] {
-        if let (Some((ka, _)), Some((kb, _))) = (a.gains(k), b.gains(k)) {
-            close(
-                std::slice::from_ref(ka),
-                std::slice::from_ref(kb),
-                1e-9,
-                "gains",
-            );
+    let reg0 = a.regularization();
+    let mut swept = false;
+    for reg in [1e-3, 1e-1, 1e1, 1e3, 1e5] {
+        a.set_regularization(reg);
+        b.set_regularization(reg);
+        let (ea, eb) = (a.expected_reduction(), b.expected_reduction());
+        assert_eq!(ea.is_some(), eb.is_some(), "reg {reg}");
+        let (Some(ea), Some(eb)) = (ea, eb) else {
+            continue;
+        };
+        assert!(
+            (ea.0 - eb.0).abs() <= 1e-9 * ea.0.abs().max(1.0),
+            "{ea:?} vs {eb:?}"
+        );
+        assert!(
+            (ea.1 - eb.1).abs() <= 1e-9 * ea.1.abs().max(1.0),
+            "{ea:?} vs {eb:?}"
+        );
+        for k in 0..a.problem().nodes().len() {
+            if let (Some((ka, _)), Some((kb, _))) = (a.gains(k), b.gains(k)) {
+                close(
+                    std::slice::from_ref(ka),
+                    std::slice::from_ref(kb),
+                    1e-9,
+                    "gains",
+                );
+            }
         }
+        swept = true;
+        break;
     }
+    assert!(swept, "no regularization gave a positive-definite sweep");
+    a.set_regularization(reg0);
+    b.set_regularization(reg0);
     for it in 0..iterations {
         let (ca, cb) = (a.iterate(), b.iterate());
         match (ca, cb) {
