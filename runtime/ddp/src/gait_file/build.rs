@@ -303,7 +303,7 @@ impl GaitFile {
         let mass = if needs_mass {
             total_mass(&mut robot).map_err(|e| GaitFileError::Problem {
                 path: self.path.clone(),
-                source: e,
+                source: Box::new(e),
             })?
         } else {
             0.0
@@ -461,7 +461,7 @@ impl GaitFile {
         let warm = self.warm_plan(&limits)?;
         let problem = gb.build(robot, &x0).map_err(|e| GaitFileError::Problem {
             path: self.path.clone(),
-            source: e,
+            source: Box::new(e),
         })?;
         Ok(GaitProblem {
             problem,

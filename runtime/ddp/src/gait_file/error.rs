@@ -56,7 +56,7 @@ pub enum GaitFileError {
         /// The file.
         path: PathBuf,
         /// The cause.
-        source: ShootingProblemError,
+        source: Box<ShootingProblemError>,
     },
 }
 
