@@ -154,4 +154,16 @@ fn solo12_bound_from_a_file_is_physical() {
         "switching violation {}",
         report.switching
     );
+    // the 2.7 N m motors' limits hold (relaxed barriers: to 1 %)
+    let worst = s
+        .running_controls()
+        .iter()
+        .map(|u| u.amax())
+        .fold(0.0, f64::max);
+    assert!(worst <= 2.7 * 1.01, "a torque of {worst} N m");
+    assert!(
+        report.violation < 1e-2,
+        "inequality violation {}",
+        report.violation
+    );
 }

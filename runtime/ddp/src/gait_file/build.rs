@@ -230,7 +230,8 @@ impl GaitFile {
             Some(u) => Some(self.weights(&u.weight, &names.actuated, "costs.control.weight")?),
             None => None,
         };
-        let barrier = |b: &super::schema::BarrierSpec, key: &str| {
+        let barrier = |spanned: &toml::Spanned<super::schema::BarrierSpec>, key: &str| {
+            let b = spanned.get_ref();
             if b.weight > 0.0 && b.weight.is_finite() && b.delta > 0.0 && b.delta.is_finite() {
                 Ok(RelaxedBarrier {
                     weight: b.weight,
@@ -238,7 +239,7 @@ impl GaitFile {
                 })
             } else {
                 Err(self.err(
-                    0..0,
+                    spanned.span(),
                     key,
                     format!("weight {} and delta {}", b.weight, b.delta),
                     "give a weight and a delta > 0",
@@ -250,14 +251,15 @@ impl GaitFile {
             upper: vec![f64::INFINITY; nu],
         };
         let torque = match &c.torque_limits {
-            Some(t) => {
+            Some(ts) => {
+                let t = ts.get_ref();
                 let upper = match (&t.limit, &defaults.effort_limits) {
                     (Some(l), _) => self.weights(l, &names.actuated, "costs.torque_limits.limit")?,
                     (None, Some(e)) if e.len() == nu && e.iter().all(|v| v.is_finite() && *v > 0.0) => e.clone(),
-                    _ => return Err(self.err(0..0, "costs.torque_limits.limit", "the robot's URDF gives no (positive) effort limits for every actuated joint", "give limit = a number or a table by joint name")),
+                    _ => return Err(self.err(ts.span(), "costs.torque_limits.limit", "the robot's URDF gives no (positive) effort limits for every actuated joint", "give limit = a number or a table by joint name")),
                 };
                 if let Some(v) = upper.iter().find(|v| **v <= 0.0) {
-                    let span = t.limit.as_ref().map_or(0..0, |l| l.span());
+                    let span = t.limit.as_ref().map_or(ts.span(), |l| l.span());
                     return Err(self.err(
                         span,
                         "costs.torque_limits.limit",

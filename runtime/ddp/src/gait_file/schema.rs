@@ -167,7 +167,7 @@ pub struct Costs {
     pub control: Option<ControlCost>,
     /// Torque limits as relaxed barriers.
     #[serde(default)]
-    pub torque_limits: Option<TorqueSpec>,
+    pub torque_limits: Option<Spanned<TorqueSpec>>,
     /// Contact-force regularization.
     #[serde(default)]
     pub force: Option<ForceCost>,
@@ -217,7 +217,7 @@ pub struct TorqueSpec {
     #[serde(default)]
     pub limit: Option<Spanned<Weights>>,
     /// The barrier.
-    pub barrier: BarrierSpec,
+    pub barrier: Spanned<BarrierSpec>,
 }
 
 /// What the force cost pulls the forces toward.
@@ -252,7 +252,7 @@ pub struct FrictionSpec {
     /// Friction coefficient.
     pub mu: Spanned<f64>,
     /// The barrier.
-    pub barrier: BarrierSpec,
+    pub barrier: Spanned<BarrierSpec>,
 }
 
 /// A phase's integrator.
