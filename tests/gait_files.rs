@@ -167,3 +167,59 @@ fn solo12_bound_from_a_file_is_physical() {
         report.violation
     );
 }
+
+/// An ANYmal stance from its standing state file, on Crocoddyl's SE(3)
+/// integrator, multiple shooting and quasi-static warm start, with an end
+/// task on a foot: the task adds exactly `½ w ‖p(q0) − target‖²` to the
+/// initial cost (the warm start holds `x0` at every node).
+#[test]
+fn state_files_tasks_and_quasi_static_starts_build_what_they_say() {
+    use rbdgen::robots::anymal::Generated as Anymal;
+    use rbdgen_runtime::Robot;
+    let text = |task: &str| {
+        format!(
+            r#"format = 1
+robot = "anymal"
+[initial]
+state = "../../models/anymal.standing.json"
+[costs.control]
+weight = 0.1
+[[phases]]
+name = "stand"
+contacts = ["LF_FOOT", "RF_FOOT", "LH_FOOT", "RH_FOOT"]
+knots = 5
+h = 0.01
+integrator = "symplectic_se3"
+{task}
+[warm_start]
+kind = "quasi_static"
+[solver]
+shooting = "multiple"
+"#
+        )
+    };
+    let task = "[[phases.tasks]]\nquantity = \"position\"\nframe = \"LF_FOOT\"\ntarget = [0.5, 0.3, 0.1]\nweight = 1000.0\nnode = \"end\"";
+    let at = Path::new("examples/gaits/inline.toml");
+    let build = |t: &str| {
+        gait_file::parse(&text(t), at)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .build(Anymal::new(), &defaults("anymal"))
+            .unwrap_or_else(|e| panic!("{e}"))
+            .solver()
+            .unwrap()
+    };
+    let (plain, tasked) = (build(""), build(task));
+    let x0 = rbdgen::state_file::anymal_standing();
+    assert_eq!(plain.problem().x0(), x0.as_slice());
+    assert_eq!(plain.problem().nodes().len(), 5);
+    let mut robot = Anymal::new();
+    let mut p = vec![0.0; robot.contact_rows()];
+    robot.contact_positions(&x0[..robot.nv()], &mut p);
+    let r = [p[0] - 0.5, p[1] - 0.3, p[2] - 0.1];
+    let expected = 0.5 * 1000.0 * (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    let added = tasked.cost() - plain.cost();
+    assert!(
+        (added - expected).abs() <= 1e-9 * expected,
+        "{added} vs {expected}"
+    );
+}
