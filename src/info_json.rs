@@ -204,8 +204,16 @@ pub fn info_json(model: &Model) -> Result<InfoJson<'_>, NotFinite> {
         });
     }
     let mut mimic = Vec::new();
-    for (c, b) in model.coupling.iter().zip(&model.bodies).filter(|(c, _)| c.mimic) {
-        check(&|| format!("mimic '{}'", b.joint_name), &[c.multiplier, c.offset])?;
+    for (c, b) in model
+        .coupling
+        .iter()
+        .zip(&model.bodies)
+        .filter(|(c, _)| c.mimic)
+    {
+        check(
+            &|| format!("mimic '{}'", b.joint_name),
+            &[c.multiplier, c.offset],
+        )?;
         mimic.push(MimicJson {
             name: &b.joint_name,
             coordinate: c.coordinate,

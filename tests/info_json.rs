@@ -13,17 +13,19 @@ fn info_json(urdf: &str) -> Value {
         .current_dir(common::root())
         .output()
         .expect("run rbdgen");
-    assert!(
-        o.status.success(),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     serde_json::from_slice(&o.stdout).expect("info --json prints one JSON document")
 }
 
 #[test]
 fn info_json_matches_the_loaded_model_for_every_shipped_model() {
-    for name in ["planar_quadruped", "mini_cheetah", "anymal", "ur5", "pendubot_4"] {
+    for name in [
+        "planar_quadruped",
+        "mini_cheetah",
+        "anymal",
+        "ur5",
+        "pendubot_4",
+    ] {
         let urdf = format!("models/{name}.urdf");
         let doc = info_json(&urdf);
         let model = load(common::repo(&urdf)).expect("shipped models load");
@@ -77,7 +79,10 @@ fn info_json_body_masses_sum_to_the_total() {
         .sum();
     let total = doc["total_mass"].as_f64().unwrap();
     // links fixed to the world carry mass no body does; the Mini Cheetah has none
-    assert!((bodies - total).abs() <= 1e-9 * total, "{bodies} vs {total}");
+    assert!(
+        (bodies - total).abs() <= 1e-9 * total,
+        "{bodies} vs {total}"
+    );
 }
 
 #[test]
