@@ -138,20 +138,22 @@ fn rbdgen_ddp_writes_the_player_beside_the_trajectory() {
     let d = data(&page);
     let (a, b) = (
         d["times"].as_array().unwrap(),
-        traj["times"].as_array().unwrap(),
+        traj["time"].as_array().unwrap(),
     );
     assert_eq!(a.len(), b.len());
     for (x, y) in a.iter().zip(b) {
         assert!((x.as_f64().unwrap() - y.as_f64().unwrap()).abs() < 1e-5);
     }
-    // the trunk's height follows the states' root_z (planar: q[1])
-    let states = traj["states"].as_array().unwrap();
+    // the trunk's height follows the states' root_z
+    let root_z = traj["q"]["root_z"].as_array().unwrap();
     let nb = d["bodies"].as_array().unwrap().len();
     assert_eq!(d["bodies"][0]["name"], "body");
-    for (pose, x) in d["poses"].as_array().unwrap().iter().zip(states) {
+    let poses = d["poses"].as_array().unwrap();
+    assert_eq!(poses.len(), root_z.len());
+    for (pose, x) in poses.iter().zip(root_z) {
         assert_eq!(pose.as_array().unwrap().len(), 12 * nb);
         let z = pose[11].as_f64().unwrap();
-        assert!((z - x[1].as_f64().unwrap()).abs() < 1e-4, "{z} vs {}", x[1]);
+        assert!((z - x.as_f64().unwrap()).abs() < 1e-4, "{z} vs {x}");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
