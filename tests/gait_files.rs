@@ -223,3 +223,98 @@ shooting = "multiple"
         "{added} vs {expected}"
     );
 }
+
+/// [`from_file`], checking the file's solver options are `expected`
+/// (`Debug` compared: `DdpOptions` has no `PartialEq`).
+fn from_file_with<R: ResidualDerivatives + Clone>(
+    robot: R,
+    name: &str,
+    file: &str,
+    expected: &DdpOptions,
+) -> DdpSolver<R> {
+    let g = gait_file::load(Path::new(file)).unwrap_or_else(|e| panic!("{e}"));
+    g.expect_robot(name).unwrap();
+    let built = g
+        .build(robot, &defaults(name))
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        format!("{:?}", built.options),
+        format!("{expected:?}"),
+        "{file}"
+    );
+    built.solver().unwrap()
+}
+
+/// Crocoddyl's ANYmal problems from `examples/gaits/anymal_*.toml` against
+/// `problems::anymal`: nodes, phases, x0, warm start, cost (bit for bit),
+/// the first backward sweep (1e-9) and the solver options.
+fn anymal_file_is_the_constructor(
+    file: &str,
+    build: fn(
+        rbdgen::robots::anymal::Generated,
+        &[f64],
+    ) -> Result<
+        rbdgen_ddp::ShootingProblem<rbdgen::robots::anymal::Generated>,
+        rbdgen_ddp::ShootingProblemError,
+    >,
+    nodes: usize,
+) {
+    use rbdgen::robots::anymal::Generated as Anymal;
+    use rbdgen_ddp::SecondOrder;
+    use rbdgen_ddp::problems::anymal;
+    let opts = anymal::options(SecondOrder::Mrneac, 100);
+    let x0 = anymal::standing_state(&Anymal::new()).unwrap();
+    let problem = build(Anymal::new(), &x0).unwrap();
+    let mut rust = anymal::solver(problem, opts.clone()).unwrap();
+    let mut file = from_file_with(Anymal::new(), "anymal", file, &opts);
+    assert_eq!(file.problem().nodes().len(), nodes);
+    same_solver(&mut rust, &mut file, 0);
+}
+
+#[test]
+fn anymal_bounding_file_is_the_constructor() {
+    use rbdgen_ddp::problems::anymal;
+    anymal_file_is_the_constructor(
+        "examples/gaits/anymal_bounding.toml",
+        |r, x0| anymal::bounding(r, x0, anymal::GaitSpec::bounding()),
+        62,
+    );
+}
+
+#[test]
+fn anymal_walking_file_is_the_constructor() {
+    use rbdgen_ddp::problems::anymal;
+    anymal_file_is_the_constructor(
+        "examples/gaits/anymal_walking.toml",
+        |r, x0| anymal::walking(r, x0, anymal::GaitSpec::walking()),
+        108,
+    );
+}
+
+#[test]
+fn anymal_jumping_file_is_the_constructor() {
+    use rbdgen_ddp::problems::anymal;
+    anymal_file_is_the_constructor(
+        "examples/gaits/anymal_jumping.toml",
+        |r, x0| anymal::jumping(r, x0, anymal::JumpSpec::default()),
+        60,
+    );
+}
+
+#[test]
+fn cheetah_crocoddyl_file_is_the_constructor() {
+    use rbdgen_ddp::problems::crocoddyl_phases;
+    let opts = DdpOptions {
+        max_iterations: 200,
+        ..DdpOptions::default()
+    };
+    let mut rust = crocoddyl_phases::solver(Cheetah::new(), opts.clone()).unwrap();
+    let mut file = from_file_with(
+        Cheetah::new(),
+        "mini_cheetah",
+        "examples/gaits/cheetah_crocoddyl.toml",
+        &opts,
+    );
+    assert_eq!(file.problem().nodes().len(), 62);
+    same_solver(&mut rust, &mut file, 1);
+}

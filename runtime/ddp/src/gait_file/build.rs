@@ -5,11 +5,12 @@
 
 use super::error::GaitFileError;
 use super::resolve::Names;
-use super::schema::{ForceReference, IntegratorSpec, QuantitySpec, TaskNode};
+use super::schema::{ForceReference, FrictionKind, IntegratorSpec, QuantitySpec, TaskNode};
 use super::{Defaults, GaitFile, GaitProblem, Limits, MAX_KNOTS_PER_PHASE, MAX_NODES, MAX_PHASES};
 use super::{MAX_STEP, MAX_TASKS_PER_PHASE};
 use crate::problems::total_mass;
-use crate::{CostSum, FrictionCone, GaitBuilder, Integrator, Phase, Quadratic, Reference};
+use crate::{CostSum, FrictionCone, GaitBuilder, Integrator, LinearFrictionCone, Phase};
+use crate::{Quadratic, Reference};
 use crate::{RelaxedBarrier, Selector, TaskQuantity, TaskTerm, TorqueLimits};
 use nalgebra::DVector;
 use rbdgen_runtime::{Axes, GRAVITY, ResidualDerivatives};
@@ -293,13 +294,38 @@ impl GaitFile {
             }
             None => None,
         };
-        let friction = match &c.friction {
-            Some(f) => Some((
-                self.positive(&f.mu, "costs.friction.mu", 1e3)?,
-                barrier(&f.barrier, "costs.friction.barrier")?,
-            )),
-            None => None,
-        };
+        let friction =
+            match &c.friction {
+                Some(f) => {
+                    let mu = self.positive(&f.mu, "costs.friction.mu", 1e3)?;
+                    let key = "costs.friction";
+                    match (f.kind, &f.barrier, &f.weight) {
+                        (FrictionKind::Barrier, Some(b), None) => {
+                            Some((mu, Cone::Barrier(barrier(b, "costs.friction.barrier")?)))
+                        }
+                        (FrictionKind::Linear, None, Some(w)) => {
+                            let w = self.positive(w, "costs.friction.weight", 1e12)?;
+                            Some((mu, Cone::Linear(w, f.inner)))
+                        }
+                        (FrictionKind::Barrier, _, _) => return Err(self.err(
+                            f.mu.span(),
+                            key,
+                            "the barrier cone needs `barrier` (and no `weight`)",
+                            "give barrier = { weight, delta }, or kind = \"linear\" with a weight",
+                        )),
+                        (FrictionKind::Linear, _, _) => {
+                            return Err(self.err(
+                                f.mu.span(),
+                                key,
+                                "the linear cone needs `weight` (and no `barrier`)",
+                                "give weight = a number > 0",
+                            ));
+                        }
+                    }
+                }
+                None => None,
+            };
+        let state_terms = self.state_terms(&robot, &names)?;
         let needs_mass = matches!(force, Some((_, ForceReference::Weight)))
             || s.warm_start.kind == super::schema::WarmKind::GravityPd;
         let mass = if needs_mass {
@@ -336,8 +362,9 @@ impl GaitFile {
             gb = gb.impulses_on_landing_feet();
         }
         let axes_of: Vec<Axes> = robot.contacts().iter().map(|c| c.axes).collect();
+        let mut tracker = self.tracker(&mut robot, &x0, &names, ground)?;
         let mut x_ref_k = x_ref.clone();
-        let mut t = 0.0;
+        let (mut t, mut advanced) = (0.0, None);
         for (i, p) in phases.get_ref().iter().enumerate() {
             let key = |k: &str| format!("phases[{i}].{k}");
             let knots = *p.knots.get_ref() as usize;
@@ -345,6 +372,25 @@ impl GaitFile {
             t += knots as f64 * h;
             if let (Some(sp), Some(ix)) = (speed, root_x) {
                 x_ref_k[ix] = x0[ix] + sp * t;
+            }
+            if let Some(a) = &p.advance {
+                if root_x.is_none() {
+                    return Err(self.err(
+                        a.span(),
+                        key("advance"),
+                        "the robot has no `root_x` coordinate",
+                        "remove it, or give the robot a planar or floating root",
+                    ));
+                }
+                self.finite(a.span(), &key("advance"), &[*a.get_ref()])?;
+                advanced = Some(advanced.unwrap_or(0.0) + a.get_ref());
+            }
+            if let (Some(adv), Some(ix)) = (advanced, root_x) {
+                let base = match speed {
+                    Some(sp) => x0[ix] + sp * t,
+                    None => x_ref[ix],
+                };
+                x_ref_k[ix] = base + adv;
             }
             let mut sorted = sets[i].clone();
             sorted.sort_unstable();
@@ -377,13 +423,27 @@ impl GaitFile {
                     }
                     cost = cost.with(Quadratic::new(Selector::Force, &lref, &vec![w; rows]));
                 }
-                if let Some((mu, b)) = friction {
-                    cost = cost.with(FrictionCone::new(mu, &axes, b));
+                match friction {
+                    Some((mu, Cone::Barrier(b))) => {
+                        cost = cost.with(FrictionCone::new(mu, &axes, b))
+                    }
+                    Some((mu, Cone::Linear(w, inner))) => {
+                        let cone = LinearFrictionCone::new(mu, &axes, w, true).map_err(|e| {
+                            self.err(0..0, "costs.friction", e.to_string(), "check mu and weight")
+                        })?;
+                        cost = cost.with(if inner { cone } else { cone.outer() });
+                    }
+                    None => {}
                 }
+            }
+            if let Some(b) = &state_terms.bounds {
+                cost = cost.with(b.clone());
             }
             let listed: Vec<&str> = p.contacts.iter().map(|c| c.get_ref().as_str()).collect();
             let name = p.name.clone().unwrap_or_else(|| format!("phase {i}"));
             let mut phase = Phase::new(&name, &listed, knots, h).cost(cost);
+            let terms = self.track(tracker.as_mut(), (i, p, knots, i == last), &listed)?;
+            phase = state_terms.apply(phase, &x_ref_k, i == last, terms);
             phase = phase.integrator(match p.integrator {
                 None | Some(IntegratorSpec::Euler) => Integrator::Euler,
                 Some(IntegratorSpec::Symplectic) => Integrator::SymplecticEuler,
@@ -473,4 +533,12 @@ impl GaitFile {
             mass,
         })
     }
+}
+
+/// `[costs.friction]`'s cone: relaxed log barriers, or Crocoddyl's linear
+/// cone (weight, inner pyramid).
+#[derive(Clone, Copy)]
+enum Cone {
+    Barrier(RelaxedBarrier),
+    Linear(f64, bool),
 }

@@ -22,6 +22,7 @@
 
 mod build;
 mod checks;
+mod crocoddyl;
 mod error;
 mod resolve;
 pub mod schema;

@@ -284,6 +284,9 @@ impl GaitFile {
         if let Some(v) = &sv.reg_init {
             o.reg_init = self.positive(v, "solver.reg_init", 1e10)?;
         }
+        if let Some(v) = &sv.alpha_min {
+            o.alpha_min = self.positive(v, "solver.alpha_min", 1.0)?;
+        }
         Ok(o)
     }
 

@@ -36,6 +36,9 @@ pub struct Spec {
     /// The initial control guess.
     #[serde(default)]
     pub warm_start: WarmStart,
+    /// Crocoddyl's task-space references (CoM and swing feet).
+    #[serde(default)]
+    pub tracking: Option<Spanned<TrackingSpec>>,
     /// Solver options.
     #[serde(default)]
     pub solver: Solver,
@@ -177,6 +180,87 @@ pub struct Costs {
     /// Each phase's terminal state cost.
     #[serde(default)]
     pub terminal: Option<TerminalSpec>,
+    /// Crocoddyl's free-flyer state regularization.
+    #[serde(default)]
+    pub free_flyer_state: Option<Spanned<FreeFlyerSpec>>,
+    /// Crocoddyl's state bounds on the URDF's limits.
+    #[serde(default)]
+    pub state_bounds: Option<Spanned<StateBoundsSpec>>,
+}
+
+/// `[costs.free_flyer_state]`: `weight · w²` per tangent entry.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FreeFlyerSpec {
+    /// The cost weight.
+    pub weight: Spanned<f64>,
+    /// Activation weights of the position half (squared).
+    pub q: Spanned<Weights>,
+    /// Activation weights of the velocity half (squared).
+    pub v: Spanned<Weights>,
+    /// Also at the last phase's end.
+    #[serde(default, rename = "final")]
+    pub at_final: bool,
+    /// The impact nodes' own weights.
+    #[serde(default)]
+    pub impact: Option<FreeFlyerWeights>,
+}
+
+/// The weights of one free-flyer regularization.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FreeFlyerWeights {
+    /// The cost weight.
+    pub weight: Spanned<f64>,
+    /// Position half (squared).
+    pub q: Spanned<Weights>,
+    /// Velocity half (squared).
+    pub v: Spanned<Weights>,
+}
+
+/// `[costs.state_bounds]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StateBoundsSpec {
+    /// The weight.
+    pub weight: Spanned<f64>,
+    /// Also at the last phase's end.
+    #[serde(default, rename = "final")]
+    pub at_final: bool,
+}
+
+/// `[tracking]`: the tracked feet (frames) and the weights.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackingSpec {
+    /// Frame names.
+    pub feet: Vec<Spanned<String>>,
+    /// CoM tracking weight.
+    pub com_weight: Spanned<f64>,
+    /// Swing-foot tracking weight.
+    pub foot_weight: Spanned<f64>,
+    /// Landing-foot weight at touchdowns.
+    pub landing_weight: Spanned<f64>,
+}
+
+/// A phase's `step = { length, height }`.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StepSpec {
+    /// Step length (m).
+    pub length: f64,
+    /// Step height (m).
+    pub height: f64,
+}
+
+/// A phase's `land = { displacement, height_from }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LandSpec {
+    /// Jump displacement (m).
+    pub displacement: Vec<f64>,
+    /// The foot whose initial height lowers the CoM goal.
+    pub height_from: String,
 }
 
 /// State weights by coordinate.
@@ -251,8 +335,29 @@ fn weight_reference() -> ForceReference {
 pub struct FrictionSpec {
     /// Friction coefficient.
     pub mu: Spanned<f64>,
-    /// The barrier.
-    pub barrier: Spanned<BarrierSpec>,
+    /// The barrier (`kind = "barrier"`).
+    #[serde(default)]
+    pub barrier: Option<Spanned<BarrierSpec>>,
+    /// Barrier pyramid or Crocoddyl's linear cone.
+    #[serde(default)]
+    pub kind: FrictionKind,
+    /// The linear cone's weight.
+    #[serde(default)]
+    pub weight: Option<Spanned<f64>>,
+    /// The linear cone's inner pyramid (Crocoddyl's `inner_appr`).
+    #[serde(default = "yes")]
+    pub inner: bool,
+}
+
+/// The friction cone's form.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum FrictionKind {
+    /// Relaxed log barriers.
+    #[default]
+    Barrier,
+    /// Crocoddyl's `FrictionCone` with quadratic-barrier activation.
+    Linear,
 }
 
 /// A phase's integrator.
@@ -292,6 +397,18 @@ pub struct PhaseSpec {
     /// Task-space terms.
     #[serde(default)]
     pub tasks: Vec<TaskSpec>,
+    /// root_x's reference moves by this from this phase on.
+    #[serde(default)]
+    pub advance: Option<Spanned<f64>>,
+    /// Crocoddyl's footstep: swing-foot and CoM paths.
+    #[serde(default)]
+    pub step: Option<Spanned<StepSpec>>,
+    /// A CoM path: the reference plus this times `(k + 1) / knots`.
+    #[serde(default)]
+    pub com_path: Option<Spanned<Vec<f64>>>,
+    /// A jump's landing.
+    #[serde(default)]
+    pub land: Option<Spanned<LandSpec>>,
 }
 
 /// The quantity a task term tracks.
@@ -437,4 +554,7 @@ pub struct Solver {
     /// Initial regularization.
     #[serde(default)]
     pub reg_init: Option<Spanned<f64>>,
+    /// Smallest line-search step.
+    #[serde(default)]
+    pub alpha_min: Option<Spanned<f64>>,
 }
