@@ -262,7 +262,7 @@ fn anymal_file_is_the_constructor(
     use rbdgen::robots::anymal::Generated as Anymal;
     use rbdgen_ddp::SecondOrder;
     use rbdgen_ddp::problems::anymal;
-    let opts = anymal::options(SecondOrder::Mrneac, 100);
+    let opts = anymal::options(SecondOrder::Mrneac, 200);
     let x0 = anymal::standing_state(&Anymal::new()).unwrap();
     let problem = build(Anymal::new(), &x0).unwrap();
     let mut rust = anymal::solver(problem, opts.clone()).unwrap();
