@@ -59,8 +59,9 @@ fn a_shipped_gait_file_runs_and_writes_its_files() {
     for f in [
         "trajectory.json",
         "trajectory.csv",
-        "cost.svg",
-        "snapshots.svg",
+        "convergence.png",
+        "motion.png",
+        "player.html",
     ] {
         assert!(dir.join(f).is_file(), "{f} missing");
     }
