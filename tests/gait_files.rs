@@ -3,8 +3,11 @@
 //! against `planar_bound::planar_solver` and `mini_cheetah::solver` — the
 //! same nodes and phases, the same warm start, initial cost, cost
 //! derivatives (the first backward sweep's expected change and gains) and
-//! the same iterates (to 1e-9) — and a gait for a robot no one wrote Rust
-//! for (solo12) optimizes to a physical bound.
+//! the same iterates (to 1e-9); `cheetah_crocoddyl.toml` and the ANYmal
+//! files (`anymal_bounding`, `_walking`, `_jumping`: Crocoddyl's terms)
+//! against `crocoddyl_phases::solver` and `problems::anymal` the same up to
+//! the first sweep, and the same solver options — and a gait for a robot
+//! no one wrote Rust for (solo12) optimizes to a physical bound.
 
 use nalgebra::DVector;
 use rbdgen::ddp_gait::defaults;
@@ -317,4 +320,49 @@ fn cheetah_crocoddyl_file_is_the_constructor() {
     );
     assert_eq!(file.problem().nodes().len(), 62);
     same_solver(&mut rust, &mut file, 1);
+}
+
+/// A phase's `advance` moves `root_x`'s reference from that phase on: with
+/// only a terminal cost on `root_x`, the end state pays exactly `½ w (x −
+/// a)²` instead of `½ w x²` (the shipped `cheetah_crocoddyl.toml` weighs
+/// `root_x` 0, so its equivalence test cannot see it).
+#[test]
+fn a_phase_advance_moves_the_root_x_reference() {
+    let text = |advance: &str| {
+        format!(
+            r#"format = 1
+robot = "planar_quadruped"
+[initial]
+q = [0.0, -0.1485, -0.1257, 1.0996, -2.1991, 0.7854, -2.042]
+v = {{ root_x = 0.5 }}
+[costs.terminal]
+q = {{ root_x = 2.0 }}
+v = 0.0
+[[phases]]
+contacts = ["back_foot"]
+knots = 3
+h = 0.001
+terminal_scale = 1.0
+{advance}
+"#
+        )
+    };
+    let build = |a: &str| {
+        gait_file::parse(&text(a), Path::new("inline.toml"))
+            .unwrap_or_else(|e| panic!("{e}"))
+            .build(Planar::new(), &defaults("planar_quadruped"))
+            .unwrap_or_else(|e| panic!("{e}"))
+            .solver()
+            .unwrap()
+    };
+    let (plain, moved) = (build(""), build("advance = 0.25"));
+    let x = plain.states().last().unwrap()[0];
+    assert!(x > 0.0, "root_x at the end: {x}");
+    assert_eq!(plain.cost(), 0.5 * 2.0 * x * x);
+    let expected = 0.5 * 2.0 * (x - 0.25) * (x - 0.25);
+    assert!(
+        (moved.cost() - expected).abs() <= 1e-12 * expected.max(1e-12),
+        "{} vs {expected}",
+        moved.cost()
+    );
 }

@@ -7,7 +7,10 @@
 //! line; [`GaitFile::build`] resolves every name against a robot
 //! (coordinates, actuated joints, contacts, frames), checks sizes and
 //! numbers, and builds the [`ShootingProblem`] through [`crate::GaitBuilder`]
-//! (a touchdown impact node wherever a phase adds a contact). Every error is
+//! (a touchdown impact node wherever a phase adds a contact), with
+//! Crocoddyl's terms where the file asks for them (free-flyer state
+//! regularization, state bounds, the linear friction cone, CoM and
+//! swing-foot references per knot: `crocoddyl.rs`). Every error is
 //! a [`GaitFileError`] naming the file, the line, the key and the fix;
 //! nothing here panics on a file's content. Sizes are bounded by the named
 //! limits below before anything is allocated by them.
