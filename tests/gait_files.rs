@@ -252,7 +252,7 @@ fn from_file_with<R: ResidualDerivatives + Clone>(
 /// `problems::anymal`: nodes, phases, x0, warm start, cost (bit for bit),
 /// the first backward sweep (1e-9) and the solver options.
 fn anymal_file_is_the_constructor(
-    file: &str,
+    path: &str,
     build: fn(
         rbdgen::robots::anymal::Generated,
         &[f64],
@@ -269,8 +269,45 @@ fn anymal_file_is_the_constructor(
     let x0 = anymal::standing_state(&Anymal::new()).unwrap();
     let problem = build(Anymal::new(), &x0).unwrap();
     let mut rust = anymal::solver(problem, opts.clone()).unwrap();
-    let mut file = from_file_with(Anymal::new(), "anymal", file, &opts);
+    let mut file = from_file_with(Anymal::new(), "anymal", path, &opts);
     assert_eq!(file.problem().nodes().len(), nodes);
+    same_solver(&mut rust, &mut file, 0);
+    // the same at a guess far from the warm start: joints beyond their
+    // position and velocity limits (state bounds active), the base moved
+    // and turned (free-flyer terms), large torques (forces outside the
+    // friction cones)
+    let (xs, us) = (rust.states().to_vec(), rust.running_controls().to_vec());
+    let nv = x0.len() / 2;
+    let xs: Vec<DVector<f64>> = xs
+        .iter()
+        .enumerate()
+        .map(|(k, x)| {
+            DVector::from_fn(x.len(), |i, _| {
+                let s = ((3 * k + 7 * i) as f64).sin();
+                x[i] + match i {
+                    i if i < 3 => 0.05 * s,
+                    i if i < 6 => 0.2 * s,
+                    i if i < nv => 10.0 * s,
+                    i if i < nv + 6 => 0.5 * s,
+                    _ => 20.0 * s,
+                }
+            })
+        })
+        .collect();
+    let us: Vec<DVector<f64>> = us
+        .iter()
+        .enumerate()
+        .map(|(k, u)| {
+            DVector::from_fn(u.len(), |j, _| u[j] + 60.0 * ((5 * k + 3 * j) as f64).cos())
+        })
+        .collect();
+    let built = gait_file::load(Path::new(path))
+        .unwrap()
+        .build(Anymal::new(), &defaults("anymal"))
+        .unwrap();
+    let problem = build(Anymal::new(), &x0).unwrap();
+    let mut rust = DdpSolver::with_guess(problem, opts.clone(), &xs, &us).unwrap();
+    let mut file = DdpSolver::with_guess(built.problem, opts, &xs, &us).unwrap();
     same_solver(&mut rust, &mut file, 0);
 }
 
