@@ -3,8 +3,11 @@
 //! against `planar_bound::planar_solver` and `mini_cheetah::solver` — the
 //! same nodes and phases, the same warm start, initial cost, cost
 //! derivatives (the first backward sweep's expected change and gains) and
-//! the same iterates (to 1e-9) — and a gait for a robot no one wrote Rust
-//! for (solo12) optimizes to a physical bound.
+//! the same iterates (to 1e-9); `cheetah_crocoddyl.toml` and the ANYmal
+//! files (`anymal_bounding`, `_walking`, `_jumping`: Crocoddyl's terms)
+//! against `crocoddyl_phases::solver` and `problems::anymal` the same up to
+//! the first sweep, and the same solver options — and a gait for a robot
+//! no one wrote Rust for (solo12) optimizes to a physical bound.
 
 use nalgebra::DVector;
 use rbdgen::ddp_gait::defaults;
@@ -221,5 +224,182 @@ shooting = "multiple"
     assert!(
         (added - expected).abs() <= 1e-9 * expected,
         "{added} vs {expected}"
+    );
+}
+
+/// [`from_file`], checking the file's solver options are `expected`
+/// (`Debug` compared: `DdpOptions` has no `PartialEq`).
+fn from_file_with<R: ResidualDerivatives + Clone>(
+    robot: R,
+    name: &str,
+    file: &str,
+    expected: &DdpOptions,
+) -> DdpSolver<R> {
+    let g = gait_file::load(Path::new(file)).unwrap_or_else(|e| panic!("{e}"));
+    g.expect_robot(name).unwrap();
+    let built = g
+        .build(robot, &defaults(name))
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        format!("{:?}", built.options),
+        format!("{expected:?}"),
+        "{file}"
+    );
+    built.solver().unwrap()
+}
+
+/// Crocoddyl's ANYmal problems from `examples/gaits/anymal_*.toml` against
+/// `problems::anymal`: nodes, phases, x0, warm start, cost (bit for bit),
+/// the first backward sweep (1e-9) and the solver options.
+fn anymal_file_is_the_constructor(
+    path: &str,
+    build: fn(
+        rbdgen::robots::anymal::Generated,
+        &[f64],
+    ) -> Result<
+        rbdgen_ddp::ShootingProblem<rbdgen::robots::anymal::Generated>,
+        rbdgen_ddp::ShootingProblemError,
+    >,
+    nodes: usize,
+) {
+    use rbdgen::robots::anymal::Generated as Anymal;
+    use rbdgen_ddp::SecondOrder;
+    use rbdgen_ddp::problems::anymal;
+    let opts = anymal::options(SecondOrder::Mrneac, 200);
+    let x0 = anymal::standing_state(&Anymal::new()).unwrap();
+    let problem = build(Anymal::new(), &x0).unwrap();
+    let mut rust = anymal::solver(problem, opts.clone()).unwrap();
+    let mut file = from_file_with(Anymal::new(), "anymal", path, &opts);
+    assert_eq!(file.problem().nodes().len(), nodes);
+    same_solver(&mut rust, &mut file, 0);
+    // the same at a guess far from the warm start: joints beyond their
+    // position and velocity limits (state bounds active), the base moved
+    // and turned (free-flyer terms), large torques (forces outside the
+    // friction cones)
+    let (xs, us) = (rust.states().to_vec(), rust.running_controls().to_vec());
+    let nv = x0.len() / 2;
+    let xs: Vec<DVector<f64>> = xs
+        .iter()
+        .enumerate()
+        .map(|(k, x)| {
+            DVector::from_fn(x.len(), |i, _| {
+                let s = ((3 * k + 7 * i) as f64).sin();
+                x[i] + match i {
+                    i if i < 3 => 0.05 * s,
+                    i if i < 6 => 0.2 * s,
+                    i if i < nv => 10.0 * s,
+                    i if i < nv + 6 => 0.5 * s,
+                    _ => 20.0 * s,
+                }
+            })
+        })
+        .collect();
+    let us: Vec<DVector<f64>> = us
+        .iter()
+        .enumerate()
+        .map(|(k, u)| {
+            DVector::from_fn(u.len(), |j, _| u[j] + 60.0 * ((5 * k + 3 * j) as f64).cos())
+        })
+        .collect();
+    let built = gait_file::load(Path::new(path))
+        .unwrap()
+        .build(Anymal::new(), &defaults("anymal"))
+        .unwrap();
+    let problem = build(Anymal::new(), &x0).unwrap();
+    let mut rust = DdpSolver::with_guess(problem, opts.clone(), &xs, &us).unwrap();
+    let mut file = DdpSolver::with_guess(built.problem, opts, &xs, &us).unwrap();
+    same_solver(&mut rust, &mut file, 0);
+}
+
+#[test]
+fn anymal_bounding_file_is_the_constructor() {
+    use rbdgen_ddp::problems::anymal;
+    anymal_file_is_the_constructor(
+        "examples/gaits/anymal_bounding.toml",
+        |r, x0| anymal::bounding(r, x0, anymal::GaitSpec::bounding()),
+        62,
+    );
+}
+
+#[test]
+fn anymal_walking_file_is_the_constructor() {
+    use rbdgen_ddp::problems::anymal;
+    anymal_file_is_the_constructor(
+        "examples/gaits/anymal_walking.toml",
+        |r, x0| anymal::walking(r, x0, anymal::GaitSpec::walking()),
+        108,
+    );
+}
+
+#[test]
+fn anymal_jumping_file_is_the_constructor() {
+    use rbdgen_ddp::problems::anymal;
+    anymal_file_is_the_constructor(
+        "examples/gaits/anymal_jumping.toml",
+        |r, x0| anymal::jumping(r, x0, anymal::JumpSpec::default()),
+        60,
+    );
+}
+
+#[test]
+fn cheetah_crocoddyl_file_is_the_constructor() {
+    use rbdgen_ddp::problems::crocoddyl_phases;
+    let opts = DdpOptions {
+        max_iterations: 200,
+        ..DdpOptions::default()
+    };
+    let mut rust = crocoddyl_phases::solver(Cheetah::new(), opts.clone()).unwrap();
+    let mut file = from_file_with(
+        Cheetah::new(),
+        "mini_cheetah",
+        "examples/gaits/cheetah_crocoddyl.toml",
+        &opts,
+    );
+    assert_eq!(file.problem().nodes().len(), 62);
+    same_solver(&mut rust, &mut file, 1);
+}
+
+/// A phase's `advance` moves `root_x`'s reference from that phase on: with
+/// only a terminal cost on `root_x`, the end state pays exactly `½ w (x −
+/// a)²` instead of `½ w x²` (the shipped `cheetah_crocoddyl.toml` weighs
+/// `root_x` 0, so its equivalence test cannot see it).
+#[test]
+fn a_phase_advance_moves_the_root_x_reference() {
+    let text = |advance: &str| {
+        format!(
+            r#"format = 1
+robot = "planar_quadruped"
+[initial]
+q = [0.0, -0.1485, -0.1257, 1.0996, -2.1991, 0.7854, -2.042]
+v = {{ root_x = 0.5 }}
+[costs.terminal]
+q = {{ root_x = 2.0 }}
+v = 0.0
+[[phases]]
+contacts = ["back_foot"]
+knots = 3
+h = 0.001
+terminal_scale = 1.0
+{advance}
+"#
+        )
+    };
+    let build = |a: &str| {
+        gait_file::parse(&text(a), Path::new("inline.toml"))
+            .unwrap_or_else(|e| panic!("{e}"))
+            .build(Planar::new(), &defaults("planar_quadruped"))
+            .unwrap_or_else(|e| panic!("{e}"))
+            .solver()
+            .unwrap()
+    };
+    let (plain, moved) = (build(""), build("advance = 0.25"));
+    let x = plain.states().last().unwrap()[0];
+    assert!(x > 0.0, "root_x at the end: {x}");
+    assert_eq!(plain.cost(), 0.5 * 2.0 * x * x);
+    let expected = 0.5 * 2.0 * (x - 0.25) * (x - 0.25);
+    assert!(
+        (moved.cost() - expected).abs() <= 1e-12 * expected.max(1e-12),
+        "{} vs {expected}",
+        moved.cost()
     );
 }
