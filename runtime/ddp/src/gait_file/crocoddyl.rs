@@ -12,7 +12,7 @@ use super::error::GaitFileError;
 use super::resolve::Names;
 use super::schema::{PhaseSpec, Weights};
 use crate::{FreeFlyerStateReg, Phase, Reference, StateBounds, TaskQuantity, TaskTerm};
-use rbdgen_runtime::{TaskKinematics, TaskSpace};
+use rbdgen_runtime::TaskSpace;
 use toml::Spanned;
 
 /// The state terms of `[costs.free_flyer_state]` and `[costs.state_bounds]`.
@@ -204,28 +204,8 @@ impl GaitFile {
             self.nonneg(&t.foot_weight, "tracking.foot_weight")?,
             self.nonneg(&t.landing_weight, "tracking.landing_weight")?,
         ];
-        let (nv, nf) = (robot.nv(), robot.frames().len());
-        let (mut pos, mut vel, mut com) = (vec![0.0; 3 * nf], vec![0.0; 3 * nf], [0.0; 3]);
-        let mut pd = nalgebra::DMatrix::zeros(3 * nf, nv);
-        let mut vd = nalgebra::DMatrix::zeros(3 * nf, nv);
-        let mut cd = nalgebra::DMatrix::zeros(3, nv);
-        let (q, v) = x0.split_at(nv);
-        robot.task_kinematics(
-            q,
-            v,
-            TaskKinematics {
-                pos: &mut pos,
-                vel: &mut vel,
-                com: &mut com,
-                pos_dq: pd.as_view_mut(),
-                vel_dq: vd.as_view_mut(),
-                com_dq: cd.as_view_mut(),
-            },
-        );
-        let feet: Vec<[f64; 3]> = frames
-            .iter()
-            .map(|&f| [pos[3 * f], pos[3 * f + 1], pos[3 * f + 2]])
-            .collect();
+        let (pos, com) = crate::problems::frame_positions(robot, x0);
+        let feet: Vec<[f64; 3]> = frames.iter().map(|&f| pos[f]).collect();
         let n = feet.len() as f64;
         let mean = |i: usize| feet.iter().map(|p| p[i]).sum::<f64>() / n;
         let com = [mean(0), mean(1), com[2]];

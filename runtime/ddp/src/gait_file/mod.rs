@@ -39,7 +39,7 @@ use crate::problem::NodeKind;
 use crate::problems::{crocoddyl_phases, simulate_policy};
 use crate::{DdpOptions, DdpSolver, ShootingProblem, ShootingProblemError};
 use nalgebra::DVector;
-use rbdgen_runtime::{GRAVITY, ResidualDerivatives, Robot};
+use rbdgen_runtime::{ResidualDerivatives, Robot};
 use std::path::{Path, PathBuf};
 
 /// The largest gait file read (bytes).
@@ -291,7 +291,6 @@ impl<R: ResidualDerivatives> GaitProblem<R> {
         let mass = self.mass;
         let p = &mut self.problem;
         let x0 = p.x0().to_vec();
-        let nv = p.nv();
         match kind {
             WarmKind::Zero => {
                 let n = p
@@ -318,40 +317,7 @@ impl<R: ResidualDerivatives> GaitProblem<R> {
                 }),
             ),
             WarmKind::GravityPd => {
-                let mut bias = vec![0.0; nv];
-                let zeros = vec![0.0; nv];
-                let us = simulate_policy(p, |robot, q, v| {
-                    let rows = robot.contact_rows();
-                    robot.bias(q, &zeros, &mut bias);
-                    if rows > 0 {
-                        let mut jc = nalgebra::DMatrix::zeros(rows, nv);
-                        robot.contact_jacobian(q, jc.as_view_mut());
-                        let zr: Vec<usize> = robot
-                            .contacts()
-                            .iter()
-                            .scan(0, |row0, c| {
-                                let z = c.axes.indices().position(|a| a == 2).map(|z| *row0 + z);
-                                *row0 += c.axes.count();
-                                Some(z)
-                            })
-                            .flatten()
-                            .collect();
-                        let w = mass * GRAVITY / robot.contacts().len() as f64;
-                        for &r in &zr {
-                            for (j, b) in bias.iter_mut().enumerate() {
-                                *b -= jc[(r, j)] * w;
-                            }
-                        }
-                    }
-                    let act = robot.actuated();
-                    DVector::from_iterator(
-                        act.len(),
-                        act.iter().enumerate().map(|(k, &i)| {
-                            let ff = if rows > 0 { bias[i] } else { 0.0 };
-                            (ff + kp * (x0[i] - q[i]) - kd * v[i]).clamp(lower[k], upper[k])
-                        }),
-                    )
-                });
+                let us = crate::problems::gravity_pd_guess(p, mass, (kp, kd), &lower, &upper);
                 (None, us)
             }
         }

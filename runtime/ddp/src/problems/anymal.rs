@@ -34,7 +34,7 @@ use crate::costs::{
 use crate::solver::Shooting;
 use crate::{DdpOptions, DdpSolver, GaitBuilder, Integrator, Phase, SecondOrder};
 use crate::{ShootingProblem, ShootingProblemError};
-use rbdgen_runtime::{Axes, ResidualDerivatives, TaskKinematics, TaskSpace};
+use rbdgen_runtime::{Axes, ResidualDerivatives, TaskSpace};
 
 /// The feet (contact and frame names), in Crocoddyl's argument order.
 pub const FEET: [&str; 4] = ["LF_FOOT", "RF_FOOT", "LH_FOOT", "RH_FOOT"];
@@ -196,28 +196,8 @@ impl Gait {
                 .frame_index(foot)
                 .ok_or_else(|| wrong(format!("the robot has no frame `{foot}`")))?;
         }
-        let nf = robot.frames().len();
-        let (mut pos, mut vel, mut com) = (vec![0.0; 3 * nf], vec![0.0; 3 * nf], [0.0; 3]);
-        let mut m = [
-            nalgebra::DMatrix::zeros(3 * nf, nv),
-            nalgebra::DMatrix::zeros(3 * nf, nv),
-            nalgebra::DMatrix::zeros(3, nv),
-        ];
-        let [pd, vd, cd] = &mut m;
-        let (q, v) = x0.split_at(nv);
-        robot.task_kinematics(
-            q,
-            v,
-            TaskKinematics {
-                pos: &mut pos,
-                vel: &mut vel,
-                com: &mut com,
-                pos_dq: pd.as_view_mut(),
-                vel_dq: vd.as_view_mut(),
-                com_dq: cd.as_view_mut(),
-            },
-        );
-        let feet0 = frames.map(|f| [pos[3 * f], pos[3 * f + 1], pos[3 * f + 2]]);
+        let (pos, com) = super::frame_positions(robot, x0);
+        let feet0 = frames.map(|f| pos[f]);
         let bounds =
             StateBounds::from_limits(robot.position_limits(), robot.velocity_limits(), 1e3)
                 .map_err(|source| ShootingProblemError::Cost {

@@ -17,7 +17,7 @@
 //! legs. The ground is at the hind feet's height in `q0`.
 
 use super::planar_bound::{FRICTION, TORQUE_LIMIT};
-use super::{simulate_policy, total_mass};
+use super::total_mass;
 use crate::{
     CostSum, DdpOptions, DdpSolver, FrictionCone, GaitBuilder, NodeKind, Phase, Quadratic,
     RelaxedBarrier, Selector, ShootingProblem, ShootingProblemError, TorqueLimits,
@@ -254,35 +254,15 @@ pub fn bounding<R: ResidualDerivatives + Clone>(
 pub fn guess<R: ResidualDerivatives>(
     problem: &mut ShootingProblem<R>,
 ) -> Result<Vec<DVector<f64>>, ShootingProblemError> {
-    let nv = problem.nv();
     let mass = total_mass(problem.phase_robot(0))?;
-    let x0 = problem.x0().to_vec();
-    let mut bias = vec![0.0; nv];
-    let zeros = vec![0.0; nv];
     let limits = torque_limits();
-    Ok(simulate_policy(problem, |robot, q, v| {
-        let rows = robot.contact_rows();
-        // gravity: g(q) at rest, minus the stance feet's share of the weight
-        robot.bias(q, &zeros, &mut bias);
-        if rows > 0 {
-            let mut jc = nalgebra::DMatrix::zeros(rows, nv);
-            robot.contact_jacobian(q, jc.as_view_mut());
-            let w = mass * GRAVITY / (rows / 3) as f64;
-            for c in 0..rows / 3 {
-                for (j, b) in bias.iter_mut().enumerate() {
-                    *b -= jc[(3 * c + 2, j)] * w;
-                }
-            }
-        }
-        let act = robot.actuated();
-        DVector::from_iterator(
-            act.len(),
-            act.iter().enumerate().map(|(k, &i)| {
-                let ff = if rows > 0 { bias[i] } else { 0.0 };
-                (ff + 20.0 * (x0[i] - q[i]) - 0.5 * v[i]).clamp(limits.lower[k], limits.upper[k])
-            }),
-        )
-    }))
+    Ok(super::gravity_pd_guess(
+        problem,
+        mass,
+        (20.0, 0.5),
+        limits.lower.as_slice(),
+        limits.upper.as_slice(),
+    ))
 }
 
 /// The lowest foot height above the ground over the trajectory, per

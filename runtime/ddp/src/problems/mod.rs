@@ -26,7 +26,38 @@ pub mod planar_bound;
 use crate::problem::{NodeKind, ShootingProblem, ShootingProblemError};
 use nalgebra::DVector;
 use rbdgen_runtime::util::Normal;
-use rbdgen_runtime::{ContactDynamics, ContactSubset, GRAVITY, ResidualDerivatives, Robot};
+use rbdgen_runtime::{
+    ContactDynamics, ContactSubset, GRAVITY, ResidualDerivatives, Robot, TaskKinematics, TaskSpace,
+};
+
+/// The world positions of every task frame (in `TaskSpace::frames` order)
+/// and the centre of mass at the state `x = [q; v]` (construction time:
+/// allocates).
+pub fn frame_positions<R: TaskSpace + ?Sized>(
+    robot: &mut R,
+    x: &[f64],
+) -> (Vec<[f64; 3]>, [f64; 3]) {
+    let (nv, nf) = (robot.nv(), robot.frames().len());
+    let (mut pos, mut vel, mut com) = (vec![0.0; 3 * nf], vec![0.0; 3 * nf], [0.0; 3]);
+    let mut pd = nalgebra::DMatrix::zeros(3 * nf, nv);
+    let mut vd = nalgebra::DMatrix::zeros(3 * nf, nv);
+    let mut cd = nalgebra::DMatrix::zeros(3, nv);
+    let (q, v) = x[..2 * nv].split_at(nv);
+    robot.task_kinematics(
+        q,
+        v,
+        TaskKinematics {
+            pos: &mut pos,
+            vel: &mut vel,
+            com: &mut com,
+            pos_dq: pd.as_view_mut(),
+            vel_dq: vd.as_view_mut(),
+            com_dq: cd.as_view_mut(),
+        },
+    );
+    let frames = pos.chunks(3).map(|p| [p[0], p[1], p[2]]).collect();
+    (frames, com)
+}
 
 /// The robot's total mass (kg), from RNEA at rest: the generalized force
 /// of gravity on the root's vertical prismatic coordinate `root_z` (planar
@@ -146,4 +177,55 @@ pub fn noisy_guess(
         *x -= w;
     }
     (xs, us)
+}
+
+/// A warm start by PD on the actuated coordinates toward `x0`'s positions
+/// (gains `kp`, `kd`) plus, in stance, the gravity torques with the weight
+/// `mass g` shared equally by the contacts (their vertical rows of `Jc`),
+/// clipped to `[lower, upper]` and simulated through the problem's hybrid
+/// dynamics: the controls of its running nodes.
+pub fn gravity_pd_guess<R: ResidualDerivatives>(
+    problem: &mut ShootingProblem<R>,
+    mass: f64,
+    (kp, kd): (f64, f64),
+    lower: &[f64],
+    upper: &[f64],
+) -> Vec<DVector<f64>> {
+    let nv = problem.nv();
+    let x0 = problem.x0().to_vec();
+    let mut bias = vec![0.0; nv];
+    let zeros = vec![0.0; nv];
+    simulate_policy(problem, |robot, q, v| {
+        let rows = robot.contact_rows();
+        // gravity: g(q) at rest, minus the stance feet's share of the weight
+        robot.bias(q, &zeros, &mut bias);
+        if rows > 0 {
+            let mut jc = nalgebra::DMatrix::zeros(rows, nv);
+            robot.contact_jacobian(q, jc.as_view_mut());
+            let vertical: Vec<usize> = robot
+                .contacts()
+                .iter()
+                .scan(0, |row0, c| {
+                    let z = c.axes.indices().position(|a| a == 2).map(|z| *row0 + z);
+                    *row0 += c.axes.count();
+                    Some(z)
+                })
+                .flatten()
+                .collect();
+            let w = mass * GRAVITY / robot.contacts().len() as f64;
+            for &r in &vertical {
+                for (j, b) in bias.iter_mut().enumerate() {
+                    *b -= jc[(r, j)] * w;
+                }
+            }
+        }
+        let act = robot.actuated();
+        DVector::from_iterator(
+            act.len(),
+            act.iter().enumerate().map(|(k, &i)| {
+                let ff = if rows > 0 { bias[i] } else { 0.0 };
+                (ff + kp * (x0[i] - q[i]) - kd * v[i]).clamp(lower[k], upper[k])
+            }),
+        )
+    })
 }
