@@ -51,24 +51,8 @@ fn gripper(mimic: Option<MimicPolicy>) -> rbdgen_codegen::Model {
     .expect("robots/mimic_gripper.urdf loads")
 }
 
-fn rel_err(got: &[f64], want: &[f64]) -> f64 {
-    assert_eq!(got.len(), want.len(), "length mismatch");
-    let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let err = got
-        .iter()
-        .zip(want)
-        .fold(0.0f64, |m, (g, w)| m.max((g - w).abs()));
-    if scale > 0.0 { err / scale } else { err }
-}
-
-#[track_caller]
-fn check(what: &str, got: &[f64], want: &[f64], tol: f64) {
-    let e = rel_err(got, want);
-    assert!(
-        e <= tol,
-        "{what}: relative error {e:e} > {tol:e}\n got  {got:?}\n want {want:?}"
-    );
-}
+mod common;
+use common::check;
 
 struct State {
     q: Vec<f64>,
