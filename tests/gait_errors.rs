@@ -1,7 +1,8 @@
 //! Broken gait files (`tests/fixtures/gait_bad/`): each gets a typed
 //! error naming the file, the key (the fixture's `# expect-key:` line) and
-//! the line (the one marked `# <- error`) with a fix — never a panic —
-//! through the library on the generated planar quadruped.
+//! the line (the one marked `# <- error`) with a fix, and the text of its
+//! `# expect-message:` line if it has one — never a panic — through the
+//! library on the generated planar quadruped.
 
 use rbdgen::ddp_gait::defaults;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
@@ -69,6 +70,12 @@ fn every_broken_file_names_its_key_line_and_fix() {
             );
         }
         assert!(shown.contains("fix"), "{name}: {shown}");
+        if let Some(m) = text
+            .lines()
+            .find_map(|l| l.strip_prefix("# expect-message: "))
+        {
+            assert!(shown.contains(m.trim()), "{name}: `{m}` not in: {shown}");
+        }
     }
 }
 
