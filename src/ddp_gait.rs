@@ -146,7 +146,7 @@ fn run_on<R: ResidualDerivatives + Clone>(
         con: con.clone(),
         export: r.export,
     };
-    let solver = gait.solver().map_err(DdpCliError::from)?;
+    let solver = gait.solver()?;
     let name = r.robot;
     let printer = con.clone();
     job.solve_and_write(solver, name, &file.title(), coords, |s| {

@@ -1,19 +1,54 @@
 //! From a parsed gait file and a robot to a [`GaitProblem`]: every name
 //! resolved against the robot (coordinates, actuated joints, contacts,
 //! frames), every size and number checked with the key's line, then the
-//! phases and their costs handed to [`GaitBuilder`].
+//! phases (`phase.rs`) handed to [`GaitBuilder`]. [`GaitFile::build_problem`]
+//! runs the steps in order: the phase sequence (contacts, node count,
+//! memory budget), the initial state, the ground, the references and
+//! weights, the cost terms every phase shares, the builder's options.
 
+use super::GaitFile;
 use super::error::GaitFileError;
 use super::resolve::Names;
-use super::schema::{ForceReference, FrictionKind, IntegratorSpec, QuantitySpec, TaskNode};
-use super::{Defaults, GaitFile, GaitProblem, Limits, MAX_KNOTS_PER_PHASE, MAX_NODES, MAX_PHASES};
-use super::{MAX_STEP, MAX_TASKS_PER_PHASE};
+use super::schema::{BarrierSpec, ForceReference, FrictionKind, PhaseSpec, WarmKind};
+use super::{Defaults, GaitProblem, Limits, MAX_NODES, MAX_PHASES, MAX_TASKS_PER_PHASE};
+use super::{MAX_KNOTS_PER_PHASE, MAX_STEP, memory};
 use crate::problems::total_mass;
-use crate::{CostSum, FrictionCone, GaitBuilder, Integrator, LinearFrictionCone, Phase};
-use crate::{Quadratic, Reference};
-use crate::{RelaxedBarrier, Selector, TaskQuantity, TaskTerm, TorqueLimits};
+use crate::{GaitBuilder, RelaxedBarrier, TorqueLimits};
 use nalgebra::DVector;
-use rbdgen_runtime::{Axes, GRAVITY, ResidualDerivatives};
+use rbdgen_runtime::ResidualDerivatives;
+use toml::Spanned;
+
+/// `[costs.friction]`'s cone: relaxed log barriers, or Crocoddyl's linear
+/// cone (weight, inner pyramid).
+#[derive(Clone, Copy)]
+pub(super) enum Cone {
+    Barrier(RelaxedBarrier),
+    Linear(f64, bool),
+}
+
+/// The phase sequence: each phase's contacts (robot order, as listed) and
+/// whether it starts with a touchdown.
+pub(super) struct Sequence {
+    pub(super) sets: Vec<Vec<usize>>,
+    pub(super) touchdown: Vec<bool>,
+}
+
+/// What every phase shares, resolved: the state and its reference, the
+/// weights and the cost terms of `[costs]`.
+pub(super) struct Shared {
+    pub(super) nu: usize,
+    pub(super) x0: Vec<f64>,
+    pub(super) x_ref: Vec<f64>,
+    pub(super) root_x: Option<usize>,
+    pub(super) speed: Option<f64>,
+    pub(super) wx: Option<Vec<f64>>,
+    pub(super) wt: Option<Vec<f64>>,
+    pub(super) wu: Option<Vec<f64>>,
+    pub(super) torque: Option<TorqueLimits>,
+    pub(super) force: Option<(f64, ForceReference)>,
+    pub(super) friction: Option<(f64, Cone)>,
+    pub(super) mass: f64,
+}
 
 impl GaitFile {
     /// Builds the problem on `robot` (see [`GaitFile`]).
@@ -31,21 +66,54 @@ impl GaitFile {
                 "write `format = 1` (this version reads format 1)",
             ));
         }
-        let nv = robot.nv();
-        let names = Names {
-            coords: (0..nv)
-                .map(|i| robot.coordinate_name(i).to_string())
-                .collect(),
-            actuated: robot
-                .actuated()
-                .iter()
-                .map(|&i| robot.coordinate_name(i).to_string())
-                .collect(),
-            contacts: robot.contacts().iter().map(|c| c.name.clone()).collect(),
-            frames: robot.frames().iter().map(|f| f.name.clone()).collect(),
-        };
-        let nu = names.actuated.len();
-        let Some(phases) = s.phases.as_ref() else {
+        let names = Names::of(&robot);
+        let phases = self.phase_list()?;
+        let x0 = self.initial_state(&names)?;
+        let seq = self.sequence(phases, &names, &robot)?;
+        let ground = self.ground_height(&mut robot, &names, &x0)?;
+        let (shared, limits) = self.shared(&mut robot, &names, defaults, x0)?;
+        let state_terms = self.state_terms(&robot, &names)?;
+        let mut gb = self.builder(ground)?;
+        let mut tracker = self.tracker(&mut robot, &shared.x0, &names, ground)?;
+        let mut x_ref_k = shared.x_ref.clone();
+        let (mut t, mut advanced) = (0.0, None);
+        for (i, p) in phases.iter().enumerate() {
+            let knots = *p.knots.get_ref() as usize;
+            t += knots as f64 * *p.h.get_ref();
+            self.phase_reference(i, p, &shared, t, &mut advanced, &mut x_ref_k)?;
+            let ctx = super::phase::PhaseContext {
+                robot: &robot,
+                names: &names,
+                shared: &shared,
+                state_terms: &state_terms,
+                x_ref: &x_ref_k,
+                set: &seq.sets[i],
+                touchdown: seq.touchdown[i],
+                last: i + 1 == phases.len(),
+            };
+            gb = gb.phase(self.phase(i, p, &ctx, tracker.as_mut())?);
+        }
+        let options = self.options(&names)?;
+        let warm = self.warm_plan(&limits)?;
+        let problem = gb
+            .build(robot, &shared.x0)
+            .map_err(|e| GaitFileError::Problem {
+                path: self.path.clone(),
+                source: Box::new(e),
+            })?;
+        Ok(GaitProblem {
+            problem,
+            options,
+            warm,
+            limits,
+            mass: shared.mass,
+            context: self.solve_context(),
+        })
+    }
+
+    /// `[[phases]]`: present, not empty, at most [`MAX_PHASES`].
+    fn phase_list(&self) -> Result<&[PhaseSpec], GaitFileError> {
+        let Some(phases) = self.spec.phases.as_ref() else {
             return Err(self.err(
                 0..0,
                 "phases",
@@ -72,9 +140,14 @@ impl GaitFile {
                 "split the motion into shorter problems",
             ));
         }
-        // the initial state
+        Ok(phases.get_ref())
+    }
+
+    /// `x0` from `[initial]` (`q` or `state`, then `v`).
+    fn initial_state(&self, names: &Names) -> Result<Vec<f64>, GaitFileError> {
+        let nv = names.coords.len();
         let mut x0 = vec![0.0; 2 * nv];
-        let init = &s.initial;
+        let init = &self.spec.initial;
         match (&init.q, &init.state) {
             (Some(q), None) => self.coords(q, &names.coords, &mut x0[..nv], "initial.q")?,
             (None, Some(file)) => {
@@ -101,17 +174,30 @@ impl GaitFile {
         if let Some(v) = &init.v {
             self.coords(v, &names.coords, &mut x0[nv..], "initial.v")?;
         }
-        // phases: sizes, contacts, the node count
-        let mut prev: Option<Vec<usize>> = match &init.contacts {
-            Some(c) => Some(self.contact_list(c, &names, "initial.contacts")?),
+        Ok(x0)
+    }
+
+    /// The phases' contacts, sizes and touchdowns; the node count within
+    /// [`MAX_NODES`] and the solver's memory within [`super::MAX_SOLVER_BYTES`].
+    fn sequence<R: ResidualDerivatives>(
+        &self,
+        phases: &[PhaseSpec],
+        names: &Names,
+        robot: &R,
+    ) -> Result<Sequence, GaitFileError> {
+        let mut prev: Option<Vec<usize>> = match &self.spec.initial.contacts {
+            Some(c) => Some(self.contact_list(c, names, "initial.contacts")?),
             None => None,
         };
-        let mut sets = Vec::new();
-        let mut nodes = 0usize;
-        let last = phases.get_ref().len() - 1;
-        for (i, p) in phases.get_ref().iter().enumerate() {
+        let mut seq = Sequence {
+            sets: Vec::new(),
+            touchdown: Vec::new(),
+        };
+        let mut budget = memory::Estimate::new(robot);
+        let (mut nodes, last) = (0usize, phases.len() - 1);
+        for (i, p) in phases.iter().enumerate() {
             let key = |k: &str| format!("phases[{i}].{k}");
-            let set = self.contact_list(&p.contacts, &names, &key("contacts"))?;
+            let set = self.contact_list(&p.contacts, names, &key("contacts"))?;
             let knots = self.count(&p.knots, &key("knots"), 0, MAX_KNOTS_PER_PHASE)?;
             self.positive(&p.h, &key("h"), MAX_STEP)?;
             let before = prev.clone().unwrap_or_else(|| set.clone());
@@ -146,18 +232,37 @@ impl GaitFile {
                     "use fewer knots or a larger time step",
                 ));
             }
+            budget.add(&set, knots, touchdown);
+            if let Some(message) = budget.over() {
+                return Err(self.err(
+                    p.knots.span(),
+                    key("knots"),
+                    message,
+                    "use fewer knots (a larger time step), or split the motion into shorter problems",
+                ));
+            }
             prev = Some(set.clone());
-            sets.push(set);
+            seq.sets.push(set);
+            seq.touchdown.push(touchdown);
         }
-        // ground
-        let g = &s.ground;
-        let ground = match (&g.height, &g.at) {
+        Ok(seq)
+    }
+
+    /// `[ground]`'s height: given, from contacts at `x0`, or 0.
+    fn ground_height<R: ResidualDerivatives>(
+        &self,
+        robot: &mut R,
+        names: &Names,
+        x0: &[f64],
+    ) -> Result<f64, GaitFileError> {
+        let g = &self.spec.ground;
+        match (&g.height, &g.at) {
             (Some(h), None) => {
                 self.finite(h.span(), "ground.height", &[*h.get_ref()])?;
-                *h.get_ref()
+                Ok(*h.get_ref())
             }
             (None, Some(at)) => {
-                let idx = self.contact_list(at, &names, "ground.at")?;
+                let idx = self.contact_list(at, names, "ground.at")?;
                 if idx.is_empty() {
                     return Err(self.err(
                         0..0,
@@ -166,21 +271,31 @@ impl GaitFile {
                         "name at least one contact, or give ground.height",
                     ));
                 }
-                self.contacts_height(&mut robot, &x0[..nv], &idx, at[0].span())?
+                let nv = names.coords.len();
+                self.contacts_height(robot, &x0[..nv], &idx, at[0].span())
             }
-            (None, None) => 0.0,
-            (Some(h), Some(_)) => {
-                return Err(self.err(
-                    h.span(),
-                    "ground.height",
-                    "both `height` and `at` are given",
-                    "keep one of them",
-                ));
-            }
-        };
-        // references and weights
+            (None, None) => Ok(0.0),
+            (Some(h), Some(_)) => Err(self.err(
+                h.span(),
+                "ground.height",
+                "both `height` and `at` are given",
+                "keep one of them",
+            )),
+        }
+    }
+
+    /// The references, weights and shared cost terms of `[reference]` and
+    /// `[costs]`, and the torque limits.
+    fn shared<R: ResidualDerivatives>(
+        &self,
+        robot: &mut R,
+        names: &Names,
+        defaults: &Defaults,
+        x0: Vec<f64>,
+    ) -> Result<(Shared, Limits), GaitFileError> {
+        let nv = names.coords.len();
         let mut x_ref = x0.clone();
-        let r = &s.reference;
+        let r = &self.spec.reference;
         if let Some(q) = &r.q {
             self.coords(q, &names.coords, &mut x_ref[..nv], "reference.q")?;
         }
@@ -203,7 +318,46 @@ impl GaitFile {
             }
             None => None,
         };
-        let c = &s.costs;
+        let (wx, wt, wu) = self.state_weights(names)?;
+        let (torque, limits) = self.torque(names, defaults)?;
+        let force = self.force_cost()?;
+        let friction = self.friction_cost()?;
+        let needs_mass = matches!(force, Some((_, ForceReference::Weight)))
+            || self.spec.warm_start.kind == WarmKind::GravityPd;
+        let mass = if needs_mass {
+            total_mass(robot).map_err(|e| GaitFileError::Problem {
+                path: self.path.clone(),
+                source: Box::new(e),
+            })?
+        } else {
+            0.0
+        };
+        let nu = names.actuated.len();
+        let shared = Shared {
+            nu,
+            x0,
+            x_ref,
+            root_x,
+            speed,
+            wx,
+            wt,
+            wu,
+            torque,
+            force,
+            friction,
+            mass,
+        };
+        Ok((shared, limits))
+    }
+
+    /// The state, terminal and control weights of `[costs]`.
+    #[allow(clippy::type_complexity)]
+    fn state_weights(
+        &self,
+        names: &Names,
+    ) -> Result<(Option<Vec<f64>>, Option<Vec<f64>>, Option<Vec<f64>>), GaitFileError> {
+        let nv = names.coords.len();
+        let c = &self.spec.costs;
         let wx = match &c.state {
             Some(st) => {
                 let mut w = self.weights(&st.q, &names.coords, "costs.state.q")?;
@@ -231,114 +385,123 @@ impl GaitFile {
             Some(u) => Some(self.weights(&u.weight, &names.actuated, "costs.control.weight")?),
             None => None,
         };
-        let barrier = |spanned: &toml::Spanned<super::schema::BarrierSpec>, key: &str| {
-            let b = spanned.get_ref();
-            if b.weight > 0.0 && b.weight.is_finite() && b.delta > 0.0 && b.delta.is_finite() {
-                Ok(RelaxedBarrier {
-                    weight: b.weight,
-                    delta: b.delta,
-                })
-            } else {
-                Err(self.err(
-                    spanned.span(),
-                    key,
-                    format!("weight {} and delta {}", b.weight, b.delta),
-                    "give a weight and a delta > 0",
-                ))
-            }
-        };
+        Ok((wx, wt, wu))
+    }
+
+    /// A relaxed barrier's settings.
+    fn barrier(&self, s: &Spanned<BarrierSpec>, key: &str) -> Result<RelaxedBarrier, GaitFileError> {
+        let b = s.get_ref();
+        if b.weight > 0.0 && b.weight.is_finite() && b.delta > 0.0 && b.delta.is_finite() {
+            Ok(RelaxedBarrier {
+                weight: b.weight,
+                delta: b.delta,
+            })
+        } else {
+            Err(self.err(
+                s.span(),
+                key,
+                format!("weight {} and delta {}", b.weight, b.delta),
+                "give a weight and a delta > 0",
+            ))
+        }
+    }
+
+    /// `[costs.torque_limits]` and the limits the warm start clips to.
+    fn torque(
+        &self,
+        names: &Names,
+        defaults: &Defaults,
+    ) -> Result<(Option<TorqueLimits>, Limits), GaitFileError> {
+        let nu = names.actuated.len();
         let mut limits = Limits {
             lower: vec![f64::NEG_INFINITY; nu],
             upper: vec![f64::INFINITY; nu],
         };
-        let torque = match &c.torque_limits {
-            Some(ts) => {
-                let t = ts.get_ref();
-                let upper = match (&t.limit, &defaults.effort_limits) {
-                    (Some(l), _) => self.weights(l, &names.actuated, "costs.torque_limits.limit")?,
-                    (None, Some(e)) if e.len() == nu && e.iter().all(|v| v.is_finite() && *v > 0.0) => e.clone(),
-                    _ => return Err(self.err(ts.span(), "costs.torque_limits.limit", "the robot's URDF gives no (positive) effort limits for every actuated joint", "give limit = a number or a table by joint name")),
-                };
-                if let Some(v) = upper.iter().find(|v| **v <= 0.0) {
-                    let span = t.limit.as_ref().map_or(ts.span(), |l| l.span());
-                    return Err(self.err(
-                        span,
-                        "costs.torque_limits.limit",
-                        format!("limit {v} is not positive"),
-                        "give limits > 0",
-                    ));
-                }
-                limits.lower = upper.iter().map(|u| -u).collect();
-                limits.upper = upper;
-                let b = barrier(&t.barrier, "costs.torque_limits.barrier")?;
-                Some(TorqueLimits {
-                    lower: DVector::from_vec(limits.lower.clone()),
-                    upper: DVector::from_vec(limits.upper.clone()),
-                    barrier: b,
-                })
+        let Some(ts) = &self.spec.costs.torque_limits else {
+            return Ok((None, limits));
+        };
+        let t = ts.get_ref();
+        let key = "costs.torque_limits.limit";
+        let upper = match (&t.limit, &defaults.effort_limits) {
+            (Some(l), _) => self.weights(l, &names.actuated, key)?,
+            (None, Some(e)) if e.len() == nu && e.iter().all(|v| v.is_finite() && *v > 0.0) => {
+                e.clone()
             }
-            None => None,
+            _ => return Err(self.err(ts.span(), key, "the robot's URDF gives no (positive) effort limits for every actuated joint", "give limit = a number or a table by joint name")),
         };
-        let force = match &c.force {
-            Some(f) => {
-                let w = *f.weight.get_ref();
-                if !(w >= 0.0 && w.is_finite()) {
-                    return Err(self.err(
-                        f.weight.span(),
-                        "costs.force.weight",
-                        format!("weight {w}"),
-                        "give a finite weight >= 0",
-                    ));
-                }
-                Some((w, f.reference))
+        if let Some(v) = upper.iter().find(|v| **v <= 0.0) {
+            let span = t.limit.as_ref().map_or(ts.span(), |l| l.span());
+            return Err(self.err(
+                span,
+                key,
+                format!("limit {v} is not positive"),
+                "give limits > 0",
+            ));
+        }
+        limits.lower = upper.iter().map(|u| -u).collect();
+        limits.upper = upper;
+        let barrier = self.barrier(&t.barrier, "costs.torque_limits.barrier")?;
+        let torque = TorqueLimits {
+            lower: DVector::from_vec(limits.lower.clone()),
+            upper: DVector::from_vec(limits.upper.clone()),
+            barrier,
+        };
+        Ok((Some(torque), limits))
+    }
+
+    /// `[costs.force]`.
+    fn force_cost(&self) -> Result<Option<(f64, ForceReference)>, GaitFileError> {
+        let Some(f) = &self.spec.costs.force else {
+            return Ok(None);
+        };
+        let w = *f.weight.get_ref();
+        if !(w >= 0.0 && w.is_finite()) {
+            return Err(self.err(
+                f.weight.span(),
+                "costs.force.weight",
+                format!("weight {w}"),
+                "give a finite weight >= 0",
+            ));
+        }
+        Ok(Some((w, f.reference)))
+    }
+
+    /// `[costs.friction]`: the barrier pyramid or the linear cone.
+    fn friction_cost(&self) -> Result<Option<(f64, Cone)>, GaitFileError> {
+        let Some(f) = &self.spec.costs.friction else {
+            return Ok(None);
+        };
+        let mu = self.positive(&f.mu, "costs.friction.mu", 1e3)?;
+        let key = "costs.friction";
+        match (f.kind, &f.barrier, &f.weight) {
+            (FrictionKind::Barrier, Some(b), None) => Ok(Some((
+                mu,
+                Cone::Barrier(self.barrier(b, "costs.friction.barrier")?),
+            ))),
+            (FrictionKind::Linear, None, Some(w)) => {
+                let w = self.positive(w, "costs.friction.weight", 1e12)?;
+                Ok(Some((mu, Cone::Linear(w, f.inner))))
             }
-            None => None,
-        };
-        let friction =
-            match &c.friction {
-                Some(f) => {
-                    let mu = self.positive(&f.mu, "costs.friction.mu", 1e3)?;
-                    let key = "costs.friction";
-                    match (f.kind, &f.barrier, &f.weight) {
-                        (FrictionKind::Barrier, Some(b), None) => {
-                            Some((mu, Cone::Barrier(barrier(b, "costs.friction.barrier")?)))
-                        }
-                        (FrictionKind::Linear, None, Some(w)) => {
-                            let w = self.positive(w, "costs.friction.weight", 1e12)?;
-                            Some((mu, Cone::Linear(w, f.inner)))
-                        }
-                        (FrictionKind::Barrier, _, _) => return Err(self.err(
-                            f.mu.span(),
-                            key,
-                            "the barrier cone needs `barrier` (and no `weight`)",
-                            "give barrier = { weight, delta }, or kind = \"linear\" with a weight",
-                        )),
-                        (FrictionKind::Linear, _, _) => {
-                            return Err(self.err(
-                                f.mu.span(),
-                                key,
-                                "the linear cone needs `weight` (and no `barrier`)",
-                                "give weight = a number > 0",
-                            ));
-                        }
-                    }
-                }
-                None => None,
-            };
-        let state_terms = self.state_terms(&robot, &names)?;
-        let needs_mass = matches!(force, Some((_, ForceReference::Weight)))
-            || s.warm_start.kind == super::schema::WarmKind::GravityPd;
-        let mass = if needs_mass {
-            total_mass(&mut robot).map_err(|e| GaitFileError::Problem {
-                path: self.path.clone(),
-                source: Box::new(e),
-            })?
-        } else {
-            0.0
-        };
-        // the builder
+            (FrictionKind::Barrier, _, _) => Err(self.err(
+                f.mu.span(),
+                key,
+                "the barrier cone needs `barrier` (and no `weight`)",
+                "give barrier = { weight, delta }, or kind = \"linear\" with a weight",
+            )),
+            (FrictionKind::Linear, _, _) => Err(self.err(
+                f.mu.span(),
+                key,
+                "the linear cone needs `weight` (and no `barrier`)",
+                "give weight = a number > 0",
+            )),
+        }
+    }
+
+    /// The builder with `[ground]`'s and `[initial]`'s options.
+    fn builder(&self, ground: f64) -> Result<GaitBuilder, GaitFileError> {
+        let g = &self.spec.ground;
         let mut gb = GaitBuilder::new().ground_height(ground);
-        if let Some(c) = &init.contacts {
+        if let Some(c) = &self.spec.initial.contacts {
             let refs: Vec<&str> = c.iter().map(|s| s.get_ref().as_str()).collect();
             gb = gb.initial_contacts(&refs);
         }
@@ -361,184 +524,6 @@ impl GaitFile {
         if g.landing_impulses {
             gb = gb.impulses_on_landing_feet();
         }
-        let axes_of: Vec<Axes> = robot.contacts().iter().map(|c| c.axes).collect();
-        let mut tracker = self.tracker(&mut robot, &x0, &names, ground)?;
-        let mut x_ref_k = x_ref.clone();
-        let (mut t, mut advanced) = (0.0, None);
-        for (i, p) in phases.get_ref().iter().enumerate() {
-            let key = |k: &str| format!("phases[{i}].{k}");
-            let knots = *p.knots.get_ref() as usize;
-            let h = *p.h.get_ref();
-            t += knots as f64 * h;
-            if let (Some(sp), Some(ix)) = (speed, root_x) {
-                x_ref_k[ix] = x0[ix] + sp * t;
-            }
-            if let Some(a) = &p.advance {
-                if root_x.is_none() {
-                    return Err(self.err(
-                        a.span(),
-                        key("advance"),
-                        "the robot has no `root_x` coordinate",
-                        "remove it, or give the robot a planar or floating root",
-                    ));
-                }
-                self.finite(a.span(), &key("advance"), &[*a.get_ref()])?;
-                advanced = Some(advanced.unwrap_or(0.0) + a.get_ref());
-            }
-            if let (Some(adv), Some(ix)) = (advanced, root_x) {
-                let base = match speed {
-                    Some(sp) => x0[ix] + sp * t,
-                    None => x_ref[ix],
-                };
-                x_ref_k[ix] = base + adv;
-            }
-            let mut sorted = sets[i].clone();
-            sorted.sort_unstable();
-            let axes: Vec<Axes> = sorted.iter().map(|&k| axes_of[k]).collect();
-            let rows: usize = axes.iter().map(|a| a.count()).sum();
-            let mut cost = CostSum::new();
-            if let Some(w) = &wx {
-                cost = cost.with(Quadratic::new(Selector::State, &x_ref_k, w));
-            }
-            if let Some(w) = &wu {
-                cost = cost.with(Quadratic::new(Selector::Control, &vec![0.0; nu], w));
-            }
-            if let Some(tl) = &torque {
-                cost = cost.with(tl.clone());
-            }
-            if rows > 0 {
-                if let Some((w, reference)) = force {
-                    let mut lref = vec![0.0; rows];
-                    if reference == ForceReference::Weight {
-                        let share = mass * GRAVITY / sorted.len() as f64;
-                        let mut row = 0;
-                        for a in &axes {
-                            for ax in a.indices() {
-                                if ax == 2 {
-                                    lref[row] = share;
-                                }
-                                row += 1;
-                            }
-                        }
-                    }
-                    cost = cost.with(Quadratic::new(Selector::Force, &lref, &vec![w; rows]));
-                }
-                match friction {
-                    Some((mu, Cone::Barrier(b))) => {
-                        cost = cost.with(FrictionCone::new(mu, &axes, b))
-                    }
-                    Some((mu, Cone::Linear(w, inner))) => {
-                        let cone = LinearFrictionCone::new(mu, &axes, w, true).map_err(|e| {
-                            self.err(0..0, "costs.friction", e.to_string(), "check mu and weight")
-                        })?;
-                        cost = cost.with(if inner { cone } else { cone.outer() });
-                    }
-                    None => {}
-                }
-            }
-            if let Some(b) = &state_terms.bounds {
-                cost = cost.with(b.clone());
-            }
-            let listed: Vec<&str> = p.contacts.iter().map(|c| c.get_ref().as_str()).collect();
-            let name = p.name.clone().unwrap_or_else(|| format!("phase {i}"));
-            let mut phase = Phase::new(&name, &listed, knots, h).cost(cost);
-            let terms = self.track(tracker.as_mut(), (i, p, knots, i == last), &listed)?;
-            phase = state_terms.apply(phase, &x_ref_k, i == last, terms);
-            phase = phase.integrator(match p.integrator {
-                None | Some(IntegratorSpec::Euler) => Integrator::Euler,
-                Some(IntegratorSpec::Symplectic) => Integrator::SymplecticEuler,
-                Some(IntegratorSpec::SymplecticSe3) => Integrator::SymplecticSe3,
-            });
-            if let Some(w) = &wt {
-                let scale = match &p.terminal_scale {
-                    Some(sc) => self.positive(sc, &key("terminal_scale"), 1e12)?,
-                    None => 1.0,
-                };
-                let w: Vec<f64> = w.iter().map(|v| v * scale).collect();
-                phase = phase.terminal(Quadratic::new(Selector::State, &x_ref_k, &w));
-            }
-            if let Some(b) = &p.baumgarte {
-                match b.get_ref().as_slice() {
-                    &[kp, kd] if kp.is_finite() && kd.is_finite() => {
-                        phase = phase.baumgarte(kp, kd)
-                    }
-                    _ => {
-                        return Err(self.err(
-                            b.span(),
-                            key("baumgarte"),
-                            "not two finite numbers",
-                            "give baumgarte = [kp, kd]",
-                        ));
-                    }
-                }
-            }
-            for (j, task) in p.tasks.iter().enumerate() {
-                let tk = |k: &str| format!("phases[{i}].tasks[{j}].{k}");
-                let target: [f64; 3] = match task.target.get_ref().as_slice() {
-                    &[a, b, c] if [a, b, c].iter().all(|v| v.is_finite()) => [a, b, c],
-                    v => {
-                        return Err(self.err(
-                            task.target.span(),
-                            tk("target"),
-                            format!("{} numbers (or not finite)", v.len()),
-                            "give target = [x, y, z] in metres, world axes",
-                        ));
-                    }
-                };
-                let w = *task.weight.get_ref();
-                if !(w >= 0.0 && w.is_finite()) {
-                    return Err(self.err(
-                        task.weight.span(),
-                        tk("weight"),
-                        format!("weight {w}"),
-                        "give a finite weight >= 0",
-                    ));
-                }
-                let frame = |f: &Option<toml::Spanned<String>>| match f {
-                    Some(f) => {
-                        self.name_index(f.span(), &tk("frame"), f.get_ref(), &names.frames, "frame")
-                    }
-                    None => Err(self.err(
-                        task.target.span(),
-                        tk("frame"),
-                        "no frame given",
-                        format!("give frame = one of {}", names.frames.join(", ")),
-                    )),
-                };
-                let quantity = match task.quantity {
-                    QuantitySpec::Position => TaskQuantity::Translation(frame(&task.frame)?),
-                    QuantitySpec::Velocity => TaskQuantity::Velocity(frame(&task.frame)?),
-                    QuantitySpec::Com => TaskQuantity::CoM,
-                };
-                let term = TaskTerm::new(quantity, Reference::Fixed(target), w);
-                phase = match task.node {
-                    TaskNode::Running => phase.task(term),
-                    TaskNode::Impact => phase.impact_task(term),
-                    TaskNode::End => phase.end_task(term),
-                };
-            }
-            gb = gb.phase(phase);
-        }
-        let options = self.options(&names)?;
-        let warm = self.warm_plan(&limits)?;
-        let problem = gb.build(robot, &x0).map_err(|e| GaitFileError::Problem {
-            path: self.path.clone(),
-            source: Box::new(e),
-        })?;
-        Ok(GaitProblem {
-            problem,
-            options,
-            warm,
-            limits,
-            mass,
-        })
+        Ok(gb)
     }
-}
-
-/// `[costs.friction]`'s cone: relaxed log barriers, or Crocoddyl's linear
-/// cone (weight, inner pyramid).
-#[derive(Clone, Copy)]
-enum Cone {
-    Barrier(RelaxedBarrier),
-    Linear(f64, bool),
 }

@@ -189,7 +189,16 @@ impl GaitFile {
             ));
         }
         let mut frames = Vec::new();
+        let mut seen = std::collections::HashSet::new();
         for f in &t.feet {
+            if !seen.insert(f.get_ref().as_str()) {
+                return Err(self.err(
+                    f.span(),
+                    "tracking.feet",
+                    format!("foot `{}` is listed twice", f.get_ref()),
+                    "list each foot once",
+                ));
+            }
             let i = self.name_index(
                 f.span(),
                 "tracking.feet",

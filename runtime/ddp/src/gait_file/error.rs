@@ -106,7 +106,9 @@ pub(crate) fn key_path(text: &str, offset: usize) -> String {
         if let Some(name) = t.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
             let name = name.trim().to_string();
             let inner = format!("{name}.");
-            counts.retain(|k, _| !k.starts_with(&inner));
+            if counts.len() <= super::MAX_NESTING {
+                counts.retain(|k, _| !k.starts_with(&inner));
+            }
             *counts.entry(name.clone()).or_insert(0) += 1;
             table = indexed(&name, &counts);
         } else if let Some(name) = t.strip_prefix('[').and_then(|r| r.split(']').next()) {
@@ -137,6 +139,10 @@ pub(crate) fn key_path(text: &str, offset: usize) -> String {
 /// count so far (`[[phases.tasks]]` → `phases[1].tasks[0]`).
 fn indexed(name: &str, counts: &std::collections::HashMap<String, usize>) -> String {
     let parts: Vec<&str> = name.split('.').map(str::trim).collect();
+    if parts.len() > super::MAX_NESTING || counts.len() > super::MAX_NESTING {
+        // not a gait file's table (the pre-scan bounds real headers): as is
+        return name.chars().take(72).collect();
+    }
     let mut out = String::new();
     for i in 0..parts.len() {
         if !out.is_empty() {
@@ -227,6 +233,8 @@ pub(crate) fn from_toml(path: &std::path::Path, text: &str, e: &toml::de::Error)
             "add {} (docs/gait-file.md lists every key)",
             backticked.first().copied().unwrap_or("it")
         )
+    } else if message.starts_with(super::strict::LIST_FOR_TABLE) {
+        "write a table: a `[name]` header with `key = value` lines, or `{ key = value, ... }` (docs/gait-file.md)".into()
     } else if message.contains("did not match any variant") {
         "give a number, a list of numbers, or a table of numbers by name (docs/gait-file.md)".into()
     } else if message.starts_with("invalid type") || message.starts_with("invalid value") {

@@ -13,7 +13,8 @@
 //! swing-foot references per knot: `crocoddyl.rs`). Every error is
 //! a [`GaitFileError`] naming the file, the line, the key and the fix;
 //! nothing here panics on a file's content. Sizes are bounded by the named
-//! limits below before anything is allocated by them.
+//! limits below before anything is allocated by them, and every number
+//! by its documented range (`ranges.rs`) when the file is parsed.
 //!
 //! ```no_run
 //! # fn demo<R: rbdgen_runtime::ResidualDerivatives + Clone>(robot: R) -> Result<(), Box<dyn std::error::Error>> {
@@ -27,9 +28,14 @@ mod build;
 mod checks;
 mod crocoddyl;
 mod error;
+mod memory;
+mod phase;
+mod ranges;
 mod resolve;
+mod scan;
 pub mod schema;
 mod state;
+mod strict;
 
 pub use checks::{PhysicalChecks, physical_checks};
 pub use error::GaitFileError;
@@ -40,6 +46,7 @@ use crate::problems::{crocoddyl_phases, simulate_policy};
 use crate::{DdpOptions, DdpSolver, ShootingProblem, ShootingProblemError};
 use nalgebra::DVector;
 use rbdgen_runtime::{ResidualDerivatives, Robot};
+use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// The largest gait file read (bytes).
@@ -51,13 +58,32 @@ pub const MAX_KNOTS_PER_PHASE: usize = 100_000;
 /// The most nodes (running and impact) in a gait: each holds its
 /// workspaces, a few `nx × nx` matrices.
 pub const MAX_NODES: usize = 20_000;
-/// The largest time step (s).
-pub const MAX_STEP: f64 = 1.0;
+/// The smallest time step (s).
+pub const MIN_STEP: f64 = 1e-6;
+/// The largest time step (s): ten times the shipped gaits' largest (an
+/// explicit step of 1 s diverges on any robot with contacts).
+pub const MAX_STEP: f64 = 0.1;
+/// The largest cost weight (any weight, scale or barrier weight): the
+/// cost and its derivatives stay far from overflow at any sane state.
+pub const MAX_WEIGHT: f64 = 1e12;
+/// The largest `|q|` of a position in a state or reference (m or rad).
+pub const MAX_POSITION: f64 = 1e3;
+/// The largest `|v|` of a velocity in a state or reference (m/s or rad/s).
+pub const MAX_VELOCITY: f64 = 1e3;
+/// The largest length in a file (m): ground height, steps, paths, targets.
+pub const MAX_LENGTH: f64 = 100.0;
+/// The largest gain (Baumgarte, warm-start PD).
+pub const MAX_GAIN: f64 = 1e6;
+/// The memory budget of a gait's solver (bytes), estimated from the
+/// phases before anything is built (`memory.rs`; about 250 KiB a node on
+/// ANYmal).
+pub const MAX_SOLVER_BYTES: u64 = 1 << 30;
 /// The most task terms in one phase.
 pub const MAX_TASKS_PER_PHASE: usize = 64;
 /// The most iterations asked of the solver.
 pub const MAX_ITERATIONS: usize = 100_000;
-/// The deepest nesting of arrays and inline tables (a gait file needs 2).
+/// The deepest value: the segments of its table header and dotted key and
+/// the arrays and inline tables around it, together (a gait file needs 5).
 pub const MAX_NESTING: usize = 16;
 
 /// A parsed gait file (shape checked; names not yet resolved).
@@ -109,6 +135,20 @@ pub struct GaitProblem<R> {
     pub limits: Limits,
     /// The robot's mass (kg; 0 when nothing needed it).
     pub mass: f64,
+    /// Where the phases are in the file, for the errors of the solve's start.
+    context: SolveContext,
+}
+
+/// The file, each phase's line and name, and the node-to-phase map of a
+/// built gait: a failure of the solver's start (a diverging rollout, a
+/// singular contact set) becomes a [`GaitFileError`] naming the phase.
+#[derive(Clone, Debug)]
+struct SolveContext {
+    path: PathBuf,
+    /// Per phase: the line of its `h` and its name.
+    phases: Vec<(usize, String)>,
+    /// The line of `[costs]` (or 1).
+    costs_line: usize,
 }
 
 /// Reads and parses the gait file at `path` (at most [`MAX_FILE_BYTES`]).
@@ -165,86 +205,42 @@ pub fn parse(text: &str, path: &Path) -> Result<GaitFile, GaitFileError> {
             max: MAX_FILE_BYTES,
         });
     }
-    check_nesting(text, path)?;
-    let spec: schema::Spec = toml::from_str(text).map_err(|e| error::from_toml(path, text, &e))?;
-    Ok(GaitFile {
+    scan::check_depth(text, path)?;
+    let located = |e: toml::de::Error| error::from_toml(path, text, &e);
+    let de = toml::Deserializer::parse(text).map_err(located)?;
+    let spec = schema::Spec::deserialize(strict::Strict(de)).map_err(located)?;
+    let file = GaitFile {
         spec,
         path: path.to_path_buf(),
         text: text.to_string(),
-    })
-}
-
-/// Refuses arrays and inline tables nested deeper than [`MAX_NESTING`]
-/// before the (recursive) parser sees them: a linear scan that skips
-/// strings and comments.
-fn check_nesting(text: &str, path: &Path) -> Result<(), GaitFileError> {
-    let bytes = text.as_bytes();
-    let (mut depth, mut i) = (0usize, 0usize);
-    let mut line_start = true;
-    while i < bytes.len() {
-        let b = bytes[i];
-        match b {
-            b'#' => {
-                while i < bytes.len() && bytes[i] != b'\n' {
-                    i += 1;
-                }
-                continue;
-            }
-            b'"' | b'\'' => {
-                let triple = bytes[i..].starts_with(&[b; 3]);
-                let close: &[u8] = if triple {
-                    &[b, b, b]
-                } else {
-                    std::slice::from_ref(&bytes[i])
-                };
-                i += close.len();
-                while i < bytes.len() && !bytes[i..].starts_with(close) {
-                    if b == b'"' && bytes[i] == b'\\' {
-                        i += 1;
-                    }
-                    if !triple && bytes[i.min(bytes.len() - 1)] == b'\n' {
-                        break;
-                    }
-                    i += 1;
-                }
-                i += close.len();
-                line_start = false;
-                continue;
-            }
-            b'\n' => line_start = true,
-            b' ' | b'\t' | b'\r' => {}
-            b'[' if line_start && depth == 0 => {
-                // a table header: skip to the end of its line
-                while i < bytes.len() && bytes[i] != b'\n' {
-                    i += 1;
-                }
-                continue;
-            }
-            b'[' | b'{' => {
-                depth += 1;
-                line_start = false;
-                if depth > MAX_NESTING {
-                    return Err(GaitFileError::Invalid {
-                        path: path.to_path_buf(),
-                        line: error::line_of(text, i),
-                        key: error::key_path(text, i),
-                        message: format!("arrays or tables nested over {MAX_NESTING} deep"),
-                        fix: "a gait file nests at most 2 levels: flatten the value".into(),
-                    });
-                }
-            }
-            b']' | b'}' => {
-                depth = depth.saturating_sub(1);
-                line_start = false;
-            }
-            _ => line_start = false,
-        }
-        i += 1;
-    }
-    Ok(())
+    };
+    file.check_ranges()?;
+    Ok(file)
 }
 
 impl GaitFile {
+    /// Where the phases are, for [`GaitProblem::solver`]'s errors.
+    fn solve_context(&self) -> SolveContext {
+        let phases = self.spec.phases.as_ref().map_or(&[][..], |p| p.get_ref());
+        let line = |span: std::ops::Range<usize>| error::line_of(&self.text, span.start);
+        SolveContext {
+            path: self.path.clone(),
+            phases: phases
+                .iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    let name = p.name.clone().unwrap_or_else(|| format!("phase {i}"));
+                    (line(p.h.span()), name)
+                })
+                .collect(),
+            costs_line: self
+                .text
+                .lines()
+                .position(|l| l.trim_start().starts_with("[costs"))
+                .map_or(1, |i| i + 1),
+        }
+    }
+
     /// The file's path.
     pub fn path(&self) -> &Path {
         &self.path
@@ -323,12 +319,57 @@ impl<R: ResidualDerivatives> GaitProblem<R> {
         }
     }
 
-    /// The solver on the problem from the warm start.
-    pub fn solver(mut self) -> Result<DdpSolver<R>, ShootingProblemError> {
+    /// The solver on the problem from the warm start. A start that fails
+    /// (the initial rollout or guess not finite, singular dynamics) is a
+    /// [`GaitFileError`] naming the file, the phase and the keys to check.
+    pub fn solver(mut self) -> Result<DdpSolver<R>, GaitFileError> {
         let (xs, us) = self.guess();
+        let nodes = self.problem.nodes().to_vec();
+        let context = self.context.clone();
+        let guessed = xs.is_some();
         match xs {
             Some(xs) => DdpSolver::with_guess(self.problem, self.options, &xs, &us),
             None => DdpSolver::new(self.problem, self.options, &us),
+        }
+        .map_err(|e| context.locate(&e, &nodes, guessed))
+    }
+}
+
+impl SolveContext {
+    /// The solver's start error `e` as a located gait-file error.
+    fn locate(&self, e: &ShootingProblemError, nodes: &[NodeKind], guessed: bool) -> GaitFileError {
+        let start = if guessed {
+            "the initial guess (warm_start.kind = \"quasi_static\")"
+        } else {
+            "the initial rollout (the warm start's controls from the initial state)"
+        };
+        let node = match e {
+            ShootingProblemError::Dynamics { node, .. } => Some(*node),
+            // the solver names the state reached: "(state K in phase ..."
+            ShootingProblemError::NotFinite { what, .. } => what
+                .split("(state ")
+                .nth(1)
+                .and_then(|r| r.split(' ').next())
+                .and_then(|k| k.parse::<usize>().ok())
+                .map(|k| k.saturating_sub(1)),
+            _ => None,
+        };
+        let phase = node.and_then(|k| nodes.get(k)).map(|n| n.phase());
+        match phase.and_then(|i| self.phases.get(i).map(|p| (i, p))) {
+            Some((i, (line, name))) => GaitFileError::Invalid {
+                path: self.path.clone(),
+                line: *line,
+                key: format!("phases[{i}]"),
+                message: format!("{start} fails in phase {i} ('{name}'): {e}"),
+                fix: format!("check phases[{i}].h (a smaller step), phases[{i}].baumgarte and contacts, the initial state (initial.q, initial.v, initial.state) and the warm start's gains"),
+            },
+            None => GaitFileError::Invalid {
+                path: self.path.clone(),
+                line: self.costs_line,
+                key: "costs".into(),
+                message: format!("{start} fails: {e}"),
+                fix: "check the weights of [costs], [tracking] and the tasks, the barriers' delta, the phases' h and the initial state (docs/gait-file.md gives every key's range)".into(),
+            },
         }
     }
 }

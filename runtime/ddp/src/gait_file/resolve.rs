@@ -17,6 +17,24 @@ pub(super) struct Names {
     pub(super) frames: Vec<String>,
 }
 
+impl Names {
+    /// The names of `robot`.
+    pub(super) fn of<R: rbdgen_runtime::ResidualDerivatives>(robot: &R) -> Names {
+        Names {
+            coords: (0..robot.nv())
+                .map(|i| robot.coordinate_name(i).to_string())
+                .collect(),
+            actuated: robot
+                .actuated()
+                .iter()
+                .map(|&i| robot.coordinate_name(i).to_string())
+                .collect(),
+            contacts: robot.contacts().iter().map(|c| c.name.clone()).collect(),
+            frames: robot.frames().iter().map(|f| f.name.clone()).collect(),
+        }
+    }
+}
+
 impl GaitFile {
     /// A located error at `span`.
     pub(super) fn err(

@@ -449,9 +449,9 @@ pub struct TaskSpec {
     pub target: Spanned<Vec<f64>>,
     /// Weight.
     pub weight: Spanned<f64>,
-    /// Where it is charged.
+    /// Where it is charged (default `running`).
     #[serde(default)]
-    pub node: TaskNode,
+    pub node: Option<Spanned<TaskNode>>,
 }
 
 /// The warm start's kind.
