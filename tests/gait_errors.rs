@@ -112,3 +112,59 @@ fn show_messages() {
         println!("{}", error_of(&path));
     }
 }
+
+#[test]
+fn megabyte_deep_headers_keys_and_arrays_are_refused_by_the_pre_scan() {
+    let deep = |n: usize| vec!["a"; n].join(".");
+    let n = 500_000;
+    for (text, line) in [
+        (format!("format = 1\n[{}]\nb = 1\n", deep(n)), 2),
+        (format!("format = 1\n[[{}]]\n", deep(n)), 2),
+        (format!("format = 1\n\n{} = 1\n", deep(n)), 3),
+        (format!("x = {{ {} = 1 }}\n", deep(n)), 1),
+        (format!("x = {}1{}\n", "[".repeat(n), "]".repeat(n)), 1),
+        (format!("x = {}\n", "{ a = ".repeat(n / 4)), 1),
+    ] {
+        assert!(text.len() as u64 <= MAX_FILE_BYTES);
+        let e = gait_file::parse(&text, Path::new("deep.toml")).unwrap_err();
+        let shown = e.to_string();
+        assert!(
+            shown.starts_with(&format!("deep.toml:{line}: "))
+                && shown.contains("over the limit of 16 (MAX_NESTING)")
+                && shown.len() < 600,
+            "{}",
+            &shown[..shown.len().min(600)]
+        );
+    }
+}
+
+#[test]
+fn solve_start_failures_name_the_file_phase_and_keys() {
+    // a stiff Baumgarte stabilization on a coarse step: the rollout of the
+    // zero warm start diverges (every number within its range)
+    let text = r#"format = 1
+robot = "planar_quadruped"
+[initial]
+q = [0.0, -0.1485, -0.1257, 1.0996, -2.1991, 0.7854, -2.042]
+[costs.control]
+weight = 0.02
+[[phases]]
+name = "stance"
+contacts = ["back_foot", "front_foot"]
+knots = 200
+h = 0.1
+baumgarte = [1e6, 1e6]
+"#;
+    let file = gait_file::parse(text, Path::new("diverges.toml")).unwrap();
+    let problem = file
+        .build(Planar::new(), &defaults("planar_quadruped"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let e = problem.solver().map(|_| ()).map_err(|e| e.to_string());
+    let shown = e.expect_err("the start fails");
+    assert!(
+        shown.starts_with("diverges.toml:11: phases[0]: the initial rollout")
+            && shown.contains("fails in phase 0 ('stance')")
+            && shown.contains("fix: check phases[0].h"),
+        "{shown}"
+    );
+}

@@ -232,7 +232,7 @@ impl GaitFile {
                     "use fewer knots or a larger time step",
                 ));
             }
-            budget.add(&set, knots, touchdown);
+            budget.add(knots + usize::from(touchdown));
             if let Some(message) = budget.over() {
                 return Err(self.err(
                     p.knots.span(),
@@ -389,7 +389,11 @@ impl GaitFile {
     }
 
     /// A relaxed barrier's settings.
-    fn barrier(&self, s: &Spanned<BarrierSpec>, key: &str) -> Result<RelaxedBarrier, GaitFileError> {
+    fn barrier(
+        &self,
+        s: &Spanned<BarrierSpec>,
+        key: &str,
+    ) -> Result<RelaxedBarrier, GaitFileError> {
         let b = s.get_ref();
         if b.weight > 0.0 && b.weight.is_finite() && b.delta > 0.0 && b.delta.is_finite() {
             Ok(RelaxedBarrier {
@@ -422,13 +426,19 @@ impl GaitFile {
         };
         let t = ts.get_ref();
         let key = "costs.torque_limits.limit";
-        let upper = match (&t.limit, &defaults.effort_limits) {
-            (Some(l), _) => self.weights(l, &names.actuated, key)?,
-            (None, Some(e)) if e.len() == nu && e.iter().all(|v| v.is_finite() && *v > 0.0) => {
-                e.clone()
-            }
-            _ => return Err(self.err(ts.span(), key, "the robot's URDF gives no (positive) effort limits for every actuated joint", "give limit = a number or a table by joint name")),
-        };
+        let upper =
+            match (&t.limit, &defaults.effort_limits) {
+                (Some(l), _) => self.weights(l, &names.actuated, key)?,
+                (None, Some(e)) if e.len() == nu && e.iter().all(|v| v.is_finite() && *v > 0.0) => {
+                    e.clone()
+                }
+                _ => return Err(self.err(
+                    ts.span(),
+                    key,
+                    "the robot's URDF gives no (positive) effort limits for every actuated joint",
+                    "give limit = a number or a table by joint name",
+                )),
+            };
         if let Some(v) = upper.iter().find(|v| **v <= 0.0) {
             let span = t.limit.as_ref().map_or(ts.span(), |l| l.span());
             return Err(self.err(

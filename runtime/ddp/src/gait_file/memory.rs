@@ -1,31 +1,31 @@
 //! The solver's memory for a gait, estimated from the phase sequence
 //! before anything is built, against [`MAX_SOLVER_BYTES`]: every node
 //! holds its workspaces (the step's derivatives, the Q-function, the cost
-//! derivatives, a rollout's contact dynamics, gains), a few `nx × nx`
-//! matrices and `nv × nv × nv` second-order blocks, so a long phase on a
-//! 3D robot reaches gigabytes well under [`super::MAX_NODES`]. The per-node
-//! figures were measured with a counting allocator (the peak of building
-//! the problem, the solver and one iteration, by mode) on the planar
-//! quadruped, the Mini Cheetah and ANYmal, and the model below bounds them
-//! from above (`docs/gait-file.md`, Limits).
+//! derivatives, a rollout's contact dynamics, gains) — a few dozen
+//! `nx × nx` blocks, and `nx³` more for `mode = "tensor"` — so a long phase
+//! on a 3D robot reaches gigabytes well under [`super::MAX_NODES`].
+//!
+//! The model, in f64s per node: `24 nx² + 800`, plus `0.8 nx³ + 400` for
+//! the tensor mode, counted for every node whatever the file's mode (the
+//! command line may switch to `tensor`). Measured with a counting
+//! allocator (`tests/gait_memory.rs`: the peak of building, starting and
+//! iterating once, as the slope between 20 and 60 knots), ANYmal takes
+//! 209 KiB a node (469 KiB in tensor mode; the model: 544 KiB) and the
+//! planar quadruped 35 KiB (52; the model: 63).
 
 use super::MAX_SOLVER_BYTES;
 use rbdgen_runtime::Robot;
 
-/// A running node's bytes: `8 (A nx² + B nv³ + C (nv + r)² + D nx nu) + E`
-/// for `r` contact rows.
-const A: f64 = 40.0;
-const B: f64 = 8.0;
-const C: f64 = 8.0;
-const D: f64 = 8.0;
-const E: f64 = 4096.0;
+/// The estimated solver bytes of one node of a gait on `robot` (any mode,
+/// any contact set: an upper bound of the measured footprint).
+pub fn bytes_per_node<R: Robot>(robot: &R) -> f64 {
+    let nx = 2.0 * robot.nv() as f64;
+    8.0 * (24.0 * nx * nx + 800.0 + 0.8 * nx * nx * nx + 400.0)
+}
 
 /// The bytes of a gait's nodes so far.
 pub(super) struct Estimate {
-    nv: f64,
-    nu: f64,
-    rows: Vec<usize>,
-    bytes: f64,
+    per_node: f64,
     nodes: usize,
 }
 
@@ -33,40 +33,28 @@ impl Estimate {
     /// An empty gait on `robot`.
     pub(super) fn new<R: Robot>(robot: &R) -> Estimate {
         Estimate {
-            nv: robot.nv() as f64,
-            nu: robot.actuated().len() as f64,
-            rows: robot.contacts().iter().map(|c| c.axes.count()).collect(),
-            bytes: 0.0,
+            per_node: bytes_per_node(robot),
             nodes: 0,
         }
     }
 
-    /// The bytes of one node with the contacts `set` (robot indices).
-    pub(super) fn per_node(&self, set: &[usize]) -> f64 {
-        let r: usize = set.iter().filter_map(|&c| self.rows.get(c)).sum();
-        let (nv, nx) = (self.nv, 2.0 * self.nv);
-        let r = r as f64;
-        8.0 * (A * nx * nx + B * nv * nv * nv + C * (nv + r) * (nv + r) + D * nx * self.nu) + E
-    }
-
-    /// Adds a phase of `knots` running nodes on `set`, after a touchdown
-    /// node if `impact`.
-    pub(super) fn add(&mut self, set: &[usize], knots: usize, impact: bool) {
-        let n = knots + usize::from(impact);
-        self.bytes += n as f64 * self.per_node(set);
-        self.nodes += n;
+    /// Adds `nodes` nodes.
+    pub(super) fn add(&mut self, nodes: usize) {
+        self.nodes += nodes;
     }
 
     /// The message when the gait is over the budget.
     pub(super) fn over(&self) -> Option<String> {
-        (self.bytes > MAX_SOLVER_BYTES as f64).then(|| {
+        let bytes = self.per_node * self.nodes as f64;
+        (bytes > MAX_SOLVER_BYTES as f64).then(|| {
             let mib = |b: f64| b / f64::from(1u32 << 20);
             format!(
-                "the solver would need about {:.0} MiB for the gait's {} nodes so far (about {:.0} KiB a node on this robot), over the budget of {:.0} MiB (MAX_SOLVER_BYTES)",
-                mib(self.bytes),
+                "the solver would need about {:.0} MiB for the gait's {} nodes so far (about {:.0} KiB a node on this robot), over the budget of {:.0} MiB (MAX_SOLVER_BYTES): at most {} nodes fit",
+                mib(bytes),
                 self.nodes,
-                self.bytes / self.nodes.max(1) as f64 / 1024.0,
-                mib(MAX_SOLVER_BYTES as f64)
+                self.per_node / 1024.0,
+                mib(MAX_SOLVER_BYTES as f64),
+                (MAX_SOLVER_BYTES as f64 / self.per_node) as usize
             )
         })
     }

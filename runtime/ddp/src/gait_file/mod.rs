@@ -39,6 +39,7 @@ mod strict;
 
 pub use checks::{PhysicalChecks, physical_checks};
 pub use error::GaitFileError;
+pub use memory::bytes_per_node;
 pub use schema::WarmKind;
 
 use crate::problem::NodeKind;
@@ -75,9 +76,9 @@ pub const MAX_LENGTH: f64 = 100.0;
 /// The largest gain (Baumgarte, warm-start PD).
 pub const MAX_GAIN: f64 = 1e6;
 /// The memory budget of a gait's solver (bytes), estimated from the
-/// phases before anything is built (`memory.rs`; about 250 KiB a node on
-/// ANYmal).
-pub const MAX_SOLVER_BYTES: u64 = 1 << 30;
+/// phases before anything is built ([`bytes_per_node`]: about 544 KiB a
+/// node on ANYmal, so at most 3855 nodes).
+pub const MAX_SOLVER_BYTES: u64 = 2 << 30;
 /// The most task terms in one phase.
 pub const MAX_TASKS_PER_PHASE: usize = 64;
 /// The most iterations asked of the solver.

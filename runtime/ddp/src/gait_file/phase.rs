@@ -218,7 +218,10 @@ impl GaitFile {
                 QuantitySpec::Com => TaskQuantity::CoM,
             };
             let term = TaskTerm::new(quantity, Reference::Fixed(target), w);
-            let node = task.node.as_ref().map_or(TaskNode::Running, |n| *n.get_ref());
+            let node = task
+                .node
+                .as_ref()
+                .map_or(TaskNode::Running, |n| *n.get_ref());
             phase = match node {
                 TaskNode::Running => phase.task(term),
                 TaskNode::Impact if c.touchdown => phase.impact_task(term),
@@ -233,12 +236,7 @@ impl GaitFile {
     }
 
     /// `what` (charged at the phase's touchdown) in a phase that has none.
-    fn no_touchdown(
-        &self,
-        span: std::ops::Range<usize>,
-        key: String,
-        what: &str,
-    ) -> GaitFileError {
+    fn no_touchdown(&self, span: std::ops::Range<usize>, key: String, what: &str) -> GaitFileError {
         self.err(
             span,
             key,

@@ -178,7 +178,11 @@ impl GaitFile {
         };
         state(&s.initial.q, &s.initial.v, "initial")?;
         state(&s.reference.q, &s.reference.v, "reference")?;
-        opt(&s.reference.forward_speed, "reference.forward_speed", closed(-MAX_LENGTH, MAX_LENGTH, " m/s"))?;
+        opt(
+            &s.reference.forward_speed,
+            "reference.forward_speed",
+            closed(-MAX_LENGTH, MAX_LENGTH, " m/s"),
+        )?;
         opt(&s.ground.height, "ground.height", LENGTH)?;
         if let Some(c) = &s.ground.clearance {
             let v = c.get_ref();

@@ -5,8 +5,8 @@
 //! depth (recursion on arrays, quadratic on dotted headers), so the bound
 //! is checked here in one pass that skips strings and comments.
 
-use super::error::{self, GaitFileError};
 use super::MAX_NESTING;
+use super::error::{self, GaitFileError};
 use std::path::Path;
 
 /// An open array (`[`) or inline table (`{`) and the depth it sits at.
@@ -75,7 +75,13 @@ pub(super) fn check_depth(text: &str, path: &Path) -> Result<(), GaitFileError> 
                 depth = k.base + k.segments;
                 key = None;
                 if depth > MAX_NESTING {
-                    return Err(too_deep(text, path, i, short(&error::key_path(text, i)), depth));
+                    return Err(too_deep(
+                        text,
+                        path,
+                        i,
+                        short(&error::key_path(text, i)),
+                        depth,
+                    ));
                 }
             }
             (b'}', Some(_)) => {
@@ -92,7 +98,13 @@ pub(super) fn check_depth(text: &str, path: &Path) -> Result<(), GaitFileError> 
                 } else {
                     depth += 1;
                     if depth > MAX_NESTING {
-                        return Err(too_deep(text, path, i, short(&error::key_path(text, i)), depth));
+                        return Err(too_deep(
+                            text,
+                            path,
+                            i,
+                            short(&error::key_path(text, i)),
+                            depth,
+                        ));
                     }
                 }
             }
