@@ -164,20 +164,16 @@ fn the_estimate_bounds_the_measured_footprint() {
 #[test]
 #[ignore = "prints the measured footprints (cargo test --test gait_memory -- --ignored --nocapture)"]
 fn print_footprints() {
+    let (a, b) = (20, 60);
     for mode in ["mrneac", "tensor", "none"] {
-        for (a, b) in [(20usize, 60usize)] {
-            let fa = footprint(Anymal::new(), "anymal", &text(ANYMAL, mode, a));
-            let fb = footprint(Anymal::new(), "anymal", &text(ANYMAL, mode, b));
-            println!(
-                "anymal {mode}: {fa} {fb} -> {:.1} KiB a node",
-                (fb - fa) as f64 / (b - a) as f64 / 1024.0
-            );
-            let fa = footprint(Planar::new(), "planar_quadruped", &text(PLANAR, mode, a));
-            let fb = footprint(Planar::new(), "planar_quadruped", &text(PLANAR, mode, b));
-            println!(
-                "planar {mode}: {fa} {fb} -> {:.1} KiB a node",
-                (fb - fa) as f64 / (b - a) as f64 / 1024.0
-            );
+        let anymal = |n| footprint(Anymal::new(), "anymal", &text(ANYMAL, mode, n));
+        let planar = |n| footprint(Planar::new(), "planar_quadruped", &text(PLANAR, mode, n));
+        for (name, fa, fb) in [
+            ("anymal", anymal(a), anymal(b)),
+            ("planar", planar(a), planar(b)),
+        ] {
+            let kib = (fb - fa) as f64 / (b - a) as f64 / 1024.0;
+            println!("{name} {mode}: {fa} {fb} bytes -> {kib:.1} KiB a node");
         }
     }
 }

@@ -13,7 +13,7 @@ use super::schema::{BarrierSpec, ForceReference, FrictionKind, PhaseSpec, WarmKi
 use super::{Defaults, GaitProblem, Limits, MAX_NODES, MAX_PHASES, MAX_TASKS_PER_PHASE};
 use super::{MAX_KNOTS_PER_PHASE, MAX_STEP, memory};
 use crate::problems::total_mass;
-use crate::{GaitBuilder, RelaxedBarrier, TorqueLimits};
+use crate::{GaitBuilder, RelaxedBarrier, ShootingProblemError, TorqueLimits};
 use nalgebra::DVector;
 use rbdgen_runtime::ResidualDerivatives;
 use toml::Spanned;
@@ -97,10 +97,7 @@ impl GaitFile {
         let warm = self.warm_plan(&limits)?;
         let problem = gb
             .build(robot, &shared.x0)
-            .map_err(|e| GaitFileError::Problem {
-                path: self.path.clone(),
-                source: Box::new(e),
-            })?;
+            .map_err(|e| self.builder_error(phases, e))?;
         Ok(GaitProblem {
             problem,
             options,
@@ -504,6 +501,44 @@ impl GaitFile {
                 "the linear cone needs `weight` (and no `barrier`)",
                 "give weight = a number > 0",
             )),
+        }
+    }
+
+    /// The builder's error `e` at the key of the phase it names.
+    fn builder_error(&self, phases: &[PhaseSpec], e: ShootingProblemError) -> GaitFileError {
+        use ShootingProblemError as E;
+        let at = |i: usize, key: &str, span: Option<std::ops::Range<usize>>| {
+            let p = &phases[i.min(phases.len() - 1)];
+            let span = span.unwrap_or_else(|| p.h.span());
+            let fix = "see docs/gait-file.md for the phase's keys";
+            self.err(span, format!("phases[{i}]{key}"), e.to_string(), fix)
+        };
+        match &e {
+            E::NotFloating { index, .. } => {
+                let span = phases
+                    .get(*index)
+                    .and_then(|p| p.integrator.as_ref())
+                    .map(|s| s.span());
+                at(*index, ".integrator", span)
+            }
+            E::BadBaumgarte { index, .. } => {
+                let span = phases
+                    .get(*index)
+                    .and_then(|p| p.baumgarte.as_ref())
+                    .map(|s| s.span());
+                at(*index, ".baumgarte", span)
+            }
+            E::NoKnots { index, .. } => at(
+                *index,
+                ".knots",
+                Some(phases[(*index).min(phases.len() - 1)].knots.span()),
+            ),
+            E::BadStep { index, .. } => at(*index, ".h", None),
+            E::UnknownContact { index, .. } | E::DuplicateContact { index, .. } => {
+                at(*index, ".contacts", None)
+            }
+            E::Cost { index, .. } => at(*index, "", None),
+            _ => at(0, "", None),
         }
     }
 

@@ -88,7 +88,7 @@ impl GaitFile {
         }
         let terms = self.track(tracker, (i, p, knots, c.last), &listed)?;
         phase = c.state_terms.apply(phase, c.x_ref, c.last, terms);
-        phase = phase.integrator(match p.integrator {
+        phase = phase.integrator(match p.integrator.as_ref().map(|s| *s.get_ref()) {
             None | Some(IntegratorSpec::Euler) => Integrator::Euler,
             Some(IntegratorSpec::Symplectic) => Integrator::SymplecticEuler,
             Some(IntegratorSpec::SymplecticSe3) => Integrator::SymplecticSe3,

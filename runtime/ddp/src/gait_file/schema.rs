@@ -390,7 +390,7 @@ pub struct PhaseSpec {
     pub terminal_scale: Option<Spanned<f64>>,
     /// Integrator (default Euler).
     #[serde(default)]
-    pub integrator: Option<IntegratorSpec>,
+    pub integrator: Option<Spanned<IntegratorSpec>>,
     /// Baumgarte gains `[kp, kd]`.
     #[serde(default)]
     pub baumgarte: Option<Spanned<Vec<f64>>>,
