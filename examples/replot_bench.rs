@@ -4,6 +4,18 @@
 //!     cargo run --release --example replot_bench -- results/bench_ddp
 use std::path::PathBuf;
 
+// the figures are the binary's modules: compiled here from their source
+#[path = "../src"]
+#[allow(dead_code)]
+mod src {
+    pub mod figures;
+    pub mod ddp {
+        pub mod files;
+        pub mod frames;
+    }
+}
+use src::{ddp, figures};
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = PathBuf::from(
         std::env::args()
@@ -34,7 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .and_then(|r| r["iterations"].as_u64())
         .unwrap_or(0);
     let title = format!("Time per run ({iterations} iterations), planar bounding");
-    rbdgen::figures::bench::strip(&dir.join("bench_ddp.png"), &title, &series)?;
+    figures::bench::strip(&dir.join("bench_ddp.png"), &title, &series)?;
     println!("wrote {}", dir.join("bench_ddp.png").display());
     Ok(())
 }

@@ -1,8 +1,8 @@
 //! The `rbdgen` command line's arguments (clap): the subcommands and their
 //! options, every enumerated option a `ValueEnum` so `--help` lists it.
 
+use crate::ddp::choice::{GaitChoice, ModeChoice, ScheduleChoice, ShootingChoice};
 use clap::{Parser, Subcommand, ValueEnum};
-use rbdgen::ddp_cli::{GaitChoice, ModeChoice, ScheduleChoice, ShootingChoice};
 use rbdgen_codegen::{FunctionSet, MimicPolicy};
 use rbdgen_runtime::RootKind;
 use std::path::PathBuf;
@@ -76,10 +76,24 @@ pub(crate) struct ModelArgs {
 
 #[derive(Subcommand)]
 pub(crate) enum Command {
-    /// What a user checks first: bodies, coordinates, masses, contacts.
+    /// What a user checks first: bodies, coordinates, masses, contacts (of
+    /// a URDF, or of a robot shipped in models/ with --robot).
     Info {
-        #[command(flatten)]
-        model: ModelArgs,
+        /// The URDF file (its sidecar NAME.toml beside it is used if present).
+        #[arg(required_unless_present = "robot", conflicts_with = "robot")]
+        urdf: Option<PathBuf>,
+        /// Root joint kind, overriding the sidecar's.
+        #[arg(long, value_enum, conflicts_with = "robot")]
+        root: Option<RootArg>,
+        /// Sidecar file to use instead of the one beside the URDF.
+        #[arg(long, conflicts_with = "robot")]
+        sidecar: Option<PathBuf>,
+        /// `<mimic>` joints: `reject` (default), `independent` or `coupled`.
+        #[arg(long, value_enum, conflicts_with = "robot")]
+        mimic: Option<MimicArg>,
+        /// A robot compiled from models/ (e.g. anymal) instead of a URDF.
+        #[arg(long)]
+        robot: Option<String>,
         /// Print one JSON object (`format` 1) instead of the text table.
         #[arg(long)]
         json: bool,
@@ -147,7 +161,7 @@ pub(crate) enum Command {
         #[arg(
             long,
             value_delimiter = ',',
-            value_parser = clap::builder::PossibleValuesParser::new(rbdgen::bench::FUNCTIONS)
+            value_parser = clap::builder::PossibleValuesParser::new(crate::bench::FUNCTIONS)
         )]
         function: Vec<String>,
         /// Samples per function (the median is reported), 1 to 10000.

@@ -1,16 +1,14 @@
-//! rbdgen: a compiler for rigid-body dynamics derivatives, and its CLI.
+//! rbdgen: the robots shipped in `models/`, compiled into Rust.
 //!
-//! * [`eval`]: every dynamics quantity at one state, as `rbdgen eval` prints it.
-//! * [`info`]: a model's coordinates, bodies, links and contacts as text.
-//! * [`finite`]: the finiteness checks of everything the CLI prints.
-//! * [`pinocchio_export`]: trajectories in Pinocchio's (Crocoddyl's) free-flyer convention.
-//! * [`state_file`]: `{"q", "v"}` state files (the shipped ANYmal's standing state).
-//! * [`robots`]: the models shipped in `models/`, each compiled by build.rs
-//!   into a module (`robots::mini_cheetah`, ...) implementing the runtime's
-//!   `Robot` and `Derivatives` traits with generated straight-line code.
-//! * [`ddp_cli`], [`ddp_bench`], [`ddp_files`], [`ddp_frames`]: the glue of
-//!   `rbdgen ddp` and `rbdgen bench-ddp` around the optimizer crate
-//!   `rbdgen_ddp` (which holds the problems themselves).
+//! * [`robots`]: each model compiled by build.rs into a module
+//!   (`robots::mini_cheetah`, ...) implementing the runtime's `Robot` and
+//!   `Derivatives` traits with generated straight-line code, and the
+//!   models' texts ([`robots::MODELS`]).
+//! * [`with_robot!`]: runs code on a generated robot chosen by name.
+//!
+//! The `rbdgen` command line (`src/main.rs` and its modules: `ddp/`,
+//! `figures/`, `player`, `info`, ...) is private to the binary; the
+//! optimizer is the crate `rbdgen_ddp`.
 //!
 //! # Example: the planar quadruped's bound, optimized
 //!
@@ -47,22 +45,19 @@
 
 include!(concat!(env!("OUT_DIR"), "/dispatch.rs"));
 
+// What the binary is built on and the integration tests, examples and
+// benches link too (evaluation, finiteness checks, state files, the
+// Pinocchio export, function timing): hidden, not an API; none depends on
+// the optimizer.
+#[doc(hidden)]
 pub mod bench;
-pub mod ddp_anymal;
-pub mod ddp_bench;
-pub mod ddp_cli;
-pub mod ddp_files;
-pub mod ddp_frames;
-pub mod ddp_gait;
-pub mod ddp_noise;
-pub mod ddp_output;
+#[doc(hidden)]
 pub mod eval;
-pub mod figures;
+#[doc(hidden)]
 pub mod finite;
-pub mod info;
-pub mod info_json;
+#[doc(hidden)]
 pub mod pinocchio_export;
-pub mod player;
+#[doc(hidden)]
 pub mod state_file;
 
 /// The models shipped in `models/` (URDF + sidecar), validated by build.rs.
@@ -91,6 +86,17 @@ pub mod robots {
         };
         rbdgen_codegen::load_str(m.urdf, &file, &sidecar, None)
             .expect("model validated at build time")
+    }
+
+    /// The URDF effort limits of the actuated joints of `m`, in control
+    /// order (`None` unless every one has a positive one).
+    pub fn effort_limits(m: &ShippedModel) -> Option<Vec<f64>> {
+        model(m)
+            .bodies
+            .iter()
+            .filter(|b| b.actuated)
+            .map(|b| b.effort.filter(|e| *e > 0.0))
+            .collect()
     }
 
     /// The names of the shipped models, comma-separated (for messages).

@@ -37,6 +37,9 @@ pub enum ExportError {
         /// The robot.
         robot: String,
     },
+    /// A robot that is not one of the shipped models.
+    #[error("robot '{0}' is not a shipped model (models/); export a shipped robot")]
+    NotShipped(String),
     /// The URDF text is not XML.
     #[error("the URDF of '{robot}' is not XML: {message}")]
     Xml {
@@ -407,6 +410,10 @@ impl PinocchioLayout {
             convention: CONVENTION.into(),
             names: self.names.clone(),
             nodes: nodes.to_vec(),
+            time: Vec::new(),
+            ground: 0.0,
+            contacts: Vec::new(),
+            active: Vec::new(),
             q: Vec::with_capacity(xs.len()),
             v: Vec::with_capacity(xs.len()),
             u: Vec::with_capacity(us.len()),
@@ -425,6 +432,17 @@ impl PinocchioLayout {
 
 const CONVENTION: &str = "pinocchio.buildModelFromUrdf(urdf, JointModelFreeFlyer()) (fixed root: no root joint): q = [x y z qx qy qz qw, joints], v = [base linear velocity in the base frame, base angular velocity in the base frame, joint rates], u = actuated joints, in Pinocchio's joint order; u = [] at impact nodes";
 
+/// A contact of the exported robot.
+#[derive(Clone, Debug, Serialize)]
+pub struct ExportContact {
+    /// The contact's name (the sidecar's).
+    pub name: String,
+    /// The URDF link the point is fixed in (a frame of Pinocchio's model).
+    pub link: String,
+    /// The point in that link's frame (m).
+    pub point: [f64; 3],
+}
+
 /// The exported file (`rbdgen ddp --export-pinocchio FILE.json`).
 #[derive(Clone, Debug, Serialize)]
 pub struct PinocchioTrajectory {
@@ -436,6 +454,14 @@ pub struct PinocchioTrajectory {
     pub names: Names,
     /// `running` or `impact` per node.
     pub nodes: Vec<String>,
+    /// Time of each state (s), one per node plus one (an impact takes none).
+    pub time: Vec<f64>,
+    /// The ground height (m), the world z the feet land on.
+    pub ground: f64,
+    /// The robot's contacts: name, URDF link (a Pinocchio frame) and point.
+    pub contacts: Vec<ExportContact>,
+    /// Per state, the names of the contacts active there.
+    pub active: Vec<Vec<String>>,
     /// Configurations, one per node plus one.
     pub q: Vec<Vec<f64>>,
     /// Velocities, one per node plus one.

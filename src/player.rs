@@ -395,20 +395,3 @@ pub fn shipped_player<R: ResidualDerivatives>(
         nodes: &nodes,
     })
 }
-
-/// Writes `player.html` of a solve on the shipped robot `robot` into `out`
-/// (the `rbdgen ddp` hook); a [`PlayerError`] is reported as the file that
-/// cannot be written, with the error as its cause.
-pub fn write_player<R: ResidualDerivatives>(
-    s: &DdpSolver<R>,
-    robot: &str,
-    title: &str,
-    out: &std::path::Path,
-) -> Result<(), crate::ddp_cli::DdpCliError> {
-    let path = out.join("player.html");
-    let page = shipped_player(s, robot, title).map_err(|e| crate::ddp_cli::DdpCliError::Write {
-        path: path.clone(),
-        source: std::io::Error::other(e),
-    })?;
-    crate::ddp_cli::write(&path, &page)
-}

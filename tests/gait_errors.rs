@@ -3,7 +3,6 @@
 //! the line (the one marked `# <- error`) with a fix — never a panic —
 //! through the library on the generated planar quadruped.
 
-use rbdgen::ddp_gait::defaults;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::gait_file::{self, GaitFileError, MAX_FILE_BYTES};
 use std::path::{Path, PathBuf};
@@ -103,5 +102,12 @@ fn oversized_and_non_file_inputs_are_refused_before_parsing() {
 fn show_messages() {
     for path in fixtures() {
         println!("{}", error_of(&path));
+    }
+}
+
+/// What `rbdgen ddp --robot NAME --gait` passes: the URDF's effort limits.
+fn defaults(robot: &str) -> rbdgen_ddp::gait_file::Defaults {
+    rbdgen_ddp::gait_file::Defaults {
+        effort_limits: rbdgen::robots::find(robot).and_then(rbdgen::robots::effort_limits),
     }
 }

@@ -10,7 +10,6 @@
 //! no one wrote Rust for (solo12) optimizes to a physical bound.
 
 use nalgebra::DVector;
-use rbdgen::ddp_gait::defaults;
 use rbdgen::robots::mini_cheetah::Generated as Cheetah;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
 use rbdgen::robots::solo12::Generated as Solo12;
@@ -402,4 +401,11 @@ terminal_scale = 1.0
         "{} vs {expected}",
         moved.cost()
     );
+}
+
+/// What `rbdgen ddp --robot NAME --gait` passes: the URDF's effort limits.
+fn defaults(robot: &str) -> rbdgen_ddp::gait_file::Defaults {
+    rbdgen_ddp::gait_file::Defaults {
+        effort_limits: rbdgen::robots::find(robot).and_then(rbdgen::robots::effort_limits),
+    }
 }

@@ -1,4 +1,4 @@
-//! `player.html` (`rbdgen::player`): the page is self-contained and its data
+//! `player.html` (the binary's `player`): the page is self-contained and its data
 //! checked, and in headless Chromium (Debian's `chromium`) it loads without a
 //! script error, follows `?t=` / `?paused=1`, and its screenshots at two times
 //! show the robot (robot-coloured pixels over a robot-sized area) in two
@@ -8,14 +8,21 @@
 //! Without Chromium the browser tests print why and pass, unless
 //! `RBDGEN_REQUIRE_CHROMIUM=1` (CI), where they fail.
 
-use rbdgen::player::{
-    ContactForce, PlayerError, PlayerInput, PlayerNode, player_html, shipped_player,
-};
+// the player is the binary's module: compiled here from its source
+use rbdgen::robots;
+#[path = "../src"]
+#[allow(dead_code)]
+mod src {
+    pub mod player;
+}
 use rbdgen::robots::mini_cheetah::Generated as Cheetah;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::SecondOrder;
 use rbdgen_ddp::problems::mini_cheetah::{self, CheetahSpec};
 use rbdgen_ddp::problems::planar_bound::{self, BoundingSpec, options};
+use src::player::{
+    ContactForce, PlayerError, PlayerInput, PlayerNode, player_html, shipped_player,
+};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};

@@ -3,7 +3,7 @@
 
 use super::joints::steps;
 use super::{COLORS, FigureError, Line, Panel, Phases, png};
-use crate::ddp_files::Run;
+use crate::ddp::files::Run;
 use std::path::Path;
 
 /// `forces.png`: one panel per contact.

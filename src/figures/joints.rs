@@ -3,7 +3,7 @@
 //! (the base's translation, its rotation, each leg).
 
 use super::{COLORS, FigureError, Line, Panel, Phases, png};
-use crate::ddp_files::Run;
+use crate::ddp::files::Run;
 use plotters::prelude::*;
 use std::path::Path;
 

@@ -20,7 +20,7 @@ mod panel;
 
 pub use panel::{Line, Panel};
 
-use crate::ddp_files::{Kind, Run};
+use crate::ddp::files::{Kind, Run};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::Once;

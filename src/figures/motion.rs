@@ -3,8 +3,8 @@
 //! phase, and a marker on every foot (filled: in contact).
 
 use super::{COLORS, FAMILY, FigureError, Ticked, err, label, nice_step, png, ticks};
-use crate::ddp_files::{Kind, Run};
-use crate::ddp_frames::{Side, Stick};
+use crate::ddp::files::{Kind, Run};
+use crate::ddp::frames::{Side, Stick};
 use plotters::prelude::*;
 use std::path::Path;
 

@@ -259,6 +259,16 @@ pub trait RunningCost: Debug + Send + Sync {
     fn check(&self, _nx: usize, _nu: usize, _contacts: &[Axes]) -> Result<(), CostError> {
         Ok(())
     }
+    /// The friction coefficient this term enforces (a friction cone's;
+    /// `None` for other terms), for reports and figures.
+    fn friction(&self) -> Option<f64> {
+        None
+    }
+    /// The torque limits `(lower, upper)` per control this term enforces
+    /// (`None` for other terms), for reports and figures.
+    fn torque_limits(&self) -> Option<(&[f64], &[f64])> {
+        None
+    }
 }
 
 /// A terminal cost term `Φ(x)`. Must not allocate.
@@ -307,6 +317,12 @@ impl RunningCost for CostSum {
     }
     fn check(&self, nx: usize, nu: usize, contacts: &[Axes]) -> Result<(), CostError> {
         self.0.iter().try_for_each(|t| t.check(nx, nu, contacts))
+    }
+    fn friction(&self) -> Option<f64> {
+        self.0.iter().find_map(|t| t.friction())
+    }
+    fn torque_limits(&self) -> Option<(&[f64], &[f64])> {
+        self.0.iter().find_map(|t| t.torque_limits())
     }
 }
 

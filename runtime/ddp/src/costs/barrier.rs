@@ -114,6 +114,9 @@ impl RunningCost for TorqueLimits {
         }
         self.barrier.check("torque limits")
     }
+    fn torque_limits(&self) -> Option<(&[f64], &[f64])> {
+        Some((self.lower.as_slice(), self.upper.as_slice()))
+    }
 }
 
 /// Unilateral contact forces and the linearized friction cone of every
@@ -217,5 +220,8 @@ impl RunningCost for FrictionCone {
             return Err(CostError::BadFriction { mu: self.mu });
         }
         self.barrier.check("friction cone")
+    }
+    fn friction(&self) -> Option<f64> {
+        Some(self.mu)
     }
 }

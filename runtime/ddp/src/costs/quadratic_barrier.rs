@@ -254,6 +254,9 @@ impl RunningCost for LinearFrictionCone {
         }
         self.check_self()
     }
+    fn friction(&self) -> Option<f64> {
+        Some(self.mu)
+    }
 }
 
 #[cfg(test)]

@@ -56,6 +56,19 @@ impl<R: ResidualDerivatives> ShootingProblem<R> {
         self.phases[i].end_state
     }
 
+    /// The friction coefficient the problem's running costs enforce (the
+    /// first phase's friction cone that has one), `None` without a cone.
+    pub fn friction(&self) -> Option<f64> {
+        self.phases.iter().find_map(|p| p.cost.friction())
+    }
+
+    /// The torque limits `(lower, upper)` per control the problem's running
+    /// costs enforce (the first phase's that has them), `None` without.
+    pub fn torque_limits(&self) -> Option<(Vec<f64>, Vec<f64>)> {
+        let (lo, hi) = self.phases.iter().find_map(|p| p.cost.torque_limits())?;
+        Some((lo.to_vec(), hi.to_vec()))
+    }
+
     /// The ground height of the switching constraints.
     pub fn ground_height(&self) -> f64 {
         self.ground

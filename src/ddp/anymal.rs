@@ -4,8 +4,10 @@
 //! `rbdgen bench-ddp --problem anymal-*`: cold solves per mode, optionally
 //! against Crocoddyl FDDP's (`scripts/crocoddyl_eval.py --solve --json`).
 
-use crate::ddp_cli::{Console, DdpCliError, GaitChoice, finite, mode_name, prepare_out, write};
-use crate::ddp_frames::{Side, Stick};
+use crate::ddp::anchor::anchor_numbers;
+use crate::ddp::choice::{GaitChoice, mode_name};
+use crate::ddp::frames::{Side, Stick};
+use crate::ddp::io::{Console, DdpCliError, OutDir, finite, write};
 pub use crate::robots::anymal::Generated as Anymal;
 use rbdgen_ddp::SecondOrder;
 use rbdgen_ddp::problems::anymal;
@@ -110,7 +112,7 @@ fn time_median(reps: usize, mut f: impl FnMut()) -> f64 {
 /// Crocoddyl FDDP's median solve time (ms), iterations and cost from an
 /// anchor JSON (`scripts/crocoddyl_eval.py --solve --json`).
 fn read_fddp(path: &Path) -> Result<(f64, f64, f64), DdpCliError> {
-    let [t, it, c] = crate::ddp_bench::anchor_numbers(
+    let [t, it, c] = anchor_numbers(
         path,
         [
             ("solve_FDDP", "time_ms_median"),
@@ -133,7 +135,7 @@ pub fn bench_anymal(
     anchor: Option<&Path>,
     out: &Path,
 ) -> Result<(), DdpCliError> {
-    prepare_out(out)?;
+    let _held = OutDir::hold(out)?;
     let anchor = anchor.map(|p| read_fddp(p).map(|a| (p, a))).transpose()?;
     let con = Console::default();
     con.line(&format!(

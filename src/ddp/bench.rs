@@ -2,10 +2,12 @@
 //! planar bound, and the Mini Cheetah's cold solve and iteration parts per
 //! mode (the problems and the noise are `rbdgen_ddp::problems`).
 
-use crate::ddp_cli::{
-    Console, DdpCliError, GaitChoice, cheetah_solver, finite, mode_name, prepare_out, report_line,
-    write,
-};
+use crate::ddp::anchor::anchor_numbers;
+use crate::ddp::choice::{GaitChoice, Variant, mode_name};
+use crate::ddp::io::{Console, DdpCliError, OutDir, finite, write};
+use crate::ddp::output::figure;
+use crate::ddp::run::cheetah_solver;
+use crate::ddp::solve::report_line;
 use crate::figures;
 use crate::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::problems::noisy_guess;
@@ -79,7 +81,7 @@ pub struct PlanarBench {
     /// The modes compared.
     pub modes: Vec<SecondOrder>,
     /// The runs' shooting and regularization schedule.
-    pub variant: crate::ddp_cli::Variant,
+    pub variant: Variant,
 }
 
 /// `rbdgen bench-ddp`: the Fig. 3 protocol.
@@ -97,7 +99,7 @@ pub fn bench_planar(b: &PlanarBench, out: &Path) -> Result<(), DdpCliError> {
             fix: "give at least one of mrneac, tensor, none",
         });
     }
-    prepare_out(out)?;
+    let _held = OutDir::hold(out)?;
     let con = Console::default();
     let spec = BoundingSpec::default();
     // the nominal: the paper's method, full AL schedule
@@ -159,14 +161,13 @@ pub fn bench_planar(b: &PlanarBench, out: &Path) -> Result<(), DdpCliError> {
             (mode_name(m), t.map(|r| r.seconds).collect())
         })
         .collect();
-    figures::bench::strip(
-        &out.join("bench_ddp.png"),
-        &format!(
-            "Time per run ({} iterations), planar bounding",
-            b.iterations
-        ),
-        &series,
-    )?;
+    let title = format!(
+        "Time per run ({} iterations), planar bounding",
+        b.iterations
+    );
+    figure(&out.join("bench_ddp.png"), |f| {
+        figures::bench::strip(f, &title, &series)
+    })?;
     con.line(&format!("wrote {}", out.join("bench_ddp.json").display()));
     con.line(&format!(
         "wrote {} (timing comparison like the paper's Fig. 3)",
@@ -385,9 +386,9 @@ pub fn bench_cheetah(
         });
     }
     if gait.is_anymal() {
-        return crate::ddp_anymal::bench_anymal(gait, reps, modes, anchor, out);
+        return crate::ddp::anymal::bench_anymal(gait, reps, modes, anchor, out);
     }
-    prepare_out(out)?;
+    let _held = OutDir::hold(out)?;
     let anchor = anchor.map(read_anchor).transpose()?;
     let con = Console::default();
     let mut rows = Vec::new();
@@ -475,34 +476,4 @@ fn read_anchor(path: &Path) -> Result<(PathBuf, f64, f64, f64), DdpCliError> {
         "bench_bounding.py --json",
     )?;
     Ok((path.to_path_buf(), fddp, ddp, calc))
-}
-
-/// The positive finite numbers `a.b` of an anchor JSON (written by
-/// `producer`), in the order of `keys`.
-pub(crate) fn anchor_numbers<const K: usize>(
-    path: &Path,
-    keys: [(&str, &str); K],
-    producer: &str,
-) -> Result<[f64; K], DdpCliError> {
-    let fail = |message: String| DdpCliError::Anchor {
-        path: path.to_path_buf(),
-        message,
-    };
-    let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
-    let v: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| fail(format!("not JSON: {e}")))?;
-    let mut out = [0.0; K];
-    for (o, (a, b)) in out.iter_mut().zip(keys) {
-        *o = v
-            .get(a)
-            .and_then(|x| x.get(b))
-            .and_then(|x| x.as_f64())
-            .filter(|x| x.is_finite() && *x > 0.0)
-            .ok_or_else(|| {
-                fail(format!(
-                    "no positive number {a}.{b} (expected the output of {producer})"
-                ))
-            })?;
-    }
-    Ok(out)
 }

@@ -9,8 +9,9 @@
 //! tolerance with the gaps closed, and as back when its cost is within
 //! 1e-6 (relative) of the nominal optimum.
 
-use crate::ddp_anymal::{anymal_problem, anymal_solver};
-use crate::ddp_cli::{Console, DdpCliError, GaitChoice, finite, mode_name, prepare_out, write};
+use crate::ddp::anymal::{anymal_problem, anymal_solver};
+use crate::ddp::choice::{GaitChoice, mode_name};
+use crate::ddp::io::{Console, DdpCliError, OutDir, finite, write};
 use rbdgen_ddp::problems::anymal;
 use rbdgen_ddp::{DdpSolver, SecondOrder, Shooting};
 use rbdgen_runtime::util::{Normal, median};
@@ -75,7 +76,7 @@ pub fn anymal_noise(spec: &NoiseSpec<'_>, out: &Path) -> Result<(), DdpCliError>
             });
         }
     }
-    prepare_out(out)?;
+    let _held = OutDir::hold(out)?;
     let con = Console::default();
     // the nominal optimum, full second order from Crocoddyl's warm start
     let mut nominal = anymal_solver(spec.gait, anymal::options(SecondOrder::Mrneac, 200))?;

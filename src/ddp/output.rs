@@ -1,13 +1,18 @@
 //! Every file of one `rbdgen ddp` run, written by [`write_run_files`]: the
 //! trajectory (`trajectory.json`, `trajectory.csv`, see `ddp_files`), the
 //! figures (`joints.png`, `torques.png`, `forces.png`, `convergence.png`,
-//! `motion.png`, see `figures`) and, when asked, the Pinocchio export.
+//! `motion.png`, see `figures`), `player.html` ([`write_player`]) and,
+//! when asked, the Pinocchio export. Each is written atomically (a
+//! temporary file in the folder renamed over its name, see `io`).
 
-use crate::ddp_cli::{DdpCliError, write};
-use crate::ddp_files::{Run, csv, json};
-use crate::ddp_frames::Stick;
+use crate::ddp::files::{Run, csv, json};
+use crate::ddp::frames::Stick;
+use crate::ddp::io::{DdpCliError, WriteFailure, write, write_with};
 use crate::figures::{self, FigureError};
-use crate::pinocchio_export::PinocchioLayout;
+use crate::pinocchio_export::{ExportContact, PinocchioLayout};
+use crate::player::shipped_player;
+use rbdgen_ddp::DdpSolver;
+use rbdgen_runtime::ResidualDerivatives;
 use std::path::{Path, PathBuf};
 
 /// The files a run writes into its output directory, with what they show
@@ -41,23 +46,16 @@ impl From<FigureError> for DdpCliError {
     }
 }
 
-/// The torque limits shown in `torques.png`: the problem's where it
-/// enforces its own (the planar and Mini Cheetah bounds), else the URDF's
+/// The torque limits shown in `torques.png`: `problem`'s where it
+/// enforces its own (`ShootingProblem::torque_limits`), else the URDF's
 /// effort limits.
-pub fn torque_limits(run: &Run) -> Option<(Vec<(f64, f64)>, String)> {
-    use rbdgen_ddp::problems::{mini_cheetah, planar_bound};
-    let nu = run.actuated.len();
-    match run.robot.as_str() {
-        "mini_cheetah" => {
-            let t = mini_cheetah::torque_limits();
-            let l = t.lower.iter().zip(t.upper.iter()).map(|(&a, &b)| (a, b));
-            return Some((l.collect(), "the problem's".into()));
-        }
-        "planar_quadruped" => {
-            let l = planar_bound::TORQUE_LIMIT;
-            return Some((vec![(-l, l); nu], "the problem's".into()));
-        }
-        _ => {}
+pub fn torque_limits(
+    run: &Run,
+    problem: Option<(Vec<f64>, Vec<f64>)>,
+) -> Option<(Vec<(f64, f64)>, String)> {
+    if let Some((lo, hi)) = problem.filter(|(lo, _)| lo.len() == run.actuated.len()) {
+        let l = lo.into_iter().zip(hi).collect();
+        return Some((l, "the problem's".into()));
     }
     let model = crate::robots::find(&run.robot).map(crate::robots::model)?;
     let lim: Vec<(f64, f64)> = run
@@ -78,6 +76,36 @@ pub fn torque_limits(run: &Run) -> Option<(Vec<(f64, f64)>, String)> {
         .then(|| (lim, "URDF effort".into()))
 }
 
+/// A figure drawn into a temporary file, then renamed over `file`.
+pub fn figure(
+    file: &Path,
+    draw: impl FnOnce(&Path) -> Result<(), FigureError>,
+) -> Result<(), DdpCliError> {
+    write_with(file, draw).map_err(|e| match e {
+        WriteFailure::Writer(e) => DdpCliError::Write {
+            path: file.to_path_buf(),
+            source: std::io::Error::other(e.message),
+        },
+        WriteFailure::Io(path, source) => DdpCliError::Write { path, source },
+    })
+}
+
+/// Writes `player.html` of a solve on the shipped robot `robot` to `path`
+/// (a `PlayerError` is reported as the file that cannot be written, with
+/// the error as its cause).
+pub fn write_player<R: ResidualDerivatives>(
+    s: &DdpSolver<R>,
+    robot: &str,
+    title: &str,
+    path: &Path,
+) -> Result<(), DdpCliError> {
+    let page = shipped_player(s, robot, title).map_err(|e| DdpCliError::Write {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e),
+    })?;
+    write(path, &page)
+}
+
 /// Writes every file of a run into `out` (and the Pinocchio export to
 /// `export` with `layout`), returning the paths written with what each
 /// shows, in order. `frames` are the stick figures per node.
@@ -85,7 +113,7 @@ pub fn torque_limits(run: &Run) -> Option<(Vec<(f64, f64)>, String)> {
 /// This is the one place a run's files are written: a new kind of output
 /// goes here, and its name into [`RUN_FILES`]. The last of them,
 /// `player.html`, needs the solver and is written by the caller
-/// ([`crate::player::write_player`]).
+/// ([`write_player`]).
 pub fn write_run_files(
     out: &Path,
     run: &Run,
@@ -103,11 +131,19 @@ pub fn write_run_files(
     write(&file(c.0, c.1), &csv(run))?;
     let model = crate::robots::find(&run.robot).map(crate::robots::model);
     let groups = figures::joints::groups(run, model.as_ref());
-    figures::joints::joints(&file(jp.0, jp.1), run, &groups)?;
-    figures::joints::torques(&file(tp.0, tp.1), run, &groups)?;
-    figures::forces::forces(&file(fp.0, fp.1), run)?;
-    figures::convergence::convergence(&file(cp.0, cp.1), &run.title, &run.history)?;
-    figures::motion::motion(&file(mp.0, mp.1), run, frames, SNAPSHOTS)?;
+    figure(&file(jp.0, jp.1), |f| {
+        figures::joints::joints(f, run, &groups)
+    })?;
+    figure(&file(tp.0, tp.1), |f| {
+        figures::joints::torques(f, run, &groups)
+    })?;
+    figure(&file(fp.0, fp.1), |f| figures::forces::forces(f, run))?;
+    figure(&file(cp.0, cp.1), |f| {
+        figures::convergence::convergence(f, &run.title, &run.history)
+    })?;
+    figure(&file(mp.0, mp.1), |f| {
+        figures::motion::motion(f, run, frames, SNAPSHOTS)
+    })?;
     if let Some((path, layout)) = export {
         let us: Vec<Vec<f64>> = run.us[..run.us.len() - 1]
             .iter()
@@ -117,7 +153,19 @@ pub fn write_run_files(
             .iter()
             .map(|k| k.as_str().to_string())
             .collect();
-        let e = layout.trajectory(&run.robot, &run.xs, &us, &nodes)?;
+        let mut e = layout.trajectory(&run.robot, &run.xs, &us, &nodes)?;
+        e.time = run.time.clone();
+        e.ground = run.ground;
+        e.active = run.active.clone();
+        e.contacts = model
+            .iter()
+            .flat_map(|m| &m.contacts)
+            .map(|c| ExportContact {
+                name: c.name.clone(),
+                link: c.link.clone(),
+                point: c.point,
+            })
+            .collect();
         write(path, &e.to_json()?)?;
         wrote.push((path.to_path_buf(), " (Pinocchio's convention)"));
     }

@@ -2,13 +2,16 @@
 //! read, checked and built into a problem by the library
 //! (`rbdgen_ddp::gait_file`); this module picks the generated robot, adds
 //! what only the CLI knows (the URDF's effort limits), applies the command
-//! line's overrides and hands the solver to `ddp_cli`'s solve-and-write
-//! path (same table, files and output contract as `--problem`).
+//! line's overrides and hands the solver to `solve`'s [`Job`] (same table,
+//! files and output contract as `--problem`).
+//!
+//! Precedence of the solver settings: the command line's option when it is
+//! given, else the gait file's `[solver]` key, else the library's default.
 
-use crate::ddp_cli::{
-    Console, DdpCliError, Job, ScheduleChoice, ShootingChoice, Variant, prepare_file, prepare_out,
-};
-use crate::ddp_frames::{Side, Stick, planar_frames, side_view};
+use crate::ddp::choice::{ScheduleChoice, ShootingChoice, Variant};
+use crate::ddp::frames::{Side, Stick, planar_frames, side_view};
+use crate::ddp::io::{DdpCliError, folder_name};
+use crate::ddp::solve::Job;
 use nalgebra::DVector;
 use rbdgen_ddp::gait_file::{self, Defaults, GaitFile, GaitFileError, physical_checks};
 use rbdgen_ddp::{DdpSolver, SecondOrder};
@@ -30,7 +33,8 @@ pub struct GaitRun<'a> {
     pub shooting: Option<ShootingChoice>,
     /// `--schedule`, overriding the file's.
     pub schedule: Option<ScheduleChoice>,
-    /// `--out` (default `results/<gait file stem>`).
+    /// `--out` (default `results/<gait file stem>`, the stem made a plain
+    /// folder name, see [`folder_name`]).
     pub out: Option<PathBuf>,
     /// No per-iteration table.
     pub quiet: bool,
@@ -62,18 +66,8 @@ pub enum GaitCliError {
 /// What the CLI knows of a shipped robot beyond its traits: the URDF's
 /// effort limits of the actuated joints (`None` unless every one has one).
 pub fn defaults(robot: &str) -> Defaults {
-    let Some(m) = crate::robots::find(robot) else {
-        return Defaults::default();
-    };
-    let model = crate::robots::model(m);
-    let efforts: Option<Vec<f64>> = model
-        .bodies
-        .iter()
-        .filter(|b| b.actuated)
-        .map(|b| b.effort.filter(|e| *e > 0.0))
-        .collect();
     Defaults {
-        effort_limits: efforts,
+        effort_limits: crate::robots::find(robot).and_then(crate::robots::effort_limits),
     }
 }
 
@@ -89,11 +83,8 @@ pub fn run(r: &GaitRun<'_>) -> Result<(), GaitCliError> {
     let file = gait_file::load(r.gait)?;
     file.expect_robot(r.robot)?;
     let out = r.out.clone().unwrap_or_else(|| {
-        let stem = r
-            .gait
-            .file_stem()
-            .map_or("gait".into(), |s| s.to_string_lossy().into_owned());
-        PathBuf::from("results").join(stem)
+        let stem = r.gait.file_stem().map(|s| s.to_string_lossy());
+        PathBuf::from("results").join(folder_name(stem.as_deref().unwrap_or(""), "gait"))
     });
     with_robot!(r.robot, |robot| run_on(robot, &file, r, &out)).unwrap_or_else(|| {
         Err(GaitCliError::UnknownRobot {
@@ -133,20 +124,20 @@ fn run_on<R: ResidualDerivatives + Clone>(
         };
         *o = v.apply(o.clone());
     }
-    prepare_out(out)?;
-    if let Some(f) = r.export {
-        prepare_file(f)?;
+    let state = file
+        .spec
+        .initial
+        .state
+        .as_ref()
+        .map(|f| r.gait.parent().unwrap_or(Path::new("")).join(f.get_ref()));
+    let mut inputs: Vec<(&Path, &str)> = vec![(r.gait, "the gait file")];
+    if let Some(f) = &state {
+        inputs.push((f, "the gait file's initial state file"));
     }
     let mode = gait.options.mode;
-    let con = Console::default();
-    let job = Job {
-        mode,
-        out,
-        quiet: r.quiet,
-        con: con.clone(),
-        export: r.export,
-    };
     let solver = gait.solver().map_err(DdpCliError::from)?;
+    let job = Job::prepare(r.robot, mode, r.quiet, out, r.export, &inputs)?;
+    let con = job.con.clone();
     let name = r.robot;
     let printer = con.clone();
     job.solve_and_write(solver, name, &file.title(), coords, |s| {
@@ -155,7 +146,7 @@ fn run_on<R: ResidualDerivatives + Clone>(
         }
         frames(name, s)
     })?;
-    Ok(con.finish()?)
+    Ok(job.finish()?)
 }
 
 /// The physical checks of the solution, as one line.
