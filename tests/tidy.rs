@@ -275,3 +275,178 @@ fn paths_named_in_doc_comments_exist() {
          or the file): {missing:?}; fix the comment (or the tree)"
     );
 }
+
+/// The module path of a source file under its crate's `src/` (`a/b.rs` and
+/// `a/b/mod.rs` are `[a, b]`; `lib.rs` and `main.rs` are `[]`).
+fn module_path(rel: &Path) -> Vec<String> {
+    let mut parts: Vec<String> = rel
+        .iter()
+        .map(|p| p.to_string_lossy().into_owned())
+        .collect();
+    let last = parts.pop().unwrap_or_default();
+    let stem = last.trim_end_matches(".rs");
+    if !matches!(stem, "mod" | "lib" | "main") || !parts.is_empty() && stem != "mod" {
+        parts.push(stem.to_string());
+    }
+    parts
+}
+
+/// The module paths a file's code (comments skipped) names through
+/// `crate::`, `super::` and `self::`, and through its own child modules,
+/// each with `{a, b::c}` groups expanded one level.
+fn referenced_paths(text: &str, me: &[String]) -> Vec<Vec<String>> {
+    let code: String = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("//"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let children: Vec<String> = code
+        .lines()
+        .filter_map(|l| {
+            let l = l
+                .trim()
+                .trim_start_matches("pub ")
+                .trim_start_matches("pub(crate) ");
+            let name = l.strip_prefix("mod ")?.strip_suffix(';')?;
+            Some(name.trim().to_string())
+        })
+        .collect();
+    // the module a `super::` is relative to
+    let parent: Vec<String> = me[..me.len().saturating_sub(1)].to_vec();
+    let ident = |c: char| c.is_alphanumeric() || c == '_';
+    let mut out = Vec::new();
+    let bytes: Vec<char> = code.chars().collect();
+    let mut i = 0;
+    while i < bytes.len() {
+        if !ident(bytes[i]) || (i > 0 && (ident(bytes[i - 1]) || bytes[i - 1] == ':')) {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i < bytes.len() && ident(bytes[i]) {
+            i += 1;
+        }
+        let word: String = bytes[start..i].iter().collect();
+        let base: Vec<String> = match word.as_str() {
+            "crate" => Vec::new(),
+            "super" => parent.clone(),
+            "self" => me.to_vec(),
+            w if children.iter().any(|c| c == w) => {
+                let mut p = me.to_vec();
+                p.push(w.to_string());
+                out.push(p.clone());
+                continue;
+            }
+            _ => continue,
+        };
+        // the rest of the path: `::a::b` or `::{a::b, c}`
+        let rest: String = bytes[i..].iter().take(400).collect();
+        let Some(rest) = rest.strip_prefix("::") else {
+            continue;
+        };
+        let segs = |s: &str| -> Vec<String> {
+            s.split("::")
+                .map(|p| {
+                    p.trim()
+                        .chars()
+                        .take_while(|&c| ident(c))
+                        .collect::<String>()
+                })
+                .take_while(|p| !p.is_empty() && p != "super")
+                .collect()
+        };
+        if let Some(group) = rest.strip_prefix('{') {
+            let group = group.split('}').next().unwrap_or("");
+            for item in group.split(',') {
+                let mut p = base.clone();
+                p.extend(segs(item));
+                out.push(p);
+            }
+        } else {
+            let mut p = base.clone();
+            p.extend(segs(rest));
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// No two source files of a crate import each other, directly or through
+/// others: every `use crate::...`, `super::...`, `self::...` path of
+/// `src/**/*.rs` is resolved to the file of its longest module prefix, and
+/// the graph of those edges must have no cycle. A module's use of its own
+/// submodules (it declares them) and the crate roots (they declare the
+/// modules) are not edges.
+#[test]
+fn no_import_cycle_between_source_files() {
+    let mut cycles = Vec::new();
+    // the root package (the CLI); codegen's model/sidecar.rs <->
+    // urdf/validate.rs is a known loop outside it
+    for src in ["src"] {
+        let dir = root().join(src);
+        let mut files = Vec::new();
+        rust_files(&dir, &mut files);
+        let modules: Vec<(String, Vec<String>)> = files
+            .iter()
+            .map(|f| {
+                let rel = root().join(f);
+                let rel = rel.strip_prefix(&dir).unwrap().to_path_buf();
+                (f.clone(), module_path(&rel))
+            })
+            .collect();
+        let find = |path: &[String]| -> Option<usize> {
+            (1..=path.len())
+                .rev()
+                .find_map(|n| modules.iter().position(|(_, m)| m.as_slice() == &path[..n]))
+        };
+        let edges: Vec<BTreeSet<usize>> = modules
+            .iter()
+            .map(|(f, me)| {
+                referenced_paths(&read(&root().join(f)), me)
+                    .iter()
+                    .filter_map(|p| find(p))
+                    // a module may use the submodules it declares
+                    .filter(|&j| !modules[j].1.is_empty() && !modules[j].1.starts_with(me))
+                    .collect()
+            })
+            .collect();
+        // depth-first search for a back edge
+        let mut state = vec![0u8; modules.len()];
+        fn visit(
+            v: usize,
+            edges: &[BTreeSet<usize>],
+            state: &mut [u8],
+            stack: &mut Vec<usize>,
+        ) -> Option<Vec<usize>> {
+            state[v] = 1;
+            stack.push(v);
+            for &w in &edges[v] {
+                if state[w] == 1 {
+                    let at = stack.iter().position(|&x| x == w).unwrap();
+                    return Some(stack[at..].to_vec());
+                }
+                if state[w] == 0
+                    && let Some(c) = visit(w, edges, state, stack)
+                {
+                    return Some(c);
+                }
+            }
+            stack.pop();
+            state[v] = 2;
+            None
+        }
+        for v in 0..modules.len() {
+            if state[v] == 0
+                && let Some(c) = visit(v, &edges, &mut state, &mut Vec::new())
+            {
+                let names: Vec<&str> = c.iter().map(|&i| modules[i].0.as_str()).collect();
+                cycles.push(names.join(" -> "));
+                break; // the search state is that of this cycle: one per crate
+            }
+        }
+    }
+    assert!(
+        cycles.is_empty(),
+        "source files import each other in a loop: {cycles:?}; move what both need into a leaf module"
+    );
+}
