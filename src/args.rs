@@ -181,9 +181,11 @@ pub(crate) enum Command {
         )]
         sample_ms: u64,
     },
-    /// Optimizes the planar quadruped's bound (the seed paper's Fig. 3
-    /// problem) with hybrid DDP: prints the iteration table, writes the
-    /// trajectory (JSON, CSV) and figures (SVG) into --out.
+    /// Optimizes a gait with hybrid DDP: a built-in problem (--problem: the
+    /// planar quadruped's bound, the seed paper's Fig. 3, the Mini
+    /// Cheetah's, Crocoddyl's ANYmal gaits) or a gait file on a robot of
+    /// models/ (--robot --gait); prints the iteration table, writes the
+    /// trajectory (JSON, CSV), PNG figures and player.html into --out.
     Ddp {
         /// The problem: planar (the planar quadruped's bound, the seed
         /// paper's Fig. 3), cheetah (the Mini Cheetah's 3D bound) or
@@ -203,7 +205,8 @@ pub(crate) enum Command {
         /// (the baseline) or none (iLQR) [default: mrneac].
         #[arg(long, value_enum)]
         mode: Option<ModeChoice>,
-        /// Iterations per augmented-Lagrangian inner solve [default: 200].
+        /// Iterations per augmented-Lagrangian inner solve. Given, it wins;
+        /// else a gait file's solver.max_iterations; else 200.
         #[arg(long)]
         max_iterations: Option<usize>,
         /// single (rollouts) or multiple (FDDP: node states with gaps; the

@@ -89,9 +89,9 @@ impl<'a> Job<'a> {
         }
         let export = match export {
             Some(file) => {
+                refuse_inputs("--export-pinocchio", file, &all, out, &own)?;
                 let layout = PinocchioLayout::shipped(robot)
                     .unwrap_or_else(|| Err(ExportError::NotShipped(robot.to_string())))?;
-                refuse_inputs("--export-pinocchio", file, &all, out, &own)?;
                 Some((file, layout))
             }
             None => None,
