@@ -4,7 +4,6 @@
 //! `# expect-message:` line if it has one — never a panic — through the
 //! library on the generated planar quadruped.
 
-use rbdgen::ddp_gait::defaults;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::gait_file::{self, GaitFileError, MAX_FILE_BYTES};
 use std::path::{Path, PathBuf};
@@ -167,4 +166,11 @@ baumgarte = [1e6, 1e6]
             && shown.contains("fix: check phases[0].h"),
         "{shown}"
     );
+}
+
+/// What `rbdgen ddp --robot NAME --gait` passes: the URDF's effort limits.
+fn defaults(robot: &str) -> rbdgen_ddp::gait_file::Defaults {
+    rbdgen_ddp::gait_file::Defaults {
+        effort_limits: rbdgen::robots::find(robot).and_then(rbdgen::robots::effort_limits),
+    }
 }
