@@ -28,6 +28,15 @@
 //! and tools; the crate is a build-dependency of robot crates, never linked
 //! into them.
 //!
+//! # Golden module
+//! `tests/golden/pendubot_4.rs.golden` is the exact module [`Builder`]
+//! emits for `models/pendubot_4.urdf` with four lanes
+//! ([`LaneWidth::Four`]; FMA is chosen when the module is compiled, not in
+//! its text), compared byte for byte by `tests/golden.rs`. A change to the
+//! emitted text fails it, naming the first differing lines; re-bless with
+//! `RBDGEN_BLESS=1 cargo test -p rbdgen-codegen --test golden` and commit
+//! the golden file with the change, so review sees the emitted diff.
+//!
 //! ```no_run
 //! use rbdgen_codegen::{GenericRobot, load};
 //! use rbdgen_runtime::Robot;

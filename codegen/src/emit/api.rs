@@ -171,9 +171,10 @@ fn types(set: &FunctionSet) -> TokenStream {
     };
     if set.contains(Function::RneaDerivatives) {
         ts.extend(quote! {
-            /// `∂tau/∂q` and `∂tau/∂v`.
+            /// The Jacobians of `tau = RNEA(q, v, a)`: `∂tau/∂q` and `∂tau/∂v`
+            /// (what `rbdgen_runtime::RneaDerivatives` writes into views).
             #[derive(Clone, Debug, PartialEq)]
-            pub struct RneaDerivatives {
+            pub struct RneaJacobians {
                 /// `∂tau/∂q`.
                 pub dq: Matrix,
                 /// `∂tau/∂v`.
@@ -356,13 +357,13 @@ fn inherent_impl(ty: &proc_macro2::Ident, set: &FunctionSet) -> TokenStream {
     if set.contains(Function::RneaDerivatives) {
         methods.extend(quote! {
                 /// `∂tau/∂q`, `∂tau/∂v`.
-                pub fn rnea_derivatives_fixed(&mut self, q: &Vector, v: &Vector, a: &Vector) -> RneaDerivatives {
+                pub fn rnea_derivatives_fixed(&mut self, q: &Vector, v: &Vector, a: &Vector) -> RneaJacobians {
                     let mut x = [0.0; rnea_derivatives_impl::NI];
                     x[..NV].copy_from_slice(q.as_slice());
                     x[NV..2 * NV].copy_from_slice(v.as_slice());
                     x[2 * NV..].copy_from_slice(a.as_slice());
                     let y = rnea_derivatives_impl::run(&x, &mut self.w);
-                    RneaDerivatives {
+                    RneaJacobians {
                         dq: Matrix::from_column_slice(&y[..NV * NV]),
                         dv: Matrix::from_column_slice(&y[NV * NV..]),
                     }
@@ -480,8 +481,8 @@ fn robot_impl(ty: &proc_macro2::Ident) -> TokenStream {
     }
 }
 
-/// `impl RneaDerivatives` (by path: the module's `RneaDerivatives` is the
-/// fixed-size result struct).
+/// `impl RneaDerivatives` (by path: the module's own result struct is
+/// `RneaJacobians`, the trait's name is not imported).
 fn rnea_derivatives_impl(ty: &proc_macro2::Ident) -> TokenStream {
     quote! {
         impl rbdgen_runtime::RneaDerivatives for #ty {

@@ -3,10 +3,15 @@
 //! (in unoptimized builds a vector statement counting as its lane count),
 //! values crossing chunks in the caller-owned scratch array, single-use
 //! values inlined into their user's expression (to [`MAX_DEPTH`] levels),
-//! `a*b+c` as fused multiply-add. No name from the model reaches this text.
+//! `a*b+c` as fused multiply-add. Model names reach this text only as the
+//! comment text of a [`Layout`] (the module header, and at the top of each
+//! chunk the inputs it reads and the scratch slots it writes and reads).
 
+use super::layout::Layout;
 use crate::compile::lanes::{LaneOut, LaneProgram, VInstr};
 use crate::compile::program::{Op, Operand};
+use std::cell::RefCell;
+use std::collections::BTreeSet;
 use std::fmt::Write;
 
 /// Statements per emitted chunk function.
@@ -23,17 +28,117 @@ pub(super) fn lit(x: f64) -> String {
     if x < 0.0 { format!("({s})") } else { s }
 }
 
-/// Emits `mod NAME_impl { chunks..., run }`; returns (text, statements,
-/// scratch size in `f64`s).
-pub(super) fn emit_program(name: &str, p: &LaneProgram) -> (String, usize, usize) {
-    let ms = p.scalar.instrs.len();
+/// Which nodes become statements, in which chunk, under which local name
+/// (`t{local}`) or scratch slot (`w[slot]`).
+struct Plan {
+    /// Per node, the outputs it is: `(output, lane)`.
+    out_of: Vec<Vec<(usize, u8)>>,
+    /// Per node, whether it is a statement (else inlined into its user).
+    mat: Vec<bool>,
+    /// The statements, in order.
+    order: Vec<usize>,
+    /// Where each chunk starts in `order`, then `order.len()`.
+    starts: Vec<usize>,
+    chunk_of: Vec<usize>,
+    local: Vec<u32>,
+    /// Per node, its scratch slot (`u32::MAX`: none).
+    slot: Vec<u32>,
+    /// Scratch size in `f64`s.
+    nslots: u32,
+}
+
+impl Plan {
+    fn new(nodes: &Nodes) -> Plan {
+        let (out_of, mat) = materialized(nodes);
+        let order: Vec<usize> = (0..mat.len()).filter(|&k| mat[k]).collect();
+        let mut plan = Plan {
+            out_of,
+            mat,
+            order,
+            starts: Vec::new(),
+            chunk_of: Vec::new(),
+            local: Vec::new(),
+            slot: Vec::new(),
+            nslots: 0,
+        };
+        plan.chunk(nodes);
+        plan.assign_slots(nodes);
+        plan
+    }
+
+    fn chunks(&self) -> usize {
+        if self.order.is_empty() {
+            0
+        } else {
+            self.starts.len() - 1
+        }
+    }
+
+    /// Chunks of at most [`CHUNK`] statement weights; in unoptimized builds
+    /// a vector statement weighs its lane count (its temporaries are that
+    /// much wider), which bounds their stack frames as scalar chunks are
+    /// bounded.
+    fn chunk(&mut self, nodes: &Nodes) {
+        let m = self.mat.len();
+        self.chunk_of = vec![usize::MAX; m];
+        self.local = vec![0u32; m];
+        let vector_weight = if optimized() { 1 } else { nodes.p.width };
+        let mut starts = vec![0usize];
+        let mut used = 0usize;
+        for (s, &k) in self.order.iter().enumerate() {
+            let weight = if k < nodes.ms { 1 } else { vector_weight };
+            if used + weight > CHUNK && used > 0 {
+                starts.push(s);
+                used = 0;
+            }
+            used += weight;
+            self.chunk_of[k] = starts.len() - 1;
+            self.local[k] = (s - starts[starts.len() - 1]) as u32;
+        }
+        starts.push(self.order.len());
+        self.starts = starts;
+    }
+
+    /// Which statements are read in another chunk: scratch slots (one `f64`
+    /// for a scalar, `width` for a vector), numbered in order of first use.
+    fn assign_slots(&mut self, nodes: &Nodes) {
+        fn leaves(nodes: &Nodes, mat: &[bool], k: usize, f: &mut impl FnMut(usize)) {
+            nodes.deps(k, &mut |r| {
+                if mat[r] {
+                    f(r)
+                } else {
+                    leaves(nodes, mat, r, f)
+                }
+            });
+        }
+        let mut slot = vec![u32::MAX; self.mat.len()];
+        let mut nslots = 0u32;
+        for &k in &self.order {
+            let c = self.chunk_of[k];
+            leaves(nodes, &self.mat, k, &mut |r| {
+                if self.chunk_of[r] != c && slot[r] == u32::MAX {
+                    slot[r] = nslots;
+                    nslots += if r < nodes.ms { 1 } else { nodes.p.width as u32 };
+                }
+            });
+        }
+        self.slot = slot;
+        self.nslots = nslots;
+    }
+}
+
+/// The outputs each node is (scalars by register, vector lanes by
+/// `(output, lane)`), and whether it is materialized: when shared, an
+/// output, or its inlined tree would be [`MAX_DEPTH`] deep.
+fn materialized(nodes: &Nodes) -> (Vec<Vec<(usize, u8)>>, Vec<bool>) {
+    let (p, ms) = (nodes.p, nodes.ms);
     let m = ms + p.vinstrs.len();
-    let nodes = Nodes { p, ms };
+    // scalar operands the vector code and the outputs read are the scalar
+    // part's outputs; they count as uses through `deps`
     let mut uses = vec![0u32; m];
     for k in 0..m {
         nodes.deps(k, &mut |r| uses[r] += 1);
     }
-    // outputs: scalars by register, vector lanes by (output, lane)
     let mut out_of: Vec<Vec<(usize, u8)>> = vec![Vec::new(); m];
     for (k, o) in p.outputs.iter().enumerate() {
         let r = match *o {
@@ -46,10 +151,6 @@ pub(super) fn emit_program(name: &str, p: &LaneProgram) -> (String, usize, usize
         }
         out_of[r.0].push((k, r.1));
     }
-    // scalar operands the vector code and the outputs read are the scalar
-    // part's outputs; they count as uses through `deps` above
-    // depth of the inlined tree rooted at each node; materialize when shared,
-    // an output, or too deep
     let mut depth = vec![0u32; m];
     let mut mat = vec![false; m];
     for k in 0..m {
@@ -62,64 +163,40 @@ pub(super) fn emit_program(name: &str, p: &LaneProgram) -> (String, usize, usize
         depth[k] = d;
         mat[k] = uses[k] != 1 || !out_of[k].is_empty() || d >= MAX_DEPTH;
     }
-    let order: Vec<usize> = (0..m).filter(|&k| mat[k]).collect();
-    let mut chunk_of = vec![usize::MAX; m];
-    let mut local = vec![0u32; m];
-    // chunks of at most CHUNK statement weights; in unoptimized builds a
-    // vector statement weighs its lane count (its temporaries are that much
-    // wider), which bounds their stack frames as scalar chunks are bounded
-    let vector_weight = if optimized() { 1 } else { p.width };
-    let mut starts = vec![0usize];
-    let mut used = 0usize;
-    for (s, &k) in order.iter().enumerate() {
-        let weight = if k < ms { 1 } else { vector_weight };
-        if used + weight > CHUNK && used > 0 {
-            starts.push(s);
-            used = 0;
-        }
-        used += weight;
-        chunk_of[k] = starts.len() - 1;
-        local[k] = (s - starts[starts.len() - 1]) as u32;
-    }
-    starts.push(order.len());
-    // which materialized values are used in another chunk: scratch slots
-    // (one f64 for a scalar, LANES for a vector)
-    let mut slot = vec![u32::MAX; m];
-    let mut nslots = 0u32;
-    fn leaves(nodes: &Nodes, mat: &[bool], k: usize, f: &mut impl FnMut(usize)) {
-        nodes.deps(k, &mut |r| {
-            if mat[r] {
-                f(r)
-            } else {
-                leaves(nodes, mat, r, f)
-            }
-        });
-    }
-    for &k in &order {
-        let c = chunk_of[k];
-        leaves(&nodes, &mat, k, &mut |r| {
-            if chunk_of[r] != c && slot[r] == u32::MAX {
-                slot[r] = nslots;
-                nslots += if r < ms { 1 } else { p.width as u32 };
-            }
-        });
-    }
+    (out_of, mat)
+}
+
+/// Emits `mod NAME_impl { chunks..., run }` with `layout`'s comments;
+/// returns (text, statements, scratch size in `f64`s).
+pub(super) fn emit_program(name: &str, p: &LaneProgram, layout: &Layout) -> (String, usize, usize) {
+    let nodes = Nodes {
+        p,
+        ms: p.scalar.instrs.len(),
+    };
+    let plan = Plan::new(&nodes);
     let ctx = Ctx {
         nodes,
-        mat: &mat,
-        chunk_of: &chunk_of,
-        local: &local,
-        slot: &slot,
-    };
-    let nchunks = if order.is_empty() {
-        0
-    } else {
-        starts.len() - 1
+        mat: &plan.mat,
+        chunk_of: &plan.chunk_of,
+        local: &plan.local,
+        slot: &plan.slot,
+        seen: RefCell::default(),
     };
     let mut text = String::new();
+    write_module_head(&mut text, name, p, layout);
+    for c in 0..plan.chunks() {
+        write_chunk(&mut text, &ctx, &plan, c, layout);
+    }
+    write_run(&mut text, p, plan.chunks(), layout);
+    (text, plan.order.len(), plan.nslots as usize)
+}
+
+/// The module's opening: attributes, imports, the layout, `NI` and `NO`.
+fn write_module_head(text: &mut String, name: &str, p: &LaneProgram, layout: &Layout) {
     let _ = writeln!(
         text,
-        "\n#[allow(clippy::all, unused_parens, unused_variables, unused_imports, unused_mut)]\n#[rustfmt::skip]\nmod {name}_impl {{\nuse super::fma as m;"
+        "\n#[allow(clippy::all, unused_parens, unused_variables, unused_imports, unused_mut)]\n#[rustfmt::skip]\nmod {name}_impl {{\n{}use super::fma as m;",
+        layout.header(name)
     );
     if !p.vinstrs.is_empty() {
         let _ = writeln!(
@@ -130,44 +207,75 @@ pub(super) fn emit_program(name: &str, p: &LaneProgram) -> (String, usize, usize
     }
     let _ = writeln!(text, "pub(super) const NI: usize = {};", p.scalar.n_inputs);
     let _ = writeln!(text, "pub(super) const NO: usize = {};", p.outputs.len());
+}
+
+/// Chunk `c`: its comment (inputs read, scratch written and read), then one
+/// line per statement with the outputs it is.
+fn write_chunk(text: &mut String, ctx: &Ctx, plan: &Plan, c: usize, layout: &Layout) {
+    let (ms, width) = (ctx.nodes.ms, ctx.nodes.p.width as u32);
+    let mut body = String::new();
     let mut buf = String::new();
-    for c in 0..nchunks {
-        let _ = writeln!(
-            text,
-            "#[inline(never)]\nfn c{c}(x: &[f64; NI], y: &mut [f64; NO], w: &mut [f64; super::NW]) {{"
-        );
-        for &k in &order[starts[c]..starts[c + 1]] {
-            buf.clear();
-            ctx.expr(c, k, true, &mut buf);
-            let name = if k < ms && slot[k] != u32::MAX {
-                // a scalar other chunks read lives in the scratch array only
-                let _ = write!(text, "w[{}]={buf};", slot[k]);
-                format!("w[{}]", slot[k])
-            } else {
-                let _ = write!(text, "let t{}={buf};", local[k]);
-                if slot[k] != u32::MAX {
-                    let _ = write!(text, "vst(w,{},t{});", slot[k], local[k]);
-                }
-                format!("t{}", local[k])
-            };
-            if k < ms {
-                for &(o, _) in &out_of[k] {
-                    let _ = write!(text, "y[{o}]={name};");
-                }
-            } else if !out_of[k].is_empty() {
-                let _ = write!(text, "let a=vx({name});");
-                for &(o, l) in &out_of[k] {
-                    let _ = write!(text, "y[{o}]=a[{l}];");
-                }
+    let mut writes = Vec::new();
+    *ctx.seen.borrow_mut() = Seen::default();
+    for &k in &plan.order[plan.starts[c]..plan.starts[c + 1]] {
+        buf.clear();
+        ctx.expr(c, k, true, &mut buf);
+        let (slot, local) = (plan.slot[k], plan.local[k]);
+        let name = if k < ms && slot != u32::MAX {
+            // a scalar other chunks read lives in the scratch array only
+            writes.push(slot);
+            let _ = write!(body, "w[{slot}]={buf};");
+            format!("w[{slot}]")
+        } else {
+            let _ = write!(body, "let t{local}={buf};");
+            if slot != u32::MAX {
+                writes.extend(slot..slot + width);
+                let _ = write!(body, "vst(w,{slot},t{local});");
             }
-            text.push('\n');
+            format!("t{local}")
+        };
+        if k < ms {
+            for &(o, _) in &plan.out_of[k] {
+                let _ = write!(body, "y[{o}]={name};");
+            }
+        } else if !plan.out_of[k].is_empty() {
+            let _ = write!(body, "let a=vx({name});");
+            for &(o, l) in &plan.out_of[k] {
+                let _ = write!(body, "y[{o}]=a[{l}];");
+            }
         }
-        text.push_str("}\n");
+        body.push('\n');
     }
+    let seen = ctx.seen.take();
+    let inputs: Vec<usize> = seen.inputs.into_iter().collect();
+    let reads: Vec<u32> = seen.reads.into_iter().collect();
     let _ = writeln!(
         text,
-        "/// Runs the function: the outputs, zero where not written.\n#[inline]\npub(super) fn run(x: &[f64; NI], w: &mut [f64; super::NW]) -> [f64; NO] {{\nlet mut y = [0.0; NO];"
+        "#[inline(never)]\nfn c{c}(x: &[f64; NI], y: &mut [f64; NO], w: &mut [f64; super::NW]) {{"
     );
+    text.push_str(&layout.chunk_comment(&inputs, &writes, &reads));
+    text.push_str(&body);
+    text.push_str("}\n");
+}
+
+/// `run`: the chunks in order, then the outputs that are constants or
+/// inputs.
+fn write_run(text: &mut String, p: &LaneProgram, nchunks: usize, layout: &Layout) {
+    let _ = writeln!(
+        text,
+        "/// Runs the function: the outputs, zero where not written.\n#[inline]\npub(super) fn run(x: &[f64; NI], w: &mut [f64; super::NW]) -> [f64; NO] {{"
+    );
+    let copied: BTreeSet<usize> = p
+        .outputs
+        .iter()
+        .filter_map(|o| match o {
+            LaneOut::Scalar(Operand::Input(i)) => Some(*i as usize),
+            _ => None,
+        })
+        .collect();
+    let copied: Vec<usize> = copied.into_iter().collect();
+    text.push_str(&layout.chunk_comment(&copied, &[], &[]));
+    text.push_str("let mut y = [0.0; NO];\n");
     for c in 0..nchunks {
         let _ = writeln!(text, "c{c}(x, &mut y, w);");
     }
@@ -184,7 +292,13 @@ pub(super) fn emit_program(name: &str, p: &LaneProgram) -> (String, usize, usize
         }
     }
     text.push_str("y\n}\n}\n");
-    (text, order.len(), nslots as usize)
+}
+
+/// The inputs and other chunks' scratch slots a chunk's expressions read.
+#[derive(Default)]
+struct Seen {
+    inputs: BTreeSet<usize>,
+    reads: BTreeSet<u32>,
 }
 
 /// Whether the code is compiled with optimizations: cargo's `OPT_LEVEL` of
@@ -245,6 +359,8 @@ struct Ctx<'a> {
     chunk_of: &'a [usize],
     local: &'a [u32],
     slot: &'a [u32],
+    /// What the chunk being written reads (for its comment).
+    seen: RefCell<Seen>,
 }
 
 impl Ctx<'_> {
@@ -263,6 +379,7 @@ impl Ctx<'_> {
         match o {
             Operand::Const(v) => out.push_str(&lit(v)),
             Operand::Input(i) => {
+                self.seen.borrow_mut().inputs.insert(i as usize);
                 let _ = write!(out, "x[{i}]");
             }
             Operand::Reg(r) => self.reg(chunk, r as usize, out),
@@ -305,8 +422,14 @@ impl Ctx<'_> {
             debug_assert_eq!(self.chunk_of[r], chunk);
             let _ = write!(out, "t{}", self.local[r]);
         } else if vector {
-            let _ = write!(out, "vl(w,{})", self.slot[r]);
+            let s = self.slot[r];
+            let width = self.nodes.p.width as u32;
+            self.seen.borrow_mut().reads.extend(s..s + width);
+            let _ = write!(out, "vl(w,{s})");
         } else {
+            if self.chunk_of[r] != chunk {
+                self.seen.borrow_mut().reads.insert(self.slot[r]);
+            }
             let _ = write!(out, "w[{}]", self.slot[r]);
         }
     }

@@ -10,16 +10,22 @@
 //! no function over [`CHUNK`] statements; values crossing chunk boundaries
 //! live in a caller-owned scratch array; single-use values are inlined into
 //! their user's expression; each function's chunks sit in their own module.
+//! Each module's header names its input vectors and output blocks by index
+//! range, and each chunk opens with the inputs it reads (`x[5] v.joint2`)
+//! and the scratch slots it writes and reads ([`layout`]): comments only,
+//! the operations are the same.
 
 use crate::compile::functions::{self, Function};
 use crate::compile::lanes::{EmittedOps, LaneProgram, LaneWidth};
 use crate::compile::program::OpCounts;
 use crate::dynamics::algo;
 use crate::model::Model;
+use layout::Layout;
 use std::fmt::Write;
 
 mod api;
 mod bodies;
+mod layout;
 pub mod names;
 pub mod select;
 mod task_api;
@@ -96,7 +102,7 @@ pub fn generate_opts(
             None => LaneProgram::scalar_only(scalar),
         };
         emitted.push((f, p.emitted()));
-        let (text, stmts, w) = bodies::emit_program(f.name(), &p);
+        let (text, stmts, w) = bodies::emit_program(f.name(), &p, &Layout::new(model, f));
         statements.push((f, stmts));
         nw = nw.max(w);
         bodies.push_str(&text);

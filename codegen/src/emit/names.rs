@@ -19,7 +19,7 @@ const KEYWORDS: [&str; 51] = [
 
 /// Type-namespace names a generated module defines, imports or relies on
 /// from the prelude: the robot type must not be one of them.
-const TYPE_NAMES: [&str; 33] = [
+const TYPE_NAMES: [&str; 34] = [
     "Self",
     "Generated",
     "Vector",
@@ -27,6 +27,7 @@ const TYPE_NAMES: [&str; 33] = [
     "Matrix",
     "ContactMatrix",
     "RneaDerivatives",
+    "RneaJacobians",
     "MrneacGradient",
     "MrneacHessian",
     "DMatrixViewMut",
