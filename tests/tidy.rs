@@ -6,12 +6,46 @@
 //! * Every model shipped in `models/` is named in the README and in the code
 //!   map's `models/` row.
 //! * No source file outside tests and generated code is over the size budget.
+//! * No hand-written function (tests aside) is over [`MAX_FN_LINES`] lines,
+//!   but those in [`ALLOWED_LONG`], each of which must still be over it.
+
+#[path = "tidy/fn_extents.rs"]
+mod fn_extents;
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 /// Lines a hand-written source file may have (tests aside).
 const MAX_SOURCE_LINES: usize = 600;
+
+/// Lines a hand-written function may have, from `fn` to its closing brace.
+const MAX_FN_LINES: usize = 150;
+
+/// Functions over [`MAX_FN_LINES`] that are being split: `(file, function)`.
+/// These entries are to be removed: delete one when its function is split;
+/// the test fails while an entry is no longer over the limit (or gone), so
+/// the list only shrinks. Never add to it.
+const ALLOWED_LONG: &[(&str, &str)] = &[
+    ("codegen/src/model/sidecar.rs", "parse_sidecar"),
+    ("codegen/src/urdf/precheck.rs", "check_elements"),
+    ("runtime/ddp/src/gait_file/build.rs", "build_problem"),
+    ("src/eval.rs", "evaluate_with"),
+    ("src/main.rs", "run"),
+];
+
+/// Where the function-length rule applies: these folders' hand-written
+/// sources (`runtime/` only under a `src/` folder), tests and build output
+/// aside.
+const FN_RULE_DIRS: [&str; 8] = [
+    "src/",
+    "codegen/src/",
+    "runtime/",
+    "embed/",
+    "scaling/",
+    "benches/",
+    "examples/",
+    "build.rs",
+];
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -274,4 +308,71 @@ fn paths_named_in_doc_comments_exist() {
         "doc comments name paths that do not exist (relative to the repository, the crate \
          or the file): {missing:?}; fix the comment (or the tree)"
     );
+}
+
+/// The sources the function-length rule reads: [`FN_RULE_DIRS`], without
+/// tests (`tests/` folders, `tests.rs`, `*_tests.rs`).
+fn fn_rule_sources() -> Vec<String> {
+    all_sources()
+        .into_iter()
+        .filter(|f| FN_RULE_DIRS.iter().any(|d| f.starts_with(d)))
+        .filter(|f| !f.starts_with("runtime/") || f.contains("/src/"))
+        .filter(|f| !f.starts_with("tests/") && !f.contains("/tests/"))
+        .filter(|f| {
+            let stem = Path::new(f).file_stem().and_then(|s| s.to_str()).unwrap_or("");
+            stem != "tests" && !stem.ends_with("_tests")
+        })
+        .collect()
+}
+
+#[test]
+fn no_function_is_over_budget() {
+    let mut over = Vec::new();
+    let mut still_long = BTreeSet::new();
+    for file in fn_rule_sources() {
+        for f in fn_extents::fn_extents(&read(&root().join(&file))) {
+            if f.lines() <= MAX_FN_LINES {
+                continue;
+            }
+            if ALLOWED_LONG.contains(&(file.as_str(), f.name.as_str())) {
+                still_long.insert((file.clone(), f.name.clone()));
+            } else {
+                over.push(format!("{file}: fn {} (line {}, {} lines)", f.name, f.first, f.lines()));
+            }
+        }
+    }
+    assert!(
+        over.is_empty(),
+        "functions over {MAX_FN_LINES} lines (split them into named steps): {over:?}"
+    );
+    let stale: Vec<String> = ALLOWED_LONG
+        .iter()
+        .filter(|(file, name)| !still_long.contains(&(file.to_string(), name.to_string())))
+        .map(|(file, name)| format!("{file}: fn {name}"))
+        .collect();
+    assert!(
+        stale.is_empty(),
+        "tests/tidy.rs's ALLOWED_LONG names functions that are no longer over {MAX_FN_LINES} \
+         lines (or no longer exist): {stale:?}; remove these entries"
+    );
+}
+
+#[test]
+fn the_function_rule_reads_the_named_folders_without_tests() {
+    let files = fn_rule_sources();
+    for expected in [
+        "src/main.rs",
+        "codegen/src/emit/bodies.rs",
+        "runtime/src/robot.rs",
+        "runtime/ddp/src/solver/mod.rs",
+        "build.rs",
+    ] {
+        assert!(files.iter().any(|f| f == expected), "{expected} not read: {files:?}");
+    }
+    for f in &files {
+        assert!(
+            !f.contains("/tests/") && !f.ends_with("tests.rs") && !f.starts_with("tests/"),
+            "{f} is a test"
+        );
+    }
 }
