@@ -319,7 +319,10 @@ fn fn_rule_sources() -> Vec<String> {
         .filter(|f| !f.starts_with("runtime/") || f.contains("/src/"))
         .filter(|f| !f.starts_with("tests/") && !f.contains("/tests/"))
         .filter(|f| {
-            let stem = Path::new(f).file_stem().and_then(|s| s.to_str()).unwrap_or("");
+            let stem = Path::new(f)
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("");
             stem != "tests" && !stem.ends_with("_tests")
         })
         .collect()
@@ -337,7 +340,12 @@ fn no_function_is_over_budget() {
             if ALLOWED_LONG.contains(&(file.as_str(), f.name.as_str())) {
                 still_long.insert((file.clone(), f.name.clone()));
             } else {
-                over.push(format!("{file}: fn {} (line {}, {} lines)", f.name, f.first, f.lines()));
+                over.push(format!(
+                    "{file}: fn {} (line {}, {} lines)",
+                    f.name,
+                    f.first,
+                    f.lines()
+                ));
             }
         }
     }
@@ -367,7 +375,10 @@ fn the_function_rule_reads_the_named_folders_without_tests() {
         "runtime/ddp/src/solver/mod.rs",
         "build.rs",
     ] {
-        assert!(files.iter().any(|f| f == expected), "{expected} not read: {files:?}");
+        assert!(
+            files.iter().any(|f| f == expected),
+            "{expected} not read: {files:?}"
+        );
     }
     for f in &files {
         assert!(

@@ -123,7 +123,10 @@ fn first_difference_names_the_line_and_shows_both_sides() {
     assert!(d.starts_with("first difference at line 2"), "{d}");
     assert!(d.contains("2 | b") && d.contains("2 | B"), "{d}");
     let d = first_difference("a\n", "a\nextra\n").expect("differs");
-    assert!(d.contains("line 2") && d.contains("(end of text)") && d.contains("extra"), "{d}");
+    assert!(
+        d.contains("line 2") && d.contains("(end of text)") && d.contains("extra"),
+        "{d}"
+    );
     let d = first_difference("a\n", "a").expect("differs");
     assert!(d.contains("line 2"), "{d}");
 }
@@ -159,7 +162,10 @@ fn unnamed_inputs(source: &str) -> Vec<String> {
                 let entry = format!("x[{index}]");
                 // a named entry is `x[i] label`
                 let labelled = rest[end + 1..].starts_with(' ')
-                    && rest[end + 1..].chars().nth(1).is_some_and(|c| c.is_alphabetic());
+                    && rest[end + 1..]
+                        .chars()
+                        .nth(1)
+                        .is_some_and(|c| c.is_alphabetic());
                 if comment && labelled {
                     named.push(entry);
                 } else if !comment {
@@ -201,7 +207,10 @@ fn the_layout_check_catches_an_unnamed_input() {
 #[test]
 fn no_generated_item_shadows_a_runtime_trait() {
     let src = emitted("pendubot_4").generated.source;
-    let mut names: Vec<&str> = RuntimeTrait::ALL.into_iter().map(RuntimeTrait::name).collect();
+    let mut names: Vec<&str> = RuntimeTrait::ALL
+        .into_iter()
+        .map(RuntimeTrait::name)
+        .collect();
     names.extend(["Robot", "Derivatives"]);
     for name in names {
         for item in ["struct", "enum", "type", "trait", "fn", "const"] {

@@ -188,9 +188,7 @@ fn lex(src: &str) -> Vec<Token> {
                 }
             }
             _ if c.is_ascii_digit() => {
-                while cur
-                    .peek(0)
-                    .is_some_and(|c| c.is_alphanumeric() || c == '_')
+                while cur.peek(0).is_some_and(|c| c.is_alphanumeric() || c == '_')
                     || (cur.peek(0) == Some('.') && cur.peek(1).is_some_and(|d| d.is_ascii_digit()))
                 {
                     cur.bump();
@@ -291,17 +289,18 @@ pub fn fn_extents(src: &str) -> Vec<FnExtent> {
             i = next;
             continue;
         }
-        if let (true, Some(Tok::Ident(name))) =
-            (is_ident(toks.get(i), "fn"), toks.get(i + 1).map(|t| &t.tok))
-        {
-            if let Some(open) = body_start(&toks, i + 2) {
-                let close = matching(&toks, open);
-                out.push(FnExtent {
-                    name: name.clone(),
-                    first: toks[i].line,
-                    last: toks[close].line,
-                });
-            }
+        let name = match toks.get(i + 1).map(|t| &t.tok) {
+            Some(Tok::Ident(name)) if is_ident(toks.get(i), "fn") => Some(name),
+            _ => None,
+        };
+        // only after `fn NAME`: the body search scans ahead
+        if let Some((name, open)) = name.and_then(|n| Some((n, body_start(&toks, i + 2)?))) {
+            let close = matching(&toks, open);
+            out.push(FnExtent {
+                name: name.clone(),
+                first: toks[i].line,
+                last: toks[close].line,
+            });
         }
         i += 1;
     }
@@ -389,7 +388,13 @@ fn b() {}
 
     #[test]
     fn unterminated_input_does_not_panic() {
-        for src in ["fn a() { \"", "fn a() { /* ", "fn a() { '", "fn a() { r#\"", "fn a() {"] {
+        for src in [
+            "fn a() { \"",
+            "fn a() { /* ",
+            "fn a() { '",
+            "fn a() { r#\"",
+            "fn a() {",
+        ] {
             let _ = fn_extents(src);
         }
     }

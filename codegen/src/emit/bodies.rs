@@ -118,7 +118,11 @@ impl Plan {
             leaves(nodes, &self.mat, k, &mut |r| {
                 if self.chunk_of[r] != c && slot[r] == u32::MAX {
                     slot[r] = nslots;
-                    nslots += if r < nodes.ms { 1 } else { nodes.p.width as u32 };
+                    nslots += if r < nodes.ms {
+                        1
+                    } else {
+                        nodes.p.width as u32
+                    };
                 }
             });
         }

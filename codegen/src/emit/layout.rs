@@ -93,7 +93,8 @@ impl Layout {
         wrap(&mut text, "outputs", &outputs);
         text.push_str(
             "// a matrix block is column-major: entry (i, j) of a block at y[s..] is y[s + i + rows*j].\n\
-             // w: scratch shared by all functions; each chunk says which w[..] it writes and reads.\n",
+             // w: scratch shared by all functions, values one chunk computes and later ones read;\n\
+             //   each chunk lists the w[..] it writes and reads.\n",
         );
         text
     }
@@ -112,15 +113,11 @@ impl Layout {
         if !entries.is_empty() {
             wrap(&mut text, "reads", &entries);
         }
-        if !writes.is_empty() || !reads.is_empty() {
-            let mut parts = Vec::new();
-            if !writes.is_empty() {
-                parts.push(format!("writes {}", ranges(writes)));
-            }
-            if !reads.is_empty() {
-                parts.push(format!("reads {}", ranges(reads)));
-            }
-            wrap(&mut text, "scratch:", &parts);
+        if !writes.is_empty() {
+            wrap(&mut text, "scratch: writes", &ranges(writes));
+        }
+        if !reads.is_empty() {
+            wrap(&mut text, "scratch: reads", &ranges(reads));
         }
         text
     }
@@ -146,7 +143,7 @@ fn wrap(text: &mut String, head: &str, items: &[String]) {
 }
 
 /// Sorted slots as `w[a..b]` ranges and single `w[s]`s.
-fn ranges(slots: &[u32]) -> String {
+fn ranges(slots: &[u32]) -> Vec<String> {
     let mut sorted = slots.to_vec();
     sorted.sort_unstable();
     sorted.dedup();
@@ -166,7 +163,7 @@ fn ranges(slots: &[u32]) -> String {
         });
         k += 1;
     }
-    out.join(" ")
+    out
 }
 
 #[cfg(test)]
@@ -175,8 +172,11 @@ mod tests {
 
     #[test]
     fn ranges_merge_consecutive_slots() {
-        assert_eq!(ranges(&[7, 0, 1, 2, 5, 9, 8]), "w[0..3] w[5] w[7..10]");
-        assert_eq!(ranges(&[3]), "w[3]");
+        assert_eq!(
+            ranges(&[7, 0, 1, 2, 5, 9, 8]),
+            ["w[0..3]", "w[5]", "w[7..10]"]
+        );
+        assert_eq!(ranges(&[3, 3]), ["w[3]"]);
     }
 
     #[test]
@@ -184,7 +184,10 @@ mod tests {
         let items: Vec<String> = (0..40).map(|i| format!("x[{i}] q.joint{i}")).collect();
         let mut text = String::new();
         wrap(&mut text, "reads", &items);
-        assert!(text.lines().all(|l| l.len() <= WIDTH && l.starts_with("// ")));
+        assert!(
+            text.lines()
+                .all(|l| l.len() <= WIDTH && l.starts_with("// "))
+        );
         for item in &items {
             assert!(text.contains(item.as_str()), "{item} missing from {text}");
         }
