@@ -7,7 +7,7 @@
 //! Cases: `NAME.urdf` is loaded with `NAME.toml` beside it when there is one;
 //! a `NAME.toml` without a `NAME.urdf` is a broken sidecar, loaded with the
 //! valid `sidecar_base.urdf`. A case that loads expects `ok: ...`, a summary
-//! of the model. What cannot be a file stays a test here: missing files,
+//! of the model, then its load warnings. What cannot be a file stays a test here: missing files,
 //! numeric tolerance boundaries, and the no-panic mutation test over real
 //! URDFs (huge generated inputs are in `loader_errors.rs`).
 
@@ -53,17 +53,21 @@ fn outcome(case: &Path) -> String {
     text.replace(&root, "") + "\n"
 }
 
-/// A loaded model in one line.
+/// A loaded model in one line, then its load warnings, one a line.
 fn summary(m: &Model) -> String {
     let names: Vec<&str> = m.bodies.iter().map(|b| b.joint_name.as_str()).collect();
-    format!(
+    let mut s = format!(
         "ok: {} coordinates ({}), {} links, total mass {}, {} contacts",
         m.nv(),
         names.join(", "),
         m.links.len(),
         m.total_mass(),
         m.contacts.len()
-    )
+    );
+    for w in &m.warnings {
+        s.push_str(&format!("\n{w}"));
+    }
+    s
 }
 
 /// The cases in `dir`: every `.urdf`, and every `.toml` without a `.urdf`

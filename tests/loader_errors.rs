@@ -2,7 +2,9 @@
 //! fix: robots without coordinates (D1), deeply nested XML (D2), masses and
 //! lengths whose dynamics cannot be represented (D3), duplicate coordinate
 //! names (D4), quadratic parsing (D9), silently dropped joint limits and the
-//! line of end-of-file XML errors (D11).
+//! line of end-of-file XML errors (D11); bounded chains of mimics (issue 8),
+//! Bullet's inverted limits and repeated elements read as urdfdom does
+//! (issue 13).
 //!
 //! Inputs that are too large to keep as files are generated here; every
 //! other broken input is a file under `tests/fixtures/bad/` (see
@@ -344,13 +346,9 @@ fn d9_four_megabytes_of_materials_load_in_linear_time() {
 // ------------------------------------------------------------------ D11
 
 #[test]
-fn d11_inverted_limits_and_negative_effort_or_velocity_are_reported() {
+fn d11_negative_effort_or_velocity_are_reported() {
     let base = one_link("1", "0 0 0", "0.1");
     for (limit, what) in [
-        (
-            r#"<limit lower="1" upper="-1" effort="1" velocity="1"/>"#,
-            "lower",
-        ),
         (
             r#"<limit lower="-1" upper="1" effort="-1" velocity="1"/>"#,
             "effort",
@@ -375,6 +373,59 @@ fn d11_inverted_limits_and_negative_effort_or_velocity_are_reported() {
     }
 }
 
+/// Issue 13: what urdfdom and Bullet load, rbdgen loads the same way, with a
+/// warning naming what was taken.
+#[test]
+fn issue13_inverted_limits_and_repeated_children_load_as_urdfdom_reads_them() {
+    let base = one_link("1", "0 0 0", "0.1");
+    let limit = r#"<limit lower="-1" upper="1" effort="1" velocity="1"/>"#;
+    // lower > upper: no position limit (Bullet), effort and velocity kept
+    let text = base.replace(
+        limit,
+        r#"<limit lower="1" upper="-1" effort="3" velocity="2"/>"#,
+    );
+    let m = load(&text, RootKind::Fixed).unwrap();
+    assert_eq!(m.bodies[0].limits, None);
+    assert_eq!(
+        (m.bodies[0].effort, m.bodies[0].velocity),
+        (Some(3.0), Some(2.0))
+    );
+    assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
+    let w = m.warnings[0].to_string();
+    assert!(
+        w.starts_with("warning: robot.urdf:8: joint 'j' <limit>: lower = 1"),
+        "{w}"
+    );
+    assert!(w.contains("no position limit"), "{w}");
+    // repeated children: the first of each, the rest not even read
+    let axis = r#"<axis xyz="0 0 1"/>"#;
+    let text = base
+        .replace(
+            axis,
+            &format!(r#"{axis}<axis xyz="1 0 0"/><axis xyz="0 abc"/>"#),
+        )
+        .replace(
+            limit,
+            &format!(r#"{limit}<limit lower="-3" upper="nan" effort="1" velocity="1"/>"#),
+        )
+        .replace(
+            r#"<mass value="1"/>"#,
+            r#"<mass value="1"/><mass value="-5"/>"#,
+        );
+    let m = load(&text, RootKind::Fixed).unwrap();
+    assert_eq!(m.bodies[0].joint.axis(), [0.0, 0.0, 1.0]);
+    assert_eq!(m.bodies[0].limits, Some([-1.0, 1.0]));
+    assert_eq!(m.total_mass(), 1.0);
+    let shown: Vec<String> = m.warnings.iter().map(|w| w.to_string()).collect();
+    assert_eq!(shown.len(), 4, "{shown:#?}");
+    for (w, tag) in shown.iter().zip(["<axis>", "<axis>", "<limit>", "<mass>"]) {
+        assert!(
+            w.contains(&format!("more than one {tag}; the first (line")),
+            "{w}"
+        );
+    }
+}
+
 #[test]
 fn d11_end_of_file_xml_error_gives_the_last_line() {
     let text = "<robot name=\"r\">\n  <link name=\"base\"/>\n  <link name=\"arm\">\n";
@@ -384,4 +435,56 @@ fn d11_end_of_file_xml_error_gives_the_last_line() {
         msg.starts_with("error: robot.urdf:4: ") || msg.starts_with("error: robot.urdf:3: "),
         "{msg}"
     );
+}
+
+// ------------------------------------------------------------------ issue 8
+
+/// A chain of `n` revolute joints, each after the first mimicking the one
+/// before with `multiplier`.
+fn mimic_chain(n: usize, multiplier: &str) -> String {
+    let mut s = String::from("<robot name=\"chain\">\n  <link name=\"l0\"/>\n");
+    for k in 1..=n {
+        let mimic = if k > 1 {
+            format!("<mimic joint=\"j{}\" multiplier=\"{multiplier}\"/>", k - 1)
+        } else {
+            String::new()
+        };
+        s.push_str(&format!(
+            "  <joint name=\"j{k}\" type=\"revolute\"><parent link=\"l{}\"/><child link=\"l{k}\"/><axis xyz=\"0 0 1\"/>{mimic}<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>\n  <link name=\"l{k}\"><inertial><origin xyz=\"0.1 0 0\"/><mass value=\"1\"/><inertia ixx=\"0.1\" ixy=\"0\" ixz=\"0\" iyy=\"0.1\" iyz=\"0\" izz=\"0.1\"/></inertial></link>\n",
+            k - 1
+        ));
+    }
+    s.push_str("</robot>\n");
+    s
+}
+
+#[test]
+fn issue8_composed_mimic_multipliers_are_bounded_along_a_chain() {
+    use rbdgen_codegen::MimicPolicy;
+    let with = |mimic| Sidecar {
+        mimic,
+        ..Sidecar::default()
+    };
+    for (n, multiplier, bad) in [(20, "1e4", "j3"), (20, "-1e-3", "j4"), (12, "0.5", "")] {
+        let text = mimic_chain(n, multiplier);
+        let path = Path::new(FILE);
+        let coupled = load_str(&text, path, &with(MimicPolicy::Coupled), None);
+        if bad.is_empty() {
+            // 0.5^11 = 4.9e-4 stays in range
+            let m = coupled.unwrap_or_else(|e| panic!("{multiplier}: {e}"));
+            assert_eq!(m.nv(), 1);
+        } else {
+            let e = coupled.expect_err(multiplier);
+            // reported once, at the first joint beyond the bounds
+            assert_eq!(e.problems.len(), 1, "{e}");
+            let msg = e.to_string();
+            assert!(
+                msg.contains(&format!("joint '{bad}' <mimic joint=")) && msg.contains("composed"),
+                "{msg}"
+            );
+        }
+        // independent coordinates compose nothing: each <mimic> is in range
+        let m = load_str(&text, path, &with(MimicPolicy::Independent), None).unwrap();
+        assert_eq!(m.nv(), n);
+    }
 }

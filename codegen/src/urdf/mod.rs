@@ -145,11 +145,14 @@ pub fn load_str(
     }
     let lines = ElementLines::new(&doc, &index);
     let pre = precheck::check_elements(&doc, &index, file);
-    if !pre.is_empty() {
-        return Err(ModelError { problems: pre });
+    if !pre.problems.is_empty() {
+        return Err(ModelError {
+            problems: pre.problems,
+        });
     }
-    // 2. blank what dynamics never reads, keeping line numbers; urdf-rs
-    let stripped = precheck::strip(&doc, text);
+    // 2. blank what dynamics never reads and the repeated elements dropped,
+    // keeping line numbers; urdf-rs
+    let stripped = precheck::strip(&doc, text, &pre.dropped);
     let mut robot = urdf_rs::read_from_string(&stripped).map_err(|e| {
         ModelError::single(err(
             None,
@@ -163,7 +166,7 @@ pub fn load_str(
         file,
         lines: &lines,
         problems: Vec::new(),
-        warnings: Vec::new(),
+        warnings: pre.warnings,
         projected: Vec::new(),
     };
     let root = validate::validate(&robot, sidecar, &mut ck).map(str::to_string);

@@ -6,8 +6,9 @@
 //! kept) and the element checks urdf-rs would get wrong or report without a
 //! line.
 
-use crate::model::error::{Diagnostic, DiagnosticKind};
+use crate::model::error::{Diagnostic, DiagnosticKind, Warning};
 use std::collections::HashMap;
+use std::ops::Range;
 use std::path::Path;
 
 /// Largest URDF file accepted, in bytes (64 MiB; real URDFs are below a few
@@ -129,10 +130,18 @@ pub(super) fn scan(text: &str, file: &Path, lines: &LineIndex) -> Result<(), Dia
     Ok(())
 }
 
-/// `text` with the elements dynamics never reads blanked out (every byte but
-/// newlines becomes a space), so line numbers stay true.
-pub(super) fn strip(doc: &roxmltree::Document<'_>, text: &str) -> String {
+/// `text` with the elements dynamics never reads and the `dropped` ranges
+/// (repeated elements) blanked out (every byte but newlines becomes a space),
+/// so line numbers stay true.
+pub(super) fn strip(doc: &roxmltree::Document<'_>, text: &str, dropped: &[Range<usize>]) -> String {
     let mut stripped = text.as_bytes().to_vec();
+    for r in dropped {
+        for b in &mut stripped[r.clone()] {
+            if *b != b'\n' {
+                *b = b' ';
+            }
+        }
+    }
     let mut blank_until = 0;
     for node in doc.descendants().filter(|n| n.is_element()) {
         let r = node.range();
@@ -223,11 +232,17 @@ impl ElementLines {
     }
 }
 
-/// Problems found by [`check_elements`], with the line of each element.
-struct Precheck<'t> {
+/// What [`check_elements`] found: problems, warnings and the repeated
+/// elements dropped (byte ranges, blanked by [`strip`]).
+pub(super) struct Precheck<'t> {
     file: &'t Path,
     lines: &'t LineIndex,
-    problems: Vec<Diagnostic>,
+    /// The problems, each with the line of its element.
+    pub(super) problems: Vec<Diagnostic>,
+    /// What was accepted with a change (repeated elements dropped).
+    pub(super) warnings: Vec<Warning>,
+    /// Byte ranges of the repeated elements urdf-rs must not see.
+    pub(super) dropped: Vec<Range<usize>>,
 }
 
 type XmlNode<'a, 'i> = roxmltree::Node<'a, 'i>;
@@ -243,7 +258,9 @@ impl Precheck<'_> {
     fn bad(&mut self, n: XmlNode, message: String) {
         self.push(n, DiagnosticKind::Urdf { message });
     }
-    /// The single `<tag>` child of `n`, if any (a repeated one is reported).
+    /// The first `<tag>` child of `n`, if any. urdfdom reads only the first
+    /// (`FirstChildElement`) of every child it parses, so a repeated one is
+    /// dropped as there, with a warning naming what was taken.
     fn once<'a, 'i>(
         &mut self,
         n: XmlNode<'a, 'i>,
@@ -253,11 +270,19 @@ impl Precheck<'_> {
         let mut v = n
             .children()
             .filter(|c| c.is_element() && c.tag_name().name() == tag);
-        let first = v.next();
-        if let Some(extra) = v.next() {
-            self.bad(extra, format!("{who} has more than one <{tag}>; keep one"));
+        let first = v.next()?;
+        let first_line = self.lines.line(first.range().start);
+        for extra in v {
+            self.warnings.push(Warning {
+                file: self.file.to_path_buf(),
+                line: Some(self.lines.line(extra.range().start)),
+                message: format!(
+                    "{who} has more than one <{tag}>; the first (line {first_line}) is used and this one ignored, as urdfdom does; remove the extra <{tag}>"
+                ),
+            });
+            self.dropped.push(extra.range());
         }
-        first
+        Some(first)
     }
     /// Attribute `attr` of `n` as `count` numbers (`count == 1`: a scalar).
     fn number(
@@ -303,12 +328,13 @@ impl Precheck<'_> {
 /// drops the words of a vector that are not numbers, so `xyz="0 abc 0 1"`
 /// reads as `0 0 1`): missing names, required elements and attributes,
 /// unknown joint types, numbers that do not parse, vectors that are not
-/// exactly three numbers, repeated elements, NaN joint limits.
-pub(super) fn check_elements(
+/// exactly three numbers, NaN joint limits. A repeated child element is
+/// dropped with a warning (the first is used, as urdfdom does).
+pub(super) fn check_elements<'t>(
     doc: &roxmltree::Document<'_>,
-    lines: &LineIndex,
-    file: &Path,
-) -> Vec<Diagnostic> {
+    lines: &'t LineIndex,
+    file: &'t Path,
+) -> Precheck<'t> {
     const JOINT_TYPES: [&str; 7] = [
         "revolute",
         "continuous",
@@ -322,6 +348,8 @@ pub(super) fn check_elements(
         file,
         lines,
         problems: Vec::new(),
+        warnings: Vec::new(),
+        dropped: Vec::new(),
     };
     let robot = doc.root_element();
     // urdf-rs: `velocity` has a default (infinity) only from URDF 1.2 on
@@ -458,5 +486,5 @@ pub(super) fn check_elements(
             }
         }
     }
-    pc.problems
+    pc
 }

@@ -402,11 +402,21 @@ fn joint(
     limits(j, ck);
 }
 
-/// A moving joint's `<limit>`: `lower <= upper` (revolute, prismatic),
-/// `effort >= 0`, `velocity >= 0`.
+/// A moving joint's `<limit>`: `effort >= 0`, `velocity >= 0`; `lower >
+/// upper` (revolute, prismatic) is Bullet's way of writing "no limit" and
+/// urdfdom takes it as given: loaded as no position limit, with a warning.
 fn limits(j: &urdf_rs::Joint, ck: &mut Checker<'_>) {
     let lim = &j.limit;
     let line = ck.limit_line(&j.name);
+    if j.joint_type != urdf_rs::JointType::Continuous && lim.lower > lim.upper {
+        ck.warn(
+            line,
+            format!(
+                "joint '{}' <limit>: lower = {} is above upper = {}; taken as no position limit (as urdfdom and Bullet read it); write lower <= upper to limit the joint",
+                j.name, lim.lower, lim.upper
+            ),
+        );
+    }
     let mut bad = |message: String| {
         ck.problems.push(Diagnostic {
             file: ck.file.to_path_buf(),
@@ -417,12 +427,6 @@ fn limits(j: &urdf_rs::Joint, ck: &mut Checker<'_>) {
             },
         })
     };
-    if j.joint_type != urdf_rs::JointType::Continuous && lim.lower > lim.upper {
-        bad(format!(
-            "lower = {} is above upper = {}; swap them (lower <= upper)",
-            lim.lower, lim.upper
-        ));
-    }
     if lim.effort < 0.0 {
         bad(format!(
             "effort = {} is negative; give the largest |force or torque| (>= 0)",
