@@ -85,9 +85,8 @@ fn hostile_sidecar() -> String {
     // the backslash breaker is one character in XML but must be escaped in TOML
     let esc = |s: String| toml_string(&s.replace('\\', "\\\\"));
     format!(
-        "root = \"planar\"\nactuated = [\"{}\"]\n[[contacts]]\nname = \"{}\"\nlink = \"{}\"\npoint = [0.0, 0.0, -0.1]\n",
+        "root = \"planar\"\nactuated = [\"{}\"]\n[[contacts]]\nname = \"contact\"\nlink = \"{}\"\npoint = [0.0, 0.0, -0.1]\n",
         esc(hostile("shoulder")),
-        esc(hostile("contact")),
         esc(hostile("tip")),
     )
 }
@@ -121,7 +120,11 @@ fn d10_hostile_names_never_reach_generated_code_as_code() {
     let file = Path::new("hostile.urdf");
     let sc = parse_sidecar(&hostile_sidecar(), Path::new("hostile.toml"))
         .unwrap_or_else(|e| panic!("{e:?}"));
-    let model = load_str(&hostile_urdf(), file, &sc, None).unwrap_or_else(|e| panic!("{e}"));
+    let mut model = load_str(&hostile_urdf(), file, &sc, None).unwrap_or_else(|e| panic!("{e}"));
+    // the loader refuses such contact names (`[A-Za-z0-9_-]`); a model built
+    // in code can still carry one to the emitter
+    // (the hostile link name, as the XML parser decoded it)
+    model.contacts[0].name = model.contacts[0].link.replacen("tip", "contact", 1);
     assert!(model.name.contains('\n') && model.name.contains("*/"));
     assert!(
         model

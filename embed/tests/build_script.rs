@@ -99,7 +99,8 @@ fn d10_hostile_names_compile_as_data() {
     }
     assert_eq!(hostile::ACTUATED, [3]);
     let (name, link, _, axes) = hostile::CONTACTS[0];
-    assert!(name.starts_with("contact\n") && name.contains('\r'));
+    assert_eq!(name, "contact"); // contact names are [A-Za-z0-9_-]
+    assert!(link.contains('\r') && link.contains(payload));
     assert!(link.starts_with("tip\n"));
     assert_eq!(axes, "xz");
     let r = hostile::Generated::new();

@@ -1,6 +1,6 @@
 //! Small helpers shared by the optimizer, the CLI, the tests, the embed
-//! example and the scaling study: one deterministic random generator and
-//! one `median`.
+//! example and the scaling study: one deterministic random generator, one
+//! `median` and one did-you-mean for misspelt names.
 //!
 //! They live here, in the dynamics runtime, because this is the one crate
 //! every user of rbdgen already links: `rbdgen-ddp` and the root crate
@@ -98,6 +98,37 @@ pub fn median(v: &mut [f64]) -> Option<f64> {
     }
 }
 
+/// The closest of `options` to `word` by edit distance, if close enough to
+/// be a misspelling (at most 2 edits, or a third of the option's length);
+/// names longer than 64 characters are never matched.
+pub fn did_you_mean<'a>(word: &str, options: &[&'a str]) -> Option<&'a str> {
+    options
+        .iter()
+        .map(|o| (edit_distance(word, o), *o))
+        .filter(|(d, o)| *d <= 2.max(o.chars().count() / 3))
+        .min()
+        .map(|(_, o)| o)
+}
+
+/// Levenshtein distance (`usize::MAX` beyond 64 characters: bounded work).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    if a.len() > 64 || b.len() > 64 {
+        return usize::MAX;
+    }
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.iter().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -107,6 +138,15 @@ mod tests {
         assert_eq!(median(&mut [3.0, 1.0, 2.0]), Some(2.0));
         assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), Some(2.5));
         assert_eq!(median(&mut []), None);
+    }
+
+    #[test]
+    fn did_you_mean_finds_close_names_only() {
+        let keys = ["name", "link", "point", "axes"];
+        assert_eq!(did_you_mean("pont", &keys), Some("point"));
+        assert_eq!(did_you_mean("lnk", &keys), Some("link"));
+        assert_eq!(did_you_mean("velocity", &keys), None);
+        assert_eq!(did_you_mean(&"x".repeat(100), &keys), None);
     }
 
     #[test]

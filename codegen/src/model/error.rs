@@ -298,11 +298,39 @@ pub enum DiagnosticKind {
     },
     /// The sidecar is not valid TOML or has unknown keys.
     #[error(
-        "invalid sidecar: {message}; the sidecar holds root = \"fixed\"|\"planar\"|\"floating\", optional actuated = [joint names], [[contacts]] tables with name, link, point, axes, and [[frames]] tables with name, link, point"
+        "invalid sidecar: {message}; the sidecar holds root, mimic, inertia, massless (strings), actuated (a list of joint names), armature (a number or a table by joint name), [[contacts]] tables with name, link, point, axes, and [[frames]] tables with name, link, point (README.md, \"Models and sidecars\")"
     )]
     Sidecar {
         /// The parser's message.
         message: String,
+    },
+    /// A key that is not a sidecar key.
+    #[error("`{key}` is not a sidecar key; {fix} (the {place}: {known})")]
+    SidecarKey {
+        /// The key, with its table (`contacts[0].pont`).
+        key: String,
+        /// The closest key, or "remove it".
+        fix: String,
+        /// Which table's keys `known` lists.
+        place: String,
+        /// That table's keys, comma-separated.
+        known: String,
+    },
+    /// A contact or frame name outside the documented character set.
+    #[error(
+        "{what} name {name} is not a valid name ({reason}): names are 1 to {max} characters from A-Z, a-z, 0-9, '_' and '-', as they head trajectory columns (f.NAME.x); {fix}"
+    )]
+    SidecarName {
+        /// `contact` or `frame`.
+        what: &'static str,
+        /// The name, quoted and escaped.
+        name: String,
+        /// What breaks the rule.
+        reason: String,
+        /// The longest name accepted.
+        max: usize,
+        /// How to fix it (a `name = ...` when the name defaulted to the link's).
+        fix: String,
     },
     /// The sidecar's root kind is unknown.
     #[error("root = \"{given}\" is not a root kind; use \"fixed\", \"planar\" or \"floating\"")]
@@ -365,14 +393,14 @@ pub enum DiagnosticKind {
         message: String,
     },
     /// A contact names a link the URDF does not have.
-    #[error(
-        "contact '{contact}' names link '{link}', which the URDF does not have; use one of the URDF's link names"
-    )]
+    #[error("contact '{contact}' names link '{link}', which the URDF does not have; {hint}")]
     UnknownContactLink {
         /// The contact.
         contact: String,
         /// The link.
         link: String,
+        /// The closest link name and the URDF's links.
+        hint: String,
     },
     /// Invalid contact axes.
     #[error(
@@ -397,14 +425,14 @@ pub enum DiagnosticKind {
         contact: String,
     },
     /// A frame names a link the URDF does not have.
-    #[error(
-        "frame '{frame}' names link '{link}', which the URDF does not have; use one of the URDF's link names"
-    )]
+    #[error("frame '{frame}' names link '{link}', which the URDF does not have; {hint}")]
     UnknownFrameLink {
         /// The frame.
         frame: String,
         /// The link.
         link: String,
+        /// The closest link name and the URDF's links.
+        hint: String,
     },
     /// A frame point with NaN/inf.
     #[error("frame '{frame}': point is not finite; write three finite numbers")]

@@ -54,6 +54,12 @@ use serde::Deserialize;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
+mod keys;
+
+pub use keys::{CONTACT_KEYS, FRAME_KEYS, NAME_MAX, TOP_KEYS};
+use keys::{find_line, tables};
+pub(crate) use keys::{name_rule, shown};
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawSidecar {
@@ -259,193 +265,54 @@ pub fn read_sidecar(path: &Path) -> Result<Sidecar, Vec<Diagnostic>> {
     parse_sidecar(&text, path)
 }
 
-/// Parses sidecar text (`file` is used in error messages).
+/// Parses sidecar text (`file` is used in error messages): the unknown keys
+/// first (all of them, each with a did-you-mean), then the types, then every
+/// value's rule.
 pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Diagnostic>> {
-    let problem = |line, kind| Diagnostic {
-        file: file.to_path_buf(),
-        line,
-        kind,
+    let raw = parse_raw(text, file)?;
+    let mut p = Problems {
+        file,
+        text,
+        list: Vec::new(),
     };
-    let raw: RawSidecar = toml::from_str(text).map_err(|e| {
-        let line = e.span().map(|s| line_of(text, s.start));
-        vec![problem(
-            line,
-            DiagnosticKind::Sidecar {
-                message: e.message().trim().to_string(),
-            },
-        )]
-    })?;
-    let mut problems = Vec::new();
-    let root = match raw.root.as_deref() {
-        None => RootKind::Fixed,
-        Some(r) => RootKind::parse(r).unwrap_or_else(|| {
-            problems.push(problem(
-                find_line(text, "root"),
-                DiagnosticKind::SidecarRoot { given: r.into() },
-            ));
-            RootKind::Fixed
-        }),
+    let root = p.policy(
+        raw.root.as_deref(),
+        ("root", RootKind::Fixed),
+        RootKind::parse,
+        |given| DiagnosticKind::SidecarRoot { given },
+    );
+    let mimic = p.policy(
+        raw.mimic.as_deref(),
+        ("mimic", MimicPolicy::Reject),
+        MimicPolicy::parse,
+        |given| DiagnosticKind::SidecarMimic { given },
+    );
+    let inertia = p.policy(
+        raw.inertia.as_deref(),
+        ("inertia", InertiaPolicy::Strict),
+        InertiaPolicy::parse,
+        |given| DiagnosticKind::SidecarInertia { given },
+    );
+    let massless = |m: &str| match m {
+        "reject" => Some(false),
+        "allow" => Some(true),
+        _ => None,
     };
-    let mimic = match raw.mimic.as_deref() {
-        None => MimicPolicy::Reject,
-        Some(m) => MimicPolicy::parse(m).unwrap_or_else(|| {
-            problems.push(problem(
-                find_line(text, "mimic"),
-                DiagnosticKind::SidecarMimic { given: m.into() },
-            ));
-            MimicPolicy::Reject
-        }),
-    };
-    let inertia = match raw.inertia.as_deref() {
-        None => InertiaPolicy::Strict,
-        Some(m) => InertiaPolicy::parse(m).unwrap_or_else(|| {
-            problems.push(problem(
-                find_line(text, "inertia"),
-                DiagnosticKind::SidecarInertia { given: m.into() },
-            ));
-            InertiaPolicy::Strict
-        }),
-    };
-    let allow_massless = match raw.massless.as_deref() {
-        None | Some("reject") => false,
-        Some("allow") => true,
-        Some(m) => {
-            problems.push(problem(
-                find_line(text, "massless"),
-                DiagnosticKind::SidecarMassless { given: m.into() },
-            ));
-            false
-        }
-    };
+    let allow_massless = p.policy(
+        raw.massless.as_deref(),
+        ("massless", false),
+        massless,
+        |given| DiagnosticKind::SidecarMassless { given },
+    );
     let armature_line =
         find_line(text, "armature").or_else(|| tables(text, "[armature]").first().copied());
-    let mut armature = Armature::default();
-    let mut check_armature = |joint: &str, value: f64| {
-        // NaN fails the range too; subnormals are refused as in the URDF
-        if !(0.0..=ARMATURE_MAX).contains(&value) || (value != 0.0 && value < f64::MIN_POSITIVE) {
-            problems.push(problem(
-                armature_line,
-                DiagnosticKind::SidecarArmature {
-                    joint: joint.into(),
-                    value,
-                },
-            ));
-        }
-    };
-    match raw.armature {
-        None => {}
-        Some(RawArmature::All(a)) => {
-            check_armature("*", a);
-            armature.default = Some(a);
-        }
-        Some(RawArmature::Table(t)) => {
-            for (j, a) in t {
-                check_armature(&j, a);
-                if j == "*" {
-                    armature.default = Some(a);
-                } else {
-                    armature.joints.push((j, a));
-                }
-            }
-        }
-    }
-    let table_lines = tables(text, "[[contacts]]");
-    let mut contacts: Vec<Contact> = Vec::new();
-    let mut contact_lines = Vec::new();
+    let armature = p.armature(raw.armature, armature_line);
     // names seen so far: a set, so many contacts check in linear time
     let mut seen: HashSet<String> = HashSet::new();
-    for (k, c) in raw.contacts.into_iter().enumerate() {
-        let line = table_lines.get(k).copied();
-        let name = c.name.unwrap_or_else(|| c.link.clone());
-        let default_axes = if root == RootKind::Planar {
-            "xz"
-        } else {
-            "xyz"
-        };
-        let axes_str = c.axes.unwrap_or_else(|| default_axes.into());
-        let axes = match Axes::parse(&axes_str) {
-            Ok(a) => a,
-            Err(_) => {
-                problems.push(problem(
-                    line,
-                    DiagnosticKind::ContactAxes {
-                        contact: name.clone(),
-                        given: axes_str,
-                    },
-                ));
-                Axes::XYZ
-            }
-        };
-        let point = c.point.unwrap_or([0.0; 3]);
-        if point.iter().any(|x| !x.is_finite()) {
-            problems.push(problem(
-                line,
-                DiagnosticKind::ContactPoint {
-                    contact: name.clone(),
-                },
-            ));
-        } else if let Some(kind) = point_range(&point, format!("contact '{name}'")) {
-            problems.push(problem(line, kind));
-        }
-        if !seen.insert(name.clone()) {
-            problems.push(problem(
-                line,
-                DiagnosticKind::DuplicateContact {
-                    contact: name.clone(),
-                },
-            ));
-        }
-        contacts.push(Contact {
-            name,
-            link: c.link,
-            point,
-            axes,
-        });
-        contact_lines.push(line);
-    }
-    let frame_tables = tables(text, "[[frames]]");
-    let mut frames = Vec::new();
-    let mut frame_lines = Vec::new();
-    if raw.frames.len() > MAX_FRAMES {
-        problems.push(problem(
-            frame_tables.get(MAX_FRAMES).copied(),
-            DiagnosticKind::TooManyFrames {
-                count: raw.frames.len(),
-                limit: MAX_FRAMES,
-            },
-        ));
-    }
-    for (k, f) in raw.frames.into_iter().enumerate().take(MAX_FRAMES) {
-        let line = frame_tables.get(k).copied();
-        let name = f.name.unwrap_or_else(|| f.link.clone());
-        let point = f.point.unwrap_or([0.0; 3]);
-        if point.iter().any(|x| !x.is_finite()) {
-            problems.push(problem(
-                line,
-                DiagnosticKind::FramePoint {
-                    frame: name.clone(),
-                },
-            ));
-        } else if let Some(kind) = point_range(&point, format!("frame '{name}'")) {
-            problems.push(problem(line, kind));
-        }
-        if !seen.insert(name.clone()) {
-            problems.push(problem(
-                line,
-                DiagnosticKind::DuplicateFrame {
-                    frame: name.clone(),
-                },
-            ));
-        }
-        frames.push(Frame {
-            name,
-            link: f.link,
-            point,
-        });
-        frame_lines.push(line);
-    }
-    if !problems.is_empty() {
-        return Err(problems);
+    let (contacts, contact_lines) = p.contacts(raw.contacts, root, &mut seen);
+    let (frames, frame_lines) = p.frames(raw.frames, &mut seen);
+    if !p.list.is_empty() {
+        return Err(p.list);
     }
     Ok(Sidecar {
         file: file.to_path_buf(),
@@ -463,13 +330,244 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Diagnostic>
     })
 }
 
-/// 1-based lines of the tables headed `header` (e.g. `[[contacts]]`).
-fn tables(text: &str, header: &str) -> Vec<u32> {
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| l.trim_start().starts_with(header))
-        .map(|(i, _)| i as u32 + 1)
-        .collect()
+/// The sidecar's TOML as [`RawSidecar`]: a syntax error, or every unknown
+/// key, or a type error.
+fn parse_raw(text: &str, file: &Path) -> Result<RawSidecar, Vec<Diagnostic>> {
+    let problem = |line, kind| Diagnostic {
+        file: file.to_path_buf(),
+        line,
+        kind,
+    };
+    let toml_error = |e: toml::de::Error| {
+        let line = e.span().map(|s| line_of(text, s.start));
+        vec![problem(
+            line,
+            DiagnosticKind::Sidecar {
+                message: e.message().trim().to_string(),
+            },
+        )]
+    };
+    let table: toml::Table = toml::from_str(text).map_err(toml_error)?;
+    let unknown = keys::unknown_keys(text, &table);
+    if !unknown.is_empty() {
+        return Err(unknown
+            .into_iter()
+            .map(|(line, kind)| problem(line, kind))
+            .collect());
+    }
+    toml::from_str(text).map_err(toml_error)
+}
+
+/// The problems of one sidecar text, with the helpers that check its parts.
+struct Problems<'t> {
+    file: &'t Path,
+    text: &'t str,
+    list: Vec<Diagnostic>,
+}
+
+impl Problems<'_> {
+    fn push(&mut self, line: Option<u32>, kind: DiagnosticKind) {
+        self.list.push(Diagnostic {
+            file: self.file.to_path_buf(),
+            line,
+            kind,
+        });
+    }
+
+    /// A policy string `key = "..."` (absent: the default), reporting an
+    /// unknown one with `bad`.
+    fn policy<T: Copy>(
+        &mut self,
+        given: Option<&str>,
+        (key, default): (&str, T),
+        parse: impl Fn(&str) -> Option<T>,
+        bad: impl Fn(String) -> DiagnosticKind,
+    ) -> T {
+        match given {
+            None => default,
+            Some(g) => parse(g).unwrap_or_else(|| {
+                self.push(find_line(self.text, key), bad(g.to_string()));
+                default
+            }),
+        }
+    }
+
+    /// `armature = x` or its table, each value in `[0, ARMATURE_MAX]`.
+    fn armature(&mut self, raw: Option<RawArmature>, line: Option<u32>) -> Armature {
+        let mut armature = Armature::default();
+        let mut check = |joint: &str, value: f64| {
+            // NaN fails the range too; subnormals are refused as in the URDF
+            if !(0.0..=ARMATURE_MAX).contains(&value) || (value != 0.0 && value < f64::MIN_POSITIVE)
+            {
+                self.push(
+                    line,
+                    DiagnosticKind::SidecarArmature {
+                        joint: joint.into(),
+                        value,
+                    },
+                );
+            }
+        };
+        match raw {
+            None => {}
+            Some(RawArmature::All(a)) => {
+                check("*", a);
+                armature.default = Some(a);
+            }
+            Some(RawArmature::Table(t)) => {
+                for (j, a) in t {
+                    check(&j, a);
+                    if j == "*" {
+                        armature.default = Some(a);
+                    } else {
+                        armature.joints.push((j, a));
+                    }
+                }
+            }
+        }
+        armature
+    }
+
+    /// A contact's or frame's name (given, or the link's): the character
+    /// set, then unique among contacts and frames (`seen`).
+    fn name(
+        &mut self,
+        what: &'static str,
+        given: Option<String>,
+        link: &str,
+        line: Option<u32>,
+        seen: &mut HashSet<String>,
+    ) -> String {
+        let defaulted = given.is_none();
+        let name = given.unwrap_or_else(|| link.to_string());
+        if let Some(reason) = keys::name_rule(&name) {
+            let fix = if defaulted {
+                format!(
+                    "the name defaults to the link's, so give the {what} a valid name = \"...\""
+                )
+            } else {
+                "rename it, e.g. with '_' for spaces and dots".to_string()
+            };
+            self.push(
+                line,
+                DiagnosticKind::SidecarName {
+                    what,
+                    name: keys::shown(&name),
+                    reason,
+                    max: NAME_MAX,
+                    fix,
+                },
+            );
+        } else if !seen.insert(name.clone()) {
+            let kind = if what == "contact" {
+                DiagnosticKind::DuplicateContact {
+                    contact: name.clone(),
+                }
+            } else {
+                DiagnosticKind::DuplicateFrame {
+                    frame: name.clone(),
+                }
+            };
+            self.push(line, kind);
+        }
+        name
+    }
+
+    /// A contact's or frame's point: finite and in range.
+    fn point(
+        &mut self,
+        point: [f64; 3],
+        line: Option<u32>,
+        nonfinite: DiagnosticKind,
+        element: String,
+    ) {
+        if point.iter().any(|x| !x.is_finite()) {
+            self.push(line, nonfinite);
+        } else if let Some(kind) = point_range(&point, element) {
+            self.push(line, kind);
+        }
+    }
+
+    /// The `[[contacts]]`, each with its table's line.
+    fn contacts(
+        &mut self,
+        raw: Vec<RawContact>,
+        root: RootKind,
+        seen: &mut HashSet<String>,
+    ) -> (Vec<Contact>, Vec<Option<u32>>) {
+        let table_lines = tables(self.text, "[[contacts]]");
+        let mut contacts = Vec::new();
+        let mut lines = Vec::new();
+        for (k, c) in raw.into_iter().enumerate() {
+            let line = table_lines.get(k).copied();
+            let name = self.name("contact", c.name, &c.link, line, seen);
+            let default_axes = if root == RootKind::Planar {
+                "xz"
+            } else {
+                "xyz"
+            };
+            let axes_str = c.axes.unwrap_or_else(|| default_axes.into());
+            let axes = Axes::parse(&axes_str).unwrap_or_else(|_| {
+                self.push(
+                    line,
+                    DiagnosticKind::ContactAxes {
+                        contact: name.clone(),
+                        given: axes_str,
+                    },
+                );
+                Axes::XYZ
+            });
+            let point = c.point.unwrap_or([0.0; 3]);
+            let nonfinite = DiagnosticKind::ContactPoint {
+                contact: name.clone(),
+            };
+            self.point(point, line, nonfinite, format!("contact '{name}'"));
+            contacts.push(Contact {
+                name,
+                link: c.link,
+                point,
+                axes,
+            });
+            lines.push(line);
+        }
+        (contacts, lines)
+    }
+
+    /// The `[[frames]]` (at most [`MAX_FRAMES`]), each with its table's line.
+    fn frames(
+        &mut self,
+        raw: Vec<RawFrame>,
+        seen: &mut HashSet<String>,
+    ) -> (Vec<Frame>, Vec<Option<u32>>) {
+        let frame_tables = tables(self.text, "[[frames]]");
+        if raw.len() > MAX_FRAMES {
+            self.push(
+                frame_tables.get(MAX_FRAMES).copied(),
+                DiagnosticKind::TooManyFrames {
+                    count: raw.len(),
+                    limit: MAX_FRAMES,
+                },
+            );
+        }
+        let mut frames = Vec::new();
+        let mut lines = Vec::new();
+        for (k, f) in raw.into_iter().enumerate().take(MAX_FRAMES) {
+            let line = frame_tables.get(k).copied();
+            let name = self.name("frame", f.name, &f.link, line, seen);
+            let point = f.point.unwrap_or([0.0; 3]);
+            let nonfinite = DiagnosticKind::FramePoint {
+                frame: name.clone(),
+            };
+            self.point(point, line, nonfinite, format!("frame '{name}'"));
+            frames.push(Frame {
+                name,
+                link: f.link,
+                point,
+            });
+            lines.push(line);
+        }
+        (frames, lines)
+    }
 }
 
 /// An out-of-range coordinate of a (finite) point of `element`.
@@ -482,15 +580,4 @@ fn point_range(point: &[f64; 3], element: String) -> Option<DiagnosticKind> {
             rule,
         })
     })
-}
-
-/// Line of the first `key =` assignment in `text`.
-fn find_line(text: &str, key: &str) -> Option<u32> {
-    text.lines()
-        .position(|l| {
-            let t = l.trim_start();
-            t.strip_prefix(key)
-                .is_some_and(|rest| rest.trim_start().starts_with('='))
-        })
-        .map(|i| i as u32 + 1)
 }

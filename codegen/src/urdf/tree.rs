@@ -8,10 +8,14 @@ use super::validate::{Checker, axis_norm};
 use crate::dynamics::algo::{Workspace, crba};
 use crate::dynamics::spatial::{Inertia, Placement, rpy};
 use crate::model::error::{Diagnostic, DiagnosticKind};
-use crate::model::sidecar::Sidecar;
+use crate::model::sidecar::{NAME_MAX, Sidecar, name_rule, shown};
 use crate::model::{Body, JointKind, LinkFrame, Model};
 use rbdgen_runtime::RootKind;
+use rbdgen_runtime::util::did_you_mean;
 use std::collections::HashMap;
+
+/// Most link names listed in a message.
+const LINKS_SHOWN: usize = 40;
 
 fn pose(p: &urdf_rs::Pose) -> Placement<f64> {
     Placement {
@@ -68,7 +72,8 @@ pub(super) fn build(
     let (links, overflow) = place_inertias(robot, &frames, &mut bodies, ck);
     coordinates(&bodies, root_kind, ck);
     let (coords, coupling) = super::mimic::couple(robot, &mut bodies, sidecar.mimic, ck);
-    apply_sidecar(&mut bodies, &coupling, root_kind, sidecar, &frames, ck);
+    apply_sidecar(&mut bodies, &coupling, root_kind, sidecar, ck);
+    sidecar_links(robot, sidecar, &frames, ck);
     let model = Model {
         name: robot.name.clone(),
         root: root_kind,
@@ -253,13 +258,12 @@ fn coordinates(bodies: &[Body], root_kind: RootKind, ck: &mut Checker<'_>) {
     }
 }
 
-/// The sidecar's actuated joints and contact links, checked against the tree.
+/// The sidecar's actuated joints and armatures, checked against the tree.
 fn apply_sidecar(
     bodies: &mut [Body],
     coupling: &[crate::model::Coupling],
     root_kind: RootKind,
     sidecar: &Sidecar,
-    frames: &Frames<'_>,
     ck: &mut Checker<'_>,
 ) {
     let n_root = root_kind.chain().len();
@@ -322,6 +326,50 @@ fn apply_sidecar(
             sidecar.armature.of(&b.joint_name, b.actuated)
         };
     }
+}
+
+/// The links the sidecar's frames and contacts name, each one the URDF has
+/// (a wrong one with the closest link name).
+fn sidecar_links(
+    robot: &urdf_rs::Robot,
+    sidecar: &Sidecar,
+    frames: &Frames<'_>,
+    ck: &mut Checker<'_>,
+) {
+    let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+    let hint = |link: &str| {
+        let shown = if names.len() > LINKS_SHOWN {
+            format!(
+                "{}, ... ({} in all)",
+                names[..LINKS_SHOWN].join(", "),
+                names.len()
+            )
+        } else {
+            names.join(", ")
+        };
+        match did_you_mean(link, &names) {
+            Some(m) => format!("did you mean '{m}'? (the URDF's links: {shown})"),
+            None => format!("use one of the URDF's links: {shown}"),
+        }
+    };
+    // a sidecar parsed from a file has passed this already; one built in
+    // code has not
+    let contacts = sidecar.contacts.iter().map(|c| ("contact", &c.name));
+    for (what, name) in contacts.chain(sidecar.frames.iter().map(|f| ("frame", &f.name))) {
+        if let Some(reason) = name_rule(name) {
+            ck.problems.push(Diagnostic {
+                file: sidecar.file.clone(),
+                line: None,
+                kind: DiagnosticKind::SidecarName {
+                    what,
+                    name: shown(name),
+                    reason,
+                    max: NAME_MAX,
+                    fix: "rename it".into(),
+                },
+            });
+        }
+    }
     for (k, f) in sidecar.frames.iter().enumerate() {
         if !frames.contains_key(f.link.as_str()) {
             ck.problems.push(Diagnostic {
@@ -330,6 +378,7 @@ fn apply_sidecar(
                 kind: DiagnosticKind::UnknownFrameLink {
                     frame: f.name.clone(),
                     link: f.link.clone(),
+                    hint: hint(&f.link),
                 },
             });
         }
@@ -342,6 +391,7 @@ fn apply_sidecar(
                 kind: DiagnosticKind::UnknownContactLink {
                     contact: c.name.clone(),
                     link: c.link.clone(),
+                    hint: hint(&c.link),
                 },
             });
         }
