@@ -16,23 +16,25 @@
 //! coordinates (such rows can never be independent). Output: every number
 //! of an [`Evaluation`] is finite, or evaluation fails with
 //! [`EvalError::NonFinite`] naming the first quantity that overflowed and
-//! the largest input it depends on.
+//! the largest input it depends on. Where the mass matrix is singular (a
+//! model loaded with `massless = "allow"`) the fields that invert it are
+//! absent and [`Evaluation::unavailable`] names each with the reason.
 
 use nalgebra::DMatrix;
 use rbdgen_codegen::{ContactError, GenericRobot, Model};
 use rbdgen_runtime::{
-    ContactPartials, ContactSubset, DynamicsError, MrneacArgs, MrneacGrad, MrneacHess,
-    ResidualDerivatives,
+    ContactSubset, DynamicsError, MrneacArgs, MrneacGrad, MrneacHess, ResidualDerivatives,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+mod forward;
 mod input;
 mod overflow;
 
 pub use input::{ContactSpec, Gamma, State, contacts_of, parse_state};
 pub use overflow::check_finite;
-use overflow::{inputs_of, largest_input, non_finite};
+use overflow::non_finite;
 
 /// Most contacts one evaluation takes (the state's `contacts` or the
 /// sidecar's): each adds rows to dense `rows x rows` and `nv x rows` blocks.
@@ -154,8 +156,9 @@ pub struct Evaluation {
     pub contact_drift: Option<Vec<f64>>,
     /// `muᵀ (RNEA - Jcᵀ lambda) + piᵀ (Jc a + drift)`.
     pub mrneac: f64,
-    /// KKT solution for the given `tau`.
-    pub forward: Forward,
+    /// KKT solution for the given `tau`; absent where `H` is singular.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forward: Option<Forward>,
     /// `∂tau/∂q` (rows tau, columns coords).
     pub rnea_dq: Vec<Vec<f64>>,
     /// `∂tau/∂v` (rows tau, columns coords).
@@ -179,6 +182,12 @@ pub struct Evaluation {
     /// The impact map and its partials; present with contacts.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub impact: Option<Impact>,
+    /// The fields absent because they cannot be formed at this state (the
+    /// ones that invert a singular mass matrix: `forward`, `forward_dq`,
+    /// `forward_dv`, `forward_dtau`, `forward_hess`, `impact`), each with
+    /// why; absent when every field is present.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub unavailable: BTreeMap<String, String>,
 }
 
 /// Why a state could not be evaluated.
@@ -364,22 +373,68 @@ pub fn evaluate_generated(name: &str, state: &State) -> Result<Evaluation, EvalE
 }
 
 /// Evaluates every quantity at `state` with any robot (its active contacts
-/// are the ones evaluated).
+/// are the ones evaluated). Where the mass matrix is singular the fields
+/// that invert it are absent and [`Evaluation::unavailable`] says why.
 pub fn evaluate_with<R: ResidualDerivatives>(
     robot: &mut R,
     state: &State,
 ) -> Result<Evaluation, EvalError> {
     let has_contacts = !robot.contacts().is_empty();
+    let inp = inputs(robot, state)?;
+    let inv = inverse(robot, &inp);
+    // overflow so far is reported as such, not as a singular KKT system
+    inv.check_finite(state)?;
+    let fwd = forward::forward_and_impact(robot, &inp, &inv, state)?;
+    let out = Evaluation {
+        coords: inp.coords,
+        rnea: inv.rnea,
+        mass_matrix: rows_of(&inv.h),
+        contact_jacobian: has_contacts.then(|| rows_of(&inv.jc)),
+        contact_drift: has_contacts.then_some(inv.drift),
+        mrneac: inv.mrneac,
+        forward: fwd.forward,
+        rnea_dq: rows_of(&inv.dq),
+        rnea_dv: rows_of(&inv.dv),
+        mrneac_grad: inv.grad,
+        mrneac_hess: HessOut {
+            qq: rows_of(&inv.blocks[0]),
+            qv: rows_of(&inv.blocks[1]),
+            vv: rows_of(&inv.blocks[2]),
+            qa: rows_of(&inv.blocks[3]),
+            qlambda: rows_of(&inv.ql),
+        },
+        forward_dq: fwd.forward_dq,
+        forward_dv: fwd.forward_dv,
+        forward_dtau: fwd.forward_dtau,
+        forward_hess: fwd.forward_hess,
+        impact: fwd.impact,
+        unavailable: fwd.unavailable,
+    };
+    check_finite(&out, state)?;
+    Ok(out)
+}
+
+/// The state as the robot's vectors, in coordinate order.
+struct Inputs {
+    coords: Vec<String>,
+    q: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    tau: Vec<f64>,
+    mu: Vec<f64>,
+    lambda: Vec<f64>,
+    pi: Vec<f64>,
+    gamma_qdd: Vec<f64>,
+    gamma_lambda: Vec<f64>,
+}
+
+/// Reads `state` against the robot's coordinates and contact rows.
+fn inputs<R: ResidualDerivatives>(robot: &R, state: &State) -> Result<Inputs, EvalError> {
     let n = robot.nv();
     let rows = robot.contact_rows();
     let coords: Vec<String> = (0..n)
         .map(|i| robot.coordinate_name(i).to_string())
         .collect();
-    let q = vector(&coords, "q", &state.q)?;
-    let v = vector(&coords, "v", &state.v)?;
-    let a = vector(&coords, "a", &state.a)?;
-    let tau = vector(&coords, "tau", &state.tau)?;
-    let mu = vector(&coords, "mu", &state.mu)?;
     let per_row = |field: &'static str, x: &Option<Vec<f64>>| match x {
         None => Ok(vec![0.0; rows]),
         Some(x) if x.len() == rows => Ok(x.clone()),
@@ -389,28 +444,59 @@ pub fn evaluate_with<R: ResidualDerivatives>(
             got: x.len(),
         }),
     };
-    let lambda = per_row("lambda", &state.lambda)?;
-    let pi = per_row("pi", &state.pi)?;
+    let gamma = state.gamma.clone().unwrap_or_default();
+    Ok(Inputs {
+        q: vector(&coords, "q", &state.q)?,
+        v: vector(&coords, "v", &state.v)?,
+        a: vector(&coords, "a", &state.a)?,
+        tau: vector(&coords, "tau", &state.tau)?,
+        mu: vector(&coords, "mu", &state.mu)?,
+        lambda: per_row("lambda", &state.lambda)?,
+        pi: per_row("pi", &state.pi)?,
+        gamma_qdd: vector(&coords, "gamma.qdd", &gamma.qdd)?,
+        gamma_lambda: gamma.lambda.unwrap_or_else(|| vec![0.0; rows]),
+        coords,
+    })
+}
 
+/// What needs no inverse of the mass matrix: inverse dynamics, `H`, the
+/// contact kinematics, mRNEAc and their derivatives.
+struct Inverse {
+    rnea: Vec<f64>,
+    h: DMatrix<f64>,
+    jc: DMatrix<f64>,
+    drift: Vec<f64>,
+    mrneac: f64,
+    dq: DMatrix<f64>,
+    dv: DMatrix<f64>,
+    grad: GradOut,
+    /// mRNEAc's Hessian blocks `qq`, `qv`, `vv`, `qa`.
+    blocks: Vec<DMatrix<f64>>,
+    ql: DMatrix<f64>,
+}
+
+fn inverse<R: ResidualDerivatives>(robot: &mut R, inp: &Inputs) -> Inverse {
+    let (n, rows) = (robot.nv(), robot.contact_rows());
+    let (q, v, a) = (&inp.q[..], &inp.v[..], &inp.a[..]);
     let mut rnea = vec![0.0; n];
-    robot.rnea(&q, &v, &a, &mut rnea);
+    robot.rnea(q, v, a, &mut rnea);
     let mut h = DMatrix::zeros(n, n);
-    robot.mass_matrix(&q, h.as_view_mut());
+    robot.mass_matrix(q, h.as_view_mut());
     let mut jc = DMatrix::zeros(rows, n);
-    robot.contact_jacobian(&q, jc.as_view_mut());
+    robot.contact_jacobian(q, jc.as_view_mut());
     let mut drift = vec![0.0; rows];
-    robot.contact_drift(&q, &v, &mut drift);
-    let mrneac = robot.mrneac(&q, &v, &a, &lambda, &mu, &pi);
+    robot.contact_drift(q, v, &mut drift);
+    let mrneac = robot.mrneac(q, v, a, &inp.lambda, &inp.mu, &inp.pi);
     let mut dq = DMatrix::zeros(n, n);
     let mut dv = DMatrix::zeros(n, n);
-    robot.rnea_derivatives(&q, &v, &a, dq.as_view_mut(), dv.as_view_mut());
+    robot.rnea_derivatives(q, v, a, dq.as_view_mut(), dv.as_view_mut());
     let args = MrneacArgs {
-        q: &q,
-        v: &v,
-        a: &a,
-        lambda: &lambda,
-        mu: &mu,
-        pi: &pi,
+        q,
+        v,
+        a,
+        lambda: &inp.lambda,
+        mu: &inp.mu,
+        pi: &inp.pi,
     };
     let mut grad = GradOut {
         q: vec![0.0; n],
@@ -429,10 +515,7 @@ pub fn evaluate_with<R: ResidualDerivatives>(
     );
     let mut blocks: Vec<DMatrix<f64>> = (0..4).map(|_| DMatrix::zeros(n, n)).collect();
     let mut ql = DMatrix::zeros(n, rows);
-    {
-        let [qq, qv, vv, qa] = &mut blocks[..] else {
-            unreachable!()
-        };
+    if let [qq, qv, vv, qa] = &mut blocks[..] {
         robot.mrneac_hess(
             args,
             MrneacHess {
@@ -444,123 +527,55 @@ pub fn evaluate_with<R: ResidualDerivatives>(
             },
         );
     }
-    let gamma = state.gamma.clone().unwrap_or_default();
-    let gamma_qdd = vector(&coords, "gamma.qdd", &gamma.qdd)?;
-    let gamma_lambda = match &gamma.lambda {
-        None => vec![0.0; rows],
-        Some(x) => x.clone(),
-    };
-    // overflow so far is reported as such, not as a singular KKT system
-    let computed: [(&str, &[f64]); 12] = [
-        ("contact_drift", &drift),
-        ("contact_jacobian", jc.as_slice()),
-        ("mass_matrix", h.as_slice()),
-        ("mrneac", std::slice::from_ref(&mrneac)),
-        ("mrneac_grad", &grad.q),
-        ("mrneac_grad", &grad.v),
-        ("mrneac_grad", &grad.a),
-        ("mrneac_grad", &grad.lambda),
-        ("mrneac_hess", ql.as_slice()),
-        ("rnea", &rnea),
-        ("rnea_dq", dq.as_slice()),
-        ("rnea_dv", dv.as_slice()),
-    ];
-    let blocks_finite = blocks.iter().all(|b| b.iter().all(|x| x.is_finite()));
-    if let Some((name, _)) = computed
-        .iter()
-        .find(|(_, xs)| xs.iter().any(|x| !x.is_finite()))
-    {
-        return Err(non_finite(name.to_string(), state));
-    }
-    if !blocks_finite {
-        return Err(non_finite("mrneac_hess".into(), state));
-    }
-    let mut partials = ContactPartials::for_robot(robot);
-    // the KKT system multiplies entries of H and Jc: where their squares
-    // overflow, a "singular" verdict is an overflow
-    let square_overflows = |m: &DMatrix<f64>| !(m.amax() * m.amax()).is_finite();
-    let overflow = square_overflows(&h) || square_overflows(&jc);
-    let kkt = |what: &str, e: DynamicsError| {
-        if overflow {
-            return non_finite(what.into(), state);
-        }
-        match largest_input(state, inputs_of(what)) {
-            Some((name, value)) if value > EXTREME => EvalError::Extreme {
-                source: e,
-                name,
-                value,
-            },
-            _ => EvalError::Dynamics(e),
-        }
-    };
-    partials
-        .forward(robot, &q, &v, &tau)
-        .map_err(|e| kkt("forward", e))?;
-    partials.forward_hess(robot, &gamma_qdd, &gamma_lambda)?;
-    let nu = |a: &DMatrix<f64>, b: &DMatrix<f64>| NuPartial {
-        qdd: rows_of(a),
-        lambda: rows_of(b),
-    };
-    let forward_dq = Some(nu(&partials.dqdd_dq, &partials.dlambda_dq));
-    let forward_dv = Some(nu(&partials.dqdd_dv, &partials.dlambda_dv));
-    let forward_dtau = Some(nu(&partials.dqdd_dtau, &partials.dlambda_dtau));
-    let forward_hess = Some(ForwardHess {
-        qq: rows_of(&partials.hess_qq),
-        qv: rows_of(&partials.hess_qv),
-        vv: rows_of(&partials.hess_vv),
-        qtau: rows_of(&partials.hess_qtau),
-    });
-    let forward = Forward {
-        qdd: partials.dynamics.qdd.iter().copied().collect(),
-        lambda: partials.dynamics.lambda.iter().copied().collect(),
-    };
-    let impact = if has_contacts {
-        partials
-            .impact(robot, &q, &v)
-            .map_err(|e| kkt("impact", e))?;
-        partials.impact_hess(robot, &gamma_qdd, &gamma_lambda)?;
-        let ip = |a: &DMatrix<f64>, b: &DMatrix<f64>| ImpactPartial {
-            v_plus: rows_of(a),
-            impulse: rows_of(b),
-        };
-        Some(Impact {
-            v_plus: partials.dynamics.v_plus.iter().copied().collect(),
-            impulse: partials.dynamics.impulse.iter().copied().collect(),
-            dq: ip(&partials.dvplus_dq, &partials.dimpulse_dq),
-            dv: ip(&partials.dvplus_dvminus, &partials.dimpulse_dvminus),
-            hess: ImpactHessOut {
-                qq: rows_of(&partials.impact_hess_qq),
-                qv: rows_of(&partials.impact_hess_qv),
-            },
-        })
-    } else {
-        None
-    };
-
-    let out = Evaluation {
-        coords,
+    Inverse {
         rnea,
-        mass_matrix: rows_of(&h),
-        contact_jacobian: has_contacts.then(|| rows_of(&jc)),
-        contact_drift: has_contacts.then_some(drift),
+        h,
+        jc,
+        drift,
         mrneac,
-        forward,
-        rnea_dq: rows_of(&dq),
-        rnea_dv: rows_of(&dv),
-        mrneac_grad: grad,
-        mrneac_hess: HessOut {
-            qq: rows_of(&blocks[0]),
-            qv: rows_of(&blocks[1]),
-            vv: rows_of(&blocks[2]),
-            qa: rows_of(&blocks[3]),
-            qlambda: rows_of(&ql),
-        },
-        forward_dq,
-        forward_dv,
-        forward_dtau,
-        forward_hess,
-        impact,
-    };
-    check_finite(&out, state)?;
-    Ok(out)
+        dq,
+        dv,
+        grad,
+        blocks,
+        ql,
+    }
+}
+
+impl Inverse {
+    /// The first output that overflowed, as [`EvalError::NonFinite`].
+    fn check_finite(&self, state: &State) -> Result<(), EvalError> {
+        let computed: [(&str, &[f64]); 12] = [
+            ("contact_drift", &self.drift),
+            ("contact_jacobian", self.jc.as_slice()),
+            ("mass_matrix", self.h.as_slice()),
+            ("mrneac", std::slice::from_ref(&self.mrneac)),
+            ("mrneac_grad", &self.grad.q),
+            ("mrneac_grad", &self.grad.v),
+            ("mrneac_grad", &self.grad.a),
+            ("mrneac_grad", &self.grad.lambda),
+            ("mrneac_hess", self.ql.as_slice()),
+            ("rnea", &self.rnea),
+            ("rnea_dq", self.dq.as_slice()),
+            ("rnea_dv", self.dv.as_slice()),
+        ];
+        if let Some((name, _)) = computed
+            .iter()
+            .find(|(_, xs)| xs.iter().any(|x| !x.is_finite()))
+        {
+            return Err(non_finite(name.to_string(), state));
+        }
+        if !self.blocks.iter().all(|b| b.iter().all(|x| x.is_finite())) {
+            return Err(non_finite("mrneac_hess".into(), state));
+        }
+        Ok(())
+    }
+}
+
+/// What a reader of the output should know (the absent fields and why),
+/// one `note:` line each; empty when every field is present.
+pub fn notes(ev: &Evaluation) -> String {
+    ev.unavailable
+        .iter()
+        .map(|(field, why)| format!("note: \"{field}\" is unavailable: {why}\n"))
+        .collect()
 }

@@ -301,6 +301,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             }
             .map_err(eval_err)?;
             emit(&checked_json("eval", &out, pretty)?)?;
+            note(&rbdgen::eval::notes(&out));
         }
         Command::Gen {
             model,

@@ -875,3 +875,84 @@ fn sidecar_contacts_are_bounded() {
     check_sane("eval one", &o);
     assert!(o.status.success(), "{}", text(&o.stderr));
 }
+
+/// Issue 14: `eval` on a model loaded with `massless = "allow"` prints what
+/// exists (inverse dynamics, their derivatives, the mass matrix) and names
+/// the fields that invert the singular mass matrix, and why.
+#[test]
+fn eval_of_a_massless_model_prints_what_exists_and_names_the_rest() {
+    let dir = Scratch::new("eval-massless");
+    let urdf = dir.file(
+        "arm.urdf",
+        br#"<robot name="arm">
+  <link name="base"/>
+  <joint name="j0" type="revolute">
+    <parent link="base"/><child link="upper"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="10" velocity="10"/>
+  </joint>
+  <link name="upper">
+    <inertial><origin xyz="0.3 0 0"/><mass value="1.0"/>
+      <inertia ixx="0.05" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+  </link>
+  <joint name="hand_joint" type="revolute">
+    <parent link="upper"/><child link="hand"/><origin xyz="0.6 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="-3" upper="3" effort="10" velocity="10"/>
+  </joint>
+  <link name="hand"/>
+</robot>"#,
+    );
+    let state = br#"{"q": {"j0": 0.3, "hand_joint": -0.5}, "v": {"j0": 0.7}, "tau": {"j0": 1.0}}"#;
+    let path = urdf.to_str().unwrap();
+    for (sidecar, contacts) in [
+        ("massless = \"allow\"\n", false),
+        (
+            "massless = \"allow\"\n[[contacts]]\nname = \"tip\"\nlink = \"upper\"\npoint = [0.6, 0.0, 0.0]\naxes = \"z\"\n",
+            true,
+        ),
+    ] {
+        let toml = dir.file("arm.toml", sidecar.as_bytes());
+        let o = run(
+            &[
+                "eval",
+                path,
+                "--sidecar",
+                toml.to_str().unwrap(),
+                "--input",
+                "-",
+            ],
+            state,
+        );
+        let (out, err) = (text(&o.stdout), text(&o.stderr));
+        assert!(o.status.success(), "{sidecar}: {err}");
+        check_sane("eval massless", &o);
+        let v: Value = serde_json::from_str(&out).unwrap();
+        for present in ["rnea", "mass_matrix", "rnea_dq", "rnea_dv", "mrneac_hess"] {
+            assert!(v.get(present).is_some(), "{present} missing: {out}");
+        }
+        let mut absent = vec![
+            "forward",
+            "forward_dq",
+            "forward_dv",
+            "forward_dtau",
+            "forward_hess",
+        ];
+        if contacts {
+            absent.push("impact");
+            assert!(v.get("contact_jacobian").is_some(), "{out}");
+        }
+        let unavailable = v["unavailable"].as_object().expect("an unavailable object");
+        assert_eq!(unavailable.len(), absent.len(), "{out}");
+        for field in absent {
+            assert!(v.get(field).is_none(), "{field} present: {out}");
+            let why = unavailable[field].as_str().unwrap();
+            assert!(
+                why.contains("'hand_joint'") && why.contains("singular"),
+                "{why}"
+            );
+            assert!(
+                err.contains(&format!("note: \"{field}\" is unavailable: ")),
+                "{err}"
+            );
+        }
+    }
+}

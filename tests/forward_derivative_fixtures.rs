@@ -71,7 +71,7 @@ fn check_fixture(path: &std::path::Path) -> (Vec<String>, usize) {
         // permutation: our index -> the fixture's (Pinocchio's) index
         let perm = common::fixtures::permutation(&fx.name, &ev.coords, &exp.coords);
         // contact rows are in the same (contact-then-axis) order on both sides
-        let m = ev.forward.lambda.len();
+        let m = ev.forward.as_ref().expect("forward present").lambda.len();
         let contact_rows: Vec<usize> = (0..m).collect();
         let got_dq = ev
             .forward_dq

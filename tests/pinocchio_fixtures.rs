@@ -82,16 +82,17 @@ fn check_fixture(path: &std::path::Path) -> Vec<String> {
             );
         }
         check(k, "mrneac", &[out.mrneac], &[case.expected.mrneac]);
+        let forward = out.forward.as_ref().expect("forward present");
         check(
             k,
             "forward.qdd",
-            &out.forward.qdd,
+            &forward.qdd,
             &pv(&case.expected.forward.qdd),
         );
         check(
             k,
             "forward.lambda",
-            &out.forward.lambda,
+            &forward.lambda,
             &case.expected.forward.lambda,
         );
     }

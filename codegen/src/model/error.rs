@@ -305,32 +305,26 @@ pub enum DiagnosticKind {
         message: String,
     },
     /// A key that is not a sidecar key.
-    #[error("`{key}` is not a sidecar key; {fix} (the {place}: {known})")]
+    #[error("`{key}` is not a sidecar key; {fix}")]
     SidecarKey {
         /// The key, with its table (`contacts[0].pont`).
         key: String,
-        /// The closest key, or "remove it".
+        /// The closest key (or "remove it") and the keys of its table.
         fix: String,
-        /// Which table's keys `known` lists.
-        place: String,
-        /// That table's keys, comma-separated.
-        known: String,
     },
     /// A contact or frame name outside the documented character set.
     #[error(
-        "{what} name {name} is not a valid name ({reason}): names are 1 to {max} characters from A-Z, a-z, 0-9, '_' and '-', as they head trajectory columns (f.NAME.x); {fix}"
+        "{what} name {name} is not a valid name ({reason}): names are 1 to 64 characters from A-Z, a-z, 0-9, '_' and '-', as they head trajectory columns (f.NAME.x); {fix}"
     )]
     SidecarName {
         /// `contact` or `frame`.
         what: &'static str,
         /// The name, quoted and escaped.
         name: String,
-        /// What breaks the rule.
+        /// What breaks the rule, then how to fix it.
         reason: String,
-        /// The longest name accepted.
-        max: usize,
         /// How to fix it (a `name = ...` when the name defaulted to the link's).
-        fix: String,
+        fix: &'static str,
     },
     /// The sidecar's root kind is unknown.
     #[error("root = \"{given}\" is not a root kind; use \"fixed\", \"planar\" or \"floating\"")]

@@ -14,8 +14,11 @@
 //! point = [0.0, 0.0, 0.0]               # in the link frame; default [0, 0, 0]
 //! ```
 //!
-//! Frame names must be unique among frames and contacts; at most
-//! [`MAX_FRAMES`] frames.
+//! Contact and frame names are 1 to [`NAME_MAX`] characters from
+//! `[A-Za-z0-9_-]` (they head trajectory columns, `f.NAME.x`), unique among
+//! frames and contacts; at most [`MAX_FRAMES`] frames. A key that is not
+//! one of [`TOP_KEYS`], [`CONTACT_KEYS`], [`FRAME_KEYS`] is refused with a
+//! did-you-mean.
 //!
 //! An optional `mimic = "independent"` loads `<mimic>` joints as independent
 //! coordinates (Pinocchio's default); `mimic = "coupled"` makes each follow
@@ -442,11 +445,9 @@ impl Problems<'_> {
         let name = given.unwrap_or_else(|| link.to_string());
         if let Some(reason) = keys::name_rule(&name) {
             let fix = if defaulted {
-                format!(
-                    "the name defaults to the link's, so give the {what} a valid name = \"...\""
-                )
+                "the name defaults to the link's: give this table a valid name = \"...\""
             } else {
-                "rename it, e.g. with '_' for spaces and dots".to_string()
+                "rename it, e.g. with '_' for spaces and dots"
             };
             self.push(
                 line,
@@ -454,7 +455,6 @@ impl Problems<'_> {
                     what,
                     name: keys::shown(&name),
                     reason,
-                    max: NAME_MAX,
                     fix,
                 },
             );

@@ -8,7 +8,7 @@ use super::validate::{Checker, axis_norm};
 use crate::dynamics::algo::{Workspace, crba};
 use crate::dynamics::spatial::{Inertia, Placement, rpy};
 use crate::model::error::{Diagnostic, DiagnosticKind};
-use crate::model::sidecar::{NAME_MAX, Sidecar, name_rule, shown};
+use crate::model::sidecar::{Sidecar, name_rule, shown};
 use crate::model::{Body, JointKind, LinkFrame, Model};
 use rbdgen_runtime::RootKind;
 use rbdgen_runtime::util::did_you_mean;
@@ -364,8 +364,7 @@ fn sidecar_links(
                     what,
                     name: shown(name),
                     reason,
-                    max: NAME_MAX,
-                    fix: "rename it".into(),
+                    fix: "rename it",
                 },
             });
         }

@@ -15,7 +15,8 @@ pub const CONTACT_KEYS: [&str; 4] = ["name", "link", "point", "axes"];
 /// The keys of a `[[frames]]` table.
 pub const FRAME_KEYS: [&str; 3] = ["name", "link", "point"];
 
-/// Longest contact or frame name accepted, in characters.
+/// Longest contact or frame name accepted, in characters (the messages of
+/// [`DiagnosticKind::SidecarName`] say 64).
 pub const NAME_MAX: usize = 64;
 
 /// Every unknown key of `table` (the parsed sidecar `text`), with its line,
@@ -63,9 +64,7 @@ fn unknown(path: String, key: &str, place: &str, known: &[&str]) -> DiagnosticKi
     };
     DiagnosticKind::SidecarKey {
         key: path,
-        fix,
-        place: place.to_string(),
-        known: known.join(", "),
+        fix: format!("{fix} (the {place}: {})", known.join(", ")),
     }
 }
 
@@ -146,4 +145,30 @@ fn key_line_in_table(text: &str, header: u32, key: &str) -> Option<u32> {
         .take_while(|(_, l)| !l.trim_start().starts_with('['))
         .find(|(_, l)| assigns(l.trim_start(), key))
         .map(|(i, _)| i as u32 + 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_a_bounded_documented_character_set() {
+        assert_eq!(name_rule("LF_foot-2"), None);
+        assert_eq!(name_rule(&"a".repeat(NAME_MAX)), None);
+        assert!(name_rule(&"a".repeat(NAME_MAX + 1)).is_some());
+        for bad in ["", " a b\n", "a,b", "a.b", "fuß"] {
+            assert!(name_rule(bad).is_some(), "{bad:?}");
+        }
+        // the message states the bound
+        let k = DiagnosticKind::SidecarName {
+            what: "contact",
+            name: shown(""),
+            reason: "it is empty".into(),
+            fix: "rename it",
+        };
+        assert!(
+            k.to_string()
+                .contains(&format!("1 to {NAME_MAX} characters"))
+        );
+    }
 }
