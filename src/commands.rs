@@ -63,7 +63,9 @@ pub fn eval(
         (None, None) => unreachable!("clap requires a URDF or --robot"),
     }
     .map_err(eval_err)?;
-    emit(&checked_json("eval", &out, pretty)?)
+    emit(&checked_json("eval", &out, pretty)?)?;
+    note(&crate::eval::notes(&out));
+    Ok(())
 }
 
 /// `rbdgen gen`: the robot's Rust module, to `out` or standard output

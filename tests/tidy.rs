@@ -26,9 +26,9 @@ const MAX_FN_LINES: usize = 150;
 /// the test fails while an entry is no longer over the limit (or gone), so
 /// the list only shrinks. Never add to it.
 const ALLOWED_LONG: &[(&str, &str)] = &[
-    ("codegen/src/model/sidecar.rs", "parse_sidecar"),
+
     ("codegen/src/urdf/precheck.rs", "check_elements"),
-    ("src/eval.rs", "evaluate_with"),
+
 ];
 
 /// Where the function-length rule applies: these folders' hand-written
