@@ -5,7 +5,6 @@
 //! (the peak of building the problem, the solver and one iteration, in
 //! every second-order mode) on ANYmal and the planar quadruped.
 
-use rbdgen::ddp_gait::defaults;
 use rbdgen::robots::anymal::Generated as Anymal;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::gait_file::{self, MAX_NODES};
@@ -175,5 +174,12 @@ fn print_footprints() {
             let kib = (fb - fa) as f64 / (b - a) as f64 / 1024.0;
             println!("{name} {mode}: {fa} {fb} bytes -> {kib:.1} KiB a node");
         }
+    }
+}
+
+/// What `rbdgen ddp --robot NAME --gait` passes: the URDF's effort limits.
+fn defaults(robot: &str) -> rbdgen_ddp::gait_file::Defaults {
+    rbdgen_ddp::gait_file::Defaults {
+        effort_limits: rbdgen::robots::find(robot).and_then(rbdgen::robots::effort_limits),
     }
 }

@@ -26,9 +26,7 @@ const MAX_FN_LINES: usize = 150;
 /// the test fails while an entry is no longer over the limit (or gone), so
 /// the list only shrinks. Never add to it.
 const ALLOWED_LONG: &[(&str, &str)] = &[
-
     ("codegen/src/urdf/precheck.rs", "check_elements"),
-
 ];
 
 /// Where the function-length rule applies: these folders' hand-written
@@ -308,6 +306,84 @@ fn paths_named_in_doc_comments_exist() {
     );
 }
 
+/// The sources the function-length rule reads: [`FN_RULE_DIRS`], without
+/// tests (`tests/` folders, `tests.rs`, `*_tests.rs`).
+fn fn_rule_sources() -> Vec<String> {
+    all_sources()
+        .into_iter()
+        .filter(|f| FN_RULE_DIRS.iter().any(|d| f.starts_with(d)))
+        .filter(|f| !f.starts_with("runtime/") || f.contains("/src/"))
+        .filter(|f| !f.starts_with("tests/") && !f.contains("/tests/"))
+        .filter(|f| {
+            let stem = Path::new(f)
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("");
+            stem != "tests" && !stem.ends_with("_tests")
+        })
+        .collect()
+}
+
+#[test]
+fn no_function_is_over_budget() {
+    let mut over = Vec::new();
+    let mut still_long = BTreeSet::new();
+    for file in fn_rule_sources() {
+        for f in fn_extents::fn_extents(&read(&root().join(&file))) {
+            if f.lines() <= MAX_FN_LINES {
+                continue;
+            }
+            if ALLOWED_LONG.contains(&(file.as_str(), f.name.as_str())) {
+                still_long.insert((file.clone(), f.name.clone()));
+            } else {
+                over.push(format!(
+                    "{file}: fn {} (line {}, {} lines)",
+                    f.name,
+                    f.first,
+                    f.lines()
+                ));
+            }
+        }
+    }
+    assert!(
+        over.is_empty(),
+        "functions over {MAX_FN_LINES} lines (split them into named steps): {over:?}"
+    );
+    let stale: Vec<String> = ALLOWED_LONG
+        .iter()
+        .filter(|(file, name)| !still_long.contains(&(file.to_string(), name.to_string())))
+        .map(|(file, name)| format!("{file}: fn {name}"))
+        .collect();
+    assert!(
+        stale.is_empty(),
+        "tests/tidy.rs's ALLOWED_LONG names functions that are no longer over {MAX_FN_LINES} \
+         lines (or no longer exist): {stale:?}; remove these entries"
+    );
+}
+
+#[test]
+fn the_function_rule_reads_the_named_folders_without_tests() {
+    let files = fn_rule_sources();
+    for expected in [
+        "src/main.rs",
+        "codegen/src/emit/bodies.rs",
+        "runtime/src/robot.rs",
+        "runtime/ddp/src/solver/mod.rs",
+        "build.rs",
+    ] {
+        assert!(
+            files.iter().any(|f| f == expected),
+            "{expected} not read: {files:?}"
+        );
+    }
+    for f in &files {
+        assert!(
+            !f.contains("/tests/") && !f.ends_with("tests.rs") && !f.starts_with("tests/"),
+            "{f} is a test"
+        );
+    }
+}
+
 /// The module path of a source file under its crate's `src/` (`a/b.rs` and
 /// `a/b/mod.rs` are `[a, b]`; `lib.rs` and `main.rs` are `[]`).
 fn module_path(rel: &Path) -> Vec<String> {
@@ -474,43 +550,6 @@ fn no_import_cycle_between_source_files() {
                 let names: Vec<&str> = c.iter().map(|&i| modules[i].0.as_str()).collect();
                 cycles.push(names.join(" -> "));
                 break; // the search state is that of this cycle: one per crate
-
-/// The sources the function-length rule reads: [`FN_RULE_DIRS`], without
-/// tests (`tests/` folders, `tests.rs`, `*_tests.rs`).
-fn fn_rule_sources() -> Vec<String> {
-    all_sources()
-        .into_iter()
-        .filter(|f| FN_RULE_DIRS.iter().any(|d| f.starts_with(d)))
-        .filter(|f| !f.starts_with("runtime/") || f.contains("/src/"))
-        .filter(|f| !f.starts_with("tests/") && !f.contains("/tests/"))
-        .filter(|f| {
-            let stem = Path::new(f)
-                .file_stem()
-                .and_then(|s| s.to_str())
-                .unwrap_or("");
-            stem != "tests" && !stem.ends_with("_tests")
-        })
-        .collect()
-}
-
-#[test]
-fn no_function_is_over_budget() {
-    let mut over = Vec::new();
-    let mut still_long = BTreeSet::new();
-    for file in fn_rule_sources() {
-        for f in fn_extents::fn_extents(&read(&root().join(&file))) {
-            if f.lines() <= MAX_FN_LINES {
-                continue;
-            }
-            if ALLOWED_LONG.contains(&(file.as_str(), f.name.as_str())) {
-                still_long.insert((file.clone(), f.name.clone()));
-            } else {
-                over.push(format!(
-                    "{file}: fn {} (line {}, {} lines)",
-                    f.name,
-                    f.first,
-                    f.lines()
-                ));
             }
         }
     }
@@ -518,42 +557,4 @@ fn no_function_is_over_budget() {
         cycles.is_empty(),
         "source files import each other in a loop: {cycles:?}; move what both need into a leaf module"
     );
-}
-
-        over.is_empty(),
-        "functions over {MAX_FN_LINES} lines (split them into named steps): {over:?}"
-    );
-    let stale: Vec<String> = ALLOWED_LONG
-        .iter()
-        .filter(|(file, name)| !still_long.contains(&(file.to_string(), name.to_string())))
-        .map(|(file, name)| format!("{file}: fn {name}"))
-        .collect();
-    assert!(
-        stale.is_empty(),
-        "tests/tidy.rs's ALLOWED_LONG names functions that are no longer over {MAX_FN_LINES} \
-         lines (or no longer exist): {stale:?}; remove these entries"
-    );
-}
-
-#[test]
-fn the_function_rule_reads_the_named_folders_without_tests() {
-    let files = fn_rule_sources();
-    for expected in [
-        "src/main.rs",
-        "codegen/src/emit/bodies.rs",
-        "runtime/src/robot.rs",
-        "runtime/ddp/src/solver/mod.rs",
-        "build.rs",
-    ] {
-        assert!(
-            files.iter().any(|f| f == expected),
-            "{expected} not read: {files:?}"
-        );
-    }
-    for f in &files {
-        assert!(
-            !f.contains("/tests/") && !f.ends_with("tests.rs") && !f.starts_with("tests/"),
-            "{f} is a test"
-        );
-    }
 }
