@@ -5,12 +5,11 @@
 //! against Crocoddyl FDDP's (`scripts/crocoddyl_eval.py --solve --json`).
 
 use crate::ddp_cli::{Console, DdpCliError, GaitChoice, finite, mode_name, prepare_out, write};
-use crate::ddp_frames::{Side, Stick};
+use crate::ddp_frames::{Stick, tree_frames};
 pub use crate::robots::anymal::Generated as Anymal;
 use rbdgen_ddp::SecondOrder;
 use rbdgen_ddp::problems::anymal;
 use rbdgen_ddp::{DdpOptions, DdpSolver, ShootingProblem, ShootingProblemError};
-use rbdgen_runtime::Robot;
 use rbdgen_runtime::util::median;
 use serde::Serialize;
 use std::path::Path;
@@ -37,35 +36,11 @@ pub fn anymal_problem(gait: GaitChoice) -> Result<ShootingProblem<Anymal>, Shoot
     }
 }
 
-/// Side-view stick frames of ANYmal: base to each foot, in the x-z plane.
+/// Stick frames of ANYmal: its kinematic tree (trunk, hips, knees, feet),
+/// side and front views ([`tree_frames`]).
 pub fn anymal_frames(s: &mut DdpSolver<Anymal>) -> Vec<Stick> {
-    let xs = s.states().to_vec();
-    let robot = s.problem_mut().phase_robot(0).inner_mut();
-    let names: Vec<String> = robot.contacts().iter().map(|c| c.name.clone()).collect();
-    let mut p = vec![0.0; robot.contact_rows()];
-    xs.iter()
-        .map(|x| {
-            let q = &x.as_slice()[..robot.nv()];
-            robot.contact_positions(q, &mut p);
-            let base = (q[0], q[2]);
-            let mut f = Stick {
-                lines: Vec::new(),
-                feet: Vec::new(),
-                front: Vec::new(),
-                front_feet: Vec::new(),
-            };
-            for (foot, name) in p.chunks(3).zip(&names) {
-                let side = if name.starts_with('L') {
-                    Side::Left
-                } else {
-                    Side::Right
-                };
-                f.lines.push((side, vec![base, (foot[0], foot[2])]));
-                f.feet.push((name.clone(), (foot[0], foot[2])));
-            }
-            f
-        })
-        .collect()
+    let model = crate::robots::find("anymal").map(crate::robots::model);
+    model.map_or_else(Vec::new, |m| tree_frames(&m, s.states()))
 }
 
 /// One mode's cold solves from Crocoddyl's warm start (medians).

@@ -8,7 +8,7 @@
 use crate::ddp_cli::{
     Console, DdpCliError, Job, ScheduleChoice, ShootingChoice, Variant, prepare_file, prepare_out,
 };
-use crate::ddp_frames::{Side, Stick, planar_frames, side_view};
+use crate::ddp_frames::{Stick, planar_frames, side_view, tree_frames};
 use nalgebra::DVector;
 use rbdgen_ddp::gait_file::{self, Defaults, GaitFile, GaitFileError, physical_checks};
 use rbdgen_ddp::{DdpSolver, SecondOrder};
@@ -187,61 +187,16 @@ fn checks_line<R: ResidualDerivatives + Clone>(s: &mut DdpSolver<R>) -> String {
 }
 
 /// Stick figures: the planar quadruped's and the Mini Cheetah's own
-/// drawings, else a line from the base to each contact point, in side view
-/// `(x, z)` and front view `(y, z)`; a foot left of the base (larger y) is
-/// drawn as a left leg.
-fn frames<R: ResidualDerivatives + Clone>(name: &str, s: &mut DdpSolver<R>) -> Vec<Stick> {
+/// drawings, else the robot's kinematic tree ([`tree_frames`]: trunk, hips,
+/// knees and feet from its body placements, side and front views), one per
+/// state of `s`, for the shipped robot `name`.
+pub fn frames<R: ResidualDerivatives + Clone>(name: &str, s: &mut DdpSolver<R>) -> Vec<Stick> {
     let xs: Vec<DVector<f64>> = s.states().to_vec();
-    let mut full = s.problem_mut().phase_robot(0).inner().clone();
     match name {
-        "planar_quadruped" => return planar_frames(&xs),
-        "mini_cheetah" => return side_view(&mut full, &xs),
-        _ => {}
+        "planar_quadruped" => planar_frames(&xs),
+        "mini_cheetah" => side_view(&mut s.problem_mut().phase_robot(0).inner().clone(), &xs),
+        _ => crate::robots::find(name)
+            .map(|m| tree_frames(&crate::robots::model(m), &xs))
+            .unwrap_or_default(),
     }
-    let nv = full.nv();
-    let find = |c: &str| (0..nv).find(|&i| full.coordinate_name(i) == c);
-    let (ix, iy, iz) = (find("root_x"), find("root_y"), find("root_z"));
-    let mut p = vec![0.0; full.contact_rows()];
-    // per contact: its name and the rows of its x, y, z (None where unconstrained)
-    let layout: Vec<(String, [Option<usize>; 3])> = full
-        .contacts()
-        .iter()
-        .scan(0, |row0, c| {
-            let pos = |a: usize| c.axes.indices().position(|b| b == a).map(|i| *row0 + i);
-            let r = (c.name.clone(), [pos(0), pos(1), pos(2)]);
-            *row0 += c.axes.count();
-            Some(r)
-        })
-        .collect();
-    xs.iter()
-        .map(|x| {
-            let q = &x.as_slice()[..nv];
-            full.contact_positions(q, &mut p);
-            let at = |i: Option<usize>| i.map_or(0.0, |i| q[i]);
-            let base = [at(ix), at(iy), at(iz)];
-            let mut f = Stick {
-                lines: Vec::new(),
-                feet: Vec::new(),
-                front: Vec::new(),
-                front_feet: Vec::new(),
-            };
-            for (name, rows) in &layout {
-                let foot: [f64; 3] = std::array::from_fn(|k| rows[k].map_or(base[k], |i| p[i]));
-                let side = if iy.is_some() && foot[1] > base[1] {
-                    Side::Left
-                } else {
-                    Side::Right
-                };
-                f.lines
-                    .push((side, vec![(base[0], base[2]), (foot[0], foot[2])]));
-                f.feet.push((name.clone(), (foot[0], foot[2])));
-                if iy.is_some() {
-                    f.front
-                        .push((side, vec![(base[1], base[2]), (foot[1], foot[2])]));
-                    f.front_feet.push((name.clone(), (foot[1], foot[2])));
-                }
-            }
-            f
-        })
-        .collect()
 }

@@ -1,11 +1,65 @@
 //! The solver's convergence per iteration (from its `IterationStats`):
 //! cost, control gradient, regularization, step length, constraint
 //! violations and the expected and actual decrease, with the
-//! augmented-Lagrangian updates marked.
+//! augmented-Lagrangian updates marked. A cost that reaches 0 or below
+//! (log barriers) is plotted as cost − its minimum + a floor, labelled so,
+//! on the same log axis ([`cost_series`]).
 
 use super::{COLORS, FigureError, Line, Panel, png};
 use rbdgen_ddp::IterationStats;
 use std::path::Path;
+
+/// What the cost panel plots: the points `(iteration, value)`, the panel's
+/// title and the y axis's description.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CostSeries {
+    /// `(iteration, plotted value)`; a non-finite cost stays non-finite (a gap).
+    pub points: Vec<(f64, f64)>,
+    /// The panel's title.
+    pub title: String,
+    /// The y axis's description.
+    pub y_desc: String,
+}
+
+/// The cost per iteration as the log axis can show it: the cost itself when
+/// every finite cost is positive, else cost − min(cost) + a floor (10⁻⁶ of
+/// the costs' range, or of max(|min|, 1) when they are all equal), so every
+/// finite point is finite and positive, with the minimum and the floor in
+/// the title.
+pub fn cost_series(history: &[IterationStats]) -> CostSeries {
+    let pts: Vec<(f64, f64)> = history
+        .iter()
+        .map(|h| (h.iteration as f64, h.cost))
+        .collect();
+    let finite = pts.iter().map(|p| p.1).filter(|c| c.is_finite());
+    let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |a, c| {
+        (a.0.min(c), a.1.max(c))
+    });
+    if !(lo <= 0.0) {
+        return CostSeries {
+            points: pts,
+            title: "cost (costs + barriers + AL terms)".into(),
+            y_desc: "cost (–)".into(),
+        };
+    }
+    let range = hi - lo;
+    let floor = 1e-6
+        * if range > 0.0 {
+            range
+        } else {
+            lo.abs().max(1.0)
+        };
+    let floor = if floor.is_finite() && floor > 0.0 {
+        floor
+    } else {
+        f64::MIN_POSITIVE
+    };
+    CostSeries {
+        points: pts.iter().map(|&(i, c)| (i, c - lo + floor)).collect(),
+        title: format!("cost − its minimum (min {lo:.4e} ≤ 0; floor {floor:.1e} added)"),
+        y_desc: "cost − min + floor (–)".into(),
+    }
+}
 
 /// `convergence.png`: six panels over the iterations of `history`.
 pub fn convergence(
@@ -39,14 +93,15 @@ pub fn convergence(
         integer_x: true,
         ..Panel::default()
     };
+    let cost = cost_series(history);
     let mut step = Line::solid("step α", COLORS[0], series(&|h| h.alpha));
     step.markers = true;
     let panels = [
         panel(
-            "cost (costs + barriers + AL terms)",
-            "cost (–)",
+            &cost.title,
+            &cost.y_desc,
             true,
-            vec![Line::solid("cost", COLORS[0], series(&|h| h.cost))],
+            vec![Line::solid("cost", COLORS[0], cost.points.clone())],
         ),
         panel(
             "control gradient",

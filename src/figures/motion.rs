@@ -1,4 +1,5 @@
-//! The motion as snapshots: a grid of side views `(x, z)` at evenly spaced
+//! The motion as snapshots: a grid of side views `(x, z)` (and front views
+//! `(y, z)` where the figures have them) at evenly spaced
 //! times, each with metre axes at one scale, the ground, the time and
 //! phase, and a marker on every foot (filled: in contact).
 
@@ -54,6 +55,18 @@ pub fn motion(file: &Path, run: &Run, frames: &[Stick], count: usize) -> Result<
         }
     }
     let half_w = half_w * 1.25;
+    // the front view's half-width: the widest figure's, at least 0.2 m
+    let mut front_half: f64 = 0.0;
+    for s in frames {
+        let ys = s.front.iter().flat_map(|l| l.1.iter().map(|q| q.0));
+        let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |a, y| {
+            (a.0.min(y), a.1.max(y))
+        });
+        if hi >= lo {
+            front_half = front_half.max((hi - lo) / 2.0);
+        }
+    }
+    let front_half = (front_half * 1.25).max(0.2);
     let (zlo, zhi) = (zlo - 0.05, zhi + 0.08);
     let has_front = frames.iter().any(|s| !s.front.is_empty());
     let (pw, ph) = (if has_front { 560u32 } else { 360 }, 360u32);
@@ -113,7 +126,7 @@ pub fn motion(file: &Path, run: &Run, frames: &[Stick], count: usize) -> Result<
                     lines: &s.front,
                     feet: &s.front_feet,
                     centre: cy,
-                    half: 0.2,
+                    half: front_half,
                     z,
                 };
                 v.draw(&front, "front view", "y (m)", active, run.ground)?;
@@ -187,6 +200,19 @@ impl View<'_> {
                 Side::Right => (COLORS[0], 3),
             };
             for (_, line) in self.lines.iter().filter(|l| l.0 == side) {
+                // a closed outline (a trunk of the kinematic tree) is filled
+                // (edge by edge: a thick polyline folding back on itself
+                // is drawn hollow)
+                if side == Side::Body && line.len() >= 4 && line.first() == line.last() {
+                    let fill = Polygon::new(line.clone(), BLACK.mix(0.3).filled());
+                    chart.draw_series([fill]).map_err(err)?;
+                    for e in line.windows(2) {
+                        chart
+                            .draw_series(LineSeries::new(e.to_vec(), c.stroke_width(w)))
+                            .map_err(err)?;
+                    }
+                    continue;
+                }
                 chart
                     .draw_series(LineSeries::new(line.clone(), c.stroke_width(w)))
                     .map_err(err)?;
