@@ -253,7 +253,7 @@ impl Tree {
         };
         let side_of = |p: [f64; 3]| (p[0], p[2]);
         let front_of = |p: [f64; 3]| (p[1], p[2]);
-        for i in 0..self.ends.len() {
+        for (i, &side) in sides.iter().enumerate() {
             let o = ws.x_world[i].p;
             let world = self.world_ends(ws, i);
             if self.trunk[i] {
@@ -265,8 +265,8 @@ impl Tree {
                 continue;
             }
             for p in world {
-                s.lines.push((sides[i], vec![side_of(o), side_of(p)]));
-                s.front.push((sides[i], vec![front_of(o), front_of(p)]));
+                s.lines.push((side, vec![side_of(o), side_of(p)]));
+                s.front.push((side, vec![front_of(o), front_of(p)]));
             }
         }
         for (name, body, p) in &self.feet {
@@ -316,7 +316,8 @@ pub fn tree_frames(model: &Model, xs: &[DVector<f64>]) -> Vec<Stick> {
     let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |a, y| {
         (a.0.min(y), a.1.max(y))
     });
-    if !(hi - lo > 1e-9) {
+    let spread = hi - lo;
+    if spread.is_nan() || spread <= 1e-9 {
         for s in &mut out {
             s.front.clear();
             s.front_feet.clear();

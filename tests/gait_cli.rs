@@ -70,6 +70,39 @@ fn a_shipped_gait_file_runs_and_writes_its_files() {
 }
 
 #[test]
+fn the_solo12_trot_runs_and_draws_its_tree() {
+    let dir = scratch("trot");
+    let d = dir.to_str().unwrap();
+    let out = rbdgen(&[
+        "ddp",
+        "--robot",
+        "solo12",
+        "--gait",
+        "examples/gaits/solo12_trot.toml",
+        "--max-iterations",
+        "1",
+        "--quiet",
+        "--out",
+        d,
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout} {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("Solo12 trotting at 0.3 m/s (gait file): 74 nodes (5 phases)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("physical checks:"), "{stdout}");
+    for f in ["trajectory.json", "convergence.png", "motion.png"] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn broken_files_fail_with_file_line_key_and_fix_before_any_output() {
     let dir = scratch("bad");
     let d = dir.to_str().unwrap();

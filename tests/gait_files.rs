@@ -6,8 +6,9 @@
 //! the same iterates (to 1e-9); `cheetah_crocoddyl.toml` and the ANYmal
 //! files (`anymal_bounding`, `_walking`, `_jumping`: Crocoddyl's terms)
 //! against `crocoddyl_phases::solver` and `problems::anymal` the same up to
-//! the first sweep, and the same solver options — and a gait for a robot
-//! no one wrote Rust for (solo12) optimizes to a physical bound.
+//! the first sweep, and the same solver options — and gaits for a robot
+//! no one wrote Rust for (solo12) optimize to a physical bound and a
+//! physical trot (full second order).
 
 use nalgebra::DVector;
 use rbdgen::ddp_gait::defaults;
@@ -169,6 +170,52 @@ fn solo12_bound_from_a_file_is_physical() {
         "inequality violation {}",
         report.violation
     );
+}
+
+#[test]
+fn solo12_trot_from_a_file_is_physical() {
+    use rbdgen_ddp::Termination;
+    let g = gait_file::load(Path::new("examples/gaits/solo12_trot.toml")).unwrap();
+    g.expect_robot("solo12").unwrap();
+    let built = g.build(Solo12::new(), &defaults("solo12")).unwrap();
+    // full second order (the paper's mRNEAc contraction)
+    assert_eq!(built.options.mode, rbdgen_ddp::SecondOrder::Mrneac);
+    let mut s = built.solver().unwrap();
+    // diagonal pairs alternate stance, no flight, all four feet at the end
+    let p = s.problem();
+    let pairs: Vec<Vec<String>> = (0..p.phase_count())
+        .map(|i| p.phase_contacts(i).iter().map(|c| c.name.clone()).collect())
+        .collect();
+    let (a, b) = (["FL_FOOT", "HR_FOOT"], ["FR_FOOT", "HL_FOOT"]);
+    for (i, c) in pairs.iter().take(4).enumerate() {
+        assert_eq!(c, &if i % 2 == 0 { a } else { b }, "phase {i}");
+    }
+    assert_eq!(pairs[4].len(), 4);
+    let initial = s.cost();
+    let report = s.solve();
+    // (it ends at the iteration limit of its last AL inner solve, not at
+    // `cost_tol`: see the file's header)
+    assert_ne!(
+        report.termination,
+        Termination::RegularizationLimit,
+        "{report:?}"
+    );
+    assert!(report.cost < initial, "{} -> {}", initial, report.cost);
+    let (xs, ls) = (s.states().to_vec(), s.forces().to_vec());
+    let c = physical_checks(s.problem_mut(), &xs, &ls);
+    assert!(c.pass(0.7, 1e-3), "{c:?}");
+    assert!(c.lowest_swing.is_finite() && c.min_normal > 0.0, "{c:?}");
+    assert!(report.switching < 5e-3, "switching {}", report.switching);
+    let worst = s
+        .running_controls()
+        .iter()
+        .map(|u| u.amax())
+        .fold(0.0, f64::max);
+    assert!(worst <= 2.7 * 1.01, "a torque of {worst} N m");
+    assert!(report.violation < 1e-2, "violation {}", report.violation);
+    // forward: most of 0.3 m/s over the 0.7 s
+    let dx = xs.last().unwrap()[0] - xs[0][0];
+    assert!(dx > 0.15, "the base moved {dx} m forward");
 }
 
 /// An ANYmal stance from its standing state file, on Crocoddyl's SE(3)

@@ -35,7 +35,8 @@ pub fn cost_series(history: &[IterationStats]) -> CostSeries {
     let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |a, c| {
         (a.0.min(c), a.1.max(c))
     });
-    if !(lo <= 0.0) {
+    // (no finite cost: lo = +inf, the plain series of gaps)
+    if lo > 0.0 {
         return CostSeries {
             points: pts,
             title: "cost (costs + barriers + AL terms)".into(),
