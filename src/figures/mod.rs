@@ -12,6 +12,8 @@
 //! a system font.
 
 pub mod bench;
+#[cfg(test)]
+mod content_tests;
 pub mod convergence;
 pub mod forces;
 pub mod joints;
