@@ -1,67 +1,82 @@
-//! Costs and inequality constraints of a hybrid shooting problem, as
-//! residual × activation (Crocoddyl's `ResidualModel*` + `ActivationModel*`).
+//! Costs and inequality constraints of a hybrid shooting problem: one cost
+//! model, residual × activation (Crocoddyl's `CostModelResidual` over its
+//! `ResidualModel*` and `ActivationModel*`, summed as in `CostModelSum`).
 //!
-//! A phase's running cost is `ℓ(x, u, λ)`, integrated by the solver: node
-//! `k` contributes `h ℓ(x_k, u_k, λ_k)`, where `λ_k` are the contact forces
-//! of the phase's contact mode (rows in the mode's contact-then-axis order).
-//! A phase's terminal cost `Φ(x)` is charged at the state that ends the
-//! phase (before the next touchdown).
+//! Every term implements one trait, [`Cost`]: a value, exact first and
+//! second derivatives added into one accumulator ([`CostDerivatives`]: the
+//! `x`, `u`, `λ` blocks and the task-space curvature weights), an optional
+//! violation and a size check, all over one node's data ([`NodeData`]: the
+//! state; the controls and contact forces at running nodes; the task-space
+//! kinematics when a term [`Reads`] them; the knot index). The same term
+//! serves every node a phase charges ([`Where`]):
 //!
-//! Every ready-made term is a residual `r` (affine in one of `x`, `u`, `λ`)
-//! put through an elementwise [`Activation`]:
+//! * [`Where::Running`]: every running node, integrated by the solver
+//!   (node `k` adds `h ℓ(x_k, u_k, λ_k)`, `λ_k` the contact forces of the
+//!   phase's mode in its contact-then-axis row order);
+//! * [`Where::Impact`]: the touchdown node that starts the phase, on the
+//!   pre-impact state, not integrated (Crocoddyl's impulse-node costs);
+//! * [`Where::End`]: the state that ends the phase (terminal costs).
 //!
-//! * [`Quadratic`]: `r = s - s_ref` for the quantity `s` a [`Selector`]
-//!   picks (state, control or contact force), activated by
-//!   [`WeightedSquare`] `½ w_i r_i²`: tracking and effort terms, running
-//!   or (state) terminal. One term for what used to be four copies.
-//! * [`TorqueLimits`]: `r = (u_upper - u, u - u_lower)`, and
-//!   [`FrictionCone`]: `r = (λ_z, μ λ_z ± λ_t)` (unilateral force and the
-//!   linearized friction pyramid), both activated by the [`RelaxedBarrier`]
-//!   (the seed paper's eq. 6d inequalities, HSDDP's treatment).
-//! * [`LinearFrictionCone`]: Crocoddyl's 4-facet inner pyramid `A λ ≤ 0`
-//!   (2 facets on planar contacts, optionally `−λ_z ≤ 0`), activated by
-//!   [`QuadraticBarrier`] (Crocoddyl's `ActivationModelQuadraticBarrier`,
-//!   `½ w (min(r − lb, 0)² + max(r − ub, 0)²)`) with upper bound 0.
+//! Impact and end nodes have no controls or forces: a term that reads them
+//! there is refused when the problem is built ([`CostError::NotTerminal`]).
 //!
+//! The ready-made terms are [`CostTerm`]s — a name, a weight, a
+//! [`Residual`], an [`Activation`] and an optional per-knot reference
+//! ([`Target`]) — given by convenience constructors:
+//!
+//! * [`Quadratic`]: `½ Σ w_i (s_i − s_ref,i)²` of the state, controls or
+//!   contact forces a [`Selector`] picks ([`Select`] × [`WeightedSquare`]).
+//! * [`TorqueLimits`] ([`Select`] of `u` × [`RelaxedBounds`]) and
+//!   [`FrictionCone`] (`λ_z`, `μ λ_z ± λ_t` × [`RelaxedBarrier`]): the seed
+//!   paper's eq. 6d inequalities as HSDDP's relaxed log barriers.
+//! * [`LinearFrictionCone`]: Crocoddyl's 4-facet pyramid `A λ ≤ 0` ×
+//!   [`QuadraticBarrier`] (`ActivationModelQuadraticBarrier`), upper bound 0.
+//! * [`StateBounds`] ([`Select`] of `x` × [`QuadraticBarrier`]) and
+//!   [`FreeFlyerStateReg`] (Crocoddyl's tangent-space `ResidualModelState`).
 //! * [`TaskTerm`]: a frame's position or linear velocity or the centre of
-//!   mass against a reference fixed or per knot ([`Reference`]), a
-//!   [`NodeCost`] that reads the node's task-space kinematics
-//!   ([`NodeKinematics`], evaluated once per node by the solver); with
-//!   [`StateBounds`] and [`FreeFlyerStateReg`] (Crocoddyl's `stateBounds`
-//!   and tangent-space `stateReg`), node costs go on a phase's running
-//!   nodes, its touchdown node or its end state (`Phase::task`,
-//!   `impact_task`, `end_task`; details in `costs/task.rs`).
+//!   mass against a [`Reference`] fixed or per knot; the residual reads the
+//!   node's [`NodeKinematics`] (evaluated once per node by the solver) and
+//!   hands its curvature `Σ (∂ℓ/∂s) ∇²s` to one contracted
+//!   `TaskSpace::task_hess` per node ([`TaskCurvature`], full second-order
+//!   modes only; Gauss–Newton drops it, as Crocoddyl does).
 //!
-//! [`CostSum`] adds terms. Users write their own by implementing
-//! [`RunningCost`] or [`TerminalCost`] (value and exact first and second
-//! derivatives, added into [`CostDerivatives`]). Switching constraints (a
-//! landing foot at ground height at touchdown) need the robot's kinematics
-//! and live in the solver (augmented Lagrangian, `crate::solver`).
+//! A user writes a residual by implementing [`Residual`] (its Jacobians,
+//! and optionally a structured fast path and its curvature) and an
+//! activation by implementing [`Activation`]; or a whole term by
+//! implementing [`Cost`]. A phase holds one list of terms ([`CostSum`] is
+//! a list too, appended as a whole). Switching constraints (a landing foot
+//! at ground height at touchdown) live in the solver (augmented
+//! Lagrangian, `crate::solver`).
 //!
-//! Cross terms between `λ` and `(x, u)` are not part of the interface: a cost
-//! may couple `x` and `u`, and `λ` with itself.
+//! Cross terms between `λ` and `(x, u)` are not part of the interface: a
+//! cost may couple `x` and `u`, and `λ` with itself.
 
 mod barrier;
+mod error;
 mod jet;
 mod quadratic_barrier;
+mod residuals;
 mod state;
 mod task;
 #[cfg(test)]
 mod task_tests;
+mod term;
 
-pub use barrier::{FrictionCone, RelaxedBarrier, TorqueLimits};
-pub use quadratic_barrier::{LinearFrictionCone, QuadraticBarrier};
-pub use state::{FreeFlyerStateReg, StateBounds};
-pub use task::{
-    NodeCost, NodeCostSum, NodeKinematics, Reference, StateDerivatives, TaskCurvature,
-    TaskQuantity, TaskTerm,
-};
+pub use barrier::{FrictionCone, FrictionFaces, RelaxedBarrier, RelaxedBounds, TorqueLimits};
+pub use error::CostError;
+pub(crate) use error::{check_entries, check_len, not_terminal};
+pub use quadratic_barrier::{ConeFacets, LinearFrictionCone, QuadraticBarrier};
+pub use residuals::{Quadratic, Select, Selector};
+pub use state::{FreeFlyerResidual, FreeFlyerStateReg, StateBounds};
+pub use task::{NodeKinematics, Reference, TaskCurvature, TaskQuantity, TaskResidual, TaskTerm};
+pub use term::{Activation, CostTerm, HessianKind, Jacobians, Residual, Target, WeightedSquare};
 
 use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::Axes;
 use std::fmt::Debug;
 
-/// First and second derivatives of a running cost, accumulated by terms.
+/// The derivatives of a node's costs, accumulated by its terms: the `x`,
+/// `u`, `λ` blocks and the task-space curvature weights.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CostDerivatives {
     /// `ℓ_x`.
@@ -78,11 +93,23 @@ pub struct CostDerivatives {
     pub luu: DMatrix<f64>,
     /// `ℓ_λλ`.
     pub lll: DMatrix<f64>,
+    /// The task residuals' `∂ℓ/∂s`, for the curvature the solver adds
+    /// through `TaskSpace::task_hess` (sized for the robot's frames).
+    pub curvature: TaskCurvature,
+    /// Whether the solver's mode keeps residual curvature (false in
+    /// iLQR / Gauss–Newton: a term then adds `Jᵀ a'' J` only). Default true.
+    pub second_order: bool,
 }
 
 impl CostDerivatives {
-    /// Zeroed, for `nx` states, `nu` controls and `nc` contact rows.
+    /// Zeroed, for `nx` states, `nu` controls and `nc` contact rows (no
+    /// task frames: see [`CostDerivatives::with_frames`]).
     pub fn new(nx: usize, nu: usize, nc: usize) -> Self {
+        Self::with_frames(nx, nu, nc, 0)
+    }
+
+    /// Zeroed, with curvature weights for `frames` task frames.
+    pub fn with_frames(nx: usize, nu: usize, nc: usize, frames: usize) -> Self {
         CostDerivatives {
             lx: DVector::zeros(nx),
             lu: DVector::zeros(nu),
@@ -91,21 +118,25 @@ impl CostDerivatives {
             lux: DMatrix::zeros(nu, nx),
             luu: DMatrix::zeros(nu, nu),
             lll: DMatrix::zeros(nc, nc),
+            curvature: TaskCurvature::new(frames),
+            second_order: true,
         }
     }
 
-    /// Sets every entry to zero.
+    /// Sets every entry (and curvature weight) to zero.
     pub fn clear(&mut self) {
         for part in self.parts_mut() {
             part.fill(0.0);
         }
+        self.curvature.clear();
     }
 
-    /// Multiplies every entry by `s`.
+    /// Multiplies every entry (and curvature weight) by `s`.
     pub fn scale(&mut self, s: f64) {
         for part in self.parts_mut() {
             part.iter_mut().for_each(|v| *v *= s);
         }
+        self.curvature.scale(s);
     }
 
     /// Every block's entries as one slice each (contiguous storage: the
@@ -123,382 +154,296 @@ impl CostDerivatives {
     }
 }
 
-/// Why a cost term does not fit its phase.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum CostError {
-    /// A vector of the wrong length.
-    #[error("{term}: `{field}` has {got} entries, the phase needs {want}: give one per {per}")]
-    WrongLength {
-        /// The term.
-        term: &'static str,
-        /// The field.
-        field: &'static str,
-        /// Its length.
-        got: usize,
-        /// The length the phase needs.
-        want: usize,
-        /// What one entry is for.
-        per: &'static str,
-    },
-    /// A non-finite reference or weight, or a negative weight.
-    #[error(
-        "{term}: `{field}` entry {index} is {value}: references must be finite and weights finite and non-negative"
-    )]
-    BadEntry {
-        /// The term.
-        term: &'static str,
-        /// The field.
-        field: &'static str,
-        /// The entry.
-        index: usize,
-        /// Its value.
-        value: f64,
-    },
-    /// A torque limit interval that is empty.
-    #[error(
-        "torque limits: control {control} has lower {lower} ≥ upper {upper}: swap them or widen the interval"
-    )]
-    InvertedLimits {
-        /// The control.
-        control: usize,
-        /// Its lower limit.
-        lower: f64,
-        /// Its upper limit.
-        upper: f64,
-    },
-    /// Bounds of a [`QuadraticBarrier`] entry that admit no residual: NaN,
-    /// `lower > upper`, `lower = +∞` or `upper = −∞`.
-    #[error(
-        "{term}: entry {index} has bounds [{lower}, {upper}]: give lower ≤ upper, no NaN, lower < +inf and upper > -inf (±inf means no bound)"
-    )]
-    BadBounds {
-        /// The term.
-        term: &'static str,
-        /// The entry.
-        index: usize,
-        /// Its lower bound.
-        lower: f64,
-        /// Its upper bound.
-        upper: f64,
-    },
-    /// A barrier with a bad weight or threshold.
-    #[error(
-        "{term}: barrier weight and delta must be finite and positive (got {weight} and {delta})"
-    )]
-    BadBarrier {
-        /// The term.
-        term: &'static str,
-        /// The weight.
-        weight: f64,
-        /// The threshold.
-        delta: f64,
-    },
-    /// A friction cone built for other contacts than the phase's.
-    #[error(
-        "friction cone: built for contacts with axes {built}, the phase's mode has {mode}: build it from the phase's contacts"
-    )]
-    ContactMismatch {
-        /// The axes it was built for.
-        built: String,
-        /// The mode's axes.
-        mode: String,
-    },
-    /// A non-positive friction coefficient.
-    #[error("friction cone: the friction coefficient must be finite and positive (got {mu})")]
-    BadFriction {
-        /// The coefficient.
-        mu: f64,
-    },
-    /// A task-space term naming a frame the robot does not have.
-    #[error(
-        "{term}: frame {frame} does not exist, the robot has {frames} frames (its contacts, then the sidecar's frames): look it up with TaskSpace::frame_index"
-    )]
-    UnknownFrame {
-        /// The term.
-        term: &'static str,
-        /// The frame index.
-        frame: usize,
-        /// How many frames the robot has.
-        frames: usize,
-    },
-    /// An activation of the wrong size for its residual.
-    #[error("{term}: the activation has {got} entries, the residual {want}")]
-    ActivationSize {
-        /// The term.
-        term: &'static str,
-        /// The activation's entries.
-        got: usize,
-        /// The residual's entries.
-        want: usize,
-    },
-    /// A terminal term that reads controls or forces.
-    #[error(
-        "a terminal cost sees the state only, but this quadratic term selects the {selector}: use Selector::State"
-    )]
-    NotTerminal {
-        /// The quantity it selects.
-        selector: &'static str,
-    },
+/// Where a phase charges a term.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Where {
+    /// Every running node (integrated by the solver: `h ℓ`).
+    Running,
+    /// The touchdown impact node that starts the phase, on the pre-impact
+    /// state (not integrated; unused if the phase starts without one).
+    Impact,
+    /// The state that ends the phase (not integrated).
+    End,
 }
 
-/// A running cost term `ℓ(x, u, λ)`. Implementations must not allocate in
-/// [`RunningCost::value`] or [`RunningCost::add_derivatives`] (the solver's
-/// iterations are allocation-free).
-pub trait RunningCost: Debug + Send + Sync {
-    /// The value.
-    fn value(&self, x: &[f64], u: &[f64], lambda: &[f64]) -> f64;
-    /// Adds the exact first and second derivatives into `d`.
-    fn add_derivatives(&self, x: &[f64], u: &[f64], lambda: &[f64], d: &mut CostDerivatives);
-    /// The violation of the constraint this term enforces (0 when satisfied;
-    /// plain costs return 0), reported per iteration.
-    fn violation(&self, _x: &[f64], _u: &[f64], _lambda: &[f64]) -> f64 {
+impl Where {
+    /// Words for errors.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Where::Running => "the running nodes",
+            Where::Impact => "the touchdown node",
+            Where::End => "the phase's end state",
+        }
+    }
+}
+
+/// What a term reads besides the state (which every node has).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Reads {
+    /// The controls `u` (running nodes only).
+    pub control: bool,
+    /// The contact forces `λ` (running nodes only).
+    pub force: bool,
+    /// The task-space kinematics ([`NodeKinematics`]).
+    pub kinematics: bool,
+}
+
+impl Reads {
+    /// The state only.
+    pub const STATE: Reads = Reads {
+        control: false,
+        force: false,
+        kinematics: false,
+    };
+    /// The controls.
+    pub const CONTROL: Reads = Reads {
+        control: true,
+        ..Reads::STATE
+    };
+    /// The contact forces.
+    pub const FORCE: Reads = Reads {
+        force: true,
+        ..Reads::STATE
+    };
+    /// The task-space kinematics.
+    pub const KINEMATICS: Reads = Reads {
+        kinematics: true,
+        ..Reads::STATE
+    };
+
+    /// What either reads.
+    pub fn union(self, o: Reads) -> Reads {
+        Reads {
+            control: self.control || o.control,
+            force: self.force || o.force,
+            kinematics: self.kinematics || o.kinematics,
+        }
+    }
+
+    /// `Ok` where the node has what the term reads, else
+    /// [`CostError::NotTerminal`].
+    pub fn check_at(self, term: &'static str, at: Where) -> Result<(), CostError> {
+        if at == Where::Running {
+            return Ok(());
+        }
+        if self.control {
+            return Err(not_terminal(term, "controls", at));
+        }
+        if self.force {
+            return Err(not_terminal(term, "contact forces", at));
+        }
+        Ok(())
+    }
+}
+
+/// One node's data, handed to every term the node charges. Controls and
+/// forces are empty where the node has none (touchdown, end state);
+/// `kin` holds the kinematics at `x` when a term of the node reads them
+/// (otherwise it may be another state's).
+#[derive(Clone, Copy, Debug)]
+pub struct NodeData<'a> {
+    /// The state `x = [q; v]`.
+    pub x: &'a [f64],
+    /// The controls (running nodes), else empty.
+    pub u: &'a [f64],
+    /// The contact forces of the phase's mode (running nodes), else empty.
+    pub lambda: &'a [f64],
+    /// Task-space kinematics at `x`.
+    pub kin: &'a NodeKinematics,
+    /// The knot of the phase (running nodes `0..knots`; 0 elsewhere).
+    pub knot: usize,
+}
+
+impl NodeData<'_> {
+    /// The sizes of this node.
+    pub fn sizes(&self) -> Sizes {
+        Sizes {
+            nx: self.x.len(),
+            nu: self.u.len(),
+            nc: self.lambda.len(),
+            frames: self.kin.frames(),
+        }
+    }
+}
+
+/// The sizes of a node's vectors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Sizes {
+    /// States.
+    pub nx: usize,
+    /// Controls (0 at touchdown and end nodes).
+    pub nu: usize,
+    /// Contact-force rows (0 at touchdown and end nodes).
+    pub nc: usize,
+    /// Task frames of the robot.
+    pub frames: usize,
+}
+
+/// What a term is checked against when the problem is built.
+#[derive(Clone, Copy, Debug)]
+pub struct NodeDims<'a> {
+    /// Where it is charged.
+    pub at: Where,
+    /// States.
+    pub nx: usize,
+    /// Controls (0 at touchdown and end nodes).
+    pub nu: usize,
+    /// The mode's contacts (their axes, in row order; none at touchdown and
+    /// end nodes).
+    pub contacts: &'a [Axes],
+    /// Task frames of the robot.
+    pub frames: usize,
+    /// Knots the term is charged at (the phase's at running nodes, else 1).
+    pub knots: usize,
+}
+
+impl<'a> NodeDims<'a> {
+    /// A running node of `knots` knots without task frames.
+    pub fn running(nx: usize, nu: usize, contacts: &'a [Axes]) -> Self {
+        NodeDims {
+            at: Where::Running,
+            nx,
+            nu,
+            contacts,
+            frames: 0,
+            knots: 1,
+        }
+    }
+
+    /// A state-only node (`at` = [`Where::Impact`] or [`Where::End`]).
+    pub fn state(at: Where, nx: usize, frames: usize) -> Self {
+        NodeDims {
+            at,
+            nx,
+            nu: 0,
+            contacts: &[],
+            frames,
+            knots: 1,
+        }
+    }
+
+    /// The sizes of the node's vectors.
+    pub fn sizes(&self) -> Sizes {
+        Sizes {
+            nx: self.nx,
+            nu: self.nu,
+            nc: self.contacts.iter().map(|a| a.count()).sum(),
+            frames: self.frames,
+        }
+    }
+}
+
+/// A cost term `ℓ` of one node: running (`ℓ(x, u, λ)`, integrated),
+/// touchdown or end (`ℓ(x)`), possibly reading task-space kinematics.
+/// Implementations must not allocate in `value`, `add_derivatives` or
+/// `violation` (the solver's iterations are allocation-free).
+pub trait Cost: Debug + Send + Sync {
+    /// A name for errors.
+    fn name(&self) -> &'static str;
+    /// What the term reads besides the state.
+    fn reads(&self) -> Reads;
+    /// The value at `node`.
+    fn value(&self, node: &NodeData<'_>) -> f64;
+    /// Adds the exact first and second derivatives into `d` (task-space
+    /// residual curvature as weights into `d.curvature`).
+    fn add_derivatives(&self, node: &NodeData<'_>, d: &mut CostDerivatives);
+    /// The violation of the constraint this term enforces (0 when
+    /// satisfied; plain costs return 0), reported per iteration.
+    fn violation(&self, _node: &NodeData<'_>) -> f64 {
         0.0
     }
-    /// Checks sizes against the phase (`nx` states, `nu` controls, the
-    /// mode's contacts).
-    fn check(&self, _nx: usize, _nu: usize, _contacts: &[Axes]) -> Result<(), CostError> {
-        Ok(())
+    /// Checks the term fits where it is charged (sizes, frames, contacts,
+    /// knots); called once when the problem is built.
+    fn check(&self, dims: &NodeDims<'_>) -> Result<(), CostError>;
+}
+
+/// Anything that becomes one [`Cost`] term: every `Cost`, and the
+/// convenience constructors ([`Quadratic`], [`TorqueLimits`], …).
+pub trait IntoCost {
+    /// The boxed term.
+    fn into_cost(self) -> Box<dyn Cost>;
+}
+
+impl<C: Cost + 'static> IntoCost for C {
+    fn into_cost(self) -> Box<dyn Cost> {
+        Box::new(self)
     }
 }
 
-/// A terminal cost term `Φ(x)`. Must not allocate.
-pub trait TerminalCost: Debug + Send + Sync {
-    /// The value.
-    fn value(&self, x: &[f64]) -> f64;
-    /// Adds `Φ_x` into `dx` and `Φ_xx` into `dxx`.
-    fn add_derivatives(&self, x: &[f64], dx: &mut DVector<f64>, dxx: &mut DMatrix<f64>);
-    /// Checks the state size.
-    fn check(&self, _nx: usize) -> Result<(), CostError> {
-        Ok(())
-    }
-}
-
-/// A sum of running-cost terms.
+/// A list of cost terms (Crocoddyl's `CostModelSum`): what a phase's
+/// builder methods append.
 #[derive(Debug, Default)]
-pub struct CostSum(pub Vec<Box<dyn RunningCost>>);
+pub struct CostSum(pub Vec<Box<dyn Cost>>);
 
 impl CostSum {
-    /// An empty sum.
+    /// An empty list.
     pub fn new() -> Self {
         CostSum(Vec::new())
     }
 
-    /// Adds a term.
-    pub fn with(mut self, term: impl RunningCost + 'static) -> Self {
-        self.0.push(Box::new(term));
+    /// Appends a term.
+    pub fn with(mut self, term: impl IntoCost) -> Self {
+        self.0.push(term.into_cost());
         self
     }
-}
 
-impl RunningCost for CostSum {
-    fn value(&self, x: &[f64], u: &[f64], lambda: &[f64]) -> f64 {
-        self.0.iter().map(|t| t.value(x, u, lambda)).sum()
+    /// Whether there are no terms.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
     }
-    fn add_derivatives(&self, x: &[f64], u: &[f64], lambda: &[f64], d: &mut CostDerivatives) {
+
+    /// The terms' value summed at `(x, u, λ)` (running-node convenience
+    /// for terms that read no kinematics).
+    pub fn value(&self, x: &[f64], u: &[f64], lambda: &[f64]) -> f64 {
+        let kin = NodeKinematics::new(0, 0);
+        let node = plain_node(x, u, lambda, &kin);
+        self.0.iter().map(|t| t.value(&node)).sum()
+    }
+
+    /// Adds the terms' derivatives at `(x, u, λ)` into `d` (as
+    /// [`CostSum::value`]).
+    pub fn add_derivatives(&self, x: &[f64], u: &[f64], lambda: &[f64], d: &mut CostDerivatives) {
+        let kin = NodeKinematics::new(0, 0);
+        let node = plain_node(x, u, lambda, &kin);
         for t in &self.0 {
-            t.add_derivatives(x, u, lambda, d);
+            t.add_derivatives(&node, d);
         }
     }
-    fn violation(&self, x: &[f64], u: &[f64], lambda: &[f64]) -> f64 {
-        self.0
-            .iter()
-            .map(|t| t.violation(x, u, lambda))
-            .fold(0.0, f64::max)
-    }
-    fn check(&self, nx: usize, nu: usize, contacts: &[Axes]) -> Result<(), CostError> {
-        self.0.iter().try_for_each(|t| t.check(nx, nu, contacts))
-    }
-}
 
-fn check_len(
-    term: &'static str,
-    field: &'static str,
-    got: usize,
-    want: usize,
-    per: &'static str,
-) -> Result<(), CostError> {
-    if got == want {
-        Ok(())
-    } else {
-        Err(CostError::WrongLength {
-            term,
-            field,
-            got,
-            want,
-            per,
+    /// The largest violation at `(x, u, λ)` (as [`CostSum::value`]).
+    pub fn violation(&self, x: &[f64], u: &[f64], lambda: &[f64]) -> f64 {
+        let kin = NodeKinematics::new(0, 0);
+        let node = plain_node(x, u, lambda, &kin);
+        self.0.iter().map(|t| t.violation(&node)).fold(0.0, f64::max)
+    }
+
+    /// Checks every term against `dims`, with where it is charged.
+    pub fn check(&self, dims: &NodeDims<'_>) -> Result<(), CostError> {
+        self.0.iter().try_for_each(|t| {
+            t.reads().check_at(t.name(), dims.at)?;
+            t.check(dims)
         })
     }
 }
 
-/// An elementwise activation `a_i(r_i)` of a residual: value, first and
-/// second derivative of entry `i` at `r`.
-pub trait Activation: Debug + Send + Sync {
-    /// `(a_i(r), a_i'(r), a_i''(r))`.
-    fn eval(&self, i: usize, r: f64) -> (f64, f64, f64);
-    /// Checks the activation fits a residual of `n` entries.
-    fn check_size(&self, _n: usize) -> Result<(), CostError> {
-        Ok(())
+fn plain_node<'a>(
+    x: &'a [f64],
+    u: &'a [f64],
+    lambda: &'a [f64],
+    kin: &'a NodeKinematics,
+) -> NodeData<'a> {
+    NodeData {
+        x,
+        u,
+        lambda,
+        kin,
+        knot: 0,
     }
 }
 
-/// The weighted square `½ w_i r²` (diagonal weights).
-#[derive(Clone, Debug, PartialEq)]
-pub struct WeightedSquare(pub DVector<f64>);
-
-impl Activation for WeightedSquare {
-    fn eval(&self, i: usize, r: f64) -> (f64, f64, f64) {
-        let w = self.0[i];
-        (0.5 * w * r * r, w * r, w)
-    }
-    fn check_size(&self, n: usize) -> Result<(), CostError> {
-        let term = "weighted square";
-        check_len(term, "weights", self.0.len(), n, "residual entry")?;
-        match self.0.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
-            None => Ok(()),
-            Some(index) => Err(CostError::BadEntry {
-                term,
-                field: "weights",
-                index,
-                value: self.0[index],
-            }),
-        }
-    }
-}
-
-/// Which quantity a [`Quadratic`] term reads.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Selector {
-    /// The state `x = [q; v]` (running or terminal).
-    State,
-    /// The controls `u`.
-    Control,
-    /// The contact forces `λ` of the phase's mode (its rows).
-    Force,
-}
-
-impl Selector {
-    fn name(self) -> &'static str {
-        match self {
-            Selector::State => "state",
-            Selector::Control => "controls",
-            Selector::Force => "contact forces",
-        }
-    }
-}
-
-/// `½ Σ w_i (s_i - s_ref,i)²` of the quantity `s` the [`Selector`] picks:
-/// the residual `s - s_ref` activated by a [`WeightedSquare`]. State
-/// tracking (running or terminal), control effort, contact-force tracking.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Quadratic {
-    /// The quantity the residual reads.
-    pub selector: Selector,
-    /// Its reference.
-    pub reference: DVector<f64>,
-    /// The activation (diagonal weights).
-    pub activation: WeightedSquare,
-}
-
-impl Quadratic {
-    /// Tracking of `reference` by the selected quantity with diagonal
-    /// weights `w`.
-    pub fn new(selector: Selector, reference: &[f64], w: &[f64]) -> Self {
-        Quadratic {
-            selector,
-            reference: DVector::from_column_slice(reference),
-            activation: WeightedSquare(DVector::from_column_slice(w)),
-        }
-    }
-
-    fn pick<'a>(&self, x: &'a [f64], u: &'a [f64], l: &'a [f64]) -> &'a [f64] {
-        match self.selector {
-            Selector::State => x,
-            Selector::Control => u,
-            Selector::Force => l,
-        }
-    }
-
-    fn eval(&self, s: &[f64]) -> f64 {
-        s.iter()
-            .zip(self.reference.iter())
-            .enumerate()
-            .map(|(i, (s, r))| self.activation.eval(i, s - r).0)
-            .sum()
-    }
-
-    /// Adds the gradient and (diagonal) Hessian into `g`, `hess`.
-    fn add(&self, s: &[f64], g: &mut DVector<f64>, hess: &mut DMatrix<f64>) {
-        for (i, si) in s.iter().enumerate() {
-            let (_, d1, d2) = self.activation.eval(i, si - self.reference[i]);
-            g[i] += d1;
-            hess[(i, i)] += d2;
-        }
-    }
-
-    fn check_size(&self, want: usize) -> Result<(), CostError> {
-        let (term, per) = match self.selector {
-            Selector::State => ("state cost", "state entry"),
-            Selector::Control => ("control cost", "control"),
-            Selector::Force => ("force cost", "contact-force row of the phase's mode"),
-        };
-        check_len(term, "reference", self.reference.len(), want, per)?;
-        check_len(term, "weights", self.activation.0.len(), want, per)?;
-        let bad_ref = self.reference.iter().position(|v| !v.is_finite());
-        if let Some(index) = bad_ref {
-            return Err(CostError::BadEntry {
-                term,
-                field: "reference",
-                index,
-                value: self.reference[index],
-            });
-        }
-        let w = &self.activation.0;
-        if let Some(index) = w.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err(CostError::BadEntry {
-                term,
-                field: "weights",
-                index,
-                value: w[index],
-            });
-        }
-        Ok(())
-    }
-}
-
-impl RunningCost for Quadratic {
-    fn value(&self, x: &[f64], u: &[f64], lambda: &[f64]) -> f64 {
-        self.eval(self.pick(x, u, lambda))
-    }
-    fn add_derivatives(&self, x: &[f64], u: &[f64], l: &[f64], d: &mut CostDerivatives) {
-        match self.selector {
-            Selector::State => self.add(x, &mut d.lx, &mut d.lxx),
-            Selector::Control => self.add(u, &mut d.lu, &mut d.luu),
-            Selector::Force => self.add(l, &mut d.ll, &mut d.lll),
-        }
-    }
-    fn check(&self, nx: usize, nu: usize, c: &[Axes]) -> Result<(), CostError> {
-        self.check_size(match self.selector {
-            Selector::State => nx,
-            Selector::Control => nu,
-            Selector::Force => c.iter().map(|a| a.count()).sum(),
-        })
-    }
-}
-
-impl TerminalCost for Quadratic {
-    fn value(&self, x: &[f64]) -> f64 {
-        self.eval(x)
-    }
-    fn add_derivatives(&self, x: &[f64], dx: &mut DVector<f64>, dxx: &mut DMatrix<f64>) {
-        self.add(x, dx, dxx);
-    }
-    fn check(&self, nx: usize) -> Result<(), CostError> {
-        if self.selector != Selector::State {
-            return Err(CostError::NotTerminal {
-                selector: self.selector.name(),
-            });
-        }
-        self.check_size(nx)
+impl<T: IntoCost> From<T> for CostSum {
+    fn from(term: T) -> Self {
+        CostSum::new().with(term)
     }
 }
 

@@ -79,12 +79,16 @@ pub mod solver;
 pub mod steps;
 
 pub use costs::{
-    CostDerivatives, CostError, CostSum, FreeFlyerStateReg, FrictionCone, LinearFrictionCone,
-    NodeCost, NodeCostSum, NodeKinematics, Quadratic, QuadraticBarrier, Reference, RelaxedBarrier,
-    RunningCost, Selector, StateBounds, StateDerivatives, TaskCurvature, TaskQuantity, TaskTerm,
-    TerminalCost, TorqueLimits,
+    Activation, ConeFacets, Cost, CostDerivatives, CostError, CostSum, CostTerm, FreeFlyerResidual,
+    FreeFlyerStateReg, FrictionCone, FrictionFaces, HessianKind, IntoCost, Jacobians,
+    LinearFrictionCone, NodeData, NodeDims, NodeKinematics, Quadratic, QuadraticBarrier, Reads,
+    Reference, RelaxedBarrier, RelaxedBounds, Residual, Select, Selector, Sizes, StateBounds,
+    Target, TaskCurvature, TaskQuantity, TaskResidual, TaskTerm, TorqueLimits, WeightedSquare,
+    Where,
 };
-pub use problem::{Clearance, GaitBuilder, NodeKind, Phase, ShootingProblem, ShootingProblemError};
+pub use problem::{
+    Clearance, GaitBuilder, NodeKind, Phase, PhaseTerm, ShootingProblem, ShootingProblemError,
+};
 pub use qfunction::{QError, QExpansion, SecondOrder};
 pub use solver::{
     DdpOptions, DdpSolver, IterationStats, RegSchedule, SecondOrderGate, Shooting, SolveReport,

@@ -9,9 +9,10 @@
 //! impact node (touchdown, the perfectly inelastic impact map of the new
 //! mode's contacts); liftoff is the identity and adds no node. States are
 //! indexed `0..=N` for `N` nodes; node `k` maps state `k` to state `k + 1`.
-//! The phase's terminal cost (and, before a touchdown, the switching
-//! constraint that the landing feet are at ground height) is charged at the
-//! state that ends the phase.
+//! A phase holds one list of cost terms, each charged at its running
+//! nodes, at the touchdown node that starts it, or at the state that ends
+//! it ([`Where`]); before a touchdown the switching constraint (landing
+//! feet at ground height) is charged at that end state too.
 
 mod access;
 mod error;
@@ -19,12 +20,11 @@ mod modes;
 mod node_costs;
 
 pub use error::ShootingProblemError;
-pub(crate) use node_costs::Slot;
 
 use modes::{Modes, known_names, landing_rows, swing_rows};
 use node_costs::TaskWork;
 
-use crate::costs::{CostSum, NodeCost, NodeCostSum, RunningCost, TerminalCost};
+use crate::costs::{Cost, CostSum, NodeDims, Where};
 use crate::steps::Integrator;
 use nalgebra::DVector;
 use rbdgen_runtime::ResidualDerivatives;
@@ -45,19 +45,9 @@ pub struct Phase {
     pub h: f64,
     /// How the running nodes integrate (default explicit Euler).
     pub integrator: Integrator,
-    /// Running cost `ℓ(x, u, λ)` (integrated: each node adds `h ℓ`).
-    pub cost: Box<dyn RunningCost>,
-    /// Terminal cost at the state ending the phase.
-    pub terminal: Option<Box<dyn TerminalCost>>,
-    /// Node costs at every running node (integrated, `h ℓ`), which may
-    /// read task-space kinematics and move knot by knot.
-    pub node_cost: NodeCostSum,
-    /// Node costs at the touchdown impact node that starts the phase, on
-    /// the pre-impact state (not integrated; Crocoddyl's impulse-node
-    /// costs). Unused if the phase starts without an impact.
-    pub impact_cost: NodeCostSum,
-    /// Node costs at the state ending the phase (with [`Phase::terminal`]).
-    pub end_cost: NodeCostSum,
+    /// The cost terms, in the order they are added, each with where it is
+    /// charged (see [`Phase::add`]).
+    pub terms: Vec<PhaseTerm>,
     /// Baumgarte gains `(K_p, K_d)` on every active contact (reference: the
     /// world origin, as in Crocoddyl's quadruped problems); `None` = none.
     pub baumgarte: Option<(f64, f64)>,
@@ -72,31 +62,50 @@ impl Phase {
             knots,
             h,
             integrator: Integrator::Euler,
-            cost: Box::new(CostSum::new()),
-            terminal: None,
-            node_cost: NodeCostSum::new(),
-            impact_cost: NodeCostSum::new(),
-            end_cost: NodeCostSum::new(),
+            terms: Vec::new(),
             baumgarte: None,
         }
     }
 
-    /// Adds a node cost at every running node (see [`Phase::node_cost`]).
-    pub fn task(mut self, cost: impl NodeCost + 'static) -> Self {
-        self.node_cost.0.push(Box::new(cost));
+    /// Appends `terms` (one term or a [`CostSum`]'s, in order), charged
+    /// `at` its running nodes (integrated: each adds `h ℓ`), the touchdown
+    /// node that starts it (on the pre-impact state, not integrated;
+    /// unused if the phase starts without an impact) or its end state.
+    /// Terms that read controls or forces are refused at touchdown and end
+    /// nodes when the problem is built.
+    pub fn add(mut self, at: Where, terms: impl Into<CostSum>) -> Self {
+        let terms = terms.into().0.into_iter();
+        self.terms.extend(terms.map(|cost| PhaseTerm { at, cost }));
         self
     }
 
-    /// Adds a node cost at the impact node starting the phase.
-    pub fn impact_task(mut self, cost: impl NodeCost + 'static) -> Self {
-        self.impact_cost.0.push(Box::new(cost));
-        self
+    /// Appends running-node terms (`add(Where::Running, …)`). Like every
+    /// builder method it appends: calling it twice keeps both.
+    pub fn cost(self, terms: impl Into<CostSum>) -> Self {
+        self.add(Where::Running, terms)
     }
 
-    /// Adds a node cost at the state ending the phase.
-    pub fn end_task(mut self, cost: impl NodeCost + 'static) -> Self {
-        self.end_cost.0.push(Box::new(cost));
-        self
+    /// Appends running-node terms (`add(Where::Running, …)`; the same as
+    /// [`Phase::cost`], named for task-space terms).
+    pub fn task(self, terms: impl Into<CostSum>) -> Self {
+        self.add(Where::Running, terms)
+    }
+
+    /// Appends terms at the touchdown node starting the phase
+    /// (`add(Where::Impact, …)`).
+    pub fn impact_task(self, terms: impl Into<CostSum>) -> Self {
+        self.add(Where::Impact, terms)
+    }
+
+    /// Appends terms at the state ending the phase (`add(Where::End, …)`).
+    pub fn end_task(self, terms: impl Into<CostSum>) -> Self {
+        self.add(Where::End, terms)
+    }
+
+    /// Appends terminal terms at the state ending the phase (the same as
+    /// [`Phase::end_task`]).
+    pub fn terminal(self, terms: impl Into<CostSum>) -> Self {
+        self.add(Where::End, terms)
     }
 
     /// Baumgarte gains on the running nodes' contact constraint,
@@ -107,24 +116,21 @@ impl Phase {
         self
     }
 
-    /// Sets the running cost.
-    pub fn cost(mut self, cost: impl RunningCost + 'static) -> Self {
-        self.cost = Box::new(cost);
-        self
-    }
-
     /// Sets how the running nodes integrate ([`Integrator::Euler`] unless
     /// set).
     pub fn integrator(mut self, integrator: Integrator) -> Self {
         self.integrator = integrator;
         self
     }
+}
 
-    /// Sets the terminal cost.
-    pub fn terminal(mut self, cost: impl TerminalCost + 'static) -> Self {
-        self.terminal = Some(Box::new(cost));
-        self
-    }
+/// One cost term of a phase and where it is charged.
+#[derive(Debug)]
+pub struct PhaseTerm {
+    /// Where the phase charges it.
+    pub at: Where,
+    /// The term.
+    pub cost: Box<dyn Cost>,
 }
 
 /// What a node does.
@@ -161,11 +167,8 @@ pub(crate) struct PhaseInfo {
     pub impact_mode: usize,
     pub h: f64,
     pub integrator: Integrator,
-    pub cost: Box<dyn RunningCost>,
-    pub terminal: Option<Box<dyn TerminalCost>>,
-    pub node_cost: NodeCostSum,
-    pub impact_cost: NodeCostSum,
-    pub end_cost: NodeCostSum,
+    /// The phase's terms (as [`Phase::terms`]).
+    pub terms: Vec<PhaseTerm>,
     /// Baumgarte gains `(K_p, K_d)` of the running nodes.
     pub baumgarte: Option<(f64, f64)>,
     /// State index that ends the phase.
@@ -428,19 +431,21 @@ impl GaitBuilder {
                 name: p.name.clone(),
                 source,
             };
-            p.cost
-                .check(2 * nv, nu, &modes.axes[mode])
-                .map_err(cost_error)?;
-            if let Some(t) = &p.terminal {
-                t.check(2 * nv).map_err(cost_error)?;
-            }
             let frames = task.frames();
-            for (sum, knots) in [
-                (&p.node_cost, p.knots),
-                (&p.impact_cost, 1),
-                (&p.end_cost, 1),
-            ] {
-                sum.check(2 * nv, frames, knots).map_err(cost_error)?;
+            for t in &p.terms {
+                let dims = match t.at {
+                    Where::Running => NodeDims {
+                        at: Where::Running,
+                        nx: 2 * nv,
+                        nu,
+                        contacts: &modes.axes[mode],
+                        frames,
+                        knots: p.knots,
+                    },
+                    at => NodeDims::state(at, 2 * nv, frames),
+                };
+                t.cost.reads().check_at(t.cost.name(), t.at).map_err(cost_error)?;
+                t.cost.check(&dims).map_err(cost_error)?;
             }
             let landing: Vec<usize> = set.iter().copied().filter(|k| !prev.contains(k)).collect();
             if !landing.is_empty() {
@@ -472,11 +477,7 @@ impl GaitBuilder {
                 impact_mode,
                 h: p.h,
                 integrator: p.integrator,
-                cost: p.cost,
-                terminal: p.terminal,
-                node_cost: p.node_cost,
-                impact_cost: p.impact_cost,
-                end_cost: p.end_cost,
+                terms: p.terms,
                 baumgarte: p.baumgarte,
                 end_state: nodes.len(),
                 switching: None,

@@ -1,10 +1,14 @@
 //! Crocoddyl's bound activation and the linearized friction cone it
 //! activates: [`QuadraticBarrier`] (`ActivationModelQuadraticBarrier`) and
-//! [`LinearFrictionCone`] (`ResidualModelContactFrictionCone` on a
-//! `FrictionCone` with `inner_appr = true`, activated by that barrier with
-//! upper bound 0).
+//! [`LinearFrictionCone`] ([`ConeFacets`], Crocoddyl's
+//! `ResidualModelContactFrictionCone` on a `FrictionCone` with
+//! `inner_appr = true`, activated by that barrier with upper bound 0).
 
-use super::{Activation, CostDerivatives, CostError, RunningCost, check_len};
+use super::barrier::check_contacts;
+use super::{
+    Activation, CostDerivatives, CostError, CostTerm, IntoCost, Jacobians, NodeData, NodeDims,
+    Reads, Residual, Sizes, check_len,
+};
 use nalgebra::DVector;
 use rbdgen_runtime::Axes;
 
@@ -41,10 +45,13 @@ impl QuadraticBarrier {
     /// `n`, no NaN, `lb_i ≤ ub_i`, `lb_i < +∞`, `ub_i > −∞`, weights finite
     /// and non-negative.
     pub fn check(&self, n: usize) -> Result<(), CostError> {
-        let term = "quadratic barrier";
-        check_len(term, "lower", self.lower.len(), n, "residual entry")?;
-        check_len(term, "upper", self.upper.len(), n, "residual entry")?;
-        check_len(term, "weights", self.weights.len(), n, "residual entry")?;
+        self.check_as("quadratic barrier", "residual entry", n)
+    }
+
+    fn check_as(&self, term: &'static str, per: &'static str, n: usize) -> Result<(), CostError> {
+        check_len(term, "lower", self.lower.len(), n, per)?;
+        check_len(term, "upper", self.upper.len(), n, per)?;
+        check_len(term, "weights", self.weights.len(), n, per)?;
         for i in 0..n {
             let (lo, hi) = (self.lower[i], self.upper[i]);
             let ok = lo <= hi && lo < f64::INFINITY && hi > f64::NEG_INFINITY;
@@ -68,12 +75,10 @@ impl QuadraticBarrier {
         }
         Ok(())
     }
-}
 
-/// Entry `i` of `½ w (min(r − lb, 0)² + max(r − ub, 0)²)`; an index past the
-/// bounds has none (value and derivatives 0).
-impl Activation for QuadraticBarrier {
-    fn eval(&self, i: usize, r: f64) -> (f64, f64, f64) {
+    /// Entry `i`'s `(a, a', a'')` at `r`; an index past the bounds has none
+    /// (value and derivatives 0).
+    pub fn eval(&self, i: usize, r: f64) -> (f64, f64, f64) {
         let (Some(&lo), Some(&hi), Some(&w)) =
             (self.lower.get(i), self.upper.get(i), self.weights.get(i))
         else {
@@ -88,22 +93,169 @@ impl Activation for QuadraticBarrier {
         };
         (0.5 * w * e * e, w * e, w)
     }
-    fn check_size(&self, n: usize) -> Result<(), CostError> {
-        self.check(n)
+}
+
+/// `½ w (min(r − lb, 0)² + max(r − ub, 0)²)` entry by entry.
+impl Activation for QuadraticBarrier {
+    fn check(&self, term: &'static str, per: &'static str, n: usize) -> Result<(), CostError> {
+        self.check_as(term, per, n)
+    }
+    fn value(&self, r: &[f64]) -> f64 {
+        r.iter()
+            .enumerate()
+            .map(|(i, &ri)| self.eval(i, ri).0)
+            .sum()
+    }
+    fn derivatives(&self, r: &[f64], g: &mut [f64], h: &mut [f64]) {
+        for (i, &ri) in r.iter().enumerate() {
+            (_, g[i], h[i]) = self.eval(i, ri);
+        }
+    }
+    fn violation(&self, r: &[f64]) -> f64 {
+        let (lo, hi) = (&self.lower, &self.upper);
+        r.iter()
+            .enumerate()
+            .map(|(i, &ri)| (lo[i] - ri).max(ri - hi[i]).max(0.0))
+            .fold(0.0, f64::max)
+    }
+}
+
+/// The facet rows `A λ` of Crocoddyl's linearized friction cone
+/// (`ResidualModelContactFrictionCone`, world z normal) on every active
+/// contact's force. A contact with axes `xyz` gives the 4 facets with rows
+/// `[±1, 0, −μ'] λ`, `[0, ±1, −μ'] λ` (`μ' = μ/√2`, the inner pyramid, unless
+/// `inner` is false); a contact with one tangential axis (`xz`, `yz`) the 2
+/// facets `±λ_t − μ λ_z` (exact in the plane); with `unilateral`, one more
+/// row `−λ_z`. Contacts without a `z` row are skipped. Rows are in contact
+/// order, then `+x, −x, +y, −y` (the axes the contact has), then the
+/// unilateral row. Sparse rows: the fast path adds 2 × 2 blocks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConeFacets {
+    /// Friction coefficient `μ`.
+    pub mu: f64,
+    /// The mode's contacts (their axes), in row order.
+    pub contacts: Vec<Axes>,
+    /// Whether each cone has the unilateral row `−λ_z`.
+    pub unilateral: bool,
+    /// The inner pyramid (`μ/√2` on 3D contacts) or facets at `μ` itself.
+    pub inner: bool,
+}
+
+impl ConeFacets {
+    /// Calls `f(facet, row of λ_z, tangential row and its sign or None, μ
+    /// of the facet)` for every facet row `a_zλ_z + a_tλ_t` (`a_z = −μ`,
+    /// `a_t = ±1`; the unilateral row has `a_z = −1` and no `t`).
+    fn facets(&self, mut f: impl FnMut(usize, usize, Option<(usize, f64)>, f64)) {
+        let (mut row0, mut j) = (0, 0);
+        for axes in &self.contacts {
+            let z = axes.indices().position(|a| a == 2).map(|k| row0 + k);
+            if let Some(z) = z {
+                let nt = axes.count() - 1;
+                let mu = if nt == 2 && self.inner {
+                    self.mu / std::f64::consts::SQRT_2
+                } else {
+                    self.mu
+                };
+                for (k, ax) in axes.indices().enumerate() {
+                    if ax != 2 {
+                        for s in [1.0, -1.0] {
+                            f(j, z, Some((row0 + k, s)), mu);
+                            j += 1;
+                        }
+                    }
+                }
+                if self.unilateral {
+                    f(j, z, None, 1.0);
+                    j += 1;
+                }
+            }
+            row0 += axes.count();
+        }
+    }
+
+    fn check_mu(&self) -> Result<(), CostError> {
+        if self.mu > 0.0 && self.mu.is_finite() {
+            Ok(())
+        } else {
+            Err(CostError::BadFriction { mu: self.mu })
+        }
+    }
+}
+
+fn facet_count(contacts: &[Axes], unilateral: bool) -> usize {
+    contacts
+        .iter()
+        .filter(|a| a.contains(2))
+        .map(|a| 2 * (a.count() - 1) + usize::from(unilateral))
+        .sum()
+}
+
+/// The facet residual `a_z λ_z + a_t λ_t`.
+fn residual(l: &[f64], z: usize, t: Option<(usize, f64)>, mu: f64) -> f64 {
+    match t {
+        Some((t, s)) => s * l[t] - mu * l[z],
+        None => -l[z],
+    }
+}
+
+impl Residual for ConeFacets {
+    fn size(&self, _s: &Sizes) -> usize {
+        facet_count(&self.contacts, self.unilateral)
+    }
+    fn reads(&self) -> Reads {
+        Reads::FORCE
+    }
+    fn entry(&self) -> &'static str {
+        "facet of the friction cones"
+    }
+    fn check(&self, _term: &'static str, dims: &NodeDims<'_>) -> Result<(), CostError> {
+        check_contacts(&self.contacts, dims.contacts)?;
+        self.check_mu()
+    }
+    fn value(&self, node: &NodeData<'_>, r: &mut [f64]) {
+        self.facets(|j, z, t, mu| r[j] = residual(node.lambda, z, t, mu));
+    }
+    fn jacobians(&self, _node: &NodeData<'_>, jac: &mut Jacobians<'_>) {
+        self.facets(|j, z, t, mu| match t {
+            None => jac.lambda[(j, z)] = -1.0,
+            Some((t, s)) => {
+                jac.lambda[(j, z)] = -mu;
+                jac.lambda[(j, t)] = s;
+            }
+        });
+    }
+    fn add_diagonal(
+        &self,
+        _node: &NodeData<'_>,
+        gs: &[f64],
+        hs: &[f64],
+        d: &mut CostDerivatives,
+    ) -> bool {
+        self.facets(|j, z, t, mu| {
+            let (g, h) = (gs[j], hs[j]);
+            match t {
+                None => {
+                    d.ll[z] -= g;
+                    d.lll[(z, z)] += h;
+                }
+                Some((t, s)) => {
+                    d.ll[z] -= g * mu;
+                    d.ll[t] += g * s;
+                    d.lll[(z, z)] += h * mu * mu;
+                    d.lll[(t, t)] += h;
+                    d.lll[(z, t)] -= h * mu * s;
+                    d.lll[(t, z)] -= h * mu * s;
+                }
+            }
+        });
+        true
     }
 }
 
 /// Crocoddyl's linearized friction cone (`FrictionCone` with
-/// `inner_appr = true`, residual `ResidualModelContactFrictionCone`,
-/// activated by `ActivationModelQuadraticBarrier` with `ub = 0`) on every
-/// active contact's force, world z normal. A contact with axes `xyz` gives
-/// the 4 facets `A λ ≤ 0` with rows `[±1, 0, −μ/√2]`, `[0, ±1, −μ/√2]` (the
-/// inner pyramid); a contact with one tangential axis (`xz`, `yz`) the 2
-/// facets `±λ_t − μ λ_z ≤ 0` (exact in the plane); with `unilateral`, one
-/// more row `−λ_z ≤ 0`. Contacts without a `z` row are skipped. Rows are in
-/// contact order, then `+x, −x, +y, −y` (the axes the contact has), then
-/// the unilateral row; the cost is `Σ ½ w_j max(r_j, 0)²` through
-/// [`QuadraticBarrier`] (lower bounds −∞, upper 0).
+/// `inner_appr = true`) activated by `ActivationModelQuadraticBarrier`
+/// with `ub = 0`: [`ConeFacets`] × [`QuadraticBarrier`] (lower bounds −∞,
+/// upper 0), the cost `Σ ½ w_j max(r_j, 0)²`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LinearFrictionCone {
     /// Friction coefficient `μ`.
@@ -141,7 +293,8 @@ impl LinearFrictionCone {
                 weights: DVector::from_element(n, weight),
             },
         };
-        cone.check_self()?;
+        cone.facets().check_mu()?;
+        cone.activation.check(cone.rows())?;
         Ok(cone)
     }
 
@@ -157,102 +310,24 @@ impl LinearFrictionCone {
         facet_count(&self.contacts, self.unilateral)
     }
 
-    fn check_self(&self) -> Result<(), CostError> {
-        if !(self.mu > 0.0 && self.mu.is_finite()) {
-            return Err(CostError::BadFriction { mu: self.mu });
+    fn facets(&self) -> ConeFacets {
+        ConeFacets {
+            mu: self.mu,
+            contacts: self.contacts.clone(),
+            unilateral: self.unilateral,
+            inner: self.inner,
         }
-        self.activation.check(self.rows())
     }
 
-    /// Calls `f(facet, row of λ_z, tangential row and its sign or None, μ
-    /// of the facet)` for every facet row `a_zλ_z + a_tλ_t` (`a_z = −μ`,
-    /// `a_t = ±1`; the unilateral row has `a_z = −1` and no `t`).
-    fn facets(&self, mut f: impl FnMut(usize, usize, Option<(usize, f64)>, f64)) {
-        let (mut row0, mut j) = (0, 0);
-        for axes in &self.contacts {
-            let z = axes.indices().position(|a| a == 2).map(|k| row0 + k);
-            if let Some(z) = z {
-                let nt = axes.count() - 1;
-                let mu = if nt == 2 && self.inner {
-                    self.mu / std::f64::consts::SQRT_2
-                } else {
-                    self.mu
-                };
-                for (k, ax) in axes.indices().enumerate() {
-                    if ax != 2 {
-                        for s in [1.0, -1.0] {
-                            f(j, z, Some((row0 + k, s)), mu);
-                            j += 1;
-                        }
-                    }
-                }
-                if self.unilateral {
-                    f(j, z, None, 1.0);
-                    j += 1;
-                }
-            }
-            row0 += axes.count();
-        }
+    /// The term it stands for.
+    pub fn term(self) -> CostTerm<ConeFacets, QuadraticBarrier> {
+        CostTerm::new("linear friction cone", self.facets(), self.activation)
     }
 }
 
-fn facet_count(contacts: &[Axes], unilateral: bool) -> usize {
-    contacts
-        .iter()
-        .filter(|a| a.contains(2))
-        .map(|a| 2 * (a.count() - 1) + usize::from(unilateral))
-        .sum()
-}
-
-/// The facet residual `a_z λ_z + a_t λ_t`.
-fn residual(l: &[f64], z: usize, t: Option<(usize, f64)>, mu: f64) -> f64 {
-    match t {
-        Some((t, s)) => s * l[t] - mu * l[z],
-        None => -l[z],
-    }
-}
-
-impl RunningCost for LinearFrictionCone {
-    fn value(&self, _x: &[f64], _u: &[f64], l: &[f64]) -> f64 {
-        let mut v = 0.0;
-        self.facets(|j, z, t, mu| v += self.activation.eval(j, residual(l, z, t, mu)).0);
-        v
-    }
-    fn add_derivatives(&self, _x: &[f64], _u: &[f64], l: &[f64], d: &mut CostDerivatives) {
-        self.facets(|j, z, t, mu| {
-            let (_, g, h) = self.activation.eval(j, residual(l, z, t, mu));
-            match t {
-                None => {
-                    d.ll[z] -= g;
-                    d.lll[(z, z)] += h;
-                }
-                Some((t, s)) => {
-                    d.ll[z] -= g * mu;
-                    d.ll[t] += g * s;
-                    d.lll[(z, z)] += h * mu * mu;
-                    d.lll[(t, t)] += h;
-                    d.lll[(z, t)] -= h * mu * s;
-                    d.lll[(t, z)] -= h * mu * s;
-                }
-            }
-        });
-    }
-    fn violation(&self, _x: &[f64], _u: &[f64], l: &[f64]) -> f64 {
-        let mut v: f64 = 0.0;
-        self.facets(|_, z, t, mu| v = v.max(residual(l, z, t, mu)));
-        v
-    }
-    fn check(&self, _nx: usize, _nu: usize, c: &[Axes]) -> Result<(), CostError> {
-        if c != self.contacts.as_slice() {
-            return Err(CostError::ContactMismatch {
-                built: format!(
-                    "{:?}",
-                    self.contacts.iter().map(|a| a.as_str()).collect::<Vec<_>>()
-                ),
-                mode: format!("{:?}", c.iter().map(|a| a.as_str()).collect::<Vec<_>>()),
-            });
-        }
-        self.check_self()
+impl IntoCost for LinearFrictionCone {
+    fn into_cost(self) -> Box<dyn super::Cost> {
+        Box::new(self.term())
     }
 }
 

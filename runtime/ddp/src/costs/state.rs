@@ -1,18 +1,16 @@
 //! State terms as Crocoddyl writes them: [`StateBounds`] (its
-//! `stateBounds`, a quadratic barrier on the URDF's position and velocity
-//! limits) and [`FreeFlyerStateReg`] (its `ResidualModelState` on a
-//! free-flyer, in the tangent space: base pose as the SE(3) logarithm,
-//! base velocity as the local twist), both usable as node costs; plain
-//! [`Quadratic`] state terms are node costs too.
+//! `stateBounds`, [`Select`] of the state × [`QuadraticBarrier`] on the
+//! URDF's position and velocity limits) and [`FreeFlyerStateReg`] (its
+//! `ResidualModelState` on a free-flyer in the tangent space:
+//! [`FreeFlyerResidual`] × [`WeightedSquare`]), usable at any node.
 
 use super::jet::{Jet, beta, cross, dot, log3, rotation_zyx};
-use super::task::{NodeCost, NodeKinematics, StateDerivatives};
 use super::{
-    Activation, CostDerivatives, CostError, Quadratic, QuadraticBarrier, RunningCost, TerminalCost,
+    CostDerivatives, CostError, CostTerm, IntoCost, Jacobians, NodeData, NodeDims,
+    QuadraticBarrier, Reads, Residual, Select, Selector, Sizes, WeightedSquare, check_entries,
     check_len,
 };
-use nalgebra::{DMatrix, DVector};
-use rbdgen_runtime::Axes;
+use nalgebra::DVector;
 
 /// Crocoddyl's `stateBounds`: `½ w (min(x − lb, 0)² + max(x − ub, 0)²)`
 /// per state entry (a [`QuadraticBarrier`] on the state). From the URDF
@@ -49,102 +47,26 @@ impl StateBounds {
         )?))
     }
 
-    fn eval(&self, x: &[f64]) -> f64 {
-        x.iter()
-            .enumerate()
-            .map(|(i, &xi)| self.0.eval(i, xi).0)
-            .sum()
-    }
-
-    fn add(&self, x: &[f64], lx: &mut DVector<f64>, lxx: &mut DMatrix<f64>) {
-        for (i, &xi) in x.iter().enumerate() {
-            let (_, g, h) = self.0.eval(i, xi);
-            lx[i] += g;
-            lxx[(i, i)] += h;
-        }
+    /// The term it stands for.
+    pub fn term(self) -> CostTerm<Select, QuadraticBarrier> {
+        CostTerm::new("state bounds", Select(Selector::State), self.0)
     }
 }
 
-impl RunningCost for StateBounds {
-    fn value(&self, x: &[f64], _u: &[f64], _l: &[f64]) -> f64 {
-        self.eval(x)
-    }
-    fn add_derivatives(&self, x: &[f64], _u: &[f64], _l: &[f64], d: &mut CostDerivatives) {
-        self.add(x, &mut d.lx, &mut d.lxx);
-    }
-    fn violation(&self, x: &[f64], _u: &[f64], _l: &[f64]) -> f64 {
-        let (lo, hi) = (&self.0.lower, &self.0.upper);
-        x.iter()
-            .enumerate()
-            .map(|(i, &xi)| (lo[i] - xi).max(xi - hi[i]).max(0.0))
-            .fold(0.0, f64::max)
-    }
-    fn check(&self, nx: usize, _nu: usize, _c: &[Axes]) -> Result<(), CostError> {
-        self.0.check(nx)
-    }
-}
-
-impl TerminalCost for StateBounds {
-    fn value(&self, x: &[f64]) -> f64 {
-        self.eval(x)
-    }
-    fn add_derivatives(&self, x: &[f64], dx: &mut DVector<f64>, dxx: &mut DMatrix<f64>) {
-        self.add(x, dx, dxx);
-    }
-    fn check(&self, nx: usize) -> Result<(), CostError> {
-        self.0.check(nx)
-    }
-}
-
-impl NodeCost for StateBounds {
-    fn value(&self, _k: &NodeKinematics, x: &[f64]) -> f64 {
-        self.eval(x)
-    }
-    fn add_derivatives(&self, _k: &NodeKinematics, x: &[f64], d: &mut StateDerivatives<'_>) {
-        self.add(x, d.lx, d.lxx);
-    }
-    fn needs_kinematics(&self) -> bool {
-        false
-    }
-    fn check(&self, nx: usize, _f: usize, _k: usize) -> Result<(), CostError> {
-        self.0.check(nx)
-    }
-}
-
-/// A [`Quadratic`] state term at a node (e.g. an impact node's state
-/// regularization in Euler coordinates).
-impl NodeCost for Quadratic {
-    fn value(&self, _k: &NodeKinematics, x: &[f64]) -> f64 {
-        TerminalCost::value(self, x)
-    }
-    fn add_derivatives(&self, _k: &NodeKinematics, x: &[f64], d: &mut StateDerivatives<'_>) {
-        TerminalCost::add_derivatives(self, x, d.lx, d.lxx);
-    }
-    fn needs_kinematics(&self) -> bool {
-        false
-    }
-    fn check(&self, nx: usize, _f: usize, _k: usize) -> Result<(), CostError> {
-        TerminalCost::check(self, nx)
+impl IntoCost for StateBounds {
+    fn into_cost(self) -> Box<dyn super::Cost> {
+        Box::new(self.term())
     }
 }
 
 /// Crocoddyl's state regularization `½ Σ w_i r_i²` with `r = x ⊖ x_ref` of
 /// a free-flyer (`ResidualModelState` + `ActivationModelWeightedQuad`), on
 /// rbdgen's state (root `x y z`, Z-Y-X Euler angles `yaw pitch roll`, their
-/// rates, then joints). Entries of `r` and `weights`, per half of `x`:
-///
-/// * `0..3`: the base pose's `log₆(M_ref⁻¹ M)` linear part `V⁻¹(ω) R_refᵀ
-///   (p − p_ref)`, `3..6`: its angular part `ω = log₃(R_refᵀ R)` (exact for
-///   relative rotations below π);
-/// * `6..nv`: joints, `q − q_ref`;
-/// * `nv..nv+3`: the base's linear velocity in the base frame, `Rᵀ ṗ −
-///   R_refᵀ ṗ_ref`; `nv+3..nv+6`: its body angular velocity `E(θ) θ̇ −
-///   E(θ_ref) θ̇_ref`; then joint rates.
-///
-/// So the cost equals Crocoddyl's on the same physical state (joint order
-/// aside: the weights are in rbdgen's coordinate order). Derivatives are
-/// exact (forward-mode second order on the closed forms); the residual's
-/// curvature is dropped in Gauss–Newton mode, as Crocoddyl does.
+/// rates, then joints): [`FreeFlyerResidual`] × [`WeightedSquare`]. So the
+/// cost equals Crocoddyl's on the same physical state (joint order aside:
+/// the weights are in rbdgen's coordinate order). Derivatives are exact;
+/// the residual's curvature is dropped in Gauss–Newton mode, as Crocoddyl
+/// does.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FreeFlyerStateReg {
     /// The reference state `x_ref` (rbdgen's coordinates).
@@ -163,6 +85,40 @@ impl FreeFlyerStateReg {
         }
     }
 
+    /// The term it stands for.
+    pub fn term(self) -> CostTerm<FreeFlyerResidual, WeightedSquare> {
+        let r = FreeFlyerResidual {
+            reference: self.reference,
+        };
+        CostTerm::new("free-flyer state regularization", r, WeightedSquare(self.weights))
+    }
+}
+
+impl IntoCost for FreeFlyerStateReg {
+    fn into_cost(self) -> Box<dyn super::Cost> {
+        Box::new(self.term())
+    }
+}
+
+/// `r = x ⊖ x_ref` of a free-flyer (exact for relative rotations below π).
+/// Entries, per half of `x`:
+///
+/// * `0..3`: the base pose's `log₆(M_ref⁻¹ M)` linear part `V⁻¹(ω) R_refᵀ
+///   (p − p_ref)`, `3..6`: its angular part `ω = log₃(R_refᵀ R)`;
+/// * `6..nv`: joints, `q − q_ref`;
+/// * `nv..nv+3`: the base's linear velocity in the base frame, `Rᵀ ṗ −
+///   R_refᵀ ṗ_ref`; `nv+3..nv+6`: its body angular velocity `E(θ) θ̇ −
+///   E(θ_ref) θ̇_ref`; then joint rates.
+///
+/// Jacobians and curvature by forward-mode second order on the closed
+/// forms; its fast path adds both per base entry.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FreeFlyerResidual {
+    /// The reference state `x_ref` (rbdgen's coordinates).
+    pub reference: DVector<f64>,
+}
+
+impl FreeFlyerResidual {
     /// `log₆(M_ref⁻¹ M)` over inputs `q[0..6]` (`N = 6`), or its value
     /// alone (`N = 0`); with Hessians when `H = N`.
     fn pose<const N: usize, const H: usize>(&self, q: &[f64]) -> [Jet<N, H>; 6] {
@@ -232,91 +188,71 @@ impl FreeFlyerStateReg {
         std::array::from_fn(|i| t[i].v)
     }
 
-    /// The value `½ Σ w_i r_i²`.
-    fn residual_value(&self, x: &[f64]) -> f64 {
+    /// The base's pose and twist residuals' `(g, h)`-weighted derivatives
+    /// into `d`, with Hessians when `H9 = 9` (`H9 = 0`: Gauss–Newton); with
+    /// `curvature_only`, the residual curvature alone.
+    fn add_base<const H6: usize, const H9: usize>(
+        &self,
+        x: &[f64],
+        (g, h): (&[f64], &[f64]),
+        d: &mut CostDerivatives,
+        curvature_only: bool,
+    ) {
         let nv = x.len() / 2;
-        let pose = self.pose::<0, 0>(&x[..6]);
-        let tw = Self::twist::<0, 0>(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6]);
-        let tr = self.twist_ref(nv);
-        let w = &self.weights;
-        let mut c = 0.0;
-        for i in 0..6 {
-            c += 0.5 * w[i] * pose[i].v * pose[i].v;
-            let r = tw[i].v - tr[i];
-            c += 0.5 * w[nv + i] * r * r;
-        }
-        for i in (6..nv).chain(nv + 6..2 * nv) {
-            let r = x[i] - self.reference[i];
-            c += 0.5 * w[i] * r * r;
-        }
-        c
-    }
-}
-
-/// Adds `½ w r²` of one jet residual `r` (inputs at state indices `idx`):
-/// its Gauss–Newton part, and `w e ∇²r` when `r` carries its Hessian.
-fn add_jet<const N: usize, const H: usize>(
-    w: f64,
-    r: &Jet<N, H>,
-    shift: f64,
-    idx: &[usize; N],
-    d: &mut StateDerivatives<'_>,
-) {
-    let e = r.v - shift;
-    for a in 0..N {
-        d.lx[idx[a]] += w * e * r.g[a];
-        for b in 0..N {
-            let mut h = w * r.g[a] * r.g[b];
-            if H > 0 {
-                h += w * e * r.hess(a, b);
-            }
-            d.lxx[(idx[a], idx[b])] += h;
-        }
-    }
-}
-
-impl FreeFlyerStateReg {
-    /// The base's pose and twist residuals into `d`, with Hessians when
-    /// `H = 9` (`H = 0`: Gauss–Newton).
-    fn add_base<const H6: usize, const H9: usize>(&self, x: &[f64], d: &mut StateDerivatives<'_>) {
-        let nv = x.len() / 2;
-        let w = &self.weights;
         let pose = self.pose::<6, H6>(&x[..6]);
         let pose_idx = [0, 1, 2, 3, 4, 5];
         let tw = Self::twist::<9, H9>(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6]);
-        let tr = self.twist_ref(nv);
         let tw_idx = [3, 4, 5, nv, nv + 1, nv + 2, nv + 3, nv + 4, nv + 5];
+        let gn = if curvature_only { 0.0 } else { 1.0 };
         for i in 0..6 {
-            add_jet(w[i], &pose[i], 0.0, &pose_idx, d);
-            add_jet(w[nv + i], &tw[i], tr[i], &tw_idx, d);
+            add_jet((g[i], gn * h[i]), &pose[i], &pose_idx, d, curvature_only);
+            let hi = gn * h[nv + i];
+            add_jet((g[nv + i], hi), &tw[i], &tw_idx, d, curvature_only);
         }
     }
 }
 
-impl NodeCost for FreeFlyerStateReg {
-    fn value(&self, _k: &NodeKinematics, x: &[f64]) -> f64 {
-        self.residual_value(x)
-    }
-    fn add_derivatives(&self, _k: &NodeKinematics, x: &[f64], d: &mut StateDerivatives<'_>) {
-        let nv = x.len() / 2;
-        let w = &self.weights;
-        if d.second_order {
-            self.add_base::<6, 9>(x, d);
-        } else {
-            self.add_base::<0, 0>(x, d);
+/// Adds `g ∇r` and `h ∇r ∇rᵀ + g ∇²r` (the latter when `r` carries its
+/// Hessian) of one jet residual `r` with inputs at state indices `idx`
+/// (`curvature_only`: `g ∇²r` alone).
+fn add_jet<const N: usize, const H: usize>(
+    (g, h): (f64, f64),
+    r: &Jet<N, H>,
+    idx: &[usize; N],
+    d: &mut CostDerivatives,
+    curvature_only: bool,
+) {
+    for a in 0..N {
+        if !curvature_only {
+            d.lx[idx[a]] += g * r.g[a];
         }
-        for i in (6..nv).chain(nv + 6..2 * nv) {
-            d.lx[i] += w[i] * (x[i] - self.reference[i]);
-            d.lxx[(i, i)] += w[i];
+        for b in 0..N {
+            let mut hh = if curvature_only {
+                0.0
+            } else {
+                h * r.g[a] * r.g[b]
+            };
+            if H > 0 {
+                hh += g * r.hess(a, b);
+            }
+            d.lxx[(idx[a], idx[b])] += hh;
         }
     }
-    fn needs_kinematics(&self) -> bool {
-        false
+}
+
+impl Residual for FreeFlyerResidual {
+    fn size(&self, s: &Sizes) -> usize {
+        s.nx
     }
-    fn check(&self, nx: usize, _f: usize, _k: usize) -> Result<(), CostError> {
-        let term = "free-flyer state regularization";
+    fn reads(&self) -> Reads {
+        Reads::STATE
+    }
+    fn entry(&self) -> &'static str {
+        "state entry"
+    }
+    fn check(&self, term: &'static str, dims: &NodeDims<'_>) -> Result<(), CostError> {
+        let nx = dims.nx;
         check_len(term, "reference", self.reference.len(), nx, "state entry")?;
-        check_weights(term, &self.weights, nx)?;
         if nx < 12 {
             return Err(CostError::WrongLength {
                 term,
@@ -326,27 +262,63 @@ impl NodeCost for FreeFlyerStateReg {
                 per: "state entry of a floating base (at least its 6 root coordinates)",
             });
         }
-        if let Some(index) = self.reference.iter().position(|v| !v.is_finite()) {
-            return Err(CostError::BadEntry {
-                term,
-                field: "reference",
-                index,
-                value: self.reference[index],
-            });
-        }
-        Ok(())
+        check_entries(term, "reference", self.reference.as_slice(), false)
     }
-}
-
-fn check_weights(term: &'static str, w: &DVector<f64>, n: usize) -> Result<(), CostError> {
-    check_len(term, "weights", w.len(), n, "state entry")?;
-    match w.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
-        None => Ok(()),
-        Some(index) => Err(CostError::BadEntry {
-            term,
-            field: "weights",
-            index,
-            value: w[index],
-        }),
+    fn value(&self, node: &NodeData<'_>, r: &mut [f64]) {
+        let x = node.x;
+        let nv = x.len() / 2;
+        let pose = self.pose::<0, 0>(&x[..6]);
+        let tw = Self::twist::<0, 0>(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6]);
+        let tr = self.twist_ref(nv);
+        for i in 0..6 {
+            r[i] = pose[i].v;
+            r[nv + i] = tw[i].v - tr[i];
+        }
+        for i in (6..nv).chain(nv + 6..2 * nv) {
+            r[i] = x[i] - self.reference[i];
+        }
+    }
+    fn jacobians(&self, node: &NodeData<'_>, j: &mut Jacobians<'_>) {
+        let x = node.x;
+        let nv = x.len() / 2;
+        let pose = self.pose::<6, 0>(&x[..6]);
+        let tw = Self::twist::<9, 0>(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6]);
+        let tw_idx = [3, 4, 5, nv, nv + 1, nv + 2, nv + 3, nv + 4, nv + 5];
+        for i in 0..6 {
+            for a in 0..6 {
+                j.x[(i, a)] = pose[i].g[a];
+            }
+            for (a, &col) in tw_idx.iter().enumerate() {
+                j.x[(nv + i, col)] = tw[i].g[a];
+            }
+        }
+        for i in (6..nv).chain(nv + 6..2 * nv) {
+            j.x[(i, i)] = 1.0;
+        }
+    }
+    fn add_curvature(&self, node: &NodeData<'_>, g: &[f64], d: &mut CostDerivatives) {
+        if d.second_order {
+            self.add_base::<6, 9>(node.x, (g, g), d, true);
+        }
+    }
+    fn add_diagonal(
+        &self,
+        node: &NodeData<'_>,
+        g: &[f64],
+        h: &[f64],
+        d: &mut CostDerivatives,
+    ) -> bool {
+        let x = node.x;
+        let nv = x.len() / 2;
+        if d.second_order {
+            self.add_base::<6, 9>(x, (g, h), d, false);
+        } else {
+            self.add_base::<0, 0>(x, (g, h), d, false);
+        }
+        for i in (6..nv).chain(nv + 6..2 * nv) {
+            d.lx[i] += g[i];
+            d.lxx[(i, i)] += h[i];
+        }
+        true
     }
 }

@@ -1,31 +1,29 @@
-//! Node costs that see the robot's task-space kinematics: Crocoddyl's
-//! `ResidualModelFrameTranslation`, `ResidualModelFrameVelocity`
-//! (`LOCAL_WORLD_ALIGNED`, linear part) and `ResidualModelCoMPosition`,
-//! each through an elementwise [`Activation`], with references that may
-//! move knot by knot ([`Reference::PerKnot`]).
+//! Task-space residuals: Crocoddyl's `ResidualModelFrameTranslation`,
+//! `ResidualModelFrameVelocity` (`LOCAL_WORLD_ALIGNED`, linear part) and
+//! `ResidualModelCoMPosition` ([`TaskResidual`]), activated into
+//! [`TaskTerm`]s with references that may move knot by knot
+//! ([`Reference::PerKnot`]).
 //!
 //! The solver evaluates the robot's `TaskSpace::task_kinematics` once per
 //! node into a [`NodeKinematics`] (frame positions, velocities, the centre
-//! of mass and their Jacobians) and hands it to every [`NodeCost`] of the
-//! node. A term with residual `r(s)` of a task quantity `s` (a frame's
-//! position or velocity, the CoM) adds the Gauss–Newton part `ℓ_x = J_xᵀ
-//! a'`, `ℓ_xx = J_xᵀ diag(a'') J_x` itself and accumulates `∂ℓ/∂s = a'`
-//! into the node's [`TaskCurvature`]; the solver then adds the residual
+//! of mass and their Jacobians) when a term of the node reads them. A task
+//! residual `r(s)` of a task quantity `s` adds the Gauss–Newton part `ℓ_x
+//! = J_xᵀ a'`, `ℓ_xx = J_xᵀ diag(a'') J_x` itself and accumulates `∂ℓ/∂s =
+//! a'` into the node's [`TaskCurvature`]; the solver then adds the residual
 //! curvature `Σ (∂ℓ/∂s) ∇²s` through one contracted `TaskSpace::task_hess`
 //! per node — in the full second-order modes only. In
 //! [`crate::SecondOrder::None`] (iLQR / Gauss–Newton) the curvature is
 //! dropped, as Crocoddyl does for every cost in all its solvers.
 
-use super::{Activation, CostError, WeightedSquare, check_len};
+use super::{
+    Activation, CostDerivatives, CostError, CostTerm, IntoCost, Jacobians, NodeData, NodeDims,
+    Reads, Residual, Sizes, Target, WeightedSquare,
+};
 use nalgebra::{DMatrix, DVector};
-use std::fmt::Debug;
 
-/// Task-space kinematics at one node's state (filled by the solver), and
-/// the node's knot index within its phase (0 at impact and end nodes).
+/// Task-space kinematics at one node's state (filled by the solver).
 #[derive(Clone, Debug, PartialEq)]
 pub struct NodeKinematics {
-    /// Knot of the phase (running nodes `0..knots`; 0 elsewhere).
-    pub knot: usize,
     /// Frame positions `p_f`, world, `3F`.
     pub pos: Vec<f64>,
     /// Frame linear velocities `ṗ_f`, world, `3F`.
@@ -44,7 +42,6 @@ impl NodeKinematics {
     /// Zeroed, for `frames` frames and `nv` coordinates.
     pub fn new(frames: usize, nv: usize) -> Self {
         NodeKinematics {
-            knot: 0,
             pos: vec![0.0; 3 * frames],
             vel: vec![0.0; 3 * frames],
             com: [0.0; 3],
@@ -94,6 +91,13 @@ impl TaskCurvature {
         self.com = [0.0; 3];
     }
 
+    /// Multiplies every weight by `s`.
+    pub fn scale(&mut self, s: f64) {
+        for w in self.pos.iter_mut().chain(&mut self.vel).chain(&mut self.com) {
+            *w *= s;
+        }
+    }
+
     /// Whether every weight is zero (no curvature to add).
     pub fn is_zero(&self) -> bool {
         self.pos
@@ -101,78 +105,6 @@ impl TaskCurvature {
             .chain(&self.vel)
             .chain(&self.com)
             .all(|w| *w == 0.0)
-    }
-}
-
-/// Where a [`NodeCost`] adds its derivatives (over `x = [q; v]`).
-#[derive(Debug)]
-pub struct StateDerivatives<'a> {
-    /// `ℓ_x`.
-    pub lx: &'a mut DVector<f64>,
-    /// `ℓ_xx`.
-    pub lxx: &'a mut DMatrix<f64>,
-    /// The task terms' `∂ℓ/∂s` (for the curvature the solver adds).
-    pub curvature: &'a mut TaskCurvature,
-    /// Whether the solver's mode keeps residual curvature (false in
-    /// iLQR / Gauss–Newton: a term then adds `J_xᵀ a'' J_x` only).
-    pub second_order: bool,
-}
-
-/// A cost term `ℓ(x)` of one node that may read task-space kinematics:
-/// charged at every running node of a phase (integrated, `h ℓ`), at the
-/// impact node that starts it, or at its end state. Must not allocate.
-pub trait NodeCost: Debug + Send + Sync {
-    /// The value at `x` (`kin` holds the kinematics at `x` when
-    /// [`NodeCost::needs_kinematics`]).
-    fn value(&self, kin: &NodeKinematics, x: &[f64]) -> f64;
-    /// Adds the first and second derivatives (see [`StateDerivatives`]).
-    fn add_derivatives(&self, kin: &NodeKinematics, x: &[f64], d: &mut StateDerivatives<'_>);
-    /// Whether the term reads `kin` (false for plain state terms, which the
-    /// solver then evaluates without kinematics).
-    fn needs_kinematics(&self) -> bool {
-        true
-    }
-    /// Checks sizes: `nx` states, the robot's `frames`, `knots` nodes the
-    /// term is charged at (1 at impact and end nodes).
-    fn check(&self, nx: usize, frames: usize, knots: usize) -> Result<(), CostError>;
-}
-
-/// A sum of node-cost terms.
-#[derive(Debug, Default)]
-pub struct NodeCostSum(pub Vec<Box<dyn NodeCost>>);
-
-impl NodeCostSum {
-    /// An empty sum.
-    pub fn new() -> Self {
-        NodeCostSum(Vec::new())
-    }
-
-    /// Adds a term.
-    pub fn with(mut self, term: impl NodeCost + 'static) -> Self {
-        self.0.push(Box::new(term));
-        self
-    }
-
-    /// Whether there are no terms.
-    pub fn is_empty(&self) -> bool {
-        self.0.is_empty()
-    }
-}
-
-impl NodeCost for NodeCostSum {
-    fn value(&self, kin: &NodeKinematics, x: &[f64]) -> f64 {
-        self.0.iter().map(|t| t.value(kin, x)).sum()
-    }
-    fn add_derivatives(&self, kin: &NodeKinematics, x: &[f64], d: &mut StateDerivatives<'_>) {
-        for t in &self.0 {
-            t.add_derivatives(kin, x, d);
-        }
-    }
-    fn needs_kinematics(&self) -> bool {
-        self.0.iter().any(|t| t.needs_kinematics())
-    }
-    fn check(&self, nx: usize, frames: usize, knots: usize) -> Result<(), CostError> {
-        self.0.iter().try_for_each(|t| t.check(nx, frames, knots))
     }
 }
 
@@ -194,32 +126,14 @@ impl Reference {
             Reference::PerKnot(v) => v[knot.min(v.len().saturating_sub(1))],
         }
     }
+}
 
-    fn check(&self, term: &'static str, knots: usize) -> Result<(), CostError> {
-        let all: &[[f64; 3]] = match self {
-            Reference::Fixed(r) => std::slice::from_ref(r),
-            Reference::PerKnot(v) => {
-                check_len(
-                    term,
-                    "reference",
-                    v.len(),
-                    knots,
-                    "knot the term is charged at",
-                )?;
-                v
-            }
-        };
-        for (k, r) in all.iter().enumerate() {
-            if let Some(i) = r.iter().position(|v| !v.is_finite()) {
-                return Err(CostError::BadEntry {
-                    term,
-                    field: "reference",
-                    index: 3 * k + i,
-                    value: r[i],
-                });
-            }
+impl From<Reference> for Target {
+    fn from(r: Reference) -> Self {
+        match r {
+            Reference::Fixed(r) => Target::Fixed(r.to_vec()),
+            Reference::PerKnot(v) => Target::PerKnot(v.iter().map(|r| r.to_vec()).collect()),
         }
-        Ok(())
     }
 }
 
@@ -271,22 +185,36 @@ impl TaskTerm<WeightedSquare> {
     }
 }
 
-impl<A: Activation> TaskTerm<A> {
-    /// The residual at `kin` and the `(start row, block)` of its quantity.
-    fn residual(&self, kin: &NodeKinematics) -> [f64; 3] {
-        let r = self.reference.at(kin.knot);
-        let s = match self.quantity {
-            TaskQuantity::Translation(f) => &kin.pos[3 * f..3 * f + 3],
-            TaskQuantity::Velocity(f) => &kin.vel[3 * f..3 * f + 3],
-            TaskQuantity::CoM => &kin.com[..],
-        };
-        [s[0] - r[0], s[1] - r[1], s[2] - r[2]]
-    }
 
+impl<A: Activation + 'static> TaskTerm<A> {
+    /// The term it stands for.
+    pub fn term(self) -> CostTerm<TaskResidual, A> {
+        CostTerm::new(
+            self.quantity.name(),
+            TaskResidual(self.quantity),
+            self.activation,
+        )
+        .with_target(self.reference)
+    }
+}
+
+impl<A: Activation + 'static> IntoCost for TaskTerm<A> {
+    fn into_cost(self) -> Box<dyn super::Cost> {
+        Box::new(self.term())
+    }
+}
+
+/// `r = s`, the task quantity at the node (three entries), read from the
+/// node's [`NodeKinematics`]; its curvature goes to the node's
+/// [`TaskCurvature`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TaskResidual(pub TaskQuantity);
+
+impl TaskResidual {
     /// `∂s_i/∂x_j` for `x = [q; v]`.
     fn jac(&self, kin: &NodeKinematics, i: usize, j: usize) -> f64 {
         let nv = kin.nv();
-        match self.quantity {
+        match self.0 {
             TaskQuantity::Translation(f) if j < nv => kin.pos_dq[(3 * f + i, j)],
             TaskQuantity::Velocity(f) if j < nv => kin.vel_dq[(3 * f + i, j)],
             TaskQuantity::Velocity(f) => kin.pos_dq[(3 * f + i, j - nv)],
@@ -294,24 +222,71 @@ impl<A: Activation> TaskTerm<A> {
             _ => 0.0,
         }
     }
+
+    /// Where entry `i`'s curvature weight goes.
+    fn weight<'a>(&self, c: &'a mut TaskCurvature, i: usize) -> &'a mut f64 {
+        match self.0 {
+            TaskQuantity::Translation(f) => &mut c.pos[3 * f + i],
+            TaskQuantity::Velocity(f) => &mut c.vel[3 * f + i],
+            TaskQuantity::CoM => &mut c.com[i],
+        }
+    }
 }
 
-impl<A: Activation> NodeCost for TaskTerm<A> {
-    fn value(&self, kin: &NodeKinematics, _x: &[f64]) -> f64 {
-        let r = self.residual(kin);
-        (0..3).map(|i| self.activation.eval(i, r[i]).0).sum()
+impl Residual for TaskResidual {
+    fn size(&self, _s: &Sizes) -> usize {
+        3
     }
-
-    fn add_derivatives(&self, kin: &NodeKinematics, x: &[f64], d: &mut StateDerivatives<'_>) {
-        let r = self.residual(kin);
-        let nv = kin.nv();
-        // positions and the CoM depend on q only
-        let n = match self.quantity {
-            TaskQuantity::Velocity(_) => x.len(),
-            _ => nv,
+    fn reads(&self) -> Reads {
+        Reads::KINEMATICS
+    }
+    fn check(&self, term: &'static str, dims: &NodeDims<'_>) -> Result<(), CostError> {
+        match self.0 {
+            TaskQuantity::Translation(f) | TaskQuantity::Velocity(f) if f >= dims.frames => {
+                Err(CostError::UnknownFrame {
+                    term,
+                    frame: f,
+                    frames: dims.frames,
+                })
+            }
+            _ => Ok(()),
+        }
+    }
+    fn value(&self, node: &NodeData<'_>, r: &mut [f64]) {
+        let kin = node.kin;
+        let s = match self.0 {
+            TaskQuantity::Translation(f) => &kin.pos[3 * f..3 * f + 3],
+            TaskQuantity::Velocity(f) => &kin.vel[3 * f..3 * f + 3],
+            TaskQuantity::CoM => &kin.com[..],
         };
-        for (i, &ri) in r.iter().enumerate() {
-            let (_, g, h) = self.activation.eval(i, ri);
+        r.copy_from_slice(s);
+    }
+    fn jacobians(&self, node: &NodeData<'_>, j: &mut Jacobians<'_>) {
+        for i in 0..3 {
+            for a in 0..node.x.len() {
+                j.x[(i, a)] = self.jac(node.kin, i, a);
+            }
+        }
+    }
+    fn add_curvature(&self, _node: &NodeData<'_>, g: &[f64], d: &mut CostDerivatives) {
+        for (i, &gi) in g.iter().enumerate() {
+            *self.weight(&mut d.curvature, i) += gi;
+        }
+    }
+    fn add_diagonal(
+        &self,
+        node: &NodeData<'_>,
+        gs: &[f64],
+        hs: &[f64],
+        d: &mut CostDerivatives,
+    ) -> bool {
+        let kin = node.kin;
+        // positions and the CoM depend on q only
+        let n = match self.0 {
+            TaskQuantity::Velocity(_) => node.x.len(),
+            _ => kin.nv(),
+        };
+        for (i, (&g, &h)) in gs.iter().zip(hs).enumerate() {
             if g == 0.0 && h == 0.0 {
                 continue;
             }
@@ -327,26 +302,8 @@ impl<A: Activation> NodeCost for TaskTerm<A> {
                     }
                 }
             }
-            match self.quantity {
-                TaskQuantity::Translation(f) => d.curvature.pos[3 * f + i] += g,
-                TaskQuantity::Velocity(f) => d.curvature.vel[3 * f + i] += g,
-                TaskQuantity::CoM => d.curvature.com[i] += g,
-            }
+            *self.weight(&mut d.curvature, i) += g;
         }
-    }
-
-    fn check(&self, _nx: usize, frames: usize, knots: usize) -> Result<(), CostError> {
-        let term = self.quantity.name();
-        if let TaskQuantity::Translation(f) | TaskQuantity::Velocity(f) = self.quantity
-            && f >= frames
-        {
-            return Err(CostError::UnknownFrame {
-                term,
-                frame: f,
-                frames,
-            });
-        }
-        self.activation.check_size(3)?;
-        self.reference.check(term, knots)
+        true
     }
 }

@@ -1,32 +1,26 @@
-//! Node costs in a built problem: the robot's task-space kinematics
-//! (`TaskSpace`, which every `ResidualDerivatives` robot has) evaluated
-//! once per node (when a term needs them), the terms' values and
-//! derivatives, and the residual curvature through one contracted
-//! `TaskSpace::task_hess` per node (full second-order modes only).
+//! A built problem's cost terms at its nodes: the robot's task-space
+//! kinematics (`TaskSpace`, which every `ResidualDerivatives` robot has)
+//! evaluated once per node when a term charged there reads them, the
+//! terms' values, violations and derivatives in list order, and the
+//! task residuals' curvature through one contracted `TaskSpace::task_hess`
+//! per node (full second-order modes only).
 
-use super::{NodeKind, ShootingProblem};
-use crate::costs::{NodeCost, NodeCostSum, NodeKinematics, StateDerivatives, TaskCurvature};
+use super::{NodeKind, PhaseInfo, ShootingProblem};
+use crate::costs::{CostDerivatives, NodeData, NodeKinematics, Where};
 use nalgebra::{DMatrix, DVector};
-use rbdgen_runtime::{ResidualDerivatives, TaskKinematics, TaskWeights};
+use rbdgen_runtime::{ContactSubset, ResidualDerivatives, TaskKinematics, TaskWeights};
 
-/// Which of a phase's node costs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Slot {
-    /// At every running node (integrated by the solver: `h ℓ`).
-    Running,
-    /// At the impact node that starts the phase, on the pre-impact state.
-    Impact,
-    /// At the state that ends the phase.
-    End,
-}
+/// Which terms a node charges: where, in which phase, at which knot.
+pub(crate) type Charge = (Where, usize, usize);
 
-/// The per-node task-space scratch.
+/// The per-node task-space scratch, and the accumulator of state-only
+/// (touchdown and end) nodes.
 #[derive(Debug)]
 pub(crate) struct TaskWork {
     kin: NodeKinematics,
-    curv: TaskCurvature,
     hqq: DMatrix<f64>,
     hqv: DMatrix<f64>,
+    state: CostDerivatives,
 }
 
 impl TaskWork {
@@ -34,9 +28,9 @@ impl TaskWork {
     pub(crate) fn new(frames: usize, nv: usize) -> Self {
         TaskWork {
             kin: NodeKinematics::new(frames, nv),
-            curv: TaskCurvature::new(frames),
             hqq: DMatrix::zeros(nv, nv),
             hqv: DMatrix::zeros(nv, nv),
+            state: CostDerivatives::with_frames(2 * nv, 0, 0, frames),
         }
     }
 
@@ -46,106 +40,110 @@ impl TaskWork {
     }
 }
 
+/// Fills `kin` at `x` if a term charged `at` in `p` reads it; false if no
+/// term is charged there.
+fn prepare<R: ResidualDerivatives>(
+    p: &PhaseInfo,
+    at: Where,
+    robot: &mut ContactSubset<R>,
+    kin: &mut NodeKinematics,
+    x: &[f64],
+) -> bool {
+    let (mut any, mut need) = (false, false);
+    for t in p.terms.iter().filter(|t| t.at == at) {
+        any = true;
+        need |= t.cost.reads().kinematics;
+    }
+    if need {
+        let (q, v) = x.split_at(kin.nv());
+        robot.inner_mut().task_kinematics(
+            q,
+            v,
+            TaskKinematics {
+                pos: &mut kin.pos,
+                vel: &mut kin.vel,
+                com: &mut kin.com,
+                pos_dq: kin.pos_dq.as_view_mut(),
+                vel_dq: kin.vel_dq.as_view_mut(),
+                com_dq: kin.com_dq.as_view_mut(),
+            },
+        );
+    }
+    any
+}
+
 impl<R: ResidualDerivatives> ShootingProblem<R> {
-    fn sum(&self, slot: Slot, phase: usize) -> &NodeCostSum {
+    /// The value of the terms `c` charges at `(x, u, λ)` (unscaled; `u`, `λ`
+    /// empty at touchdown and end nodes).
+    pub(crate) fn charged_value(&mut self, c: Charge, x: &[f64], u: &[f64], l: &[f64]) -> f64 {
+        let (at, phase, knot) = c;
         let p = &self.phases[phase];
-        match slot {
-            Slot::Running => &p.node_cost,
-            Slot::Impact => &p.impact_cost,
-            Slot::End => &p.end_cost,
-        }
-    }
-
-    /// Fills the kinematics at `x` if the slot's terms need them; false if
-    /// there is nothing to evaluate.
-    fn prepare(&mut self, slot: Slot, phase: usize, knot: usize, x: &[f64]) -> bool {
-        let sum = self.sum(slot, phase);
-        if sum.is_empty() {
-            return false;
-        }
-        let need = sum.needs_kinematics();
-        let mode = self.phases[phase].mode;
-        let t = &mut self.task;
-        t.kin.knot = knot;
-        if need {
-            let (q, v) = x.split_at(self.nv);
-            let k = &mut t.kin;
-            self.modes[mode].inner_mut().task_kinematics(
-                q,
-                v,
-                TaskKinematics {
-                    pos: &mut k.pos,
-                    vel: &mut k.vel,
-                    com: &mut k.com,
-                    pos_dq: k.pos_dq.as_view_mut(),
-                    vel_dq: k.vel_dq.as_view_mut(),
-                    com_dq: k.com_dq.as_view_mut(),
-                },
-            );
-        }
-        true
-    }
-
-    /// The value of phase `phase`'s `slot` costs at `x`, knot `knot`
-    /// (unscaled).
-    pub(crate) fn node_value(&mut self, slot: Slot, phase: usize, knot: usize, x: &[f64]) -> f64 {
-        if !self.prepare(slot, phase, knot, x) {
+        let kin = &mut self.task.kin;
+        if !prepare(p, at, &mut self.modes[p.mode], kin, x) {
             return 0.0;
         }
-        self.sum(slot, phase).value(&self.task.kin, x)
+        let node = node_data(x, u, l, kin, knot);
+        let terms = p.terms.iter().filter(|t| t.at == at);
+        terms.map(|t| t.cost.value(&node)).sum()
     }
 
-    /// Adds the derivatives of phase `phase`'s `slot` costs at `x` into
-    /// `(lx, lxx)` (unscaled); with `second_order`, the residual curvature
-    /// too.
-    pub(crate) fn add_node_derivatives(
+    /// The largest violation of the terms `c` charges at `(x, u, λ)`.
+    pub(crate) fn charged_violation(&mut self, c: Charge, x: &[f64], u: &[f64], l: &[f64]) -> f64 {
+        let (at, phase, knot) = c;
+        let p = &self.phases[phase];
+        let kin = &mut self.task.kin;
+        if !prepare(p, at, &mut self.modes[p.mode], kin, x) {
+            return 0.0;
+        }
+        let node = node_data(x, u, l, kin, knot);
+        let terms = p.terms.iter().filter(|t| t.at == at);
+        terms.map(|t| t.cost.violation(&node)).fold(0.0, f64::max)
+    }
+
+    /// Adds the derivatives of the terms `c` charges at `(x, u, λ)` into `d`
+    /// (unscaled); with `second_order` (and cost curvature on), the task
+    /// residuals' curvature too.
+    pub(crate) fn add_charged(
         &mut self,
-        (slot, phase, knot): (Slot, usize, usize),
-        x: &[f64],
-        lx: &mut DVector<f64>,
-        lxx: &mut DMatrix<f64>,
+        c: Charge,
+        (x, u, l): (&[f64], &[f64], &[f64]),
+        d: &mut CostDerivatives,
         second_order: bool,
     ) {
-        if !self.prepare(slot, phase, knot, x) {
+        let (at, phase, knot) = c;
+        let p = &self.phases[phase];
+        let robot = &mut self.modes[p.mode];
+        let t = &mut self.task;
+        if !prepare(p, at, robot, &mut t.kin, x) {
             return;
         }
         let second_order = second_order && self.cost_curvature;
-        let t = &mut self.task;
-        t.curv.clear();
-        let p = &self.phases[phase];
-        let sum = match slot {
-            Slot::Running => &p.node_cost,
-            Slot::Impact => &p.impact_cost,
-            Slot::End => &p.end_cost,
-        };
-        sum.add_derivatives(
-            &t.kin,
-            x,
-            &mut StateDerivatives {
-                lx,
-                lxx,
-                curvature: &mut t.curv,
-                second_order,
-            },
-        );
-        if !second_order || t.curv.is_zero() {
+        d.second_order = second_order;
+        d.curvature.clear();
+        let node = node_data(x, u, l, &t.kin, knot);
+        for term in p.terms.iter().filter(|t| t.at == at) {
+            term.cost.add_derivatives(&node, d);
+        }
+        if !second_order || d.curvature.is_zero() {
             return;
         }
         let nv = self.nv;
         let (q, v) = x.split_at(nv);
         t.hqq.fill(0.0);
         t.hqv.fill(0.0);
-        self.modes[p.mode].inner_mut().task_hess(
+        let w = &d.curvature;
+        robot.inner_mut().task_hess(
             q,
             v,
             TaskWeights {
-                pos: &t.curv.pos,
-                vel: &t.curv.vel,
-                com: &t.curv.com,
+                pos: &w.pos,
+                vel: &w.vel,
+                com: &w.com,
             },
             t.hqq.as_view_mut(),
             t.hqv.as_view_mut(),
         );
+        let lxx = &mut d.lxx;
         for j in 0..nv {
             for i in 0..nv {
                 lxx[(i, j)] += t.hqq[(i, j)];
@@ -154,11 +152,47 @@ impl<R: ResidualDerivatives> ShootingProblem<R> {
             }
         }
     }
+
+    /// Adds the derivatives of the state-only terms `c` charges (touchdown
+    /// or end) at `x` into `(vx, vxx)`, term after term onto what they hold.
+    pub(crate) fn add_charged_state(
+        &mut self,
+        c: Charge,
+        x: &[f64],
+        (vx, vxx): (&mut DVector<f64>, &mut DMatrix<f64>),
+        second_order: bool,
+    ) {
+        // the accumulator takes the sweep's buffers (swapped: no copy, no
+        // allocation) so each term adds onto them as it always did
+        let mut d = std::mem::replace(&mut self.task.state, CostDerivatives::new(0, 0, 0));
+        std::mem::swap(&mut d.lx, vx);
+        std::mem::swap(&mut d.lxx, vxx);
+        self.add_charged(c, (x, &[], &[]), &mut d, second_order);
+        std::mem::swap(&mut d.lx, vx);
+        std::mem::swap(&mut d.lxx, vxx);
+        self.task.state = d;
+    }
+}
+
+fn node_data<'a>(
+    x: &'a [f64],
+    u: &'a [f64],
+    lambda: &'a [f64],
+    kin: &'a NodeKinematics,
+    knot: usize,
+) -> NodeData<'a> {
+    NodeData {
+        x,
+        u,
+        lambda,
+        kin,
+        knot,
+    }
 }
 
 impl<R> ShootingProblem<R> {
     /// Whether the full second-order modes ([`crate::SecondOrder::Mrneac`],
-    /// `Tensor`) add the node costs' residual curvature `Σ (∂ℓ/∂s) ∇²s`
+    /// `Tensor`) add the cost terms' residual curvature `Σ (∂ℓ/∂s) ∇²s`
     /// (default true: the exact Hessian). False keeps the dynamics'
     /// second-order terms but treats the costs Gauss–Newton, as Crocoddyl
     /// does (far from the optimum, large residuals make that curvature
@@ -166,33 +200,13 @@ impl<R> ShootingProblem<R> {
     pub fn set_cost_curvature(&mut self, on: bool) {
         self.cost_curvature = on;
     }
-}
 
-impl<R: ResidualDerivatives> ShootingProblem<R> {
-    /// The slot, phase and knot of node `k`'s own costs.
-    fn node_slot(&self, k: usize) -> (Slot, usize, usize) {
+    /// What node `k` charges: a running node its phase's running terms at
+    /// its knot, a touchdown node its phase's impact terms.
+    pub(crate) fn charge(&self, k: usize) -> Charge {
         match self.nodes[k] {
-            NodeKind::Running { phase } => (Slot::Running, phase, self.knot_of[k]),
-            NodeKind::Impact { phase } => (Slot::Impact, phase, 0),
+            NodeKind::Running { phase } => (Where::Running, phase, self.knot_of[k]),
+            NodeKind::Impact { phase } => (Where::Impact, phase, 0),
         }
-    }
-
-    /// Node `k`'s node costs at its state `x` (unscaled: a running node's
-    /// integrate as `h ℓ`).
-    pub(crate) fn node_cost(&mut self, k: usize, x: &[f64]) -> f64 {
-        let (slot, phase, knot) = self.node_slot(k);
-        self.node_value(slot, phase, knot, x)
-    }
-
-    /// Adds node `k`'s node-cost derivatives at `x` (unscaled).
-    pub(crate) fn add_node_cost(
-        &mut self,
-        k: usize,
-        x: &[f64],
-        (lx, lxx): (&mut DVector<f64>, &mut DMatrix<f64>),
-        second_order: bool,
-    ) {
-        let at = self.node_slot(k);
-        self.add_node_derivatives(at, x, lx, lxx, second_order);
     }
 }

@@ -130,10 +130,10 @@ fn running<R: ResidualDerivatives>(
     // cost derivatives, integrated
     w.l.clear();
     let second = set.mode != SecondOrder::None;
-    problem.add_node_cost(at.k, at.x, (&mut w.l.lx, &mut w.l.lxx), second);
+    let charge = problem.charge(at.k);
+    problem.add_charged(charge, (at.x, at.u, at.l), &mut w.l, second);
     let p = &problem.phases[phase];
     let robot = &mut problem.modes[p.mode];
-    p.cost.add_derivatives(at.x, at.u, at.l, &mut w.l);
     if let Some(c) = problem.clearance {
         let ground = problem.ground;
         add_clearance(
@@ -321,7 +321,8 @@ fn impact<R: ResidualDerivatives>(
     }
     // the impact node's own costs, on the pre-impact state
     let second = set.mode != SecondOrder::None;
-    problem.add_node_cost(k, x, (&mut sw.vx, &mut sw.vxx), second);
+    let charge = problem.charge(k);
+    problem.add_charged_state(charge, x, (&mut sw.vx, &mut sw.vxx), second);
     if set.reg_state {
         let nx = sw.vxx.nrows();
         for i in 0..nx {

@@ -8,7 +8,8 @@
 
 use super::DdpSolver;
 use crate::costs::CostDerivatives;
-use crate::problem::{Clearance, NodeKind, ShootingProblem, Slot};
+use crate::costs::Where;
+use crate::problem::{Clearance, NodeKind, ShootingProblem};
 use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::{MrneacArgs, MrneacHess, ResidualDerivatives, Robot};
 
@@ -254,14 +255,13 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         let nv = self.problem.nv;
         let ground = self.problem.ground;
         let xs = &self.nominal.xs;
-        for (k, node) in self.problem.nodes.iter().enumerate() {
-            if let NodeKind::Running { phase } = *node {
+        for k in 0..self.problem.nodes.len() {
+            if let NodeKind::Running { phase } = self.problem.nodes[k] {
+                let at = self.problem.charge(k);
+                let (us, ls) = (&self.nominal.us, &self.nominal.ls);
+                let (x, u, l) = (xs[k].as_slice(), us[k].as_slice(), ls[k].as_slice());
+                v = v.max(self.problem.charged_violation(at, x, u, l));
                 let p = &self.problem.phases[phase];
-                v = v.max(p.cost.violation(
-                    xs[k].as_slice(),
-                    self.nominal.us[k].as_slice(),
-                    self.nominal.ls[k].as_slice(),
-                ));
                 if self.problem.clearance.is_some() && !p.swing.is_empty() {
                     let robot = self.problem.modes[p.mode].inner_mut();
                     let pos = &mut self.al.clearance.pos;
@@ -289,12 +289,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
     pub(super) fn add_terminal(&mut self, p: usize, state: usize) {
         let x = self.nominal.xs[state].as_slice();
         let (vx, vxx) = (&mut self.sweep.vx, &mut self.sweep.vxx);
-        if let Some(t) = &self.problem.phases[p].terminal {
-            t.add_derivatives(x, vx, vxx);
-        }
         let second = self.sweep_mode != crate::SecondOrder::None;
-        let at = (Slot::End, p, 0);
-        self.problem.add_node_derivatives(at, x, vx, vxx, second);
+        let at = (Where::End, p, 0);
+        self.problem.add_charged_state(at, x, (vx, vxx), second);
         let nv = self.problem.nv;
         let (q, _) = x.split_at(nv);
         let sigma = self.al.sigma;
@@ -318,11 +315,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         } else {
             self.nominal.xs[state].as_slice()
         };
-        let mut c = match &self.problem.phases[p].terminal {
-            Some(t) => t.value(x),
-            None => 0.0,
-        };
-        c += self.problem.node_value(Slot::End, p, 0, x);
+        let mut c = self.problem.charged_value((Where::End, p, 0), x, &[], &[]);
         let q = &x[..self.problem.nv];
         for sw in self.al.switches.iter_mut().filter(|s| s.phase == p) {
             self.problem.modes[sw.mode].contact_positions(q, &mut sw.point.pos);

@@ -101,8 +101,11 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                         xn.axpy(alpha - 1.0, &self.gaps[k], 1.0);
                     }
                     lt[k].copy_from(&w.trial.lambda);
-                    cost += p.h * p.cost.value(x.as_slice(), u.as_slice(), lt[k].as_slice());
+                    let (h, at) = (p.h, self.problem.charge(k));
+                    let (xs, us, ls) = (x.as_slice(), u.as_slice(), lt[k].as_slice());
+                    cost += h * self.problem.charged_value(at, xs, us, ls);
                     if let Some(c) = self.problem.clearance {
+                        let p = &self.problem.phases[*phase];
                         cost += p.h
                             * clearance_value(
                                 self.problem.modes[p.mode].inner_mut(),
@@ -113,8 +116,6 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                                 &mut self.al.clearance.pos,
                             );
                     }
-                    let h = self.problem.phases[*phase].h;
-                    cost += h * self.problem.node_cost(k, x.as_slice());
                 }
                 NodeWork::Impact { work: w, .. } => {
                     let robot = &mut self.problem.modes[self.problem.node_mode[k]];
@@ -132,7 +133,8 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
                         xn.axpy(alpha - 1.0, &self.gaps[k], 1.0);
                     }
                     lt[k].copy_from(&w.trial.impulse);
-                    cost += self.problem.node_cost(k, x.as_slice());
+                    let at = self.problem.charge(k);
+                    cost += self.problem.charged_value(at, x.as_slice(), &[], &[]);
                 }
             }
             if let Some(p) = self.terminal_at[k + 1] {
@@ -259,20 +261,20 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
         Ok(())
     }
 
-    /// Total cost of the nominal trajectory.
+    /// Total cost of the nominal trajectory: the running nodes' terms
+    /// (integrated) and clearance, then the touchdown nodes', then the end
+    /// states' (with the switching terms).
     pub(super) fn evaluate_nominal(&mut self) -> f64 {
         let mut c = 0.0;
-        for (k, node) in self.problem.nodes.iter().enumerate() {
-            if let NodeKind::Running { phase } = *node {
-                let p = &self.problem.phases[phase];
-                let x = self.nominal.xs[k].as_slice();
-                c += p.h
-                    * p.cost.value(
-                        x,
-                        self.nominal.us[k].as_slice(),
-                        self.nominal.ls[k].as_slice(),
-                    );
+        for k in 0..self.problem.nodes.len() {
+            if let NodeKind::Running { phase } = self.problem.nodes[k] {
+                let at = self.problem.charge(k);
+                let n = &self.nominal;
+                let (x, u, l) = (n.xs[k].as_slice(), n.us[k].as_slice(), n.ls[k].as_slice());
+                let h = self.problem.phases[phase].h;
+                c += h * self.problem.charged_value(at, x, u, l);
                 if let Some(cl) = self.problem.clearance {
+                    let p = &self.problem.phases[phase];
                     c += p.h
                         * clearance_value(
                             self.problem.modes[p.mode].inner_mut(),
@@ -286,11 +288,12 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             }
         }
         for k in 0..self.problem.nodes.len() {
-            let h = match self.problem.nodes[k] {
-                NodeKind::Running { phase } => self.problem.phases[phase].h,
-                NodeKind::Impact { .. } => 1.0,
-            };
-            c += h * self.problem.node_cost(k, self.nominal.xs[k].as_slice());
+            if let NodeKind::Impact { .. } = self.problem.nodes[k] {
+                let at = self.problem.charge(k);
+                c += self
+                    .problem
+                    .charged_value(at, self.nominal.xs[k].as_slice(), &[], &[]);
+            }
         }
         for k in 0..=self.problem.nodes.len() {
             if let Some(p) = self.terminal_at[k] {

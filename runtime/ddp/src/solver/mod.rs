@@ -64,16 +64,17 @@ mod gaps;
 mod options;
 mod regularization;
 mod report;
+mod workspace;
 
 pub use report::{IterationStats, SolveReport, Termination};
 
 use crate::costs::CostDerivatives;
-use crate::problem::{NodeKind, ShootingProblem, ShootingProblemError, check_finite};
+use crate::problem::{ShootingProblem, ShootingProblemError, check_finite};
 use crate::qfunction::{QExpansion, SecondOrder};
 use crate::steps::{EulerStep, ImpactStep};
 use constraints::Constraints;
 use nalgebra::{DMatrix, DVector};
-use rbdgen_runtime::{ContactDynamics, ResidualDerivatives, Robot};
+use rbdgen_runtime::{ContactDynamics, ResidualDerivatives};
 use std::time::Instant;
 
 pub use options::{DdpOptions, RegSchedule, SecondOrderGate, Shooting};
@@ -274,71 +275,14 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
     fn allocate(problem: ShootingProblem<R>, options: DdpOptions) -> Self {
         let (nv, nu) = (problem.nv, problem.nu);
         let nx = 2 * nv;
-        let actuated: Vec<usize> = problem.modes[0].actuated().to_vec();
-        let mut nodes = Vec::with_capacity(problem.nodes.len());
-        let mut us = Vec::new();
-        let mut ls = Vec::new();
-        for node in &problem.nodes {
-            match *node {
-                NodeKind::Running { phase } => {
-                    let r = problem.phase_rows(phase);
-                    let (h, integrator) =
-                        (problem.phases[phase].h, problem.phases[phase].integrator);
-                    let mut work = Box::new(RunningWork {
-                        step: EulerStep::with_integrator(nv, r, &actuated, h, integrator),
-                        q: QExpansion::new(nx, nu, r),
-                        l: CostDerivatives::new(nx, nu, r),
-                        trial: ContactDynamics::new(nv, r),
-                        k: DVector::zeros(nu),
-                        gain: DMatrix::zeros(nu, nx),
-                        quu: DMatrix::zeros(nu, nu),
-                    });
-                    if let Some((kp, kd)) = problem.phases[phase].baumgarte {
-                        // the step and its rollout workspace carry the same gains
-                        let robot = &problem.modes[problem.phases[phase].mode];
-                        let g = rbdgen_runtime::Baumgarte {
-                            kp,
-                            kd,
-                            reference: [0.0; 3],
-                        };
-                        let gains = vec![g; robot.contacts().len()];
-                        let ok =
-                            "finite gains (checked by the builder) on the robot's own contacts";
-                        work.step.set_baumgarte(robot, &gains).expect(ok);
-                        work.trial.set_baumgarte(robot, &gains).expect(ok);
-                    }
-                    nodes.push(NodeWork::Running { phase, work });
-                    us.push(DVector::zeros(nu));
-                    ls.push(DVector::zeros(r));
-                }
-                NodeKind::Impact { phase } => {
-                    let r = problem.impact_rows(phase);
-                    let work = Box::new(ImpactWork {
-                        step: ImpactStep::new(nv, r),
-                        trial: ContactDynamics::new(nv, r),
-                        zeros: vec![0.0; r],
-                    });
-                    nodes.push(NodeWork::Impact { phase, work });
-                    us.push(DVector::zeros(0));
-                    ls.push(DVector::zeros(r));
-                }
-            }
-        }
+        let (nodes, us, ls) = workspace::node_works(&problem);
         let n_states = problem.nodes.len() + 1;
         let mut terminal_at = vec![None; n_states];
         for (i, p) in problem.phases.iter().enumerate() {
             terminal_at[p.end_state] = Some(i);
         }
         let al = Constraints::new(&problem, options.al_penalty);
-        // room for every iteration of a solve, so recording never allocates
-        // (capped: a huge iteration limit from the command line must not
-        // reserve memory it will not use; beyond the cap the history grows)
-        let rows = options
-            .max_iterations
-            .saturating_mul(options.al_updates.saturating_add(1))
-            .saturating_add(1)
-            .min(HISTORY_CAP);
-        let history = Vec::with_capacity(rows);
+        let history = Vec::with_capacity(workspace::history_rows(&options));
         let nominal = Trajectory {
             xs: vec![DVector::zeros(nx); n_states],
             us,
@@ -352,26 +296,7 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             trial: nominal.clone(),
             nominal,
             al,
-            sweep: Sweep {
-                vx: DVector::zeros(nx),
-                vxx: DMatrix::zeros(nx, nx),
-                vx_next: DVector::zeros(nx),
-                vxx_next: DMatrix::zeros(nx, nx),
-                sx: DVector::zeros(nx),
-                sx_next: DVector::zeros(nx),
-                wx: DVector::zeros(nx),
-                wx_next: DVector::zeros(nx),
-                gap_v: DVector::zeros(nx),
-                fus: DVector::zeros(nu),
-                quk: DVector::zeros(nu),
-                tmp_xx: DMatrix::zeros(nx, nx),
-                tmp_ux: DMatrix::zeros(nu, nx),
-                tmp_xu: DMatrix::zeros(nx, nu),
-                scratch: vec![0.0; nx * nx],
-                dv1: 0.0,
-                dv2: 0.0,
-                grad: 0.0,
-            },
+            sweep: Sweep::new(nx, nu),
             tau: DVector::zeros(nv),
             dx: DVector::zeros(nx),
             terminal_at,
