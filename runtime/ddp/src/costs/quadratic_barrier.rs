@@ -334,6 +334,7 @@ impl IntoCost for LinearFrictionCone {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::costs::{CostSum, NodeDims};
 
     const INF: f64 = f64::INFINITY;
 
@@ -401,7 +402,7 @@ mod tests {
 
     /// Central differences of the value (gradient) and of the gradient
     /// (Hessian) of a cost on `λ` alone, relative 1e-7.
-    fn check_lambda_derivatives(term: &dyn RunningCost, l: &[f64]) {
+    fn check_lambda_derivatives(term: &CostSum, l: &[f64]) {
         let h = 1e-5;
         let n = l.len();
         let grad = |l: &[f64]| {
@@ -434,6 +435,7 @@ mod tests {
         let c = [axes("xyz"), axes("xz"), axes("xyz")];
         let cone = LinearFrictionCone::new(0.7, &c, 3.0, true).unwrap();
         assert_eq!(cone.rows(), 5 + 3 + 5);
+        let cone = CostSum::from(cone);
         // outside on +x and −y, outside on −x in the plane, pulling (fz < 0)
         let l = [2.0, -1.5, 1.0, -3.0, 2.0, 0.4, 0.3, -1.0];
         check_lambda_derivatives(&cone, &l);
@@ -468,7 +470,7 @@ mod tests {
     #[test]
     fn a_force_inside_the_cone_costs_nothing() {
         let c = [axes("xyz"), axes("xz")];
-        let cone = LinearFrictionCone::new(0.7, &c, 10.0, true).unwrap();
+        let cone = CostSum::from(LinearFrictionCone::new(0.7, &c, 10.0, true).unwrap());
         // inside the inner pyramid (|f_t| ≤ μ/√2 fz), on its facet, planar
         for l in [
             [0.3, -0.2, 1.0, 0.5, 1.0],
@@ -488,9 +490,10 @@ mod tests {
         let l = [0.0, 0.0, -1.0, 0.0, 1.0];
         assert!(cone.value(&[], &[], &l) > 0.0);
         let open = LinearFrictionCone::new(0.7, &c, 10.0, false).unwrap();
+        assert_eq!(open.rows(), 6);
+        let open = CostSum::from(open);
         assert!(open.value(&[], &[], &l) > 0.0);
         assert_eq!(open.value(&[], &[], &[0.0, 0.0, 1.0, 0.0, 1.0]), 0.0);
-        assert_eq!(open.rows(), 6);
     }
 
     #[test]
@@ -547,12 +550,16 @@ mod tests {
         let e = LinearFrictionCone::new(0.7, &c, -1.0, true).unwrap_err();
         assert!(matches!(e, CostError::BadEntry { .. }), "{e}");
         let cone = LinearFrictionCone::new(0.7, &c, 1.0, true).unwrap();
-        let e = cone.check(4, 2, &[axes("xz")]).unwrap_err();
+        let xz = [axes("xz")];
+        let e = CostSum::from(cone.clone())
+            .check(&NodeDims::running(4, 2, &xz))
+            .unwrap_err();
         assert!(matches!(e, CostError::ContactMismatch { .. }), "{e}");
-        assert!(cone.check(4, 2, &c).is_ok());
+        let dims = NodeDims::running(4, 2, &c);
+        assert!(CostSum::from(cone.clone()).check(&dims).is_ok());
         let mut bent = cone.clone();
         bent.activation.upper = DVector::zeros(3);
-        let e = bent.check(4, 2, &c).unwrap_err();
+        let e = CostSum::from(bent).check(&dims).unwrap_err();
         assert!(
             matches!(e, CostError::WrongLength { field: "upper", .. }),
             "{e}"
@@ -570,8 +577,8 @@ mod tests {
                 &[1e-2; 5],
             ))
             .with(LinearFrictionCone::new(0.7, &c, 50.0, true).unwrap());
-        assert!(RunningCost::check(&sum, 4, 2, &c).is_ok());
-        let e = RunningCost::check(&sum, 4, 2, &c[..1]).unwrap_err();
+        assert!(sum.check(&NodeDims::running(4, 2, &c)).is_ok());
+        let e = sum.check(&NodeDims::running(4, 2, &c[..1])).unwrap_err();
         assert!(matches!(e, CostError::WrongLength { .. }), "{e}");
         let l = [30.0, -5.0, 20.0, 25.0, 30.0];
         check_lambda_derivatives(&sum, &l);

@@ -24,10 +24,9 @@ fn toy(x: &[f64]) -> ([Jet<4>; 3], [Jet<4>; 3], [Jet<4>; 3]) {
     (p, pd, c)
 }
 
-fn kinematics(x: &[f64], knot: usize) -> NodeKinematics {
+fn kinematics(x: &[f64]) -> NodeKinematics {
     let (p, pd, c) = toy(x);
     let mut k = NodeKinematics::new(1, NV);
-    k.knot = knot;
     for i in 0..3 {
         k.pos[i] = p[i].v;
         k.vel[i] = pd[i].v;
@@ -47,25 +46,17 @@ fn kinematics(x: &[f64], knot: usize) -> NodeKinematics {
 /// terms' own part plus the contracted curvature (here from the toy's
 /// exact second derivatives) when `second_order`.
 fn derivatives(
-    term: &dyn NodeCost,
+    term: &dyn Cost,
     x: &[f64],
     knot: usize,
     second: bool,
 ) -> (DVector<f64>, DMatrix<f64>) {
     let n = x.len();
-    let kin = kinematics_or_empty(x, knot);
-    let (mut lx, mut lxx) = (DVector::zeros(n), DMatrix::zeros(n, n));
-    let mut curv = TaskCurvature::new(kin.frames());
-    term.add_derivatives(
-        &kin,
-        x,
-        &mut StateDerivatives {
-            lx: &mut lx,
-            lxx: &mut lxx,
-            curvature: &mut curv,
-            second_order: second,
-        },
-    );
+    let kin = kinematics_or_empty(x);
+    let mut d = CostDerivatives::with_frames(n, 0, 0, kin.frames());
+    d.second_order = second;
+    term.add_derivatives(&node(x, &kin, knot), &mut d);
+    let (lx, mut lxx, curv) = (d.lx, d.lxx, d.curvature);
     if second && x.len() == 2 * NV {
         let (p, pd, c) = toy(x);
         for i in 0..3 {
@@ -83,10 +74,10 @@ fn derivatives(
 
 /// Central differences of the value against the gradient, and of the
 /// gradient against the (full second-order) Hessian.
-fn check_fd(term: &dyn NodeCost, x: &[f64], knot: usize) {
+fn check_fd(term: &dyn Cost, x: &[f64], knot: usize) {
     let h = 1e-6;
     let n = x.len();
-    let value = |x: &[f64]| term.value(&kinematics_or_empty(x, knot), x);
+    let value = |x: &[f64]| term.value(&node(x, &kinematics_or_empty(x), knot));
     let (g, hess) = derivatives(term, x, knot, true);
     let mut xp = x.to_vec();
     for j in 0..n {
@@ -114,11 +105,30 @@ fn check_fd(term: &dyn NodeCost, x: &[f64], knot: usize) {
     }
 }
 
-fn kinematics_or_empty(x: &[f64], knot: usize) -> NodeKinematics {
+fn kinematics_or_empty(x: &[f64]) -> NodeKinematics {
     if x.len() == 2 * NV {
-        kinematics(x, knot)
+        kinematics(x)
     } else {
         NodeKinematics::new(0, x.len() / 2)
+    }
+}
+
+/// A state-only node's data at `x`.
+fn node<'a>(x: &'a [f64], kin: &'a NodeKinematics, knot: usize) -> NodeData<'a> {
+    NodeData {
+        x,
+        u: &[],
+        lambda: &[],
+        kin,
+        knot,
+    }
+}
+
+/// A running node of `nx` states, `frames` frames, `knots` knots.
+fn dims(nx: usize, frames: usize, knots: usize) -> NodeDims<'static> {
+    NodeDims {
+        knots,
+        ..NodeDims::state(Where::Running, nx, frames)
     }
 }
 
@@ -131,7 +141,7 @@ fn task_terms_have_exact_derivatives_and_curvature() {
         TaskQuantity::Velocity(0),
         TaskQuantity::CoM,
     ] {
-        let mut t = TaskTerm::new(quantity, path.clone(), 3.0);
+        let mut t = TaskTerm::new(quantity, path.clone(), 3.0).term();
         t.activation.0[1] = 0.5;
         check_fd(&t, &x, 1);
         // through a barrier active on two entries
@@ -140,7 +150,8 @@ fn task_terms_have_exact_derivatives_and_curvature() {
             reference: Reference::Fixed([0.0; 3]),
             activation: QuadraticBarrier::new(&[-0.1, 5.0, -9.0], &[0.1, 6.0, 9.0], &[2.0; 3])
                 .unwrap(),
-        };
+        }
+        .term();
         check_fd(&b, &x, 0);
     }
 }
@@ -152,7 +163,8 @@ fn gauss_newton_drops_only_the_curvature() {
         TaskQuantity::Velocity(0),
         Reference::Fixed([0.3, 0.1, -0.2]),
         2.0,
-    );
+    )
+    .term();
     let (g1, h1) = derivatives(&t, &x, 0, true);
     let (g0, h0) = derivatives(&t, &x, 0, false);
     assert_eq!(g0, g1);
@@ -176,17 +188,17 @@ fn gauss_newton_drops_only_the_curvature() {
 #[test]
 fn per_knot_references_are_read_at_their_knot() {
     let x = [0.4, -0.7, 1.3, -0.5];
-    let kin = kinematics(&x, 0);
+    let kin = kinematics(&x);
     let refs: Vec<[f64; 3]> = (0..3)
         .map(|k| [kin.pos[0] + k as f64, kin.pos[1], kin.pos[2]])
         .collect();
-    let t = TaskTerm::new(TaskQuantity::Translation(0), Reference::PerKnot(refs), 2.0);
+    let t = TaskTerm::new(TaskQuantity::Translation(0), Reference::PerKnot(refs), 2.0).term();
     for knot in 0..3 {
-        let v = t.value(&kinematics(&x, knot), &x);
+        let v = t.value(&node(&x, &kin, knot));
         assert!((v - (knot * knot) as f64).abs() < 1e-12, "knot {knot}: {v}");
     }
-    assert!(t.check(4, 1, 3).is_ok());
-    let e = t.check(4, 1, 4).unwrap_err();
+    assert!(t.check(&dims(4, 1, 3)).is_ok());
+    let e = t.check(&dims(4, 1, 4)).unwrap_err();
     assert!(
         matches!(
             e,
@@ -206,8 +218,9 @@ fn bad_task_terms_get_typed_errors() {
         TaskQuantity::Translation(4),
         Reference::Fixed([0.0; 3]),
         1.0,
-    );
-    let e = t.check(36, 4, 1).unwrap_err();
+    )
+    .term();
+    let e = t.check(&dims(36, 4, 1)).unwrap_err();
     assert!(
         matches!(
             e,
@@ -223,13 +236,14 @@ fn bad_task_terms_get_typed_errors() {
         TaskQuantity::CoM,
         Reference::Fixed([0.0, f64::NAN, 0.0]),
         1.0,
-    );
-    let e = t.check(36, 0, 1).unwrap_err();
+    )
+    .term();
+    let e = t.check(&dims(36, 0, 1)).unwrap_err();
     assert!(matches!(e, CostError::BadEntry { index: 1, .. }), "{e}");
-    let mut t = TaskTerm::new(TaskQuantity::CoM, Reference::Fixed([0.0; 3]), 1.0);
+    let mut t = TaskTerm::new(TaskQuantity::CoM, Reference::Fixed([0.0; 3]), 1.0).term();
     t.activation.0 = DVector::from_element(2, 1.0);
     assert!(matches!(
-        t.check(36, 0, 1).unwrap_err(),
+        t.check(&dims(36, 0, 1)).unwrap_err(),
         CostError::WrongLength {
             got: 2,
             want: 3,
@@ -238,7 +252,7 @@ fn bad_task_terms_get_typed_errors() {
     ));
     t.activation.0 = DVector::from_vec(vec![1.0, -1.0, 1.0]);
     assert!(matches!(
-        t.check(36, 0, 1).unwrap_err(),
+        t.check(&dims(36, 0, 1)).unwrap_err(),
         CostError::BadEntry { index: 1, .. }
     ));
 }
@@ -277,13 +291,13 @@ fn free_flyer_regularization_is_crocoddyls_residual() {
         // one entry weighted at a time: ½ r_e²
         let mut w = vec![0.0; 16];
         w[e] = 2.0;
-        let t = FreeFlyerStateReg::new(&xr, &w);
+        let t = FreeFlyerStateReg::new(&xr, &w).term();
         let want = match e {
             0..6 => POSE[e],
             8..14 => TWIST[e - 8],
             _ => x[e] - xr[e],
         };
-        let got = t.value(&kin, &x);
+        let got = t.value(&node(&x, &kin, 0));
         assert!(
             (got - want * want).abs() < 1e-7,
             "entry {e}: {got} vs {}",
@@ -302,7 +316,7 @@ fn free_flyer_regularization_is_crocoddyls_residual() {
         }
     }
     let w: Vec<f64> = (0..16).map(|i| 1.0 + i as f64).collect();
-    let t = FreeFlyerStateReg::new(&xr, &w);
+    let t = FreeFlyerStateReg::new(&xr, &w).term();
     check_fd(&t, &x, 0);
     // near the reference, where log₃ switches to its series
     let near: Vec<f64> = xr
@@ -311,9 +325,9 @@ fn free_flyer_regularization_is_crocoddyls_residual() {
         .map(|(i, v)| v + 1e-4 * (i as f64 - 7.0))
         .collect();
     check_fd(&t, &near, 0);
-    assert!(t.check(16, 0, 1).is_ok());
+    assert!(t.check(&dims(16, 0, 1)).is_ok());
     assert!(matches!(
-        t.check(18, 0, 1).unwrap_err(),
+        t.check(&dims(18, 0, 1)).unwrap_err(),
         CostError::WrongLength { .. }
     ));
 }
@@ -343,10 +357,40 @@ fn state_bounds_are_the_urdf_limits() {
     // ½ 10 (0.2² + 0.5²)
     let want = 5.0 * (0.04 + 0.25);
     let kin = NodeKinematics::new(0, 2);
-    assert!((NodeCost::value(&b, &kin, &x) - want).abs() < 1e-12);
-    assert!((TerminalCost::value(&b, &x) - want).abs() < 1e-12);
+    let b = b.term();
+    assert!((b.value(&node(&x, &kin, 0)) - want).abs() < 1e-12);
     check_fd(&b, &x, 0);
-    assert!(b.violation(&x, &[], &[]) > 0.49);
+    assert!(b.violation(&node(&x, &kin, 0)) > 0.49);
     let e = StateBounds::from_limits(&[(1.0, -1.0)], &[1.0], 1.0).unwrap_err();
     assert!(matches!(e, CostError::BadBounds { index: 0, .. }), "{e}");
+}
+
+#[test]
+fn fast_paths_equal_the_dense_path_on_task_and_free_flyer_residuals() {
+    use super::tests::{dense, same};
+    let full = |t: &dyn Cost, x: &[f64], second: bool| {
+        let kin = kinematics_or_empty(x);
+        let mut d = CostDerivatives::with_frames(x.len(), 0, 0, kin.frames());
+        d.second_order = second;
+        t.add_derivatives(&node(x, &kin, 0), &mut d);
+        d
+    };
+    let x = [0.4, -0.7, 1.3, -0.5];
+    for quantity in [
+        TaskQuantity::Translation(0),
+        TaskQuantity::Velocity(0),
+        TaskQuantity::CoM,
+    ] {
+        let t = TaskTerm::new(quantity, Reference::Fixed([0.1, 0.2, 0.3]), 3.0).term();
+        let d = full(&t, &x, true);
+        assert!(!d.curvature.is_zero());
+        same(&d, &full(&dense(t), &x, true), "task term");
+    }
+    let x: Vec<f64> = Q.iter().chain(&QD).copied().collect();
+    let xr: Vec<f64> = QR.iter().chain(&QDR).copied().collect();
+    let w: Vec<f64> = (0..16).map(|i| 1.0 + i as f64).collect();
+    let t = FreeFlyerStateReg::new(&xr, &w).term();
+    for second in [true, false] {
+        same(&full(&t, &x, second), &full(&dense(t.clone()), &x, second), "free flyer");
+    }
 }
