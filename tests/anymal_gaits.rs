@@ -23,8 +23,8 @@ use nalgebra::{DMatrix, DVector};
 use rbdgen_codegen::GenericRobot;
 use rbdgen_ddp::problems::anymal::{self, FEET, GaitSpec, JumpSpec};
 use rbdgen_ddp::{
-    CostError, DdpOptions, DdpSolver, GaitBuilder, NodeCost, NodeKinematics, Phase, Reference,
-    SecondOrder, ShootingProblemError, StateDerivatives, TaskCurvature, TaskQuantity, TaskTerm,
+    Cost, CostDerivatives, CostError, DdpOptions, DdpSolver, GaitBuilder, IntoCost, NodeData,
+    NodeKinematics, Phase, Reference, SecondOrder, ShootingProblemError, TaskQuantity, TaskTerm,
 };
 use rbdgen_runtime::{Robot, TaskKinematics, TaskSpace, TaskWeights};
 
@@ -94,14 +94,13 @@ fn warm_start_costs_are_crocoddyls() {
 /// accumulated curvature).
 fn node_derivatives(
     robot: &mut GenericRobot,
-    term: &dyn NodeCost,
+    term: &dyn Cost,
     x: &[f64],
     knot: usize,
 ) -> (f64, DVector<f64>, DMatrix<f64>) {
     let nv = robot.nv();
     let nf = robot.frames().len();
     let mut k = NodeKinematics::new(nf, nv);
-    k.knot = knot;
     let (q, v) = x.split_at(nv);
     robot.task_kinematics(
         q,
@@ -115,18 +114,16 @@ fn node_derivatives(
             com_dq: k.com_dq.as_view_mut(),
         },
     );
-    let (mut lx, mut lxx) = (DVector::zeros(2 * nv), DMatrix::zeros(2 * nv, 2 * nv));
-    let mut curv = TaskCurvature::new(nf);
-    term.add_derivatives(
-        &k,
+    let mut d = CostDerivatives::with_frames(2 * nv, 0, 0, nf);
+    let node = NodeData {
         x,
-        &mut StateDerivatives {
-            lx: &mut lx,
-            lxx: &mut lxx,
-            curvature: &mut curv,
-            second_order: true,
-        },
-    );
+        u: &[],
+        lambda: &[],
+        kin: &k,
+        knot,
+    };
+    term.add_derivatives(&node, &mut d);
+    let (lx, mut lxx, curv) = (d.lx, d.lxx, d.curvature);
     let (mut qq, mut qv) = (DMatrix::zeros(nv, nv), DMatrix::zeros(nv, nv));
     let w = TaskWeights {
         pos: &curv.pos,
@@ -141,7 +138,7 @@ fn node_derivatives(
             lxx[(nv + j, i)] += qv[(i, j)];
         }
     }
-    (term.value(&k, x), lx, lxx)
+    (term.value(&node), lx, lxx)
 }
 
 #[test]
@@ -154,22 +151,25 @@ fn task_terms_match_finite_differences_on_anymal() {
         *xi += 0.3 * (rng.uniform() - 0.5);
     }
     let rh = robot.frame_index("RH_FOOT").unwrap();
-    let terms: Vec<Box<dyn NodeCost>> = vec![
-        Box::new(TaskTerm::new(
+    let terms: Vec<Box<dyn Cost>> = vec![
+        TaskTerm::new(
             TaskQuantity::Translation(rh),
             Reference::Fixed([-0.3, -0.1, 0.05]),
             7.0,
-        )),
-        Box::new(TaskTerm::new(
+        )
+        .into_cost(),
+        TaskTerm::new(
             TaskQuantity::Velocity(rh),
             Reference::Fixed([0.2, 0.0, -0.1]),
             3.0,
-        )),
-        Box::new(TaskTerm::new(
+        )
+        .into_cost(),
+        TaskTerm::new(
             TaskQuantity::CoM,
             Reference::Fixed([0.1, 0.0, 0.4]),
             5.0,
-        )),
+        )
+        .into_cost(),
     ];
     let h = 1e-6;
     for (t, term) in terms.iter().enumerate() {

@@ -21,7 +21,7 @@ use rbdgen_codegen::GenericRobot;
 use rbdgen_ddp::problems::anymal;
 use rbdgen_ddp::{
     CostDerivatives, CostSum, DdpOptions, DdpSolver, EulerStep, Integrator, NodeKind, QExpansion,
-    Quadratic, RunningCost, SecondOrder, Selector,
+    Quadratic, SecondOrder, Selector,
 };
 use rbdgen_runtime::{Baumgarte, ContactDynamics, Robot};
 

@@ -370,6 +370,13 @@ impl<C: Cost + 'static> IntoCost for C {
     }
 }
 
+/// An already boxed term.
+impl IntoCost for Box<dyn Cost> {
+    fn into_cost(self) -> Box<dyn Cost> {
+        self
+    }
+}
+
 /// A list of cost terms (Crocoddyl's `CostModelSum`): what a phase's
 /// builder methods append.
 #[derive(Debug, Default)]

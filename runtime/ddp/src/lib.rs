@@ -3,17 +3,21 @@
 //! DDP users know from Crocoddyl.
 //!
 //! * [`GaitBuilder`] → [`ShootingProblem`]: phases (a contact mode held for
-//!   some knots, with running and terminal costs) become running nodes and
+//!   some knots, with one list of cost terms) become running nodes and
 //!   touchdown impact nodes, one [`rbdgen_runtime::ContactSubset`] robot per
 //!   mode.
-//! * [`costs`]: residual × activation terms ([`Quadratic`] with a
-//!   [`Selector`], barriers as [`RelaxedBarrier`] activations of
-//!   [`TorqueLimits`] and [`FrictionCone`]; Crocoddyl's
-//!   [`QuadraticBarrier`] activating its [`LinearFrictionCone`]) summed in a
-//!   [`CostSum`]; node costs that see task-space kinematics ([`NodeCost`]:
-//!   [`TaskTerm`] on a frame's position or velocity or the CoM, with
-//!   per-knot [`Reference`]s; [`StateBounds`], [`FreeFlyerStateReg`]) at
-//!   running, touchdown and end nodes.
+//! * [`costs`]: one cost model. Every term is a [`Cost`] (value, exact
+//!   derivatives into [`CostDerivatives`], violation, check) over one
+//!   node's [`NodeData`]; the ready-made ones are [`CostTerm`]s — a
+//!   [`Residual`] through an [`Activation`] with a weight and an optional
+//!   per-knot [`Target`] (Crocoddyl's `CostModelResidual`) — built by
+//!   [`Quadratic`] (a [`Selector`] of `x`, `u` or `λ`), [`TorqueLimits`]
+//!   and [`FrictionCone`] ([`RelaxedBarrier`]s), [`LinearFrictionCone`]
+//!   ([`QuadraticBarrier`]), [`StateBounds`], [`FreeFlyerStateReg`] and
+//!   [`TaskTerm`] (a frame's position or velocity or the CoM, per-knot
+//!   [`Reference`]s). A [`Phase`] charges each term at its running nodes,
+//!   its touchdown node or its end state ([`Where`]); [`CostSum`] is a
+//!   list of terms.
 //! * [`EulerStep`], [`ImpactStep`]: the nodes' dynamics and their first and
 //!   contracted second derivatives; [`QExpansion`]: one running node's
 //!   Q-function.
@@ -39,8 +43,8 @@
 //!
 //! # API Boundary
 //!
-//! [`GaitBuilder`], [`Phase`], the cost traits ([`RunningCost`],
-//! [`TerminalCost`]) and [`DdpSolver`]'s `new` / `with_guess` / `solve` /
+//! [`GaitBuilder`], [`Phase`], the cost traits ([`Cost`], [`Residual`],
+//! [`Activation`]) and [`DdpSolver`]'s `new` / `with_guess` / `solve` /
 //! `iterate` and accessors are the interface; a program that prints tables,
 //! writes files or draws figures (the `rbdgen` CLI) is a client of it and
 //! holds no problem definition. Errors are typed ([`ShootingProblemError`],
