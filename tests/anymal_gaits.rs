@@ -164,12 +164,7 @@ fn task_terms_match_finite_differences_on_anymal() {
             3.0,
         )
         .into_cost(),
-        TaskTerm::new(
-            TaskQuantity::CoM,
-            Reference::Fixed([0.1, 0.0, 0.4]),
-            5.0,
-        )
-        .into_cost(),
+        TaskTerm::new(TaskQuantity::CoM, Reference::Fixed([0.1, 0.0, 0.4]), 5.0).into_cost(),
     ];
     let h = 1e-6;
     for (t, term) in terms.iter().enumerate() {

@@ -10,8 +10,7 @@ use common::{Rng, rel_err};
 use nalgebra::{DMatrix, DVector};
 use rbdgen::robots::planar_quadruped;
 use rbdgen_ddp::{
-    CostDerivatives, CostSum, EulerStep, Integrator, QExpansion, Quadratic,
-    SecondOrder, Selector,
+    CostDerivatives, CostSum, EulerStep, Integrator, QExpansion, Quadratic, SecondOrder, Selector,
 };
 use rbdgen_runtime::{ResidualDerivatives, Robot};
 

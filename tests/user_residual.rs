@@ -116,7 +116,11 @@ fn user_residual() -> Box<dyn Cost> {
 }
 
 fn user_activation() -> Box<dyn Cost> {
-    let t = CostTerm::new("dense square", Select(Selector::State), DenseSquare(weights()));
+    let t = CostTerm::new(
+        "dense square",
+        Select(Selector::State),
+        DenseSquare(weights()),
+    );
     Box::new(t.with_target(rbdgen_ddp::Target::Fixed(reference())))
 }
 
@@ -152,7 +156,11 @@ fn user_terms_equal_the_builtin_term_and_finite_differences() {
             xp[j] += h;
             xm[j] -= h;
             let fd = (t.value(&at(&xp, &kin)) - t.value(&at(&xm, &kin))) / (2.0 * h);
-            assert!((fd - d.lx[j]).abs() < 1e-7, "gradient {j}: {fd} vs {}", d.lx[j]);
+            assert!(
+                (fd - d.lx[j]).abs() < 1e-7,
+                "gradient {j}: {fd} vs {}",
+                d.lx[j]
+            );
             let col = (derivs(t.as_ref(), &xp).lx - derivs(t.as_ref(), &xm).lx) / (2.0 * h);
             assert!((&col - d.lxx.column(j)).amax() < 1e-6, "Hessian column {j}");
         }

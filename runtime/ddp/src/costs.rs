@@ -421,7 +421,10 @@ impl CostSum {
     pub fn violation(&self, x: &[f64], u: &[f64], lambda: &[f64]) -> f64 {
         let kin = NodeKinematics::new(0, 0);
         let node = plain_node(x, u, lambda, &kin);
-        self.0.iter().map(|t| t.violation(&node)).fold(0.0, f64::max)
+        self.0
+            .iter()
+            .map(|t| t.violation(&node))
+            .fold(0.0, f64::max)
     }
 
     /// Checks every term against `dims`, with where it is charged.

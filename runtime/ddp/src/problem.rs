@@ -444,7 +444,10 @@ impl GaitBuilder {
                     },
                     at => NodeDims::state(at, 2 * nv, frames),
                 };
-                t.cost.reads().check_at(t.cost.name(), t.at).map_err(cost_error)?;
+                t.cost
+                    .reads()
+                    .check_at(t.cost.name(), t.at)
+                    .map_err(cost_error)?;
                 t.cost.check(&dims).map_err(cost_error)?;
             }
             let landing: Vec<usize> = set.iter().copied().filter(|k| !prev.contains(k)).collect();

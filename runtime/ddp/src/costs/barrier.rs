@@ -83,6 +83,9 @@ pub struct RelaxedBounds {
 }
 
 impl Activation for RelaxedBounds {
+    fn size_hint(&self) -> Option<usize> {
+        Some(self.lower.len())
+    }
     fn check(&self, term: &'static str, per: &'static str, n: usize) -> Result<(), CostError> {
         check_len(term, "lower", self.lower.len(), n, per)?;
         check_len(term, "upper", self.upper.len(), n, per)?;

@@ -97,6 +97,9 @@ impl QuadraticBarrier {
 
 /// `½ w (min(r − lb, 0)² + max(r − ub, 0)²)` entry by entry.
 impl Activation for QuadraticBarrier {
+    fn size_hint(&self) -> Option<usize> {
+        Some(self.lower.len())
+    }
     fn check(&self, term: &'static str, per: &'static str, n: usize) -> Result<(), CostError> {
         self.check_as(term, per, n)
     }

@@ -90,7 +90,11 @@ impl FreeFlyerStateReg {
         let r = FreeFlyerResidual {
             reference: self.reference,
         };
-        CostTerm::new("free-flyer state regularization", r, WeightedSquare(self.weights))
+        CostTerm::new(
+            "free-flyer state regularization",
+            r,
+            WeightedSquare(self.weights),
+        )
     }
 }
 

@@ -93,7 +93,12 @@ impl TaskCurvature {
 
     /// Multiplies every weight by `s`.
     pub fn scale(&mut self, s: f64) {
-        for w in self.pos.iter_mut().chain(&mut self.vel).chain(&mut self.com) {
+        for w in self
+            .pos
+            .iter_mut()
+            .chain(&mut self.vel)
+            .chain(&mut self.com)
+        {
             *w *= s;
         }
     }
@@ -184,7 +189,6 @@ impl TaskTerm<WeightedSquare> {
         }
     }
 }
-
 
 impl<A: Activation + 'static> TaskTerm<A> {
     /// The term it stands for.

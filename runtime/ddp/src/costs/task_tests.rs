@@ -391,6 +391,10 @@ fn fast_paths_equal_the_dense_path_on_task_and_free_flyer_residuals() {
     let w: Vec<f64> = (0..16).map(|i| 1.0 + i as f64).collect();
     let t = FreeFlyerStateReg::new(&xr, &w).term();
     for second in [true, false] {
-        same(&full(&t, &x, second), &full(&dense(t.clone()), &x, second), "free flyer");
+        same(
+            &full(&t, &x, second),
+            &full(&dense(t.clone()), &x, second),
+            "free flyer",
+        );
     }
 }

@@ -80,6 +80,12 @@ pub trait Activation: Debug + Send + Sync {
     fn check(&self, _term: &'static str, _per: &'static str, _n: usize) -> Result<(), CostError> {
         Ok(())
     }
+    /// The number of entries it is built for, if it fixes one (weights,
+    /// bounds): the term then sizes its buffers at construction, so even
+    /// an unchecked term never allocates when evaluated.
+    fn size_hint(&self) -> Option<usize> {
+        None
+    }
     /// The layout of [`Activation::derivatives`]'s Hessian.
     fn hessian(&self) -> HessianKind {
         HessianKind::Diagonal
@@ -102,6 +108,9 @@ pub trait Activation: Debug + Send + Sync {
 pub struct WeightedSquare(pub DVector<f64>);
 
 impl Activation for WeightedSquare {
+    fn size_hint(&self) -> Option<usize> {
+        Some(self.0.len())
+    }
     fn check(&self, term: &'static str, per: &'static str, n: usize) -> Result<(), CostError> {
         check_len(term, "weights", self.0.len(), n, per)?;
         check_entries(term, "weights", self.0.as_slice(), true)
@@ -155,7 +164,13 @@ impl Target {
             Target::None => return Ok(()),
             Target::Fixed(r) => std::slice::from_ref(r),
             Target::PerKnot(v) => {
-                check_len(term, "reference", v.len(), knots, "knot the term is charged at")?;
+                check_len(
+                    term,
+                    "reference",
+                    v.len(),
+                    knots,
+                    "knot the term is charged at",
+                )?;
                 v
             }
         };
@@ -164,7 +179,10 @@ impl Target {
         }
         for (k, r) in all.iter().enumerate() {
             if let Err(CostError::BadEntry {
-                term, field, index, value,
+                term,
+                field,
+                index,
+                value,
             }) = check_entries(term, "reference", r, false)
             {
                 let index = n * k + index;
@@ -180,8 +198,9 @@ impl Target {
     }
 }
 
-/// A term's evaluation buffers (sized when the problem is built, so the
-/// solver's iterations never allocate; behind a lock because terms are
+/// A term's evaluation buffers (sized at construction when the activation
+/// fixes the entry count, and when the problem is built, so the solver's
+/// iterations never allocate; behind a lock because terms are
 /// shared, never contended: the solver is single-threaded).
 #[derive(Debug, Default)]
 struct Work(Mutex<Buffers>);
@@ -265,13 +284,24 @@ impl<R: PartialEq, A: PartialEq> PartialEq for CostTerm<R, A> {
 impl<R: Residual, A: Activation> CostTerm<R, A> {
     /// `a(r)` with weight 1 and no reference.
     pub fn new(name: &'static str, residual: R, activation: A) -> Self {
+        let work = Work::default();
+        if let Some(n) = activation.size_hint() {
+            let dense = activation.hessian() == HessianKind::Dense;
+            let none = Sizes {
+                nx: 0,
+                nu: 0,
+                nc: 0,
+                frames: 0,
+            };
+            work.lock().fit(n, &none, dense, false);
+        }
         CostTerm {
             name,
             weight: 1.0,
             residual,
             activation,
             target: Target::None,
-            work: Work::default(),
+            work,
         }
     }
 
@@ -320,7 +350,9 @@ impl<R: Residual, A: Activation> CostTerm<R, A> {
         d.lu.gemv_tr(1.0, &b.ju, &gv, 1.0);
         d.ll.gemv_tr(1.0, &b.jl, &gv, 1.0);
         let dense = self.activation.hessian() == HessianKind::Dense;
-        let Buffers { h, jx, ju, jl, hj, .. } = b;
+        let Buffers {
+            h, jx, ju, jl, hj, ..
+        } = b;
         gauss_newton(h, dense, jx, jx, hj, &mut d.lxx);
         gauss_newton(h, dense, ju, jx, hj, &mut d.lux);
         gauss_newton(h, dense, ju, ju, hj, &mut d.luu);

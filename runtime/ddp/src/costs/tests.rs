@@ -65,7 +65,10 @@ fn quadratic_terms_are_the_weighted_squares_of_their_selection() {
     let want = 0.5 * 2.0 * 0.2f64.powi(2) + 0.5 * 4.0 * 0.3f64.powi(2);
     assert!((t.value(&node(&x, &u, &l, &kin)) - want).abs() < 1e-15);
     // the state term sees the state alone: the same at a state-only node
-    assert_eq!(t.value(&node(&x, &[], &[], &kin)), t.value(&node(&x, &u, &l, &kin)));
+    assert_eq!(
+        t.value(&node(&x, &[], &[], &kin)),
+        t.value(&node(&x, &u, &l, &kin))
+    );
     for t in [
         Quadratic::new(Selector::State, &[0.1, 0.1], &[2.0, 4.0]),
         Quadratic::new(Selector::Control, &[1.0], &[0.5]),
@@ -145,7 +148,10 @@ pub(super) fn same(a: &CostDerivatives, b: &CostDerivatives, what: &str) {
     let (pa, pb) = (parts(a), parts(b));
     let scale = 1.0 + pa.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     for (i, (x, y)) in pa.iter().zip(&pb).enumerate() {
-        assert!((x - y).abs() <= 1e-12 * scale, "{what}: entry {i}: {x} vs {y}");
+        assert!(
+            (x - y).abs() <= 1e-12 * scale,
+            "{what}: entry {i}: {x} vs {y}"
+        );
     }
 }
 
@@ -203,7 +209,16 @@ fn bad_terms_get_typed_errors() {
     let e = q.check(&running).unwrap_err();
     assert!(matches!(e, CostError::BadEntry { index: 1, .. }), "{e}");
     let e = q.clone().weighted(f64::NAN).check(&running).unwrap_err();
-    assert!(matches!(e, CostError::BadEntry { field: "weight", .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            CostError::BadEntry {
+                field: "weight",
+                ..
+            }
+        ),
+        "{e}"
+    );
     let mut t = TorqueLimits::symmetric(
         2,
         1.0,
@@ -248,8 +263,14 @@ fn state_only_nodes_refuse_terms_that_read_controls_or_forces() {
                 CostSum::from(Quadratic::new(Selector::Control, &[0.0; 2], &[1.0; 2])),
                 "controls",
             ),
-            (CostSum::from(TorqueLimits::symmetric(2, 1.0, b)), "controls"),
-            (CostSum::from(FrictionCone::new(0.7, &xz, b)), "contact forces"),
+            (
+                CostSum::from(TorqueLimits::symmetric(2, 1.0, b)),
+                "controls",
+            ),
+            (
+                CostSum::from(FrictionCone::new(0.7, &xz, b)),
+                "contact forces",
+            ),
             (
                 CostSum::from(LinearFrictionCone::new(0.7, &xz, 1.0, true).unwrap()),
                 "contact forces",
@@ -261,7 +282,10 @@ fn state_only_nodes_refuse_terms_that_read_controls_or_forces() {
                 "{e}"
             );
             let shown = e.to_string();
-            assert!(shown.contains(at.describe()) && shown.contains("running"), "{shown}");
+            assert!(
+                shown.contains(at.describe()) && shown.contains("running"),
+                "{shown}"
+            );
         }
         // state terms are fine there
         let s = CostSum::new()
