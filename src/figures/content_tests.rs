@@ -6,12 +6,12 @@
 //! `convergence.png`'s cost panel has finite positive points when the cost
 //! is ≤ 0. The PNGs are kept under `target/tmp/figures/` to look at.
 
-use nalgebra::DVector;
 use crate::ddp::files::Run;
 use crate::ddp::frames::{Side, Stick, side_view, tree_frames};
 use crate::ddp::gait::defaults;
 use crate::figures::convergence::{convergence, cost_series};
 use crate::figures::motion::motion;
+use nalgebra::DVector;
 use rbdgen_codegen::Model;
 use rbdgen_codegen::algo::{Workspace, kinematics};
 use rbdgen_ddp::IterationStats;

@@ -59,14 +59,24 @@ impl<R: ResidualDerivatives> ShootingProblem<R> {
     /// The friction coefficient the problem's running costs enforce (the
     /// first phase's friction cone that has one), `None` without a cone.
     pub fn friction(&self) -> Option<f64> {
-        self.phases.iter().find_map(|p| p.cost.friction())
+        self.running_terms().find_map(|c| c.friction())
     }
 
     /// The torque limits `(lower, upper)` per control the problem's running
     /// costs enforce (the first phase's that has them), `None` without.
     pub fn torque_limits(&self) -> Option<(Vec<f64>, Vec<f64>)> {
-        let (lo, hi) = self.phases.iter().find_map(|p| p.cost.torque_limits())?;
+        let (lo, hi) = self.running_terms().find_map(|c| c.torque_limits())?;
         Some((lo.to_vec(), hi.to_vec()))
+    }
+
+    /// Every phase's running-node terms, in phase order.
+    fn running_terms(&self) -> impl Iterator<Item = &dyn crate::costs::Cost> {
+        self.phases.iter().flat_map(|p| {
+            p.terms
+                .iter()
+                .filter(|t| t.at == crate::costs::Where::Running)
+                .map(|t| &*t.cost)
+        })
     }
 
     /// The ground height of the switching constraints.
