@@ -135,7 +135,7 @@ fn run_on<R: ResidualDerivatives + Clone>(
         inputs.push((f, "the gait file's initial state file"));
     }
     let mode = gait.options.mode;
-    let solver = gait.solver().map_err(DdpCliError::from)?;
+    let solver = gait.solver()?;
     let job = Job::prepare(r.robot, mode, r.quiet, out, r.export, &inputs)?;
     let con = job.con.clone();
     let name = r.robot;
