@@ -6,6 +6,8 @@
 //! * Every model shipped in `models/` is named in the README and in the code
 //!   map's `models/` row.
 //! * No source file outside tests and generated code is over the size budget.
+//! * Per-run output (`results/`, the default output folders) is never
+//!   tracked and is ignored by git; the reference runs are in `docs/results/`.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -195,7 +197,9 @@ fn doc_paths(text: &str) -> Vec<String> {
             .any(|p| span.contains(p))
             || span.starts_with('/')
             || span.chars().any(|c| c.is_ascii_uppercase());
-        if !looks_like_path || placeholder {
+        // `results/...` is per-run output (ignored by git, absent from a
+        // clean checkout): `per_run_output_is_not_tracked` checks it.
+        if !looks_like_path || placeholder || span.starts_with("results/") {
             continue;
         }
         // One brace group, as in `dir/{a,b}.rs`, names each alternative.
@@ -449,4 +453,69 @@ fn no_import_cycle_between_source_files() {
         cycles.is_empty(),
         "source files import each other in a loop: {cycles:?}; move what both need into a leaf module"
     );
+}
+
+/// `git ARGS` in the repository: `None` when git cannot run here.
+fn git(args: &[&str]) -> Option<std::process::Output> {
+    std::process::Command::new("git")
+        .arg("-C")
+        .arg(root())
+        .args(args)
+        .output()
+        .ok()
+}
+
+/// The default output folders the sources name (`"results/..."` string
+/// literals) and the README's `results/...` paths.
+fn default_output_folders() -> Vec<String> {
+    let mut files = Vec::new();
+    rust_files(&root().join("src"), &mut files);
+    let mut out = BTreeSet::new();
+    for f in files {
+        let text = read(&root().join(&f));
+        for piece in text.split("\"results/").skip(1) {
+            let name = piece.split('"').next().unwrap_or("");
+            out.insert(format!("results/{name}"));
+        }
+    }
+    let readme = read(&root().join("README.md"));
+    for (i, span) in readme.split('`').enumerate() {
+        if i % 2 == 1 && span.starts_with("results/") && !span.contains(' ') {
+            out.insert(span.trim_end_matches('/').to_string());
+        }
+    }
+    // `--gait FILE`'s default, `results/<the file's stem>`
+    out.insert("results/solo12_bound".into());
+    out.into_iter().collect()
+}
+
+#[test]
+fn per_run_output_is_not_tracked() {
+    let inside = git(&["rev-parse", "--is-inside-work-tree"]);
+    if !inside.is_some_and(|o| o.status.success()) {
+        eprintln!("skipped: {} is not a git checkout (or git is absent)", root().display());
+        return;
+    }
+    let tracked = git(&["ls-files", "--", "results"]).expect("git ran once");
+    let tracked = String::from_utf8_lossy(&tracked.stdout).into_owned();
+    assert!(
+        tracked.is_empty(),
+        "per-run output is tracked under results/ (a run rewrites it and dirties the tree):\n{tracked}\
+         fix: `git rm -r --cached results` and keep reference runs in docs/results/"
+    );
+    let reference = git(&["ls-files", "--", "docs/results"]).expect("git ran once");
+    assert!(
+        !reference.stdout.is_empty(),
+        "docs/results/ holds no committed reference run"
+    );
+    let folders = default_output_folders();
+    assert!(folders.len() > 5, "found only {folders:?}");
+    for folder in folders {
+        let file = format!("{folder}/trajectory.json");
+        let ignored = git(&["check-ignore", "-q", &file]).expect("git ran once");
+        assert!(
+            ignored.status.success(),
+            "{file} (a default output folder) is not ignored by git; fix: `/results/` in .gitignore"
+        );
+    }
 }
