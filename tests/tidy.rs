@@ -493,7 +493,10 @@ fn default_output_folders() -> Vec<String> {
 fn per_run_output_is_not_tracked() {
     let inside = git(&["rev-parse", "--is-inside-work-tree"]);
     if !inside.is_some_and(|o| o.status.success()) {
-        eprintln!("skipped: {} is not a git checkout (or git is absent)", root().display());
+        eprintln!(
+            "skipped: {} is not a git checkout (or git is absent)",
+            root().display()
+        );
         return;
     }
     let tracked = git(&["ls-files", "--", "results"]).expect("git ran once");

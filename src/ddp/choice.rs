@@ -6,6 +6,11 @@
 use rbdgen_ddp::{DdpOptions, RegSchedule, SecondOrder, Shooting};
 use std::path::PathBuf;
 
+/// The iterations per augmented-Lagrangian inner solve of a run without
+/// `--max-iterations` (and, with `--gait`, without the file's
+/// `solver.max_iterations`).
+pub const DEFAULT_MAX_ITERATIONS: usize = 200;
+
 /// The problems `rbdgen ddp` optimizes (`--problem`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum GaitChoice {

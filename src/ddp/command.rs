@@ -2,15 +2,13 @@
 //! defaults applied (a gait file's own settings where it has them) and the
 //! run handed to `run`, `gait`, `bench` or `noise`.
 
-use crate::ddp::choice::{GaitChoice, ModeChoice, ScheduleChoice, ShootingChoice, Variant};
+use crate::ddp::choice::{
+    DEFAULT_MAX_ITERATIONS, GaitChoice, ModeChoice, ScheduleChoice, ShootingChoice, Variant,
+};
 use crate::ddp::gait::{GaitCliError, GaitRun};
 use crate::ddp::io::DdpCliError;
 use rbdgen_ddp::SecondOrder;
 use std::path::{Path, PathBuf};
-
-/// The iterations per augmented-Lagrangian inner solve of `--problem`
-/// runs without `--max-iterations`.
-pub const DEFAULT_MAX_ITERATIONS: usize = 200;
 
 /// The options of `rbdgen ddp`.
 #[derive(Clone, Debug)]

@@ -100,6 +100,10 @@ pub struct Run {
     pub friction: Option<f64>,
     /// The ground height (m).
     pub ground: f64,
+    /// The solver's iteration cap per augmented-Lagrangian inner solve.
+    pub max_iterations: usize,
+    /// The solver's augmented-Lagrangian updates.
+    pub al_updates: usize,
     /// The iteration table.
     pub history: Vec<IterationStats>,
 }
@@ -127,8 +131,8 @@ fn per_contact(
 
 impl Run {
     /// Collects the solver's trajectory (`title`: the problem's
-    /// description); the caller fills in `torque_limits` and `friction`,
-    /// which only the figures use.
+    /// description); the caller fills in `torque_limits` and `friction`
+    /// (the problem's).
     pub fn collect<R: ResidualDerivatives + Clone>(
         s: &mut DdpSolver<R>,
         robot: &str,
@@ -183,6 +187,8 @@ impl Run {
             torque_limits: None,
             friction: None,
             ground: s.problem().ground_height(),
+            max_iterations: s.options.max_iterations,
+            al_updates: s.options.al_updates,
             history: s.history().to_vec(),
         };
         for (k, node) in nodes.iter().enumerate() {
@@ -392,7 +398,9 @@ fn rows(h: &[IterationStats]) -> Vec<IterationRow> {
 const NULLS: &str = "one entry per node (N+1, the last one terminal); null where a value does not exist at a node: u at impact and terminal nodes, f at impact and terminal nodes, impulse at running and terminal nodes; where it exists, an inactive contact has 0";
 
 /// `trajectory.json`: the run's columns grouped by name (`q`, `v`, `u`,
-/// `f`, `impulse`), its names, units, gains and iteration table.
+/// `f`, `impulse`), its names, units, the problem's friction coefficient
+/// and ground height, the solver's iteration caps, gains and iteration
+/// table.
 pub fn json(r: &Run) -> Result<String, serde_json::Error> {
     #[derive(Serialize)]
     struct File<'a> {
@@ -406,6 +414,10 @@ pub fn json(r: &Run) -> Result<String, serde_json::Error> {
         coordinates: &'a [String],
         controls: Vec<String>,
         contact_names: Vec<&'a str>,
+        friction: Option<f64>,
+        ground: f64,
+        max_iterations: usize,
+        al_updates: usize,
         time: &'a [Cell],
         phase: &'a [Cell],
         node_kind: &'a [Cell],
@@ -452,6 +464,10 @@ pub fn json(r: &Run) -> Result<String, serde_json::Error> {
         coordinates: &r.coordinates,
         controls: r.control_names(),
         contact_names: r.contacts.iter().map(|c| c.name.as_str()).collect(),
+        friction: r.friction,
+        ground: r.ground,
+        max_iterations: r.max_iterations,
+        al_updates: r.al_updates,
         time: col("time"),
         phase: col("phase"),
         node_kind: col("node_kind"),

@@ -6,9 +6,11 @@
 //! files and output contract as `--problem`).
 //!
 //! Precedence of the solver settings: the command line's option when it is
-//! given, else the gait file's `[solver]` key, else the library's default.
+//! given, else the gait file's `[solver]` key, else the library's default
+//! (`max_iterations`: the command's [`DEFAULT_MAX_ITERATIONS`], as for
+//! `--problem`).
 
-use crate::ddp::choice::{ScheduleChoice, ShootingChoice, Variant};
+use crate::ddp::choice::{DEFAULT_MAX_ITERATIONS, ScheduleChoice, ShootingChoice, Variant};
 use crate::ddp::frames::{Side, Stick, planar_frames, side_view};
 use crate::ddp::io::{DdpCliError, folder_name};
 use crate::ddp::solve::Job;
@@ -108,8 +110,11 @@ fn run_on<R: ResidualDerivatives + Clone>(
     if let Some(m) = r.mode {
         o.mode = m;
     }
-    if let Some(n) = r.max_iterations {
-        o.max_iterations = n;
+    // the file's `solver.max_iterations` is applied by the build
+    match (r.max_iterations, &file.spec.solver.max_iterations) {
+        (Some(n), _) => o.max_iterations = n,
+        (None, None) => o.max_iterations = DEFAULT_MAX_ITERATIONS,
+        (None, Some(_)) => {}
     }
     if r.shooting.is_some() || r.schedule.is_some() {
         let v = Variant {
