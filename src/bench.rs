@@ -358,24 +358,87 @@ pub fn bench(
     })
 }
 
-/// A human-readable table of `report` with generic/generated ratios.
+/// A human-readable table of `report` with generic/generated ratios; each
+/// column as wide as its widest entry (header or cell), so long function
+/// names and large timings keep the columns aligned.
 pub fn table(report: &Report) -> String {
     use std::fmt::Write;
-    let mut s = format!(
-        "robot {}\n{:<18} {:>14} {:>14} {:>9}\n",
-        report.robot, "function", "generated ns", "generic ns", "ratio"
-    );
-    for pair in report.results.chunks(2) {
-        if let [g, i] = pair {
-            let _ = writeln!(
-                s,
-                "{:<18} {:>14.1} {:>14.1} {:>8.1}x",
-                g.function,
-                g.ns,
-                i.ns,
-                i.ns / g.ns
-            );
+    let header = ["function", "generated ns", "generic ns", "ratio"];
+    let rows: Vec<[String; 4]> = report
+        .results
+        .chunks(2)
+        .filter_map(|pair| match pair {
+            [g, i] => Some([
+                g.function.clone(),
+                format!("{:.1}", g.ns),
+                format!("{:.1}", i.ns),
+                format!("{:.1}x", i.ns / g.ns),
+            ]),
+            _ => None,
+        })
+        .collect();
+    let mut width = header.map(|h| h.chars().count());
+    for row in &rows {
+        for (w, cell) in width.iter_mut().zip(row) {
+            *w = (*w).max(cell.chars().count());
         }
     }
+    let [w0, w1, w2, w3] = width;
+    let mut s = format!("robot {}\n", report.robot);
+    let [h0, h1, h2, h3] = header;
+    let _ = writeln!(s, "{h0:<w0$}  {h1:>w1$}  {h2:>w2$}  {h3:>w3$}");
+    for [name, generated, generic, ratio] in &rows {
+        let _ = writeln!(
+            s,
+            "{name:<w0$}  {generated:>w1$}  {generic:>w2$}  {ratio:>w3$}"
+        );
+    }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Report, Timing, table};
+
+    fn timing(function: &str, backend: &str, ns: f64) -> Timing {
+        Timing {
+            function: function.into(),
+            backend: backend.into(),
+            ns,
+        }
+    }
+
+    #[test]
+    fn the_table_stays_aligned_on_long_names_and_large_timings() {
+        let long = "forward_hess_tensor_naive_with_a_much_longer_name";
+        let report = Report {
+            robot: "r".into(),
+            results: vec![
+                timing("rnea", "generated", 12.3),
+                timing("rnea", "generic", 45.6),
+                timing(long, "generated", 1.5e13),
+                timing(long, "generic", 3.0e14),
+            ],
+        };
+        let text = table(&report);
+        let lines: Vec<&str> = text.lines().skip(1).collect();
+        assert_eq!(lines.len(), 3, "{text}");
+        // every line as long as the header, every column's right edge (the
+        // end of each entry) at the same place
+        let ends = |l: &str| -> Vec<usize> {
+            let b = l.as_bytes();
+            (0..b.len())
+                .filter(|&k| b[k] != b' ' && (k + 1 == b.len() || b[k + 1] == b' '))
+                .map(|k| k + 1)
+                .collect()
+        };
+        let edge = |h: &str| lines[0].find(h).unwrap() + h.len();
+        let header = [edge("generated ns"), edge("generic ns"), edge("ratio")];
+        for l in &lines[1..] {
+            assert_eq!(l.len(), lines[0].len(), "\n{text}");
+            assert_eq!(ends(l)[1..], header, "\n{text}");
+        }
+        assert!(lines[2].starts_with(long), "{text}");
+        assert!(lines[2].ends_with("20.0x"), "{text}");
+    }
 }
