@@ -1,6 +1,6 @@
-//! Finiteness checks of what the CLI prints: a JSON value (serde_json
-//! writes a non-finite f64 as `null`) and generated Rust source (a
-//! non-finite constant would be emitted as `inf` or `NaN`).
+//! Finiteness checks of what the library and the CLI print: a JSON value
+//! (serde_json writes a non-finite f64 as `null`) and generated Rust
+//! source (a non-finite constant would be emitted as `inf` or `NaN`).
 
 /// A printed quantity that is not finite, by name or JSON path.
 #[derive(Debug, thiserror::Error)]

@@ -5,10 +5,24 @@
 //!   `Derivatives` traits with generated straight-line code, and the
 //!   models' texts ([`robots::MODELS`]).
 //! * [`with_robot!`]: runs code on a generated robot chosen by name.
+//! * [`eval`]: every quantity of the dynamics core at one state (inverse
+//!   and forward dynamics, the contact KKT system, the impact map, their
+//!   first and contracted second derivatives) on either backend: the
+//!   generic one on any loaded [`rbdgen_codegen::Model`]
+//!   ([`eval::evaluate`]) or a shipped robot's generated code
+//!   ([`eval::evaluate_generated`]); what `rbdgen eval` prints.
+//! * [`pinocchio_export`]: a trajectory in Pinocchio's (and Crocoddyl's)
+//!   free-flyer convention, with its times, contacts and ground; what
+//!   `rbdgen ddp --export-pinocchio` writes.
+//! * [`bench`]: a shipped robot's functions timed on both backends (the
+//!   numbers of `rbdgen bench` and `cargo bench`).
+//! * [`finite`]: the finiteness checks behind every number the library and
+//!   the command line print (the JSON path of the first non-finite value,
+//!   an `inf`/`NaN` literal in generated source).
 //!
-//! The `rbdgen` command line (`src/main.rs` and its modules: `ddp/`,
-//! `figures/`, `player`, `info`, ...) is private to the binary; the
-//! optimizer is the crate `rbdgen_ddp`.
+//! The `rbdgen` command line (`src/main.rs` and its modules: `args`, `cli`,
+//! `commands`, `ddp/`, `figures/`, `player`, `info`, `info_json`) is
+//! private to the binary; the optimizer is the crate `rbdgen_ddp`.
 //!
 //! # Example: the planar quadruped's bound, optimized
 //!
@@ -45,18 +59,13 @@
 
 include!(concat!(env!("OUT_DIR"), "/dispatch.rs"));
 
-// What the binary is built on and the integration tests, examples and
-// benches link too (evaluation, finiteness checks, state files, the
-// Pinocchio export, function timing): hidden, not an API; none depends on
-// the optimizer.
-#[doc(hidden)]
+// The library's API beside the robots (none depends on the optimizer).
 pub mod bench;
-#[doc(hidden)]
 pub mod eval;
-#[doc(hidden)]
 pub mod finite;
-#[doc(hidden)]
 pub mod pinocchio_export;
+// `{"q", "v"}` state files: to be replaced by the gait crate's reader;
+// hidden until then.
 #[doc(hidden)]
 pub mod state_file;
 
