@@ -1,5 +1,6 @@
-//! The `rbdgen` binary end to end: `info`, `eval` (against the library and
-//! a Pinocchio fixture), `pendubot`, and its errors.
+//! The `rbdgen` binary end to end: `info` (a URDF or `--robot`), `eval`
+//! (against the library and a Pinocchio fixture), `pendubot`, `bench`, and
+//! their errors.
 
 mod common;
 
@@ -215,6 +216,30 @@ fn root_override_changes_the_coordinates() {
         "{}",
         stderr(&o)
     );
+}
+
+#[test]
+fn info_robot_prints_the_shipped_model_as_its_urdf_does() {
+    for json in [false, true] {
+        let flag: &[&str] = if json { &["--json"] } else { &[] };
+        let by_name = rbdgen(&[&["info", "--robot", "mini_cheetah"][..], flag].concat());
+        assert!(by_name.status.success(), "{}", stderr(&by_name));
+        let by_file = rbdgen(&[&["info", "models/mini_cheetah.urdf"][..], flag].concat());
+        assert!(by_file.status.success(), "{}", stderr(&by_file));
+        assert_eq!(stdout(&by_name), stdout(&by_file), "--json {json}");
+        assert!(stdout(&by_name).contains("mini_cheetah"));
+    }
+    let o = rbdgen(&["info", "--robot", "no_such"]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("--robot no_such: no such robot") && e.contains("planar_quadruped"),
+        "{e}"
+    );
+    assert!(!e.contains("panicked"), "{e}");
+    let o = rbdgen(&["info", "--robot", "ur5", "models/ur5.urdf"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("cannot be used with"), "{}", stderr(&o));
 }
 
 #[test]

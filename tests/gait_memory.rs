@@ -5,15 +5,21 @@
 //! (the peak of building the problem, the solver and one iteration, in
 //! every second-order mode) on ANYmal and the planar quadruped.
 
-use rbdgen::ddp_gait::defaults;
 use rbdgen::robots::anymal::Generated as Anymal;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
-use rbdgen_ddp::gait_file::{self, MAX_NODES};
+use rbdgen_ddp::gait_file::{self, Defaults, MAX_NODES};
 use rbdgen_runtime::ResidualDerivatives;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// What `rbdgen ddp --gait` adds for a shipped robot: its URDF efforts.
+fn defaults(robot: &str) -> Defaults {
+    Defaults {
+        effort_limits: rbdgen::robots::find(robot).and_then(rbdgen::robots::effort_limits),
+    }
+}
 
 /// The system allocator, counting the live bytes and their peak.
 struct Counting;
