@@ -14,7 +14,7 @@
 //! * [`pinocchio_export`]: a trajectory in Pinocchio's (and Crocoddyl's)
 //!   free-flyer convention, with its times, contacts and ground; what
 //!   `rbdgen ddp --export-pinocchio` writes.
-//! * [`bench`]: a shipped robot's functions timed on both backends (the
+//! * [`bench`](mod@bench): a shipped robot's functions timed on both backends (the
 //!   numbers of `rbdgen bench` and `cargo bench`).
 //! * [`finite`]: the finiteness checks behind every number the library and
 //!   the command line print (the JSON path of the first non-finite value,
