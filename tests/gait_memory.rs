@@ -7,12 +7,19 @@
 
 use rbdgen::robots::anymal::Generated as Anymal;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
-use rbdgen_ddp::gait_file::{self, MAX_NODES};
+use rbdgen_ddp::gait_file::{self, Defaults, MAX_NODES};
 use rbdgen_runtime::ResidualDerivatives;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// What `rbdgen ddp --gait` adds for a shipped robot: its URDF efforts.
+fn defaults(robot: &str) -> Defaults {
+    Defaults {
+        effort_limits: rbdgen::robots::find(robot).and_then(rbdgen::robots::effort_limits),
+    }
+}
 
 /// The system allocator, counting the live bytes and their peak.
 struct Counting;
@@ -174,12 +181,5 @@ fn print_footprints() {
             let kib = (fb - fa) as f64 / (b - a) as f64 / 1024.0;
             println!("{name} {mode}: {fa} {fb} bytes -> {kib:.1} KiB a node");
         }
-    }
-}
-
-/// What `rbdgen ddp --robot NAME --gait` passes: the URDF's effort limits.
-fn defaults(robot: &str) -> rbdgen_ddp::gait_file::Defaults {
-    rbdgen_ddp::gait_file::Defaults {
-        effort_limits: rbdgen::robots::find(robot).and_then(rbdgen::robots::effort_limits),
     }
 }
