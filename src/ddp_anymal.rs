@@ -1,5 +1,5 @@
 //! `rbdgen ddp --problem anymal-*`: Crocoddyl's own ANYmal problems
-//! (`rbdgen_ddp::problems::anymal`) on the generated ANYmal, from
+//! (`rbdgen_gaits::problems::anymal`) on the generated ANYmal, from
 //! Crocoddyl's warm start, and their side-view stick frames; and
 //! `rbdgen bench-ddp --problem anymal-*`: cold solves per mode, optionally
 //! against Crocoddyl FDDP's (`scripts/crocoddyl_eval.py --solve --json`).
@@ -8,8 +8,8 @@ use crate::ddp_cli::{Console, DdpCliError, GaitChoice, finite, mode_name, prepar
 use crate::ddp_frames::{Side, Stick};
 pub use crate::robots::anymal::Generated as Anymal;
 use rbdgen_ddp::SecondOrder;
-use rbdgen_ddp::problems::anymal;
 use rbdgen_ddp::{DdpOptions, DdpSolver, ShootingProblem, ShootingProblemError};
+use rbdgen_gaits::problems::anymal;
 use rbdgen_runtime::Robot;
 use rbdgen_runtime::util::median;
 use serde::Serialize;

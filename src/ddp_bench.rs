@@ -1,6 +1,6 @@
 //! `rbdgen bench-ddp`: the seed paper's Fig. 3 noise protocol on the
 //! planar bound, and the Mini Cheetah's cold solve and iteration parts per
-//! mode (the problems and the noise are `rbdgen_ddp::problems`).
+//! mode (the problems and the noise are `rbdgen_gaits::problems`).
 
 use crate::ddp_cli::{
     Console, DdpCliError, GaitChoice, cheetah_solver, finite, mode_name, prepare_out, report_line,
@@ -8,9 +8,9 @@ use crate::ddp_cli::{
 };
 use crate::figures;
 use crate::robots::planar_quadruped::Generated as Planar;
-use rbdgen_ddp::problems::noisy_guess;
-use rbdgen_ddp::problems::planar_bound::{self, BoundingSpec, options, planar_bounding};
 use rbdgen_ddp::{DdpSolver, SecondOrder, SolveReport};
+use rbdgen_gaits::problems::noisy_guess;
+use rbdgen_gaits::problems::planar_bound::{self, BoundingSpec, options, planar_bounding};
 use rbdgen_runtime::ResidualDerivatives;
 use rbdgen_runtime::util::median;
 use serde::Serialize;

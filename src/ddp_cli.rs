@@ -1,7 +1,7 @@
 //! `rbdgen ddp` (and what `rbdgen bench-ddp`, in `ddp_bench`, shares with
 //! it): thin glue around `rbdgen-ddp`.
 //! The problems, warm starts, noise protocol and physical checks are
-//! library code (`rbdgen_ddp::problems`); this module parses choices,
+//! library code (`rbdgen_gaits::problems`); this module parses choices,
 //! calls the library, prints tables and writes files.
 //!
 //! Output contract: every file the command promises is written whatever
@@ -17,10 +17,10 @@ use crate::ddp_output::{RUN_FILES, write_run_files};
 use crate::pinocchio_export::{ExportError, PinocchioLayout};
 use crate::robots::mini_cheetah::Generated as Cheetah;
 use crate::robots::planar_quadruped::Generated as Planar;
-use rbdgen_ddp::problems::planar_bound::{self, BoundingSpec, FRICTION, options};
-use rbdgen_ddp::problems::{anymal, crocoddyl_phases, mini_cheetah};
 use rbdgen_ddp::{DdpOptions, RegSchedule, Shooting};
 use rbdgen_ddp::{DdpSolver, IterationStats, SecondOrder, ShootingProblemError, SolveReport};
+use rbdgen_gaits::problems::planar_bound::{self, BoundingSpec, FRICTION, options};
+use rbdgen_gaits::problems::{anymal, crocoddyl_phases, mini_cheetah};
 use rbdgen_runtime::{ResidualDerivatives, Robot};
 use std::io::Write;
 use std::path::{Path, PathBuf};

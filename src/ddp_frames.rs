@@ -3,7 +3,7 @@
 //! `(x, z)` per state, as `figures::motion` takes them.
 
 use nalgebra::DVector;
-use rbdgen_ddp::problems::mini_cheetah::NV;
+use rbdgen_gaits::problems::mini_cheetah::NV;
 use rbdgen_runtime::Robot;
 
 /// Which part of a stick figure a line is (drawn in its own colour).

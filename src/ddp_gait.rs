@@ -1,6 +1,6 @@
 //! `rbdgen ddp --robot NAME --gait GAIT.toml`: glue only. The gait file is
 //! read, checked and built into a problem by the library
-//! (`rbdgen_ddp::gait_file`); this module picks the generated robot, adds
+//! (`rbdgen_gaits::gait_file`); this module picks the generated robot, adds
 //! what only the CLI knows (the URDF's effort limits), applies the command
 //! line's overrides and hands the solver to `ddp_cli`'s solve-and-write
 //! path (same table, files and output contract as `--problem`).
@@ -10,8 +10,8 @@ use crate::ddp_cli::{
 };
 use crate::ddp_frames::{Side, Stick, planar_frames, side_view};
 use nalgebra::DVector;
-use rbdgen_ddp::gait_file::{self, Defaults, GaitFile, GaitFileError, physical_checks};
 use rbdgen_ddp::{DdpSolver, SecondOrder};
+use rbdgen_gaits::gait_file::{self, Defaults, GaitFile, GaitFileError, physical_checks};
 use rbdgen_runtime::ResidualDerivatives;
 use std::path::{Path, PathBuf};
 

@@ -11,8 +11,8 @@
 
 use crate::ddp_anymal::{anymal_problem, anymal_solver};
 use crate::ddp_cli::{Console, DdpCliError, GaitChoice, finite, mode_name, prepare_out, write};
-use rbdgen_ddp::problems::anymal;
 use rbdgen_ddp::{DdpSolver, SecondOrder, Shooting};
+use rbdgen_gaits::problems::anymal;
 use rbdgen_runtime::util::{Normal, median};
 use serde::Serialize;
 use std::path::Path;

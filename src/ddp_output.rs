@@ -45,7 +45,7 @@ impl From<FigureError> for DdpCliError {
 /// enforces its own (the planar and Mini Cheetah bounds), else the URDF's
 /// effort limits.
 pub fn torque_limits(run: &Run) -> Option<(Vec<(f64, f64)>, String)> {
-    use rbdgen_ddp::problems::{mini_cheetah, planar_bound};
+    use rbdgen_gaits::problems::{mini_cheetah, planar_bound};
     let nu = run.actuated.len();
     match run.robot.as_str() {
         "mini_cheetah" => {

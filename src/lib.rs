@@ -20,7 +20,7 @@
 //!
 //! ```
 //! use rbdgen::robots::planar_quadruped::Generated;
-//! use rbdgen_ddp::problems::planar_bound::{BoundingSpec, pd_guess, planar_bounding};
+//! use rbdgen_gaits::problems::planar_bound::{BoundingSpec, pd_guess, planar_bounding};
 //! use rbdgen_ddp::{DdpOptions, DdpSolver, SecondOrder};
 //!
 //! let spec = BoundingSpec {

@@ -1,4 +1,4 @@
-//! Crocoddyl's ANYmal gait problems (`rbdgen_ddp::problems::anymal`) and
+//! Crocoddyl's ANYmal gait problems (`rbdgen_gaits::problems::anymal`) and
 //! the task-space node costs on the generic backend
 //! (`tests/fixtures/urdf/anymal.urdf`, example-robot-data's ANYmal B):
 //!
@@ -21,11 +21,11 @@ use common::ddp_model::model_error;
 use common::fixtures::generic_anymal as anymal;
 use nalgebra::{DMatrix, DVector};
 use rbdgen_codegen::GenericRobot;
-use rbdgen_ddp::problems::anymal::{self, FEET, GaitSpec, JumpSpec};
 use rbdgen_ddp::{
     CostError, DdpOptions, DdpSolver, GaitBuilder, NodeCost, NodeKinematics, Phase, Reference,
     SecondOrder, ShootingProblemError, StateDerivatives, TaskCurvature, TaskQuantity, TaskTerm,
 };
+use rbdgen_gaits::problems::anymal::{self, FEET, GaitSpec, JumpSpec};
 use rbdgen_runtime::{Robot, TaskKinematics, TaskSpace, TaskWeights};
 
 fn warm_cost(problem: rbdgen_ddp::ShootingProblem<GenericRobot>) -> f64 {

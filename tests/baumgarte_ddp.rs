@@ -10,11 +10,11 @@ mod common;
 
 use nalgebra::DVector;
 use rbdgen::robots::planar_quadruped::Generated;
-use rbdgen_ddp::problems::planar_bound::{pd_guess, planar_q0};
 use rbdgen_ddp::{
     CostSum, DdpOptions, DdpSolver, GaitBuilder, Phase, Quadratic, SecondOrder, Selector,
     ShootingProblem, ShootingProblemError,
 };
+use rbdgen_gaits::problems::planar_bound::{pd_guess, planar_q0};
 use rbdgen_runtime::{Baumgarte, ContactDynamics, Robot};
 
 const H: f64 = 0.01;

@@ -9,11 +9,11 @@ mod common;
 
 use rbdgen::robots::mini_cheetah::Generated;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
-use rbdgen_ddp::problems::crocoddyl_phases::crocoddyl_gait;
-use rbdgen_ddp::problems::mini_cheetah::{self as cheetah, CheetahSpec};
-use rbdgen_ddp::problems::planar_bound::FRICTION;
-use rbdgen_ddp::problems::total_mass;
 use rbdgen_ddp::{DdpOptions, DdpSolver, NodeKind, SecondOrder, ShootingProblemError, Termination};
+use rbdgen_gaits::problems::crocoddyl_phases::crocoddyl_gait;
+use rbdgen_gaits::problems::mini_cheetah::{self as cheetah, CheetahSpec};
+use rbdgen_gaits::problems::planar_bound::FRICTION;
+use rbdgen_gaits::problems::total_mass;
 
 fn short() -> CheetahSpec {
     CheetahSpec {

@@ -10,12 +10,12 @@ use common::Rng;
 use nalgebra::{DMatrix, DVector};
 use rbdgen::robots::planar_quadruped::Generated;
 use rbdgen_codegen::GenericRobot;
-use rbdgen_ddp::problems::noisy_guess;
-use rbdgen_ddp::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
 use rbdgen_ddp::{
     CostError, DdpOptions, DdpSolver, GaitBuilder, ImpactStep, Phase, Quadratic, SecondOrder,
     Selector, ShootingProblemError,
 };
+use rbdgen_gaits::problems::noisy_guess;
+use rbdgen_gaits::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
 use rbdgen_runtime::{Contact, Robot};
 
 /// A short bound: every phase kind, both impacts, both switching
@@ -251,7 +251,7 @@ fn a_terrible_guess_ends_finite_with_the_best_trajectory() {
 
 fn x0() -> Vec<f64> {
     let mut x = vec![0.0; 14];
-    x[..7].copy_from_slice(&rbdgen_ddp::problems::planar_bound::planar_q0());
+    x[..7].copy_from_slice(&rbdgen_gaits::problems::planar_bound::planar_q0());
     x
 }
 

@@ -16,8 +16,8 @@ mod common;
 use common::ddp_model::model_error;
 use common::fixtures::generic_anymal as anymal;
 use rbdgen_codegen::GenericRobot;
-use rbdgen_ddp::problems::anymal::{self, GaitSpec};
 use rbdgen_ddp::{DdpOptions, DdpSolver, IterationStats, SecondOrder, SecondOrderGate, Shooting};
+use rbdgen_gaits::problems::anymal::{self, GaitSpec};
 
 /// A short bound (2 support, 3 swing knots per step) from Crocoddyl's warm
 /// start (multiple shooting), with `options`.

@@ -12,12 +12,12 @@ mod common;
 
 use rbdgen::robots::mini_cheetah::Generated as Cheetah;
 use rbdgen::robots::planar_quadruped::Generated;
-use rbdgen_ddp::problems::crocoddyl_phases::{self, quasi_static};
-use rbdgen_ddp::problems::mini_cheetah::physical_checks;
-use rbdgen_ddp::problems::noisy_guess;
-use rbdgen_ddp::problems::planar_bound::FRICTION;
-use rbdgen_ddp::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
 use rbdgen_ddp::{DdpOptions, DdpSolver, SecondOrder, Shooting, Termination};
+use rbdgen_gaits::problems::crocoddyl_phases::{self, quasi_static};
+use rbdgen_gaits::problems::mini_cheetah::physical_checks;
+use rbdgen_gaits::problems::noisy_guess;
+use rbdgen_gaits::problems::planar_bound::FRICTION;
+use rbdgen_gaits::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
 
 /// The short bound of tests/ddp.rs (every phase kind, both impacts, both
 /// switching constraints, 48 nodes).

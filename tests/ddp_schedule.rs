@@ -8,8 +8,8 @@
 mod common;
 
 use rbdgen::robots::planar_quadruped::Generated;
-use rbdgen_ddp::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
 use rbdgen_ddp::{DdpOptions, DdpSolver, RegSchedule, SecondOrder, Termination};
+use rbdgen_gaits::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
 
 fn small() -> BoundingSpec {
     BoundingSpec {

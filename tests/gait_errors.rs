@@ -5,7 +5,7 @@
 
 use rbdgen::ddp_gait::defaults;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
-use rbdgen_ddp::gait_file::{self, GaitFileError, MAX_FILE_BYTES};
+use rbdgen_gaits::gait_file::{self, GaitFileError, MAX_FILE_BYTES};
 use std::path::{Path, PathBuf};
 
 /// The error the library gives for `path` (parse, robot check, build).

@@ -14,9 +14,9 @@ use rbdgen::ddp_gait::defaults;
 use rbdgen::robots::mini_cheetah::Generated as Cheetah;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
 use rbdgen::robots::solo12::Generated as Solo12;
-use rbdgen_ddp::gait_file::{self, physical_checks};
-use rbdgen_ddp::problems::{mini_cheetah, planar_bound};
 use rbdgen_ddp::{DdpOptions, DdpSolver};
+use rbdgen_gaits::gait_file::{self, physical_checks};
+use rbdgen_gaits::problems::{mini_cheetah, planar_bound};
 use rbdgen_runtime::ResidualDerivatives;
 use std::path::Path;
 
@@ -264,7 +264,7 @@ fn anymal_file_is_the_constructor(
 ) {
     use rbdgen::robots::anymal::Generated as Anymal;
     use rbdgen_ddp::SecondOrder;
-    use rbdgen_ddp::problems::anymal;
+    use rbdgen_gaits::problems::anymal;
     let opts = anymal::options(SecondOrder::Mrneac, 200);
     let x0 = anymal::standing_state(&Anymal::new()).unwrap();
     let problem = build(Anymal::new(), &x0).unwrap();
@@ -313,7 +313,7 @@ fn anymal_file_is_the_constructor(
 
 #[test]
 fn anymal_bounding_file_is_the_constructor() {
-    use rbdgen_ddp::problems::anymal;
+    use rbdgen_gaits::problems::anymal;
     anymal_file_is_the_constructor(
         "examples/gaits/anymal_bounding.toml",
         |r, x0| anymal::bounding(r, x0, anymal::GaitSpec::bounding()),
@@ -323,7 +323,7 @@ fn anymal_bounding_file_is_the_constructor() {
 
 #[test]
 fn anymal_walking_file_is_the_constructor() {
-    use rbdgen_ddp::problems::anymal;
+    use rbdgen_gaits::problems::anymal;
     anymal_file_is_the_constructor(
         "examples/gaits/anymal_walking.toml",
         |r, x0| anymal::walking(r, x0, anymal::GaitSpec::walking()),
@@ -333,7 +333,7 @@ fn anymal_walking_file_is_the_constructor() {
 
 #[test]
 fn anymal_jumping_file_is_the_constructor() {
-    use rbdgen_ddp::problems::anymal;
+    use rbdgen_gaits::problems::anymal;
     anymal_file_is_the_constructor(
         "examples/gaits/anymal_jumping.toml",
         |r, x0| anymal::jumping(r, x0, anymal::JumpSpec::default()),
@@ -343,7 +343,7 @@ fn anymal_jumping_file_is_the_constructor() {
 
 #[test]
 fn cheetah_crocoddyl_file_is_the_constructor() {
-    use rbdgen_ddp::problems::crocoddyl_phases;
+    use rbdgen_gaits::problems::crocoddyl_phases;
     let opts = DdpOptions {
         max_iterations: 200,
         ..DdpOptions::default()

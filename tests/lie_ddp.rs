@@ -18,11 +18,11 @@ use common::{Rng, rel_err};
 use nalgebra::{DMatrix, DVector};
 use rbdgen::robots::mini_cheetah;
 use rbdgen_codegen::GenericRobot;
-use rbdgen_ddp::problems::anymal;
 use rbdgen_ddp::{
     CostDerivatives, CostSum, DdpOptions, DdpSolver, EulerStep, Integrator, NodeKind, QExpansion,
     Quadratic, RunningCost, SecondOrder, Selector,
 };
+use rbdgen_gaits::problems::anymal;
 use rbdgen_runtime::{Baumgarte, ContactDynamics, Robot};
 
 const SE3: Integrator = Integrator::SymplecticSe3;

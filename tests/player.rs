@@ -14,8 +14,8 @@ use rbdgen::player::{
 use rbdgen::robots::mini_cheetah::Generated as Cheetah;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::SecondOrder;
-use rbdgen_ddp::problems::mini_cheetah::{self, CheetahSpec};
-use rbdgen_ddp::problems::planar_bound::{self, BoundingSpec, options};
+use rbdgen_gaits::problems::mini_cheetah::{self, CheetahSpec};
+use rbdgen_gaits::problems::planar_bound::{self, BoundingSpec, options};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};

@@ -7,8 +7,8 @@
 mod common;
 
 use rbdgen::robots::planar_quadruped::Generated;
-use rbdgen_ddp::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
 use rbdgen_ddp::{DdpOptions, DdpSolver, Integrator, NodeKind, SecondOrder, Termination};
+use rbdgen_gaits::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
 
 /// The short bound of tests/ddp.rs (every phase kind, both impacts, both
 /// switching constraints, 48 nodes), integrated by symplectic Euler.

@@ -24,7 +24,7 @@
 //!
 //! Dynamics only: this crate depends on nalgebra and thiserror and on
 //! nothing of rbdgen's; it knows no optimizer, cost or gait (those are in
-//! `rbdgen-ddp`, built on this crate), and no URDF (that is
+//! `rbdgen-ddp` and `rbdgen-gaits`, built on this crate), and no URDF (that is
 //! `rbdgen-codegen`, a build-dependency of robot crates). After
 //! construction nothing here allocates.
 //!

@@ -98,7 +98,7 @@ pub fn generic_anymal() -> rbdgen_codegen::GenericRobot {
         },
     )
     .unwrap();
-    let contacts = rbdgen_ddp::problems::anymal::FEET
+    let contacts = rbdgen_gaits::problems::anymal::FEET
         .iter()
         .map(|f| rbdgen_runtime::Contact {
             name: f.to_string(),
@@ -113,7 +113,7 @@ pub fn generic_anymal() -> rbdgen_codegen::GenericRobot {
 /// Crocoddyl's ANYmal bound shortened to 3 step and 2 support knots on
 /// [`generic_anymal`], from the standing state.
 pub fn short_anymal_bound() -> rbdgen_ddp::ShootingProblem<rbdgen_codegen::GenericRobot> {
-    use rbdgen_ddp::problems::anymal::{self, GaitSpec};
+    use rbdgen_gaits::problems::anymal::{self, GaitSpec};
     let robot = generic_anymal();
     let x0 = anymal::standing_state(&robot).unwrap();
     let spec = GaitSpec {
@@ -131,6 +131,6 @@ pub fn short_anymal_bound_controls() -> (
     Vec<nalgebra::DVector<f64>>,
 ) {
     let mut problem = short_anymal_bound();
-    let (_, us) = rbdgen_ddp::problems::crocoddyl_phases::quasi_static(&mut problem);
+    let (_, us) = rbdgen_gaits::problems::crocoddyl_phases::quasi_static(&mut problem);
     (problem, us)
 }

@@ -22,9 +22,6 @@
 //!   (`solver/backward.rs`, `solver/forward.rs`), the switching constraints
 //!   (`solver/constraints.rs`) and the report ([`IterationStats`],
 //!   [`SolveReport`], [`Termination`]).
-//! * [`problems`]: the gaits as library code — the planar quadruped's bound
-//!   (the seed paper's Fig. 3), the Mini Cheetah's 3D bound and Crocoddyl's
-//!   bounding phases — with their warm starts, noise protocol and checks.
 //!
 //! # Architecture Invariant
 //!
@@ -43,7 +40,8 @@
 //! [`TerminalCost`]) and [`DdpSolver`]'s `new` / `with_guess` / `solve` /
 //! `iterate` and accessors are the interface; a program that prints tables,
 //! writes files or draws figures (the `rbdgen` CLI) is a client of it and
-//! holds no problem definition. Errors are typed ([`ShootingProblemError`],
+//! holds no problem definition. Ready-made gaits and gait files are a
+//! client crate too (`rbdgen-gaits`). Errors are typed ([`ShootingProblemError`],
 //! [`CostError`], [`QError`]); nothing here panics on user input.
 //!
 //! # Example
@@ -71,9 +69,7 @@
 //! documentation.
 
 pub mod costs;
-pub mod gait_file;
 pub mod problem;
-pub mod problems;
 pub mod qfunction;
 pub mod solver;
 pub mod steps;

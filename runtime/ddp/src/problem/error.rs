@@ -119,7 +119,7 @@ pub enum ShootingProblemError {
         /// The value.
         value: f64,
     },
-    /// A ready-made problem (see [`crate::problems`]) given a robot it does
+    /// A ready-made problem (`rbdgen_gaits::problems`) given a robot it does
     /// not fit.
     #[error("{problem}: {what}")]
     WrongRobot {

@@ -8,14 +8,14 @@
 //! of magnitude with `½` quadratic forms; Wiener noise is accumulated over
 //! time (their code sums across channels); their impact term's stray factor
 //! `h` is not reproduced (the impact map's second order is derived exactly,
-//! `crate::ImpactStep`).
+//! `rbdgen_ddp::ImpactStep`).
 
 use super::{simulate_policy, total_mass};
-use crate::{
+use nalgebra::DVector;
+use rbdgen_ddp::{
     CostSum, DdpOptions, DdpSolver, FrictionCone, GaitBuilder, Integrator, Phase, Quadratic,
     RelaxedBarrier, SecondOrder, Selector, ShootingProblem, ShootingProblemError, TorqueLimits,
 };
-use nalgebra::DVector;
 use rbdgen_runtime::{Axes, GRAVITY, ResidualDerivatives, Robot};
 
 /// Torque limit of the planar quadruped's joints (N m).

@@ -3,8 +3,8 @@
 //! ground, stance forces pushing and inside the friction pyramid, every
 //! state and force finite.
 
-use crate::problem::{NodeKind, ShootingProblem};
 use nalgebra::DVector;
+use rbdgen_ddp::problem::{NodeKind, ShootingProblem};
 use rbdgen_runtime::ResidualDerivatives;
 
 /// What [`physical_checks`] found.

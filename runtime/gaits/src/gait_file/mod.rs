@@ -6,7 +6,7 @@
 //! are errors with a did-you-mean, values of the wrong type name their
 //! line; [`GaitFile::build`] resolves every name against a robot
 //! (coordinates, actuated joints, contacts, frames), checks sizes and
-//! numbers, and builds the [`ShootingProblem`] through [`crate::GaitBuilder`]
+//! numbers, and builds the [`ShootingProblem`] through [`rbdgen_ddp::GaitBuilder`]
 //! (a touchdown impact node wherever a phase adds a contact), with
 //! Crocoddyl's terms where the file asks for them (free-flyer state
 //! regularization, state bounds, the linear friction cone, CoM and
@@ -17,7 +17,7 @@
 //!
 //! ```no_run
 //! # fn demo<R: rbdgen_runtime::ResidualDerivatives + Clone>(robot: R) -> Result<(), Box<dyn std::error::Error>> {
-//! let file = rbdgen_ddp::gait_file::load(std::path::Path::new("examples/gaits/planar_bound.toml"))?;
+//! let file = rbdgen_gaits::gait_file::load(std::path::Path::new("examples/gaits/planar_bound.toml"))?;
 //! let mut solver = file.build(robot, &Default::default())?.solver()?;
 //! let report = solver.solve();
 //! # let _ = report; Ok(()) }
@@ -35,10 +35,10 @@ pub use checks::{PhysicalChecks, physical_checks};
 pub use error::GaitFileError;
 pub use schema::WarmKind;
 
-use crate::problem::NodeKind;
 use crate::problems::{crocoddyl_phases, simulate_policy};
-use crate::{DdpOptions, DdpSolver, ShootingProblem, ShootingProblemError};
 use nalgebra::DVector;
+use rbdgen_ddp::problem::NodeKind;
+use rbdgen_ddp::{DdpOptions, DdpSolver, ShootingProblem, ShootingProblemError};
 use rbdgen_runtime::{ResidualDerivatives, Robot};
 use std::path::{Path, PathBuf};
 

@@ -11,7 +11,7 @@ use super::GaitFile;
 use super::error::GaitFileError;
 use super::resolve::Names;
 use super::schema::{PhaseSpec, Weights};
-use crate::{FreeFlyerStateReg, Phase, Reference, StateBounds, TaskQuantity, TaskTerm};
+use rbdgen_ddp::{FreeFlyerStateReg, Phase, Reference, StateBounds, TaskQuantity, TaskTerm};
 use rbdgen_runtime::TaskSpace;
 use toml::Spanned;
 

@@ -18,11 +18,11 @@
 
 use super::planar_bound::{FRICTION, TORQUE_LIMIT};
 use super::total_mass;
-use crate::{
+use nalgebra::DVector;
+use rbdgen_ddp::{
     CostSum, DdpOptions, DdpSolver, FrictionCone, GaitBuilder, NodeKind, Phase, Quadratic,
     RelaxedBarrier, Selector, ShootingProblem, ShootingProblemError, TorqueLimits,
 };
-use nalgebra::DVector;
 use rbdgen_runtime::{Axes, GRAVITY, ResidualDerivatives, Robot};
 
 /// The front feet (contact names of `models/mini_cheetah.toml`).
@@ -33,7 +33,7 @@ pub const HIND: [&str; 2] = ["toe_hr", "toe_hl"];
 /// Cheetah's 17 N m actuators, the knee geared 1.55× (Katz et al. 2019).
 pub const LEG_TORQUE: [f64; 3] = [17.0, 17.0, 26.0];
 /// Weight of the swing feet's ground clearance (see
-/// `crate::Clearance`).
+/// `rbdgen_ddp::Clearance`).
 pub const CLEARANCE_WEIGHT: f64 = 1e6;
 /// Height a swing foot keeps above the ground before the clearance
 /// penalty starts (m).

@@ -243,33 +243,33 @@ impl GaitFile {
         Ok(sum / n as f64)
     }
 
-    pub(super) fn options(&self, _names: &Names) -> Result<crate::DdpOptions, GaitFileError> {
+    pub(super) fn options(&self, _names: &Names) -> Result<rbdgen_ddp::DdpOptions, GaitFileError> {
         use super::schema::{GateSpec, ModeSpec, ScheduleSpec, ShootingSpec};
         let sv = &self.spec.solver;
-        let mut o = crate::DdpOptions::default();
+        let mut o = rbdgen_ddp::DdpOptions::default();
         if let Some(m) = sv.mode {
             o.mode = match m {
-                ModeSpec::Mrneac => crate::SecondOrder::Mrneac,
-                ModeSpec::Tensor => crate::SecondOrder::Tensor,
-                ModeSpec::None => crate::SecondOrder::None,
+                ModeSpec::Mrneac => rbdgen_ddp::SecondOrder::Mrneac,
+                ModeSpec::Tensor => rbdgen_ddp::SecondOrder::Tensor,
+                ModeSpec::None => rbdgen_ddp::SecondOrder::None,
             };
         }
         if let Some(sh) = sv.shooting {
             o.shooting = match sh {
-                ShootingSpec::Single => crate::Shooting::Single,
-                ShootingSpec::Multiple => crate::Shooting::Multiple,
+                ShootingSpec::Single => rbdgen_ddp::Shooting::Single,
+                ShootingSpec::Multiple => rbdgen_ddp::Shooting::Multiple,
             };
         }
         if let Some(sc) = sv.schedule {
             o.schedule = match sc {
-                ScheduleSpec::Tassa => crate::RegSchedule::TASSA,
-                ScheduleSpec::Fixed => crate::RegSchedule::Fixed,
+                ScheduleSpec::Tassa => rbdgen_ddp::RegSchedule::TASSA,
+                ScheduleSpec::Fixed => rbdgen_ddp::RegSchedule::Fixed,
             };
         }
         if let Some(g) = sv.second_order_gate {
             o.second_order_gate = match g {
-                GateSpec::Always => crate::SecondOrderGate::Always,
-                GateSpec::AfterFullStep => crate::SecondOrderGate::AfterFullStep,
+                GateSpec::Always => rbdgen_ddp::SecondOrderGate::Always,
+                GateSpec::AfterFullStep => rbdgen_ddp::SecondOrderGate::AfterFullStep,
             };
         }
         if let Some(n) = &sv.max_iterations {

@@ -2,7 +2,7 @@
 //! file, the line, the key and the fix; and the helpers that find a key's
 //! line and path from a byte offset.
 
-use crate::ShootingProblemError;
+use rbdgen_ddp::ShootingProblemError;
 use std::path::PathBuf;
 
 /// Why a gait file cannot be used.

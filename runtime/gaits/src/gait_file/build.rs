@@ -9,10 +9,10 @@ use super::schema::{ForceReference, FrictionKind, IntegratorSpec, QuantitySpec, 
 use super::{Defaults, GaitFile, GaitProblem, Limits, MAX_KNOTS_PER_PHASE, MAX_NODES, MAX_PHASES};
 use super::{MAX_STEP, MAX_TASKS_PER_PHASE};
 use crate::problems::total_mass;
-use crate::{CostSum, FrictionCone, GaitBuilder, Integrator, LinearFrictionCone, Phase};
-use crate::{Quadratic, Reference};
-use crate::{RelaxedBarrier, Selector, TaskQuantity, TaskTerm, TorqueLimits};
 use nalgebra::DVector;
+use rbdgen_ddp::{CostSum, FrictionCone, GaitBuilder, Integrator, LinearFrictionCone, Phase};
+use rbdgen_ddp::{Quadratic, Reference};
+use rbdgen_ddp::{RelaxedBarrier, Selector, TaskQuantity, TaskTerm, TorqueLimits};
 use rbdgen_runtime::{Axes, GRAVITY, ResidualDerivatives};
 
 impl GaitFile {

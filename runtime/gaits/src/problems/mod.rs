@@ -23,8 +23,8 @@ pub mod crocoddyl_phases;
 pub mod mini_cheetah;
 pub mod planar_bound;
 
-use crate::problem::{NodeKind, ShootingProblem, ShootingProblemError};
 use nalgebra::DVector;
+use rbdgen_ddp::problem::{NodeKind, ShootingProblem, ShootingProblemError};
 use rbdgen_runtime::util::Normal;
 use rbdgen_runtime::{
     ContactDynamics, ContactSubset, GRAVITY, ResidualDerivatives, Robot, TaskKinematics, TaskSpace,
@@ -89,7 +89,7 @@ pub fn total_mass<R: Robot + ?Sized>(robot: &mut R) -> Result<f64, ShootingProbl
 }
 
 /// Simulates `policy(robot, q, v) -> u` through the problem's own hybrid
-/// dynamics (each phase's [`crate::Integrator`] at running nodes, the impact map at
+/// dynamics (each phase's [`rbdgen_ddp::Integrator`] at running nodes, the impact map at
 /// touchdowns) from `x0`; the controls, one per running node. A node whose
 /// dynamics fail keeps the state (the guess stays finite).
 pub fn simulate_policy<R: ResidualDerivatives>(

@@ -9,8 +9,10 @@
 
 use super::mini_cheetah::{FRONT, HIND, check_contacts, initial_state, phase, q0};
 use super::total_mass;
-use crate::{DdpOptions, DdpSolver, GaitBuilder, NodeKind, ShootingProblem, ShootingProblemError};
 use nalgebra::DVector;
+use rbdgen_ddp::{
+    DdpOptions, DdpSolver, GaitBuilder, NodeKind, ShootingProblem, ShootingProblemError,
+};
 use rbdgen_runtime::{ResidualDerivatives, Robot};
 
 /// Crocoddyl's bounding phase structure (see the module docs) on the Mini

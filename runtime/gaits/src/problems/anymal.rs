@@ -27,13 +27,13 @@
 //! none in Crocoddyl's either (up to rounding and the solver's tolerance).
 
 use super::crocoddyl_phases::quasi_static;
-use crate::costs::{
+use rbdgen_ddp::costs::{
     CostSum, FreeFlyerStateReg, LinearFrictionCone, Quadratic, Reference, Selector, StateBounds,
     TaskQuantity, TaskTerm,
 };
-use crate::solver::Shooting;
-use crate::{DdpOptions, DdpSolver, GaitBuilder, Integrator, Phase, SecondOrder};
-use crate::{ShootingProblem, ShootingProblemError};
+use rbdgen_ddp::solver::Shooting;
+use rbdgen_ddp::{DdpOptions, DdpSolver, GaitBuilder, Integrator, Phase, SecondOrder};
+use rbdgen_ddp::{ShootingProblem, ShootingProblemError};
 use rbdgen_runtime::{Axes, ResidualDerivatives, TaskSpace};
 
 /// The feet (contact and frame names), in Crocoddyl's argument order.
@@ -553,14 +553,14 @@ pub fn solver<R: ResidualDerivatives>(
 /// 1e-9, initial regularization 1e-9, line search `1, ½, …, 2⁻⁹`; mode
 /// `mode`, at most `max_iterations` iterations. The second-order terms only
 /// after a full step that closed the gaps
-/// ([`crate::SecondOrderGate::AfterFullStep`]): from the warm start they
+/// ([`rbdgen_ddp::SecondOrderGate::AfterFullStep`]): from the warm start they
 /// make `Q_uu` indefinite and cost 4–5× the iterations.
 pub fn options(mode: SecondOrder, max_iterations: usize) -> DdpOptions {
     DdpOptions {
         mode,
         max_iterations,
         shooting: Shooting::Multiple,
-        second_order_gate: crate::solver::SecondOrderGate::AfterFullStep,
+        second_order_gate: rbdgen_ddp::solver::SecondOrderGate::AfterFullStep,
         reg_init: 1e-9,
         alpha_min: 1.0 / 512.0,
         ..DdpOptions::default()
