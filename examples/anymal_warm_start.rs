@@ -13,7 +13,7 @@
 use nalgebra::{DMatrix, DVector};
 use rbdgen::pinocchio_export::PinocchioLayout;
 use rbdgen::robots::anymal::Generated;
-use rbdgen::state_file::anymal_standing;
+use rbdgen_gaits::problems::anymal::standing_state;
 use rbdgen_runtime::Robot;
 
 /// Feet in the sidecar's (the contact rows') order.
@@ -102,7 +102,7 @@ fn main() {
             eprintln!("{e}");
             std::process::exit(1)
         });
-    let x0 = anymal_standing();
+    let x0 = standing_state(&Generated::new()).expect("the shipped ANYmal stands");
     let mut robot = Generated::new();
     let nv = robot.nv();
     let mut us = Vec::new();

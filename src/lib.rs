@@ -4,7 +4,6 @@
 //! * [`info`]: a model's coordinates, bodies, links and contacts as text.
 //! * [`finite`]: the finiteness checks of everything the CLI prints.
 //! * [`pinocchio_export`]: trajectories in Pinocchio's (Crocoddyl's) free-flyer convention.
-//! * [`state_file`]: `{"q", "v"}` state files (the shipped ANYmal's standing state).
 //! * [`robots`]: the models shipped in `models/`, each compiled by build.rs
 //!   into a module (`robots::mini_cheetah`, ...) implementing the runtime's
 //!   `Robot` and `Derivatives` traits with generated straight-line code.
@@ -63,7 +62,6 @@ pub mod info;
 pub mod info_json;
 pub mod pinocchio_export;
 pub mod player;
-pub mod state_file;
 
 /// The models shipped in `models/` (URDF + sidecar), validated by build.rs.
 pub mod robots {

@@ -8,7 +8,8 @@ mod common;
 use nalgebra::DMatrix;
 use rbdgen::pinocchio_export::{PinocchioLayout, pinocchio_joint_order};
 use rbdgen::robots::anymal::{COORDINATES, Generated};
-use rbdgen::state_file::{anymal_standing, parse_state_file};
+use rbdgen_gaits::problems::anymal::standing_state;
+use rbdgen_gaits::state_file;
 use rbdgen_runtime::Robot;
 use serde::Deserialize;
 use serde_json::Value;
@@ -56,7 +57,7 @@ fn coords() -> Vec<String> {
 
 fn state_of(input: &CaseInput) -> Vec<f64> {
     let text = serde_json::json!({"q": input.q, "v": input.v}).to_string();
-    parse_state_file(&text, &coords()).unwrap()
+    state_file::parse(&text, &coords(), std::path::Path::new("fixture")).unwrap()
 }
 
 fn max_abs(a: &[f64], b: &[f64]) -> f64 {
@@ -76,7 +77,7 @@ fn standing_feet_are_level_at_pinocchios_height() {
     let fx = fixture();
     let standing = &fx.cases[0];
     assert_eq!(standing.name, "standing");
-    let x0 = anymal_standing();
+    let x0 = standing_state(&Generated::new()).unwrap();
     assert_eq!(
         x0,
         state_of(&standing.input),

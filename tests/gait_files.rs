@@ -212,7 +212,8 @@ shooting = "multiple"
             .unwrap()
     };
     let (plain, tasked) = (build(""), build(task));
-    let x0 = rbdgen::state_file::anymal_standing();
+    // the gait file's `initial.state` and `problems::anymal` read one copy
+    let x0 = rbdgen_gaits::problems::anymal::standing_state(&Anymal::new()).unwrap();
     assert_eq!(plain.problem().x0(), x0.as_slice());
     assert_eq!(plain.problem().nodes().len(), 5);
     let mut robot = Anymal::new();

@@ -9,6 +9,8 @@
 //! * [`gait_file`]: a robot's gait, costs, initial state, warm start and
 //!   solver options read from a TOML file (`docs/gait-file.md`) and built
 //!   into a [`rbdgen_ddp::ShootingProblem`].
+//! * [`state_file`]: the one reader of `{"q", "v"}` state files (the CLI's,
+//!   the gait files' `initial.state`, ANYmal's standing state).
 //!
 //! # Architecture Invariant
 //!
@@ -29,3 +31,4 @@
 
 pub mod gait_file;
 pub mod problems;
+pub mod state_file;

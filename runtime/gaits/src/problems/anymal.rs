@@ -43,23 +43,10 @@ const RF: usize = 1;
 const LH: usize = 2;
 const RH: usize = 3;
 
-/// The SRDF's "standing" joint angles (HAA, HFE, KFE) of the LF, RF, LH,
-/// RH legs, and the base height (m).
-pub const STANDING: [(&str, f64); 13] = [
-    ("LF_HAA", -0.1),
-    ("LF_HFE", 0.7),
-    ("LF_KFE", -1.0),
-    ("RF_HAA", 0.1),
-    ("RF_HFE", 0.7),
-    ("RF_KFE", -1.0),
-    ("LH_HAA", -0.1),
-    ("LH_HFE", -0.7),
-    ("LH_KFE", 1.0),
-    ("RH_HAA", 0.1),
-    ("RH_HFE", -0.7),
-    ("RH_KFE", 1.0),
-    ("root_z", 0.4792),
-];
+/// ANYmal's SRDF "standing" state as shipped, `models/anymal.standing.json`
+/// (the one copy: the gait files' `initial.state` and [`standing_state`]
+/// read this file).
+pub const STANDING_JSON: &str = include_str!("../../../../models/anymal.standing.json");
 
 /// Parameters of a footstep gait (Crocoddyl's `createBoundingProblem` /
 /// `createWalkingProblem` arguments).
@@ -131,20 +118,17 @@ impl Default for JumpSpec {
     }
 }
 
-/// ANYmal's SRDF "standing" state for `robot` (zero velocity, base at the
-/// origin, level), found by coordinate name.
+/// ANYmal's SRDF "standing" state for `robot` ([`STANDING_JSON`] read by
+/// [`crate::state_file`]: zero velocity, base at the origin, level), found
+/// by coordinate name.
 pub fn standing_state<R: TaskSpace>(robot: &R) -> Result<Vec<f64>, ShootingProblemError> {
-    let nv = robot.nv();
-    let mut x = vec![0.0; 2 * nv];
-    for (name, value) in STANDING {
-        let Some(i) = (0..nv).find(|&i| robot.coordinate_name(i) == name) else {
-            return Err(wrong(format!(
-                "the robot has no coordinate `{name}`: ANYmal's joints and a floating root are needed"
-            )));
-        };
-        x[i] = value;
-    }
-    Ok(x)
+    let coords: Vec<&str> = (0..robot.nv()).map(|i| robot.coordinate_name(i)).collect();
+    let file = std::path::Path::new("models/anymal.standing.json");
+    crate::state_file::parse(STANDING_JSON, &coords, file).map_err(|e| {
+        wrong(format!(
+            "{e}: ANYmal's joints and a floating root are needed"
+        ))
+    })
 }
 
 fn wrong(what: String) -> ShootingProblemError {
