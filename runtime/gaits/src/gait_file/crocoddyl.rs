@@ -11,6 +11,7 @@ use super::GaitFile;
 use super::error::GaitFileError;
 use super::resolve::Names;
 use super::schema::{PhaseSpec, Weights};
+use crate::problems::footstep_path;
 use rbdgen_ddp::{FreeFlyerStateReg, Phase, Reference, StateBounds, TaskQuantity, TaskTerm};
 use rbdgen_runtime::TaskSpace;
 use toml::Spanned;
@@ -400,33 +401,8 @@ impl Tracker {
         let swing: Vec<usize> = (0..self.names.len())
             .filter(|&f| !contacts.contains(&self.names[f].as_str()))
             .collect();
-        let share = swing.len() as f64 / self.names.len() as f64;
-        let n = knots as f64;
-        let half = n / 2.0;
-        let mut paths: Vec<Vec<[f64; 3]>> = vec![Vec::with_capacity(knots); swing.len()];
-        let mut com_path = Vec::with_capacity(knots);
-        let com = self.com;
-        for k in 0..knots {
-            let kf = k as f64;
-            let z = if kf < half {
-                height * kf / half
-            } else if kf == half {
-                height
-            } else {
-                height * (1.0 - (kf - half) / half)
-            };
-            let dx = length * (kf + 1.0) / n;
-            for (path, &f) in paths.iter_mut().zip(&swing) {
-                let p = self.feet[f];
-                path.push([p[0] + dx, p[1], p[2] + z]);
-            }
-            com_path.push([com[0] + dx * share, com[1], com[2]]);
-        }
-        let landed = swing
-            .iter()
-            .zip(&paths)
-            .map(|(&f, p)| (f, p[knots - 1]))
-            .collect();
+        let step = (length, height, knots);
+        let (com_path, paths, landed) = footstep_path(&mut self.com, &mut self.feet, &swing, step);
         self.pending = Some((i, landed));
         let mut terms = vec![TaskTerm::new(
             TaskQuantity::CoM,
@@ -436,10 +412,6 @@ impl Tracker {
         for (&f, p) in swing.iter().zip(paths) {
             let q = TaskQuantity::Translation(self.frames[f]);
             terms.push(TaskTerm::new(q, Reference::PerKnot(p), self.w[1]));
-        }
-        self.com[0] += length * share;
-        for &f in &swing {
-            self.feet[f][0] += length;
         }
         terms
     }

@@ -27,6 +27,7 @@
 //! none in Crocoddyl's either (up to rounding and the solver's tolerance).
 
 use super::crocoddyl_phases::quasi_static;
+use super::footstep_path;
 use rbdgen_ddp::costs::{
     CostSum, FreeFlyerStateReg, LinearFrictionCone, Quadratic, Reference, Selector, StateBounds,
     TaskQuantity, TaskTerm,
@@ -301,36 +302,11 @@ impl Gait {
         name: &str,
         com: &mut [f64; 3],
         feet: &mut [[f64; 3]; 4],
-        (length, height, knots): (f64, f64, usize),
+        step: (f64, f64, usize),
         support: &[usize],
         swing: &[usize],
     ) -> Result<(Phase, Vec<Landing>), ShootingProblemError> {
-        let share = swing.len() as f64 / (support.len() + swing.len()) as f64;
-        let n = knots as f64;
-        let half = n / 2.0;
-        let mut paths: Vec<Vec<[f64; 3]>> = vec![Vec::with_capacity(knots); swing.len()];
-        let mut com_path = Vec::with_capacity(knots);
-        for k in 0..knots {
-            let kf = k as f64;
-            let z = if kf < half {
-                height * kf / half
-            } else if kf == half {
-                height
-            } else {
-                height * (1.0 - (kf - half) / half)
-            };
-            let dx = length * (kf + 1.0) / n;
-            for (path, &f) in paths.iter_mut().zip(swing) {
-                let p = feet[f];
-                path.push([p[0] + dx, p[1], p[2] + z]);
-            }
-            com_path.push([com[0] + dx * share, com[1], com[2]]);
-        }
-        let landed: Vec<Landing> = swing
-            .iter()
-            .zip(&paths)
-            .map(|(&f, p)| (f, p[knots - 1]))
-            .collect();
+        let (com_path, paths, landed) = footstep_path(com, feet, swing, step);
         let refs = swing
             .iter()
             .zip(paths)
@@ -339,14 +315,10 @@ impl Gait {
         let phase = self.running(
             name,
             support,
-            knots,
+            step.2,
             Some(Reference::PerKnot(com_path)),
             refs,
         )?;
-        com[0] += length * share;
-        for &f in swing {
-            feet[f][0] += length;
-        }
         Ok((phase, landed))
     }
 

@@ -229,3 +229,53 @@ pub fn gravity_pd_guess<R: ResidualDerivatives>(
         )
     })
 }
+
+/// The references of one step phase: the CoM path, each swing foot's path
+/// (one point per knot) and where each swing foot lands.
+pub type FootstepPath = (Vec<[f64; 3]>, Vec<Vec<[f64; 3]>>, Vec<(usize, [f64; 3])>);
+
+/// Crocoddyl's `createFootstepModels` path, written once (the ANYmal
+/// constructors and the gait files' `step` use it): over `knots` knots the
+/// feet `swing` (indices into `feet`) rise linearly to `height` at
+/// mid-phase and back while moving `length` forward in x, the CoM moving
+/// by their share (`swing.len() / feet.len()` of `length`). Returns the
+/// [`FootstepPath`] and advances `com` and the swing feet to the step's
+/// end. `knots` must be at least 1.
+pub fn footstep_path(
+    com: &mut [f64; 3],
+    feet: &mut [[f64; 3]],
+    swing: &[usize],
+    (length, height, knots): (f64, f64, usize),
+) -> FootstepPath {
+    let share = swing.len() as f64 / feet.len() as f64;
+    let n = knots as f64;
+    let half = n / 2.0;
+    let mut paths: Vec<Vec<[f64; 3]>> = vec![Vec::with_capacity(knots); swing.len()];
+    let mut com_path = Vec::with_capacity(knots);
+    for k in 0..knots {
+        let kf = k as f64;
+        let z = if kf < half {
+            height * kf / half
+        } else if kf == half {
+            height
+        } else {
+            height * (1.0 - (kf - half) / half)
+        };
+        let dx = length * (kf + 1.0) / n;
+        for (path, &f) in paths.iter_mut().zip(swing) {
+            let p = feet[f];
+            path.push([p[0] + dx, p[1], p[2] + z]);
+        }
+        com_path.push([com[0] + dx * share, com[1], com[2]]);
+    }
+    let landed = swing
+        .iter()
+        .zip(&paths)
+        .filter_map(|(&f, p)| p.last().map(|&l| (f, l)))
+        .collect();
+    com[0] += length * share;
+    for &f in swing {
+        feet[f][0] += length;
+    }
+    (com_path, paths, landed)
+}
