@@ -19,6 +19,7 @@ use crate::robots::mini_cheetah::Generated as Cheetah;
 use crate::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::{DdpOptions, RegSchedule, Shooting};
 use rbdgen_ddp::{DdpSolver, IterationStats, SecondOrder, ShootingProblemError, SolveReport};
+use rbdgen_gaits::checks::{CheckLimits, DEFAULT_TOL, PhysicalReport, physical_checks};
 use rbdgen_gaits::problems::planar_bound::{self, BoundingSpec, FRICTION, options};
 use rbdgen_gaits::problems::{anymal, crocoddyl_phases, mini_cheetah};
 use rbdgen_runtime::{ResidualDerivatives, Robot};
@@ -493,17 +494,12 @@ impl Job<'_> {
         }
         let report = s.solve();
         con.line(&report_line(&report)?);
-        if robot == "mini_cheetah" {
-            let xs = s.states().to_vec();
-            let ls = s.forces().to_vec();
-            let (lowest, ratio, normal) = mini_cheetah::physical_checks(s.problem_mut(), &xs, &ls);
-            con.line(&physical_line(lowest, ratio, normal)?);
-        }
         let termination = report.termination.describe();
         let mut run = Run::collect(&mut s, robot, title, mode_name(mode), termination);
         run.coordinates = coords;
         run.torque_limits = crate::ddp_output::torque_limits(&run);
         run.friction = Some(FRICTION);
+        con.line(&physical_report(&mut s, &run).to_string());
         let frames = frames(&mut s);
         let export = self.export.zip(layout.as_ref());
         let mut wrote = write_run_files(out, &run, &frames, export)?;
@@ -529,21 +525,20 @@ pub(crate) fn report_line(r: &SolveReport) -> Result<String, DdpCliError> {
     ))
 }
 
-/// The Mini Cheetah's physical checks (a problem without swing feet or
-/// stance forces says so instead of printing an infinity).
-fn physical_line(lowest: f64, ratio: f64, normal: f64) -> Result<String, DdpCliError> {
-    let lowest = if lowest.is_finite() {
-        format!("lowest swing foot {:+.3} mm above the ground", lowest * 1e3)
-    } else {
-        "no swing foot".into()
-    };
-    let normal = if normal.is_finite() {
-        format!("smallest normal force {normal:.2} N")
-    } else {
-        "no stance force".into()
-    };
-    Ok(format!(
-        "physical checks: {lowest}, largest |tangential| / normal force {:.3} (mu = {FRICTION}), {normal}",
-        finite("the largest friction ratio", ratio)?
-    ))
+/// The physical checks of the solution (every robot) against the URDF's
+/// joint limits, the torque limits the figures show and `mu` = [`FRICTION`].
+fn physical_report<R: ResidualDerivatives + Clone>(
+    s: &mut DdpSolver<R>,
+    run: &Run,
+) -> PhysicalReport {
+    let (xs, us, ls) = (
+        s.states().to_vec(),
+        s.controls().to_vec(),
+        s.forces().to_vec(),
+    );
+    let mut limits = CheckLimits::new(FRICTION, DEFAULT_TOL);
+    if let Some((torque, _)) = &run.torque_limits {
+        limits = limits.with_torque(torque.clone());
+    }
+    physical_checks(s.problem_mut(), &xs, &us, &ls, &limits)
 }

@@ -11,7 +11,7 @@ use crate::ddp_cli::{
 use crate::ddp_frames::{Side, Stick, planar_frames, side_view};
 use nalgebra::DVector;
 use rbdgen_ddp::{DdpSolver, SecondOrder};
-use rbdgen_gaits::gait_file::{self, Defaults, GaitFile, GaitFileError, physical_checks};
+use rbdgen_gaits::gait_file::{self, Defaults, GaitFile, GaitFileError};
 use rbdgen_runtime::ResidualDerivatives;
 use std::path::{Path, PathBuf};
 
@@ -148,42 +148,8 @@ fn run_on<R: ResidualDerivatives + Clone>(
     };
     let solver = gait.solver().map_err(DdpCliError::from)?;
     let name = r.robot;
-    let printer = con.clone();
-    job.solve_and_write(solver, name, &file.title(), coords, |s| {
-        if name != "mini_cheetah" {
-            printer.line(&checks_line(s));
-        }
-        frames(name, s)
-    })?;
+    job.solve_and_write(solver, name, &file.title(), coords, |s| frames(name, s))?;
     Ok(con.finish()?)
-}
-
-/// The physical checks of the solution, as one line.
-fn checks_line<R: ResidualDerivatives + Clone>(s: &mut DdpSolver<R>) -> String {
-    let (xs, ls) = (s.states().to_vec(), s.forces().to_vec());
-    let c = physical_checks(s.problem_mut(), &xs, &ls);
-    let lowest = if c.lowest_swing.is_finite() {
-        format!(
-            "lowest swing foot {:+.3} mm above the ground",
-            c.lowest_swing * 1e3
-        )
-    } else {
-        "no swing foot".into()
-    };
-    let normal = if c.min_normal.is_finite() {
-        format!("smallest normal force {:.2} N", c.min_normal)
-    } else {
-        "no stance force".into()
-    };
-    let ratio = if c.friction_ratio.is_finite() {
-        format!("{:.3}", c.friction_ratio)
-    } else {
-        "unbounded (a tangential force with no normal force)".into()
-    };
-    format!(
-        "physical checks: {lowest}, largest |tangential| / normal force {ratio}, {normal}{}",
-        if c.finite { "" } else { ", NOT FINITE" }
-    )
 }
 
 /// Stick figures: the planar quadruped's and the Mini Cheetah's own

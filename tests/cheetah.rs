@@ -10,6 +10,7 @@ mod common;
 use rbdgen::robots::mini_cheetah::Generated;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::{DdpOptions, DdpSolver, NodeKind, SecondOrder, ShootingProblemError, Termination};
+use rbdgen_gaits::checks::{CheckKind, CheckLimits, physical_checks};
 use rbdgen_gaits::problems::crocoddyl_phases::crocoddyl_gait;
 use rbdgen_gaits::problems::mini_cheetah::{self as cheetah, CheetahSpec};
 use rbdgen_gaits::problems::planar_bound::FRICTION;
@@ -45,8 +46,21 @@ fn a_short_3d_bound_converges_to_a_physical_motion() {
     assert!(r.violation < 1e-3, "violation {}", r.violation);
     assert!(r.switching < 1e-3, "switching {}", r.switching);
     let xs = s.states().to_vec();
-    let ls = s.forces().to_vec();
-    let (lowest, ratio, normal) = cheetah::physical_checks(s.problem_mut(), &xs, &ls);
+    let (us, ls) = (s.controls().to_vec(), s.forces().to_vec());
+    let c = physical_checks(
+        s.problem_mut(),
+        &xs,
+        &us,
+        &ls,
+        &CheckLimits::new(FRICTION, 1e-3),
+    );
+    let lowest = c.get(CheckKind::SwingHeight).worst.unwrap();
+    let ratio = c.get(CheckKind::Friction).worst.unwrap();
+    let normal = c.get(CheckKind::NormalForce).worst.unwrap();
+    assert!(
+        c.get(CheckKind::Friction).pass && c.get(CheckKind::Finite).pass,
+        "{c}"
+    );
     assert!(lowest > -1e-3, "a swing foot {lowest} m below the ground");
     assert!(ratio <= FRICTION, "friction ratio {ratio}");
     assert!(normal > 0.0, "a stance foot pulls: {normal} N");

@@ -13,8 +13,8 @@ mod common;
 use rbdgen::robots::mini_cheetah::Generated as Cheetah;
 use rbdgen::robots::planar_quadruped::Generated;
 use rbdgen_ddp::{DdpOptions, DdpSolver, SecondOrder, Shooting, Termination};
+use rbdgen_gaits::checks::{CheckKind, CheckLimits, physical_checks};
 use rbdgen_gaits::problems::crocoddyl_phases::{self, quasi_static};
-use rbdgen_gaits::problems::mini_cheetah::physical_checks;
 use rbdgen_gaits::problems::noisy_guess;
 use rbdgen_gaits::problems::planar_bound::FRICTION;
 use rbdgen_gaits::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
@@ -226,8 +226,17 @@ fn crocoddyls_phases_converge_from_crocoddyls_warm_start() {
     assert!(r.violation < 1e-3, "violation {}", r.violation);
     assert!(r.switching < 1e-3, "switching {}", r.switching);
     let xs = s.states().to_vec();
-    let ls = s.forces().to_vec();
-    let (lowest, ratio, normal) = physical_checks(s.problem_mut(), &xs, &ls);
+    let (us, ls) = (s.controls().to_vec(), s.forces().to_vec());
+    let c = physical_checks(
+        s.problem_mut(),
+        &xs,
+        &us,
+        &ls,
+        &CheckLimits::new(FRICTION, 1e-3),
+    );
+    let lowest = c.get(CheckKind::SwingHeight).worst.unwrap();
+    let ratio = c.get(CheckKind::Friction).worst.unwrap();
+    let normal = c.get(CheckKind::NormalForce).worst.unwrap();
     // the ground clearance is a soft penalty on these phases: single
     // shooting's optimum from the same start has a swing foot 6.4 mm below
     // the ground, this (another local optimum, cost within 0.4 %) 30 mm

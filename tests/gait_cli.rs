@@ -55,7 +55,17 @@ fn a_shipped_gait_file_runs_and_writes_its_files() {
         stdout.contains("(gait file): 319 nodes (5 phases)"),
         "{stdout}"
     );
-    assert!(stdout.contains("physical checks:"), "{stdout}");
+    assert!(stdout.contains("physical checks (tolerance"), "{stdout}");
+    for check in [
+        "joint velocities",
+        "torques",
+        "lowest swing foot above the ground",
+    ] {
+        assert!(
+            stdout.contains(&format!("\n  {check}: ")),
+            "{check}: {stdout}"
+        );
+    }
     for f in [
         "trajectory.json",
         "trajectory.csv",

@@ -15,7 +15,8 @@ use rbdgen::robots::mini_cheetah::Generated as Cheetah;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
 use rbdgen::robots::solo12::Generated as Solo12;
 use rbdgen_ddp::{DdpOptions, DdpSolver};
-use rbdgen_gaits::gait_file::{self, physical_checks};
+use rbdgen_gaits::checks::{CheckKind, CheckLimits, physical_checks};
+use rbdgen_gaits::gait_file;
 use rbdgen_gaits::problems::{mini_cheetah, planar_bound};
 use rbdgen_runtime::ResidualDerivatives;
 use std::path::Path;
@@ -146,12 +147,20 @@ fn solo12_bound_from_a_file_is_physical() {
     let initial = s.cost();
     let report = s.solve();
     assert!(report.cost < initial, "{} -> {}", initial, report.cost);
-    let (xs, ls) = (s.states().to_vec(), s.forces().to_vec());
-    let c = physical_checks(s.problem_mut(), &xs, &ls);
+    let (xs, us, ls) = (
+        s.states().to_vec(),
+        s.controls().to_vec(),
+        s.forces().to_vec(),
+    );
+    let limits = CheckLimits::new(0.7, 1e-3).with_torque(vec![(-2.7, 2.7); 12]);
+    let c = physical_checks(s.problem_mut(), &xs, &us, &ls, &limits);
     // feet above the ground (1 mm tolerance), forces pushing and inside the
-    // mu = 0.7 pyramid, everything finite, landings on the ground
-    assert!(c.pass(0.7, 1e-3), "{c:?}");
-    assert!(c.lowest_swing.is_finite() && c.min_normal > 0.0, "{c:?}");
+    // mu = 0.7 pyramid, the URDF's joint limits, everything finite,
+    // landings on the ground
+    let relaxed = [CheckKind::Torque]; // relaxed barriers: checked to 1 % below
+    assert!(c.failures().all(|f| relaxed.contains(&f.kind)), "{c}");
+    assert!(c.get(CheckKind::SwingHeight).worst.is_some(), "{c}");
+    assert!(c.get(CheckKind::NormalForce).worst.unwrap() > 0.0, "{c}");
     assert!(
         report.switching < 5e-3,
         "switching violation {}",

@@ -9,6 +9,8 @@
 //! * [`gait_file`]: a robot's gait, costs, initial state, warm start and
 //!   solver options read from a TOML file (`docs/gait-file.md`) and built
 //!   into a [`rbdgen_ddp::ShootingProblem`].
+//! * [`checks`]: the physical checks of a trajectory on any robot, each
+//!   with its limit and verdict ([`checks::PhysicalReport`]).
 //! * [`state_file`]: the one reader of `{"q", "v"}` state files (the CLI's,
 //!   the gait files' `initial.state`, ANYmal's standing state).
 //!
@@ -29,6 +31,7 @@
 //! files. Errors are typed ([`gait_file::GaitFileError`],
 //! [`rbdgen_ddp::ShootingProblemError`]); nothing here panics on user input.
 
+pub mod checks;
 pub mod gait_file;
 pub mod problems;
 pub mod state_file;

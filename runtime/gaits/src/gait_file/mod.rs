@@ -24,14 +24,12 @@
 //! ```
 
 mod build;
-mod checks;
 mod crocoddyl;
 mod error;
 mod resolve;
 pub mod schema;
 mod state;
 
-pub use checks::{PhysicalChecks, physical_checks};
 pub use error::GaitFileError;
 pub use schema::WarmKind;
 

@@ -2,7 +2,7 @@
 //! [`bounding`], the seed paper's benchmark lifted to 3D — a bound (hind
 //! pair stance → flight → front pair stance → flight → hind stance) at
 //! 0.5 m/s with the planar problem's timing, costs and constraints — its
-//! warm start [`guess`] and the [`physical_checks`] of a solution. The
+//! warm start [`guess`] (a solution's physical checks: [`crate::checks`]). The
 //! phase costs ([`phase`]) are shared with
 //! [`crate::problems::crocoddyl_phases`].
 //!
@@ -20,8 +20,8 @@ use super::planar_bound::{FRICTION, TORQUE_LIMIT};
 use super::total_mass;
 use nalgebra::DVector;
 use rbdgen_ddp::{
-    CostSum, DdpOptions, DdpSolver, FrictionCone, GaitBuilder, NodeKind, Phase, Quadratic,
-    RelaxedBarrier, Selector, ShootingProblem, ShootingProblemError, TorqueLimits,
+    CostSum, DdpOptions, DdpSolver, FrictionCone, GaitBuilder, Phase, Quadratic, RelaxedBarrier,
+    Selector, ShootingProblem, ShootingProblemError, TorqueLimits,
 };
 use rbdgen_runtime::{Axes, GRAVITY, ResidualDerivatives, Robot};
 
@@ -263,49 +263,6 @@ pub fn guess<R: ResidualDerivatives>(
         limits.lower.as_slice(),
         limits.upper.as_slice(),
     ))
-}
-
-/// The lowest foot height above the ground over the trajectory, per
-/// node, for the feet not in contact (negative = penetration), and the
-/// worst friction-pyramid ratio `|λ_t| / λ_z` over the stance knots.
-pub fn physical_checks<R: ResidualDerivatives + Clone>(
-    problem: &mut ShootingProblem<R>,
-    xs: &[DVector<f64>],
-    forces: &[DVector<f64>],
-) -> (f64, f64, f64) {
-    let nodes = problem.nodes().to_vec();
-    let ground = problem.ground_height();
-    let mut lowest = f64::INFINITY;
-    let mut ratio: f64 = 0.0;
-    let mut min_normal = f64::INFINITY;
-    let mut full = problem.phase_robot(0).inner().clone();
-    let mut p = vec![0.0; full.contact_rows()];
-    let names: Vec<String> = full.contacts().iter().map(|c| c.name.clone()).collect();
-    for (k, node) in nodes.iter().enumerate() {
-        let phase = node.phase();
-        let active: Vec<String> = problem
-            .phase_contacts(phase)
-            .iter()
-            .map(|c| c.name.clone())
-            .collect();
-        full.contact_positions(&xs[k].as_slice()[..NV], &mut p);
-        for (c, name) in names.iter().enumerate() {
-            if !active.contains(name) {
-                lowest = lowest.min(p[3 * c + 2] - ground);
-            }
-        }
-        if let NodeKind::Running { .. } = node {
-            let l = &forces[k];
-            for c in 0..l.len() / 3 {
-                let (fx, fy, fz) = (l[3 * c], l[3 * c + 1], l[3 * c + 2]);
-                min_normal = min_normal.min(fz);
-                if fz > 0.0 {
-                    ratio = ratio.max(fx.abs().max(fy.abs()) / fz);
-                }
-            }
-        }
-    }
-    (lowest, ratio, min_normal)
 }
 
 /// A solver on [`bounding`] from the warm start [`guess`].

@@ -5,8 +5,8 @@
 //!
 //! * [`planar_bound`]: the planar quadruped's bound (the seed paper's
 //!   Fig. 3), its PD warm start and settings;
-//! * [`mini_cheetah`]: the Mini Cheetah's 3D bound, its warm start and the
-//!   physical checks of a solution;
+//! * [`mini_cheetah`]: the Mini Cheetah's 3D bound and its warm start (the
+//!   physical checks of any solution are [`crate::checks`]);
 //! * [`crocoddyl_phases`]: Crocoddyl's ANYmal bounding phase structure on
 //!   the Mini Cheetah with Crocoddyl's quasi-static warm start;
 //! * [`anymal`]: Crocoddyl's own ANYmal bounding, walking and jumping
