@@ -10,7 +10,7 @@ use crate::figures;
 use crate::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::{DdpSolver, SecondOrder, SolveReport};
 use rbdgen_gaits::problems::noisy_guess;
-use rbdgen_gaits::problems::planar_bound::{self, BoundingSpec, options, planar_bounding};
+use rbdgen_gaits::problems::planar_bound::{self, BoundingSpec, bounding, options};
 use rbdgen_runtime::ResidualDerivatives;
 use rbdgen_runtime::util::median;
 use serde::Serialize;
@@ -102,7 +102,7 @@ pub fn bench_planar(b: &PlanarBench, out: &Path) -> Result<(), DdpCliError> {
     let spec = BoundingSpec::default();
     // the nominal: the paper's method, full AL schedule
     let mut nominal =
-        planar_bound::planar_solver(Planar::new(), &spec, options(SecondOrder::Mrneac, 200))?;
+        planar_bound::solver(Planar::new(), &spec, options(SecondOrder::Mrneac, 200))?;
     let rep = nominal.solve();
     con.line(&format!("nominal: {}", report_line(&rep)?));
     let xs = nominal.states().to_vec();
@@ -127,7 +127,7 @@ pub fn bench_planar(b: &PlanarBench, out: &Path) -> Result<(), DdpCliError> {
             b.x_noise,
         );
         for &mode in &b.modes {
-            let problem = planar_bounding(Planar::new(), &spec)?;
+            let problem = bounding(Planar::new(), &spec)?;
             let o = b.variant.apply(options(mode, b.iterations));
             let mut s = DdpSolver::with_guess(problem, o, &gx, &gu)?;
             s.set_multipliers(sigma, &beta);

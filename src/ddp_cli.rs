@@ -411,11 +411,11 @@ pub fn run_with_export(
             let coords = coordinates(&Planar::new());
             let s = match opts.shooting {
                 Shooting::Single => {
-                    planar_bound::planar_solver(Planar::new(), &BoundingSpec::default(), opts)?
+                    planar_bound::solver(Planar::new(), &BoundingSpec::default(), opts)?
                 }
                 Shooting::Multiple => {
                     let spec = BoundingSpec::default();
-                    let mut p = planar_bound::planar_bounding(Planar::new(), &spec)?;
+                    let mut p = planar_bound::bounding(Planar::new(), &spec)?;
                     let (xs, us) = crocoddyl_phases::quasi_static(&mut p);
                     DdpSolver::with_guess(p, opts, &xs, &us)?
                 }

@@ -19,7 +19,7 @@
 //!
 //! ```
 //! use rbdgen::robots::planar_quadruped::Generated;
-//! use rbdgen_gaits::problems::planar_bound::{BoundingSpec, pd_guess, planar_bounding};
+//! use rbdgen_gaits::problems::planar_bound::{BoundingSpec, pd_guess, bounding};
 //! use rbdgen_ddp::{DdpOptions, DdpSolver, SecondOrder};
 //!
 //! let spec = BoundingSpec {
@@ -28,7 +28,7 @@
 //!     h: 2e-3,
 //!     ..BoundingSpec::default()
 //! };
-//! let mut problem = planar_bounding(Generated::new(), &spec)?;
+//! let mut problem = bounding(Generated::new(), &spec)?;
 //! let us = pd_guess(&mut problem, 30.0, 1.0);
 //! let options = DdpOptions {
 //!     mode: SecondOrder::Mrneac,

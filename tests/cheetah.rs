@@ -11,7 +11,7 @@ use rbdgen::robots::mini_cheetah::Generated;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::{DdpOptions, DdpSolver, NodeKind, SecondOrder, ShootingProblemError, Termination};
 use rbdgen_gaits::checks::{CheckKind, CheckLimits, physical_checks};
-use rbdgen_gaits::problems::crocoddyl_phases::crocoddyl_gait;
+use rbdgen_gaits::problems::crocoddyl_phases::bounding;
 use rbdgen_gaits::problems::mini_cheetah::{self as cheetah, CheetahSpec};
 use rbdgen_gaits::problems::planar_bound::FRICTION;
 use rbdgen_gaits::problems::total_mass;
@@ -27,7 +27,7 @@ fn short() -> CheetahSpec {
 
 fn solver(options: DdpOptions) -> DdpSolver<Generated> {
     let mut problem = cheetah::bounding(Generated::new(), &short()).unwrap();
-    let us = cheetah::guess(&mut problem).unwrap();
+    let us = cheetah::pd_guess(&mut problem).unwrap();
     DdpSolver::new(problem, options, &us).unwrap()
 }
 
@@ -103,7 +103,7 @@ fn the_3d_sweep_model_is_exact_to_second_order_along_the_step() {
 
 #[test]
 fn crocoddyl_phases_have_the_anchor_node_structure() {
-    let p = crocoddyl_gait(Generated::new(), 0.15).unwrap();
+    let p = bounding(Generated::new(), 0.15).unwrap();
     let running = p
         .nodes()
         .iter()
@@ -113,7 +113,7 @@ fn crocoddyl_phases_have_the_anchor_node_structure() {
     assert_eq!((running, impacts), (60, 2));
     assert!((p.times().last().unwrap() - 0.6).abs() < 1e-12);
     // a robot without the toes gets a clear error
-    let e = crocoddyl_gait(Planar::new(), 0.15).unwrap_err();
+    let e = bounding(Planar::new(), 0.15).unwrap_err();
     assert!(
         matches!(e, ShootingProblemError::UnknownContact { .. }),
         "{e}"

@@ -15,7 +15,7 @@ use rbdgen_ddp::{
     Selector, ShootingProblemError,
 };
 use rbdgen_gaits::problems::noisy_guess;
-use rbdgen_gaits::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
+use rbdgen_gaits::problems::planar_bound::{BoundingSpec, bounding, options, pd_guess};
 use rbdgen_runtime::{Contact, Robot};
 
 /// A short bound: every phase kind, both impacts, both switching
@@ -33,7 +33,7 @@ fn solver<R: rbdgen_runtime::ResidualDerivatives + Clone>(
     robot: R,
     opts: DdpOptions,
 ) -> DdpSolver<R> {
-    let mut p = planar_bounding(robot, &small()).unwrap();
+    let mut p = bounding(robot, &small()).unwrap();
     let us = pd_guess(&mut p, 30.0, 1.0);
     DdpSolver::new(p, opts, &us).unwrap()
 }
@@ -231,7 +231,7 @@ fn a_terrible_guess_ends_finite_with_the_best_trajectory() {
     let xs = s.states().to_vec();
     let us = s.running_controls();
     let (gx, gu) = noisy_guess(&xs, &us, 2e-3, 7, 400.0, 20.0);
-    let p = planar_bounding(Generated::new(), &small()).unwrap();
+    let p = bounding(Generated::new(), &small()).unwrap();
     let mut d = DdpSolver::with_guess(p, options(SecondOrder::Mrneac, 30), &gx, &gu).unwrap();
     let r = d.solve_inner(30);
     assert!(r.cost.is_finite());

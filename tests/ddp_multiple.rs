@@ -17,7 +17,7 @@ use rbdgen_gaits::checks::{CheckKind, CheckLimits, physical_checks};
 use rbdgen_gaits::problems::crocoddyl_phases::{self, quasi_static};
 use rbdgen_gaits::problems::noisy_guess;
 use rbdgen_gaits::problems::planar_bound::FRICTION;
-use rbdgen_gaits::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
+use rbdgen_gaits::problems::planar_bound::{BoundingSpec, bounding, options, pd_guess};
 
 /// The short bound of tests/ddp.rs (every phase kind, both impacts, both
 /// switching constraints, 48 nodes).
@@ -37,7 +37,7 @@ fn multiple(mut o: DdpOptions) -> DdpOptions {
 
 /// A solver from the PD rollout (no gaps).
 fn from_rollout(opts: DdpOptions) -> DdpSolver<Generated> {
-    let mut p = planar_bounding(Generated::new(), &small()).unwrap();
+    let mut p = bounding(Generated::new(), &small()).unwrap();
     let us = pd_guess(&mut p, 30.0, 1.0);
     DdpSolver::new(p, opts, &us).unwrap()
 }
@@ -51,7 +51,7 @@ fn gapped(mode: SecondOrder, regularize_state: bool) -> DdpSolver<Generated> {
         s.iterate().unwrap();
     }
     let (xs, us) = noisy_guess(s.states(), &s.running_controls(), 2e-3, 3, 2.0, 0.05);
-    let p = planar_bounding(Generated::new(), &small()).unwrap();
+    let p = bounding(Generated::new(), &small()).unwrap();
     let o = DdpOptions {
         regularize_state,
         ..multiple(options(mode, 10))
@@ -163,7 +163,7 @@ fn mrneac_and_tensor_take_the_same_iterates_across_gaps() {
 /// Crocoddyl's warm start on the short bound: `x0` at every node and
 /// per running node the quasi-static controls of its contact mode.
 fn from_x0_everywhere(opts: DdpOptions) -> DdpSolver<Generated> {
-    let mut p = planar_bounding(Generated::new(), &small()).unwrap();
+    let mut p = bounding(Generated::new(), &small()).unwrap();
     let (xs, us) = quasi_static(&mut p);
     DdpSolver::with_guess(p, opts, &xs, &us).unwrap()
 }

@@ -1,6 +1,6 @@
 //! Gait files build the same problems as the Rust constructors: the
 //! shipped `examples/gaits/planar_bound.toml` and `cheetah_bound.toml`
-//! against `planar_bound::planar_solver` and `mini_cheetah::solver` — the
+//! against `planar_bound::solver` and `mini_cheetah::solver` — the
 //! same nodes and phases, the same warm start, initial cost, cost
 //! derivatives (the first backward sweep's expected change and gains) and
 //! the same iterates (to 1e-9); `cheetah_crocoddyl.toml` and the ANYmal
@@ -115,7 +115,7 @@ fn planar_bound_file_is_the_constructor() {
         max_iterations: 200,
         ..DdpOptions::default()
     };
-    let mut rust = planar_bound::planar_solver(Planar::new(), &Default::default(), opts).unwrap();
+    let mut rust = planar_bound::solver(Planar::new(), &Default::default(), opts).unwrap();
     let mut file = from_file(
         Planar::new(),
         "planar_quadruped",

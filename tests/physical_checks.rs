@@ -7,11 +7,11 @@ use nalgebra::DVector;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::{NodeKind, ShootingProblem};
 use rbdgen_gaits::checks::{CheckKind, CheckLimits, Limit, physical_checks};
-use rbdgen_gaits::problems::planar_bound::{BoundingSpec, FRICTION, TORQUE_LIMIT, planar_bounding};
+use rbdgen_gaits::problems::planar_bound::{BoundingSpec, FRICTION, TORQUE_LIMIT, bounding};
 use rbdgen_runtime::Robot;
 
 fn problem() -> ShootingProblem<Planar> {
-    planar_bounding(Planar::new(), &BoundingSpec::default()).unwrap()
+    bounding(Planar::new(), &BoundingSpec::default()).unwrap()
 }
 
 /// `x0` held at every state, zero controls and forces in each node's rows.

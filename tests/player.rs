@@ -22,7 +22,7 @@ use std::time::{Duration, Instant};
 
 fn planar_page() -> String {
     let opts = options(SecondOrder::Mrneac, 1);
-    let s = planar_bound::planar_solver(Planar::new(), &BoundingSpec::default(), opts).unwrap();
+    let s = planar_bound::solver(Planar::new(), &BoundingSpec::default(), opts).unwrap();
     shipped_player(
         &s,
         "planar_quadruped",

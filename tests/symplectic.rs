@@ -8,7 +8,7 @@ mod common;
 
 use rbdgen::robots::planar_quadruped::Generated;
 use rbdgen_ddp::{DdpOptions, DdpSolver, Integrator, NodeKind, SecondOrder, Termination};
-use rbdgen_gaits::problems::planar_bound::{BoundingSpec, options, pd_guess, planar_bounding};
+use rbdgen_gaits::problems::planar_bound::{BoundingSpec, bounding, options, pd_guess};
 
 /// The short bound of tests/ddp.rs (every phase kind, both impacts, both
 /// switching constraints, 48 nodes), integrated by symplectic Euler.
@@ -23,7 +23,7 @@ fn small() -> BoundingSpec {
 }
 
 fn solver(opts: DdpOptions) -> DdpSolver<Generated> {
-    let mut p = planar_bounding(Generated::new(), &small()).unwrap();
+    let mut p = bounding(Generated::new(), &small()).unwrap();
     let us = pd_guess(&mut p, 30.0, 1.0);
     DdpSolver::new(p, opts, &us).unwrap()
 }

@@ -18,7 +18,7 @@ use rbdgen_runtime::{ResidualDerivatives, Robot};
 /// Crocoddyl's bounding phase structure (see the module docs) on the Mini
 /// Cheetah `robot` (as for [`super::mini_cheetah::bounding`]), starting from standing on four feet at rest, moving forward by
 /// `step` per half cycle.
-pub fn crocoddyl_gait<R: ResidualDerivatives + Clone>(
+pub fn bounding<R: ResidualDerivatives + Clone>(
     mut robot: R,
     step: f64,
 ) -> Result<ShootingProblem<R>, ShootingProblemError> {
@@ -96,14 +96,14 @@ pub fn quasi_static<R: ResidualDerivatives>(
 /// Crocoddyl's step per half cycle in its bounding example (m).
 pub const STEP: f64 = 0.15;
 
-/// A solver on [`crocoddyl_gait`] (step [`STEP`]) from Crocoddyl's warm
+/// A solver on [`bounding`] (step [`STEP`]) from Crocoddyl's warm
 /// start, [`quasi_static`] (`DdpSolver::with_guess`: the guess need not be
 /// dynamically consistent).
 pub fn solver<R: ResidualDerivatives + Clone>(
     robot: R,
     options: DdpOptions,
 ) -> Result<DdpSolver<R>, ShootingProblemError> {
-    let mut problem = crocoddyl_gait(robot, STEP)?;
+    let mut problem = bounding(robot, STEP)?;
     let (xs, us) = quasi_static(&mut problem);
     DdpSolver::with_guess(problem, options, &xs, &us)
 }

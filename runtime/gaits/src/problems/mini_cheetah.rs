@@ -2,7 +2,7 @@
 //! [`bounding`], the seed paper's benchmark lifted to 3D — a bound (hind
 //! pair stance → flight → front pair stance → flight → hind stance) at
 //! 0.5 m/s with the planar problem's timing, costs and constraints — its
-//! warm start [`guess`] (a solution's physical checks: [`crate::checks`]). The
+//! warm start [`pd_guess`] (a solution's physical checks: [`crate::checks`]). The
 //! phase costs ([`phase`]) are shared with
 //! [`crate::problems::crocoddyl_phases`].
 //!
@@ -251,7 +251,7 @@ pub fn bounding<R: ResidualDerivatives + Clone>(
 /// gravity torques of the stance legs (static: `S τ = g(q) - Jᵀ λ` with the
 /// weight shared by the stance feet), clipped to the limits, simulated
 /// through the problem's own hybrid dynamics.
-pub fn guess<R: ResidualDerivatives>(
+pub fn pd_guess<R: ResidualDerivatives>(
     problem: &mut ShootingProblem<R>,
 ) -> Result<Vec<DVector<f64>>, ShootingProblemError> {
     let mass = total_mass(problem.phase_robot(0))?;
@@ -265,13 +265,13 @@ pub fn guess<R: ResidualDerivatives>(
     ))
 }
 
-/// A solver on [`bounding`] from the warm start [`guess`].
+/// A solver on [`bounding`] from the warm start [`pd_guess`].
 pub fn solver<R: ResidualDerivatives + Clone>(
     robot: R,
     spec: &CheetahSpec,
     options: DdpOptions,
 ) -> Result<DdpSolver<R>, ShootingProblemError> {
     let mut problem = bounding(robot, spec)?;
-    let us = guess(&mut problem)?;
+    let us = pd_guess(&mut problem)?;
     DdpSolver::new(problem, options, &us)
 }

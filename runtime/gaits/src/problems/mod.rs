@@ -15,6 +15,13 @@
 //!   a problem's hybrid dynamics, and the Wiener-noise guesses of the
 //!   paper's protocol.
 //!
+//! Every gait module names its constructors one way: the problem after
+//! the gait (`bounding`; `anymal` also `walking`, `jumping`), its warm
+//! start after the method (`pd_guess`, or [`crocoddyl_phases::quasi_static`]
+//! — the gait files' `[warm_start] kind`s `pd`, `gravity_pd`,
+//! `quasi_static`), `solver` for the problem from its warm start, and
+//! `options` where the gait has its own solver settings.
+//!
 //! Where these differ from the authors' code (read from their public
 //! MATLAB) is said in each module's docs.
 

@@ -181,7 +181,7 @@ fn back_foot_height<R: Robot>(robot: &mut R, q0: &[f64]) -> Result<f64, Shooting
 /// coordinates, the contacts `front_foot` and `back_foot` (axes `xz`).
 /// The stance force reference is the body weight, from the robot's own
 /// mass ([`total_mass`]).
-pub fn planar_bounding<R: ResidualDerivatives + Clone>(
+pub fn bounding<R: ResidualDerivatives + Clone>(
     mut robot: R,
     spec: &BoundingSpec,
 ) -> Result<ShootingProblem<R>, ShootingProblemError> {
@@ -299,12 +299,12 @@ pub fn options(mode: SecondOrder, max_iterations: usize) -> DdpOptions {
 }
 
 /// Builds a solver on the planar bound from a PD guess.
-pub fn planar_solver<R: ResidualDerivatives + Clone>(
+pub fn solver<R: ResidualDerivatives + Clone>(
     robot: R,
     spec: &BoundingSpec,
     options: DdpOptions,
 ) -> Result<DdpSolver<R>, ShootingProblemError> {
-    let mut problem = planar_bounding(robot, spec)?;
+    let mut problem = bounding(robot, spec)?;
     let us = pd_guess(&mut problem, 30.0, 1.0);
     DdpSolver::new(problem, options, &us)
 }
