@@ -32,7 +32,7 @@
 //!
 //! ```
 //! use rbdgen::robots::planar_quadruped::Generated;
-//! use rbdgen_ddp::problems::planar_bound::{BoundingSpec, pd_guess, planar_bounding};
+//! use rbdgen_gaits::problems::planar_bound::{BoundingSpec, pd_guess, bounding};
 //! use rbdgen_ddp::{DdpOptions, DdpSolver, SecondOrder};
 //!
 //! let spec = BoundingSpec {
@@ -41,7 +41,7 @@
 //!     h: 2e-3,
 //!     ..BoundingSpec::default()
 //! };
-//! let mut problem = planar_bounding(Generated::new(), &spec)?;
+//! let mut problem = bounding(Generated::new(), &spec)?;
 //! let us = pd_guess(&mut problem, 30.0, 1.0);
 //! let options = DdpOptions {
 //!     mode: SecondOrder::Mrneac,
@@ -66,8 +66,6 @@ pub mod finite;
 pub mod pinocchio_export;
 // `{"q", "v"}` state files: to be replaced by the gait crate's reader;
 // hidden until then.
-#[doc(hidden)]
-pub mod state_file;
 
 /// The models shipped in `models/` (URDF + sidecar), validated by build.rs.
 pub mod robots {

@@ -5,7 +5,7 @@
 //! library on the generated planar quadruped.
 
 use rbdgen::robots::planar_quadruped::Generated as Planar;
-use rbdgen_ddp::gait_file::{self, GaitFileError, MAX_FILE_BYTES};
+use rbdgen_gaits::gait_file::{self, GaitFileError, MAX_FILE_BYTES};
 use std::path::{Path, PathBuf};
 
 /// The error the library gives for `path` (parse, robot check, build).
@@ -169,8 +169,8 @@ baumgarte = [1e6, 1e6]
 }
 
 /// What `rbdgen ddp --robot NAME --gait` passes: the URDF's effort limits.
-fn defaults(robot: &str) -> rbdgen_ddp::gait_file::Defaults {
-    rbdgen_ddp::gait_file::Defaults {
+fn defaults(robot: &str) -> rbdgen_gaits::gait_file::Defaults {
+    rbdgen_gaits::gait_file::Defaults {
         effort_limits: rbdgen::robots::find(robot).and_then(rbdgen::robots::effort_limits),
     }
 }

@@ -1,6 +1,6 @@
 //! Gait files build the same problems as the Rust constructors: the
 //! shipped `examples/gaits/planar_bound.toml` and `cheetah_bound.toml`
-//! against `planar_bound::planar_solver` and `mini_cheetah::solver` — the
+//! against `planar_bound::solver` and `mini_cheetah::solver` — the
 //! same nodes and phases, the same warm start, initial cost, cost
 //! derivatives (the first backward sweep's expected change and gains) and
 //! the same iterates (to 1e-9); `cheetah_crocoddyl.toml` and the ANYmal
@@ -14,9 +14,10 @@ use nalgebra::DVector;
 use rbdgen::robots::mini_cheetah::Generated as Cheetah;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
 use rbdgen::robots::solo12::Generated as Solo12;
-use rbdgen_ddp::gait_file::{self, physical_checks};
-use rbdgen_ddp::problems::{mini_cheetah, planar_bound};
 use rbdgen_ddp::{DdpOptions, DdpSolver};
+use rbdgen_gaits::checks::{CheckKind, CheckLimits, physical_checks};
+use rbdgen_gaits::gait_file;
+use rbdgen_gaits::problems::{mini_cheetah, planar_bound};
 use rbdgen_runtime::ResidualDerivatives;
 use std::path::Path;
 
@@ -114,7 +115,7 @@ fn planar_bound_file_is_the_constructor() {
         max_iterations: 200,
         ..DdpOptions::default()
     };
-    let mut rust = planar_bound::planar_solver(Planar::new(), &Default::default(), opts).unwrap();
+    let mut rust = planar_bound::solver(Planar::new(), &Default::default(), opts).unwrap();
     let mut file = from_file(
         Planar::new(),
         "planar_quadruped",
@@ -146,12 +147,20 @@ fn solo12_bound_from_a_file_is_physical() {
     let initial = s.cost();
     let report = s.solve();
     assert!(report.cost < initial, "{} -> {}", initial, report.cost);
-    let (xs, ls) = (s.states().to_vec(), s.forces().to_vec());
-    let c = physical_checks(s.problem_mut(), &xs, &ls);
+    let (xs, us, ls) = (
+        s.states().to_vec(),
+        s.controls().to_vec(),
+        s.forces().to_vec(),
+    );
+    let limits = CheckLimits::new(0.7, 1e-3).with_torque(vec![(-2.7, 2.7); 12]);
+    let c = physical_checks(s.problem_mut(), &xs, &us, &ls, &limits);
     // feet above the ground (1 mm tolerance), forces pushing and inside the
-    // mu = 0.7 pyramid, everything finite, landings on the ground
-    assert!(c.pass(0.7, 1e-3), "{c:?}");
-    assert!(c.lowest_swing.is_finite() && c.min_normal > 0.0, "{c:?}");
+    // mu = 0.7 pyramid, the URDF's joint limits, everything finite,
+    // landings on the ground
+    let relaxed = [CheckKind::Torque]; // relaxed barriers: checked to 1 % below
+    assert!(c.failures().all(|f| relaxed.contains(&f.kind)), "{c}");
+    assert!(c.get(CheckKind::SwingHeight).worst.is_some(), "{c}");
+    assert!(c.get(CheckKind::NormalForce).worst.unwrap() > 0.0, "{c}");
     assert!(
         report.switching < 5e-3,
         "switching violation {}",
@@ -200,10 +209,17 @@ fn solo12_trot_from_a_file_is_physical() {
         "{report:?}"
     );
     assert!(report.cost < initial, "{} -> {}", initial, report.cost);
-    let (xs, ls) = (s.states().to_vec(), s.forces().to_vec());
-    let c = physical_checks(s.problem_mut(), &xs, &ls);
-    assert!(c.pass(0.7, 1e-3), "{c:?}");
-    assert!(c.lowest_swing.is_finite() && c.min_normal > 0.0, "{c:?}");
+    let (xs, us, ls) = (
+        s.states().to_vec(),
+        s.controls().to_vec(),
+        s.forces().to_vec(),
+    );
+    let limits = CheckLimits::new(0.7, 1e-3).with_torque(vec![(-2.7, 2.7); 12]);
+    let c = physical_checks(s.problem_mut(), &xs, &us, &ls, &limits);
+    let relaxed = [CheckKind::Torque]; // relaxed barriers: checked to 1 % below
+    assert!(c.failures().all(|f| relaxed.contains(&f.kind)), "{c}");
+    assert!(c.get(CheckKind::SwingHeight).worst.is_some(), "{c}");
+    assert!(c.get(CheckKind::NormalForce).worst.unwrap() > 0.0, "{c}");
     assert!(report.switching < 5e-3, "switching {}", report.switching);
     let worst = s
         .running_controls()
@@ -258,7 +274,8 @@ shooting = "multiple"
             .unwrap()
     };
     let (plain, tasked) = (build(""), build(task));
-    let x0 = rbdgen::state_file::anymal_standing();
+    // the gait file's `initial.state` and `problems::anymal` read one copy
+    let x0 = rbdgen_gaits::problems::anymal::standing_state(&Anymal::new()).unwrap();
     assert_eq!(plain.problem().x0(), x0.as_slice());
     assert_eq!(plain.problem().nodes().len(), 5);
     let mut robot = Anymal::new();
@@ -310,7 +327,7 @@ fn anymal_file_is_the_constructor(
 ) {
     use rbdgen::robots::anymal::Generated as Anymal;
     use rbdgen_ddp::SecondOrder;
-    use rbdgen_ddp::problems::anymal;
+    use rbdgen_gaits::problems::anymal;
     let opts = anymal::options(SecondOrder::Mrneac, 200);
     let x0 = anymal::standing_state(&Anymal::new()).unwrap();
     let problem = build(Anymal::new(), &x0).unwrap();
@@ -359,7 +376,7 @@ fn anymal_file_is_the_constructor(
 
 #[test]
 fn anymal_bounding_file_is_the_constructor() {
-    use rbdgen_ddp::problems::anymal;
+    use rbdgen_gaits::problems::anymal;
     anymal_file_is_the_constructor(
         "examples/gaits/anymal_bounding.toml",
         |r, x0| anymal::bounding(r, x0, anymal::GaitSpec::bounding()),
@@ -369,7 +386,7 @@ fn anymal_bounding_file_is_the_constructor() {
 
 #[test]
 fn anymal_walking_file_is_the_constructor() {
-    use rbdgen_ddp::problems::anymal;
+    use rbdgen_gaits::problems::anymal;
     anymal_file_is_the_constructor(
         "examples/gaits/anymal_walking.toml",
         |r, x0| anymal::walking(r, x0, anymal::GaitSpec::walking()),
@@ -379,7 +396,7 @@ fn anymal_walking_file_is_the_constructor() {
 
 #[test]
 fn anymal_jumping_file_is_the_constructor() {
-    use rbdgen_ddp::problems::anymal;
+    use rbdgen_gaits::problems::anymal;
     anymal_file_is_the_constructor(
         "examples/gaits/anymal_jumping.toml",
         |r, x0| anymal::jumping(r, x0, anymal::JumpSpec::default()),
@@ -389,7 +406,7 @@ fn anymal_jumping_file_is_the_constructor() {
 
 #[test]
 fn cheetah_crocoddyl_file_is_the_constructor() {
-    use rbdgen_ddp::problems::crocoddyl_phases;
+    use rbdgen_gaits::problems::crocoddyl_phases;
     let opts = DdpOptions {
         max_iterations: 200,
         ..DdpOptions::default()
@@ -451,8 +468,8 @@ terminal_scale = 1.0
 }
 
 /// What `rbdgen ddp --robot NAME --gait` passes: the URDF's effort limits.
-fn defaults(robot: &str) -> rbdgen_ddp::gait_file::Defaults {
-    rbdgen_ddp::gait_file::Defaults {
+fn defaults(robot: &str) -> rbdgen_gaits::gait_file::Defaults {
+    rbdgen_gaits::gait_file::Defaults {
         effort_limits: rbdgen::robots::find(robot).and_then(rbdgen::robots::effort_limits),
     }
 }

@@ -7,7 +7,7 @@
 
 use rbdgen::robots::anymal::Generated as Anymal;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
-use rbdgen_ddp::gait_file::{self, Defaults, MAX_NODES};
+use rbdgen_gaits::gait_file::{self, Defaults, MAX_NODES};
 use rbdgen_runtime::ResidualDerivatives;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;

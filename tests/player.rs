@@ -18,8 +18,8 @@ mod src {
 use rbdgen::robots::mini_cheetah::Generated as Cheetah;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
 use rbdgen_ddp::SecondOrder;
-use rbdgen_ddp::problems::mini_cheetah::{self, CheetahSpec};
-use rbdgen_ddp::problems::planar_bound::{self, BoundingSpec, options};
+use rbdgen_gaits::problems::mini_cheetah::{self, CheetahSpec};
+use rbdgen_gaits::problems::planar_bound::{self, BoundingSpec, options};
 use src::player::{
     ContactForce, PlayerError, PlayerInput, PlayerNode, player_html, shipped_player,
 };
@@ -29,7 +29,7 @@ use std::time::{Duration, Instant};
 
 fn planar_page() -> String {
     let opts = options(SecondOrder::Mrneac, 1);
-    let s = planar_bound::planar_solver(Planar::new(), &BoundingSpec::default(), opts).unwrap();
+    let s = planar_bound::solver(Planar::new(), &BoundingSpec::default(), opts).unwrap();
     shipped_player(
         &s,
         "planar_quadruped",

@@ -6,12 +6,12 @@
 
 use nalgebra::DVector;
 use rbdgen::robots::planar_quadruped::Generated as Planar;
-use rbdgen_ddp::problems::planar_bound::planar_q0;
 use rbdgen_ddp::{
     Activation, Cost, CostDerivatives, CostError, CostTerm, DdpOptions, DdpSolver, GaitBuilder,
     HessianKind, Jacobians, NodeData, NodeKinematics, Phase, Quadratic, Reads, Residual, Select,
     Selector, Sizes, WeightedSquare,
 };
+use rbdgen_gaits::problems::planar_bound::planar_q0;
 
 /// `r = x − x_ref`, Jacobian written densely, no structured fast path.
 #[derive(Debug)]

@@ -7,7 +7,7 @@
 use nalgebra::DVector;
 use rbdgen_codegen::Model;
 use rbdgen_codegen::algo::{Workspace, kinematics};
-use rbdgen_ddp::problems::mini_cheetah::NV;
+use rbdgen_gaits::problems::mini_cheetah::NV;
 use rbdgen_runtime::Robot;
 
 /// Which part of a stick figure a line is (drawn in its own colour).

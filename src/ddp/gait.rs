@@ -1,6 +1,6 @@
 //! `rbdgen ddp --robot NAME --gait GAIT.toml`: glue only. The gait file is
 //! read, checked and built into a problem by the library
-//! (`rbdgen_ddp::gait_file`); this module picks the generated robot, adds
+//! (`rbdgen_gaits::gait_file`); this module picks the generated robot, adds
 //! what only the CLI knows (the URDF's effort limits), applies the command
 //! line's overrides and hands the solver to `solve`'s [`Job`] (same table,
 //! files and output contract as `--problem`).
@@ -15,8 +15,8 @@ use crate::ddp::frames::{Stick, planar_frames, side_view, tree_frames};
 use crate::ddp::io::{DdpCliError, folder_name};
 use crate::ddp::solve::Job;
 use nalgebra::DVector;
-use rbdgen_ddp::gait_file::{self, Defaults, GaitFile, GaitFileError, physical_checks};
 use rbdgen_ddp::{DdpSolver, SecondOrder};
+use rbdgen_gaits::gait_file::{self, Defaults, GaitFile, GaitFileError};
 use rbdgen_runtime::ResidualDerivatives;
 use std::path::{Path, PathBuf};
 
@@ -142,44 +142,9 @@ fn run_on<R: ResidualDerivatives + Clone>(
     let mode = gait.options.mode;
     let solver = gait.solver()?;
     let job = Job::prepare(r.robot, mode, r.quiet, out, r.export, &inputs)?;
-    let con = job.con.clone();
     let name = r.robot;
-    let printer = con.clone();
-    job.solve_and_write(solver, name, &file.title(), coords, |s| {
-        if name != "mini_cheetah" {
-            printer.line(&checks_line(s));
-        }
-        frames(name, s)
-    })?;
+    job.solve_and_write(solver, name, &file.title(), coords, |s| frames(name, s))?;
     Ok(job.finish()?)
-}
-
-/// The physical checks of the solution, as one line.
-fn checks_line<R: ResidualDerivatives + Clone>(s: &mut DdpSolver<R>) -> String {
-    let (xs, ls) = (s.states().to_vec(), s.forces().to_vec());
-    let c = physical_checks(s.problem_mut(), &xs, &ls);
-    let lowest = if c.lowest_swing.is_finite() {
-        format!(
-            "lowest swing foot {:+.3} mm above the ground",
-            c.lowest_swing * 1e3
-        )
-    } else {
-        "no swing foot".into()
-    };
-    let normal = if c.min_normal.is_finite() {
-        format!("smallest normal force {:.2} N", c.min_normal)
-    } else {
-        "no stance force".into()
-    };
-    let ratio = if c.friction_ratio.is_finite() {
-        format!("{:.3}", c.friction_ratio)
-    } else {
-        "unbounded (a tangential force with no normal force)".into()
-    };
-    format!(
-        "physical checks: {lowest}, largest |tangential| / normal force {ratio}, {normal}{}",
-        if c.finite { "" } else { ", NOT FINITE" }
-    )
 }
 
 /// Stick figures: the planar quadruped's and the Mini Cheetah's own

@@ -12,8 +12,8 @@
 use crate::ddp::anymal::{anymal_problem, anymal_solver};
 use crate::ddp::choice::{GaitChoice, mode_name};
 use crate::ddp::io::{Console, DdpCliError, OutDir, finite, write};
-use rbdgen_ddp::problems::anymal;
 use rbdgen_ddp::{DdpSolver, SecondOrder, Shooting};
+use rbdgen_gaits::problems::anymal;
 use rbdgen_runtime::util::{Normal, median};
 use serde::Serialize;
 use std::path::Path;

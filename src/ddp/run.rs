@@ -1,5 +1,5 @@
 //! `rbdgen ddp --problem NAME`: the built-in problems (the library's
-//! constructors in `rbdgen_ddp::problems`) on their generated robots, each
+//! constructors in `rbdgen_gaits::problems`) on their generated robots, each
 //! solved and written by `solve`'s [`Job`] (same table, files and output
 //! contract as a gait file's run).
 //!
@@ -18,9 +18,9 @@ use crate::ddp::io::DdpCliError;
 use crate::ddp::solve::Job;
 use crate::robots::mini_cheetah::Generated as Cheetah;
 use crate::robots::planar_quadruped::Generated as Planar;
-use rbdgen_ddp::problems::planar_bound::{self, BoundingSpec, options};
-use rbdgen_ddp::problems::{anymal, crocoddyl_phases, mini_cheetah};
 use rbdgen_ddp::{DdpOptions, DdpSolver, SecondOrder, Shooting, ShootingProblemError};
+use rbdgen_gaits::problems::planar_bound::{self, BoundingSpec, options};
+use rbdgen_gaits::problems::{anymal, crocoddyl_phases, mini_cheetah};
 use rbdgen_runtime::Robot;
 use std::path::Path;
 
@@ -76,11 +76,11 @@ pub fn run(
             let coords = coordinates(&Planar::new());
             let s = match opts.shooting {
                 Shooting::Single => {
-                    planar_bound::planar_solver(Planar::new(), &BoundingSpec::default(), opts)?
+                    planar_bound::solver(Planar::new(), &BoundingSpec::default(), opts)?
                 }
                 Shooting::Multiple => {
                     let spec = BoundingSpec::default();
-                    let mut p = planar_bound::planar_bounding(Planar::new(), &spec)?;
+                    let mut p = planar_bound::bounding(Planar::new(), &spec)?;
                     let (xs, us) = crocoddyl_phases::quasi_static(&mut p);
                     DdpSolver::with_guess(p, opts, &xs, &us)?
                 }

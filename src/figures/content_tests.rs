@@ -15,7 +15,7 @@ use nalgebra::DVector;
 use rbdgen_codegen::Model;
 use rbdgen_codegen::algo::{Workspace, kinematics};
 use rbdgen_ddp::IterationStats;
-use rbdgen_ddp::gait_file;
+use rbdgen_gaits::gait_file;
 use rbdgen_runtime::Robot;
 use std::path::{Path, PathBuf};
 
@@ -198,7 +198,7 @@ fn anymal_motion_is_its_kinematic_tree() {
 #[test]
 fn anymal_problem_frames_are_the_tree() {
     use crate::ddp::anymal::{anymal_frames, anymal_solver};
-    let o = rbdgen_ddp::problems::anymal::options(rbdgen_ddp::SecondOrder::None, 1);
+    let o = rbdgen_gaits::problems::anymal::options(rbdgen_ddp::SecondOrder::None, 1);
     let mut s = anymal_solver(crate::ddp::choice::GaitChoice::AnymalWalking, o).unwrap();
     let frames = anymal_frames(&mut s);
     assert_eq!(frames.len(), s.states().len());

@@ -27,13 +27,14 @@
 //! none in Crocoddyl's either (up to rounding and the solver's tolerance).
 
 use super::crocoddyl_phases::quasi_static;
-use crate::costs::{
+use super::footstep_path;
+use rbdgen_ddp::costs::{
     CostSum, FreeFlyerStateReg, LinearFrictionCone, Quadratic, Reference, Selector, StateBounds,
     TaskQuantity, TaskTerm,
 };
-use crate::solver::Shooting;
-use crate::{DdpOptions, DdpSolver, GaitBuilder, Integrator, Phase, SecondOrder};
-use crate::{ShootingProblem, ShootingProblemError};
+use rbdgen_ddp::solver::Shooting;
+use rbdgen_ddp::{DdpOptions, DdpSolver, GaitBuilder, Integrator, Phase, SecondOrder};
+use rbdgen_ddp::{ShootingProblem, ShootingProblemError};
 use rbdgen_runtime::{Axes, ResidualDerivatives, TaskSpace};
 
 /// The feet (contact and frame names), in Crocoddyl's argument order.
@@ -43,23 +44,10 @@ const RF: usize = 1;
 const LH: usize = 2;
 const RH: usize = 3;
 
-/// The SRDF's "standing" joint angles (HAA, HFE, KFE) of the LF, RF, LH,
-/// RH legs, and the base height (m).
-pub const STANDING: [(&str, f64); 13] = [
-    ("LF_HAA", -0.1),
-    ("LF_HFE", 0.7),
-    ("LF_KFE", -1.0),
-    ("RF_HAA", 0.1),
-    ("RF_HFE", 0.7),
-    ("RF_KFE", -1.0),
-    ("LH_HAA", -0.1),
-    ("LH_HFE", -0.7),
-    ("LH_KFE", 1.0),
-    ("RH_HAA", 0.1),
-    ("RH_HFE", -0.7),
-    ("RH_KFE", 1.0),
-    ("root_z", 0.4792),
-];
+/// ANYmal's SRDF "standing" state as shipped, `models/anymal.standing.json`
+/// (the one copy: the gait files' `initial.state` and [`standing_state`]
+/// read this file).
+pub const STANDING_JSON: &str = include_str!("../../../../models/anymal.standing.json");
 
 /// Parameters of a footstep gait (Crocoddyl's `createBoundingProblem` /
 /// `createWalkingProblem` arguments).
@@ -131,20 +119,17 @@ impl Default for JumpSpec {
     }
 }
 
-/// ANYmal's SRDF "standing" state for `robot` (zero velocity, base at the
-/// origin, level), found by coordinate name.
+/// ANYmal's SRDF "standing" state for `robot` ([`STANDING_JSON`] read by
+/// [`crate::state_file`]: zero velocity, base at the origin, level), found
+/// by coordinate name.
 pub fn standing_state<R: TaskSpace>(robot: &R) -> Result<Vec<f64>, ShootingProblemError> {
-    let nv = robot.nv();
-    let mut x = vec![0.0; 2 * nv];
-    for (name, value) in STANDING {
-        let Some(i) = (0..nv).find(|&i| robot.coordinate_name(i) == name) else {
-            return Err(wrong(format!(
-                "the robot has no coordinate `{name}`: ANYmal's joints and a floating root are needed"
-            )));
-        };
-        x[i] = value;
-    }
-    Ok(x)
+    let coords: Vec<&str> = (0..robot.nv()).map(|i| robot.coordinate_name(i)).collect();
+    let file = std::path::Path::new("models/anymal.standing.json");
+    crate::state_file::parse(STANDING_JSON, &coords, file).map_err(|e| {
+        wrong(format!(
+            "{e}: ANYmal's joints and a floating root are needed"
+        ))
+    })
 }
 
 fn wrong(what: String) -> ShootingProblemError {
@@ -317,36 +302,11 @@ impl Gait {
         name: &str,
         com: &mut [f64; 3],
         feet: &mut [[f64; 3]; 4],
-        (length, height, knots): (f64, f64, usize),
+        step: (f64, f64, usize),
         support: &[usize],
         swing: &[usize],
     ) -> Result<(Phase, Vec<Landing>), ShootingProblemError> {
-        let share = swing.len() as f64 / (support.len() + swing.len()) as f64;
-        let n = knots as f64;
-        let half = n / 2.0;
-        let mut paths: Vec<Vec<[f64; 3]>> = vec![Vec::with_capacity(knots); swing.len()];
-        let mut com_path = Vec::with_capacity(knots);
-        for k in 0..knots {
-            let kf = k as f64;
-            let z = if kf < half {
-                height * kf / half
-            } else if kf == half {
-                height
-            } else {
-                height * (1.0 - (kf - half) / half)
-            };
-            let dx = length * (kf + 1.0) / n;
-            for (path, &f) in paths.iter_mut().zip(swing) {
-                let p = feet[f];
-                path.push([p[0] + dx, p[1], p[2] + z]);
-            }
-            com_path.push([com[0] + dx * share, com[1], com[2]]);
-        }
-        let landed: Vec<Landing> = swing
-            .iter()
-            .zip(&paths)
-            .map(|(&f, p)| (f, p[knots - 1]))
-            .collect();
+        let (com_path, paths, landed) = footstep_path(com, feet, swing, step);
         let refs = swing
             .iter()
             .zip(paths)
@@ -355,14 +315,10 @@ impl Gait {
         let phase = self.running(
             name,
             support,
-            knots,
+            step.2,
             Some(Reference::PerKnot(com_path)),
             refs,
         )?;
-        com[0] += length * share;
-        for &f in swing {
-            feet[f][0] += length;
-        }
         Ok((phase, landed))
     }
 
@@ -553,14 +509,14 @@ pub fn solver<R: ResidualDerivatives>(
 /// 1e-9, initial regularization 1e-9, line search `1, ½, …, 2⁻⁹`; mode
 /// `mode`, at most `max_iterations` iterations. The second-order terms only
 /// after a full step that closed the gaps
-/// ([`crate::SecondOrderGate::AfterFullStep`]): from the warm start they
+/// ([`rbdgen_ddp::SecondOrderGate::AfterFullStep`]): from the warm start they
 /// make `Q_uu` indefinite and cost 4–5× the iterations.
 pub fn options(mode: SecondOrder, max_iterations: usize) -> DdpOptions {
     DdpOptions {
         mode,
         max_iterations,
         shooting: Shooting::Multiple,
-        second_order_gate: crate::solver::SecondOrderGate::AfterFullStep,
+        second_order_gate: rbdgen_ddp::solver::SecondOrderGate::AfterFullStep,
         reg_init: 1e-9,
         alpha_min: 1.0 / 512.0,
         ..DdpOptions::default()

@@ -2,7 +2,7 @@
 //! [`bounding`], the seed paper's benchmark lifted to 3D — a bound (hind
 //! pair stance → flight → front pair stance → flight → hind stance) at
 //! 0.5 m/s with the planar problem's timing, costs and constraints — its
-//! warm start [`guess`] and the [`physical_checks`] of a solution. The
+//! warm start [`pd_guess`] (a solution's physical checks: [`crate::checks`]). The
 //! phase costs ([`phase`]) are shared with
 //! [`crate::problems::crocoddyl_phases`].
 //!
@@ -18,11 +18,11 @@
 
 use super::planar_bound::{FRICTION, TORQUE_LIMIT};
 use super::total_mass;
-use crate::{
-    CostSum, DdpOptions, DdpSolver, FrictionCone, GaitBuilder, NodeKind, Phase, Quadratic,
-    RelaxedBarrier, Selector, ShootingProblem, ShootingProblemError, TorqueLimits,
-};
 use nalgebra::DVector;
+use rbdgen_ddp::{
+    CostSum, DdpOptions, DdpSolver, FrictionCone, GaitBuilder, Phase, Quadratic, RelaxedBarrier,
+    Selector, ShootingProblem, ShootingProblemError, TorqueLimits,
+};
 use rbdgen_runtime::{Axes, GRAVITY, ResidualDerivatives, Robot};
 
 /// The front feet (contact names of `models/mini_cheetah.toml`).
@@ -33,7 +33,7 @@ pub const HIND: [&str; 2] = ["toe_hr", "toe_hl"];
 /// Cheetah's 17 N m actuators, the knee geared 1.55× (Katz et al. 2019).
 pub const LEG_TORQUE: [f64; 3] = [17.0, 17.0, 26.0];
 /// Weight of the swing feet's ground clearance (see
-/// `crate::Clearance`).
+/// `rbdgen_ddp::Clearance`).
 pub const CLEARANCE_WEIGHT: f64 = 1e6;
 /// Height a swing foot keeps above the ground before the clearance
 /// penalty starts (m).
@@ -251,7 +251,7 @@ pub fn bounding<R: ResidualDerivatives + Clone>(
 /// gravity torques of the stance legs (static: `S τ = g(q) - Jᵀ λ` with the
 /// weight shared by the stance feet), clipped to the limits, simulated
 /// through the problem's own hybrid dynamics.
-pub fn guess<R: ResidualDerivatives>(
+pub fn pd_guess<R: ResidualDerivatives>(
     problem: &mut ShootingProblem<R>,
 ) -> Result<Vec<DVector<f64>>, ShootingProblemError> {
     let mass = total_mass(problem.phase_robot(0))?;
@@ -265,56 +265,13 @@ pub fn guess<R: ResidualDerivatives>(
     ))
 }
 
-/// The lowest foot height above the ground over the trajectory, per
-/// node, for the feet not in contact (negative = penetration), and the
-/// worst friction-pyramid ratio `|λ_t| / λ_z` over the stance knots.
-pub fn physical_checks<R: ResidualDerivatives + Clone>(
-    problem: &mut ShootingProblem<R>,
-    xs: &[DVector<f64>],
-    forces: &[DVector<f64>],
-) -> (f64, f64, f64) {
-    let nodes = problem.nodes().to_vec();
-    let ground = problem.ground_height();
-    let mut lowest = f64::INFINITY;
-    let mut ratio: f64 = 0.0;
-    let mut min_normal = f64::INFINITY;
-    let mut full = problem.phase_robot(0).inner().clone();
-    let mut p = vec![0.0; full.contact_rows()];
-    let names: Vec<String> = full.contacts().iter().map(|c| c.name.clone()).collect();
-    for (k, node) in nodes.iter().enumerate() {
-        let phase = node.phase();
-        let active: Vec<String> = problem
-            .phase_contacts(phase)
-            .iter()
-            .map(|c| c.name.clone())
-            .collect();
-        full.contact_positions(&xs[k].as_slice()[..NV], &mut p);
-        for (c, name) in names.iter().enumerate() {
-            if !active.contains(name) {
-                lowest = lowest.min(p[3 * c + 2] - ground);
-            }
-        }
-        if let NodeKind::Running { .. } = node {
-            let l = &forces[k];
-            for c in 0..l.len() / 3 {
-                let (fx, fy, fz) = (l[3 * c], l[3 * c + 1], l[3 * c + 2]);
-                min_normal = min_normal.min(fz);
-                if fz > 0.0 {
-                    ratio = ratio.max(fx.abs().max(fy.abs()) / fz);
-                }
-            }
-        }
-    }
-    (lowest, ratio, min_normal)
-}
-
-/// A solver on [`bounding`] from the warm start [`guess`].
+/// A solver on [`bounding`] from the warm start [`pd_guess`].
 pub fn solver<R: ResidualDerivatives + Clone>(
     robot: R,
     spec: &CheetahSpec,
     options: DdpOptions,
 ) -> Result<DdpSolver<R>, ShootingProblemError> {
     let mut problem = bounding(robot, spec)?;
-    let us = guess(&mut problem)?;
+    let us = pd_guess(&mut problem)?;
     DdpSolver::new(problem, options, &us)
 }

@@ -10,8 +10,8 @@ use super::crocoddyl::{StateTerms, Tracker};
 use super::error::GaitFileError;
 use super::resolve::Names;
 use super::schema::{ForceReference, IntegratorSpec, PhaseSpec, QuantitySpec, TaskNode};
-use crate::{CostSum, FrictionCone, Integrator, LinearFrictionCone, Phase};
-use crate::{Quadratic, Reference, Selector, TaskQuantity, TaskTerm};
+use rbdgen_ddp::{CostSum, FrictionCone, Integrator, LinearFrictionCone, Phase};
+use rbdgen_ddp::{Quadratic, Reference, Selector, TaskQuantity, TaskTerm};
 use rbdgen_runtime::{Axes, GRAVITY, ResidualDerivatives};
 
 /// What one phase's build reads besides its table.

@@ -5,8 +5,8 @@
 //!
 //! * [`planar_bound`]: the planar quadruped's bound (the seed paper's
 //!   Fig. 3), its PD warm start and settings;
-//! * [`mini_cheetah`]: the Mini Cheetah's 3D bound, its warm start and the
-//!   physical checks of a solution;
+//! * [`mini_cheetah`]: the Mini Cheetah's 3D bound and its warm start (the
+//!   physical checks of any solution are [`crate::checks`]);
 //! * [`crocoddyl_phases`]: Crocoddyl's ANYmal bounding phase structure on
 //!   the Mini Cheetah with Crocoddyl's quasi-static warm start;
 //! * [`anymal`]: Crocoddyl's own ANYmal bounding, walking and jumping
@@ -14,6 +14,13 @@
 //! * here: what they share — the robot's mass, a policy simulated through
 //!   a problem's hybrid dynamics, and the Wiener-noise guesses of the
 //!   paper's protocol.
+//!
+//! Every gait module names its constructors one way: the problem after
+//! the gait (`bounding`; `anymal` also `walking`, `jumping`), its warm
+//! start after the method (`pd_guess`, or [`crocoddyl_phases::quasi_static`]
+//! — the gait files' `[warm_start] kind`s `pd`, `gravity_pd`,
+//! `quasi_static`), `solver` for the problem from its warm start, and
+//! `options` where the gait has its own solver settings.
 //!
 //! Where these differ from the authors' code (read from their public
 //! MATLAB) is said in each module's docs.
@@ -23,8 +30,8 @@ pub mod crocoddyl_phases;
 pub mod mini_cheetah;
 pub mod planar_bound;
 
-use crate::problem::{NodeKind, ShootingProblem, ShootingProblemError};
 use nalgebra::DVector;
+use rbdgen_ddp::problem::{NodeKind, ShootingProblem, ShootingProblemError};
 use rbdgen_runtime::util::Normal;
 use rbdgen_runtime::{
     ContactDynamics, ContactSubset, GRAVITY, ResidualDerivatives, Robot, TaskKinematics, TaskSpace,
@@ -89,7 +96,7 @@ pub fn total_mass<R: Robot + ?Sized>(robot: &mut R) -> Result<f64, ShootingProbl
 }
 
 /// Simulates `policy(robot, q, v) -> u` through the problem's own hybrid
-/// dynamics (each phase's [`crate::Integrator`] at running nodes, the impact map at
+/// dynamics (each phase's [`rbdgen_ddp::Integrator`] at running nodes, the impact map at
 /// touchdowns) from `x0`; the controls, one per running node. A node whose
 /// dynamics fail keeps the state (the guess stays finite).
 pub fn simulate_policy<R: ResidualDerivatives>(
@@ -228,4 +235,54 @@ pub fn gravity_pd_guess<R: ResidualDerivatives>(
             }),
         )
     })
+}
+
+/// The references of one step phase: the CoM path, each swing foot's path
+/// (one point per knot) and where each swing foot lands.
+pub type FootstepPath = (Vec<[f64; 3]>, Vec<Vec<[f64; 3]>>, Vec<(usize, [f64; 3])>);
+
+/// Crocoddyl's `createFootstepModels` path, written once (the ANYmal
+/// constructors and the gait files' `step` use it): over `knots` knots the
+/// feet `swing` (indices into `feet`) rise linearly to `height` at
+/// mid-phase and back while moving `length` forward in x, the CoM moving
+/// by their share (`swing.len() / feet.len()` of `length`). Returns the
+/// [`FootstepPath`] and advances `com` and the swing feet to the step's
+/// end. `knots` must be at least 1.
+pub fn footstep_path(
+    com: &mut [f64; 3],
+    feet: &mut [[f64; 3]],
+    swing: &[usize],
+    (length, height, knots): (f64, f64, usize),
+) -> FootstepPath {
+    let share = swing.len() as f64 / feet.len() as f64;
+    let n = knots as f64;
+    let half = n / 2.0;
+    let mut paths: Vec<Vec<[f64; 3]>> = vec![Vec::with_capacity(knots); swing.len()];
+    let mut com_path = Vec::with_capacity(knots);
+    for k in 0..knots {
+        let kf = k as f64;
+        let z = if kf < half {
+            height * kf / half
+        } else if kf == half {
+            height
+        } else {
+            height * (1.0 - (kf - half) / half)
+        };
+        let dx = length * (kf + 1.0) / n;
+        for (path, &f) in paths.iter_mut().zip(swing) {
+            let p = feet[f];
+            path.push([p[0] + dx, p[1], p[2] + z]);
+        }
+        com_path.push([com[0] + dx * share, com[1], com[2]]);
+    }
+    let landed = swing
+        .iter()
+        .zip(&paths)
+        .filter_map(|(&f, p)| p.last().map(|&l| (f, l)))
+        .collect();
+    com[0] += length * share;
+    for &f in swing {
+        feet[f][0] += length;
+    }
+    (com_path, paths, landed)
 }

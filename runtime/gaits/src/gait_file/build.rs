@@ -13,8 +13,8 @@ use super::schema::{BarrierSpec, ForceReference, FrictionKind, PhaseSpec, WarmKi
 use super::{Defaults, GaitProblem, Limits, MAX_NODES, MAX_PHASES, MAX_TASKS_PER_PHASE};
 use super::{MAX_KNOTS_PER_PHASE, MAX_STEP, memory};
 use crate::problems::total_mass;
-use crate::{GaitBuilder, RelaxedBarrier, ShootingProblemError, TorqueLimits};
 use nalgebra::DVector;
+use rbdgen_ddp::{GaitBuilder, RelaxedBarrier, ShootingProblemError, TorqueLimits};
 use rbdgen_runtime::ResidualDerivatives;
 use toml::Spanned;
 
