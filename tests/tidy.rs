@@ -27,7 +27,7 @@ const MAX_FN_LINES: usize = 150;
 /// These entries are to be removed: delete one when its function is split;
 /// the test fails while an entry is no longer over the limit (or gone), so
 /// the list only shrinks. Never add to it.
-const ALLOWED_LONG: &[(&str, &str)] = &[("codegen/src/urdf/precheck.rs", "check_elements")];
+const ALLOWED_LONG: &[(&str, &str)] = &[];
 
 /// Where the function-length rule applies: these folders' hand-written
 /// sources (`runtime/` only under a `src/` folder), tests and build output

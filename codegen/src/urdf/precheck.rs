@@ -335,15 +335,6 @@ pub(super) fn check_elements<'t>(
     lines: &'t LineIndex,
     file: &'t Path,
 ) -> Precheck<'t> {
-    const JOINT_TYPES: [&str; 7] = [
-        "revolute",
-        "continuous",
-        "prismatic",
-        "fixed",
-        "floating",
-        "planar",
-        "spherical",
-    ];
     let mut pc = Precheck {
         file,
         lines,
@@ -374,117 +365,143 @@ pub(super) fn check_elements<'t>(
         };
         let who = format!("{tag} '{name}'");
         if tag == "link" {
-            let Some(inertial) = pc.once(el, &who, "inertial") else {
-                continue;
-            };
-            let who = format!("{who} <inertial>");
-            if let Some(o) = pc.once(inertial, &who, "origin") {
-                pc.number(o, &who, "xyz", 3, false);
-                pc.number(o, &who, "rpy", 3, false);
-            }
-            match pc.once(inertial, &who, "mass") {
-                Some(m) => {
-                    pc.number(m, &who, "value", 1, true);
-                }
-                None => pc.bad(
-                    inertial,
-                    format!("{who} has no <mass>; add <mass value=\"...\"/>"),
-                ),
-            }
-            match pc.once(inertial, &who, "inertia") {
-                Some(i) => {
-                    for a in ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"] {
-                        pc.number(i, &who, a, 1, true);
-                    }
-                }
-                None => pc.bad(
-                    inertial,
-                    format!("{who} has no <inertia>; add <inertia ixx=\"..\" ixy=\"..\" ixz=\"..\" iyy=\"..\" iyz=\"..\" izz=\"..\"/>"),
-                ),
-            }
-            continue;
-        }
-        match el.attribute("type") {
-            None => pc.bad(
-                el,
-                format!("{who} has no type attribute; add type=\"revolute\" (or continuous, prismatic, fixed)"),
-            ),
-            Some(t) if !JOINT_TYPES.contains(&t) => pc.push(
-                el,
-                DiagnosticKind::UnsupportedJointType {
-                    joint: name.to_string(),
-                    joint_type: t.to_string(),
-                },
-            ),
-            Some(_) => {}
-        }
-        for link in ["parent", "child"] {
-            match pc.once(el, &who, link) {
-                Some(n) if n.attribute("link").is_none() => pc.bad(
-                    n,
-                    format!("{who} <{link}> has no link attribute; add link=\"...\""),
-                ),
-                Some(_) => {}
-                None => pc.bad(
-                    el,
-                    format!("{who} has no <{link}>; add <{link} link=\"...\"/>"),
-                ),
-            }
-        }
-        if let Some(o) = pc.once(el, &who, "origin") {
-            pc.number(o, &who, "xyz", 3, false);
-            pc.number(o, &who, "rpy", 3, false);
-        }
-        if let Some(a) = pc.once(el, &who, "axis") {
-            pc.number(a, &who, "xyz", 3, true);
-        }
-        if let Some(l) = pc.once(el, &who, "limit") {
-            for (a, required) in [
-                ("lower", false),
-                ("upper", false),
-                ("effort", false),
-                ("velocity", !version_1_2),
-            ] {
-                if pc
-                    .number(l, &who, a, 1, required)
-                    .is_some_and(|x| x[0].is_nan())
-                {
-                    pc.push(
-                        l,
-                        DiagnosticKind::NonFinite {
-                            element: format!("{who} <limit>"),
-                            what: a.to_string(),
-                        },
-                    );
-                }
-            }
-        }
-        for (tag, attrs) in [
-            ("dynamics", &[("damping", false), ("friction", false)][..]),
-            ("calibration", &[("rising", false), ("falling", false)][..]),
-            ("mimic", &[("multiplier", false), ("offset", false)][..]),
-            (
-                "safety_controller",
-                &[
-                    ("soft_lower_limit", false),
-                    ("soft_upper_limit", false),
-                    ("k_position", false),
-                    ("k_velocity", true),
-                ][..],
-            ),
-        ] {
-            if let Some(n) = pc.once(el, &who, tag) {
-                for &(a, required) in attrs {
-                    pc.number(n, &who, a, 1, required);
-                }
-                if tag == "mimic" && n.attribute("joint").is_none() {
-                    pc.bad(
-                        n,
-                        format!("{who} <mimic> has no joint attribute; add joint=\"...\""),
-                    );
-                }
-            }
+            check_link(&mut pc, el, &who);
+        } else {
+            check_joint(&mut pc, el, &who, name, version_1_2);
         }
     }
     pc
+}
+
+/// A `<link>`'s `<inertial>`: each part once, its numbers finite.
+fn check_link(pc: &mut Precheck<'_>, el: roxmltree::Node<'_, '_>, who: &str) {
+    let Some(inertial) = pc.once(el, who, "inertial") else {
+        return;
+    };
+    let who = format!("{who} <inertial>");
+    if let Some(o) = pc.once(inertial, &who, "origin") {
+        pc.number(o, &who, "xyz", 3, false);
+        pc.number(o, &who, "rpy", 3, false);
+    }
+    match pc.once(inertial, &who, "mass") {
+        Some(m) => {
+            pc.number(m, &who, "value", 1, true);
+        }
+        None => pc.bad(
+            inertial,
+            format!("{who} has no <mass>; add <mass value=\"...\"/>"),
+        ),
+    }
+    match pc.once(inertial, &who, "inertia") {
+        Some(i) => {
+            for a in ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"] {
+                pc.number(i, &who, a, 1, true);
+            }
+        }
+        None => pc.bad(
+            inertial,
+            format!("{who} has no <inertia>; add <inertia ixx=\"..\" ixy=\"..\" ixz=\"..\" iyy=\"..\" iyz=\"..\" izz=\"..\"/>"),
+        ),
+    }
+}
+
+/// A `<joint>`: a known type, one parent and child link, and each child
+/// element once with its numbers finite.
+fn check_joint(
+    pc: &mut Precheck<'_>,
+    el: roxmltree::Node<'_, '_>,
+    who: &str,
+    name: &str,
+    version_1_2: bool,
+) {
+    const JOINT_TYPES: [&str; 7] = [
+        "revolute",
+        "continuous",
+        "prismatic",
+        "fixed",
+        "floating",
+        "planar",
+        "spherical",
+    ];
+    match el.attribute("type") {
+        None => pc.bad(
+            el,
+            format!("{who} has no type attribute; add type=\"revolute\" (or continuous, prismatic, fixed)"),
+        ),
+        Some(t) if !JOINT_TYPES.contains(&t) => pc.push(
+            el,
+            DiagnosticKind::UnsupportedJointType {
+                joint: name.to_string(),
+                joint_type: t.to_string(),
+            },
+        ),
+        Some(_) => {}
+    }
+    for link in ["parent", "child"] {
+        match pc.once(el, who, link) {
+            Some(n) if n.attribute("link").is_none() => pc.bad(
+                n,
+                format!("{who} <{link}> has no link attribute; add link=\"...\""),
+            ),
+            Some(_) => {}
+            None => pc.bad(
+                el,
+                format!("{who} has no <{link}>; add <{link} link=\"...\"/>"),
+            ),
+        }
+    }
+    if let Some(o) = pc.once(el, who, "origin") {
+        pc.number(o, who, "xyz", 3, false);
+        pc.number(o, who, "rpy", 3, false);
+    }
+    if let Some(a) = pc.once(el, who, "axis") {
+        pc.number(a, who, "xyz", 3, true);
+    }
+    if let Some(l) = pc.once(el, who, "limit") {
+        for (a, required) in [
+            ("lower", false),
+            ("upper", false),
+            ("effort", false),
+            ("velocity", !version_1_2),
+        ] {
+            if pc
+                .number(l, who, a, 1, required)
+                .is_some_and(|x| x[0].is_nan())
+            {
+                pc.push(
+                    l,
+                    DiagnosticKind::NonFinite {
+                        element: format!("{who} <limit>"),
+                        what: a.to_string(),
+                    },
+                );
+            }
+        }
+    }
+    for (tag, attrs) in [
+        ("dynamics", &[("damping", false), ("friction", false)][..]),
+        ("calibration", &[("rising", false), ("falling", false)][..]),
+        ("mimic", &[("multiplier", false), ("offset", false)][..]),
+        (
+            "safety_controller",
+            &[
+                ("soft_lower_limit", false),
+                ("soft_upper_limit", false),
+                ("k_position", false),
+                ("k_velocity", true),
+            ][..],
+        ),
+    ] {
+        if let Some(n) = pc.once(el, who, tag) {
+            for &(a, required) in attrs {
+                pc.number(n, who, a, 1, required);
+            }
+            if tag == "mimic" && n.attribute("joint").is_none() {
+                pc.bad(
+                    n,
+                    format!("{who} <mimic> has no joint attribute; add joint=\"...\""),
+                );
+            }
+        }
+    }
 }
