@@ -110,7 +110,7 @@ fn the_solo12_trot_runs_and_draws_its_tree() {
         stdout.contains("Solo12 trotting at 0.3 m/s (gait file): 74 nodes (5 phases)"),
         "{stdout}"
     );
-    assert!(stdout.contains("physical checks:"), "{stdout}");
+    assert!(stdout.contains("physical checks (tolerance"), "{stdout}");
     for f in ["trajectory.json", "convergence.png", "motion.png"] {
         assert!(dir.join(f).is_file(), "{f} missing");
     }

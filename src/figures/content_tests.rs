@@ -4,7 +4,7 @@
 //! feet where the generated robot puts them; the Mini Cheetah's tree passes
 //! through its hand-drawn figure's hips, knees and toes), and
 //! `convergence.png`'s cost panel has finite positive points when the cost
-//! is ≤ 0. The PNGs are kept under `target/tmp/figures/` to look at.
+//! is ≤ 0. The PNGs are kept under rbdgen-figures in the system temporary folder to look at.
 
 use crate::ddp::files::Run;
 use crate::ddp::frames::{Side, Stick, side_view, tree_frames};
@@ -24,7 +24,7 @@ fn model(name: &str) -> Model {
 }
 
 fn out_dir() -> PathBuf {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/tmp/figures");
+    let d = std::env::temp_dir().join("rbdgen-figures");
     std::fs::create_dir_all(&d).unwrap();
     d
 }
@@ -242,7 +242,7 @@ fn the_mini_cheetah_tree_passes_through_its_drawn_hips_knees_and_toes() {
 }
 
 /// `motion.png` of solo12's bound warm start with the tree frames: written
-/// (look at it under `target/tmp/figures/`).
+/// (look at it under rbdgen-figures in the system temporary folder).
 #[test]
 fn solo12_motion_png_is_drawn_from_the_tree() {
     let g = gait_file::load(Path::new("examples/gaits/solo12_bound.toml")).unwrap();

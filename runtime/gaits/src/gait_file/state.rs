@@ -32,7 +32,7 @@ pub(super) fn read(
             gait.err(
                 file.span(),
                 "initial.state",
-                format!("{}: {part}.{name} {why}", path.display()),
+                format!("{}: {part}.{name}: {why}", path.display()),
                 "give every position and velocity of the state file within its range",
             )
         })?;
