@@ -6,7 +6,7 @@
 //! per node (full second-order modes only).
 
 use super::{NodeKind, PhaseInfo, ShootingProblem};
-use crate::costs::{CostDerivatives, NodeData, NodeKinematics, Where};
+use crate::costs::{Cost, CostDerivatives, NodeData, NodeKinematics, Where};
 use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::{ContactSubset, ResidualDerivatives, TaskKinematics, TaskWeights};
 
@@ -76,28 +76,37 @@ impl<R: ResidualDerivatives> ShootingProblem<R> {
     /// The value of the terms `c` charges at `(x, u, λ)` (unscaled; `u`, `λ`
     /// empty at touchdown and end nodes).
     pub(crate) fn charged_value(&mut self, c: Charge, x: &[f64], u: &[f64], l: &[f64]) -> f64 {
-        let (at, phase, knot) = c;
-        let p = &self.phases[phase];
-        let kin = &mut self.task.kin;
-        if !prepare(p, at, &mut self.modes[p.mode], kin, x) {
-            return 0.0;
-        }
-        let node = node_data(x, u, l, kin, knot);
-        let terms = p.terms.iter().filter(|t| t.at == at);
-        terms.map(|t| t.cost.value(&node)).sum()
+        // -0.0: the neutral element `Iterator::sum` starts from
+        let mut sum = -0.0;
+        self.each_charged(c, (x, u, l), |t, node| sum += t.value(node));
+        sum
     }
 
     /// The largest violation of the terms `c` charges at `(x, u, λ)`.
     pub(crate) fn charged_violation(&mut self, c: Charge, x: &[f64], u: &[f64], l: &[f64]) -> f64 {
+        let mut worst: f64 = 0.0;
+        self.each_charged(c, (x, u, l), |t, node| worst = worst.max(t.violation(node)));
+        worst
+    }
+
+    /// Calls `f` on every term `c` charges, in list order, with the node's
+    /// data at `(x, u, λ)` (the kinematics filled once if a term reads them).
+    fn each_charged(
+        &mut self,
+        c: Charge,
+        (x, u, l): (&[f64], &[f64], &[f64]),
+        mut f: impl FnMut(&dyn Cost, &NodeData<'_>),
+    ) {
         let (at, phase, knot) = c;
         let p = &self.phases[phase];
         let kin = &mut self.task.kin;
         if !prepare(p, at, &mut self.modes[p.mode], kin, x) {
-            return 0.0;
+            return;
         }
         let node = node_data(x, u, l, kin, knot);
-        let terms = p.terms.iter().filter(|t| t.at == at);
-        terms.map(|t| t.cost.violation(&node)).fold(0.0, f64::max)
+        for t in p.terms.iter().filter(|t| t.at == at) {
+            f(&*t.cost, &node);
+        }
     }
 
     /// Adds the derivatives of the terms `c` charges at `(x, u, λ)` into `d`
