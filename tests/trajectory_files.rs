@@ -15,8 +15,10 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-fn solve(dir: &Path, extra: &[&str]) {
-    let mut args = vec!["ddp", "--max-iterations", "3", "--quiet", "--out"];
+/// `rbdgen ddp` for `iterations` iterations (the files' shape does not
+/// depend on their number) into `dir`.
+fn solve(dir: &Path, iterations: &str, extra: &[&str]) {
+    let mut args = vec!["ddp", "--max-iterations", iterations, "--quiet", "--out"];
     args.push(dir.to_str().unwrap());
     args.extend_from_slice(extra);
     let out = Command::new(env!("CARGO_BIN_EXE_rbdgen"))
@@ -163,7 +165,7 @@ fn check(dir: &Path, contacts: &[&str], nv: usize, nu: usize) {
 #[test]
 fn planar_files_are_rectangular_named_and_drawn() {
     let dir = scratch("planar");
-    solve(&dir, &[]);
+    solve(&dir, "3", &[]);
     check(&dir, &["front_foot", "back_foot"], 7, 4);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -171,7 +173,7 @@ fn planar_files_are_rectangular_named_and_drawn() {
 #[test]
 fn cheetah_files_are_rectangular_named_and_drawn() {
     let dir = scratch("cheetah");
-    solve(&dir, &["--problem", "cheetah"]);
+    solve(&dir, "1", &["--problem", "cheetah"]);
     check(&dir, &["toe_fr", "toe_fl", "toe_hr", "toe_hl"], 18, 12);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -74,3 +74,19 @@ pub fn rnea_dq<R: rbdgen_runtime::RneaDerivatives>(
     robot.rnea_derivatives(q, v, a, dq.as_view_mut(), dv.as_view_mut());
     dq
 }
+
+/// The workspace's planar quadruped (`../models/planar_quadruped.urdf`: planar root, four
+/// joints, two feet) generated with four tangent lanes
+/// (`Builder::lanes(LaneWidth::Four)`, written to `OUT_DIR/lanes4` by
+/// `Builder::out_dir`, included here by path).
+#[allow(clippy::all, clippy::pedantic, unused_parens)]
+pub mod planar_lanes4 {
+    include!(concat!(env!("OUT_DIR"), "/lanes4/planar_quadruped.rs"));
+}
+
+/// The same robot generated with eight tangent lanes (two four-lane
+/// vectors where the CPU has no AVX-512F).
+#[allow(clippy::all, clippy::pedantic, unused_parens)]
+pub mod planar_lanes8 {
+    include!(concat!(env!("OUT_DIR"), "/lanes8/planar_quadruped.rs"));
+}
