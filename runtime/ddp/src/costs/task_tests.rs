@@ -398,3 +398,36 @@ fn fast_paths_equal_the_dense_path_on_task_and_free_flyer_residuals() {
         );
     }
 }
+
+/// The free-flyer regularization's derivatives (full second order and
+/// Gauss–Newton) per node.
+/// `cargo test -p rbdgen-ddp --release -- --ignored free_flyer_timing --nocapture`
+#[test]
+#[ignore = "timing; run in --release"]
+fn free_flyer_timing() {
+    use std::hint::black_box;
+    let x: Vec<f64> = Q.iter().chain(&QD).copied().collect();
+    let xr: Vec<f64> = QR.iter().chain(&QDR).copied().collect();
+    let w: Vec<f64> = (0..16).map(|i| 1.0 + i as f64).collect();
+    let t = FreeFlyerStateReg::new(&xr, &w).term();
+    let kin = kinematics_or_empty(&x);
+    for second in [true, false] {
+        let mut d = CostDerivatives::with_frames(16, 0, 0, kin.frames());
+        d.second_order = second;
+        let reps = 20_000;
+        let mut times = Vec::new();
+        for _ in 0..7 {
+            let start = std::time::Instant::now();
+            for _ in 0..reps {
+                t.add_derivatives(&node(black_box(&x), &kin, 0), &mut d);
+            }
+            black_box(&d);
+            times.push(start.elapsed().as_secs_f64() / reps as f64 * 1e6);
+        }
+        times.sort_by(f64::total_cmp);
+        println!(
+            "free-flyer derivatives (second order {second}): median {:.3} µs, min {:.3} µs",
+            times[3], times[0]
+        );
+    }
+}

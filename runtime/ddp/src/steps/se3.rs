@@ -275,6 +275,56 @@ mod tests {
         }
     }
 
+    /// The jet work of one SE(3) node's curvature (`lie_curvature`): Ψ's
+    /// and N's Hessians by `Jet9`, the θ–q̈ block by six `Dual<3>` passes.
+    /// `cargo test -p rbdgen-ddp --release -- --ignored se3_curvature_jets_timing --nocapture`
+    #[test]
+    #[ignore = "timing; run in --release"]
+    fn se3_curvature_jets_timing() {
+        use super::super::jets::{Dual, Jet9};
+        use std::hint::black_box;
+        let h = 0.02;
+        let y: [f64; 15] = std::array::from_fn(|i| 0.3 * (1.7 * i as f64 + 0.4).sin());
+        let nu = nu_plus(h, &y);
+        let z: [f64; 9] = std::array::from_fn(|i| if i < 3 { y[i] } else { nu[i - 3] });
+        let node = |y: &[f64; 15], z: &[f64; 9]| {
+            let o = psi(h, &std::array::from_fn(|i| Jet9::var(z[i], i))).unwrap();
+            let y9: [Jet9; 15] = std::array::from_fn(|i| {
+                if i < 9 {
+                    Jet9::var(y[i], i)
+                } else {
+                    Jet9::c(y[i])
+                }
+            });
+            let n9 = nu_plus(h, &y9);
+            let mut acc = o[4].hess(1, 2) + n9[2].hess(0, 8);
+            for j in 0..6 {
+                let yj: [Dual<3>; 15] = std::array::from_fn(|i| match i {
+                    0..3 => Dual::var(y[i], i),
+                    _ => Dual::c(if i == 9 + j { 1.0 } else { 0.0 }),
+                });
+                acc += nu_plus(h, &yj)[j].g[1];
+            }
+            acc
+        };
+        let reps = 20_000;
+        let mut times = Vec::new();
+        for _ in 0..7 {
+            let t = std::time::Instant::now();
+            let mut acc = 0.0;
+            for _ in 0..reps {
+                acc += node(black_box(&y), black_box(&z));
+            }
+            black_box(acc);
+            times.push(t.elapsed().as_secs_f64() / reps as f64 * 1e6);
+        }
+        times.sort_by(f64::total_cmp);
+        println!(
+            "SE(3) curvature jets per node: median {:.3} µs, min {:.3} µs",
+            times[3], times[0]
+        );
+    }
+
     #[test]
     fn branch_is_nearest_to_the_current_angles() {
         // pitch beyond π/2: the second branch; yaw near 2π: unwrapped
