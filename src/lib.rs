@@ -59,7 +59,8 @@
 
 include!(concat!(env!("OUT_DIR"), "/dispatch.rs"));
 
-// The library's API beside the robots (none depends on the optimizer).
+// The library's API beside the robots (none depends on the optimizer;
+// `pinocchio_export` uses its Z-Y-X rotation, `rbdgen_ddp::math::zyx`).
 pub mod bench;
 pub mod eval;
 pub mod finite;

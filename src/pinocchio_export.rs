@@ -10,6 +10,8 @@
 //! * `v` = base linear velocity in the base frame (`v_local = Rᵀ ṗ`), base
 //!   angular velocity in the base frame (`ω_local = E(θ) θ̇`, `E` of the
 //!   intrinsic Z-Y-X Euler angles), then the joint rates in the same order.
+//!   The rotation, quaternion and `E` are `rbdgen_ddp::math::zyx`'s, the
+//!   ones the optimizer's SE(3) step and free-flyer cost use.
 //! * `u` = the actuated joints' efforts in that order; empty at impacts.
 //!
 //! Our floating root is `root_x, root_y, root_z` (world translation) then
@@ -19,12 +21,11 @@
 //! refuses it.
 
 use crate::finite::non_finite_path;
-use euler::{local_angular_velocity, quaternion_zyx, rotation_zyx, transpose_times};
+use rbdgen_ddp::math::mat_tr_vec;
+use rbdgen_ddp::math::zyx::{Zyx, quaternion_zyx};
 use rbdgen_runtime::RootKind;
 use serde::Serialize;
 use std::collections::HashMap;
-
-pub mod euler;
 
 /// Why a trajectory cannot be exported in Pinocchio's convention.
 #[derive(Debug, thiserror::Error)]
@@ -366,9 +367,9 @@ impl PinocchioLayout {
             let rates = [qd[r[3]], qd[r[4]], qd[r[5]]];
             pq.extend(p);
             pq.extend(quaternion_zyx(rz, ry, rx));
-            let rot = rotation_zyx(rz, ry, rx);
-            pv.extend(transpose_times(&rot, pd));
-            pv.extend(local_angular_velocity(ry, rx, rates));
+            let angles = Zyx::new([rz, ry, rx]);
+            pv.extend(mat_tr_vec(&angles.rotation(), &pd));
+            pv.extend(angles.body_rate(rates));
         }
         for &(i, continuous) in &self.joints {
             if continuous {

@@ -53,7 +53,6 @@
 
 mod barrier;
 mod error;
-mod jet;
 mod quadratic_barrier;
 mod residuals;
 mod state;

@@ -26,6 +26,10 @@
 //!   (`solver/backward.rs`, `solver/forward.rs`), the switching constraints
 //!   (`solver/constraints.rs`) and the report ([`IterationStats`],
 //!   [`SolveReport`], [`Termination`]).
+//! * [`math`]: the closed forms steps and costs share, written once over a
+//!   [`math::Real`] scalar: forward-mode jets ([`math::Jet`], [`math::Dual`])
+//!   and the floating root's Z-Y-X Euler angles ([`math::zyx`]: rotation,
+//!   quaternion, rates ↔ body angular velocity).
 //!
 //! # Architecture Invariant
 //!
@@ -73,6 +77,7 @@
 //! documentation.
 
 pub mod costs;
+pub mod math;
 pub mod problem;
 pub mod qfunction;
 pub mod solver;

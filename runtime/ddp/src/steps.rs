@@ -21,7 +21,6 @@
 //! curvature of its own map `Φ` (and a non-zero `uu`).
 
 mod impact;
-mod jets;
 mod lie_node;
 mod se3;
 

@@ -4,12 +4,14 @@
 //! `ResidualModelState` on a free-flyer in the tangent space:
 //! [`FreeFlyerResidual`] × [`WeightedSquare`]), usable at any node.
 
-use super::jet::{Jet, beta, cross, dot, log3, rotation_zyx};
 use super::{
     CostDerivatives, CostError, CostTerm, IntoCost, Jacobians, NodeData, NodeDims,
     QuadraticBarrier, Reads, Residual, Select, Selector, Sizes, WeightedSquare, check_entries,
     check_len,
 };
+use crate::math::jet::{Dual, Jet, Real};
+use crate::math::zyx::{Zyx, rotation_zyx};
+use crate::math::{cross, dot, mat_tr_vec};
 use nalgebra::DVector;
 
 /// Crocoddyl's `stateBounds`: `½ w (min(x − lb, 0)² + max(x − ub, 0)²)`
@@ -123,79 +125,54 @@ pub struct FreeFlyerResidual {
 }
 
 impl FreeFlyerResidual {
-    /// `log₆(M_ref⁻¹ M)` over inputs `q[0..6]` (`N = 6`), or its value
-    /// alone (`N = 0`); with Hessians when `H = N`.
-    fn pose<const N: usize, const H: usize>(&self, q: &[f64]) -> [Jet<N, H>; 6] {
-        let j = |i| Jet::<N, H>::input(q[i], i);
-        let rr = rotation_zyx::<0, 0>(
-            Jet::c(self.reference[3]),
-            Jet::c(self.reference[4]),
-            Jet::c(self.reference[5]),
-        );
+    /// `log₆(M_ref⁻¹ M)` over inputs `q[0..6]`: values (`f64`) or jets
+    /// over six inputs.
+    fn pose<S: Real>(&self, q: &[f64]) -> [S; 6] {
+        let j = |i| S::var(q[i], i);
+        let x = self.reference.as_slice();
+        let rr = rotation_zyx(x[3], x[4], x[5]);
         let r = rotation_zyx(j(3), j(4), j(5));
-        let dp = [
-            j(0) - Jet::c(self.reference[0]),
-            j(1) - Jet::c(self.reference[1]),
-            j(2) - Jet::c(self.reference[2]),
-        ];
+        let dp = [j(0) - S::c(x[0]), j(1) - S::c(x[1]), j(2) - S::c(x[2])];
         // R_refᵀ R and R_refᵀ dp
-        let mut rel = [[Jet::c(0.0); 3]; 3];
-        let mut t = [Jet::c(0.0); 3];
+        let mut rel = [[S::c(0.0); 3]; 3];
+        let mut t = [S::c(0.0); 3];
         for a in 0..3 {
             for b in 0..3 {
                 for k in 0..3 {
-                    rel[a][b] = rel[a][b] + r[k][b].scale(rr[k][a].v);
+                    rel[a][b] = rel[a][b] + r[k][b].scale(rr[k][a]);
                 }
-                t[a] = t[a] + dp[b].scale(rr[b][a].v);
+                t[a] = t[a] + dp[b].scale(rr[b][a]);
             }
         }
         let w = log3(&rel);
         let wt = cross(&w, &t);
         let wwt = cross(&w, &wt);
         let s = dot(&w, &w);
-        let b = s.map(beta(s.v));
-        let lin: [Jet<N, H>; 3] = std::array::from_fn(|i| t[i] - wt[i].scale(0.5) + b * wwt[i]);
+        let b = s.map(beta(s.val()));
+        let lin: [S; 3] = std::array::from_fn(|i| t[i] - wt[i].scale(0.5) + b * wwt[i]);
         [lin[0], lin[1], lin[2], w[0], w[1], w[2]]
     }
 
     /// The local twist `[Rᵀ ṗ; E(θ) θ̇]` over inputs (angles, ṗ, rates) at
-    /// `(angles, rates)`, as jets (`N = 9`, Hessians when `H = N`) or
-    /// values (`N = 0`).
-    fn twist<const N: usize, const H: usize>(
-        angles: &[f64],
-        pdot: &[f64],
-        rates: &[f64],
-    ) -> [Jet<N, H>; 6] {
-        let j = |v: f64, i: usize| Jet::<N, H>::input(v, i);
-        let (yaw, pitch, roll) = (j(angles[0], 0), j(angles[1], 1), j(angles[2], 2));
-        let p: [Jet<N, H>; 3] = std::array::from_fn(|i| j(pdot[i], 3 + i));
-        let d: [Jet<N, H>; 3] = std::array::from_fn(|i| j(rates[i], 6 + i));
-        let r = rotation_zyx(yaw, pitch, roll);
-        let lin: [Jet<N, H>; 3] =
-            std::array::from_fn(|a| r[0][a] * p[0] + r[1][a] * p[1] + r[2][a] * p[2]);
-        let (sp, cp) = (pitch.sin(), pitch.cos());
-        let (sr, cr) = (roll.sin(), roll.cos());
-        // ω_body = [φ̇ − ψ̇ sθ; θ̇ cφ + ψ̇ cθ sφ; −θ̇ sφ + ψ̇ cθ cφ]
-        [
-            lin[0],
-            lin[1],
-            lin[2],
-            d[2] - d[0] * sp,
-            d[1] * cr + d[0] * cp * sr,
-            d[0] * cp * cr - d[1] * sr,
-        ]
+    /// `(angles, rates)`: values (`f64`) or jets over nine inputs.
+    fn twist<S: Real>(angles: &[f64], pdot: &[f64], rates: &[f64]) -> [S; 6] {
+        let a = Zyx::new(std::array::from_fn(|i| S::var(angles[i], i)));
+        let p = std::array::from_fn(|i| S::var(pdot[i], 3 + i));
+        let lin = mat_tr_vec(&a.rotation(), &p);
+        let w = a.body_rate(std::array::from_fn(|i| S::var(rates[i], 6 + i)));
+        [lin[0], lin[1], lin[2], w[0], w[1], w[2]]
     }
 
     fn twist_ref(&self, nv: usize) -> [f64; 6] {
         let x = self.reference.as_slice();
-        let t = Self::twist::<0, 0>(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6]);
-        std::array::from_fn(|i| t[i].v)
+        Self::twist(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6])
     }
 
     /// The base's pose and twist residuals' `(g, h)`-weighted derivatives
-    /// into `d`, with Hessians when `H9 = 9` (`H9 = 0`: Gauss–Newton); with
-    /// `curvature_only`, the residual curvature alone.
-    fn add_base<const H6: usize, const H9: usize>(
+    /// into `d`, with Hessians when `P6`, `P9` are the jets' triangles
+    /// (21, 45; `0, 0`: Gauss–Newton); with `curvature_only`, the residual
+    /// curvature alone.
+    fn add_base<const P6: usize, const P9: usize>(
         &self,
         x: &[f64],
         (g, h): (&[f64], &[f64]),
@@ -203,9 +180,9 @@ impl FreeFlyerResidual {
         curvature_only: bool,
     ) {
         let nv = x.len() / 2;
-        let pose = self.pose::<6, H6>(&x[..6]);
+        let pose = self.pose::<Jet<6, P6>>(&x[..6]);
         let pose_idx = [0, 1, 2, 3, 4, 5];
-        let tw = Self::twist::<9, H9>(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6]);
+        let tw = Self::twist::<Jet<9, P9>>(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6]);
         let tw_idx = [3, 4, 5, nv, nv + 1, nv + 2, nv + 3, nv + 4, nv + 5];
         let gn = if curvature_only { 0.0 } else { 1.0 };
         for i in 0..6 {
@@ -219,9 +196,9 @@ impl FreeFlyerResidual {
 /// Adds `g ∇r` and `h ∇r ∇rᵀ + g ∇²r` (the latter when `r` carries its
 /// Hessian) of one jet residual `r` with inputs at state indices `idx`
 /// (`curvature_only`: `g ∇²r` alone).
-fn add_jet<const N: usize, const H: usize>(
+fn add_jet<const N: usize, const P: usize>(
     (g, h): (f64, f64),
-    r: &Jet<N, H>,
+    r: &Jet<N, P>,
     idx: &[usize; N],
     d: &mut CostDerivatives,
     curvature_only: bool,
@@ -236,7 +213,7 @@ fn add_jet<const N: usize, const H: usize>(
             } else {
                 h * r.g[a] * r.g[b]
             };
-            if H > 0 {
+            if P > 0 {
                 hh += g * r.hess(a, b);
             }
             d.lxx[(idx[a], idx[b])] += hh;
@@ -271,12 +248,12 @@ impl Residual for FreeFlyerResidual {
     fn value(&self, node: &NodeData<'_>, r: &mut [f64]) {
         let x = node.x;
         let nv = x.len() / 2;
-        let pose = self.pose::<0, 0>(&x[..6]);
-        let tw = Self::twist::<0, 0>(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6]);
+        let pose = self.pose::<f64>(&x[..6]);
+        let tw = Self::twist::<f64>(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6]);
         let tr = self.twist_ref(nv);
         for i in 0..6 {
-            r[i] = pose[i].v;
-            r[nv + i] = tw[i].v - tr[i];
+            r[i] = pose[i];
+            r[nv + i] = tw[i] - tr[i];
         }
         for i in (6..nv).chain(nv + 6..2 * nv) {
             r[i] = x[i] - self.reference[i];
@@ -285,8 +262,8 @@ impl Residual for FreeFlyerResidual {
     fn jacobians(&self, node: &NodeData<'_>, j: &mut Jacobians<'_>) {
         let x = node.x;
         let nv = x.len() / 2;
-        let pose = self.pose::<6, 0>(&x[..6]);
-        let tw = Self::twist::<9, 0>(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6]);
+        let pose = self.pose::<Dual<6>>(&x[..6]);
+        let tw = Self::twist::<Dual<9>>(&x[3..6], &x[nv..nv + 3], &x[nv + 3..nv + 6]);
         let tw_idx = [3, 4, 5, nv, nv + 1, nv + 2, nv + 3, nv + 4, nv + 5];
         for i in 0..6 {
             for a in 0..6 {
@@ -302,7 +279,7 @@ impl Residual for FreeFlyerResidual {
     }
     fn add_curvature(&self, node: &NodeData<'_>, g: &[f64], d: &mut CostDerivatives) {
         if d.second_order {
-            self.add_base::<6, 9>(node.x, (g, g), d, true);
+            self.add_base::<21, 45>(node.x, (g, g), d, true);
         }
     }
     fn add_diagonal(
@@ -315,7 +292,7 @@ impl Residual for FreeFlyerResidual {
         let x = node.x;
         let nv = x.len() / 2;
         if d.second_order {
-            self.add_base::<6, 9>(x, (g, h), d, false);
+            self.add_base::<21, 45>(x, (g, h), d, false);
         } else {
             self.add_base::<0, 0>(x, (g, h), d, false);
         }
@@ -325,4 +302,74 @@ impl Residual for FreeFlyerResidual {
         }
         true
     }
+}
+
+/// `θ / sin θ` as a function of `c = cos θ` with its first and second
+/// derivatives in `c` (smooth at `c = 1`, where a series is used).
+fn theta_over_sin(c: f64) -> (f64, f64, f64) {
+    let u = 1.0 - c;
+    if u < 1e-5 {
+        (
+            1.0 + u / 3.0 + 2.0 * u * u / 15.0 + 2.0 * u * u * u / 35.0,
+            -(1.0 / 3.0 + 4.0 * u / 15.0 + 6.0 * u * u / 35.0),
+            4.0 / 15.0 + 12.0 * u / 35.0,
+        )
+    } else {
+        let w = 1.0 - c * c;
+        let g = c.clamp(-1.0, 1.0).acos() / w.sqrt();
+        let d1 = (c * g - 1.0) / w;
+        (g, d1, (g + 3.0 * c * d1) / w)
+    }
+}
+
+/// `log₃(R)`: the rotation vector `θ a` of a rotation matrix (row-major),
+/// exact with its derivatives for rotations below π.
+fn log3<S: Real>(r: &[[S; 3]; 3]) -> [S; 3] {
+    let c = (r[0][0] + r[1][1] + r[2][2] - S::c(1.0)).scale(0.5);
+    let g = c.map(theta_over_sin(c.val()));
+    let half = |a: S, b: S| (a - b).scale(0.5);
+    [
+        g * half(r[2][1], r[1][2]),
+        g * half(r[0][2], r[2][0]),
+        g * half(r[1][0], r[0][1]),
+    ]
+}
+
+/// `β(θ²)` of `V⁻¹(ω) = I − ½ ω^ + β ω^²` (the SE(3) logarithm's
+/// translation part), `β = (1 − (θ/2) cot(θ/2)) / θ²`, with its first and
+/// second derivatives in `s = θ²`: its Bernoulli series to `s⁶` below 1 rad, the closed
+/// form above (exact below 2π).
+pub(super) fn beta(s: f64) -> (f64, f64, f64) {
+    if s < 1.0 {
+        // |B_2n| / (2n)!, n = 1..7
+        let k = [
+            1.0 / 12.0,
+            1.0 / 720.0,
+            1.0 / 30240.0,
+            1.0 / 1209600.0,
+            1.0 / 47900160.0,
+            691.0 / (2730.0 * 479001600.0),
+            7.0 / (6.0 * 87178291200.0),
+        ];
+        let (mut f, mut d1, mut d2) = (0.0, 0.0, 0.0);
+        for (n, &c) in k.iter().enumerate().rev() {
+            let n = n as f64;
+            f = f * s + c;
+            if n >= 1.0 {
+                d1 = d1 * s + n * c;
+            }
+            if n >= 2.0 {
+                d2 = d2 * s + n * (n - 1.0) * c;
+            }
+        }
+        return (f, d1, d2);
+    }
+    let t = s.sqrt();
+    let cot = 1.0 / (0.5 * t).tan();
+    let csc2 = 1.0 + cot * cot;
+    let f = 1.0 / s - cot / (2.0 * t);
+    // derivatives in θ, then in s = θ²
+    let f1 = -2.0 / (s * t) + csc2 / (4.0 * t) + cot / (2.0 * s);
+    let f2 = 6.0 / (s * s) - csc2 * cot / (4.0 * t) - csc2 / (2.0 * s) - cot / (s * t);
+    (f, f1 / (2.0 * t), (f2 - f1 / t) / (4.0 * s))
 }

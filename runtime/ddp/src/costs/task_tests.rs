@@ -2,16 +2,20 @@
 //! (jet) derivatives, the free-flyer state regularization against
 //! Pinocchio's `log6` and finite differences, state bounds, typed errors.
 
-use super::jet::{Jet, beta};
+use super::state::beta;
 use super::*;
+use crate::math::jet::{Jet, Real};
 use nalgebra::{DMatrix, DVector};
 
 const NV: usize = 2;
 
+/// A jet with its Hessian over `x = [q; v]`.
+type J4 = Jet<4, 10>;
+
 /// A toy robot with `nv = 2`, one frame and a CoM, as jets over `x = [q;
 /// v]`: `p(q)`, `ṗ = J(q) v`, `c(q)`.
-fn toy(x: &[f64]) -> ([Jet<4>; 3], [Jet<4>; 3], [Jet<4>; 3]) {
-    let j = |i: usize| Jet::<4>::input(x[i], i);
+fn toy(x: &[f64]) -> ([J4; 3], [J4; 3], [J4; 3]) {
+    let j = |i: usize| J4::var(x[i], i);
     let (q0, q1, v0, v1) = (j(0), j(1), j(2), j(3));
     let p = [q0.sin() + q1 * q1, q0.cos() * q1, q0 * q1];
     // ṗ_i = Σ_a ∂p_i/∂q_a v_a, written out

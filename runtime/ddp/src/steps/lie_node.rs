@@ -19,9 +19,9 @@
 //! `Y₉`, `Y₁₅` the Jacobians of Ψ's and N's inputs in `(x, u)`. Everything
 //! is preallocated in [`LieWork`] (nothing allocates per step).
 
-use super::jets::{Dual, Jet9, Real};
 use super::se3::{nu_plus, psi};
 use super::{EulerStep, Integrator};
+use crate::math::jet::{Dual, Jet9, Real};
 use nalgebra::DMatrix;
 
 /// The factors of the last SE(3) step and the scratch of its second order.

@@ -1,8 +1,9 @@
 //! The free-flyer part of [`super::Integrator::SymplecticSe3`]: Crocoddyl's
 //! (Pinocchio's) Lie-group symplectic Euler step written in our Z-Y-X
 //! Euler coordinates, once, over a [`Real`] scalar, so that the value
-//! (`f64`), its first derivatives ([`super::jets::Dual`]) and its second derivatives
-//! ([`super::jets::Jet`]) come from the same operations (the values bit for bit).
+//! (`f64`), its first derivatives ([`crate::math::Dual`]) and its second
+//! derivatives ([`crate::math::Jet`]) come from the same operations (the
+//! values bit for bit).
 //!
 //! The step is `Ψ(θ, ν⁺)` after `ν⁺ = N(θ, ṗ, θ̇, p̈, θ̈)`:
 //!
@@ -12,50 +13,16 @@
 //!   V(h ω⁺) h v⁺`, then the Z-Y-X angles of `R⁺` on the branch nearest the
 //!   current angles, `ṗ⁺ = R⁺ v⁺`, `θ̇⁺ = E(θ⁺)⁻¹ ω⁺`.
 //!
-//! `E(θ)` maps Z-Y-X rates to the base-frame angular velocity,
-//! `ω = Rxᵀ Ryᵀ e_z ṙz + Rxᵀ e_y ṙy + e_x ṙx`.
+//! `R` and `E(θ)` (Z-Y-X rates to the base-frame angular velocity) are
+//! [`crate::math::zyx`]'s.
 
-use super::jets::Real;
+use crate::math::zyx::Zyx;
+use crate::math::{M3, Real, V3, cross, dot, mat_tr_vec, mat_vec};
 use std::f64::consts::PI;
 
 /// `|cos(pitch⁺)|` below which the step refuses (the Z-Y-X rates of
 /// `ω⁺` need `1 / cos(pitch⁺)`).
 pub const EULER_SINGULAR_COS: f64 = 1e-6;
-
-type V3<S> = [S; 3];
-type M3<S> = [[S; 3]; 3];
-
-fn cross<S: Real>(a: &V3<S>, b: &V3<S>) -> V3<S> {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn dot<S: Real>(a: &V3<S>, b: &V3<S>) -> S {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn mat_vec<S: Real>(r: &M3<S>, v: &V3<S>) -> V3<S> {
-    [dot(&r[0], v), dot(&r[1], v), dot(&r[2], v)]
-}
-
-fn mat_tr_vec<S: Real>(r: &M3<S>, v: &V3<S>) -> V3<S> {
-    std::array::from_fn(|j| r[0][j] * v[0] + r[1][j] * v[1] + r[2][j] * v[2])
-}
-
-/// `R = Rz(rz) Ry(ry) Rx(rx)`, row-major.
-fn rotation<S: Real>(t: &V3<S>) -> M3<S> {
-    let (cz, sz) = (t[0].cos(), t[0].sin());
-    let (cy, sy) = (t[1].cos(), t[1].sin());
-    let (cx, sx) = (t[2].cos(), t[2].sin());
-    [
-        [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
-        [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
-        [sy.scale(-1.0), cy * sx, cy * cx],
-    ]
-}
 
 /// `ν⁺ = [v⁺; ω⁺]` of the base from `y = [θ; ṗ; θ̇; p̈; θ̈]` (`θ = (rz, ry,
 /// rx)`, world `ṗ`, `p̈`).
@@ -65,13 +32,12 @@ pub(crate) fn nu_plus<S: Real>(h: f64, y: &[S; 15]) -> [S; 6] {
     let [dz, dy, dx] = [y[6], y[7], y[8]];
     let pdd = [y[9], y[10], y[11]];
     let [az, ay, ax] = [y[12], y[13], y[14]];
-    let r = rotation(&th);
-    let (sy, cy) = (th[1].sin(), th[1].cos());
-    let (sx, cx) = (th[2].sin(), th[2].cos());
+    let angles = Zyx::new(th);
+    let r = angles.rotation();
+    let Zyx { sy, cy, sx, cx, .. } = angles;
     // ω = E θ̇, ω̇ = E θ̈ + Ė θ̇
-    let e = |z: S, y: S, x: S| [x - sy * z, cy * sx * z + cx * y, cy * cx * z - sx * y];
-    let w = e(dz, dy, dx);
-    let ea = e(az, ay, ax);
+    let w = angles.body_rate([dz, dy, dx]);
+    let ea = angles.body_rate([az, ay, ax]);
     let edot = [
         (cy * dz * dy).scale(-1.0),
         w[2] * dx - sy * sx * dz * dy,
@@ -159,7 +125,7 @@ pub(crate) fn psi<S: Real>(h: f64, y: &[S; 9]) -> Result<[S; 12], f64> {
     let th = [y[0], y[1], y[2]];
     let vp = [y[3], y[4], y[5]];
     let wp = [y[6], y[7], y[8]];
-    let r = rotation(&th);
+    let r = Zyx::new(th).rotation();
     let phi = [wp[0].scale(h), wp[1].scale(h), wp[2].scale(h)];
     let s = dot(&phi, &phi);
     let [ca, cb, cc] = exp_coefficients(s.val());
@@ -198,13 +164,7 @@ pub(crate) fn psi<S: Real>(h: f64, y: &[S; 9]) -> Result<[S; 12], f64> {
     let yaw = S::atan2(m(rn[1][0]), m(rn[0][0]), off[0]);
     let pitch = S::atan2(rn[2][0].scale(-1.0), m(cy), off[1]);
     let roll = S::atan2(m(rn[2][1]), m(rn[2][2]), off[2]);
-    // θ̇⁺ = E(θ⁺)⁻¹ ω⁺: ṙz = (sx ω_y + cx ω_z) / cy, ṙy = cx ω_y − sx ω_z,
-    // ṙx = ω_x + sy ṙz
-    let (sp, cp) = (pitch.sin(), pitch.cos());
-    let (sr, cr) = (roll.sin(), roll.cos());
-    let dz = (sr * wp[1] + cr * wp[2]) * cp.recip();
-    let dy = cr * wp[1] - sr * wp[2];
-    let dx = wp[0] + sp * dz;
+    let [dz, dy, dx] = Zyx::tilt(pitch, roll).euler_rates(wp);
     let pd = mat_vec(&rn, &vp);
     Ok([
         dp[0], dp[1], dp[2], yaw, pitch, roll, pd[0], pd[1], pd[2], dz, dy, dx,
@@ -281,7 +241,7 @@ mod tests {
     #[test]
     #[ignore = "timing; run in --release"]
     fn se3_curvature_jets_timing() {
-        use super::super::jets::{Dual, Jet9};
+        use crate::math::jet::{Dual, Jet9};
         use std::hint::black_box;
         let h = 0.02;
         let y: [f64; 15] = std::array::from_fn(|i| 0.3 * (1.7 * i as f64 + 0.4).sin());
@@ -329,7 +289,7 @@ mod tests {
     fn branch_is_nearest_to_the_current_angles() {
         // pitch beyond π/2: the second branch; yaw near 2π: unwrapped
         let cur = [2.0 * PI - 0.1, 2.0, 0.4];
-        let r = rotation(&cur);
+        let r = Zyx::new(cur).rotation();
         let (sign, off) = branch(&r, cur);
         assert_eq!(sign, -1.0);
         let z = [r[1][0] * sign, r[0][0] * sign];
