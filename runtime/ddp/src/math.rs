@@ -10,7 +10,9 @@
 //! * 3-vectors (`[S; 3]`) and row-major 3 × 3 matrices (`[[S; 3]; 3]`):
 //!   [`dot`], [`cross`], [`mat_vec`], [`mat_tr_vec`].
 //!
-//! Plain arrays: nothing allocates.
+//! Plain arrays: nothing allocates. The helpers here and `Zyx`'s methods
+//! are `#[inline(always)]`: left to the inliner, the SE(3) step's
+//! small-jet passes got slower (steps/se3.rs' ignored timing test).
 
 pub mod jet;
 pub mod zyx;
@@ -23,11 +25,13 @@ pub type V3<S> = [S; 3];
 pub type M3<S> = [[S; 3]; 3];
 
 /// `a · b`.
+#[inline(always)]
 pub fn dot<S: Real>(a: &V3<S>, b: &V3<S>) -> S {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// `a × b`.
+#[inline(always)]
 pub fn cross<S: Real>(a: &V3<S>, b: &V3<S>) -> V3<S> {
     [
         a[1] * b[2] - a[2] * b[1],
@@ -37,11 +41,13 @@ pub fn cross<S: Real>(a: &V3<S>, b: &V3<S>) -> V3<S> {
 }
 
 /// `r v`.
+#[inline(always)]
 pub fn mat_vec<S: Real>(r: &M3<S>, v: &V3<S>) -> V3<S> {
     [dot(&r[0], v), dot(&r[1], v), dot(&r[2], v)]
 }
 
 /// `rᵀ v`.
+#[inline(always)]
 pub fn mat_tr_vec<S: Real>(r: &M3<S>, v: &V3<S>) -> V3<S> {
     std::array::from_fn(|j| r[0][j] * v[0] + r[1][j] * v[1] + r[2][j] * v[2])
 }

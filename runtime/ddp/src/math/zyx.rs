@@ -32,6 +32,7 @@ pub struct Zyx<S> {
 
 impl<S: Real> Zyx<S> {
     /// At `[rz, ry, rx]`.
+    #[inline(always)]
     pub fn new([rz, ry, rx]: V3<S>) -> Self {
         Zyx {
             sz: rz.sin(),
@@ -45,6 +46,7 @@ impl<S: Real> Zyx<S> {
 
     /// At pitch `ry` and roll `rx`, yaw 0: all that [`Zyx::body_rate`] and
     /// [`Zyx::euler_rates`] read.
+    #[inline(always)]
     pub fn tilt(ry: S, rx: S) -> Self {
         Zyx {
             sz: S::c(0.0),
@@ -57,6 +59,7 @@ impl<S: Real> Zyx<S> {
     }
 
     /// `R = Rz(rz) Ry(ry) Rx(rx)`, row-major.
+    #[inline(always)]
     pub fn rotation(&self) -> M3<S> {
         let Zyx {
             sz,
@@ -75,6 +78,7 @@ impl<S: Real> Zyx<S> {
 
     /// `ω = E(θ) θ̇` in the body frame from the rates `[ṙz, ṙy, ṙx]`:
     /// `[ṙx − sy ṙz, cy sx ṙz + cx ṙy, cy cx ṙz − sx ṙy]`.
+    #[inline(always)]
     pub fn body_rate(&self, [dz, dy, dx]: V3<S>) -> V3<S> {
         let Zyx { sy, cy, sx, cx, .. } = *self;
         [dx - sy * dz, cy * sx * dz + cx * dy, cy * cx * dz - sx * dy]
@@ -82,6 +86,7 @@ impl<S: Real> Zyx<S> {
 
     /// `θ̇ = E(θ)⁻¹ ω`: `ṙz = (sx ω_y + cx ω_z) / cy`, `ṙy = cx ω_y − sx
     /// ω_z`, `ṙx = ω_x + sy ṙz` (not finite where `cos ry = 0`).
+    #[inline(always)]
     pub fn euler_rates(&self, [wx, wy, wz]: V3<S>) -> V3<S> {
         let Zyx { sy, cy, sx, cx, .. } = *self;
         let dz = (sx * wy + cx * wz) * cy.recip();
