@@ -2,16 +2,20 @@
 //! (jet) derivatives, the free-flyer state regularization against
 //! Pinocchio's `log6` and finite differences, state bounds, typed errors.
 
-use super::jet::{Jet, beta};
+use super::state::beta;
 use super::*;
+use crate::math::jet::{Jet, Real};
 use nalgebra::{DMatrix, DVector};
 
 const NV: usize = 2;
 
+/// A jet with its Hessian over `x = [q; v]`.
+type J4 = Jet<4, 10>;
+
 /// A toy robot with `nv = 2`, one frame and a CoM, as jets over `x = [q;
 /// v]`: `p(q)`, `ṗ = J(q) v`, `c(q)`.
-fn toy(x: &[f64]) -> ([Jet<4>; 3], [Jet<4>; 3], [Jet<4>; 3]) {
-    let j = |i: usize| Jet::<4>::input(x[i], i);
+fn toy(x: &[f64]) -> ([J4; 3], [J4; 3], [J4; 3]) {
+    let j = |i: usize| J4::var(x[i], i);
     let (q0, q1, v0, v1) = (j(0), j(1), j(2), j(3));
     let p = [q0.sin() + q1 * q1, q0.cos() * q1, q0 * q1];
     // ṗ_i = Σ_a ∂p_i/∂q_a v_a, written out
@@ -395,6 +399,39 @@ fn fast_paths_equal_the_dense_path_on_task_and_free_flyer_residuals() {
             &full(&t, &x, second),
             &full(&dense(t.clone()), &x, second),
             "free flyer",
+        );
+    }
+}
+
+/// The free-flyer regularization's derivatives (full second order and
+/// Gauss–Newton) per node.
+/// `cargo test -p rbdgen-ddp --release -- --ignored free_flyer_timing --nocapture`
+#[test]
+#[ignore = "timing; run in --release"]
+fn free_flyer_timing() {
+    use std::hint::black_box;
+    let x: Vec<f64> = Q.iter().chain(&QD).copied().collect();
+    let xr: Vec<f64> = QR.iter().chain(&QDR).copied().collect();
+    let w: Vec<f64> = (0..16).map(|i| 1.0 + i as f64).collect();
+    let t = FreeFlyerStateReg::new(&xr, &w).term();
+    let kin = kinematics_or_empty(&x);
+    for second in [true, false] {
+        let mut d = CostDerivatives::with_frames(16, 0, 0, kin.frames());
+        d.second_order = second;
+        let reps = 20_000;
+        let mut times = Vec::new();
+        for _ in 0..7 {
+            let start = std::time::Instant::now();
+            for _ in 0..reps {
+                t.add_derivatives(&node(black_box(&x), &kin, 0), &mut d);
+            }
+            black_box(&d);
+            times.push(start.elapsed().as_secs_f64() / reps as f64 * 1e6);
+        }
+        times.sort_by(f64::total_cmp);
+        println!(
+            "free-flyer derivatives (second order {second}): median {:.3} µs, min {:.3} µs",
+            times[3], times[0]
         );
     }
 }
