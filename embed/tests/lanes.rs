@@ -16,8 +16,8 @@ use rbdgen_codegen::{GenericRobot, load};
 use rbdgen_embed_example::{planar_lanes4, planar_lanes8};
 use rbdgen_runtime::util::SplitMix64 as Rng;
 use rbdgen_runtime::{
-    ContactIdJacobians, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs, MrneacDerivatives,
-    MrneacGrad, MrneacHess, ResidualDerivatives, RneaDerivatives, Robot,
+    ContactIdJacobians, ImpactArgs, ImpactHess, ImpactJacobians, MrneacArgs, MrneacGrad,
+    MrneacHess, ResidualDerivatives, Robot,
 };
 use std::path::PathBuf;
 
