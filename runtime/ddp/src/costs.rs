@@ -352,6 +352,14 @@ pub trait Cost: Debug + Send + Sync {
     fn violation(&self, _node: &NodeData<'_>) -> f64 {
         0.0
     }
+    /// Whether the term enforces a constraint, i.e. [`Cost::violation`]
+    /// can be non-zero (bounds, barriers); default false. The solver
+    /// evaluates the violations (and the kinematics they read) only at
+    /// nodes with such a term, so a term overriding `violation` must say
+    /// true here.
+    fn constrains(&self) -> bool {
+        false
+    }
     /// Checks the term fits where it is charged (sizes, frames, contacts,
     /// knots); called once when the problem is built.
     fn check(&self, dims: &NodeDims<'_>) -> Result<(), CostError>;

@@ -68,6 +68,9 @@ impl Activation for RelaxedBarrier {
     fn violation(&self, r: &[f64]) -> f64 {
         r.iter().fold(0.0, |v: f64, &z| v.max(-z))
     }
+    fn constrains(&self) -> bool {
+        true
+    }
 }
 
 /// Bounds `lower_i ≤ r_i ≤ upper_i` as a relaxed barrier on each side:
@@ -125,6 +128,9 @@ impl Activation for RelaxedBounds {
             .enumerate()
             .map(|(i, ri)| (ri - self.upper[i]).max(self.lower[i] - ri).max(0.0))
             .fold(0.0, f64::max)
+    }
+    fn constrains(&self) -> bool {
+        true
     }
 }
 

@@ -121,6 +121,9 @@ impl Activation for QuadraticBarrier {
             .map(|(i, &ri)| (lo[i] - ri).max(ri - hi[i]).max(0.0))
             .fold(0.0, f64::max)
     }
+    fn constrains(&self) -> bool {
+        true
+    }
 }
 
 /// The facet rows `A λ` of Crocoddyl's linearized friction cone

@@ -95,12 +95,12 @@ pub trait Activation: Debug + Send + Sync {
     fn hessian(&self) -> HessianKind {
         HessianKind::Diagonal
     }
-    /// `a(r)`.
     /// The bounds `(lower, upper)` per entry the activation keeps the
     /// residual within (two-sided barriers; `None` for others), for reports.
     fn bounds(&self) -> Option<(&[f64], &[f64])> {
         None
     }
+    /// `a(r)`.
     fn value(&self, r: &[f64]) -> f64;
     /// `a'(r)` into `g` and `a''(r)` into `h` (`n` or `n²` entries, per
     /// [`Activation::hessian`]).
@@ -109,6 +109,11 @@ pub trait Activation: Debug + Send + Sync {
     /// when satisfied; plain costs 0).
     fn violation(&self, _r: &[f64]) -> f64 {
         0.0
+    }
+    /// Whether [`Activation::violation`] can be non-zero (bounds,
+    /// barriers); default false (see [`crate::Cost::constrains`]).
+    fn constrains(&self) -> bool {
+        false
     }
 }
 
@@ -441,6 +446,9 @@ impl<R: Residual, A: Activation> Cost for CostTerm<R, A> {
         let mut b = self.work.lock();
         self.residual_into(node, &mut b, false);
         self.activation.violation(&b.r)
+    }
+    fn constrains(&self) -> bool {
+        self.activation.constrains()
     }
     fn friction(&self) -> Option<f64> {
         self.residual.friction()

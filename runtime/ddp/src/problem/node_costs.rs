@@ -5,7 +5,7 @@
 //! task residuals' curvature through one contracted `TaskSpace::task_hess`
 //! per node (full second-order modes only).
 
-use super::{NodeKind, PhaseInfo, ShootingProblem};
+use super::{NodeKind, PhaseTerm, ShootingProblem};
 use crate::costs::{Cost, CostDerivatives, NodeData, NodeKinematics, Where};
 use nalgebra::{DMatrix, DVector};
 use rbdgen_runtime::{ContactSubset, ResidualDerivatives, TaskKinematics, TaskWeights};
@@ -40,36 +40,52 @@ impl TaskWork {
     }
 }
 
-/// Fills `kin` at `x` if a term charged `at` in `p` reads it; false if no
-/// term is charged there.
-fn prepare<R: ResidualDerivatives>(
-    p: &PhaseInfo,
-    at: Where,
-    robot: &mut ContactSubset<R>,
-    kin: &mut NodeKinematics,
-    x: &[f64],
-) -> bool {
+/// Which of a node's terms a walk visits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Terms {
+    /// Every term (values, derivatives).
+    All,
+    /// Only the terms that can be violated ([`Cost::constrains`]): the
+    /// violations skip the others, and the kinematics unless one of them
+    /// reads it.
+    Constraints,
+}
+
+impl Terms {
+    fn visits(self, t: &PhaseTerm, at: Where) -> bool {
+        t.at == at && (self == Terms::All || t.cost.constrains())
+    }
+}
+
+/// Runs `kinematics` once if a term of `terms` charged `at` that `which`
+/// visits reads the kinematics; false if `which` visits no term there.
+fn prepare(terms: &[PhaseTerm], at: Where, which: Terms, kinematics: impl FnOnce()) -> bool {
     let (mut any, mut need) = (false, false);
-    for t in p.terms.iter().filter(|t| t.at == at) {
+    for t in terms.iter().filter(|t| which.visits(t, at)) {
         any = true;
         need |= t.cost.reads().kinematics;
     }
     if need {
-        let (q, v) = x.split_at(kin.nv());
-        robot.inner_mut().task_kinematics(
-            q,
-            v,
-            TaskKinematics {
-                pos: &mut kin.pos,
-                vel: &mut kin.vel,
-                com: &mut kin.com,
-                pos_dq: kin.pos_dq.as_view_mut(),
-                vel_dq: kin.vel_dq.as_view_mut(),
-                com_dq: kin.com_dq.as_view_mut(),
-            },
-        );
+        kinematics();
     }
     any
+}
+
+/// Fills `kin` at `x` by the robot's `task_kinematics`.
+fn fill<R: ResidualDerivatives>(robot: &mut ContactSubset<R>, kin: &mut NodeKinematics, x: &[f64]) {
+    let (q, v) = x.split_at(kin.nv());
+    robot.inner_mut().task_kinematics(
+        q,
+        v,
+        TaskKinematics {
+            pos: &mut kin.pos,
+            vel: &mut kin.vel,
+            com: &mut kin.com,
+            pos_dq: kin.pos_dq.as_view_mut(),
+            vel_dq: kin.vel_dq.as_view_mut(),
+            com_dq: kin.com_dq.as_view_mut(),
+        },
+    );
 }
 
 impl<R: ResidualDerivatives> ShootingProblem<R> {
@@ -78,33 +94,39 @@ impl<R: ResidualDerivatives> ShootingProblem<R> {
     pub(crate) fn charged_value(&mut self, c: Charge, x: &[f64], u: &[f64], l: &[f64]) -> f64 {
         // -0.0: the neutral element `Iterator::sum` starts from
         let mut sum = -0.0;
-        self.each_charged(c, (x, u, l), |t, node| sum += t.value(node));
+        self.each_charged(c, Terms::All, (x, u, l), |t, node| sum += t.value(node));
         sum
     }
 
-    /// The largest violation of the terms `c` charges at `(x, u, λ)`.
+    /// The largest violation of the terms `c` charges at `(x, u, λ)`: only
+    /// the terms that constrain are evaluated (the others' violation is 0),
+    /// and the kinematics only if one of them reads it.
     pub(crate) fn charged_violation(&mut self, c: Charge, x: &[f64], u: &[f64], l: &[f64]) -> f64 {
         let mut worst: f64 = 0.0;
-        self.each_charged(c, (x, u, l), |t, node| worst = worst.max(t.violation(node)));
+        let each = |t: &dyn Cost, node: &NodeData<'_>| worst = worst.max(t.violation(node));
+        self.each_charged(c, Terms::Constraints, (x, u, l), each);
         worst
     }
 
-    /// Calls `f` on every term `c` charges, in list order, with the node's
-    /// data at `(x, u, λ)` (the kinematics filled once if a term reads them).
+    /// Calls `f` on every term `c` charges that `which` visits, in list
+    /// order, with the node's data at `(x, u, λ)` (the kinematics filled
+    /// once if one of those terms reads them).
     fn each_charged(
         &mut self,
         c: Charge,
+        which: Terms,
         (x, u, l): (&[f64], &[f64], &[f64]),
         mut f: impl FnMut(&dyn Cost, &NodeData<'_>),
     ) {
         let (at, phase, knot) = c;
         let p = &self.phases[phase];
         let kin = &mut self.task.kin;
-        if !prepare(p, at, &mut self.modes[p.mode], kin, x) {
+        let robot = &mut self.modes[p.mode];
+        if !prepare(&p.terms, at, which, || fill(robot, kin, x)) {
             return;
         }
         let node = node_data(x, u, l, kin, knot);
-        for t in p.terms.iter().filter(|t| t.at == at) {
+        for t in p.terms.iter().filter(|t| which.visits(t, at)) {
             f(&*t.cost, &node);
         }
     }
@@ -123,7 +145,7 @@ impl<R: ResidualDerivatives> ShootingProblem<R> {
         let p = &self.phases[phase];
         let robot = &mut self.modes[p.mode];
         let t = &mut self.task;
-        if !prepare(p, at, robot, &mut t.kin, x) {
+        if !prepare(&p.terms, at, Terms::All, || fill(robot, &mut t.kin, x)) {
             return;
         }
         let second_order = second_order && self.cost_curvature;
@@ -217,5 +239,78 @@ impl<R> ShootingProblem<R> {
             NodeKind::Running { phase } => (Where::Running, phase, self.knot_of[k]),
             NodeKind::Impact { phase } => (Where::Impact, phase, 0),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::costs::{
+        IntoCost, Quadratic, QuadraticBarrier, Reference, RelaxedBarrier, Selector, TaskQuantity,
+        TaskTerm, TorqueLimits,
+    };
+
+    fn term(at: Where, cost: impl IntoCost) -> PhaseTerm {
+        PhaseTerm {
+            at,
+            cost: cost.into_cost(),
+        }
+    }
+
+    /// How often `prepare` evaluates the kinematics, and whether it visits
+    /// a term.
+    fn walk(terms: &[PhaseTerm], at: Where, which: Terms) -> (usize, bool) {
+        let mut calls = 0;
+        let any = prepare(terms, at, which, || calls += 1);
+        (calls, any)
+    }
+
+    #[test]
+    fn violations_skip_the_kinematics_no_constraint_reads() {
+        let barrier = RelaxedBarrier {
+            weight: 1.0,
+            delta: 0.1,
+        };
+        let track = || TaskTerm::new(TaskQuantity::CoM, Reference::Fixed([0.0; 3]), 1.0);
+        let reg = Quadratic::new(Selector::Control, &[0.0; 2], &[1.0; 2]);
+        let terms = vec![
+            term(Where::Running, track()),
+            term(Where::Running, reg),
+            term(Where::Running, TorqueLimits::symmetric(2, 1.0, barrier)),
+            term(Where::End, track()),
+        ];
+        // values and derivatives read the CoM once; the violations visit
+        // the torque limits alone, which read no kinematics
+        assert_eq!(walk(&terms, Where::Running, Terms::All), (1, true));
+        assert_eq!(walk(&terms, Where::Running, Terms::Constraints), (0, true));
+        // an end node with a tracking term only: no violation to evaluate
+        assert_eq!(walk(&terms, Where::End, Terms::All), (1, true));
+        assert_eq!(walk(&terms, Where::End, Terms::Constraints), (0, false));
+        assert_eq!(walk(&terms, Where::Impact, Terms::All), (0, false));
+        // a bound on a task quantity still reads the kinematics once
+        let bounded = TaskTerm {
+            quantity: TaskQuantity::CoM,
+            reference: Reference::Fixed([0.0; 3]),
+            activation: QuadraticBarrier::new(&[-1.0; 3], &[1.0; 3], &[1.0; 3]).unwrap(),
+        };
+        let terms = vec![term(Where::Running, track()), term(Where::Running, bounded)];
+        assert_eq!(walk(&terms, Where::Running, Terms::Constraints), (1, true));
+    }
+
+    #[test]
+    fn only_bounds_and_barriers_constrain() {
+        let barrier = RelaxedBarrier {
+            weight: 1.0,
+            delta: 0.1,
+        };
+        let reg = Quadratic::new(Selector::Control, &[0.0; 2], &[1.0; 2]);
+        assert!(!reg.into_cost().constrains());
+        let track = TaskTerm::new(TaskQuantity::CoM, Reference::Fixed([0.0; 3]), 1.0);
+        assert!(!track.into_cost().constrains());
+        assert!(
+            TorqueLimits::symmetric(2, 1.0, barrier)
+                .into_cost()
+                .constrains()
+        );
     }
 }
