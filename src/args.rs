@@ -1,7 +1,7 @@
 //! The `rbdgen` command line's arguments (clap): the subcommands and their
 //! options, every enumerated option a `ValueEnum` so `--help` lists it.
 
-use crate::ddp::choice::{GaitChoice, ModeChoice, ScheduleChoice, ShootingChoice};
+use crate::ddp::command::{BenchDdpArgs, DdpArgs};
 use clap::{Parser, Subcommand, ValueEnum};
 use rbdgen_codegen::{FunctionSet, MimicPolicy};
 use rbdgen_runtime::RootKind;
@@ -74,23 +74,49 @@ pub(crate) struct ModelArgs {
     pub(crate) mimic: Option<MimicArg>,
 }
 
+/// The model options of `info` and `eval`, which take either a URDF or a
+/// shipped robot (`--robot`, declared by each command beside this group).
+#[derive(clap::Args)]
+pub(crate) struct ModelOrRobot {
+    /// The URDF file (its sidecar NAME.toml beside it is used if present).
+    #[arg(required_unless_present = "robot", conflicts_with = "robot")]
+    urdf: Option<PathBuf>,
+    /// Root joint kind, overriding the sidecar's.
+    #[arg(long, value_enum, conflicts_with = "robot")]
+    root: Option<RootArg>,
+    /// Sidecar file to use instead of the one beside the URDF.
+    #[arg(long, conflicts_with = "robot")]
+    sidecar: Option<PathBuf>,
+    /// `<mimic>` joints: `reject` (default), `independent` or `coupled`.
+    #[arg(long, value_enum, conflicts_with = "robot")]
+    mimic: Option<MimicArg>,
+}
+
+impl ModelOrRobot {
+    /// The URDF's options, `None` when a robot was named instead.
+    pub(crate) fn model(self) -> Option<ModelArgs> {
+        let ModelOrRobot {
+            urdf,
+            root,
+            sidecar,
+            mimic,
+        } = self;
+        urdf.map(|urdf| ModelArgs {
+            urdf,
+            root,
+            sidecar,
+            mimic,
+        })
+    }
+}
+
 #[derive(Subcommand)]
 pub(crate) enum Command {
     /// What a user checks first: bodies, coordinates, masses, contacts (of
     /// a URDF, or of a robot shipped in models/ with --robot).
     Info {
-        /// The URDF file (its sidecar NAME.toml beside it is used if present).
-        #[arg(required_unless_present = "robot", conflicts_with = "robot")]
-        urdf: Option<PathBuf>,
-        /// Root joint kind, overriding the sidecar's.
-        #[arg(long, value_enum, conflicts_with = "robot")]
-        root: Option<RootArg>,
-        /// Sidecar file to use instead of the one beside the URDF.
-        #[arg(long, conflicts_with = "robot")]
-        sidecar: Option<PathBuf>,
-        /// `<mimic>` joints: `reject` (default), `independent` or `coupled`.
-        #[arg(long, value_enum, conflicts_with = "robot")]
-        mimic: Option<MimicArg>,
+        #[command(flatten)]
+        model: ModelOrRobot,
         /// A robot compiled from models/ (e.g. anymal) instead of a URDF.
         #[arg(long)]
         robot: Option<String>,
@@ -102,18 +128,8 @@ pub(crate) enum Command {
     /// forward contact dynamics and the impact map at a state, with their
     /// first and (contracted) second derivatives; prints one JSON object.
     Eval {
-        /// The URDF file (its sidecar NAME.toml beside it is used if present).
-        #[arg(required_unless_present = "robot", conflicts_with = "robot")]
-        urdf: Option<PathBuf>,
-        /// Root joint kind, overriding the sidecar's.
-        #[arg(long, value_enum, conflicts_with = "robot")]
-        root: Option<RootArg>,
-        /// Sidecar file to use instead of the one beside the URDF.
-        #[arg(long, conflicts_with = "robot")]
-        sidecar: Option<PathBuf>,
-        /// `<mimic>` joints: `reject` (default), `independent` or `coupled`.
-        #[arg(long, value_enum, conflicts_with = "robot")]
-        mimic: Option<MimicArg>,
+        #[command(flatten)]
+        model: ModelOrRobot,
         /// Evaluate with the generated robot NAME compiled from models/
         /// instead of the generic backend (its contacts are the sidecar's;
         /// the input's contacts must name a subset).
@@ -186,105 +202,10 @@ pub(crate) enum Command {
     /// Cheetah's, Crocoddyl's ANYmal gaits) or a gait file on a robot of
     /// models/ (--robot --gait); prints the iteration table, writes the
     /// trajectory (JSON, CSV), PNG figures and player.html into --out.
-    Ddp {
-        /// The problem: planar (the planar quadruped's bound, the seed
-        /// paper's Fig. 3), cheetah (the Mini Cheetah's 3D bound) or
-        /// cheetah-crocoddyl (Crocoddyl's bounding phases on the Mini
-        /// Cheetah), anymal-bounding, anymal-walking, anymal-jumping
-        /// (Crocoddyl's own ANYmal problems, from its warm start).
-        #[arg(long, value_enum, default_value_t = GaitChoice::Planar)]
-        problem: GaitChoice,
-        /// A robot of models/ to optimize with --gait (instead of --problem).
-        #[arg(long, requires = "gait", conflicts_with = "problem")]
-        robot: Option<String>,
-        /// A gait file (docs/gait-file.md, examples/gaits/) for --robot; its
-        /// solver options apply unless given here.
-        #[arg(long, value_name = "GAIT.toml", requires = "robot")]
-        gait: Option<PathBuf>,
-        /// Second-order dynamics information: mrneac (the paper), tensor
-        /// (the baseline) or none (iLQR) [default: mrneac].
-        #[arg(long, value_enum)]
-        mode: Option<ModeChoice>,
-        /// Iterations per augmented-Lagrangian inner solve. Given, it wins;
-        /// else a gait file's solver.max_iterations; else 200.
-        #[arg(long)]
-        max_iterations: Option<usize>,
-        /// single (rollouts) or multiple (FDDP: node states with gaps; the
-        /// planar bound then starts from x0 at every node) [default: single].
-        #[arg(long, value_enum)]
-        shooting: Option<ShootingChoice>,
-        /// Regularization schedule: tassa (a rate that remembers) or fixed
-        /// (the authors' x4 / /20, the schedule before issue 11) [default: tassa].
-        #[arg(long, value_enum)]
-        schedule: Option<ScheduleChoice>,
-        /// Output directory (default: results/planar_bounding,
-        /// results/cheetah_bounding or results/cheetah_crocoddyl; with
-        /// --gait, results/<the gait file's stem>).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// No per-iteration table.
-        #[arg(long)]
-        quiet: bool,
-        /// Also write the trajectory in Pinocchio's (Crocoddyl's)
-        /// convention: free-flyer q (x y z qx qy qz qw, joints), base-frame
-        /// twist, u in Pinocchio's joint order (refused for a planar root).
-        #[arg(long, value_name = "FILE.json")]
-        export_pinocchio: Option<PathBuf>,
-    },
+    Ddp(DdpArgs),
     /// The seed paper's Fig. 3 protocol: a nominal bound, then K noisy
     /// initial trajectories, a fixed number of iterations each, per mode.
-    BenchDdp {
-        /// planar: the Fig. 3 noise protocol; cheetah-crocoddyl or cheetah:
-        /// the Mini Cheetah's cold solve and one iteration's parts per mode.
-        #[arg(long, value_enum, default_value_t = GaitChoice::Planar)]
-        problem: GaitChoice,
-        /// A Crocoddyl anchor's results (`bench_bounding.py --json`) to
-        /// compare with (Mini Cheetah problems).
-        #[arg(long)]
-        anchor: Option<PathBuf>,
-        /// Repetitions of each timed part (Mini Cheetah problems).
-        #[arg(long, default_value_t = 30)]
-        reps: usize,
-        /// Noise realizations K.
-        #[arg(long, default_value_t = 50)]
-        runs: usize,
-        /// Iterations per run.
-        #[arg(long, default_value_t = 50)]
-        iterations: usize,
-        /// Seed of the first realization.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Wiener-noise scale on the controls (N m per sqrt(s)).
-        #[arg(long, default_value_t = 10.0)]
-        u_noise: f64,
-        /// Wiener-noise scale on the states (per sqrt(s)).
-        #[arg(long, default_value_t = 0.05)]
-        x_noise: f64,
-        /// Shooting of the noisy runs (planar): single or multiple.
-        #[arg(long, value_enum, default_value_t = ShootingChoice::Single)]
-        shooting: ShootingChoice,
-        /// Regularization schedule: tassa (a rate that remembers) or fixed
-        /// (the authors' x4 / /20, the schedule before issue 11).
-        #[arg(long, value_enum, default_value_t = ScheduleChoice::Tassa)]
-        schedule: ScheduleChoice,
-        /// Modes (comma-separated).
-        #[arg(
-            long,
-            value_enum,
-            value_delimiter = ',',
-            default_value = "mrneac,tensor,none"
-        )]
-        modes: Vec<ModeChoice>,
-        /// ANYmal problems: run Crocoddyl's noise protocol at these Wiener
-        /// scales (N m / sqrt(s), comma-separated; `--runs` realizations,
-        /// at most `--iterations` each) instead of the cold solves.
-        #[arg(long, value_delimiter = ',', num_args = 1..=16)]
-        noise_sigmas: Vec<f64>,
-        /// Output directory (default: results/bench_ddp, or
-        /// results/bench_cheetah for the Mini Cheetah problems).
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
+    BenchDdp(BenchDdpArgs),
     /// Writes the n-link pinned pendubot (URDF + sidecar) into a directory.
     Pendubot {
         /// Number of links (2 to 1000).
@@ -327,5 +248,18 @@ impl From<LanesChoice> for rbdgen_codegen::LaneWidth {
             LanesChoice::Eight => rbdgen_codegen::LaneWidth::Eight,
             LanesChoice::Auto => rbdgen_codegen::LaneWidth::Auto,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+    use clap::CommandFactory;
+
+    /// clap's own consistency checks of every subcommand (ids named by
+    /// `requires` / `conflicts_with` exist, no two args share a name).
+    #[test]
+    fn the_command_line_is_consistent() {
+        Cli::command().debug_assert();
     }
 }

@@ -22,50 +22,25 @@ mod info;
 mod info_json;
 mod player;
 
-use args::{Cli, Command, ModelArgs};
+use args::{Cli, Command};
 use clap::Parser;
 use cli::{CliError, note};
-use ddp::choice::Variant;
-use ddp::command::{BenchDdpArgs, DdpArgs, DdpError};
+use ddp::command::DdpError;
 use rbdgen::{bench, eval, finite, pinocchio_export, robots};
 use std::process::ExitCode;
 
 /// Runs the parsed command.
 fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
-        Command::Info {
-            urdf,
-            root,
-            sidecar,
-            mimic,
-            robot,
-            json,
-        } => {
-            let model = urdf.map(|urdf| ModelArgs {
-                urdf,
-                root,
-                sidecar,
-                mimic,
-            });
-            commands::info(model, robot.as_deref(), json)
+        Command::Info { model, robot, json } => {
+            commands::info(model.model(), robot.as_deref(), json)
         }
         Command::Eval {
-            urdf,
-            root,
-            sidecar,
-            mimic,
+            model,
             robot,
             input,
             pretty,
-        } => {
-            let model = urdf.map(|urdf| ModelArgs {
-                urdf,
-                root,
-                sidecar,
-                mimic,
-            });
-            commands::eval(model, robot.as_deref(), &input, pretty)
-        }
+        } => commands::eval(model.model(), robot.as_deref(), &input, pretty),
         Command::Gen {
             model,
             out,
@@ -79,66 +54,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
             samples,
             sample_ms,
         } => commands::bench(&robot, json, &function, samples, sample_ms),
-        Command::Ddp {
-            problem,
-            robot,
-            gait,
-            mode,
-            max_iterations,
-            out,
-            quiet,
-            shooting,
-            schedule,
-            export_pinocchio,
-        } => {
-            let a = DdpArgs {
-                problem,
-                robot,
-                gait,
-                mode,
-                max_iterations,
-                out,
-                quiet,
-                shooting,
-                schedule,
-                export: export_pinocchio,
-            };
-            ddp::command::ddp(a).map_err(|e| match e {
-                DdpError::Gait(e) => CliError::Gait(e),
-                DdpError::Cli(e) => CliError::Ddp(e),
-            })
-        }
-        Command::BenchDdp {
-            problem,
-            anchor,
-            reps,
-            runs,
-            iterations,
-            seed,
-            u_noise,
-            x_noise,
-            modes,
-            out,
-            shooting,
-            schedule,
-            noise_sigmas,
-        } => {
-            let a = BenchDdpArgs {
-                problem,
-                anchor,
-                reps,
-                runs,
-                iterations,
-                seed,
-                u_noise,
-                x_noise,
-                modes: modes.into_iter().map(Into::into).collect(),
-                out,
-                variant: Variant { shooting, schedule },
-                noise_sigmas,
-            };
-            Ok(ddp::command::bench_ddp(a)?)
-        }
+        Command::Ddp(a) => ddp::command::ddp(a).map_err(|e| match e {
+            DdpError::Gait(e) => CliError::Gait(e),
+            DdpError::Cli(e) => CliError::Ddp(e),
+        }),
+        Command::BenchDdp(a) => Ok(ddp::command::bench_ddp(a)?),
         Command::Pendubot { n, out_dir } => commands::pendubot(n as usize, &out_dir),
     }
 }

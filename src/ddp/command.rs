@@ -10,29 +10,52 @@ use crate::ddp::io::DdpCliError;
 use rbdgen_ddp::SecondOrder;
 use std::path::{Path, PathBuf};
 
-/// The options of `rbdgen ddp`.
-#[derive(Clone, Debug)]
+/// The options of `rbdgen ddp` (clap: each declared here, once).
+#[derive(Clone, Debug, clap::Args)]
 pub struct DdpArgs {
-    /// `--problem`.
+    /// The problem: planar (the planar quadruped's bound, the seed
+    /// paper's Fig. 3), cheetah (the Mini Cheetah's 3D bound) or
+    /// cheetah-crocoddyl (Crocoddyl's bounding phases on the Mini
+    /// Cheetah), anymal-bounding, anymal-walking, anymal-jumping
+    /// (Crocoddyl's own ANYmal problems, from its warm start).
+    #[arg(long, value_enum, default_value_t = GaitChoice::Planar)]
     pub problem: GaitChoice,
-    /// `--robot` (with `--gait`).
+    /// A robot of models/ to optimize with --gait (instead of --problem).
+    #[arg(long, requires = "gait", conflicts_with = "problem")]
     pub robot: Option<String>,
-    /// `--gait`.
+    /// A gait file (docs/gait-file.md, examples/gaits/) for --robot; its
+    /// solver options apply unless given here.
+    #[arg(long, value_name = "GAIT.toml", requires = "robot")]
     pub gait: Option<PathBuf>,
-    /// `--mode`.
+    /// Second-order dynamics information: mrneac (the paper), tensor
+    /// (the baseline) or none (iLQR) [default: mrneac].
+    #[arg(long, value_enum)]
     pub mode: Option<ModeChoice>,
-    /// `--max-iterations`.
+    /// Iterations per augmented-Lagrangian inner solve. Given, it wins;
+    /// else a gait file's solver.max_iterations; else 200.
+    #[arg(long)]
     pub max_iterations: Option<usize>,
-    /// `--out`.
-    pub out: Option<PathBuf>,
-    /// `--quiet`.
-    pub quiet: bool,
-    /// `--shooting`.
+    /// single (rollouts) or multiple (FDDP: node states with gaps; the
+    /// planar bound then starts from x0 at every node) [default: single].
+    #[arg(long, value_enum)]
     pub shooting: Option<ShootingChoice>,
-    /// `--schedule`.
+    /// Regularization schedule: tassa (a rate that remembers) or fixed
+    /// (the authors' x4 / /20, the schedule before issue 11) [default: tassa].
+    #[arg(long, value_enum)]
     pub schedule: Option<ScheduleChoice>,
-    /// `--export-pinocchio`.
-    pub export: Option<PathBuf>,
+    /// Output directory (default: results/planar_bounding,
+    /// results/cheetah_bounding or results/cheetah_crocoddyl; with
+    /// --gait, results/<the gait file's stem>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// No per-iteration table.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Also write the trajectory in Pinocchio's (Crocoddyl's)
+    /// convention: free-flyer q (x y z qx qy qz qw, joints), base-frame
+    /// twist, u in Pinocchio's joint order (refused for a planar root).
+    #[arg(long, value_name = "FILE.json")]
+    pub export_pinocchio: Option<PathBuf>,
 }
 
 /// Why `rbdgen ddp` failed: a gait file's run or a built-in problem's.
@@ -60,7 +83,7 @@ pub fn ddp(a: DdpArgs) -> Result<(), DdpError> {
             schedule: a.schedule,
             out: a.out,
             quiet: a.quiet,
-            export: a.export.as_deref(),
+            export: a.export_pinocchio.as_deref(),
         };
         return Ok(crate::ddp::gait::run(&run)?);
     }
@@ -77,42 +100,73 @@ pub fn ddp(a: DdpArgs) -> Result<(), DdpError> {
         &out,
         a.quiet,
         variant,
-        a.export.as_deref(),
+        a.export_pinocchio.as_deref(),
     )?)
 }
 
-/// The options of `rbdgen bench-ddp`.
-#[derive(Clone, Debug)]
+/// The options of `rbdgen bench-ddp` (clap: each declared here, once).
+#[derive(Clone, Debug, clap::Args)]
 pub struct BenchDdpArgs {
-    /// `--problem`.
+    /// planar: the Fig. 3 noise protocol; cheetah-crocoddyl or cheetah:
+    /// the Mini Cheetah's cold solve and one iteration's parts per mode.
+    #[arg(long, value_enum, default_value_t = GaitChoice::Planar)]
     pub problem: GaitChoice,
-    /// `--anchor`.
+    /// A Crocoddyl anchor's results (`bench_bounding.py --json`) to
+    /// compare with (Mini Cheetah problems).
+    #[arg(long)]
     pub anchor: Option<PathBuf>,
-    /// `--reps`.
+    /// Repetitions of each timed part (Mini Cheetah problems).
+    #[arg(long, default_value_t = 30)]
     pub reps: usize,
-    /// `--runs`.
+    /// Noise realizations K.
+    #[arg(long, default_value_t = 50)]
     pub runs: usize,
-    /// `--iterations`.
+    /// Iterations per run.
+    #[arg(long, default_value_t = 50)]
     pub iterations: usize,
-    /// `--seed`.
+    /// Seed of the first realization.
+    #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// `--u-noise`.
+    /// Wiener-noise scale on the controls (N m per sqrt(s)).
+    #[arg(long, default_value_t = 10.0)]
     pub u_noise: f64,
-    /// `--x-noise`.
+    /// Wiener-noise scale on the states (per sqrt(s)).
+    #[arg(long, default_value_t = 0.05)]
     pub x_noise: f64,
-    /// `--modes`.
-    pub modes: Vec<SecondOrder>,
-    /// `--out`.
-    pub out: Option<PathBuf>,
-    /// `--shooting`, `--schedule`.
-    pub variant: Variant,
-    /// `--noise-sigmas`.
+    /// Shooting of the noisy runs (planar): single or multiple.
+    #[arg(long, value_enum, default_value_t = ShootingChoice::Single)]
+    pub shooting: ShootingChoice,
+    /// Regularization schedule: tassa (a rate that remembers) or fixed
+    /// (the authors' x4 / /20, the schedule before issue 11).
+    #[arg(long, value_enum, default_value_t = ScheduleChoice::Tassa)]
+    pub schedule: ScheduleChoice,
+    /// Modes (comma-separated).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "mrneac,tensor,none"
+    )]
+    pub modes: Vec<ModeChoice>,
+    /// ANYmal problems: run Crocoddyl's noise protocol at these Wiener
+    /// scales (N m / sqrt(s), comma-separated; `--runs` realizations,
+    /// at most `--iterations` each) instead of the cold solves.
+    #[arg(long, value_delimiter = ',', num_args = 1..=16)]
     pub noise_sigmas: Vec<f64>,
+    /// Output directory (default: results/bench_ddp, or
+    /// results/bench_cheetah for the Mini Cheetah problems).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// `rbdgen bench-ddp`: the Fig. 3 protocol (planar), the Mini Cheetah's
 /// timings, or ANYmal's cold solves or noise protocol.
 pub fn bench_ddp(a: BenchDdpArgs) -> Result<(), DdpCliError> {
+    let modes: Vec<SecondOrder> = a.modes.iter().map(|&m| m.into()).collect();
+    let variant = Variant {
+        shooting: a.shooting,
+        schedule: a.schedule,
+    };
     let out = |default: &str| a.out.clone().unwrap_or_else(|| PathBuf::from(default));
     if a.problem.is_anymal() && !a.noise_sigmas.is_empty() {
         let spec = crate::ddp::noise::NoiseSpec {
@@ -121,7 +175,7 @@ pub fn bench_ddp(a: BenchDdpArgs) -> Result<(), DdpCliError> {
             runs: a.runs,
             iterations: a.iterations,
             seed: a.seed,
-            modes: &a.modes,
+            modes: &modes,
         };
         crate::ddp::noise::anymal_noise(&spec, &out("results/bench_cheetah"))
     } else if a.problem == GaitChoice::Planar {
@@ -131,13 +185,13 @@ pub fn bench_ddp(a: BenchDdpArgs) -> Result<(), DdpCliError> {
             seed: a.seed,
             u_noise: a.u_noise,
             x_noise: a.x_noise,
-            modes: a.modes.clone(),
-            variant: a.variant,
+            modes,
+            variant,
         };
         crate::ddp::bench::bench_planar(&b, &out("results/bench_ddp"))
     } else {
         let anchor: Option<&Path> = a.anchor.as_deref();
         let dir = out("results/bench_cheetah");
-        crate::ddp::bench::bench_cheetah(a.problem, a.reps, &a.modes, anchor, &dir)
+        crate::ddp::bench::bench_cheetah(a.problem, a.reps, &modes, anchor, &dir)
     }
 }
