@@ -206,6 +206,13 @@ pub(crate) enum Command {
     /// The seed paper's Fig. 3 protocol: a nominal bound, then K noisy
     /// initial trajectories, a fixed number of iterations each, per mode.
     BenchDdp(BenchDdpArgs),
+    /// Redraws `bench_ddp.png` from the `bench_ddp.json` a `bench-ddp` run
+    /// saved (hidden: a figure tool, not a workflow).
+    #[command(hide = true)]
+    ReplotBench {
+        /// The folder of the saved run (`bench-ddp --out`).
+        dir: PathBuf,
+    },
     /// Writes the n-link pinned pendubot (URDF + sidecar) into a directory.
     Pendubot {
         /// Number of links (2 to 1000).

@@ -59,6 +59,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             DdpError::Cli(e) => CliError::Ddp(e),
         }),
         Command::BenchDdp(a) => Ok(ddp::command::bench_ddp(a)?),
+        Command::ReplotBench { dir } => Ok(ddp::replot::replot(&dir)?),
         Command::Pendubot { n, out_dir } => commands::pendubot(n as usize, &out_dir),
     }
 }

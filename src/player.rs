@@ -19,6 +19,8 @@
 //! `data-frame` and `data-phase`.
 
 mod scene;
+#[cfg(test)]
+mod tests;
 pub mod visual;
 
 use rbdgen_codegen::Model;

@@ -260,3 +260,54 @@ fn a_huge_iteration_limit_is_a_limit_not_an_allocation() {
     assert!(dir.join("trajectory.json").is_file());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn replot_bench_redraws_the_saved_figure_and_names_a_bad_file() {
+    let dir = scratch("replot");
+    let d = dir.to_str().unwrap();
+    let bench = [
+        "bench-ddp",
+        "--runs",
+        "2",
+        "--iterations",
+        "1",
+        "--modes",
+        "none,mrneac",
+        "--out",
+        d,
+    ];
+    assert_quiet_success("bench-ddp", &rbdgen(&bench));
+    let png = dir.join("bench_ddp.png");
+    let drawn = std::fs::read(&png).unwrap();
+    std::fs::remove_file(&png).unwrap();
+    let out = rbdgen(&["replot-bench", d]);
+    assert_quiet_success("replot-bench", &out);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("bench_ddp.png"));
+    assert!(
+        std::fs::read(&png).unwrap() == drawn,
+        "the redrawn figure differs from bench-ddp's"
+    );
+    let json = dir.join("bench_ddp.json");
+    for (text, expect) in [
+        ("[]", "no runs in it"),
+        ("{\"mode\": 1}", "not a bench-ddp result"),
+        (
+            "[{\"mode\": \"none\", \"seconds\": null, \"iterations\": 1}]",
+            "not a bench-ddp result",
+        ),
+    ] {
+        std::fs::write(&json, text).unwrap();
+        let out = rbdgen(&["replot-bench", d]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{text}: {stderr}");
+        assert!(
+            stderr.contains(&json.display().to_string()) && stderr.contains(expect),
+            "{text}: {stderr}"
+        );
+        assert!(stderr.contains("rbdgen bench-ddp --out DIR"), "{stderr}");
+    }
+    std::fs::remove_file(&json).unwrap();
+    let stderr = String::from_utf8_lossy(&rbdgen(&["replot-bench", d]).stderr).into_owned();
+    assert!(stderr.contains("bench_ddp.json"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

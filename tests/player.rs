@@ -1,47 +1,43 @@
-//! `player.html` (the binary's `player`): the page is self-contained and its data
-//! checked, and in headless Chromium (Debian's `chromium`) it loads without a
-//! script error, follows `?t=` / `?paused=1`, and its screenshots at two times
-//! show the robot (robot-coloured pixels over a robot-sized area) in two
-//! different poses — for the planar quadruped's bound and the Mini
-//! Cheetah's, both from their warm starts.
+//! `player.html` as `rbdgen ddp` writes it (the binary's `player`, whose
+//! unit tests check the page's data and errors): beside the trajectory,
+//! its frames the trajectory's; and in headless Chromium (Debian's
+//! `chromium`) it loads without a script error, follows `?t=` /
+//! `?paused=1`, and its screenshots at two times show the robot
+//! (robot-coloured pixels over a robot-sized area) in two different poses
+//! — for the planar quadruped's bound and the Mini Cheetah's, after one
+//! iteration from their warm starts.
 //!
 //! Without Chromium the browser tests print why and pass, unless
 //! `RBDGEN_REQUIRE_CHROMIUM=1` (CI), where they fail.
 
-// the player is the binary's module: compiled here from its source
-use rbdgen::robots;
-#[path = "../src"]
-#[allow(dead_code)]
-mod src {
-    pub mod player;
-}
-use rbdgen::robots::mini_cheetah::Generated as Cheetah;
-use rbdgen::robots::planar_quadruped::Generated as Planar;
-use rbdgen_ddp::SecondOrder;
-use rbdgen_gaits::problems::mini_cheetah::{self, CheetahSpec};
-use rbdgen_gaits::problems::planar_bound::{self, BoundingSpec, options};
-use src::player::{
-    ContactForce, PlayerError, PlayerInput, PlayerNode, player_html, shipped_player,
-};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn planar_page() -> String {
-    let opts = options(SecondOrder::Mrneac, 1);
-    let s = planar_bound::solver(Planar::new(), &BoundingSpec::default(), opts).unwrap();
-    shipped_player(
-        &s,
-        "planar_quadruped",
-        "planar quadruped bound (warm start)",
-    )
-    .unwrap()
+/// Runs `rbdgen ddp ARGS --max-iterations 1 --quiet --out DIR` into a
+/// fresh folder `DIR` under `CARGO_TARGET_TMPDIR`, named `name`; the folder.
+fn ddp_run(name: &str, args: &[&str]) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("player-run-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_rbdgen"))
+        .arg("ddp")
+        .args(args)
+        .args(["--max-iterations", "1", "--quiet", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("player.html"));
+    dir
 }
 
-fn cheetah_page() -> String {
-    let opts = options(SecondOrder::Mrneac, 1);
-    let s = mini_cheetah::solver(Cheetah::new(), &CheetahSpec::default(), opts).unwrap();
-    shipped_player(&s, "mini_cheetah", "Mini Cheetah 3D bound (warm start)").unwrap()
+/// The player page of a one-iteration `rbdgen ddp` run.
+fn player_page(name: &str, args: &[&str]) -> String {
+    std::fs::read_to_string(ddp_run(name, args).join("player.html")).unwrap()
 }
 
 /// The text between the data element's tags.
@@ -61,83 +57,8 @@ fn data(page: &str) -> serde_json::Value {
 }
 
 #[test]
-fn the_page_is_self_contained_and_its_data_consistent() {
-    for page in [planar_page(), cheetah_page()] {
-        for banned in ["http://", "https://", " src=", "<link", "@import", "fetch("] {
-            assert!(!page.contains(banned), "the page references {banned}");
-        }
-        assert!(page.len() < 1 << 20, "{} bytes", page.len());
-        let d = data(&page);
-        let n = d["times"].as_array().unwrap().len();
-        let nb = d["bodies"].as_array().unwrap().len();
-        assert!(n > 10 && nb >= 5, "{n} frames, {nb} bodies");
-        for key in ["poses", "forces", "phase", "impact"] {
-            assert_eq!(d[key].as_array().unwrap().len(), n, "{key}");
-        }
-        for p in d["poses"].as_array().unwrap() {
-            assert_eq!(p.as_array().unwrap().len(), 12 * nb);
-        }
-        // some frame has stance forces that carry about the weight
-        let w = d["weight"].as_f64().unwrap();
-        let most = d["forces"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|f| {
-                f.as_array()
-                    .unwrap()
-                    .iter()
-                    .map(|c| c[6].as_f64().unwrap())
-                    .sum::<f64>()
-            })
-            .fold(0.0, f64::max);
-        assert!(
-            most > 0.3 * w,
-            "largest total normal force {most} N, weight {w} N"
-        );
-    }
-}
-
-#[test]
-fn the_feet_are_where_the_generated_robot_puts_them() {
-    use rbdgen_runtime::Robot;
-    let opts = options(SecondOrder::Mrneac, 1);
-    let s = mini_cheetah::solver(Cheetah::new(), &CheetahSpec::default(), opts).unwrap();
-    let d = data(&shipped_player(&s, "mini_cheetah", "t").unwrap());
-    let mut robot = Cheetah::new();
-    let names: Vec<String> = robot.contacts().iter().map(|c| c.name.clone()).collect();
-    let mut p = vec![0.0; robot.contact_rows()];
-    let mut checked = 0;
-    for (k, forces) in d["forces"].as_array().unwrap().iter().enumerate() {
-        robot.contact_positions(&s.states()[k].as_slice()[..18], &mut p);
-        for f in forces.as_array().unwrap() {
-            let name = &d["contacts"][f[0].as_f64().unwrap() as usize];
-            let c = names.iter().position(|n| n == name).unwrap();
-            for i in 0..3 {
-                let e = (f[1 + i].as_f64().unwrap() - p[3 * c + i]).abs();
-                assert!(e < 2e-5, "frame {k}, {name}, axis {i}: {e}");
-            }
-            checked += 1;
-        }
-    }
-    assert!(checked > 100, "{checked} contact points");
-}
-
-#[test]
 fn rbdgen_ddp_writes_the_player_beside_the_trajectory() {
-    let dir = std::env::temp_dir().join(format!("rbdgen-player-cli-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let out = Command::new(env!("CARGO_BIN_EXE_rbdgen"))
-        .args(["ddp", "--max-iterations", "1", "--quiet", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(String::from_utf8_lossy(&out.stdout).contains("player.html"));
+    let dir = ddp_run("cli", &[]);
     let page = std::fs::read_to_string(dir.join("player.html")).unwrap();
     let traj: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("trajectory.json")).unwrap())
@@ -163,73 +84,6 @@ fn rbdgen_ddp_writes_the_player_beside_the_trajectory() {
         assert!((z - x.as_f64().unwrap()).abs() < 1e-4, "{z} vs {x}");
     }
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-fn one_node(q: Vec<f64>, time: f64) -> PlayerNode {
-    PlayerNode {
-        time,
-        q,
-        phase: "stance".into(),
-        impact: false,
-        contacts: vec![ContactForce {
-            name: "front_foot".into(),
-            position: [0.0; 3],
-            force: [0.0, 0.0, 40.0],
-        }],
-    }
-}
-
-#[test]
-fn bad_input_is_a_named_error_and_names_cannot_end_the_script() {
-    let shipped = rbdgen::robots::find("planar_quadruped").unwrap();
-    let model = rbdgen::robots::model(shipped);
-    let input = |nodes: &[PlayerNode], title| {
-        player_html(&PlayerInput {
-            title,
-            model: &model,
-            urdf: Some(shipped.urdf),
-            ground: 0.0,
-            nodes,
-        })
-    };
-    let ok = one_node(vec![0.0; 7], 0.0);
-    assert!(matches!(input(&[], "x"), Err(PlayerError::NoNodes)));
-    let mut nan = ok.clone();
-    nan.q[3] = f64::NAN;
-    let e = input(&[nan], "x").unwrap_err();
-    assert!(e.to_string().contains("front_hip"), "{e}");
-    let mut inf = ok.clone();
-    inf.contacts[0].force[2] = f64::INFINITY;
-    assert!(matches!(
-        input(&[inf], "x"),
-        Err(PlayerError::NotFinite { .. })
-    ));
-    let short = one_node(vec![0.0; 6], 0.0);
-    assert!(matches!(
-        input(&[short], "x"),
-        Err(PlayerError::WrongLength { len: 6, .. })
-    ));
-    let back = [one_node(vec![0.0; 7], 1.0), one_node(vec![0.0; 7], 0.5)];
-    assert!(matches!(
-        input(&back, "x"),
-        Err(PlayerError::Decreasing { node: 1, .. })
-    ));
-    let mut far = ok.clone();
-    far.q[0] = 1e300;
-    far.contacts[0].position[0] = 1e300;
-    let far = input(&[far], "far").unwrap();
-    let text = data_text(&far);
-    assert!(!text.contains("null") && text.contains("e+300"), "{text}");
-    let page = input(&[ok], "</script><script>alert(1)</script> /*SCRIPT*/").unwrap();
-    assert_eq!(
-        page.matches("</script>").count(),
-        2,
-        "only the page's own script ends"
-    );
-    assert_eq!(
-        data(&page)["title"],
-        "</script><script>alert(1)</script> /*SCRIPT*/"
-    );
 }
 
 // ---------- headless Chromium ----------
@@ -396,10 +250,11 @@ fn browser_check(name: &str, page: &str, times: [f64; 2]) {
 
 #[test]
 fn the_planar_player_runs_in_headless_chromium() {
-    browser_check("planar", &planar_page(), [0.1, 0.3]);
+    browser_check("planar", &player_page("planar", &[]), [0.1, 0.3]);
 }
 
 #[test]
 fn the_cheetah_player_runs_in_headless_chromium() {
-    browser_check("cheetah", &cheetah_page(), [0.1, 0.25]);
+    let page = player_page("cheetah", &["--problem", "cheetah", "--mode", "none"]);
+    browser_check("cheetah", &page, [0.1, 0.25]);
 }

@@ -161,19 +161,25 @@ pub fn bench_planar(b: &PlanarBench, out: &Path) -> Result<(), DdpCliError> {
             (mode_name(m), t.map(|r| r.seconds).collect())
         })
         .collect();
-    let title = format!(
-        "Time per run ({} iterations), planar bounding",
-        b.iterations
-    );
-    figure(&out.join("bench_ddp.png"), |f| {
-        figures::bench::strip(f, &title, &series)
-    })?;
+    bench_figure(&out.join("bench_ddp.png"), b.iterations, &series)?;
     con.line(&format!("wrote {}", out.join("bench_ddp.json").display()));
     con.line(&format!(
         "wrote {} (timing comparison like the paper's Fig. 3)",
         out.join("bench_ddp.png").display()
     ));
     con.finish()
+}
+
+/// Draws `bench_ddp.png` at `file`: the times per run of each mode of a
+/// protocol of `iterations` iterations per run (also `rbdgen
+/// replot-bench`'s).
+pub fn bench_figure(
+    file: &Path,
+    iterations: usize,
+    series: &[(&str, Vec<f64>)],
+) -> Result<(), DdpCliError> {
+    let title = format!("Time per run ({iterations} iterations), planar bounding");
+    figure(file, |f| figures::bench::strip(f, &title, series))
 }
 
 fn run_result<R: ResidualDerivatives>(

@@ -112,6 +112,15 @@ pub enum DdpCliError {
         /// What is wrong.
         message: String,
     },
+    /// A saved `bench_ddp.json` (`rbdgen replot-bench`) cannot be read or
+    /// is not a benchmark's.
+    #[error("{}: {message}; run `rbdgen bench-ddp --out DIR` to write it", path.display())]
+    Saved {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// JSON serialization failed.
     #[error("JSON: {0}")]
     Json(#[from] serde_json::Error),

@@ -15,5 +15,6 @@ pub mod gait;
 pub mod io;
 pub mod noise;
 pub mod output;
+pub mod replot;
 pub mod run;
 pub mod solve;
