@@ -175,7 +175,9 @@ fn armature_forms_and_their_errors() {
     let arm: Vec<f64> = named.bodies.iter().map(|b| b.armature).collect();
     assert_eq!(arm, [0.25, 2.0]);
     let e = load(&text, "[armature]\nelbow = 0.1\n").unwrap_err();
-    assert!(e.has(|k| matches!(k, DiagnosticKind::UnknownArmatureJoint { joint, known } if joint == "elbow" && known.contains("hand_joint"))), "{e}");
+    assert!(e.has(|k| matches!(k, DiagnosticKind::UnknownArmatureJoint { joint, known, .. } if joint == "elbow" && known.contains("hand_joint"))), "{e}");
+    let e = load(&text, "[armature]\nhand_jiont = 0.1\n").unwrap_err();
+    assert!(e.has(|k| matches!(k, DiagnosticKind::UnknownArmatureJoint { fix, .. } if fix == "did you mean 'hand_joint'?")), "{e}");
     let e = load(&text, "\n[armature]\nj0 = -0.1\n").unwrap_err();
     assert_eq!(e.problems[0].line, Some(2), "{e}");
     assert!(e.to_string().contains("armature of 'j0' is -1e-1"), "{e}");

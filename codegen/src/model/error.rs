@@ -368,13 +368,15 @@ pub enum DiagnosticKind {
     },
     /// The sidecar's armature names a joint that is not a coordinate.
     #[error(
-        "[armature] names joint '{joint}', which is not a coordinate of this model (coordinates: {known}); use a coordinate name, or \"*\" for every actuated joint"
+        "[armature] names joint '{joint}', which is not a coordinate of this model (coordinates: {known}); {fix}"
     )]
     UnknownArmatureJoint {
         /// The name.
         joint: String,
         /// The coordinate names, comma-separated.
         known: String,
+        /// The closest coordinate name, or what to write.
+        fix: String,
     },
     /// A coupled `<mimic>` that cannot be resolved.
     #[error("joint '{joint}' <mimic joint=\"{leader}\">: {message}")]
@@ -454,12 +456,14 @@ pub enum DiagnosticKind {
     },
     /// `actuated` names a joint that is not a coordinate.
     #[error(
-        "actuated joint '{joint}' is not a moving joint of this model (coordinates: {known}); list URDF revolute/continuous/prismatic joint names"
+        "actuated joint '{joint}' is not a moving joint of this model (coordinates: {known}); {fix}"
     )]
     UnknownActuatedJoint {
         /// The name.
         joint: String,
         /// The coordinate names, comma-separated.
         known: String,
+        /// The closest coordinate name, or what to write.
+        fix: String,
     },
 }

@@ -60,7 +60,7 @@ use std::path::{Path, PathBuf};
 mod keys;
 
 pub use keys::{CONTACT_KEYS, FRAME_KEYS, NAME_MAX, TOP_KEYS};
-use keys::{find_line, tables};
+use keys::{find_line, tables, top_key_line};
 pub(crate) use keys::{name_rule, shown};
 
 #[derive(Debug, Deserialize)]
@@ -194,6 +194,8 @@ pub struct Sidecar {
     pub mimic: MimicPolicy,
     /// Actuated joint names; `None` = every non-root joint.
     pub actuated: Option<Vec<String>>,
+    /// 1-based line of the `actuated` key.
+    pub actuated_line: Option<u32>,
     /// Declared contacts, in order.
     pub contacts: Vec<Contact>,
     /// 1-based line of each contact's table (for later error messages).
@@ -219,6 +221,7 @@ impl Default for Sidecar {
             root: RootKind::Fixed,
             mimic: MimicPolicy::Reject,
             actuated: None,
+            actuated_line: None,
             contacts: Vec::new(),
             contact_lines: Vec::new(),
             frames: Vec::new(),
@@ -322,6 +325,7 @@ pub fn parse_sidecar(text: &str, file: &Path) -> Result<Sidecar, Vec<Diagnostic>
         root,
         mimic,
         actuated: raw.actuated,
+        actuated_line: top_key_line(text, "actuated"),
         contacts,
         contact_lines,
         frames,

@@ -285,12 +285,14 @@ fn apply_sidecar(
                         .filter(|(_, c)| !c.mimic)
                         .map(|(b, _)| b.joint_name.as_str())
                         .collect();
+                    let otherwise = "list URDF revolute/continuous/prismatic joint names";
                     ck.problems.push(Diagnostic {
                         file: sidecar.file.clone(),
-                        line: None,
+                        line: sidecar.actuated_line,
                         kind: DiagnosticKind::UnknownActuatedJoint {
                             joint: name.clone(),
-                            known: known.join(", "),
+                            known: listed(&known),
+                            fix: joint_fix(name, &known, otherwise),
                         },
                     });
                 }
@@ -309,12 +311,14 @@ fn apply_sidecar(
                 .filter(|(_, c)| !c.mimic)
                 .map(|(b, _)| b.joint_name.as_str())
                 .collect();
+            let otherwise = "use a coordinate name, or \"*\" for every actuated joint";
             ck.problems.push(Diagnostic {
                 file: sidecar.file.clone(),
                 line: sidecar.armature_line,
                 kind: DiagnosticKind::UnknownArmatureJoint {
                     joint: j.clone(),
-                    known: known.join(", "),
+                    known: listed(&known),
+                    fix: joint_fix(j, &known, otherwise),
                 },
             });
         }
@@ -328,6 +332,29 @@ fn apply_sidecar(
     }
 }
 
+/// `names` comma-separated, the first [`LINKS_SHOWN`] of a longer list
+/// with the count.
+fn listed(names: &[&str]) -> String {
+    if names.len() > LINKS_SHOWN {
+        format!(
+            "{}, ... ({} in all)",
+            names[..LINKS_SHOWN].join(", "),
+            names.len()
+        )
+    } else {
+        names.join(", ")
+    }
+}
+
+/// The fix for a sidecar name `joint` that is none of the coordinates
+/// `known`: the closest one, or `otherwise`.
+fn joint_fix(joint: &str, known: &[&str], otherwise: &str) -> String {
+    match did_you_mean(joint, known) {
+        Some(m) => format!("did you mean '{m}'?"),
+        None => otherwise.to_string(),
+    }
+}
+
 /// The links the sidecar's frames and contacts name, each one the URDF has
 /// (a wrong one with the closest link name).
 fn sidecar_links(
@@ -338,15 +365,7 @@ fn sidecar_links(
 ) {
     let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
     let hint = |link: &str| {
-        let shown = if names.len() > LINKS_SHOWN {
-            format!(
-                "{}, ... ({} in all)",
-                names[..LINKS_SHOWN].join(", "),
-                names.len()
-            )
-        } else {
-            names.join(", ")
-        };
+        let shown = listed(&names);
         match did_you_mean(link, &names) {
             Some(m) => format!("did you mean '{m}'? (the URDF's links: {shown})"),
             None => format!("use one of the URDF's links: {shown}"),

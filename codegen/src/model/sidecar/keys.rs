@@ -120,7 +120,7 @@ pub(super) fn find_line(text: &str, key: &str) -> Option<u32> {
 
 /// Line of top-level `key`: an assignment before the first table header, or
 /// a header `[key]` / `[[key]]`.
-fn top_key_line(text: &str, key: &str) -> Option<u32> {
+pub(super) fn top_key_line(text: &str, key: &str) -> Option<u32> {
     let mut in_top = true;
     for (i, l) in text.lines().enumerate() {
         let t = l.trim_start();
