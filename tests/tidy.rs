@@ -484,15 +484,22 @@ fn referenced_paths(text: &str, me: &[String]) -> Vec<Vec<String>> {
 /// No two source files of a crate import each other, directly or through
 /// others: every `use crate::...`, `super::...`, `self::...` path of
 /// `src/**/*.rs` is resolved to the file of its longest module prefix, and
-/// the graph of those edges must have no cycle. A module's use of its own
+/// the graph of those edges must have no cycle (each loop is reported as
+/// the files that reach each other). A module's use of its own
 /// submodules (it declares them) and the crate roots (they declare the
 /// modules) are not edges.
 #[test]
 fn no_import_cycle_between_source_files() {
     let mut cycles = Vec::new();
-    // the root package (the CLI); codegen's model/sidecar.rs <->
-    // urdf/validate.rs is a known loop outside it
-    for src in ["src"] {
+    // every crate of the workspace
+    for src in [
+        "src",
+        "codegen/src",
+        "runtime/src",
+        "runtime/ddp/src",
+        "runtime/gaits/src",
+        "embed/src",
+    ] {
         let dir = root().join(src);
         let mut files = Vec::new();
         rust_files(&dir, &mut files);
@@ -520,39 +527,36 @@ fn no_import_cycle_between_source_files() {
                     .collect()
             })
             .collect();
-        // depth-first search for a back edge
-        let mut state = vec![0u8; modules.len()];
-        fn visit(
-            v: usize,
-            edges: &[BTreeSet<usize>],
-            state: &mut [u8],
-            stack: &mut Vec<usize>,
-        ) -> Option<Vec<usize>> {
-            state[v] = 1;
-            stack.push(v);
-            for &w in &edges[v] {
-                if state[w] == 1 {
-                    let at = stack.iter().position(|&x| x == w).unwrap();
-                    return Some(stack[at..].to_vec());
+        // the strongly connected components with more than one file: files
+        // that reach each other (every loop, not only the first)
+        let reach: Vec<Vec<bool>> = (0..modules.len())
+            .map(|v| {
+                let mut seen = vec![false; modules.len()];
+                let mut todo = vec![v];
+                while let Some(u) = todo.pop() {
+                    for &w in &edges[u] {
+                        if !seen[w] {
+                            seen[w] = true;
+                            todo.push(w);
+                        }
+                    }
                 }
-                if state[w] == 0
-                    && let Some(c) = visit(w, edges, state, stack)
-                {
-                    return Some(c);
-                }
-            }
-            stack.pop();
-            state[v] = 2;
-            None
-        }
+                seen
+            })
+            .collect();
+        let mut done = vec![false; modules.len()];
         for v in 0..modules.len() {
-            if state[v] == 0
-                && let Some(c) = visit(v, &edges, &mut state, &mut Vec::new())
-            {
-                let names: Vec<&str> = c.iter().map(|&i| modules[i].0.as_str()).collect();
-                cycles.push(names.join(" -> "));
-                break; // the search state is that of this cycle: one per crate
+            if done[v] || !reach[v][v] {
+                continue;
             }
+            let scc: Vec<usize> = (0..modules.len())
+                .filter(|&w| reach[v][w] && reach[w][v])
+                .collect();
+            for &w in &scc {
+                done[w] = true;
+            }
+            let names: Vec<&str> = scc.iter().map(|&i| modules[i].0.as_str()).collect();
+            cycles.push(names.join(" <-> "));
         }
     }
     assert!(

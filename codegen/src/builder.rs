@@ -34,7 +34,7 @@
 //! naming the missing functions; [`FunctionSet::complete`] adds them.
 
 use crate::compile::functions::Function;
-use crate::compile::lanes::LaneWidth;
+use crate::compile::lane_program::LaneWidth;
 use crate::emit::{self, FunctionSet, Generated, SelectionError};
 use crate::model::error::ModelError;
 use crate::urdf::{LoadOptions, load_with};

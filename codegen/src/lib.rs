@@ -56,8 +56,8 @@ pub mod urdf;
 
 pub use builder::{BuildError, Builder, BuiltRobot, module_name};
 pub use compile::functions::Function;
-pub use compile::lanes::LaneWidth;
-pub use compile::{ad, functions, ir, lanes, program};
+pub use compile::lane_program::LaneWidth;
+pub use compile::{ad, functions, ir, lane_program, lanes, program};
 pub use dynamics::generic::{ContactError, GenericRobot};
 pub use dynamics::{algo, pendubot, scalar, spatial};
 pub use emit::{FunctionSet, RuntimeTrait, SelectionError};

@@ -81,7 +81,7 @@ fn lane_programs_equal_scalar_programs() {
 #[test]
 #[ignore]
 fn lane_program_stats() {
-    use rbdgen_codegen::lanes::VInstr;
+    use rbdgen_codegen::lane_program::VInstr;
     for (name, model) in models() {
         let rows = resolve_contacts(&model, &model.contacts).unwrap();
         for f in [

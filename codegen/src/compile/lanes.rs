@@ -17,8 +17,6 @@
 use crate::compile::ir::{Graph, Node, NodeId};
 use std::collections::HashMap;
 
-pub use crate::compile::lane_program::{EmittedOps, LaneOut, LaneProgram, LaneWidth, VInstr};
-
 /// The widest lane vector (`rbdgen_runtime::lanes::w8`).
 pub const MAX_W: usize = 8;
 

@@ -9,5 +9,7 @@ pub mod ir;
 pub mod lane_program;
 pub mod lanes;
 pub mod program;
+pub mod signature;
+mod tangents;
 pub mod task;
 mod trace;

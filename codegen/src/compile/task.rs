@@ -5,10 +5,10 @@
 //! root), the contracted Hessian by forward-over-reverse.
 
 use crate::compile::ad;
-use crate::compile::functions::Function;
 use crate::compile::ir::{Graph, NodeId, Sym};
 use crate::compile::lanes::{Elem, LaneGraph, LaneTangent};
-use crate::compile::trace::{Layout, forward_any};
+use crate::compile::signature::Function;
+use crate::compile::tangents::{Layout, forward_any};
 use crate::dynamics::algo::Workspace;
 use crate::dynamics::task::task_kinematics;
 use crate::model::{ContactSite, Model};

@@ -8,7 +8,7 @@
 //! chunk the inputs it reads and the scratch slots it writes and reads).
 
 use super::layout::Layout;
-use crate::compile::lanes::{LaneOut, LaneProgram, VInstr};
+use crate::compile::lane_program::{LaneOut, LaneProgram, VInstr};
 use crate::compile::program::{Op, Operand};
 use std::cell::RefCell;
 use std::collections::BTreeSet;

@@ -16,7 +16,7 @@
 //! the operations are the same.
 
 use crate::compile::functions::{self, Function};
-use crate::compile::lanes::{EmittedOps, LaneProgram, LaneWidth};
+use crate::compile::lane_program::{EmittedOps, LaneProgram, LaneWidth};
 use crate::compile::program::OpCounts;
 use crate::dynamics::algo;
 use crate::model::Model;

@@ -4,6 +4,7 @@
 //! This is what the URDF loader produces and every algorithm reads. It holds
 //! no urdf-rs types: the emitter and the algorithms never see the URDF.
 
+pub mod bounds;
 pub mod error;
 pub mod sidecar;
 

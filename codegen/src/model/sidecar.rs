@@ -50,8 +50,8 @@
 //! them): inverse dynamics and their derivatives work, the functions that
 //! invert `H` (forward dynamics, the impact map, DDP) refuse, naming it.
 
+use crate::model::bounds::{LENGTH_MAX, range_rule};
 use crate::model::error::{Diagnostic, DiagnosticKind};
-use crate::urdf::validate::{LENGTH_MAX, range_rule};
 use rbdgen_runtime::{Axes, Contact, Frame, RootKind};
 use serde::Deserialize;
 use std::collections::HashSet;

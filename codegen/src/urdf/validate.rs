@@ -4,6 +4,8 @@
 //! reported, each with the element's line and a fix.
 
 use super::precheck::ElementLines;
+use crate::model::bounds::range_rule;
+pub use crate::model::bounds::{ANGLE_MAX, INERTIA_MAX, LENGTH_MAX, MASS_MAX, MASS_MIN};
 use crate::model::error::{Diagnostic, DiagnosticKind, Warning};
 use crate::model::sidecar::{InertiaPolicy, MimicPolicy, Sidecar};
 use std::collections::HashMap;
@@ -13,18 +15,6 @@ use std::path::Path;
 const INERTIA_PSD_REL_TOL: f64 = 1e-9;
 /// Absolute floor of the PSD tolerance on `<inertia>`, in kg·m².
 const INERTIA_PSD_ABS_TOL: f64 = 1e-12;
-
-/// Smallest nonzero link mass accepted, in kg (below any physical part; a
-/// "massless" link is written 0).
-pub const MASS_MIN: f64 = 1e-20;
-/// Largest link mass accepted, in kg (a million tonnes: beyond any machine).
-pub const MASS_MAX: f64 = 1e9;
-/// Largest |entry| of a rotational inertia accepted, in kg·m².
-pub const INERTIA_MAX: f64 = 1e12;
-/// Largest |coordinate| of an origin (or contact point) accepted, in m.
-pub const LENGTH_MAX: f64 = 1e4;
-/// Largest |angle| of an origin's `rpy` accepted, in rad.
-pub const ANGLE_MAX: f64 = 1e4;
 
 /// An accepted range of magnitudes (see [`range_rule`]).
 #[derive(Clone, Copy)]
@@ -60,26 +50,6 @@ const ANY: Range = Range {
     max: f64::MAX,
     unit: "",
 };
-
-/// Checks that a finite number is representable in the dynamics: not
-/// subnormal, and within `[-max, max]` (and, for `min > 0`, zero or at least
-/// `min` in magnitude). `Some(rule)` describes the violated rule and the fix.
-pub(crate) fn range_rule(x: f64, min: f64, max: f64, unit: &str) -> Option<String> {
-    let a = x.abs();
-    if a != 0.0 && a < f64::MIN_POSITIVE {
-        Some("a subnormal number (below 2.2e-308) is numerically zero; write 0".into())
-    } else if a != 0.0 && a < min {
-        Some(format!(
-            "nonzero magnitudes below {min:e} {unit} are numerically zero; write 0 or a physical value"
-        ))
-    } else if a > max {
-        Some(format!(
-            "magnitudes above {max:e} {unit} make the dynamics overflow; use SI units and physical values"
-        ))
-    } else {
-        None
-    }
-}
 
 /// Euclidean norm of a finite 3-vector, without overflow or underflow.
 pub(super) fn axis_norm(v: &[f64; 3]) -> f64 {

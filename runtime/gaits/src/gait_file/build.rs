@@ -8,6 +8,7 @@
 
 use super::GaitFile;
 use super::error::GaitFileError;
+use super::phase::{Cone, PhaseContext, Shared};
 use super::resolve::Names;
 use super::schema::{BarrierSpec, ForceReference, FrictionKind, PhaseSpec, WarmKind};
 use super::{Defaults, GaitProblem, Limits, MAX_NODES, MAX_PHASES, MAX_TASKS_PER_PHASE};
@@ -18,36 +19,11 @@ use rbdgen_ddp::{GaitBuilder, RelaxedBarrier, ShootingProblemError, TorqueLimits
 use rbdgen_runtime::ResidualDerivatives;
 use toml::Spanned;
 
-/// `[costs.friction]`'s cone: relaxed log barriers, or Crocoddyl's linear
-/// cone (weight, inner pyramid).
-#[derive(Clone, Copy)]
-pub(super) enum Cone {
-    Barrier(RelaxedBarrier),
-    Linear(f64, bool),
-}
-
 /// The phase sequence: each phase's contacts (robot order, as listed) and
 /// whether it starts with a touchdown.
 pub(super) struct Sequence {
     pub(super) sets: Vec<Vec<usize>>,
     pub(super) touchdown: Vec<bool>,
-}
-
-/// What every phase shares, resolved: the state and its reference, the
-/// weights and the cost terms of `[costs]`.
-pub(super) struct Shared {
-    pub(super) nu: usize,
-    pub(super) x0: Vec<f64>,
-    pub(super) x_ref: Vec<f64>,
-    pub(super) root_x: Option<usize>,
-    pub(super) speed: Option<f64>,
-    pub(super) wx: Option<Vec<f64>>,
-    pub(super) wt: Option<Vec<f64>>,
-    pub(super) wu: Option<Vec<f64>>,
-    pub(super) torque: Option<TorqueLimits>,
-    pub(super) force: Option<(f64, ForceReference)>,
-    pub(super) friction: Option<(f64, Cone)>,
-    pub(super) mass: f64,
 }
 
 impl GaitFile {
@@ -81,7 +57,7 @@ impl GaitFile {
             let knots = *p.knots.get_ref() as usize;
             t += knots as f64 * *p.h.get_ref();
             self.phase_reference(i, p, &shared, t, &mut advanced, &mut x_ref_k)?;
-            let ctx = super::phase::PhaseContext {
+            let ctx = PhaseContext {
                 robot: &robot,
                 names: &names,
                 shared: &shared,

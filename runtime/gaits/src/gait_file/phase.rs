@@ -5,14 +5,39 @@
 //! the phase starts with a touchdown.
 
 use super::GaitFile;
-use super::build::{Cone, Shared};
 use super::crocoddyl::{StateTerms, Tracker};
 use super::error::GaitFileError;
 use super::resolve::Names;
 use super::schema::{ForceReference, IntegratorSpec, PhaseSpec, QuantitySpec, TaskNode};
 use rbdgen_ddp::{CostSum, FrictionCone, Integrator, LinearFrictionCone, Phase};
 use rbdgen_ddp::{Quadratic, Reference, Selector, TaskQuantity, TaskTerm};
+use rbdgen_ddp::{RelaxedBarrier, TorqueLimits};
 use rbdgen_runtime::{Axes, GRAVITY, ResidualDerivatives};
+
+/// `[costs.friction]`'s cone: relaxed log barriers, or Crocoddyl's linear
+/// cone (weight, inner pyramid).
+#[derive(Clone, Copy)]
+pub(super) enum Cone {
+    Barrier(RelaxedBarrier),
+    Linear(f64, bool),
+}
+
+/// What every phase shares, resolved: the state and its reference, the
+/// weights and the cost terms of `[costs]`.
+pub(super) struct Shared {
+    pub(super) nu: usize,
+    pub(super) x0: Vec<f64>,
+    pub(super) x_ref: Vec<f64>,
+    pub(super) root_x: Option<usize>,
+    pub(super) speed: Option<f64>,
+    pub(super) wx: Option<Vec<f64>>,
+    pub(super) wt: Option<Vec<f64>>,
+    pub(super) wu: Option<Vec<f64>>,
+    pub(super) torque: Option<TorqueLimits>,
+    pub(super) force: Option<(f64, ForceReference)>,
+    pub(super) friction: Option<(f64, Cone)>,
+    pub(super) mass: f64,
+}
 
 /// What one phase's build reads besides its table.
 pub(super) struct PhaseContext<'a, R> {
