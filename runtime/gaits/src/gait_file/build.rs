@@ -11,6 +11,7 @@ use super::error::GaitFileError;
 use super::phase::{Cone, PhaseContext, Shared};
 use super::resolve::Names;
 use super::schema::{BarrierSpec, ForceReference, FrictionKind, PhaseSpec, WarmKind};
+use super::state::{Given, within_limits};
 use super::{Defaults, GaitProblem, Limits, MAX_NODES, MAX_PHASES, MAX_TASKS_PER_PHASE};
 use super::{MAX_KNOTS_PER_PHASE, MAX_STEP, memory};
 use crate::problems::total_mass;
@@ -44,7 +45,7 @@ impl GaitFile {
         }
         let names = Names::of(&robot);
         let phases = self.phase_list()?;
-        let x0 = self.initial_state(&names)?;
+        let x0 = self.initial_state(&names, &robot)?;
         let seq = self.sequence(phases, &names, &robot)?;
         let ground = self.ground_height(&mut robot, &names, &x0)?;
         let (shared, limits) = self.shared(&mut robot, &names, defaults, x0)?;
@@ -116,8 +117,13 @@ impl GaitFile {
         Ok(phases.get_ref())
     }
 
-    /// `x0` from `[initial]` (`q` or `state`, then `v`).
-    fn initial_state(&self, names: &Names) -> Result<Vec<f64>, GaitFileError> {
+    /// `x0` from `[initial]` (`q` or `state`, then `v`), within the URDF's
+    /// limits.
+    fn initial_state<R: ResidualDerivatives>(
+        &self,
+        names: &Names,
+        robot: &R,
+    ) -> Result<Vec<f64>, GaitFileError> {
         let nv = names.coords.len();
         let mut x0 = vec![0.0; 2 * nv];
         let init = &self.spec.initial;
@@ -147,6 +153,17 @@ impl GaitFile {
         if let Some(v) = &init.v {
             self.coords(v, &names.coords, &mut x0[nv..], "initial.v")?;
         }
+        let q = match (&init.q, &init.state) {
+            (Some(q), _) => Given::Key("initial.q", q),
+            (None, Some(file)) => Given::State(file),
+            (None, None) => Given::Default,
+        };
+        let v = match (&init.v, &init.state) {
+            (Some(v), _) => Given::Key("initial.v", v),
+            (None, Some(file)) => Given::State(file),
+            (None, None) => Given::Default,
+        };
+        within_limits(self, robot, &x0, &names.coords, (q, v))?;
         Ok(x0)
     }
 
