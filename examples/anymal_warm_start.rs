@@ -1,5 +1,5 @@
 //! Writes Crocoddyl's warm start for one of its ANYmal gaits — the standing
-//! state `models/anymal.standing.json` at every node, and per running node
+//! state `runtime/gaits/data/anymal.standing.json` at every node, and per running node
 //! the quasi-static controls (the least-norm `(u, λ)` with
 //! `S u + Jcᵀ λ = g(q0)` over that node's support feet; none at impacts) —
 //! in Pinocchio's convention (`rbdgen::pinocchio_export`), for

@@ -3,7 +3,7 @@
 
 For each gait (bounding, walking, jumping):
   1. `cargo run --example anymal_warm_start -- GAIT FILE` writes Crocoddyl's warm start from
-     OUR side (models/anymal.standing.json everywhere, our quasi-static controls, converted by
+     OUR side (runtime/gaits/data/anymal.standing.json everywhere, our quasi-static controls, converted by
      rbdgen::pinocchio_export);
   2. scripts/crocoddyl_eval.py --trajectory FILE evaluates it on Crocoddyl's problem;
   3. its cost and largest defect must equal those of Crocoddyl's own warm start

@@ -246,7 +246,7 @@ fn state_files_tasks_and_quasi_static_starts_build_what_they_say() {
             r#"format = 1
 robot = "anymal"
 [initial]
-state = "../../models/anymal.standing.json"
+state = "../../runtime/gaits/data/anymal.standing.json"
 [costs.control]
 weight = 0.1
 [[phases]]

@@ -51,7 +51,7 @@ static COUNTING: Counting = Counting;
 const ANYMAL: &str = r#"format = 1
 robot = "anymal"
 [initial]
-state = "../../models/anymal.standing.json"
+state = "../../runtime/gaits/data/anymal.standing.json"
 [costs.control]
 weight = 0.1
 [costs.friction]

@@ -632,3 +632,52 @@ fn per_run_output_is_not_tracked() {
         );
     }
 }
+
+/// Every `include_str!` / `include_bytes!` of a crate's source names a file
+/// inside that crate (not in another member, not above it), so `cargo
+/// package` of each crate finds what it includes.
+#[test]
+fn included_files_are_inside_their_crate() {
+    let crates = [
+        "codegen",
+        "runtime/ddp",
+        "runtime/gaits",
+        "runtime",
+        "embed",
+    ];
+    let crate_of = |f: &str| -> String {
+        let member = crates.iter().find(|c| f.starts_with(&format!("{c}/")));
+        member.map_or(String::new(), |c| c.to_string())
+    };
+    let mut outside = Vec::new();
+    for f in all_sources() {
+        let text = read(&root().join(&f));
+        for macro_name in ["include_str!(\"", "include_bytes!(\""] {
+            for part in text.split(macro_name).skip(1) {
+                let Some(arg) = part.split('"').next() else {
+                    continue;
+                };
+                // resolve `..` lexically from the including file's folder
+                let mut path: Vec<&str> = f.split('/').collect();
+                path.pop();
+                for seg in arg.split('/') {
+                    match seg {
+                        ".." => _ = path.pop(),
+                        "." => {}
+                        s => path.push(s),
+                    }
+                }
+                let target = path.join("/");
+                let (home, there) = (crate_of(&f), crate_of(&target));
+                let escapes = arg.split('/').filter(|s| *s == "..").count() >= f.split('/').count();
+                if home != there || escapes {
+                    outside.push(format!("{f}: {arg} (resolves to {target})"));
+                }
+            }
+        }
+    }
+    assert!(
+        outside.is_empty(),
+        "files included from outside their crate (cargo package would miss them): {outside:?}; move the file into the crate"
+    );
+}

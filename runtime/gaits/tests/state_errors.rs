@@ -40,7 +40,7 @@ fn states_read_by_name_velocities_default_to_zero() {
     )
     .unwrap();
     assert_eq!(x, [1.0, 2.5, 3.0, 0.0, -3.0, 0.0]);
-    let standing = Path::new("../../models/anymal.standing.json");
+    let standing = Path::new("data/anymal.standing.json");
     let coords = [
         "root_x", "root_y", "root_z", "root_rz", "root_ry", "root_rx",
     ];

@@ -44,10 +44,10 @@ const RF: usize = 1;
 const LH: usize = 2;
 const RH: usize = 3;
 
-/// ANYmal's SRDF "standing" state as shipped, `models/anymal.standing.json`
-/// (the one copy: the gait files' `initial.state` and [`standing_state`]
-/// read this file).
-pub const STANDING_JSON: &str = include_str!("../../../../models/anymal.standing.json");
+/// ANYmal's SRDF "standing" state as shipped in this crate,
+/// `runtime/gaits/data/anymal.standing.json` (the one copy: the gait
+/// files' `initial.state` and [`standing_state`] read this file).
+pub const STANDING_JSON: &str = include_str!("../../data/anymal.standing.json");
 
 /// Parameters of a footstep gait (Crocoddyl's `createBoundingProblem` /
 /// `createWalkingProblem` arguments).
@@ -124,7 +124,7 @@ impl Default for JumpSpec {
 /// by coordinate name.
 pub fn standing_state<R: TaskSpace>(robot: &R) -> Result<Vec<f64>, ShootingProblemError> {
     let coords: Vec<&str> = (0..robot.nv()).map(|i| robot.coordinate_name(i)).collect();
-    let file = std::path::Path::new("models/anymal.standing.json");
+    let file = std::path::Path::new("runtime/gaits/data/anymal.standing.json");
     crate::state_file::parse(STANDING_JSON, &coords, file).map_err(|e| {
         wrong(format!(
             "{e}: ANYmal's joints and a floating root are needed"
