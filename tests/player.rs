@@ -193,11 +193,14 @@ fn robot_pixels(w: usize, h: usize, px: &[[u8; 3]]) -> (usize, usize) {
     (count, bottom.saturating_sub(top))
 }
 
-fn browser_check(name: &str, page: &str, times: [f64; 2]) {
+/// `page()` (run only when Chromium is there) in headless Chromium at
+/// `times`.
+fn browser_check(name: &str, page: impl FnOnce() -> String, times: [f64; 2]) {
     let Some(exe) = chromium() else { return };
+    let page = page();
     let dir = out_dir();
     let file = dir.join(format!("{name}.html"));
-    std::fs::write(&file, page).unwrap();
+    std::fs::write(&file, &page).unwrap();
     let url = |t: f64| format!("file://{}?t={t}&paused=1", file.display());
     let mut shots = Vec::new();
     for (i, &t) in times.iter().enumerate() {
@@ -250,11 +253,11 @@ fn browser_check(name: &str, page: &str, times: [f64; 2]) {
 
 #[test]
 fn the_planar_player_runs_in_headless_chromium() {
-    browser_check("planar", &player_page("planar", &[]), [0.1, 0.3]);
+    browser_check("planar", || player_page("planar", &[]), [0.1, 0.3]);
 }
 
 #[test]
 fn the_cheetah_player_runs_in_headless_chromium() {
-    let page = player_page("cheetah", &["--problem", "cheetah", "--mode", "none"]);
-    browser_check("cheetah", &page, [0.1, 0.25]);
+    let args = ["--problem", "cheetah", "--mode", "none"];
+    browser_check("cheetah", || player_page("cheetah", &args), [0.1, 0.25]);
 }
