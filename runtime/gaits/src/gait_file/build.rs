@@ -8,8 +8,10 @@
 
 use super::GaitFile;
 use super::error::GaitFileError;
+use super::phase::{Cone, PhaseContext, Shared};
 use super::resolve::Names;
 use super::schema::{BarrierSpec, ForceReference, FrictionKind, PhaseSpec, WarmKind};
+use super::state::{Given, within_limits};
 use super::{Defaults, GaitProblem, Limits, MAX_NODES, MAX_PHASES, MAX_TASKS_PER_PHASE};
 use super::{MAX_KNOTS_PER_PHASE, MAX_STEP, memory};
 use crate::problems::total_mass;
@@ -18,36 +20,11 @@ use rbdgen_ddp::{GaitBuilder, RelaxedBarrier, ShootingProblemError, TorqueLimits
 use rbdgen_runtime::ResidualDerivatives;
 use toml::Spanned;
 
-/// `[costs.friction]`'s cone: relaxed log barriers, or Crocoddyl's linear
-/// cone (weight, inner pyramid).
-#[derive(Clone, Copy)]
-pub(super) enum Cone {
-    Barrier(RelaxedBarrier),
-    Linear(f64, bool),
-}
-
 /// The phase sequence: each phase's contacts (robot order, as listed) and
 /// whether it starts with a touchdown.
 pub(super) struct Sequence {
     pub(super) sets: Vec<Vec<usize>>,
     pub(super) touchdown: Vec<bool>,
-}
-
-/// What every phase shares, resolved: the state and its reference, the
-/// weights and the cost terms of `[costs]`.
-pub(super) struct Shared {
-    pub(super) nu: usize,
-    pub(super) x0: Vec<f64>,
-    pub(super) x_ref: Vec<f64>,
-    pub(super) root_x: Option<usize>,
-    pub(super) speed: Option<f64>,
-    pub(super) wx: Option<Vec<f64>>,
-    pub(super) wt: Option<Vec<f64>>,
-    pub(super) wu: Option<Vec<f64>>,
-    pub(super) torque: Option<TorqueLimits>,
-    pub(super) force: Option<(f64, ForceReference)>,
-    pub(super) friction: Option<(f64, Cone)>,
-    pub(super) mass: f64,
 }
 
 impl GaitFile {
@@ -68,7 +45,7 @@ impl GaitFile {
         }
         let names = Names::of(&robot);
         let phases = self.phase_list()?;
-        let x0 = self.initial_state(&names)?;
+        let x0 = self.initial_state(&names, &robot)?;
         let seq = self.sequence(phases, &names, &robot)?;
         let ground = self.ground_height(&mut robot, &names, &x0)?;
         let (shared, limits) = self.shared(&mut robot, &names, defaults, x0)?;
@@ -81,7 +58,7 @@ impl GaitFile {
             let knots = *p.knots.get_ref() as usize;
             t += knots as f64 * *p.h.get_ref();
             self.phase_reference(i, p, &shared, t, &mut advanced, &mut x_ref_k)?;
-            let ctx = super::phase::PhaseContext {
+            let ctx = PhaseContext {
                 robot: &robot,
                 names: &names,
                 shared: &shared,
@@ -140,8 +117,13 @@ impl GaitFile {
         Ok(phases.get_ref())
     }
 
-    /// `x0` from `[initial]` (`q` or `state`, then `v`).
-    fn initial_state(&self, names: &Names) -> Result<Vec<f64>, GaitFileError> {
+    /// `x0` from `[initial]` (`q` or `state`, then `v`), within the URDF's
+    /// limits.
+    fn initial_state<R: ResidualDerivatives>(
+        &self,
+        names: &Names,
+        robot: &R,
+    ) -> Result<Vec<f64>, GaitFileError> {
         let nv = names.coords.len();
         let mut x0 = vec![0.0; 2 * nv];
         let init = &self.spec.initial;
@@ -171,6 +153,17 @@ impl GaitFile {
         if let Some(v) = &init.v {
             self.coords(v, &names.coords, &mut x0[nv..], "initial.v")?;
         }
+        let q = match (&init.q, &init.state) {
+            (Some(q), _) => Given::Key("initial.q", q),
+            (None, Some(file)) => Given::State(file),
+            (None, None) => Given::Default,
+        };
+        let v = match (&init.v, &init.state) {
+            (Some(v), _) => Given::Key("initial.v", v),
+            (None, Some(file)) => Given::State(file),
+            (None, None) => Given::Default,
+        };
+        within_limits(self, robot, &x0, &names.coords, (q, v))?;
         Ok(x0)
     }
 
