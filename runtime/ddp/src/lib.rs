@@ -26,6 +26,8 @@
 //!   (`solver/backward.rs`, `solver/forward.rs`), the switching constraints
 //!   (`solver/constraints.rs`) and the report ([`IterationStats`],
 //!   [`SolveReport`], [`Termination`]).
+//! * [`check`]: whether a problem's quadratic model matches its rollouts
+//!   to second order (exact derivatives of user terms).
 //!
 //! # Architecture Invariant
 //!
@@ -72,6 +74,7 @@
 //! A complete, run example with a generated robot is in the `rbdgen` crate's
 //! documentation.
 
+pub mod check;
 pub mod costs;
 pub mod problem;
 pub mod qfunction;

@@ -12,12 +12,13 @@
 //! * nearest-branch angles, the singularity as a typed error, the
 //!   refusal of a non-floating root, no allocation.
 
-mod common;
+use rbdgen_testkit as common;
+rbdgen_testkit::count_allocations!();
 
-use common::alloc::allocations_in;
+use common::alloc::allocations_in_warm;
 use common::{Rng, fd_jacobian, rel_err};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Rotation3, Vector3};
-use rbdgen::robots::{mini_cheetah, planar_quadruped};
+use rbdgen_codegen::GenericRobot;
 use rbdgen_ddp::{EulerStep, GaitBuilder, Integrator, Phase, ShootingProblemError};
 use rbdgen_runtime::{DynamicsError, Robot};
 use std::f64::consts::PI;
@@ -256,7 +257,7 @@ fn the_euler_singularity_is_a_typed_error() {
 
 #[test]
 fn a_root_that_is_not_floating_is_refused_at_build_time() {
-    let robot = planar_quadruped::Generated::new();
+    let robot = common::generic_robot("planar_quadruped");
     let x0 = vec![0.0; 2 * robot.nv()];
     let err = GaitBuilder::new()
         .phase(Phase::new("stance", &[], 4, 0.01).integrator(SE3))
@@ -277,7 +278,7 @@ fn check(what: &str, got: &DMatrix<f64>, want: &DMatrix<f64>, tol: f64) {
 
 #[test]
 fn se3_node_derivatives_match_finite_differences() {
-    let mut robot = mini_cheetah::Generated::new();
+    let mut robot = common::generic_robot("mini_cheetah");
     let (n, r) = (robot.nv(), robot.contact_rows());
     let act: Vec<usize> = (6..n).collect();
     let nu = act.len();
@@ -292,7 +293,7 @@ fn se3_node_derivatives_match_finite_differences() {
     let gl = rng.vec(r, -0.05, 0.05);
     let mut s = EulerStep::with_integrator(n, r, &act, h, SE3);
     s.step(&mut robot, &x, &u).unwrap();
-    let out = |robot: &mut mini_cheetah::Generated, x: &[f64], u: &[f64]| {
+    let out = |robot: &mut GenericRobot, x: &[f64], u: &[f64]| {
         let mut t = EulerStep::with_integrator(n, r, &act, h, SE3);
         t.step(robot, x, u).unwrap();
         t
@@ -364,14 +365,14 @@ fn se3_node_derivatives_match_finite_differences() {
 
 #[test]
 fn se3_node_does_not_allocate() {
-    let mut mc = mini_cheetah::Generated::new();
+    let mut mc = common::generic_robot("mini_cheetah");
     let (n, r) = (mc.nv(), mc.contact_rows());
     let act: Vec<usize> = (6..n).collect();
     let mut s = EulerStep::with_integrator(n, r, &act, 0.01, SE3);
     let (x, u) = (vec![0.1; 2 * n], vec![1.0; n - 6]);
     let (gx, gl) = (vec![0.2; 2 * n], vec![0.01; r]);
     let mut next = vec![0.0; 2 * n];
-    let allocs = allocations_in(|| {
+    let allocs = allocations_in_warm(|| {
         s.step(&mut mc, &x, &u).unwrap();
         s.second_order(&mut mc, &gx, &gl).unwrap();
         let qdd = s.partials.dynamics.qdd.as_slice();

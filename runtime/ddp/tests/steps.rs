@@ -3,12 +3,12 @@
 //! against central finite differences of the steps themselves, on generated
 //! robots. Tolerance 1e-6 relative, as in tests/contact_partials.rs.
 
-mod common;
+use rbdgen_testkit as common;
+rbdgen_testkit::count_allocations!();
 
-use common::alloc::allocations_in;
+use common::alloc::allocations_in_warm;
 use common::{Rng, fd_jacobian, rel_err};
 use nalgebra::{DMatrix, DVector};
-use rbdgen::robots::{mini_cheetah, planar_quadruped};
 use rbdgen_ddp::{EulerStep, ImpactStep, Integrator};
 use rbdgen_runtime::{ResidualDerivatives, Robot};
 
@@ -155,10 +155,10 @@ fn impact_checks<R: ResidualDerivatives>(robot: &mut R, name: &str, rng: &mut Rn
 #[test]
 fn euler_and_impact_steps_match_finite_differences() {
     let mut rng = Rng(99);
-    let mut pq = planar_quadruped::Generated::new();
+    let mut pq = common::generic_robot("planar_quadruped");
     euler_checks(&mut pq, "planar_quadruped", &mut rng, Integrator::Euler);
     impact_checks(&mut pq, "planar_quadruped", &mut rng);
-    let mut mc = mini_cheetah::Generated::new();
+    let mut mc = common::generic_robot("mini_cheetah");
     euler_checks(&mut mc, "mini_cheetah", &mut rng, Integrator::Euler);
     impact_checks(&mut mc, "mini_cheetah", &mut rng);
 }
@@ -166,14 +166,14 @@ fn euler_and_impact_steps_match_finite_differences() {
 #[test]
 fn symplectic_steps_match_finite_differences() {
     let mut rng = Rng(123);
-    let mut pq = planar_quadruped::Generated::new();
+    let mut pq = common::generic_robot("planar_quadruped");
     euler_checks(
         &mut pq,
         "planar_quadruped",
         &mut rng,
         Integrator::SymplecticEuler,
     );
-    let mut mc = mini_cheetah::Generated::new();
+    let mut mc = common::generic_robot("mini_cheetah");
     euler_checks(
         &mut mc,
         "mini_cheetah",
@@ -186,7 +186,7 @@ fn symplectic_steps_match_finite_differences() {
 fn symplectic_step_is_the_semi_implicit_rule() {
     // v⁺ = v + h q̈, q⁺ = q + h v⁺; explicit Euler's q⁺ = q + h v differs
     // (and so do the position rows of f_x, f_u), its v⁺ and λ do not
-    let mut pq = planar_quadruped::Generated::new();
+    let mut pq = common::generic_robot("planar_quadruped");
     let (n, r) = (pq.nv(), pq.contact_rows());
     let act: Vec<usize> = (3..n).collect();
     let mut rng = Rng(5);
@@ -225,7 +225,7 @@ fn symplectic_step_is_the_semi_implicit_rule() {
 
 #[test]
 fn steps_do_not_allocate() {
-    let mut mc = mini_cheetah::Generated::new();
+    let mut mc = common::generic_robot("mini_cheetah");
     let (n, r) = (mc.nv(), mc.contact_rows());
     let act: Vec<usize> = (6..n).collect();
     let mut e = EulerStep::new(n, r, &act, 0.01);
@@ -233,7 +233,7 @@ fn steps_do_not_allocate() {
     let mut i = ImpactStep::new(n, r);
     let (x, u) = (vec![0.1; 2 * n], vec![1.0; n - 6]);
     let (gx, gl) = (vec![0.2; 2 * n], vec![0.01; r]);
-    let allocs = allocations_in(|| {
+    let allocs = allocations_in_warm(|| {
         e.step(&mut mc, &x, &u).unwrap();
         e.second_order(&mut mc, &gx, &gl).unwrap();
         s.step(&mut mc, &x, &u).unwrap();

@@ -4,11 +4,11 @@
 //! tensor mode equals the paper's mode, and Gauss-Newton drops exactly the
 //! second-order dynamics terms; for explicit- and symplectic-Euler nodes.
 
-mod common;
+use rbdgen_testkit as common;
+rbdgen_testkit::count_allocations!();
 
 use common::{Rng, rel_err};
 use nalgebra::{DMatrix, DVector};
-use rbdgen::robots::planar_quadruped;
 use rbdgen_ddp::{
     CostDerivatives, CostSum, EulerStep, Integrator, QExpansion, Quadratic, SecondOrder, Selector,
 };
@@ -88,7 +88,7 @@ fn symplectic_expansion_matches_the_true_q_function() {
 }
 
 fn check_expansion(integrator: Integrator) {
-    let mut robot = planar_quadruped::Generated::new();
+    let mut robot = common::generic_robot("planar_quadruped");
     let (n, r) = (robot.nv(), robot.contact_rows());
     let act: Vec<usize> = (3..n).collect();
     let nu = act.len();
@@ -198,7 +198,7 @@ fn q_lambda(cost: &QuadraticCost, step: &EulerStep) -> Vec<f64> {
 
 #[test]
 fn expansion_does_not_allocate() {
-    let mut robot = planar_quadruped::Generated::new();
+    let mut robot = common::generic_robot("planar_quadruped");
     let (n, r) = (robot.nv(), robot.contact_rows());
     let act: Vec<usize> = (3..n).collect();
     let nu = act.len();
@@ -218,7 +218,7 @@ fn expansion_does_not_allocate() {
     let mut q = QExpansion::new(2 * n, nu, r);
     let mut d = CostDerivatives::new(2 * n, nu, r);
     let terms = cost.terms();
-    let allocs = common::alloc::allocations_in(|| {
+    let allocs = common::alloc::allocations_in_warm(|| {
         for step in &mut steps {
             for mode in [SecondOrder::Mrneac, SecondOrder::None] {
                 step.step(&mut robot, &x, &u).unwrap();
