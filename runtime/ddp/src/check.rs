@@ -120,7 +120,10 @@ pub struct SecondOrderCheck {
 impl SecondOrderCheck {
     /// The larger relative error of the first coefficient.
     pub fn slope_error(&self) -> f64 {
-        self.checks.iter().map(ModelCheck::slope_error).fold(0.0, f64::max)
+        self.checks
+            .iter()
+            .map(ModelCheck::slope_error)
+            .fold(0.0, f64::max)
     }
 
     /// The larger relative error of the second coefficient.

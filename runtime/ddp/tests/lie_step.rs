@@ -15,7 +15,7 @@
 use rbdgen_testkit as common;
 rbdgen_testkit::count_allocations!();
 
-use common::alloc::allocations_in_warm;
+use common::alloc::allocations_in;
 use common::{Rng, fd_jacobian, rel_err};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Rotation3, Vector3};
 use rbdgen_codegen::GenericRobot;
@@ -366,13 +366,14 @@ fn se3_node_derivatives_match_finite_differences() {
 #[test]
 fn se3_node_does_not_allocate() {
     let mut mc = common::generic_robot("mini_cheetah");
+    mc.prepare_derivatives();
     let (n, r) = (mc.nv(), mc.contact_rows());
     let act: Vec<usize> = (6..n).collect();
     let mut s = EulerStep::with_integrator(n, r, &act, 0.01, SE3);
     let (x, u) = (vec![0.1; 2 * n], vec![1.0; n - 6]);
     let (gx, gl) = (vec![0.2; 2 * n], vec![0.01; r]);
     let mut next = vec![0.0; 2 * n];
-    let allocs = allocations_in_warm(|| {
+    let allocs = allocations_in(|| {
         s.step(&mut mc, &x, &u).unwrap();
         s.second_order(&mut mc, &gx, &gl).unwrap();
         let qdd = s.partials.dynamics.qdd.as_slice();

@@ -199,6 +199,7 @@ fn q_lambda(cost: &QuadraticCost, step: &EulerStep) -> Vec<f64> {
 #[test]
 fn expansion_does_not_allocate() {
     let mut robot = common::generic_robot("planar_quadruped");
+    robot.prepare_derivatives();
     let (n, r) = (robot.nv(), robot.contact_rows());
     let act: Vec<usize> = (3..n).collect();
     let nu = act.len();
@@ -218,7 +219,7 @@ fn expansion_does_not_allocate() {
     let mut q = QExpansion::new(2 * n, nu, r);
     let mut d = CostDerivatives::new(2 * n, nu, r);
     let terms = cost.terms();
-    let allocs = common::alloc::allocations_in_warm(|| {
+    let allocs = common::alloc::allocations_in(|| {
         for step in &mut steps {
             for mode in [SecondOrder::Mrneac, SecondOrder::None] {
                 step.step(&mut robot, &x, &u).unwrap();

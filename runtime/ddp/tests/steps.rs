@@ -6,7 +6,7 @@
 use rbdgen_testkit as common;
 rbdgen_testkit::count_allocations!();
 
-use common::alloc::allocations_in_warm;
+use common::alloc::allocations_in;
 use common::{Rng, fd_jacobian, rel_err};
 use nalgebra::{DMatrix, DVector};
 use rbdgen_ddp::{EulerStep, ImpactStep, Integrator};
@@ -226,6 +226,7 @@ fn symplectic_step_is_the_semi_implicit_rule() {
 #[test]
 fn steps_do_not_allocate() {
     let mut mc = common::generic_robot("mini_cheetah");
+    mc.prepare_derivatives();
     let (n, r) = (mc.nv(), mc.contact_rows());
     let act: Vec<usize> = (6..n).collect();
     let mut e = EulerStep::new(n, r, &act, 0.01);
@@ -233,7 +234,7 @@ fn steps_do_not_allocate() {
     let mut i = ImpactStep::new(n, r);
     let (x, u) = (vec![0.1; 2 * n], vec![1.0; n - 6]);
     let (gx, gl) = (vec![0.2; 2 * n], vec![0.01; r]);
-    let allocs = allocations_in_warm(|| {
+    let allocs = allocations_in(|| {
         e.step(&mut mc, &x, &u).unwrap();
         e.second_order(&mut mc, &gx, &gl).unwrap();
         s.step(&mut mc, &x, &u).unwrap();

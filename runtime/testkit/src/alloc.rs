@@ -71,12 +71,3 @@ pub fn allocations_in(f: impl FnOnce()) -> usize {
     );
     measure(f)
 }
-
-/// [`allocations_in`] of a second run of `f`, after one unmeasured run:
-/// the generic backend (`rbdgen_codegen::GenericRobot`) compiles each
-/// function's program on first use, so a no-allocation test on it measures
-/// the steady state.
-pub fn allocations_in_warm(mut f: impl FnMut()) -> usize {
-    f();
-    allocations_in(f)
-}

@@ -10,8 +10,7 @@
 
 mod common;
 
-use rbdgen::robots::mini_cheetah::Generated as Cheetah;
-use rbdgen::robots::planar_quadruped::Generated;
+use rbdgen_codegen::GenericRobot as Generated;
 use rbdgen_ddp::{DdpOptions, DdpSolver, SecondOrder, Shooting, Termination};
 use rbdgen_gaits::checks::{CheckKind, CheckLimits, physical_checks};
 use rbdgen_gaits::problems::crocoddyl_phases::{self, quasi_static};
@@ -37,7 +36,7 @@ fn multiple(mut o: DdpOptions) -> DdpOptions {
 
 /// A solver from the PD rollout (no gaps).
 fn from_rollout(opts: DdpOptions) -> DdpSolver<Generated> {
-    let mut p = bounding(Generated::new(), &small()).unwrap();
+    let mut p = bounding(rbdgen_testkit::generic_robot("planar_quadruped"), &small()).unwrap();
     let us = pd_guess(&mut p, 30.0, 1.0);
     DdpSolver::new(p, opts, &us).unwrap()
 }
@@ -51,7 +50,7 @@ fn gapped(mode: SecondOrder, regularize_state: bool) -> DdpSolver<Generated> {
         s.iterate().unwrap();
     }
     let (xs, us) = noisy_guess(s.states(), &s.running_controls(), 2e-3, 3, 2.0, 0.05);
-    let p = bounding(Generated::new(), &small()).unwrap();
+    let p = bounding(rbdgen_testkit::generic_robot("planar_quadruped"), &small()).unwrap();
     let o = DdpOptions {
         regularize_state,
         ..multiple(options(mode, 10))
@@ -163,7 +162,7 @@ fn mrneac_and_tensor_take_the_same_iterates_across_gaps() {
 /// Crocoddyl's warm start on the short bound: `x0` at every node and
 /// per running node the quasi-static controls of its contact mode.
 fn from_x0_everywhere(opts: DdpOptions) -> DdpSolver<Generated> {
-    let mut p = bounding(Generated::new(), &small()).unwrap();
+    let mut p = bounding(rbdgen_testkit::generic_robot("planar_quadruped"), &small()).unwrap();
     let (xs, us) = quasi_static(&mut p);
     DdpSolver::with_guess(p, opts, &xs, &us).unwrap()
 }
@@ -217,7 +216,7 @@ fn crocoddyls_phases_converge_from_crocoddyls_warm_start() {
         max_iterations: 100,
         ..DdpOptions::default()
     });
-    let mut s = crocoddyl_phases::solver(Cheetah::new(), o).unwrap();
+    let mut s = crocoddyl_phases::solver(rbdgen_testkit::generic_robot("mini_cheetah"), o).unwrap();
     assert!(s.max_gap() > 1e-2, "gaps {:e}", s.max_gap());
     let r = s.solve();
     eprintln!("{r:?}");

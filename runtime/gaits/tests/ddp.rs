@@ -1,6 +1,7 @@
 //! Hybrid DDP: the impact node's Q-function against finite differences, the
 //! whole backward sweep's quadratic model against the true cost along the
-//! step, mRNEAc == Tensor iterates, generated == generic iterates, bad
+//! step, mRNEAc == Tensor iterates (generated == generic iterates: the root
+//! package's `tests/generated_solve.rs`), bad
 //! problem definitions, robustness to bad guesses, allocation-free
 //! iterations, and the stop on the sweep's predicted change.
 
@@ -8,7 +9,6 @@ mod common;
 
 use common::Rng;
 use nalgebra::{DMatrix, DVector};
-use rbdgen::robots::planar_quadruped::Generated;
 use rbdgen_codegen::GenericRobot;
 use rbdgen_ddp::{
     CostError, DdpOptions, DdpSolver, GaitBuilder, ImpactStep, Phase, Quadratic, SecondOrder,
@@ -38,17 +38,12 @@ fn solver<R: rbdgen_runtime::ResidualDerivatives + Clone>(
     DdpSolver::new(p, opts, &us).unwrap()
 }
 
-fn generic() -> GenericRobot {
-    let m = rbdgen::robots::find("planar_quadruped").unwrap();
-    GenericRobot::new(rbdgen::robots::model(m))
-}
-
 #[test]
 fn impact_node_q_function_matches_finite_differences() {
     // Q(x) = V'(P(x)) with a quadratic V': Q_xx = P_xᵀ V'_xx P_x + Σ V'_x,i ∂²P_i
     let mut robot = rbdgen_runtime::ContactSubset::new(
-        Generated::new(),
-        &[Generated::new().contacts()[1].clone()],
+        rbdgen_testkit::generic_robot("planar_quadruped"),
+        &[rbdgen_testkit::generic_robot("planar_quadruped").contacts()[1].clone()],
     )
     .unwrap();
     let n = robot.nv();
@@ -111,7 +106,10 @@ fn backward_sweep_model_is_exact_to_second_order_along_the_step() {
     let mut ilqr_error = 0.0;
     let mut mrneac_error: f64 = 0.0;
     for mode in [SecondOrder::Mrneac, SecondOrder::None] {
-        let mut s = solver(Generated::new(), opts(mode));
+        let mut s = solver(
+            rbdgen_testkit::generic_robot("planar_quadruped"),
+            opts(mode),
+        );
         // a few iterations toward the optimum, non-zero AL multipliers
         for _ in 0..4 {
             s.iterate().unwrap();
@@ -136,8 +134,14 @@ fn backward_sweep_model_is_exact_to_second_order_along_the_step() {
 
 #[test]
 fn mrneac_and_tensor_produce_the_same_iterates() {
-    let mut a = solver(Generated::new(), options(SecondOrder::Mrneac, 10));
-    let mut b = solver(Generated::new(), options(SecondOrder::Tensor, 10));
+    let mut a = solver(
+        rbdgen_testkit::generic_robot("planar_quadruped"),
+        options(SecondOrder::Mrneac, 10),
+    );
+    let mut b = solver(
+        rbdgen_testkit::generic_robot("planar_quadruped"),
+        options(SecondOrder::Tensor, 10),
+    );
     common::ddp_model::assert_same_iterates(&mut a, &mut b, 6, |a, b, it, ca, cb| {
         let scale = a.cost().abs().max(1.0);
         assert!((ca - cb).abs() <= 1e-8 * scale);
@@ -151,22 +155,11 @@ fn mrneac_and_tensor_produce_the_same_iterates() {
 }
 
 #[test]
-fn generated_and_generic_backends_produce_the_same_iterates() {
-    let mut a = solver(Generated::new(), options(SecondOrder::Mrneac, 10));
-    let mut b = solver(generic(), options(SecondOrder::Mrneac, 10));
-    common::ddp_model::assert_same_iterates(&mut a, &mut b, 3, |a, b, it, _, _| {
-        for (ua, ub) in a.controls().iter().zip(b.controls()) {
-            assert!(
-                (ua - ub).amax() <= 1e-7 * ua.amax().max(1.0),
-                "iteration {it}: controls differ"
-            );
-        }
-    });
-}
-
-#[test]
 fn the_bound_converges_and_respects_its_constraints() {
-    let mut s = solver(Generated::new(), options(SecondOrder::Mrneac, 100));
+    let mut s = solver(
+        rbdgen_testkit::generic_robot("planar_quadruped"),
+        options(SecondOrder::Mrneac, 100),
+    );
     let initial = s.cost();
     let r = s.solve();
     assert!(r.cost < initial);
@@ -182,7 +175,10 @@ fn the_bound_converges_and_respects_its_constraints() {
         r.violation
     );
     // second order needs no more iterations than iLQR to the same point
-    let mut g = solver(Generated::new(), options(SecondOrder::None, 100));
+    let mut g = solver(
+        rbdgen_testkit::generic_robot("planar_quadruped"),
+        options(SecondOrder::None, 100),
+    );
     let rg = g.solve();
     assert!(
         (rg.cost - r.cost).abs() < 1e-4 * r.cost,
@@ -200,7 +196,10 @@ fn the_bound_converges_and_respects_its_constraints() {
 
 #[test]
 fn an_iteration_does_not_allocate() {
-    let mut s = solver(Generated::new(), options(SecondOrder::Mrneac, 10));
+    let mut s = solver(
+        rbdgen_testkit::generic_robot("planar_quadruped"),
+        options(SecondOrder::Mrneac, 10),
+    );
     s.iterate();
     let n = common::alloc::allocations_in(|| {
         for _ in 0..3 {
@@ -209,14 +208,20 @@ fn an_iteration_does_not_allocate() {
         let _ = s.violations();
     });
     assert_eq!(n, 0, "mRNEAc iterations allocated");
-    let mut s = solver(Generated::new(), options(SecondOrder::None, 10));
+    let mut s = solver(
+        rbdgen_testkit::generic_robot("planar_quadruped"),
+        options(SecondOrder::None, 10),
+    );
     s.iterate();
     let n = common::alloc::allocations_in(|| {
         s.iterate();
     });
     assert_eq!(n, 0, "iLQR iterations allocated");
     // the tensor baseline allocates its tensors on first use only
-    let mut s = solver(Generated::new(), options(SecondOrder::Tensor, 10));
+    let mut s = solver(
+        rbdgen_testkit::generic_robot("planar_quadruped"),
+        options(SecondOrder::Tensor, 10),
+    );
     s.iterate();
     let n = common::alloc::allocations_in(|| {
         s.iterate();
@@ -226,12 +231,15 @@ fn an_iteration_does_not_allocate() {
 
 #[test]
 fn a_terrible_guess_ends_finite_with_the_best_trajectory() {
-    let mut s = solver(Generated::new(), options(SecondOrder::Mrneac, 30));
+    let mut s = solver(
+        rbdgen_testkit::generic_robot("planar_quadruped"),
+        options(SecondOrder::Mrneac, 30),
+    );
     s.solve();
     let xs = s.states().to_vec();
     let us = s.running_controls();
     let (gx, gu) = noisy_guess(&xs, &us, 2e-3, 7, 400.0, 20.0);
-    let p = bounding(Generated::new(), &small()).unwrap();
+    let p = bounding(rbdgen_testkit::generic_robot("planar_quadruped"), &small()).unwrap();
     let mut d = DdpSolver::with_guess(p, options(SecondOrder::Mrneac, 30), &gx, &gu).unwrap();
     let r = d.solve_inner(30);
     assert!(r.cost.is_finite());
@@ -259,12 +267,12 @@ fn x0() -> Vec<f64> {
 fn bad_problem_definitions_get_clear_errors() {
     let h = 1e-3;
     let e = GaitBuilder::new()
-        .build(Generated::new(), &x0())
+        .build(rbdgen_testkit::generic_robot("planar_quadruped"), &x0())
         .unwrap_err();
     assert!(matches!(e, ShootingProblemError::NoPhases), "{e}");
     let e = GaitBuilder::new()
         .phase(Phase::new("stance", &["back_foot"], 0, h))
-        .build(Generated::new(), &x0())
+        .build(rbdgen_testkit::generic_robot("planar_quadruped"), &x0())
         .unwrap_err();
     assert!(
         e.to_string().contains("'stance'") && e.to_string().contains("no knots"),
@@ -272,7 +280,7 @@ fn bad_problem_definitions_get_clear_errors() {
     );
     let e = GaitBuilder::new()
         .phase(Phase::new("stance", &["middle_foot"], 3, h))
-        .build(Generated::new(), &x0())
+        .build(rbdgen_testkit::generic_robot("planar_quadruped"), &x0())
         .unwrap_err();
     let msg = e.to_string();
     assert!(
@@ -281,7 +289,7 @@ fn bad_problem_definitions_get_clear_errors() {
     );
     let e = GaitBuilder::new()
         .phase(Phase::new("stance", &["back_foot"], 3, -1.0))
-        .build(Generated::new(), &x0())
+        .build(rbdgen_testkit::generic_robot("planar_quadruped"), &x0())
         .unwrap_err();
     assert!(e.to_string().contains("h = -1"), "{e}");
     let e = GaitBuilder::new()
@@ -292,7 +300,7 @@ fn bad_problem_definitions_get_clear_errors() {
                 &[1.0; 3],
             )),
         )
-        .build(Generated::new(), &x0())
+        .build(rbdgen_testkit::generic_robot("planar_quadruped"), &x0())
         .unwrap_err();
     assert!(
         e.to_string().contains("reference") && e.to_string().contains("14"),
@@ -321,14 +329,14 @@ fn bad_problem_definitions_get_clear_errors() {
                 &[1.0; 4],
             )),
         )
-        .build(Generated::new(), &x0())
+        .build(rbdgen_testkit::generic_robot("planar_quadruped"), &x0())
         .unwrap_err();
     assert!(e.to_string().contains("Selector::State"), "{e}");
     let mut bad = x0();
     bad[3] = f64::NAN;
     let e = GaitBuilder::new()
         .phase(Phase::new("stance", &["back_foot"], 3, h))
-        .build(Generated::new(), &bad)
+        .build(rbdgen_testkit::generic_robot("planar_quadruped"), &bad)
         .unwrap_err();
     assert!(
         e.to_string().contains("non-finite") && e.to_string().contains("index 3"),
@@ -337,7 +345,7 @@ fn bad_problem_definitions_get_clear_errors() {
     // NaN in the control guess
     let p = GaitBuilder::new()
         .phase(Phase::new("stance", &["back_foot"], 3, h))
-        .build(Generated::new(), &x0())
+        .build(rbdgen_testkit::generic_robot("planar_quadruped"), &x0())
         .unwrap();
     let mut us = vec![DVector::zeros(4); 3];
     us[1][2] = f64::INFINITY;
@@ -346,7 +354,7 @@ fn bad_problem_definitions_get_clear_errors() {
     // wrong number of controls
     let p = GaitBuilder::new()
         .phase(Phase::new("stance", &["back_foot"], 3, h))
-        .build(Generated::new(), &x0())
+        .build(rbdgen_testkit::generic_robot("planar_quadruped"), &x0())
         .unwrap();
     let e = DdpSolver::new(p, DdpOptions::default(), &us[..2]).unwrap_err();
     assert!(e.to_string().contains("expected 3"), "{e}");
@@ -355,8 +363,7 @@ fn bad_problem_definitions_get_clear_errors() {
 #[test]
 fn a_singular_contact_set_is_reported_with_its_node() {
     // two contacts at the same point: the stance's KKT system is singular
-    let m = rbdgen::robots::find("planar_quadruped").unwrap();
-    let model = rbdgen::robots::model(m);
+    let model = rbdgen_testkit::model("planar_quadruped");
     let foot = model.contacts[1].clone();
     let twin = Contact {
         name: "back_foot_twin".into(),
@@ -384,7 +391,7 @@ fn a_singular_contact_set_is_reported_with_its_node() {
 fn a_converged_solve_stops_without_searching_among_rounding_errors() {
     let opts = options(SecondOrder::Mrneac, 100);
     let tol = opts.cost_tol;
-    let mut s = solver(Generated::new(), opts);
+    let mut s = solver(rbdgen_testkit::generic_robot("planar_quadruped"), opts);
     s.solve();
     // at the optimum of the current multipliers the sweep predicts less
     // than cost_tol: one iteration, no rollout, the trajectory unchanged

@@ -16,7 +16,6 @@ mod common;
 use common::ddp_model::{assert_same_iterates, model_error};
 use common::{Rng, rel_err};
 use nalgebra::{DMatrix, DVector};
-use rbdgen::robots::mini_cheetah;
 use rbdgen_codegen::GenericRobot;
 use rbdgen_ddp::{
     CostDerivatives, CostSum, DdpOptions, DdpSolver, EulerStep, Integrator, NodeKind, QExpansion,
@@ -58,7 +57,7 @@ impl Cost {
     }
 }
 
-type Robot_ = mini_cheetah::Generated;
+type Robot_ = GenericRobot;
 
 /// `∇_(x,u) Q` from the node's first derivatives (`V'` quadratic about `y0`).
 fn grad_q(
@@ -86,7 +85,7 @@ fn grad_q(
 
 #[test]
 fn se3_expansion_matches_the_true_q_function() {
-    let mut robot = Robot_::new();
+    let mut robot = rbdgen_testkit::generic_robot("mini_cheetah");
     let (n, r) = (robot.nv(), robot.contact_rows());
     let act: Vec<usize> = (6..n).collect();
     let nu = act.len();

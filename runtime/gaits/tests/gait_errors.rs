@@ -4,7 +4,6 @@
 //! `# expect-message:` line if it has one — never a panic — through the
 //! library on the generated planar quadruped.
 
-use rbdgen::robots::planar_quadruped::Generated as Planar;
 use rbdgen_gaits::gait_file::{self, GaitFileError, MAX_FILE_BYTES};
 use std::path::{Path, PathBuf};
 
@@ -17,7 +16,10 @@ fn error_of(path: &Path) -> GaitFileError {
     if let Err(e) = file.expect_robot("planar_quadruped") {
         return e;
     }
-    match file.build(Planar::new(), &defaults("planar_quadruped")) {
+    match file.build(
+        rbdgen_testkit::generic_robot("planar_quadruped"),
+        &defaults("planar_quadruped"),
+    ) {
         Ok(_) => panic!("{} built", path.display()),
         Err(e) => e,
     }
@@ -35,6 +37,7 @@ fn fixtures() -> Vec<PathBuf> {
 
 #[test]
 fn every_broken_file_names_its_key_line_and_fix() {
+    rbdgen_testkit::at_repo_root();
     let files = fixtures();
     assert!(files.len() >= 20, "{} fixtures", files.len());
     for path in files {
@@ -80,6 +83,7 @@ fn every_broken_file_names_its_key_line_and_fix() {
 
 #[test]
 fn misspellings_get_a_did_you_mean_and_contacts_the_known_names() {
+    rbdgen_testkit::at_repo_root();
     let shown = |f: &str| error_of(&Path::new("tests/fixtures/gait_bad").join(f)).to_string();
     assert!(shown("typo_top_key.toml").contains("did you mean `phases`"));
     assert!(shown("typo_phase_key.toml").contains("did you mean `knots`"));
@@ -95,6 +99,7 @@ fn misspellings_get_a_did_you_mean_and_contacts_the_known_names() {
 
 #[test]
 fn oversized_and_non_file_inputs_are_refused_before_parsing() {
+    rbdgen_testkit::at_repo_root();
     let big = vec![b'#'; MAX_FILE_BYTES as usize + 1];
     let e = gait_file::parse_bytes(&big, Path::new("big.toml")).unwrap_err();
     assert!(matches!(e, GaitFileError::TooLarge { .. }), "{e}");
@@ -107,6 +112,7 @@ fn oversized_and_non_file_inputs_are_refused_before_parsing() {
 #[test]
 #[ignore = "prints every fixture's message (cargo test -- --ignored --nocapture)"]
 fn show_messages() {
+    rbdgen_testkit::at_repo_root();
     for path in fixtures() {
         println!("{}", error_of(&path));
     }
@@ -114,6 +120,7 @@ fn show_messages() {
 
 #[test]
 fn megabyte_deep_headers_keys_and_arrays_are_refused_by_the_pre_scan() {
+    rbdgen_testkit::at_repo_root();
     let deep = |n: usize| vec!["a"; n].join(".");
     let n = 500_000;
     for (text, line) in [
@@ -139,6 +146,7 @@ fn megabyte_deep_headers_keys_and_arrays_are_refused_by_the_pre_scan() {
 
 #[test]
 fn solve_start_failures_name_the_file_phase_and_keys() {
+    rbdgen_testkit::at_repo_root();
     // a stiff Baumgarte stabilization on a coarse step: the rollout of the
     // zero warm start diverges (every number within its range)
     let text = r#"format = 1
@@ -156,7 +164,10 @@ baumgarte = [1e6, 1e6]
 "#;
     let file = gait_file::parse(text, Path::new("diverges.toml")).unwrap();
     let problem = file
-        .build(Planar::new(), &defaults("planar_quadruped"))
+        .build(
+            rbdgen_testkit::generic_robot("planar_quadruped"),
+            &defaults("planar_quadruped"),
+        )
         .unwrap_or_else(|e| panic!("{e}"));
     let e = problem.solver().map(|_| ()).map_err(|e| e.to_string());
     let shown = e.expect_err("the start fails");
@@ -171,6 +182,6 @@ baumgarte = [1e6, 1e6]
 /// What `rbdgen ddp --robot NAME --gait` passes: the URDF's effort limits.
 fn defaults(robot: &str) -> rbdgen_gaits::gait_file::Defaults {
     rbdgen_gaits::gait_file::Defaults {
-        effort_limits: rbdgen::robots::find(robot).and_then(rbdgen::robots::effort_limits),
+        effort_limits: rbdgen_testkit::effort_limits(&rbdgen_testkit::model(robot)),
     }
 }

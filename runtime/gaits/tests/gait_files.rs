@@ -11,9 +11,6 @@
 //! physical trot (full second order).
 
 use nalgebra::DVector;
-use rbdgen::robots::mini_cheetah::Generated as Cheetah;
-use rbdgen::robots::planar_quadruped::Generated as Planar;
-use rbdgen::robots::solo12::Generated as Solo12;
 use rbdgen_ddp::{DdpOptions, DdpSolver};
 use rbdgen_gaits::checks::{CheckKind, CheckLimits, physical_checks};
 use rbdgen_gaits::gait_file;
@@ -111,13 +108,19 @@ fn same_solver<R: ResidualDerivatives + Clone>(
 
 #[test]
 fn planar_bound_file_is_the_constructor() {
+    rbdgen_testkit::at_repo_root();
     let opts = DdpOptions {
         max_iterations: 200,
         ..DdpOptions::default()
     };
-    let mut rust = planar_bound::solver(Planar::new(), &Default::default(), opts).unwrap();
+    let mut rust = planar_bound::solver(
+        rbdgen_testkit::generic_robot("planar_quadruped"),
+        &Default::default(),
+        opts,
+    )
+    .unwrap();
     let mut file = from_file(
-        Planar::new(),
+        rbdgen_testkit::generic_robot("planar_quadruped"),
         "planar_quadruped",
         "examples/gaits/planar_bound.toml",
     );
@@ -127,13 +130,19 @@ fn planar_bound_file_is_the_constructor() {
 
 #[test]
 fn cheetah_bound_file_is_the_constructor() {
+    rbdgen_testkit::at_repo_root();
     let opts = DdpOptions {
         max_iterations: 200,
         ..DdpOptions::default()
     };
-    let mut rust = mini_cheetah::solver(Cheetah::new(), &Default::default(), opts).unwrap();
+    let mut rust = mini_cheetah::solver(
+        rbdgen_testkit::generic_robot("mini_cheetah"),
+        &Default::default(),
+        opts,
+    )
+    .unwrap();
     let mut file = from_file(
-        Cheetah::new(),
+        rbdgen_testkit::generic_robot("mini_cheetah"),
         "mini_cheetah",
         "examples/gaits/cheetah_bound.toml",
     );
@@ -143,7 +152,12 @@ fn cheetah_bound_file_is_the_constructor() {
 
 #[test]
 fn solo12_bound_from_a_file_is_physical() {
-    let mut s = from_file(Solo12::new(), "solo12", "examples/gaits/solo12_bound.toml");
+    rbdgen_testkit::at_repo_root();
+    let mut s = from_file(
+        rbdgen_testkit::generic_robot("solo12"),
+        "solo12",
+        "examples/gaits/solo12_bound.toml",
+    );
     let initial = s.cost();
     let report = s.solve();
     assert!(report.cost < initial, "{} -> {}", initial, report.cost);
@@ -182,10 +196,13 @@ fn solo12_bound_from_a_file_is_physical() {
 
 #[test]
 fn solo12_trot_from_a_file_is_physical() {
+    rbdgen_testkit::at_repo_root();
     use rbdgen_ddp::Termination;
     let g = gait_file::load(Path::new("examples/gaits/solo12_trot.toml")).unwrap();
     g.expect_robot("solo12").unwrap();
-    let built = g.build(Solo12::new(), &defaults("solo12")).unwrap();
+    let built = g
+        .build(rbdgen_testkit::generic_robot("solo12"), &defaults("solo12"))
+        .unwrap();
     // full second order (the paper's mRNEAc contraction)
     assert_eq!(built.options.mode, rbdgen_ddp::SecondOrder::Mrneac);
     let mut s = built.solver().unwrap();
@@ -239,7 +256,7 @@ fn solo12_trot_from_a_file_is_physical() {
 /// initial cost (the warm start holds `x0` at every node).
 #[test]
 fn state_files_tasks_and_quasi_static_starts_build_what_they_say() {
-    use rbdgen::robots::anymal::Generated as Anymal;
+    rbdgen_testkit::at_repo_root();
     use rbdgen_runtime::Robot;
     let text = |task: &str| {
         format!(
@@ -268,17 +285,19 @@ shooting = "multiple"
     let build = |t: &str| {
         gait_file::parse(&text(t), at)
             .unwrap_or_else(|e| panic!("{e}"))
-            .build(Anymal::new(), &defaults("anymal"))
+            .build(rbdgen_testkit::generic_robot("anymal"), &defaults("anymal"))
             .unwrap_or_else(|e| panic!("{e}"))
             .solver()
             .unwrap()
     };
     let (plain, tasked) = (build(""), build(task));
     // the gait file's `initial.state` and `problems::anymal` read one copy
-    let x0 = rbdgen_gaits::problems::anymal::standing_state(&Anymal::new()).unwrap();
+    let x0 =
+        rbdgen_gaits::problems::anymal::standing_state(&rbdgen_testkit::generic_robot("anymal"))
+            .unwrap();
     assert_eq!(plain.problem().x0(), x0.as_slice());
     assert_eq!(plain.problem().nodes().len(), 5);
-    let mut robot = Anymal::new();
+    let mut robot = rbdgen_testkit::generic_robot("anymal");
     let mut p = vec![0.0; robot.contact_rows()];
     robot.contact_positions(&x0[..robot.nv()], &mut p);
     let r = [p[0] - 0.5, p[1] - 0.3, p[2] - 0.1];
@@ -317,22 +336,26 @@ fn from_file_with<R: ResidualDerivatives + Clone>(
 fn anymal_file_is_the_constructor(
     path: &str,
     build: fn(
-        rbdgen::robots::anymal::Generated,
+        rbdgen_codegen::GenericRobot,
         &[f64],
     ) -> Result<
-        rbdgen_ddp::ShootingProblem<rbdgen::robots::anymal::Generated>,
+        rbdgen_ddp::ShootingProblem<rbdgen_codegen::GenericRobot>,
         rbdgen_ddp::ShootingProblemError,
     >,
     nodes: usize,
 ) {
-    use rbdgen::robots::anymal::Generated as Anymal;
     use rbdgen_ddp::SecondOrder;
     use rbdgen_gaits::problems::anymal;
     let opts = anymal::options(SecondOrder::Mrneac, 200);
-    let x0 = anymal::standing_state(&Anymal::new()).unwrap();
-    let problem = build(Anymal::new(), &x0).unwrap();
+    let x0 = anymal::standing_state(&rbdgen_testkit::generic_robot("anymal")).unwrap();
+    let problem = build(rbdgen_testkit::generic_robot("anymal"), &x0).unwrap();
     let mut rust = anymal::solver(problem, opts.clone()).unwrap();
-    let mut file = from_file_with(Anymal::new(), "anymal", path, &opts);
+    let mut file = from_file_with(
+        rbdgen_testkit::generic_robot("anymal"),
+        "anymal",
+        path,
+        &opts,
+    );
     assert_eq!(file.problem().nodes().len(), nodes);
     same_solver(&mut rust, &mut file, 0);
     // the same at a guess far from the warm start: joints beyond their
@@ -366,9 +389,9 @@ fn anymal_file_is_the_constructor(
         .collect();
     let built = gait_file::load(Path::new(path))
         .unwrap()
-        .build(Anymal::new(), &defaults("anymal"))
+        .build(rbdgen_testkit::generic_robot("anymal"), &defaults("anymal"))
         .unwrap();
-    let problem = build(Anymal::new(), &x0).unwrap();
+    let problem = build(rbdgen_testkit::generic_robot("anymal"), &x0).unwrap();
     let mut rust = DdpSolver::with_guess(problem, opts.clone(), &xs, &us).unwrap();
     let mut file = DdpSolver::with_guess(built.problem, opts, &xs, &us).unwrap();
     same_solver(&mut rust, &mut file, 0);
@@ -376,6 +399,7 @@ fn anymal_file_is_the_constructor(
 
 #[test]
 fn anymal_bounding_file_is_the_constructor() {
+    rbdgen_testkit::at_repo_root();
     use rbdgen_gaits::problems::anymal;
     anymal_file_is_the_constructor(
         "examples/gaits/anymal_bounding.toml",
@@ -386,6 +410,7 @@ fn anymal_bounding_file_is_the_constructor() {
 
 #[test]
 fn anymal_walking_file_is_the_constructor() {
+    rbdgen_testkit::at_repo_root();
     use rbdgen_gaits::problems::anymal;
     anymal_file_is_the_constructor(
         "examples/gaits/anymal_walking.toml",
@@ -396,6 +421,7 @@ fn anymal_walking_file_is_the_constructor() {
 
 #[test]
 fn anymal_jumping_file_is_the_constructor() {
+    rbdgen_testkit::at_repo_root();
     use rbdgen_gaits::problems::anymal;
     anymal_file_is_the_constructor(
         "examples/gaits/anymal_jumping.toml",
@@ -406,14 +432,17 @@ fn anymal_jumping_file_is_the_constructor() {
 
 #[test]
 fn cheetah_crocoddyl_file_is_the_constructor() {
+    rbdgen_testkit::at_repo_root();
     use rbdgen_gaits::problems::crocoddyl_phases;
     let opts = DdpOptions {
         max_iterations: 200,
         ..DdpOptions::default()
     };
-    let mut rust = crocoddyl_phases::solver(Cheetah::new(), opts.clone()).unwrap();
+    let mut rust =
+        crocoddyl_phases::solver(rbdgen_testkit::generic_robot("mini_cheetah"), opts.clone())
+            .unwrap();
     let mut file = from_file_with(
-        Cheetah::new(),
+        rbdgen_testkit::generic_robot("mini_cheetah"),
         "mini_cheetah",
         "examples/gaits/cheetah_crocoddyl.toml",
         &opts,
@@ -428,6 +457,7 @@ fn cheetah_crocoddyl_file_is_the_constructor() {
 /// `root_x` 0, so its equivalence test cannot see it).
 #[test]
 fn a_phase_advance_moves_the_root_x_reference() {
+    rbdgen_testkit::at_repo_root();
     let text = |advance: &str| {
         format!(
             r#"format = 1
@@ -450,7 +480,10 @@ terminal_scale = 1.0
     let build = |a: &str| {
         gait_file::parse(&text(a), Path::new("inline.toml"))
             .unwrap_or_else(|e| panic!("{e}"))
-            .build(Planar::new(), &defaults("planar_quadruped"))
+            .build(
+                rbdgen_testkit::generic_robot("planar_quadruped"),
+                &defaults("planar_quadruped"),
+            )
             .unwrap_or_else(|e| panic!("{e}"))
             .solver()
             .unwrap()
@@ -470,6 +503,6 @@ terminal_scale = 1.0
 /// What `rbdgen ddp --robot NAME --gait` passes: the URDF's effort limits.
 fn defaults(robot: &str) -> rbdgen_gaits::gait_file::Defaults {
     rbdgen_gaits::gait_file::Defaults {
-        effort_limits: rbdgen::robots::find(robot).and_then(rbdgen::robots::effort_limits),
+        effort_limits: rbdgen_testkit::effort_limits(&rbdgen_testkit::model(robot)),
     }
 }

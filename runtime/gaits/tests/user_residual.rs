@@ -5,7 +5,7 @@
 //! `Quadratic` (1e-12), derivatives equal to central differences.
 
 use nalgebra::DVector;
-use rbdgen::robots::planar_quadruped::Generated as Planar;
+use rbdgen_codegen::GenericRobot as Planar;
 use rbdgen_ddp::{
     Activation, Cost, CostDerivatives, CostError, CostTerm, DdpOptions, DdpSolver, GaitBuilder,
     HessianKind, Jacobians, NodeData, NodeKinematics, Phase, Quadratic, Reads, Residual, Select,
@@ -97,7 +97,7 @@ fn solver(state: fn() -> Box<dyn Cost>) -> DdpSolver<Planar> {
     let problem = GaitBuilder::new()
         .phase(phase("stance", &["back_foot", "front_foot"], 8))
         .phase(phase("flight", &[], 6))
-        .build(Planar::new(), &x0())
+        .build(rbdgen_testkit::generic_robot("planar_quadruped"), &x0())
         .unwrap();
     let us = vec![DVector::from_element(4, 1.0); 14];
     DdpSolver::new(problem, DdpOptions::default(), &us).unwrap()

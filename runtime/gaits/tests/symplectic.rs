@@ -6,7 +6,7 @@
 
 mod common;
 
-use rbdgen::robots::planar_quadruped::Generated;
+use rbdgen_codegen::GenericRobot as Generated;
 use rbdgen_ddp::{DdpOptions, DdpSolver, Integrator, NodeKind, SecondOrder, Termination};
 use rbdgen_gaits::problems::planar_bound::{BoundingSpec, bounding, options, pd_guess};
 
@@ -23,7 +23,7 @@ fn small() -> BoundingSpec {
 }
 
 fn solver(opts: DdpOptions) -> DdpSolver<Generated> {
-    let mut p = bounding(Generated::new(), &small()).unwrap();
+    let mut p = bounding(rbdgen_testkit::generic_robot("planar_quadruped"), &small()).unwrap();
     let us = pd_guess(&mut p, 30.0, 1.0);
     DdpSolver::new(p, opts, &us).unwrap()
 }

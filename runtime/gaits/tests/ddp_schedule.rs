@@ -7,7 +7,6 @@
 
 mod common;
 
-use rbdgen::robots::planar_quadruped::Generated;
 use rbdgen_ddp::{DdpOptions, DdpSolver, RegSchedule, SecondOrder, Termination};
 use rbdgen_gaits::problems::planar_bound::{BoundingSpec, bounding, options, pd_guess};
 
@@ -23,7 +22,7 @@ fn small() -> BoundingSpec {
 /// Solves the short bound from its PD rollout: (cost, iterations,
 /// backward sweeps).
 fn solve(schedule: RegSchedule, mode: SecondOrder) -> (f64, usize, usize) {
-    let mut p = bounding(Generated::new(), &small()).unwrap();
+    let mut p = bounding(rbdgen_testkit::generic_robot("planar_quadruped"), &small()).unwrap();
     let us = pd_guess(&mut p, 30.0, 1.0);
     let o = DdpOptions {
         schedule,

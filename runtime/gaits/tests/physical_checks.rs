@@ -4,14 +4,18 @@
 //! a swing state, and a printed report has no non-finite number.
 
 use nalgebra::DVector;
-use rbdgen::robots::planar_quadruped::Generated as Planar;
+use rbdgen_codegen::GenericRobot as Planar;
 use rbdgen_ddp::{NodeKind, ShootingProblem};
 use rbdgen_gaits::checks::{CheckKind, CheckLimits, Limit, physical_checks};
 use rbdgen_gaits::problems::planar_bound::{BoundingSpec, FRICTION, TORQUE_LIMIT, bounding};
 use rbdgen_runtime::Robot;
 
 fn problem() -> ShootingProblem<Planar> {
-    bounding(Planar::new(), &BoundingSpec::default()).unwrap()
+    bounding(
+        rbdgen_testkit::generic_robot("planar_quadruped"),
+        &BoundingSpec::default(),
+    )
+    .unwrap()
 }
 
 /// `x0` held at every state, zero controls and forces in each node's rows.

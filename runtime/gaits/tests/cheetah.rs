@@ -7,8 +7,7 @@
 
 mod common;
 
-use rbdgen::robots::mini_cheetah::Generated;
-use rbdgen::robots::planar_quadruped::Generated as Planar;
+use rbdgen_codegen::GenericRobot as Generated;
 use rbdgen_ddp::{DdpOptions, DdpSolver, NodeKind, SecondOrder, ShootingProblemError, Termination};
 use rbdgen_gaits::checks::{CheckKind, CheckLimits, physical_checks};
 use rbdgen_gaits::problems::crocoddyl_phases::bounding;
@@ -26,7 +25,8 @@ fn short() -> CheetahSpec {
 }
 
 fn solver(options: DdpOptions) -> DdpSolver<Generated> {
-    let mut problem = cheetah::bounding(Generated::new(), &short()).unwrap();
+    let mut problem =
+        cheetah::bounding(rbdgen_testkit::generic_robot("mini_cheetah"), &short()).unwrap();
     let us = cheetah::pd_guess(&mut problem).unwrap();
     DdpSolver::new(problem, options, &us).unwrap()
 }
@@ -103,7 +103,7 @@ fn the_3d_sweep_model_is_exact_to_second_order_along_the_step() {
 
 #[test]
 fn crocoddyl_phases_have_the_anchor_node_structure() {
-    let p = bounding(Generated::new(), 0.15).unwrap();
+    let p = bounding(rbdgen_testkit::generic_robot("mini_cheetah"), 0.15).unwrap();
     let running = p
         .nodes()
         .iter()
@@ -113,7 +113,7 @@ fn crocoddyl_phases_have_the_anchor_node_structure() {
     assert_eq!((running, impacts), (60, 2));
     assert!((p.times().last().unwrap() - 0.6).abs() < 1e-12);
     // a robot without the toes gets a clear error
-    let e = bounding(Planar::new(), 0.15).unwrap_err();
+    let e = bounding(rbdgen_testkit::generic_robot("planar_quadruped"), 0.15).unwrap_err();
     assert!(
         matches!(e, ShootingProblemError::UnknownContact { .. }),
         "{e}"
@@ -137,12 +137,12 @@ fn mrneac_and_tensor_take_the_same_iterates_in_3d() {
 fn the_total_mass_comes_from_the_robot() {
     // the model's masses: 8.252 kg (planar quadruped), 8.852 kg (Mini
     // Cheetah), from gravity on root_z by RNEA
-    let planar = total_mass(&mut Planar::new()).unwrap();
+    let planar = total_mass(&mut rbdgen_testkit::generic_robot("planar_quadruped")).unwrap();
     assert!((planar - 8.252).abs() < 1e-12, "{planar}");
-    let cheetah = total_mass(&mut Generated::new()).unwrap();
+    let cheetah = total_mass(&mut rbdgen_testkit::generic_robot("mini_cheetah")).unwrap();
     assert!((cheetah - 8.852).abs() < 1e-12, "{cheetah}");
     // a robot without a vertical root coordinate gets a clear error
-    let pendubot = rbdgen::robots::pendubot_4::Generated::new();
+    let pendubot = rbdgen_testkit::generic_robot("pendubot_4");
     let mut p = pendubot;
     let e = total_mass(&mut p).unwrap_err();
     assert!(e.to_string().contains("root_z"), "{e}");

@@ -309,8 +309,8 @@ fn the_gaits_refuse_robots_without_anymals_feet() {
 
 #[test]
 fn an_anymal_iteration_allocates_nothing() {
-    use rbdgen::robots::anymal::Generated;
-    let robot = Generated::new();
+    let mut robot = rbdgen_testkit::generic_robot("anymal");
+    robot.prepare_derivatives();
     let x0 = anymal::standing_state(&robot).unwrap();
     let spec = GaitSpec {
         step_knots: 4,

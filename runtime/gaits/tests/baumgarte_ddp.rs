@@ -9,7 +9,7 @@
 mod common;
 
 use nalgebra::DVector;
-use rbdgen::robots::planar_quadruped::Generated;
+use rbdgen_codegen::GenericRobot as Generated;
 use rbdgen_ddp::{
     CostSum, DdpOptions, DdpSolver, GaitBuilder, Phase, Quadratic, SecondOrder, Selector,
     ShootingProblem, ShootingProblemError,
@@ -20,7 +20,7 @@ use rbdgen_runtime::{Baumgarte, ContactDynamics, Robot};
 const H: f64 = 0.01;
 
 fn problem(gains: Option<(f64, f64)>) -> Result<ShootingProblem<Generated>, ShootingProblemError> {
-    let robot = Generated::new();
+    let robot = rbdgen_testkit::generic_robot("planar_quadruped");
     let (n, nu) = (robot.nv(), robot.actuated().len());
     let mut x0 = vec![0.0; 2 * n];
     x0[..n].copy_from_slice(&planar_q0());
@@ -57,7 +57,7 @@ fn the_rollout_obeys_the_stabilized_constraint() {
     let (kp, kd) = (10.0, 30.0);
     let s = solver(Some((kp, kd)), SecondOrder::Mrneac);
     let plain = solver(None, SecondOrder::Mrneac);
-    let mut robot = Generated::new();
+    let mut robot = rbdgen_testkit::generic_robot("planar_quadruped");
     let n = robot.nv();
     let g = vec![
         Baumgarte {
