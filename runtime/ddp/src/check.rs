@@ -6,7 +6,12 @@
 //! ([`DdpSolver::expected_reduction`]) equals the rollouts' change
 //! `J(α) - J(0)` to second order in `α` in full second-order mode
 //! ([`SecondOrder::Mrneac`](crate::SecondOrder) or `Tensor`); a wrong
-//! gradient shows in the slope, a wrong Hessian in the curvature.
+//! gradient shows in the slope, a wrong Hessian in the curvature. The
+//! regularized policy is modelled exactly with
+//! [`DdpOptions::regularize_state`](crate::DdpOptions) off; with it on (the
+//! default) the value function is damped too, which shows in the curvature
+//! once the regularization is large (`runtime/ddp/tests/check.rs` checks
+//! with it off).
 //!
 //! ```
 //! # fn demo<R: rbdgen_runtime::ResidualDerivatives>(solver: &mut rbdgen_ddp::DdpSolver<R>) {
