@@ -30,6 +30,8 @@
 //!   [`math::Real`] scalar: forward-mode jets ([`math::Jet`], [`math::Dual`])
 //!   and the floating root's Z-Y-X Euler angles ([`math::zyx`]: rotation,
 //!   quaternion, rates ↔ body angular velocity).
+//! * [`check`]: whether a problem's quadratic model matches its rollouts
+//!   to second order (exact derivatives of user terms).
 //!
 //! # Architecture Invariant
 //!
@@ -76,6 +78,7 @@
 //! A complete, run example with a generated robot is in the `rbdgen` crate's
 //! documentation.
 
+pub mod check;
 pub mod costs;
 pub mod math;
 pub mod problem;
