@@ -6,6 +6,7 @@
 
 pub mod bounds;
 pub mod error;
+pub mod perturb;
 pub mod sidecar;
 
 use crate::dynamics::spatial::{Inertia, Placement};
