@@ -62,8 +62,8 @@ pub use dynamics::generic::{ContactError, GenericRobot};
 pub use dynamics::{algo, pendubot, scalar, spatial};
 pub use emit::{FunctionSet, RuntimeTrait, SelectionError};
 pub use model::Model;
-pub use model::perturb::PerturbError;
 pub use model::error::{Diagnostic, DiagnosticKind, ModelError, Warning};
+pub use model::perturb::PerturbError;
 pub use model::sidecar::{
     Armature, InertiaPolicy, MimicPolicy, Sidecar, parse_sidecar, read_sidecar, sidecar_path,
 };

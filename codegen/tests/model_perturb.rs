@@ -7,7 +7,11 @@ use rbdgen_codegen::{GenericRobot, Model, PerturbError, load};
 use rbdgen_runtime::{GRAVITY, Robot, RootKind};
 
 fn planar() -> Model {
-    load(concat!(env!("CARGO_MANIFEST_DIR"), "/../models/planar_quadruped.urdf")).unwrap()
+    load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../models/planar_quadruped.urdf"
+    ))
+    .unwrap()
 }
 
 /// `H` and the gravity torque `C(q, 0)` at a bent pose.
@@ -68,7 +72,10 @@ fn shifting_the_trunk_com_moves_its_gravity_torque() {
     let m0 = planar();
     let body_mass = m0.link("body").unwrap().mass;
     let dx = 0.02;
-    let m1 = m0.clone().with_link_com_shifted("body", [dx, 0.0, 0.0]).unwrap();
+    let m1 = m0
+        .clone()
+        .with_link_com_shifted("body", [dx, 0.0, 0.0])
+        .unwrap();
     assert_eq!(m1.total_mass(), m0.total_mass());
     let mut r0 = GenericRobot::new(m0);
     let mut r1 = GenericRobot::new(m1);

@@ -24,9 +24,11 @@
 //!   the plastic impact map ([`rbdgen_runtime::ContactDynamics::impact`]) at
 //!   that step. The foot is not moved back up: it stays up to
 //!   `dt · |v_z|` below the ground (1 mm at 1 m/s and 1 ms).
-//! * **Lift-off** when an active foot's normal force (or a touchdown's
-//!   normal impulse) would be negative: the most negative is released and
-//!   the step re-solved, until none pulls.
+//! * **Lift-off** and the contact set: the rigid unilateral contact
+//!   problem (every active foot pushes, every other foot on the ground
+//!   separates) is solved by enumerating contact sets, the current one
+//!   first, for the forward dynamics at every step and for each impact; a
+//!   foot that leaves the set lifts off.
 //! * **Friction** is not modelled: an active foot never slides, whatever
 //!   its force. Forces outside the cone `|f_t| ≤ μ f_n` are reported
 //!   ([`EventKind::SlipStart`], [`SlipStats`]) so a run can be judged.

@@ -104,7 +104,10 @@ pub(crate) fn all_modes<R: Robot + Clone>(
         let normals = set
             .iter()
             .map(|&k| {
-                let r = full_row.iter().position(|&f| f == layout.z[k]).expect("z row");
+                let r = full_row
+                    .iter()
+                    .position(|&f| f == layout.z[k])
+                    .expect("z row");
                 (r, k)
             })
             .collect();

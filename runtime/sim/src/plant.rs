@@ -40,6 +40,8 @@ pub struct Plant<R> {
     /// Contact forces of the last step, all rows.
     pub(crate) forces: Vec<f64>,
     pub(crate) kkt_b: Vec<f64>,
+    pub(crate) jc_full: nalgebra::DMatrix<f64>,
+    pub(crate) drift_full: Vec<f64>,
     pub(crate) saved_q: Vec<f64>,
     pub(crate) saved_v: Vec<f64>,
     pub(crate) kkt_c: Vec<f64>,
@@ -74,7 +76,12 @@ impl<R: Robot + Clone> Plant<R> {
     /// [`INITIAL_CONTACT_TOL`] above the ground start active and `v0` is
     /// projected through their impact map (touchdown events at t = 0).
     /// Allocates everything the steps need.
-    pub fn new(robot: R, q0: &[f64], v0: &[f64], options: PlantOptions) -> Result<Self, PlantError> {
+    pub fn new(
+        robot: R,
+        q0: &[f64],
+        v0: &[f64],
+        options: PlantOptions,
+    ) -> Result<Self, PlantError> {
         let nv = robot.nv();
         for (what, x) in [("q0", q0), ("v0", v0)] {
             if x.len() != nv {
@@ -116,6 +123,8 @@ impl<R: Robot + Clone> Plant<R> {
             pos_next: vec![0.0; rows],
             forces: vec![0.0; rows],
             kkt_b: vec![0.0; nv],
+            jc_full: nalgebra::DMatrix::zeros(rows, nv),
+            drift_full: vec![0.0; rows],
             saved_q: vec![0.0; nv],
             saved_v: vec![0.0; nv],
             kkt_c: vec![0.0; rows],
@@ -130,11 +139,7 @@ impl<R: Robot + Clone> Plant<R> {
             events: Vec::with_capacity(options.max_events),
             max_events: options.max_events,
             events_dropped: 0,
-            log: Log::new(
-                options.log.every,
-                options.log.capacity,
-                [nv, nu, n, rows],
-            ),
+            log: Log::new(options.log.every, options.log.capacity, [nv, nu, n, rows]),
             status: Status::Running,
             layout,
         };
@@ -154,7 +159,6 @@ impl<R: Robot + Clone> Plant<R> {
         }
         self.touch_down(new)
     }
-
 }
 
 impl<R: Robot> Plant<R> {
@@ -254,7 +258,11 @@ impl<R: Robot> Plant<R> {
         xq.copy_from_slice(&self.q);
         xv.copy_from_slice(&self.v);
         if let Some((normal, sq, sv)) = &mut self.noise {
-            for (x, s) in xq.iter_mut().zip(sq.iter()).chain(xv.iter_mut().zip(sv.iter())) {
+            for (x, s) in xq
+                .iter_mut()
+                .zip(sq.iter())
+                .chain(xv.iter_mut().zip(sv.iter()))
+            {
                 *x += s * normal.sample();
             }
         }
@@ -288,7 +296,10 @@ fn check_options(o: &PlantOptions, root: RootKind, nv: usize) -> Result<(), Plan
         return Err(bad("ground_height", "must be finite".into()));
     }
     if !(o.friction.is_finite() && o.friction >= 0.0) {
-        return Err(bad("friction", format!("{} is not a friction coefficient ≥ 0", o.friction)));
+        return Err(bad(
+            "friction",
+            format!("{} is not a friction coefficient ≥ 0", o.friction),
+        ));
     }
     let trunk = o.fall.min_trunk_height.is_some() || o.fall.max_tilt.is_some();
     if root == RootKind::Fixed && (trunk || !o.pushes.is_empty()) {
@@ -306,7 +317,10 @@ fn check_options(o: &PlantOptions, root: RootKind, nv: usize) -> Result<(), Plan
             return Err(bad("pushes", format!("{p:?} is not finite")));
         }
         if root == RootKind::Planar && p.dv[1] != 0.0 {
-            return Err(bad("pushes", format!("{p:?}: a planar root has no y velocity; give dv[1] = 0")));
+            return Err(bad(
+                "pushes",
+                format!("{p:?}: a planar root has no y velocity; give dv[1] = 0"),
+            ));
         }
     }
     if let Some(s) = &o.noise {
@@ -319,7 +333,10 @@ fn check_options(o: &PlantOptions, root: RootKind, nv: usize) -> Result<(), Plan
                 });
             }
             if std.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
-                return Err(bad("noise", "standard deviations must be finite and ≥ 0".into()));
+                return Err(bad(
+                    "noise",
+                    "standard deviations must be finite and ≥ 0".into(),
+                ));
             }
         }
     }

@@ -40,15 +40,16 @@ pub enum Status {
 /// What happened, with the contact's index in the robot's contact order.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum EventKind {
-    /// A foot reached the ground and became active through the impact map.
+    /// A foot reached the ground and became active through the impact map
+    /// (or rejoined at rest, on the ground, with zero impulse).
     Touchdown {
         /// The contact.
         contact: usize,
         /// Its normal impulse `Λ_z` (N·s).
         impulse: f64,
     },
-    /// An active foot's normal force (or impulse) would have been negative:
-    /// it was released and the step re-solved.
+    /// An active foot left the contact set: its normal force (or impulse)
+    /// would have pulled.
     LiftOff {
         /// The contact.
         contact: usize,

@@ -10,17 +10,19 @@ impl<R: Robot> Plant<R> {
     /// in [`Robot::actuated`] order), from `t` to `t + dt`:
     ///
     /// 1. pushes due at this step ([`crate::Push`]) are applied;
-    /// 2. forward contact dynamics with the active contacts; while an active
-    ///    contact's normal force is negative, the most negative one lifts
-    ///    off and the step is re-solved;
+    /// 2. forward contact dynamics: among the active feet and the inactive
+    ///    ones at or below the ground, the contact set where every active
+    ///    foot pushes and every other one separates (enumerated, current
+    ///    set first); feet that leave it lift off, feet that join it touch
+    ///    down with zero impulse (they rejoin at rest);
     /// 3. `v ← v + dt q̈`, projected so the active feet's velocities are zero
     ///    (the impact map of the active set at `q`, from the same
     ///    factorization: the acceleration constraint alone lets them drift),
     ///    then `q ← q + dt v`;
     /// 4. every inactive foot that is now at or below the ground and moved
-    ///    down this step touches down: the plastic impact map of the new
-    ///    active set at the new `q` (a foot whose normal impulse would pull
-    ///    is released instead);
+    ///    down this step touches down: the plastic impact map at the new
+    ///    `q`, on the set (of the active and touching feet) where every
+    ///    impulse pushes and every released foot separates;
     /// 5. slip is reported, the fall detector runs, the log records.
     ///
     /// Allocation-free. Once the robot has fallen, a step does nothing and
@@ -100,23 +102,32 @@ impl<R: Robot> Plant<R> {
         self.check_finite("q", "v")
     }
 
-    /// Forward dynamics with the active set, releasing pulling contacts;
-    /// the forces into `self.forces`.
+    /// Forward dynamics with the active set, releasing pulling contacts
+    /// (the set found by [`Plant::consistent_set`]); the forces into
+    /// `self.forces`.
     fn forward(&mut self) -> Result<(), PlantError> {
-        loop {
-            let mode = &mut self.modes[self.mask];
-            mode.dynamics
-                .forward(&mut mode.robot, &self.q, &self.v, &self.tau)
-                .map_err(|source| PlantError::Dynamics {
-                    during: "forward dynamics",
-                    time: self.t,
-                    source,
-                })?;
-            let Some(k) = mode.most_negative(mode.dynamics.lambda.as_slice()) else {
-                break;
-            };
-            self.mask &= !(1 << k);
-            self.event(self.t, EventKind::LiftOff { contact: k });
+        // candidates: the active feet and the inactive ones at or below
+        // the ground (released earlier at the touchdown's penetration)
+        let before = self.mask;
+        let mut resting = 0;
+        for (k, &z) in self.layout.z.iter().enumerate() {
+            if before & (1 << k) == 0 && self.pos[z] <= self.ground {
+                resting |= 1 << k;
+            }
+        }
+        self.mask = self.consistent_set(before, resting, false)?;
+        for k in 0..self.layout.n() {
+            let bit = 1 << k;
+            if before & !self.mask & bit != 0 {
+                self.event(self.t, EventKind::LiftOff { contact: k });
+            }
+            if resting & self.mask & bit != 0 {
+                let kind = EventKind::Touchdown {
+                    contact: k,
+                    impulse: 0.0,
+                };
+                self.event(self.t, kind);
+            }
         }
         let mode = &self.modes[self.mask];
         self.forces.iter_mut().for_each(|x| *x = 0.0);
@@ -124,6 +135,103 @@ impl<R: Robot> Plant<R> {
             self.forces[r] = f;
         }
         Ok(())
+    }
+
+    /// The contact set among the candidates `keep | maybe` that the rigid
+    /// unilateral model allows (a linear complementarity problem, solved by
+    /// enumeration, largest sets first, the current one first): every
+    /// active foot pushes (normal force, or impulse when `impact`, ≥ 0)
+    /// and every released candidate separates (normal acceleration, or
+    /// post-impact velocity, ≥ 0). Leaves that set's solve in its mode's
+    /// workspace. When no set is consistent (not seen), the first one whose
+    /// forces all push, else none.
+    fn consistent_set(
+        &mut self,
+        keep: usize,
+        maybe: usize,
+        impact: bool,
+    ) -> Result<usize, PlantError> {
+        let cand = keep | maybe;
+        let n = cand.count_ones();
+        let mut fallback = None;
+        for size in (0..=n).rev() {
+            let mut sub = cand;
+            loop {
+                if sub.count_ones() == size {
+                    self.solve_mode(sub, impact)?;
+                    let mode = &self.modes[sub];
+                    let out = if impact {
+                        &mode.dynamics.impulse
+                    } else {
+                        &mode.dynamics.lambda
+                    };
+                    if mode.most_negative(out.as_slice()).is_none() {
+                        if self.separating(cand & !sub, sub, impact) {
+                            return Ok(sub);
+                        }
+                        fallback.get_or_insert(sub);
+                    }
+                }
+                if sub == 0 {
+                    break;
+                }
+                sub = (sub - 1) & cand;
+            }
+        }
+        let set = fallback.unwrap_or(0);
+        self.solve_mode(set, impact)?;
+        Ok(set)
+    }
+
+    /// Forward dynamics (or the impact map) of mode `mask` at the state.
+    fn solve_mode(&mut self, mask: usize, impact: bool) -> Result<(), PlantError> {
+        let mode = &mut self.modes[mask];
+        let result = if impact {
+            mode.dynamics.impact(&mut mode.robot, &self.q, &self.v)
+        } else {
+            mode.dynamics
+                .forward(&mut mode.robot, &self.q, &self.v, &self.tau)
+        };
+        result.map_err(|source| PlantError::Dynamics {
+            during: if impact {
+                "touchdown impact"
+            } else {
+                "forward dynamics"
+            },
+            time: self.t,
+            source,
+        })
+    }
+
+    /// Whether every contact in `released` moves away from the ground (or
+    /// not into it) under mode `mask`'s last solve: normal acceleration
+    /// `J q̈ + J̇ v` (or velocity `J v⁺` after an impact) ≥ 0.
+    fn separating(&mut self, released: usize, mask: usize, impact: bool) -> bool {
+        if released == 0 {
+            return true;
+        }
+        let mode = &self.modes[mask];
+        let x = if impact {
+            &mode.dynamics.v_plus
+        } else {
+            &mode.dynamics.qdd
+        };
+        self.full
+            .contact_jacobian(&self.q, self.jc_full.as_view_mut());
+        if !impact {
+            self.full
+                .contact_drift(&self.q, &self.v, &mut self.drift_full);
+        }
+        (0..self.layout.n())
+            .filter(|k| released & (1 << k) != 0)
+            .all(|k| {
+                let z = self.layout.z[k];
+                let mut a: f64 = (0..self.v.len()).map(|i| self.jc_full[(z, i)] * x[i]).sum();
+                if !impact {
+                    a += self.drift_full[z];
+                }
+                a >= -1e-12
+            })
     }
 
     /// `v ← v + dt q̈`, projected onto the active feet's null velocity; `q ← q + dt v`.
@@ -160,34 +268,20 @@ impl<R: Robot> Plant<R> {
         self.touch_down_at(new, self.t)
     }
 
-    fn touch_down_at(&mut self, mut new: usize, time: f64) -> Result<(), PlantError> {
+    fn touch_down_at(&mut self, new: usize, time: f64) -> Result<(), PlantError> {
         if new == 0 {
             return Ok(());
         }
-        self.mask |= new;
-        loop {
-            let mode = &mut self.modes[self.mask];
-            mode.dynamics
-                .impact(&mut mode.robot, &self.q, &self.v)
-                .map_err(|source| PlantError::Dynamics {
-                    during: "touchdown impact",
-                    time,
-                    source,
-                })?;
-            let Some(k) = mode.most_negative(mode.dynamics.impulse.as_slice()) else {
-                break;
-            };
-            self.mask &= !(1 << k);
-            if new & (1 << k) != 0 {
-                new &= !(1 << k);
-            } else {
-                self.event(time, EventKind::LiftOff { contact: k });
-            }
-        }
+        let before = self.mask;
+        self.mask = self.consistent_set(before, new, true)?;
         let mode = &self.modes[self.mask];
         self.v.copy_from_slice(mode.dynamics.v_plus.as_slice());
         for k in 0..self.layout.n() {
-            if new & (1 << k) != 0 {
+            let bit = 1 << k;
+            if before & !self.mask & bit != 0 {
+                self.event(time, EventKind::LiftOff { contact: k });
+            }
+            if new & self.mask & bit != 0 {
                 let mode = &self.modes[self.mask];
                 let impulse = mode.normal_of(mode.dynamics.impulse.as_slice(), k);
                 self.event(
@@ -295,7 +389,7 @@ impl<R: Robot> Plant<R> {
     /// Appends a log record when the step count is a multiple of `every`.
     fn record(&mut self) {
         let every = self.log.every;
-        if every == 0 || self.steps % every as u64 != 0 {
+        if every == 0 || !self.steps.is_multiple_of(every as u64) {
             return;
         }
         for (k, f) in self.active_flags.iter_mut().enumerate() {
