@@ -108,8 +108,8 @@ fn a_drop_lands_at_the_crossing_step_and_stands_under_pd() {
                 assert!(foot_speed(&mut probe, plant.q(), plant.v()) < 1e-9);
             }
         }
-        for k in 0..2 {
-            assert_eq!(plant.is_active(k), landed[k].is_some());
+        for (k, l) in landed.iter().enumerate() {
+            assert_eq!(plant.is_active(k), l.is_some());
         }
         prev_feet = feet;
         assert!(plant.time() < 0.5, "no touchdown in 0.5 s");
