@@ -85,26 +85,16 @@ impl Phase {
         self.add(Where::Running, terms)
     }
 
-    /// Appends running-node terms (`add(Where::Running, …)`; the same as
-    /// [`Phase::cost`], named for task-space terms).
-    pub fn task(self, terms: impl Into<CostSum>) -> Self {
-        self.add(Where::Running, terms)
-    }
-
     /// Appends terms at the touchdown node starting the phase
-    /// (`add(Where::Impact, …)`).
-    pub fn impact_task(self, terms: impl Into<CostSum>) -> Self {
+    /// (`add(Where::Impact, …)`; unused if the phase starts without an
+    /// impact).
+    pub fn impact_cost(self, terms: impl Into<CostSum>) -> Self {
         self.add(Where::Impact, terms)
     }
 
-    /// Appends terms at the state ending the phase (`add(Where::End, …)`).
-    pub fn end_task(self, terms: impl Into<CostSum>) -> Self {
-        self.add(Where::End, terms)
-    }
-
-    /// Appends terminal terms at the state ending the phase (the same as
-    /// [`Phase::end_task`]).
-    pub fn terminal(self, terms: impl Into<CostSum>) -> Self {
+    /// Appends terms at the state ending the phase (`add(Where::End, …)`;
+    /// the last phase's end is the problem's terminal state).
+    pub fn end_cost(self, terms: impl Into<CostSum>) -> Self {
         self.add(Where::End, terms)
     }
 

@@ -85,7 +85,7 @@ fn solver(hess_factor: f64, grad_factor: f64) -> DdpSolver<rbdgen_codegen::Gener
         Phase::new(name, contacts, knots, 2e-3)
             .cost(effort())
             .cost(state())
-            .terminal(state())
+            .end_cost(state())
     };
     let robot = rbdgen_testkit::generic_robot("planar_quadruped");
     let problem = GaitBuilder::new()

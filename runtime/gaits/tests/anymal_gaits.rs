@@ -238,7 +238,7 @@ fn per_knot_references_are_charged_at_their_knot() {
     let path: Vec<[f64; 3]> = (0..knots)
         .map(|j| [p0[0] + 0.01 * j as f64, p0[1], p0[2]])
         .collect();
-    let phase = Phase::new("stand", &FEET, knots, h).task(TaskTerm::new(
+    let phase = Phase::new("stand", &FEET, knots, h).cost(TaskTerm::new(
         TaskQuantity::Translation(f),
         Reference::PerKnot(path),
         w,
@@ -255,7 +255,7 @@ fn per_knot_references_are_charged_at_their_knot() {
         .sum();
     assert!((s.cost() - want).abs() < 1e-12, "{} vs {want}", s.cost());
     // a path of the wrong length, an unknown frame
-    let bad = Phase::new("stand", &FEET, knots, h).task(TaskTerm::new(
+    let bad = Phase::new("stand", &FEET, knots, h).cost(TaskTerm::new(
         TaskQuantity::Translation(f),
         Reference::PerKnot(vec![p0; knots - 1]),
         w,
@@ -274,7 +274,7 @@ fn per_knot_references_are_charged_at_their_knot() {
         ),
         "{e}"
     );
-    let bad = Phase::new("stand", &FEET, knots, h).task(TaskTerm::new(
+    let bad = Phase::new("stand", &FEET, knots, h).cost(TaskTerm::new(
         TaskQuantity::Velocity(4),
         Reference::Fixed(p0),
         w,

@@ -34,7 +34,7 @@ fn problem(gains: Option<(f64, f64)>) -> Result<ShootingProblem<Generated>, Shoo
         ));
     let mut phase = Phase::new("stance", &["front_foot", "back_foot"], 12, H)
         .cost(cost)
-        .terminal(Quadratic::new(Selector::State, &x0, &vec![10.0; 2 * n]));
+        .end_cost(Quadratic::new(Selector::State, &x0, &vec![10.0; 2 * n]));
     if let Some((kp, kd)) = gains {
         phase = phase.baumgarte(kp, kd);
     }

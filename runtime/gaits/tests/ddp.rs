@@ -294,7 +294,7 @@ fn bad_problem_definitions_get_clear_errors() {
     assert!(e.to_string().contains("h = -1"), "{e}");
     let e = GaitBuilder::new()
         .phase(
-            Phase::new("stance", &["back_foot"], 3, h).terminal(Quadratic::new(
+            Phase::new("stance", &["back_foot"], 3, h).end_cost(Quadratic::new(
                 Selector::State,
                 &[0.0; 3],
                 &[1.0; 3],
@@ -323,7 +323,7 @@ fn bad_problem_definitions_get_clear_errors() {
     // a terminal cost cannot read controls
     let e = GaitBuilder::new()
         .phase(
-            Phase::new("stance", &["back_foot"], 3, h).terminal(Quadratic::new(
+            Phase::new("stance", &["back_foot"], 3, h).end_cost(Quadratic::new(
                 Selector::Control,
                 &[0.0; 4],
                 &[1.0; 4],

@@ -92,7 +92,7 @@ fn solver(state: fn() -> Box<dyn Cost>) -> DdpSolver<Planar> {
         Phase::new(name, contacts, knots, 2e-3)
             .cost(effort())
             .cost(state())
-            .terminal(state())
+            .end_cost(state())
     };
     let problem = GaitBuilder::new()
         .phase(phase("stance", &["back_foot", "front_foot"], 8))

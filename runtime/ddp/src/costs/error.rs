@@ -113,7 +113,7 @@ pub enum CostError {
     /// A term that reads controls or contact forces charged where the node
     /// has none (the touchdown node or the end state: state only).
     #[error(
-        "{term}: charged at {at}, which sees the state only, but the term reads the {reads}: charge it at the running nodes (Phase::cost, Phase::task) or use a state term (e.g. Selector::State)"
+        "{term}: charged at {at}, which sees the state only, but the term reads the {reads}: charge it at the running nodes (Phase::cost) or use a state term (e.g. Selector::State)"
     )]
     NotTerminal {
         /// The term.

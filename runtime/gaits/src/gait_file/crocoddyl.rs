@@ -60,27 +60,27 @@ impl StateTerms {
         t: TrackTerms,
     ) -> Phase {
         if let Some(w) = &self.running {
-            phase = phase.task(FreeFlyerStateReg::new(x_ref, w));
+            phase = phase.cost(FreeFlyerStateReg::new(x_ref, w));
         }
         for term in t.running {
-            phase = phase.task(term);
+            phase = phase.cost(term);
         }
         for term in t.impact {
-            phase = phase.impact_task(term);
+            phase = phase.impact_cost(term);
         }
         if let Some(w) = &self.impact {
-            phase = phase.impact_task(FreeFlyerStateReg::new(x_ref, w));
+            phase = phase.impact_cost(FreeFlyerStateReg::new(x_ref, w));
         }
         if last {
             if let (Some(w), true) = (&self.running, self.reg_final) {
-                phase = phase.end_task(FreeFlyerStateReg::new(x_ref, w));
+                phase = phase.end_cost(FreeFlyerStateReg::new(x_ref, w));
             }
             if let (Some(b), true) = (&self.bounds, self.bounds_final) {
-                phase = phase.end_task(b.clone());
+                phase = phase.end_cost(b.clone());
             }
         }
         for term in t.end {
-            phase = phase.end_task(term);
+            phase = phase.end_cost(term);
         }
         phase
     }

@@ -124,7 +124,7 @@ impl GaitFile {
                 None => 1.0,
             };
             let w: Vec<f64> = w.iter().map(|v| v * scale).collect();
-            phase = phase.terminal(Quadratic::new(Selector::State, c.x_ref, &w));
+            phase = phase.end_cost(Quadratic::new(Selector::State, c.x_ref, &w));
         }
         if let Some(b) = &p.baumgarte {
             match b.get_ref().as_slice() {
@@ -248,13 +248,13 @@ impl GaitFile {
                 .as_ref()
                 .map_or(TaskNode::Running, |n| *n.get_ref());
             phase = match node {
-                TaskNode::Running => phase.task(term),
-                TaskNode::Impact if c.touchdown => phase.impact_task(term),
+                TaskNode::Running => phase.cost(term),
+                TaskNode::Impact if c.touchdown => phase.impact_cost(term),
                 TaskNode::Impact => {
                     let span = task.node.as_ref().map_or(0..0, |n| n.span());
                     return Err(self.no_touchdown(span, tk("node"), "an `impact` task"));
                 }
-                TaskNode::End => phase.end_task(term),
+                TaskNode::End => phase.end_cost(term),
             };
         }
         Ok(phase)

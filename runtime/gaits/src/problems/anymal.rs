@@ -259,12 +259,12 @@ impl Gait {
             .integrator(Integrator::SymplecticSe3)
             .baumgarte(0.0, 50.0)
             .cost(cost)
-            .task(self.running_reg());
+            .cost(self.running_reg());
         if let Some(c) = com {
-            p = p.task(TaskTerm::new(TaskQuantity::CoM, c, 1e6));
+            p = p.cost(TaskTerm::new(TaskQuantity::CoM, c, 1e6));
         }
         for (f, r) in swing {
-            p = p.task(TaskTerm::new(
+            p = p.cost(TaskTerm::new(
                 TaskQuantity::Translation(self.frames[f]),
                 r,
                 1e6,
@@ -282,16 +282,16 @@ impl Gait {
                 Reference::Fixed(r),
                 1e7,
             );
-            phase = phase.impact_task(t);
+            phase = phase.impact_cost(t);
         }
-        phase.impact_task(self.impulse_reg())
+        phase.impact_cost(self.impulse_reg())
     }
 
     /// The terminal model's state terms at the phase's end (no `h`).
     fn terminal(&self, phase: Phase) -> Phase {
         phase
-            .end_task(self.running_reg())
-            .end_task(self.bounds.clone())
+            .end_cost(self.running_reg())
+            .end_cost(self.bounds.clone())
     }
 
     /// `createFootstepModels`: a step phase on `support` swinging `swing`
@@ -477,7 +477,7 @@ pub fn jumping<R: ResidualDerivatives + Clone>(
     let land = g.running("landed", &ALL, ground - 1, Some(goal.clone()), Vec::new())?;
     let land = g
         .terminal(g.touchdown(land, &landed))
-        .end_task(TaskTerm::new(TaskQuantity::CoM, goal, 1e6));
+        .end_cost(TaskTerm::new(TaskQuantity::CoM, goal, 1e6));
     let phases = vec![
         g.running("take-off", &ALL, ground, None, Vec::new())?,
         g.running(

@@ -148,7 +148,7 @@ pub fn phase<R: Robot>(
     }
     Phase::new(name, contacts, knots, h)
         .cost(cost)
-        .terminal(Quadratic::new(
+        .end_cost(Quadratic::new(
             Selector::State,
             x_ref,
             &state_weights(terminal_scale),

@@ -140,7 +140,7 @@ fn bounding_phase<R: Robot>(
     Phase::new(name, contacts, knots, spec.h)
         .integrator(spec.integrator)
         .cost(cost)
-        .terminal(Quadratic::new(Selector::State, x_ref, qf))
+        .end_cost(Quadratic::new(Selector::State, x_ref, qf))
 }
 
 /// The back foot's height at `q0` (where the ground is: the first
