@@ -34,7 +34,7 @@
 //! * [`StateBounds`] ([`Select`] of `x` × [`QuadraticBarrier`]) and
 //!   [`FreeFlyerStateReg`] (Crocoddyl's tangent-space `ResidualModelState`).
 //! * [`TaskTerm`]: a frame's position or linear velocity or the centre of
-//!   mass against a [`Reference`] fixed or per knot; the residual reads the
+//!   mass against a point [`Target`] fixed or per knot; the residual reads the
 //!   node's [`NodeKinematics`] (evaluated once per node by the solver) and
 //!   hands its curvature `Σ (∂ℓ/∂s) ∇²s` to one contracted
 //!   `TaskSpace::task_hess` per node ([`TaskCurvature`], full second-order
@@ -67,7 +67,7 @@ pub(crate) use error::{check_entries, check_len, not_terminal};
 pub use quadratic_barrier::{ConeFacets, LinearFrictionCone, QuadraticBarrier};
 pub use residuals::{Quadratic, Select, Selector};
 pub use state::{FreeFlyerResidual, FreeFlyerStateReg, StateBounds};
-pub use task::{NodeKinematics, Reference, TaskCurvature, TaskQuantity, TaskResidual, TaskTerm};
+pub use task::{NodeKinematics, TaskCurvature, TaskQuantity, TaskResidual, TaskTerm};
 pub use term::{Activation, CostTerm, HessianKind, Jacobians, Residual, Target, WeightedSquare};
 
 use nalgebra::{DMatrix, DVector};

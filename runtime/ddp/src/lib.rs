@@ -15,7 +15,7 @@
 //!   and [`FrictionCone`] ([`RelaxedBarrier`]s), [`LinearFrictionCone`]
 //!   ([`QuadraticBarrier`]), [`StateBounds`], [`FreeFlyerStateReg`] and
 //!   [`TaskTerm`] (a frame's position or velocity or the CoM, per-knot
-//!   [`Reference`]s). A [`Phase`] charges each term at its running nodes,
+//!   [`Target`]s). A [`Phase`] charges each term at its running nodes,
 //!   its touchdown node or its end state ([`Where`]); [`CostSum`] is a
 //!   list of terms.
 //! * [`EulerStep`], [`ImpactStep`]: the nodes' dynamics and their first and
@@ -90,9 +90,8 @@ pub use costs::{
     Activation, ConeFacets, Cost, CostDerivatives, CostError, CostSum, CostTerm, FreeFlyerResidual,
     FreeFlyerStateReg, FrictionCone, FrictionFaces, HessianKind, IntoCost, Jacobians,
     LinearFrictionCone, NodeData, NodeDims, NodeKinematics, Quadratic, QuadraticBarrier, Reads,
-    Reference, RelaxedBarrier, RelaxedBounds, Residual, Select, Selector, Sizes, StateBounds,
-    Target, TaskCurvature, TaskQuantity, TaskResidual, TaskTerm, TorqueLimits, WeightedSquare,
-    Where,
+    RelaxedBarrier, RelaxedBounds, Residual, Select, Selector, Sizes, StateBounds, Target,
+    TaskCurvature, TaskQuantity, TaskResidual, TaskTerm, TorqueLimits, WeightedSquare, Where,
 };
 pub use problem::{
     Clearance, GaitBuilder, NodeKind, Phase, PhaseTerm, ShootingProblem, ShootingProblemError,

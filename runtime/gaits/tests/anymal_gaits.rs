@@ -23,7 +23,7 @@ use nalgebra::{DMatrix, DVector};
 use rbdgen_codegen::GenericRobot;
 use rbdgen_ddp::{
     Cost, CostDerivatives, CostError, DdpOptions, DdpSolver, GaitBuilder, IntoCost, NodeData,
-    NodeKinematics, Phase, Reference, SecondOrder, ShootingProblemError, TaskQuantity, TaskTerm,
+    NodeKinematics, Phase, SecondOrder, ShootingProblemError, Target, TaskQuantity, TaskTerm,
 };
 use rbdgen_gaits::problems::anymal::{self, FEET, GaitSpec, JumpSpec};
 use rbdgen_runtime::{Robot, TaskKinematics, TaskSpace, TaskWeights};
@@ -154,17 +154,17 @@ fn task_terms_match_finite_differences_on_anymal() {
     let terms: Vec<Box<dyn Cost>> = vec![
         TaskTerm::new(
             TaskQuantity::Translation(rh),
-            Reference::Fixed([-0.3, -0.1, 0.05]),
+            Target::Fixed([-0.3, -0.1, 0.05]),
             7.0,
         )
         .into_cost(),
         TaskTerm::new(
             TaskQuantity::Velocity(rh),
-            Reference::Fixed([0.2, 0.0, -0.1]),
+            Target::Fixed([0.2, 0.0, -0.1]),
             3.0,
         )
         .into_cost(),
-        TaskTerm::new(TaskQuantity::CoM, Reference::Fixed([0.1, 0.0, 0.4]), 5.0).into_cost(),
+        TaskTerm::new(TaskQuantity::CoM, Target::Fixed([0.1, 0.0, 0.4]), 5.0).into_cost(),
     ];
     let h = 1e-6;
     for (t, term) in terms.iter().enumerate() {
@@ -240,7 +240,7 @@ fn per_knot_references_are_charged_at_their_knot() {
         .collect();
     let phase = Phase::new("stand", &FEET, knots, h).cost(TaskTerm::new(
         TaskQuantity::Translation(f),
-        Reference::PerKnot(path),
+        Target::PerKnot(path),
         w,
     ));
     let problem = GaitBuilder::new()
@@ -257,7 +257,7 @@ fn per_knot_references_are_charged_at_their_knot() {
     // a path of the wrong length, an unknown frame
     let bad = Phase::new("stand", &FEET, knots, h).cost(TaskTerm::new(
         TaskQuantity::Translation(f),
-        Reference::PerKnot(vec![p0; knots - 1]),
+        Target::PerKnot(vec![p0; knots - 1]),
         w,
     ));
     let e = GaitBuilder::new()
@@ -276,7 +276,7 @@ fn per_knot_references_are_charged_at_their_knot() {
     );
     let bad = Phase::new("stand", &FEET, knots, h).cost(TaskTerm::new(
         TaskQuantity::Velocity(4),
-        Reference::Fixed(p0),
+        Target::Fixed(p0),
         w,
     ));
     let e = GaitBuilder::new().phase(bad).build(robot, &x0).unwrap_err();

@@ -2,7 +2,7 @@
 //! `ResidualModelFrameVelocity` (`LOCAL_WORLD_ALIGNED`, linear part) and
 //! `ResidualModelCoMPosition` ([`TaskResidual`]), activated into
 //! [`TaskTerm`]s with references that may move knot by knot
-//! ([`Reference::PerKnot`]).
+//! ([`Target::PerKnot`]).
 //!
 //! The solver evaluates the robot's `TaskSpace::task_kinematics` once per
 //! node into a [`NodeKinematics`] (frame positions, velocities, the centre
@@ -113,35 +113,6 @@ impl TaskCurvature {
     }
 }
 
-/// A task-space reference: one point for every node, or one per knot of
-/// the phase (a swing foot's path, a CoM that moves with the step).
-#[derive(Clone, Debug, PartialEq)]
-pub enum Reference {
-    /// The same reference at every node.
-    Fixed([f64; 3]),
-    /// Entry `k` at knot `k` (as many entries as the phase has knots).
-    PerKnot(Vec<[f64; 3]>),
-}
-
-impl Reference {
-    /// The reference at `knot` (the last entry past the end).
-    pub fn at(&self, knot: usize) -> [f64; 3] {
-        match self {
-            Reference::Fixed(r) => *r,
-            Reference::PerKnot(v) => v[knot.min(v.len().saturating_sub(1))],
-        }
-    }
-}
-
-impl From<Reference> for Target {
-    fn from(r: Reference) -> Self {
-        match r {
-            Reference::Fixed(r) => Target::Fixed(r.to_vec()),
-            Reference::PerKnot(v) => Target::PerKnot(v.iter().map(|r| r.to_vec()).collect()),
-        }
-    }
-}
-
 /// The task quantity a [`TaskTerm`] reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TaskQuantity {
@@ -172,8 +143,9 @@ impl TaskQuantity {
 pub struct TaskTerm<A = WeightedSquare> {
     /// The quantity.
     pub quantity: TaskQuantity,
-    /// Its reference, fixed or per knot.
-    pub reference: Reference,
+    /// Its reference point, fixed or per knot ([`Target::None`]: the
+    /// origin).
+    pub reference: Target<[f64; 3]>,
     /// The activation of the three residual entries.
     pub activation: A,
 }
@@ -181,7 +153,7 @@ pub struct TaskTerm<A = WeightedSquare> {
 impl TaskTerm<WeightedSquare> {
     /// `½ weight ‖s − s_ref‖²` (Crocoddyl's `CostModelResidual` with the
     /// default `ActivationModelQuad`, added with `weight`).
-    pub fn new(quantity: TaskQuantity, reference: Reference, weight: f64) -> Self {
+    pub fn new(quantity: TaskQuantity, reference: Target<[f64; 3]>, weight: f64) -> Self {
         TaskTerm {
             quantity,
             reference,
@@ -198,7 +170,7 @@ impl<A: Activation + 'static> TaskTerm<A> {
             TaskResidual(self.quantity),
             self.activation,
         )
-        .with_target(self.reference)
+        .with_target(self.reference.map(|p| p.to_vec()))
     }
 }
 

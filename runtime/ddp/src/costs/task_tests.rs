@@ -139,7 +139,7 @@ fn dims(nx: usize, frames: usize, knots: usize) -> NodeDims<'static> {
 #[test]
 fn task_terms_have_exact_derivatives_and_curvature() {
     let x = [0.4, -0.7, 1.3, -0.5];
-    let path = Reference::PerKnot(vec![[0.1, 0.2, 0.3], [0.5, -0.4, 0.9], [1.0, 1.0, 1.0]]);
+    let path = Target::PerKnot(vec![[0.1, 0.2, 0.3], [0.5, -0.4, 0.9], [1.0, 1.0, 1.0]]);
     for quantity in [
         TaskQuantity::Translation(0),
         TaskQuantity::Velocity(0),
@@ -151,7 +151,7 @@ fn task_terms_have_exact_derivatives_and_curvature() {
         // through a barrier active on two entries
         let b = TaskTerm {
             quantity,
-            reference: Reference::Fixed([0.0; 3]),
+            reference: Target::Fixed([0.0; 3]),
             activation: QuadraticBarrier::new(&[-0.1, 5.0, -9.0], &[0.1, 6.0, 9.0], &[2.0; 3])
                 .unwrap(),
         }
@@ -165,7 +165,7 @@ fn gauss_newton_drops_only_the_curvature() {
     let x = [0.4, -0.7, 1.3, -0.5];
     let t = TaskTerm::new(
         TaskQuantity::Velocity(0),
-        Reference::Fixed([0.3, 0.1, -0.2]),
+        Target::Fixed([0.3, 0.1, -0.2]),
         2.0,
     )
     .term();
@@ -196,7 +196,7 @@ fn per_knot_references_are_read_at_their_knot() {
     let refs: Vec<[f64; 3]> = (0..3)
         .map(|k| [kin.pos[0] + k as f64, kin.pos[1], kin.pos[2]])
         .collect();
-    let t = TaskTerm::new(TaskQuantity::Translation(0), Reference::PerKnot(refs), 2.0).term();
+    let t = TaskTerm::new(TaskQuantity::Translation(0), Target::PerKnot(refs), 2.0).term();
     for knot in 0..3 {
         let v = t.value(&node(&x, &kin, knot));
         assert!((v - (knot * knot) as f64).abs() < 1e-12, "knot {knot}: {v}");
@@ -218,12 +218,7 @@ fn per_knot_references_are_read_at_their_knot() {
 
 #[test]
 fn bad_task_terms_get_typed_errors() {
-    let t = TaskTerm::new(
-        TaskQuantity::Translation(4),
-        Reference::Fixed([0.0; 3]),
-        1.0,
-    )
-    .term();
+    let t = TaskTerm::new(TaskQuantity::Translation(4), Target::Fixed([0.0; 3]), 1.0).term();
     let e = t.check(&dims(36, 4, 1)).unwrap_err();
     assert!(
         matches!(
@@ -236,15 +231,10 @@ fn bad_task_terms_get_typed_errors() {
         ),
         "{e}"
     );
-    let t = TaskTerm::new(
-        TaskQuantity::CoM,
-        Reference::Fixed([0.0, f64::NAN, 0.0]),
-        1.0,
-    )
-    .term();
+    let t = TaskTerm::new(TaskQuantity::CoM, Target::Fixed([0.0, f64::NAN, 0.0]), 1.0).term();
     let e = t.check(&dims(36, 0, 1)).unwrap_err();
     assert!(matches!(e, CostError::BadEntry { index: 1, .. }), "{e}");
-    let mut t = TaskTerm::new(TaskQuantity::CoM, Reference::Fixed([0.0; 3]), 1.0).term();
+    let mut t = TaskTerm::new(TaskQuantity::CoM, Target::Fixed([0.0; 3]), 1.0).term();
     t.activation.0 = DVector::from_element(2, 1.0);
     assert!(matches!(
         t.check(&dims(36, 0, 1)).unwrap_err(),
@@ -385,7 +375,7 @@ fn fast_paths_equal_the_dense_path_on_task_and_free_flyer_residuals() {
         TaskQuantity::Velocity(0),
         TaskQuantity::CoM,
     ] {
-        let t = TaskTerm::new(quantity, Reference::Fixed([0.1, 0.2, 0.3]), 3.0).term();
+        let t = TaskTerm::new(quantity, Target::Fixed([0.1, 0.2, 0.3]), 3.0).term();
         let d = full(&t, &x, true);
         assert!(!d.curvature.is_zero());
         same(&d, &full(&dense(t), &x, true), "task term");

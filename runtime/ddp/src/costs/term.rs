@@ -145,29 +145,43 @@ impl Activation for WeightedSquare {
     }
 }
 
-/// A term's reference `r_ref` (subtracted from its residual): none, one
-/// for every node, or one per knot of the phase.
+/// A reference (subtracted from a residual): none, one for every node, or
+/// one per knot of the phase. `R` is one reference: `Vec<f64>` for a
+/// [`CostTerm`]'s (as many entries as its residual), `[f64; 3]` for a task
+/// term's point ([`super::TaskTerm`]: a swing foot's path, a CoM that
+/// moves with the step).
 #[derive(Clone, Debug, Default, PartialEq)]
-pub enum Target {
+pub enum Target<R = Vec<f64>> {
     /// No reference (`r` itself is activated).
     #[default]
     None,
     /// The same reference at every node.
-    Fixed(Vec<f64>),
+    Fixed(R),
     /// Entry `k` at knot `k` (as many entries as the phase has knots).
-    PerKnot(Vec<Vec<f64>>),
+    PerKnot(Vec<R>),
 }
 
-impl Target {
+impl<R> Target<R> {
     /// The reference at `knot` (the last entry past the end), if any.
-    pub fn at(&self, knot: usize) -> Option<&[f64]> {
+    pub fn at(&self, knot: usize) -> Option<&R> {
         match self {
             Target::None => None,
             Target::Fixed(r) => Some(r),
-            Target::PerKnot(v) => v.get(knot.min(v.len().saturating_sub(1))).map(|r| &r[..]),
+            Target::PerKnot(v) => v.get(knot.min(v.len().saturating_sub(1))),
         }
     }
 
+    /// Each reference as `S` (e.g. a task point as a residual's `Vec`).
+    pub fn map<S>(self, f: impl Fn(R) -> S) -> Target<S> {
+        match self {
+            Target::None => Target::None,
+            Target::Fixed(r) => Target::Fixed(f(r)),
+            Target::PerKnot(v) => Target::PerKnot(v.into_iter().map(f).collect()),
+        }
+    }
+}
+
+impl Target {
     fn check(
         &self,
         term: &'static str,
@@ -340,7 +354,7 @@ impl<R: Residual, A: Activation> CostTerm<R, A> {
         b.fit(n, &s, dense, jacobians);
         self.residual.value(node, &mut b.r);
         if let Some(t) = self.target.at(node.knot) {
-            for (r, t) in b.r.iter_mut().zip(t) {
+            for (r, t) in b.r.iter_mut().zip(t.iter()) {
                 *r -= t;
             }
         }

@@ -246,7 +246,7 @@ impl<R> ShootingProblem<R> {
 mod tests {
     use super::*;
     use crate::costs::{
-        IntoCost, Quadratic, QuadraticBarrier, Reference, RelaxedBarrier, Selector, TaskQuantity,
+        IntoCost, Quadratic, QuadraticBarrier, RelaxedBarrier, Selector, Target, TaskQuantity,
         TaskTerm, TorqueLimits,
     };
 
@@ -271,7 +271,7 @@ mod tests {
             weight: 1.0,
             delta: 0.1,
         };
-        let track = || TaskTerm::new(TaskQuantity::CoM, Reference::Fixed([0.0; 3]), 1.0);
+        let track = || TaskTerm::new(TaskQuantity::CoM, Target::Fixed([0.0; 3]), 1.0);
         let reg = Quadratic::new(Selector::Control, &[0.0; 2], &[1.0; 2]);
         let terms = vec![
             term(Where::Running, track()),
@@ -290,7 +290,7 @@ mod tests {
         // a bound on a task quantity still reads the kinematics once
         let bounded = TaskTerm {
             quantity: TaskQuantity::CoM,
-            reference: Reference::Fixed([0.0; 3]),
+            reference: Target::Fixed([0.0; 3]),
             activation: QuadraticBarrier::new(&[-1.0; 3], &[1.0; 3], &[1.0; 3]).unwrap(),
         };
         let terms = vec![term(Where::Running, track()), term(Where::Running, bounded)];
@@ -305,7 +305,7 @@ mod tests {
         };
         let reg = Quadratic::new(Selector::Control, &[0.0; 2], &[1.0; 2]);
         assert!(!reg.into_cost().constrains());
-        let track = TaskTerm::new(TaskQuantity::CoM, Reference::Fixed([0.0; 3]), 1.0);
+        let track = TaskTerm::new(TaskQuantity::CoM, Target::Fixed([0.0; 3]), 1.0);
         assert!(!track.into_cost().constrains());
         assert!(
             TorqueLimits::symmetric(2, 1.0, barrier)

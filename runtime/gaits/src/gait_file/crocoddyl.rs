@@ -12,7 +12,7 @@ use super::error::GaitFileError;
 use super::resolve::Names;
 use super::schema::{PhaseSpec, Weights};
 use crate::problems::footstep_path;
-use rbdgen_ddp::{FreeFlyerStateReg, Phase, Reference, StateBounds, TaskQuantity, TaskTerm};
+use rbdgen_ddp::{FreeFlyerStateReg, Phase, StateBounds, Target, TaskQuantity, TaskTerm};
 use rbdgen_runtime::TaskSpace;
 use toml::Spanned;
 
@@ -272,7 +272,7 @@ impl GaitFile {
                 }
                 let q = TaskQuantity::Translation(tr.frames[f]);
                 t.impact
-                    .push(TaskTerm::new(q, Reference::Fixed(target), tr.w[2]));
+                    .push(TaskTerm::new(q, Target::Fixed(target), tr.w[2]));
             }
         }
         let needs_knots = |span: std::ops::Range<usize>, k: &str| {
@@ -321,7 +321,7 @@ impl GaitFile {
                 .collect();
             t.running.push(TaskTerm::new(
                 TaskQuantity::CoM,
-                Reference::PerKnot(path),
+                Target::PerKnot(path),
                 tr.w[0],
             ));
         }
@@ -358,11 +358,11 @@ impl GaitFile {
                 let target = [p[0] + d[0], p[1] + d[1], tr.ground + d[2]];
                 let q = TaskQuantity::Translation(tr.frames[f]);
                 t.impact
-                    .push(TaskTerm::new(q, Reference::Fixed(target), tr.w[2]));
+                    .push(TaskTerm::new(q, Target::Fixed(target), tr.w[2]));
             }
             let dz = d[2] - tr.feet[hf][2];
             let c = tr.com;
-            let goal = Reference::Fixed([c[0] + d[0], c[1] + d[1], c[2] + dz]);
+            let goal = Target::Fixed([c[0] + d[0], c[1] + d[1], c[2] + dz]);
             t.running
                 .push(TaskTerm::new(TaskQuantity::CoM, goal.clone(), tr.w[0]));
             t.end.push(TaskTerm::new(TaskQuantity::CoM, goal, tr.w[0]));
@@ -415,12 +415,12 @@ impl Tracker {
         self.pending = Some((i, landed));
         let mut terms = vec![TaskTerm::new(
             TaskQuantity::CoM,
-            Reference::PerKnot(com_path),
+            Target::PerKnot(com_path),
             self.w[0],
         )];
         for (&f, p) in swing.iter().zip(paths) {
             let q = TaskQuantity::Translation(self.frames[f]);
-            terms.push(TaskTerm::new(q, Reference::PerKnot(p), self.w[1]));
+            terms.push(TaskTerm::new(q, Target::PerKnot(p), self.w[1]));
         }
         terms
     }

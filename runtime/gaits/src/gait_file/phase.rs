@@ -10,7 +10,7 @@ use super::error::GaitFileError;
 use super::resolve::Names;
 use super::schema::{ForceReference, IntegratorSpec, PhaseSpec, QuantitySpec, TaskNode};
 use rbdgen_ddp::{CostSum, FrictionCone, Integrator, LinearFrictionCone, Phase};
-use rbdgen_ddp::{Quadratic, Reference, Selector, TaskQuantity, TaskTerm};
+use rbdgen_ddp::{Quadratic, Selector, Target, TaskQuantity, TaskTerm};
 use rbdgen_ddp::{RelaxedBarrier, TorqueLimits};
 use rbdgen_runtime::{Axes, GRAVITY, ResidualDerivatives};
 
@@ -242,7 +242,7 @@ impl GaitFile {
                 QuantitySpec::Velocity => TaskQuantity::Velocity(frame(&task.frame)?),
                 QuantitySpec::Com => TaskQuantity::CoM,
             };
-            let term = TaskTerm::new(quantity, Reference::Fixed(target), w);
+            let term = TaskTerm::new(quantity, Target::Fixed(target), w);
             let node = task
                 .node
                 .as_ref()

@@ -29,7 +29,7 @@
 use super::crocoddyl_phases::quasi_static;
 use super::footstep_path;
 use rbdgen_ddp::costs::{
-    CostSum, FreeFlyerStateReg, LinearFrictionCone, Quadratic, Reference, Selector, StateBounds,
+    CostSum, FreeFlyerStateReg, LinearFrictionCone, Quadratic, Selector, StateBounds, Target,
     TaskQuantity, TaskTerm,
 };
 use rbdgen_ddp::solver::Shooting;
@@ -232,8 +232,8 @@ impl Gait {
         name: &str,
         support: &[usize],
         knots: usize,
-        com: Option<Reference>,
-        swing: Vec<(usize, Reference)>,
+        com: Option<Target<[f64; 3]>>,
+        swing: Vec<(usize, Target<[f64; 3]>)>,
     ) -> Result<Phase, ShootingProblemError> {
         let names: Vec<&str> = support.iter().map(|&f| FEET[f]).collect();
         let nu = self.nv - 6;
@@ -279,7 +279,7 @@ impl Gait {
         for &(f, r) in landed {
             let t = TaskTerm::new(
                 TaskQuantity::Translation(self.frames[f]),
-                Reference::Fixed(r),
+                Target::Fixed(r),
                 1e7,
             );
             phase = phase.impact_cost(t);
@@ -310,15 +310,9 @@ impl Gait {
         let refs = swing
             .iter()
             .zip(paths)
-            .map(|(&f, p)| (f, Reference::PerKnot(p)))
+            .map(|(&f, p)| (f, Target::PerKnot(p)))
             .collect();
-        let phase = self.running(
-            name,
-            support,
-            step.2,
-            Some(Reference::PerKnot(com_path)),
-            refs,
-        )?;
+        let phase = self.running(name, support, step.2, Some(Target::PerKnot(com_path)), refs)?;
         Ok((phase, landed))
     }
 
@@ -467,7 +461,7 @@ pub fn jumping<R: ResidualDerivatives + Clone>(
         .iter()
         .map(|&f| (f, [feet[f][0] + jx, feet[f][1] + jy, feet[f][2] + jz]))
         .collect();
-    let goal = Reference::Fixed([com[0] + jx, com[1] + jy, com[2] + df]);
+    let goal = Target::Fixed([com[0] + jx, com[1] + jy, com[2] + df]);
     let ground = spec.ground_knots;
     if ground < 2 || n == 0 {
         return Err(wrong(
@@ -480,13 +474,7 @@ pub fn jumping<R: ResidualDerivatives + Clone>(
         .end_cost(TaskTerm::new(TaskQuantity::CoM, goal, 1e6));
     let phases = vec![
         g.running("take-off", &ALL, ground, None, Vec::new())?,
-        g.running(
-            "flying up",
-            &[],
-            n,
-            Some(Reference::PerKnot(up)),
-            Vec::new(),
-        )?,
+        g.running("flying up", &[], n, Some(Target::PerKnot(up)), Vec::new())?,
         g.running("flying down", &[], n, None, Vec::new())?,
         land,
     ];
