@@ -185,3 +185,39 @@ fn defaults(robot: &str) -> rbdgen_gaits::gait_file::Defaults {
         effort_limits: rbdgen_testkit::effort_limits(&rbdgen_testkit::model(robot)),
     }
 }
+
+/// A coordinate a by-name `initial.q` leaves out keeps its default (0);
+/// where the URDF's limits exclude it, the error says it was not given
+/// (on a planar quadruped whose `back_knee` limits are `[-2.8, -0.1]`).
+#[test]
+fn an_unlisted_coordinate_outside_its_limits_is_named_as_not_given() {
+    rbdgen_testkit::at_repo_root();
+    let mut model = rbdgen_testkit::model("planar_quadruped");
+    let knee = model
+        .bodies
+        .iter()
+        .position(|b| b.joint_name == "back_knee")
+        .expect("the planar quadruped has a back_knee");
+    model.bodies[knee].limits = Some([-2.8, -0.1]);
+    let path = Path::new("tests/fixtures/gait_bad/initial_q_beyond_limit.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    // the fixture's own mistake mended: only back_knee (not listed) is wrong
+    let mended = text.replace("front_knee = 0.5", "front_knee = -0.5");
+    let dir = std::env::temp_dir().join(format!("rbdgen-unlisted-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("unlisted.toml");
+    std::fs::write(&file, mended).unwrap();
+    let gait = gait_file::load(&file).unwrap_or_else(|e| panic!("{e}"));
+    let robot = rbdgen_codegen::GenericRobot::new(model);
+    let e = match gait.build(robot, &defaults("planar_quadruped")) {
+        Ok(_) => panic!("a default outside the limits built"),
+        Err(e) => e.to_string(),
+    };
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(
+        e.contains("back_knee is not given, so it keeps its default 0")
+            && e.contains("[-2.8, -0.1]")
+            && e.contains("initial.q"),
+        "{e}"
+    );
+}

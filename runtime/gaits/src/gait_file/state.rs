@@ -74,8 +74,13 @@ pub(super) fn within_limits<R: TaskSpace>(
             .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
         let value = x0[i];
         if value < lo || value > hi {
-            let what =
-                format!("{name} = {value} is outside the URDF's position limits [{lo}, {hi}]");
+            let what = if unlisted(&q, name) {
+                format!(
+                    "{name} is not given, so it keeps its default {value}, which is outside the URDF's position limits [{lo}, {hi}]"
+                )
+            } else {
+                format!("{name} = {value} is outside the URDF's position limits [{lo}, {hi}]")
+            };
             let fix = format!(
                 "give {name} a position in [{lo}, {hi}] (or widen the joint's <limit> in the URDF)"
             );
@@ -95,6 +100,12 @@ pub(super) fn within_limits<R: TaskSpace>(
     Ok(())
 }
 
+/// Whether `given` is a table by name that leaves `name` out (so the
+/// coordinate keeps its default).
+fn unlisted(given: &Given<'_>, name: &str) -> bool {
+    matches!(given, Given::Key(_, c) if matches!(c.get_ref(), Coords::Named(m) if !m.contains_key(name)))
+}
+
 /// The error of coordinate `name` of part `part` (`q` or `v`) given by
 /// `given`: at the entry's line and key when it is given by name.
 fn located(
@@ -107,6 +118,7 @@ fn located(
 ) -> GaitFileError {
     match given {
         Given::Key(key, c) => match c.get_ref() {
+            Coords::Named(m) if !m.contains_key(name) => gait.err(c.span(), *key, what, fix),
             Coords::Named(_) => {
                 let at = entry_offset(&gait.text, c.span(), name);
                 gait.err(at..at, format!("{key}.{name}"), what, fix)
