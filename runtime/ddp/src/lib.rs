@@ -81,6 +81,7 @@
 pub mod check;
 pub mod costs;
 pub mod math;
+pub mod mpc;
 pub mod problem;
 pub mod qfunction;
 pub mod solver;
@@ -94,6 +95,7 @@ pub use costs::{
     Target, TaskCurvature, TaskQuantity, TaskResidual, TaskTerm, TorqueLimits, WeightedSquare,
     Where,
 };
+pub use mpc::{Mpc, MpcError, PeriodicGait, TickBudget, TickReport};
 pub use problem::{
     Clearance, GaitBuilder, NodeKind, Phase, PhaseTerm, ShootingProblem, ShootingProblemError,
 };

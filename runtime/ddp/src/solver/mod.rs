@@ -64,6 +64,7 @@ mod gaps;
 mod options;
 mod regularization;
 mod report;
+mod warm;
 mod workspace;
 
 pub use report::{IterationStats, SolveReport, Termination};
