@@ -29,6 +29,7 @@ pub mod anymal;
 pub mod crocoddyl_phases;
 pub mod mini_cheetah;
 pub mod planar_bound;
+pub mod planar_mpc;
 
 use nalgebra::DVector;
 use rbdgen_ddp::problem::{NodeKind, ShootingProblem, ShootingProblemError};

@@ -86,7 +86,7 @@ fn barrier_f() -> RelaxedBarrier {
 
 /// Per-mode reference pose and running cost of a bounding phase.
 #[allow(clippy::too_many_arguments)]
-fn bounding_phase<R: Robot>(
+pub(super) fn bounding_phase<R: Robot>(
     robot: &R,
     name: &str,
     contacts: &[&str],

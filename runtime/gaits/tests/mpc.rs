@@ -1,0 +1,165 @@
+//! The MPC loop closed on the plant: the planar quadruped standing in
+//! place under `rbdgen_ddp::Mpc` (a 40-node, 0.4 s horizon, ticks of
+//! 10 ms) on `rbdgen_sim::Plant` with +10 % trunk mass and a push; no
+//! allocation per tick once every window exists; the shift's warm start
+//! (a window shifted by one node equals the old one's next nodes).
+
+mod common;
+
+use common::alloc::allocations_in;
+use rbdgen_codegen::{GenericRobot, Model, load};
+use rbdgen_ddp::{DdpOptions, Mpc, SecondOrder, TickBudget};
+use rbdgen_gaits::problems::planar_mpc::{self, PlanarCycle, PlanarMpcSpec};
+use rbdgen_sim::{FallOptions, LinearPolicy, Plant, PlantOptions, Push, Status};
+
+fn model() -> Model {
+    load(format!(
+        "{}/../../models/planar_quadruped.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+}
+
+const HORIZON: usize = 40;
+const TICK: f64 = 0.01;
+
+fn options(mode: SecondOrder) -> DdpOptions {
+    DdpOptions {
+        mode,
+        max_iterations: 100,
+        ..DdpOptions::default()
+    }
+}
+
+fn standing_mpc(budget: usize) -> Mpc<GenericRobot> {
+    let spec = PlanarMpcSpec {
+        cycle: PlanarCycle::Stand,
+        ..PlanarMpcSpec::default()
+    };
+    let budget = TickBudget {
+        max_iterations: budget,
+        max_seconds: None,
+    };
+    let robot = GenericRobot::new(model());
+    planar_mpc::mpc(robot, &spec, HORIZON, options(SecondOrder::Mrneac), budget).unwrap()
+}
+
+/// The plant: +10 % trunk mass, a forward push of 0.3 m/s at 0.8 s, falls
+/// below 8 cm of trunk sag or 0.5 rad of pitch.
+fn plant() -> Plant<GenericRobot> {
+    let nominal = GenericRobot::new(model());
+    let mut probe = nominal.clone();
+    let ground = planar_mpc::crouch_ground(&mut probe);
+    let heavy = GenericRobot::new(model().with_link_mass_scaled("body", 1.1).unwrap());
+    let options = PlantOptions {
+        ground_height: ground,
+        pushes: vec![Push {
+            time: 0.8,
+            dv: [0.3, 0.0, 0.0],
+        }],
+        fall: FallOptions {
+            min_trunk_height: Some(-0.08),
+            max_tilt: Some(0.5),
+        },
+        ..PlantOptions::default()
+    };
+    Plant::new(heavy, &planar_mpc::crouch(), &[0.0; 7], options).unwrap()
+}
+
+fn set_policy(mpc: &Mpc<GenericRobot>, p: &mut LinearPolicy) {
+    let (u0, x0, k0) = mpc.policy();
+    p.u0.copy_from_slice(u0);
+    p.x0.copy_from_slice(x0);
+    p.gain.copy_from(k0);
+}
+
+#[test]
+fn standing_closed_loop_survives_mass_error_and_push() {
+    let budget = 2;
+    let mut mpc = standing_mpc(budget);
+    let mut plant = plant();
+    let mut policy = LinearPolicy::zeros(4, 7);
+    set_policy(&mpc, &mut policy);
+    let reference = planar_mpc::crouch();
+    let (mut worst_z, mut worst_pitch, mut worst_x) = (0.0f64, 0.0f64, 0.0f64);
+    let ticks = (2.0 / TICK).round() as usize;
+    for t in 0..ticks {
+        let x = plant.measure().to_vec();
+        let report = mpc.tick(&x, if t == 0 { 0.0 } else { TICK }).unwrap();
+        assert!(report.iterations <= budget, "tick {t}: {report:?}");
+        assert!(report.cost.is_finite(), "tick {t}: {report:?}");
+        set_policy(&mpc, &mut policy);
+        let status = plant.advance(&policy, TICK).unwrap();
+        assert!(
+            !matches!(status, Status::Fallen { .. }),
+            "fell at tick {t}: {status:?}"
+        );
+        let q = plant.q();
+        worst_x = worst_x.max((q[0] - reference[0]).abs());
+        worst_z = worst_z.max((q[1] - reference[1]).abs());
+        worst_pitch = worst_pitch.max((q[2] - reference[2]).abs());
+    }
+    eprintln!("tracking: |x| ≤ {worst_x:.4} m, |z| ≤ {worst_z:.4} m, |pitch| ≤ {worst_pitch:.4} rad");
+    assert!(worst_z < 0.03, "trunk height error {worst_z}");
+    assert!(worst_pitch < 0.15, "pitch error {worst_pitch}");
+    assert!(worst_x < 0.1, "drift {worst_x}");
+    let q = plant.q();
+    assert!((q[1] - reference[1]).abs() < 0.02, "final height {}", q[1]);
+}
+
+#[test]
+fn ticks_do_not_allocate_after_warm_up() {
+    let mut mpc = standing_mpc(1);
+    let mut plant = plant();
+    let mut policy = LinearPolicy::zeros(4, 7);
+    let period = mpc.gait().period();
+    let mut x = vec![0.0; 14];
+    let mut tick = |mpc: &mut Mpc<GenericRobot>, plant: &mut Plant<GenericRobot>| {
+        x.copy_from_slice(plant.measure());
+        let report = mpc.tick(&x, TICK).unwrap();
+        set_policy(mpc, &mut policy);
+        plant.advance(&policy, TICK).unwrap();
+        report
+    };
+    for _ in 0..period {
+        tick(&mut mpc, &mut plant);
+    }
+    assert_eq!(mpc.windows_built(), period);
+    let n = allocations_in(|| {
+        for _ in 0..2 * period {
+            let r = tick(&mut mpc, &mut plant);
+            assert!(!r.built);
+        }
+    });
+    assert_eq!(n, 0, "allocations in {} ticks", 2 * period);
+}
+
+#[test]
+fn shift_warm_starts_from_the_next_nodes() {
+    let mut mpc = standing_mpc(0);
+    let before: Vec<_> = mpc.solver().states().to_vec();
+    let us: Vec<_> = mpc.solver().controls().to_vec();
+    let gain = mpc.solver().gains(1).unwrap().1.clone();
+    // with no iteration the plan is the shifted warm start
+    let x1 = before[1].as_slice().to_vec();
+    let r = mpc.tick(&x1, TICK).unwrap();
+    assert_eq!((r.shift, r.offset, r.iterations), (1, 1, 0));
+    let after = mpc.solver().states();
+    for k in 0..HORIZON {
+        assert_eq!(after[k], before[k + 1], "state {k}");
+    }
+    // the tail from the previous period (20 nodes back)
+    assert_eq!(after[HORIZON], before[HORIZON + 1 - 20]);
+    assert_eq!(mpc.solver().controls()[0], us[1]);
+    let (u0, x0, k0) = mpc.policy();
+    assert_eq!(u0, us[1].as_slice());
+    assert_eq!(x0, before[1].as_slice());
+    assert_eq!(k0, &gain);
+    // half a node: no shift, the rest carried
+    let r = mpc.tick(&x1, TICK / 2.0).unwrap();
+    assert_eq!((r.shift, r.offset), (0, 1));
+    let r = mpc.tick(&x1, TICK / 2.0).unwrap();
+    assert_eq!((r.shift, r.offset), (1, 2));
+    assert!(mpc.tick(&x1, -1.0).is_err());
+    assert!(mpc.tick(&x1[..3], TICK).is_err());
+}
