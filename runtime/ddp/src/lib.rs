@@ -26,6 +26,11 @@
 //!   (`solver/backward.rs`, `solver/forward.rs`), the switching constraints
 //!   (`solver/constraints.rs`) and the report ([`IterationStats`],
 //!   [`SolveReport`], [`Termination`]).
+//! * [`Mpc`] ([`mpc`]): a receding horizon over a [`PeriodicGait`] (a
+//!   cycle of phases repeated): windows shifted by each tick's time,
+//!   warm-started from the last solution (states, controls, gains), solved
+//!   from the measured state within a [`TickBudget`], the first node's
+//!   policy `u = ū₀ + K₀ (x − x̄₀)` for the caller's plant.
 //! * [`math`]: the closed forms steps and costs share, written once over a
 //!   [`math::Real`] scalar: forward-mode jets ([`math::Jet`], [`math::Dual`])
 //!   and the floating root's Z-Y-X Euler angles ([`math::zyx`]: rotation,
@@ -42,17 +47,18 @@
 //! The dynamics core never depends on this crate. After [`DdpSolver::new`]
 //! an iteration does not allocate; the current trajectory is always the best
 //! accepted one and finite; the three [`SecondOrder`] modes share every line
-//! but the second-order terms.
+//! but the second-order terms. An [`Mpc`] tick does not allocate once its
+//! window's solver exists (each cycle offset's is built on its first visit).
 //!
 //! # API Boundary
 //!
 //! [`GaitBuilder`], [`Phase`], the cost traits ([`Cost`], [`Residual`],
 //! [`Activation`]) and [`DdpSolver`]'s `new` / `with_guess` / `solve` /
-//! `iterate` and accessors are the interface; a program that prints tables,
+//! `iterate` and accessors, and [`Mpc`]'s `new` / `tick` / `policy`, are the interface; a program that prints tables,
 //! writes files or draws figures (the `rbdgen` CLI) is a client of it and
 //! holds no problem definition. Ready-made gaits and gait files are a
 //! client crate too (`rbdgen-gaits`). Errors are typed ([`ShootingProblemError`],
-//! [`CostError`], [`QError`]); nothing here panics on user input.
+//! [`CostError`], [`QError`], [`MpcError`]); nothing here panics on user input.
 //!
 //! # Example
 //!

@@ -53,7 +53,9 @@ pub enum MpcError {
     #[error("the gait's cycle has no phase")]
     EmptyCycle,
     /// A cycle phase has no running node.
-    #[error("phase {index} ('{name}') of the cycle has no knots: every cycle phase needs at least one")]
+    #[error(
+        "phase {index} ('{name}') of the cycle has no knots: every cycle phase needs at least one"
+    )]
     NoKnots {
         /// The phase's index in the cycle.
         index: usize,
@@ -61,7 +63,9 @@ pub enum MpcError {
         name: String,
     },
     /// A cycle phase's time step is not positive and finite.
-    #[error("phase {index} ('{name}') of the cycle has time step {h}: it must be positive and finite")]
+    #[error(
+        "phase {index} ('{name}') of the cycle has time step {h}: it must be positive and finite"
+    )]
     BadStep {
         /// The phase's index in the cycle.
         index: usize,
@@ -217,8 +221,9 @@ impl<R> std::fmt::Debug for Mpc<R> {
 impl<R: ResidualDerivatives + Clone> Mpc<R> {
     /// An MPC of `horizon` nodes over `gait`, starting at cycle offset 0
     /// from `x0`: the first window is solved from `x0` at every node and
-    /// `u_guess` at every running node (a full [`DdpSolver::solve`] with
-    /// `options`, allocations allowed), and its policy is ready.
+    /// `u_guess` at every running node (up to `options.max_iterations`
+    /// iterations, [`DdpSolver::solve_inner`]; allocations allowed), and
+    /// its policy is ready.
     pub fn new(
         gait: PeriodicGait<R>,
         horizon: usize,
@@ -248,7 +253,8 @@ impl<R: ResidualDerivatives + Clone> Mpc<R> {
         }
         let us = vec![DVector::from_column_slice(u_guess); running];
         let mut solver = DdpSolver::with_guess(problem, options.clone(), &xs, &us).map_err(err)?;
-        solver.solve();
+        // inner iterations only, as every tick (no multiplier updates)
+        solver.solve_inner(options.max_iterations);
         let mut solvers: Vec<Option<DdpSolver<R>>> = (0..gait.period()).map(|_| None).collect();
         solvers[0] = Some(solver);
         let mut mpc = Mpc {

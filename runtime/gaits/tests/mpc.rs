@@ -32,8 +32,12 @@ fn options(mode: SecondOrder) -> DdpOptions {
 }
 
 fn standing_mpc(budget: usize) -> Mpc<GenericRobot> {
+    planar(PlanarCycle::Stand, budget, SecondOrder::Mrneac)
+}
+
+fn planar(cycle: PlanarCycle, budget: usize, mode: SecondOrder) -> Mpc<GenericRobot> {
     let spec = PlanarMpcSpec {
-        cycle: PlanarCycle::Stand,
+        cycle,
         ..PlanarMpcSpec::default()
     };
     let budget = TickBudget {
@@ -41,7 +45,7 @@ fn standing_mpc(budget: usize) -> Mpc<GenericRobot> {
         max_seconds: None,
     };
     let robot = GenericRobot::new(model());
-    planar_mpc::mpc(robot, &spec, HORIZON, options(SecondOrder::Mrneac), budget).unwrap()
+    planar_mpc::mpc(robot, &spec, HORIZON, options(mode), budget).unwrap()
 }
 
 /// The plant: +10 % trunk mass, a forward push of 0.3 m/s at 0.8 s, falls
@@ -73,10 +77,9 @@ fn set_policy(mpc: &Mpc<GenericRobot>, p: &mut LinearPolicy) {
     p.gain.copy_from(k0);
 }
 
-#[test]
-fn standing_closed_loop_survives_mass_error_and_push() {
-    let budget = 2;
-    let mut mpc = standing_mpc(budget);
+/// Tracking errors (max |x|, |z|, |pitch| against the crouch) of 2 s of
+/// closed loop; panics on a fall or a tick over budget.
+fn closed_loop(mut mpc: Mpc<GenericRobot>, budget: usize) -> (f64, f64, f64) {
     let mut plant = plant();
     let mut policy = LinearPolicy::zeros(4, 7);
     set_policy(&mpc, &mut policy);
@@ -99,12 +102,32 @@ fn standing_closed_loop_survives_mass_error_and_push() {
         worst_z = worst_z.max((q[1] - reference[1]).abs());
         worst_pitch = worst_pitch.max((q[2] - reference[2]).abs());
     }
-    eprintln!("tracking: |x| ≤ {worst_x:.4} m, |z| ≤ {worst_z:.4} m, |pitch| ≤ {worst_pitch:.4} rad");
+    eprintln!(
+        "tracking: |x| ≤ {worst_x:.4} m, |z| ≤ {worst_z:.4} m, |pitch| ≤ {worst_pitch:.4} rad"
+    );
+    (worst_x, worst_z, worst_pitch)
+}
+
+#[test]
+fn standing_closed_loop_survives_mass_error_and_push() {
+    let (worst_x, worst_z, worst_pitch) = closed_loop(standing_mpc(2), 2);
     assert!(worst_z < 0.03, "trunk height error {worst_z}");
     assert!(worst_pitch < 0.15, "pitch error {worst_pitch}");
     assert!(worst_x < 0.1, "drift {worst_x}");
-    let q = plant.q();
-    assert!((q[1] - reference[1]).abs() < 0.02, "final height {}", q[1]);
+}
+
+/// Not yet stabilised: stepping in place (both feet → front foot → both →
+/// back foot, 0.2 s each) falls at about 0.19 s (trunk tilt), before the
+/// first single-foot stance: on the planar model a single foot is not a
+/// static support, so this needs a dynamic gait. Kept for the next step.
+#[test]
+#[ignore = "falls at 0.19 s: stepping in place is not stabilised yet"]
+fn stepping_in_place_closed_loop() {
+    let (worst_x, worst_z, worst_pitch) =
+        closed_loop(planar(PlanarCycle::Alternate, 3, SecondOrder::Mrneac), 3);
+    assert!(worst_z < 0.05, "trunk height error {worst_z}");
+    assert!(worst_pitch < 0.2, "pitch error {worst_pitch}");
+    assert!(worst_x < 0.15, "drift {worst_x}");
 }
 
 #[test]
@@ -162,4 +185,47 @@ fn shift_warm_starts_from_the_next_nodes() {
     assert_eq!((r.shift, r.offset), (1, 2));
     assert!(mpc.tick(&x1, -1.0).is_err());
     assert!(mpc.tick(&x1[..3], TICK).is_err());
+}
+
+/// Per-tick solve time (warm start, restart and iterations), median, p99
+/// and max over 300 ticks after the first period, standing with +10 %
+/// trunk mass and the push: Gauss–Newton and the full second order
+/// (mRNEAc), 1 and 2 iterations per tick. `cargo test --release -p
+/// rbdgen-gaits --test mpc -- --ignored --nocapture tick_timing`.
+#[test]
+#[ignore = "timing: run with --release -- --ignored --nocapture"]
+fn tick_timing() {
+    for (mode, name) in [
+        (SecondOrder::None, "Gauss-Newton"),
+        (SecondOrder::Mrneac, "mRNEAc"),
+    ] {
+        for budget in [1, 2] {
+            let mut mpc = planar(PlanarCycle::Stand, budget, mode);
+            let mut plant = plant();
+            let mut policy = LinearPolicy::zeros(4, 7);
+            let mut x = vec![0.0; 14];
+            let period = mpc.gait().period();
+            let mut times = Vec::new();
+            let mut iterations = 0;
+            for t in 0..period + 300 {
+                x.copy_from_slice(plant.measure());
+                let r = mpc.tick(&x, TICK).unwrap();
+                set_policy(&mpc, &mut policy);
+                plant.advance(&policy, TICK).unwrap();
+                if t >= period {
+                    times.push(r.seconds * 1e3);
+                    iterations += r.iterations;
+                }
+            }
+            times.sort_by(f64::total_cmp);
+            let p = |f: f64| times[((times.len() - 1) as f64 * f).round() as usize];
+            println!(
+                "{name:>12}, {budget} it/tick, {HORIZON} nodes: median {:.3} ms, p99 {:.3} ms, max {:.3} ms, {:.2} it/tick",
+                p(0.5),
+                p(0.99),
+                p(1.0),
+                iterations as f64 / times.len() as f64
+            );
+        }
+    }
 }

@@ -3,6 +3,7 @@
 //! the measured state, the budgeted iterations and the policy.
 
 use super::{Mpc, MpcError};
+use crate::problem::{ShootingProblemError, check_finite};
 use crate::solver::DdpSolver;
 use rbdgen_runtime::ResidualDerivatives;
 use std::time::Instant;
@@ -54,6 +55,20 @@ impl<R: ResidualDerivatives + Clone> Mpc<R> {
         if !(elapsed >= 0.0 && elapsed.is_finite()) {
             return Err(MpcError::BadElapsed { seconds: elapsed });
         }
+        // a bad state is refused before the plan moves
+        let nx = self.x0.len();
+        let bad = |source| MpcError::Window {
+            offset: self.offset,
+            source,
+        };
+        if x.len() != nx {
+            return Err(bad(ShootingProblemError::WrongSize {
+                what: "the measured state x = [q; v]".into(),
+                expected: nx,
+                got: x.len(),
+            }));
+        }
+        check_finite("the measured state x", x).map_err(bad)?;
         let (shift, offset, carry) = self.advance(elapsed);
         let old = self.offset;
         let mut built = false;
@@ -64,11 +79,15 @@ impl<R: ResidualDerivatives + Clone> Mpc<R> {
             built = true;
         }
         if offset == old {
-            let s = self.solvers[old].as_mut().expect("the current window exists");
+            let s = self.solvers[old]
+                .as_mut()
+                .expect("the current window exists");
             shift_within(s, shift, self.gait.period(), self.horizon);
         } else {
             let mut new = self.solvers[offset].take().expect("built above");
-            let prev = self.solvers[old].as_ref().expect("the current window exists");
+            let prev = self.solvers[old]
+                .as_ref()
+                .expect("the current window exists");
             copy_shifted(&mut new, prev, shift, self.gait.period(), self.horizon);
             self.solvers[offset] = Some(new);
         }
@@ -130,7 +149,9 @@ impl<R: ResidualDerivatives + Clone> Mpc<R> {
     /// Copies the current window's first running node's control, state
     /// and gain into the policy.
     pub(super) fn store_policy(&mut self) {
-        let s = self.solvers[self.offset].as_ref().expect("the window exists");
+        let s = self.solvers[self.offset]
+            .as_ref()
+            .expect("the window exists");
         let k = usize::from(s.node_policy(0).is_none());
         if let Some((u, gain)) = s.node_policy(k) {
             self.u0.copy_from(u);

@@ -27,7 +27,9 @@ impl<R: ResidualDerivatives> DdpSolver<R> {
             NodeWork::Impact { .. } => None,
         });
         match from {
-            Some((u, kf, g)) if u.len() == self.nominal.us[k].len() && g.shape() == w.gain.shape() => {
+            Some((u, kf, g))
+                if u.len() == self.nominal.us[k].len() && g.shape() == w.gain.shape() =>
+            {
                 self.nominal.us[k].copy_from(u);
                 w.k.copy_from(kf);
                 w.gain.copy_from(g);

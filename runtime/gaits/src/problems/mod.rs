@@ -5,6 +5,8 @@
 //!
 //! * [`planar_bound`]: the planar quadruped's bound (the seed paper's
 //!   Fig. 3), its PD warm start and settings;
+//! * [`planar_mpc`]: the planar quadruped's gait cycles in place for the
+//!   receding horizon ([`rbdgen_ddp::Mpc`]);
 //! * [`mini_cheetah`]: the Mini Cheetah's 3D bound and its warm start (the
 //!   physical checks of any solution are [`crate::checks`]);
 //! * [`crocoddyl_phases`]: Crocoddyl's ANYmal bounding phase structure on

@@ -137,5 +137,12 @@ where
 {
     let nu = robot.actuated().len();
     let gait = cycle(robot, spec)?;
-    Mpc::new(gait, horizon, options, budget, &crouch_state(), &vec![0.0; nu])
+    Mpc::new(
+        gait,
+        horizon,
+        options,
+        budget,
+        &crouch_state(),
+        &vec![0.0; nu],
+    )
 }
