@@ -9,12 +9,18 @@ mod common;
 use common::alloc::allocations_in;
 use rbdgen_codegen::{GenericRobot, Model, load};
 use rbdgen_ddp::{DdpOptions, Mpc, SecondOrder, TickBudget};
+use rbdgen_gaits::problems::anymal;
 use rbdgen_gaits::problems::planar_mpc::{self, PlanarCycle, PlanarMpcSpec};
+use rbdgen_runtime::Robot;
 use rbdgen_sim::{FallOptions, LinearPolicy, Plant, PlantOptions, Push, Status};
 
 fn model() -> Model {
+    shipped("planar_quadruped")
+}
+
+fn shipped(name: &str) -> Model {
     load(format!(
-        "{}/../../models/planar_quadruped.urdf",
+        "{}/../../models/{name}.urdf",
         env!("CARGO_MANIFEST_DIR")
     ))
     .unwrap()
@@ -185,6 +191,68 @@ fn shift_warm_starts_from_the_next_nodes() {
     assert_eq!((r.shift, r.offset), (1, 2));
     assert!(mpc.tick(&x1, -1.0).is_err());
     assert!(mpc.tick(&x1[..3], TICK).is_err());
+}
+
+/// ANYmal standing (a 25-node, 0.25 s horizon of 10 ms SE(3) nodes,
+/// Gauss–Newton, one iteration per tick) for 1 s on the plant with +10 %
+/// base mass and a lateral push of 0.3 m/s at 0.3 s: no fall, the base
+/// back near its standing height and level.
+#[test]
+fn anymal_standing_closed_loop() {
+    let robot = GenericRobot::new(shipped("anymal"));
+    let (nv, nu) = (robot.nv(), robot.actuated().len());
+    let budget = TickBudget {
+        max_iterations: 1,
+        max_seconds: None,
+    };
+    let options = anymal::options(SecondOrder::None, 50);
+    let mut mpc = anymal::standing_mpc(robot.clone(), 10, 25, options, budget).unwrap();
+    let x0 = anymal::standing_state(&robot).unwrap();
+    let mut probe = robot.clone();
+    let mut feet = vec![0.0; probe.contact_rows()];
+    probe.contact_positions(&x0[..nv], &mut feet);
+    let heavy = GenericRobot::new(
+        shipped("anymal")
+            .with_link_mass_scaled("base", 1.1)
+            .unwrap(),
+    );
+    let options = PlantOptions {
+        ground_height: feet[2],
+        pushes: vec![Push {
+            time: 0.3,
+            dv: [0.0, 0.3, 0.0],
+        }],
+        fall: FallOptions {
+            min_trunk_height: Some(x0[2] - 0.1),
+            max_tilt: Some(0.5),
+        },
+        ..PlantOptions::default()
+    };
+    let mut plant = Plant::new(heavy, &x0[..nv], &x0[nv..], options).unwrap();
+    let mut policy = LinearPolicy::zeros(nu, nv);
+    let mut x = vec![0.0; 2 * nv];
+    let (mut worst_z, mut worst_y, mut worst_tilt) = (0.0f64, 0.0f64, 0.0f64);
+    for t in 0..100 {
+        x.copy_from_slice(plant.measure());
+        let r = mpc.tick(&x, if t == 0 { 0.0 } else { TICK }).unwrap();
+        assert!(r.iterations <= 1 && r.cost.is_finite(), "tick {t}: {r:?}");
+        set_policy(&mpc, &mut policy);
+        let status = plant.advance(&policy, TICK).unwrap();
+        assert!(
+            !matches!(status, Status::Fallen { .. }),
+            "fell at tick {t}: {status:?}"
+        );
+        let q = plant.q();
+        worst_y = worst_y.max((q[1] - x0[1]).abs());
+        worst_z = worst_z.max((q[2] - x0[2]).abs());
+        worst_tilt = worst_tilt.max(q[4].abs().max(q[5].abs()));
+    }
+    eprintln!(
+        "ANYmal tracking: |y| ≤ {worst_y:.4} m, |z| ≤ {worst_z:.4} m, tilt ≤ {worst_tilt:.4} rad"
+    );
+    assert!(worst_z < 0.05, "base height error {worst_z}");
+    assert!(worst_tilt < 0.2, "tilt {worst_tilt}");
+    assert!(worst_y < 0.15, "lateral drift {worst_y}");
 }
 
 /// Per-tick solve time (warm start, restart and iterations), median, p99

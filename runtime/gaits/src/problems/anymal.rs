@@ -34,6 +34,7 @@ use rbdgen_ddp::costs::{
 };
 use rbdgen_ddp::solver::Shooting;
 use rbdgen_ddp::{DdpOptions, DdpSolver, GaitBuilder, Integrator, Phase, SecondOrder};
+use rbdgen_ddp::{Mpc, MpcError, PeriodicGait, TickBudget};
 use rbdgen_ddp::{ShootingProblem, ShootingProblemError};
 use rbdgen_runtime::{Axes, ResidualDerivatives, TaskSpace};
 
@@ -521,4 +522,47 @@ pub fn options(mode: SecondOrder, max_iterations: usize) -> DdpOptions {
         alpha_min: 1.0 / 512.0,
         ..DdpOptions::default()
     }
+}
+
+/// ANYmal standing on its four feet in a receding horizon
+/// ([`rbdgen_ddp::Mpc`]): a one-phase cycle of `knots` 10 ms nodes
+/// (Crocoddyl's running model on four feet, the terminal model's state
+/// terms at each phase end) about the standing state, with the problems'
+/// builder options (impulses on landing feet, no switching constraints).
+pub fn standing_cycle<R>(mut robot: R, knots: usize) -> Result<PeriodicGait<R>, MpcError>
+where
+    R: ResidualDerivatives + Clone + Send + 'static,
+{
+    let err = |source| MpcError::Window { offset: 0, source };
+    let x0 = standing_state(&robot).map_err(err)?;
+    let gait = Gait::new(&mut robot, &x0, 1e-2).map_err(err)?;
+    let phase = move || -> Result<Phase, ShootingProblemError> {
+        Ok(gait.terminal(gait.running("stand", &ALL, knots, None, Vec::new())?))
+    };
+    phase().map_err(err)?;
+    let cycle = PeriodicGait::new(robot, 1, move |_| {
+        phase().expect("the same terms built above build again")
+    })?;
+    Ok(cycle.with_builder(|g| g.impulses_on_landing_feet().without_switching_constraints()))
+}
+
+/// An MPC of `horizon` nodes over [`standing_cycle`] from the standing
+/// state, warm-started with its quasi-static controls.
+pub fn standing_mpc<R>(
+    robot: R,
+    knots: usize,
+    horizon: usize,
+    options: DdpOptions,
+    budget: TickBudget,
+) -> Result<Mpc<R>, MpcError>
+where
+    R: ResidualDerivatives + Clone + Send + 'static,
+{
+    let err = |source| MpcError::Window { offset: 0, source };
+    let x0 = standing_state(&robot).map_err(err)?;
+    let probe = Phase::new("stand", &FEET, 1, 1e-2);
+    let mut one = build(robot.clone(), &x0, vec![probe]).map_err(err)?;
+    let (_, us) = quasi_static(&mut one);
+    let gait = standing_cycle(robot, knots)?;
+    Mpc::new(gait, horizon, options, budget, &x0, us[0].as_slice())
 }
