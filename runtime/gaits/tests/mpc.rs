@@ -285,15 +285,67 @@ fn tick_timing() {
                     iterations += r.iterations;
                 }
             }
-            times.sort_by(f64::total_cmp);
-            let p = |f: f64| times[((times.len() - 1) as f64 * f).round() as usize];
-            println!(
-                "{name:>12}, {budget} it/tick, {HORIZON} nodes: median {:.3} ms, p99 {:.3} ms, max {:.3} ms, {:.2} it/tick",
-                p(0.5),
-                p(0.99),
-                p(1.0),
-                iterations as f64 / times.len() as f64
-            );
+            print_times("planar", name, budget, HORIZON, times, iterations);
         }
+    }
+    anymal_timing();
+}
+
+fn print_times(robot: &str, name: &str, budget: usize, n: usize, mut times: Vec<f64>, it: usize) {
+    times.sort_by(f64::total_cmp);
+    let p = |f: f64| times[((times.len() - 1) as f64 * f).round() as usize];
+    println!(
+        "{robot:>7} {name:>12}, {budget} it/tick, {n} nodes: median {:.3} ms, p99 {:.3} ms, max {:.3} ms, {:.2} it/tick",
+        p(0.5),
+        p(0.99),
+        p(1.0),
+        it as f64 / times.len() as f64
+    );
+}
+
+/// ANYmal standing, 50 nodes (0.5 s), one iteration per tick, 200 ticks
+/// after the first period (the plant as in `anymal_standing_closed_loop`,
+/// without the push).
+fn anymal_timing() {
+    let robot = GenericRobot::new(shipped("anymal"));
+    let (nv, nu) = (robot.nv(), robot.actuated().len());
+    let x0 = anymal::standing_state(&robot).unwrap();
+    let mut probe = robot.clone();
+    let mut feet = vec![0.0; probe.contact_rows()];
+    probe.contact_positions(&x0[..nv], &mut feet);
+    for (mode, name) in [
+        (SecondOrder::None, "Gauss-Newton"),
+        (SecondOrder::Mrneac, "mRNEAc"),
+    ] {
+        let budget = TickBudget {
+            max_iterations: 1,
+            max_seconds: None,
+        };
+        let options = anymal::options(mode, 50);
+        let mut mpc = anymal::standing_mpc(robot.clone(), 10, 50, options, budget).unwrap();
+        let heavy = shipped("anymal")
+            .with_link_mass_scaled("base", 1.1)
+            .unwrap();
+        let options = PlantOptions {
+            ground_height: feet[2],
+            ..PlantOptions::default()
+        };
+        let mut plant =
+            Plant::new(GenericRobot::new(heavy), &x0[..nv], &x0[nv..], options).unwrap();
+        let mut policy = LinearPolicy::zeros(nu, nv);
+        let mut x = vec![0.0; 2 * nv];
+        let period = mpc.gait().period();
+        let (mut times, mut iterations) = (Vec::new(), 0);
+        for t in 0..period + 200 {
+            x.copy_from_slice(plant.measure());
+            let r = mpc.tick(&x, TICK).unwrap();
+            set_policy(&mpc, &mut policy);
+            plant.advance(&policy, TICK).unwrap();
+            if t >= period {
+                times.push(r.seconds * 1e3);
+                iterations += r.iterations;
+            }
+        }
+        print_times("ANYmal", name, 1, 50, times, iterations);
     }
 }
