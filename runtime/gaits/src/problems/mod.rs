@@ -5,6 +5,8 @@
 //!
 //! * [`planar_bound`]: the planar quadruped's bound (the seed paper's
 //!   Fig. 3), its PD warm start and settings;
+//! * [`planar_mpc`]: the planar quadruped's gait cycles in place for the
+//!   receding horizon ([`rbdgen_ddp::Mpc`]);
 //! * [`mini_cheetah`]: the Mini Cheetah's 3D bound and its warm start (the
 //!   physical checks of any solution are [`crate::checks`]);
 //! * [`crocoddyl_phases`]: Crocoddyl's ANYmal bounding phase structure on
@@ -29,6 +31,7 @@ pub mod anymal;
 pub mod crocoddyl_phases;
 pub mod mini_cheetah;
 pub mod planar_bound;
+pub mod planar_mpc;
 
 use nalgebra::DVector;
 use rbdgen_ddp::problem::{NodeKind, ShootingProblem, ShootingProblemError};
